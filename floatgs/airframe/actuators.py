@@ -1,0 +1,51 @@
+"""Actuator dynamics: rotors as first-order lags, servos rate-limited plus first order, all saturating."""
+
+from __future__ import annotations
+
+import math
+
+from floatgs.airframe.params import AirframeParams
+
+
+class ActuatorModel:
+    """Stateful actuator dynamics of the six FLOAT actuators, stepped at the physics rate.
+
+    Rotors:  ḟ = (f_cmd − f)/τ_m, discretised exactly, f_cmd clamped to [0, f_max].
+    Servos:  θ̇ = clamp((θ_cmd − θ)/τ_s, ±rate_max), θ_cmd clamped to ±limit.
+    """
+
+    def __init__(self, params: AirframeParams, dt_s: float) -> None:
+        r, s = params.rotors, params.surfaces
+        self.dt_s = dt_s
+        self.motor_alpha = 1.0 - math.exp(-dt_s / r.motor_time_constant_s)
+        self.fmax = r.thrust_max_n
+        self.limit = s.servo_limit_rad
+        self.servo_gain = dt_s / s.servo_time_constant_s
+        self.servo_step_max = math.radians(s.servo_rate_limit_deg_s) * dt_s
+        self.state = [0.0] * 6
+        self.command = [0.0] * 6
+
+    def reset(self, u: tuple[float, ...] | None = None) -> None:
+        """Set both the actuators and their command, e.g. to a hover trim."""
+        values = list(u) if u is not None else [0.0] * 6
+        self.state = list(values)
+        self.command = list(values)
+
+    def set_command(self, u: tuple[float, ...]) -> None:
+        fmax, lim = self.fmax, self.limit
+        f1, f2, a, b, c, d = u
+        self.command = [min(max(f1, 0.0), fmax), min(max(f2, 0.0), fmax),
+                        min(max(a, -lim), lim), min(max(b, -lim), lim),
+                        min(max(c, -lim), lim), min(max(d, -lim), lim)]
+
+    def step(self) -> list[float]:
+        """Advance one physics step; returns the actuator state (the live list)."""
+        x, cmd = self.state, self.command
+        al = self.motor_alpha
+        x[0] += (cmd[0] - x[0]) * al
+        x[1] += (cmd[1] - x[1]) * al
+        g, mx = self.servo_gain, self.servo_step_max
+        for i in (2, 3, 4, 5):
+            dx = (cmd[i] - x[i]) * g
+            x[i] += mx if dx > mx else -mx if dx < -mx else dx
+        return x

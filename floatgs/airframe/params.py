@@ -1,0 +1,180 @@
+"""FLOAT airframe parameters: one TOML file, loaded into typed, validated dataclasses."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from floatgs.config import ConfigError, load_section, merge, read_toml
+
+DEFAULT_AIRFRAME_FILE = Path(__file__).with_name("float_drone.toml")
+
+Vec3 = tuple[float, float, float]
+
+
+def _positive(**values: float) -> None:
+    for key, v in values.items():
+        if not v > 0.0:
+            raise ValueError(f"{key}: must be positive, got {v}")
+
+
+@dataclass(frozen=True)
+class BodyParams:
+    mass_kg: float
+    inertia_kg_m2: Vec3
+    hull_width_m: float
+    hull_depth_m: float
+    hull_diameter_m: float
+    hull_height_m: float
+    drag_coefficient_n_s2_m2: float
+
+    def validate(self) -> None:
+        _positive(mass_kg=self.mass_kg, hull_width_m=self.hull_width_m, hull_depth_m=self.hull_depth_m,
+                  hull_diameter_m=self.hull_diameter_m, hull_height_m=self.hull_height_m)
+        for i, j in enumerate(self.inertia_kg_m2):
+            if not j > 0:
+                raise ValueError(f"inertia_kg_m2[{i}]: must be positive, got {j}")
+        if self.drag_coefficient_n_s2_m2 < 0:
+            raise ValueError("drag_coefficient_n_s2_m2: must not be negative")
+
+
+@dataclass(frozen=True)
+class RotorParams:
+    radius_m: float
+    km_over_kf_m: float
+    thrust_max_n: float
+    thrust_min_n: float
+    motor_time_constant_s: float
+    jet_exit_z_m: float
+    air_density_kg_m3: float
+
+    def validate(self) -> None:
+        _positive(radius_m=self.radius_m, km_over_kf_m=self.km_over_kf_m, thrust_max_n=self.thrust_max_n,
+                  thrust_min_n=self.thrust_min_n, motor_time_constant_s=self.motor_time_constant_s,
+                  air_density_kg_m3=self.air_density_kg_m3)
+        if self.thrust_min_n >= self.thrust_max_n:
+            raise ValueError("thrust_min_n: must be below thrust_max_n")
+
+    @property
+    def disk_area_m2(self) -> float:
+        return math.pi * self.radius_m**2
+
+
+@dataclass(frozen=True)
+class SurfaceParams:
+    kcs_per_rad: float
+    l1_m: float
+    l2_m: float
+    lift_model: str
+    servo_limit_deg: float
+    servo_rate_limit_deg_s: float
+    servo_time_constant_s: float
+
+    def validate(self) -> None:
+        _positive(kcs_per_rad=self.kcs_per_rad, l1_m=self.l1_m, l2_m=self.l2_m,
+                  servo_limit_deg=self.servo_limit_deg, servo_rate_limit_deg_s=self.servo_rate_limit_deg_s,
+                  servo_time_constant_s=self.servo_time_constant_s)
+        if self.lift_model not in ("flat_plate", "linear"):
+            raise ValueError(f"lift_model: expected 'flat_plate' or 'linear', got {self.lift_model!r}")
+        if self.servo_limit_deg >= 45.0:
+            raise ValueError("servo_limit_deg: must be below 45 (flat-plate lift peaks there)")
+
+    @property
+    def servo_limit_rad(self) -> float:
+        return math.radians(self.servo_limit_deg)
+
+    @property
+    def flat_plate(self) -> bool:
+        return self.lift_model == "flat_plate"
+
+
+@dataclass(frozen=True)
+class SensorParams:
+    enabled: bool
+    mocap_rate_hz: float
+    mocap_latency_s: float
+    mocap_position_noise_m: float
+    mocap_attitude_noise_deg: float
+    gyro_noise_rad_s: float
+
+    def validate(self) -> None:
+        _positive(mocap_rate_hz=self.mocap_rate_hz)
+        for key in ("mocap_latency_s", "mocap_position_noise_m", "mocap_attitude_noise_deg",
+                    "gyro_noise_rad_s"):
+            if getattr(self, key) < 0:
+                raise ValueError(f"{key}: must not be negative")
+
+
+@dataclass(frozen=True)
+class ControlGains:
+    position_kp: Vec3
+    position_kv: Vec3
+    position_ki: Vec3
+    position_integral_limit_m_s: float
+    attitude_kr: Vec3
+    rate_kp: Vec3
+    rate_ki: Vec3
+    rate_kd: Vec3
+    rate_integral_limit_nm: float
+    force_lookahead_s: float
+    mode_blend_s: float
+    estimator_accel_noise_m_s2: float
+
+    def validate(self) -> None:
+        for key in ("position_kp", "position_kv", "attitude_kr", "rate_kp"):
+            for i, v in enumerate(getattr(self, key)):
+                if not v > 0:
+                    raise ValueError(f"{key}[{i}]: must be positive, got {v}")
+        for key in ("position_ki", "rate_ki", "rate_kd"):
+            for i, v in enumerate(getattr(self, key)):
+                if v < 0:
+                    raise ValueError(f"{key}[{i}]: must not be negative, got {v}")
+        _positive(mode_blend_s=self.mode_blend_s, estimator_accel_noise_m_s2=self.estimator_accel_noise_m_s2)
+
+
+@dataclass(frozen=True)
+class AirframeParams:
+    """Everything that describes one FLOAT airframe and its flight controller."""
+
+    body: BodyParams
+    rotors: RotorParams
+    surfaces: SurfaceParams
+    sensors: SensorParams
+    control: ControlGains
+    source: str = "<memory>"
+
+    @property
+    def mass_kg(self) -> float:
+        return self.body.mass_kg
+
+    @property
+    def hover_thrust_n(self) -> float:
+        return self.body.mass_kg * 9.81
+
+    def with_mismatch(self, kcs_scale: float = 0.9, mass_scale: float = 1.05) -> AirframeParams:
+        """The same airframe with a different Kcs and mass: a plant the controller does not know."""
+        return dataclasses.replace(
+            self,
+            body=dataclasses.replace(self.body, mass_kg=self.body.mass_kg * mass_scale),
+            surfaces=dataclasses.replace(self.surfaces, kcs_per_rad=self.surfaces.kcs_per_rad * kcs_scale),
+        )
+
+
+def airframe_from_dict(data: dict[str, Any], source: str = "<memory>") -> AirframeParams:
+    """Validate a parsed parameter table (the TOML's contents) into AirframeParams."""
+    if "source" in data:
+        raise ConfigError(source, "source", "unknown key")
+    params = load_section(AirframeParams, data, source)
+    return dataclasses.replace(params, source=source)
+
+
+def load_airframe(path: str | Path | None = None, overrides: dict[str, Any] | None = None) -> AirframeParams:
+    """Load the airframe TOML (the packaged FLOAT file by default), with optional nested overrides."""
+    path = Path(path) if path is not None else DEFAULT_AIRFRAME_FILE
+    data = read_toml(path)
+    if overrides:
+        data = merge(data, overrides)
+    return airframe_from_dict(data, str(path))

@@ -1,0 +1,204 @@
+"""FLOAT wrench map u → (T_B, τ_B), the paper's mixer, and the saturation-aware allocation.
+
+Actuators u = (f1, f2, θ1, θ2, δ1, δ2). Plain floats throughout: these run every physics step.
+
+Surface lift, with q1 = Kcs f1 (upper surfaces, upper rotor's flow) and q2 = Kcs (f1+f2) (lower):
+    linear:      F = q θ
+    flat plate:  F = q sin(2θ)/2, with a drag q sin²θ along -z_B (the thrust loss)
+Body wrench (s = √2/2, a = Fθ1, b = Fθ2, c = Fδ1, d = Fδ2):
+    T_B = [ s(-a-b+c+d),  s(a+b+c+d),  f1+f2 - drag ]
+    τ_B = [ s(-(a+c) l1 + (b+d) l2),  s((-a+c) l1 - (-b+d) l2),  (kM/kF)(f1-f2) ]
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from floatgs.airframe.params import AirframeParams
+
+S2 = math.sqrt(0.5)
+SQRT2 = math.sqrt(2.0)
+
+Wrench = tuple[tuple[float, float, float], tuple[float, float, float]]
+
+
+def surface_lift(q: float, angle_rad: float, flat_plate: bool) -> float:
+    """Lift of one control surface in a jet of strength q = Kcs·f (N/rad)."""
+    return q * math.sin(2.0 * angle_rad) * 0.5 if flat_plate else q * angle_rad
+
+
+def surface_angle(q: float, lift_n: float, flat_plate: bool) -> float:
+    """Inverse of `surface_lift`: the deflection giving `lift_n` (|lift| ≤ q/2 for the flat plate)."""
+    if flat_plate:
+        r = 2.0 * lift_n / q
+        return 0.5 * math.asin(1.0 if r > 1.0 else -1.0 if r < -1.0 else r)
+    return lift_n / q
+
+
+def body_wrench(f1: float, f2: float, th1: float, th2: float, de1: float, de2: float,
+                kcs: float, l1: float, l2: float, km_kf: float, flat_plate: bool) -> Wrench:
+    """Forward wrench map u → (T_B, τ_B) in the body frame (N, N m)."""
+    q1 = kcs * f1
+    q2 = kcs * (f1 + f2)
+    if flat_plate:
+        a = q1 * math.sin(2.0 * th1) * 0.5
+        b = q2 * math.sin(2.0 * th2) * 0.5
+        c = q1 * math.sin(2.0 * de1) * 0.5
+        d = q2 * math.sin(2.0 * de2) * 0.5
+        s1, s2, s3, s4 = math.sin(th1), math.sin(th2), math.sin(de1), math.sin(de2)
+        drag = q1 * (s1 * s1 + s3 * s3) + q2 * (s2 * s2 + s4 * s4)
+    else:
+        a, b, c, d = q1 * th1, q2 * th2, q1 * de1, q2 * de2
+        drag = 0.0
+    thrust = (S2 * (-a - b + c + d), S2 * (a + b + c + d), f1 + f2 - drag)
+    torque = (S2 * (-(a + c) * l1 + (b + d) * l2), S2 * ((-a + c) * l1 - (-b + d) * l2), km_kf * (f1 - f2))
+    return thrust, torque
+
+
+def body_wrench_of(u: tuple[float, ...], params: AirframeParams) -> Wrench:
+    """`body_wrench` with the constants taken from `params`."""
+    s = params.surfaces
+    return body_wrench(*u, s.kcs_per_rad, s.l1_m, s.l2_m, params.rotors.km_over_kf_m, s.flat_plate)
+
+
+def mix(thrust: tuple[float, float, float], torque: tuple[float, float, float],
+        kcs: float, l1: float, l2: float, km_kf: float) -> tuple[float, float, float, float, float, float]:
+    """The paper's closed-form mixer (T_B, τ_B) → u for the linear lift model (no limits).
+
+        f1 = ½(Tz + τz/c)   f2 = ½(Tz − τz/c)   c = kM/kF
+        θ1 = √2(−Tx l2 + Ty l2 − τx − τy) / (Kcs (l1+l2)(Tz + τz/c))
+        θ2 = √2(−Tx l1 + Ty l1 + τx + τy) / (2 Kcs (l1+l2) Tz)
+        δ1 = √2( Tx l2 + Ty l2 − τx + τy) / (Kcs (l1+l2)(Tz + τz/c))
+        δ2 = √2( Tx l1 + Ty l1 + τx − τy) / (2 Kcs (l1+l2) Tz)
+    Singular at f1 = 0 or Tz = 0; use `allocate_wrench` in flight.
+    """
+    tx, ty, tz = thrust
+    ux, uy, uz = torque
+    up = tz + uz / km_kf
+    den1 = kcs * (l1 + l2) * up
+    den2 = 2.0 * kcs * (l1 + l2) * tz
+    return (0.5 * up, 0.5 * (tz - uz / km_kf),
+            SQRT2 * (-tx * l2 + ty * l2 - ux - uy) / den1,
+            SQRT2 * (-tx * l1 + ty * l1 + ux + uy) / den2,
+            SQRT2 * (tx * l2 + ty * l2 - ux + uy) / den1,
+            SQRT2 * (tx * l1 + ty * l1 + ux - uy) / den2)
+
+
+@dataclass(frozen=True)
+class Allocation:
+    """Result of `allocate_wrench`: the actuator command and what it achieves."""
+
+    u: tuple[float, float, float, float, float, float]
+    lateral_scale: float  # 1 = full lateral force, < 1 = reduced to stay within the servos
+    saturated: bool
+    saturation: str  # comma-separated limits that bound: thrust, yaw, lateral, torque
+
+
+class Allocator:
+    """Saturation-aware allocation (T_B, τ_B) → u with the constants of one airframe.
+
+    Priority when infeasible: collective thrust, then roll/pitch torque, then lateral force, then yaw
+    torque. Never NaN: every division is by a rotor thrust of at least `thrust_min_n`.
+    """
+
+    def __init__(self, params: AirframeParams) -> None:
+        s, r = params.surfaces, params.rotors
+        self.kcs, self.l1, self.l2 = s.kcs_per_rad, s.l1_m, s.l2_m
+        self.km_kf = r.km_over_kf_m
+        self.flat_plate = s.flat_plate
+        self.fmin, self.fmax = r.thrust_min_n, r.thrust_max_n
+        self.limit_rad = s.servo_limit_rad
+        self.lift_per_q = surface_lift(1.0, self.limit_rad, self.flat_plate)  # max lift / q
+        self._drag_guess = 0.0  # surfaces' thrust loss of the previous call: warm start
+
+    def allocate(self, tx: float, ty: float, tz: float, ux: float, uy: float, uz: float) -> Allocation:
+        if not all(map(math.isfinite, (tx, ty, tz, ux, uy, uz))):
+            raise ValueError("allocate_wrench: non-finite wrench demand")
+        fmin, fmax, c = self.fmin, self.fmax, self.km_kf
+        l1, l2 = self.l1, self.l2
+        inv_l = 1.0 / (l1 + l2)
+        flags = []
+        # Pair forces and moments: θ-pair pushes along (−1, 1)/√2, δ-pair along (1, 1)/√2.
+        p_th, p_de = (ty - tx) * S2, (tx + ty) * S2
+        m_th, m_de = (ux + uy) * S2, (ux - uy) * S2
+        drag = self._drag_guess
+        k = 1.0
+        # Fixed point total = Tz + drag(total): the drag shrinks as thrust grows (|d drag/d total| ≈ 0.1),
+        # so three passes from a warm start leave well under a milli-newton.
+        for _ in range(3 if self.flat_plate else 1):
+            total = tz + drag
+            if total < 2.0 * fmin:
+                total = 2.0 * fmin
+                flags.append("thrust")
+            elif total > 2.0 * fmax:
+                total = 2.0 * fmax
+                flags.append("thrust")
+            dz = uz / c  # f1 − f2
+            lo = max(2.0 * fmin - total, total - 2.0 * fmax)
+            hi = min(2.0 * fmax - total, total - 2.0 * fmin)
+            if dz < lo:
+                dz = lo
+                flags.append("yaw")
+            elif dz > hi:
+                dz = hi
+                flags.append("yaw")
+            f1 = 0.5 * (total + dz)
+            f2 = 0.5 * (total - dz)
+            q1 = self.kcs * f1
+            q2 = self.kcs * (f1 + f2)
+            lim1 = q1 * self.lift_per_q
+            lim2 = q2 * self.lift_per_q
+            # Largest k in [0, 1] scaling the lateral pair forces that keeps every lift in its limit.
+            k = 1.0
+            for p, m in ((p_th, m_th), (p_de, m_de)):
+                k = _scale_limit(k, p * l2 * inv_l, -m * inv_l, lim1)
+                k = _scale_limit(k, p * l1 * inv_l, m * inv_l, lim2)
+            a = (k * p_th * l2 - m_th) * inv_l
+            b = (k * p_th * l1 + m_th) * inv_l
+            cc = (k * p_de * l2 - m_de) * inv_l
+            d = (k * p_de * l1 + m_de) * inv_l
+            clipped = False
+            tol1, tol2 = lim1 * (1.0 + 1e-9), lim2 * (1.0 + 1e-9)
+            if abs(a) > tol1 or abs(cc) > tol1 or abs(b) > tol2 or abs(d) > tol2:
+                clipped = True  # torque alone exceeds the surfaces: clip, the attitude loop will see it
+                a, cc = _clip(a, lim1), _clip(cc, lim1)
+                b, d = _clip(b, lim2), _clip(d, lim2)
+            th1 = surface_angle(q1, a, self.flat_plate)
+            th2 = surface_angle(q2, b, self.flat_plate)
+            de1 = surface_angle(q1, cc, self.flat_plate)
+            de2 = surface_angle(q2, d, self.flat_plate)
+            if not self.flat_plate:
+                break
+            s1, s2, s3, s4 = math.sin(th1), math.sin(th2), math.sin(de1), math.sin(de2)
+            drag = q1 * (s1 * s1 + s3 * s3) + q2 * (s2 * s2 + s4 * s4)
+        self._drag_guess = drag
+        if k < 1.0 - 1e-9:
+            flags.append("lateral")
+        if clipped:
+            flags.append("torque")
+        lim = self.limit_rad
+        u = (f1, f2, _clip(th1, lim), _clip(th2, lim), _clip(de1, lim), _clip(de2, lim))
+        flags = sorted(set(flags))
+        return Allocation(u, k, bool(flags), ",".join(flags))
+
+
+def allocate_wrench(thrust: tuple[float, float, float], torque: tuple[float, float, float],
+                    params: AirframeParams) -> Allocation:
+    """Saturation-aware allocation of a body wrench for `params` (see `Allocator`)."""
+    return Allocator(params).allocate(*thrust, *torque)
+
+
+def _scale_limit(k: float, alpha: float, beta: float, limit: float) -> float:
+    """Tighten k so that |alpha·k + beta| ≤ limit (k = 0 when even beta alone breaks it)."""
+    if abs(beta) >= limit:
+        return 0.0
+    if alpha > 1e-12:
+        k = min(k, (limit - beta) / alpha)
+    elif alpha < -1e-12:
+        k = min(k, (limit + beta) / -alpha)
+    return max(k, 0.0)
+
+
+def _clip(x: float, lim: float) -> float:
+    return lim if x > lim else -lim if x < -lim else x

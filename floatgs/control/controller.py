@@ -1,0 +1,137 @@
+"""The FLOAT flight controller: position → body force, attitude → torque, allocation → actuators.
+
+`FlightController.update` is called at the control rate with the estimated state and the reference.
+The laws it strings together are pure functions (`position`, `flatness`, `attitude`); the class holds
+only what must persist between ticks: the integrators, the mode blend and the allocator's warm start.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from floatgs.airframe.params import AirframeParams
+from floatgs.airframe.wrench import Allocation, Allocator
+from floatgs.control.attitude import rate_command, rate_torque
+from floatgs.control.flatness import flat_attitude
+from floatgs.control.modes import ModeManager
+from floatgs.control.position import GRAVITY, body_force, desired_acceleration, world_force
+from floatgs.control.so3 import Mat3, Quat, Vec3, mat_to_quat, mat_vec, quat_slerp, quat_to_mat, rpy_to_mat
+from floatgs.control.trajectories import Reference
+from floatgs.vehicle import FlightMode
+
+
+@dataclass(frozen=True, slots=True)
+class ControlOutput:
+    allocation: Allocation
+    body_force: Vec3  # T_d
+    torque: Vec3  # τ_d
+    reference_attitude: Mat3  # R_r actually tracked (after the mode blend)
+    accel_world: Vec3  # acceleration the command should produce (for the estimator)
+    ua_weight: float
+
+
+def euler_rates_to_body(rpy: Vec3, rate: Vec3, acc: Vec3) -> tuple[Vec3, Vec3]:
+    """ZYX Euler angle rates and accelerations → body rates ω and angular acceleration ω̇."""
+    phi, th, _ = rpy
+    dphi, dth, dpsi = rate
+    ddphi, ddth, ddpsi = acc
+    sf, cf, st, ct = math.sin(phi), math.cos(phi), math.sin(th), math.cos(th)
+    w = (dphi - dpsi * st, dth * cf + dpsi * sf * ct, -dth * sf + dpsi * cf * ct)
+    wd = (ddphi - ddpsi * st - dpsi * dth * ct,
+          ddth * cf - dth * dphi * sf + ddpsi * sf * ct + dpsi * dphi * cf * ct - dpsi * dth * sf * st,
+          -ddth * sf - dth * dphi * cf + ddpsi * cf * ct - dpsi * dphi * sf * ct - dpsi * dth * cf * st)
+    return w, wd
+
+
+class FlightController:
+    def __init__(self, params: AirframeParams, control_dt_s: float,
+                 mode: FlightMode = FlightMode.FULLY_ACTUATED) -> None:
+        g = params.control
+        self.params = params
+        self.dt = control_dt_s
+        self.mass = params.body.mass_kg
+        self.inertia = params.body.inertia_kg_m2
+        self.drag_per_kg = params.body.drag_coefficient_n_s2_m2 / self.mass
+        self.kp, self.kv, self.ki = g.position_kp, g.position_kv, g.position_ki
+        self.kr, self.kpw, self.kiw, self.kdw = g.attitude_kr, g.rate_kp, g.rate_ki, g.rate_kd
+        self.pos_int_limit = g.position_integral_limit_m_s
+        self.rate_int_limit = tuple(g.rate_integral_limit_nm / k if k > 0 else 0.0 for k in g.rate_ki)
+        self.lookahead = g.force_lookahead_s
+        self.allocator = Allocator(params)
+        self.modes = ModeManager(mode, g.mode_blend_s)
+        self.reset()
+
+    def reset(self) -> None:
+        self.pos_int = [0.0, 0.0, 0.0]
+        self.rate_int = [0.0, 0.0, 0.0]
+        self._last_alloc: Allocation | None = None
+        self._prev_omega: Vec3 | None = None
+
+    def hover_trim(self) -> tuple[float, ...]:
+        """Actuator values that hold a level hover."""
+        return self.allocator.allocate(0.0, 0.0, self.mass * GRAVITY, 0.0, 0.0, 0.0).u
+
+    def update(self, p: Vec3, v: Vec3, q: Quat, omega: Vec3, ref: Reference) -> ControlOutput:
+        dt = self.dt
+        R = quat_to_mat(*q)
+        if ref.mode is not None and ref.mode is not self.modes.mode:
+            self.modes.request(ref.mode)
+        w_ua = self.modes.step(dt)
+
+        # -- position: integral with anti-windup on the axes the last allocation could not meet
+        last = self._last_alloc
+        lateral_sat = last is not None and last.lateral_scale < 1.0
+        thrust_sat = last is not None and "thrust" in last.saturation
+        pr = ref.position
+        lim = self.pos_int_limit
+        for i in range(3):
+            if (i < 2 and lateral_sat) or (i == 2 and thrust_sat):
+                continue
+            self.pos_int[i] = max(-lim, min(lim, self.pos_int[i] + (pr[i] - p[i]) * dt))
+        acc_d = desired_acceleration(p, v, pr, ref.velocity, ref.acceleration, self.pos_int,
+                                     self.kp, self.kv, self.ki, self.drag_per_kg)
+        force = world_force(self.mass, acc_d)
+
+        # -- attitude reference: the user's (FA) or from flatness (UA), blended while switching
+        if w_ua < 1.0:
+            R_fa = rpy_to_mat(*ref.rpy)
+            w_fa, a_fa = euler_rates_to_body(ref.rpy, ref.rpy_rate, ref.rpy_acc)
+        if w_ua > 0.0:
+            m = self.mass
+            j, s = ref.jerk, ref.snap
+            R_ua, w_u, a_u = flat_attitude(force, (m * j[0], m * j[1], m * j[2]),
+                                           (m * s[0], m * s[1], m * s[2]), ref.rpy[2], ref.rpy_rate[2])
+        if w_ua <= 0.0:
+            R_r, w_r, a_r = R_fa, w_fa, a_fa
+        elif w_ua >= 1.0:
+            R_r, w_r, a_r = R_ua, w_u, a_u
+        else:
+            qr = quat_slerp(mat_to_quat(R_fa), mat_to_quat(R_ua), w_ua)
+            R_r = quat_to_mat(*qr)
+            k = 1.0 - w_ua
+            w_r = tuple(k * a + w_ua * b for a, b in zip(w_fa, w_u, strict=True))
+            a_r = tuple(k * a + w_ua * b for a, b in zip(a_fa, a_u, strict=True))
+
+        thrust = body_force(force, R, omega, self.lookahead, 1.0 - w_ua)
+
+        # -- attitude → rate → torque
+        wd, a_ff, _ = rate_command(R, R_r, w_r, a_r, self.kr)
+        torque_sat = last is not None and "torque" in last.saturation
+        if not torque_sat:
+            for i in range(3):
+                li = self.rate_int_limit[i]
+                self.rate_int[i] = max(-li, min(li, self.rate_int[i] + (wd[i] - omega[i]) * dt))
+        tau = rate_torque(wd, omega, self.rate_int, a_ff, self.inertia, self.kpw, self.kiw)
+        if self.kdw[0] or self.kdw[1] or self.kdw[2]:
+            prev = self._prev_omega or omega
+            tau = tuple(tau[i] - self.kdw[i] * (omega[i] - prev[i]) / dt for i in range(3))
+            self._prev_omega = omega
+
+        alloc = self.allocator.allocate(thrust[0], thrust[1], thrust[2], tau[0], tau[1], tau[2])
+        self._last_alloc = alloc
+        # acceleration this command asks for, in the world (estimator input)
+        k = alloc.lateral_scale
+        fb = mat_vec(R, (thrust[0] * k, thrust[1] * k, thrust[2]))
+        acc_cmd = (fb[0] / self.mass, fb[1] / self.mass, fb[2] / self.mass - GRAVITY)
+        return ControlOutput(alloc, thrust, tau, R_r, acc_cmd, w_ua)

@@ -1,0 +1,41 @@
+"""FA ↔ UA mode manager: a switch is a blend over `blend_s`, never a step."""
+
+from __future__ import annotations
+
+from floatgs.vehicle import FlightMode
+
+
+class ModeManager:
+    """Holds the requested mode and the blend factor b (0 = fully-actuated, 1 = underactuated).
+
+    b moves at 1/blend_s per second towards the requested mode; the controller uses the smoothstep
+    of b both to slerp the attitude reference (user's ↔ flatness) and to scale the lateral body force,
+    so the actuator commands change continuously through a switch.
+    """
+
+    def __init__(self, mode: FlightMode = FlightMode.FULLY_ACTUATED, blend_s: float = 1.0) -> None:
+        self.mode = mode
+        self.blend_s = blend_s
+        self.b = 1.0 if mode is FlightMode.UNDERACTUATED else 0.0
+
+    def request(self, mode: FlightMode) -> None:
+        self.mode = mode
+
+    def reset(self, mode: FlightMode) -> None:
+        self.mode = mode
+        self.b = 1.0 if mode is FlightMode.UNDERACTUATED else 0.0
+
+    def step(self, dt: float) -> float:
+        """Advance the blend; returns the smoothed weight of the UA law in [0, 1]."""
+        target = 1.0 if self.mode is FlightMode.UNDERACTUATED else 0.0
+        d = dt / self.blend_s
+        if self.b < target:
+            self.b = min(target, self.b + d)
+        elif self.b > target:
+            self.b = max(target, self.b - d)
+        b = self.b
+        return b * b * (3.0 - 2.0 * b)
+
+    @property
+    def switching(self) -> bool:
+        return 0.0 < self.b < 1.0

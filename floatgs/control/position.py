@@ -1,0 +1,37 @@
+"""Position control (paper §IV-A, plus an integral and a drag feed-forward) and the FA / UA thrust laws."""
+
+from __future__ import annotations
+
+from floatgs.control.so3 import Mat3, Vec3, cross, mat_T_vec
+
+GRAVITY = 9.81
+
+
+def desired_acceleration(p: Vec3, v: Vec3, p_r: Vec3, v_r: Vec3, a_r: Vec3, integral: Vec3,
+                         kp: Vec3, kv: Vec3, ki: Vec3, drag_per_kg: float) -> Vec3:
+    """p̈_d = p̈_r + Kv(ṗ_r + Kp(p_r − p) − ṗ) + Ki ∫(p_r − p) + (c_d/m)|ṗ_r|ṗ_r.
+
+    The integral removes the offset of an unknown mass or control-surface gain; the last term cancels
+    the body drag the reference speed will meet.
+    """
+    speed = (v_r[0] * v_r[0] + v_r[1] * v_r[1] + v_r[2] * v_r[2]) ** 0.5 * drag_per_kg
+    return tuple(a_r[i] + kv[i] * (v_r[i] + kp[i] * (p_r[i] - p[i]) - v[i]) + ki[i] * integral[i]
+                 + speed * v_r[i] for i in range(3))
+
+
+def world_force(mass_kg: float, acc_d: Vec3) -> Vec3:
+    """F = m(p̈_d − g), g = (0, 0, −9.81)."""
+    return (mass_kg * acc_d[0], mass_kg * acc_d[1], mass_kg * (acc_d[2] + GRAVITY))
+
+
+def body_force(force_world: Vec3, R: Mat3, omega: Vec3, lookahead_s: float, lateral_gain: float) -> Vec3:
+    """T_d = R_predᵀ F with its lateral part scaled by `lateral_gain`.
+
+    FA (gain 1): T_d = Rᵀ(m p̈_d − m g), the paper's law, evaluated in the attitude predicted
+    `lookahead_s` ahead (R_pred ≈ R(I + [ω t]×)) so the force is right when the actuators deliver it.
+    UA (gain 0): T_x = T_y = 0 and T_z = F·z_B. Between, the mode blend.
+    """
+    b = mat_T_vec(R, force_world)
+    w = (omega[0] * lookahead_s, omega[1] * lookahead_s, omega[2] * lookahead_s)
+    wb = cross(w, b)
+    return ((b[0] - wb[0]) * lateral_gain, (b[1] - wb[1]) * lateral_gain, b[2] - wb[2])

@@ -1,0 +1,69 @@
+"""Simulated sensors: motion-capture pose (noisy, delayed, at its own rate) and a noisy gyro. Seeded."""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+
+import numpy as np
+
+from floatgs.airframe.params import SensorParams
+from floatgs.control.so3 import Quat, Vec3, quat_exp, quat_mul
+
+
+class _Noise:
+    """Standard normal draws handed out as plain-float rows, drawn ahead in blocks (cheap per call)."""
+
+    def __init__(self, rng: np.random.Generator, width: int, block: int = 4096) -> None:
+        self.rng, self.width, self.block = rng, width, block
+        self._rows: list[list[float]] = []
+        self._i = 0
+
+    def next(self) -> list[float]:
+        if self._i >= len(self._rows):
+            self._rows = self.rng.standard_normal((self.block, self.width)).tolist()
+            self._i = 0
+        row = self._rows[self._i]
+        self._i += 1
+        return row
+
+
+class MotionCapture:
+    """Pose of the body `latency_ticks` control ticks ago, every `every` ticks, with white noise."""
+
+    def __init__(self, params: SensorParams, control_dt_s: float, rng: np.random.Generator) -> None:
+        self.latency_ticks = int(round(params.mocap_latency_s / control_dt_s))
+        self.every = max(1, int(round(1.0 / (params.mocap_rate_hz * control_dt_s))))
+        self.pos_sigma = params.mocap_position_noise_m
+        self.att_sigma = math.radians(params.mocap_attitude_noise_deg)
+        self.noise = _Noise(rng, 6)
+        self.buffer: deque[tuple[Vec3, Quat]] = deque(maxlen=self.latency_ticks + 1)
+        self.tick = 0
+
+    def sample(self, position: Vec3, quat: Quat) -> tuple[Vec3, Quat] | None:
+        """Feed the true pose of this tick; returns the measurement that arrives now, if any."""
+        self.buffer.append((position, quat))
+        self.tick += 1
+        if len(self.buffer) <= self.latency_ticks or self.tick % self.every:
+            return None
+        (px, py, pz), q = self.buffer[0]
+        n = self.noise.next()
+        s, a = self.pos_sigma, self.att_sigma
+        qn = quat_mul(q, quat_exp(n[3] * a, n[4] * a, n[5] * a))
+        return (px + n[0] * s, py + n[1] * s, pz + n[2] * s), qn
+
+    def reset(self) -> None:
+        self.buffer.clear()
+        self.tick = 0
+
+
+class Gyro:
+    """Body rates with white noise."""
+
+    def __init__(self, params: SensorParams, rng: np.random.Generator) -> None:
+        self.sigma = params.gyro_noise_rad_s
+        self.noise = _Noise(rng, 3)
+
+    def sample(self, omega_body: Vec3) -> Vec3:
+        n, s = self.noise.next(), self.sigma
+        return (omega_body[0] + n[0] * s, omega_body[1] + n[1] * s, omega_body[2] + n[2] * s)

@@ -1,0 +1,199 @@
+"""Headless PyBullet simulation of one FLOAT drone with its flight controller in the loop.
+
+`Simulation.step(reference)` advances one control period: read the true state, sample the sensors,
+estimate, control, then run the physics substeps, each applying the rotor thrusts, control-surface
+forces, rotor reaction torque and body drag as one body-frame force and torque (PyBullet clears
+external forces after every step).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import pybullet as p
+
+from floatgs.airframe.actuators import ActuatorModel
+from floatgs.airframe.params import AirframeParams, load_airframe
+from floatgs.airframe.wrench import body_wrench
+from floatgs.control.controller import ControlOutput, FlightController
+from floatgs.control.estimator import StateEstimator
+from floatgs.control.so3 import Quat, Vec3
+from floatgs.control.trajectories import Reference
+from floatgs.sim.drone_body import create_drone_body
+from floatgs.sim.sensors import Gyro, MotionCapture
+from floatgs.vehicle import FlightMode, rpy_to_quat
+
+ZERO3 = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    """How a run is simulated (the airframe itself is in its TOML)."""
+
+    physics_rate_hz: float = 1000.0
+    control_rate_hz: float = 500.0
+    seed: int = 0
+    mismatch: bool = False  # plant Kcs −10 %, mass +5 %: a model error the controller does not know
+    ground: bool = True
+
+    def __post_init__(self) -> None:
+        for key in ("physics_rate_hz", "control_rate_hz"):
+            v = getattr(self, key)
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{key}: must be a positive number, got {v}")
+        ratio = self.physics_rate_hz / self.control_rate_hz
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise ValueError("control_rate_hz: must divide physics_rate_hz")
+
+
+@dataclass(slots=True)
+class TrueState:
+    position: Vec3
+    velocity: Vec3
+    quat_wxyz: Quat
+    omega_body: Vec3
+    R: tuple[float, ...]
+
+
+class Simulation:
+    def __init__(self, params: AirframeParams | None = None, config: SimConfig = SimConfig(),
+                 start_position: Vec3 = (0.0, 0.0, 1.0), start_rpy: Vec3 = ZERO3,
+                 mode: FlightMode = FlightMode.FULLY_ACTUATED, plant: AirframeParams | None = None,
+                 client: int | None = None) -> None:
+        self.model = params or load_airframe()
+        self.plant = plant or (self.model.with_mismatch() if config.mismatch else self.model)
+        self.config = config
+        self.physics_dt = 1.0 / config.physics_rate_hz
+        self.control_dt = 1.0 / config.control_rate_hz
+        self.substeps = int(round(config.physics_rate_hz / config.control_rate_hz))
+        self.client = client if client is not None else p.connect(p.DIRECT)
+        self._owns_client = client is None
+        p.setGravity(0.0, 0.0, -9.81, physicsClientId=self.client)
+        p.setTimeStep(self.physics_dt, physicsClientId=self.client)
+        if config.ground:
+            plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=self.client)
+            self.ground_body = p.createMultiBody(0.0, plane, physicsClientId=self.client)
+        w, x, y, z = rpy_to_quat(*start_rpy)
+        self.body = create_drone_body(self.client, self.plant, start_position, (x, y, z, w))
+        rng = np.random.default_rng(config.seed)
+        self.sensors_on = self.model.sensors.enabled
+        self.mocap = MotionCapture(self.model.sensors, self.control_dt, rng)
+        self.gyro = Gyro(self.model.sensors, rng)
+        self.estimator = StateEstimator(self.model, self.control_dt)
+        self.controller = FlightController(self.model, self.control_dt, mode)
+        self.actuators = ActuatorModel(self.plant, self.physics_dt)
+        s, r = self.plant.surfaces, self.plant.rotors
+        self._wrench_consts = (s.kcs_per_rad, s.l1_m, s.l2_m, r.km_over_kf_m, s.flat_plate)
+        self._drag = self.plant.body.drag_coefficient_n_s2_m2
+        self.time_s = 0.0
+        self.armed = True
+        self.last_output: ControlOutput | None = None
+        self.physics_hooks: list[Callable[[Simulation], None]] = []  # called after every physics step
+        self.profile: dict[str, float] | None = None  # set to {} to accumulate per-part seconds
+        self.reset(start_position, start_rpy, mode)
+
+    # -- state -------------------------------------------------------------------------------------
+    def true_state(self) -> TrueState:
+        cid = self.client
+        pos, orn = p.getBasePositionAndOrientation(self.body, physicsClientId=cid)
+        lin, ang = p.getBaseVelocity(self.body, physicsClientId=cid)
+        R = p.getMatrixFromQuaternion(orn)
+        wb = (R[0] * ang[0] + R[3] * ang[1] + R[6] * ang[2], R[1] * ang[0] + R[4] * ang[1] + R[7] * ang[2],
+              R[2] * ang[0] + R[5] * ang[1] + R[8] * ang[2])
+        return TrueState(pos, lin, (orn[3], orn[0], orn[1], orn[2]), wb, R)
+
+    def reset(self, position: Vec3, rpy: Vec3 = ZERO3, mode: FlightMode = FlightMode.FULLY_ACTUATED,
+              airborne: bool = True) -> None:
+        """Place the drone at rest; `airborne` starts the actuators at the hover trim."""
+        w, x, y, z = rpy_to_quat(*rpy)
+        p.resetBasePositionAndOrientation(self.body, position, (x, y, z, w), physicsClientId=self.client)
+        p.resetBaseVelocity(self.body, ZERO3, ZERO3, physicsClientId=self.client)
+        self.controller.reset()
+        self.controller.modes.reset(mode)
+        self.estimator.reset(position, (w, x, y, z))
+        self.mocap.reset()
+        self.actuators.reset(self.controller.hover_trim() if airborne else None)
+
+    def set_plant_mass(self, mass_kg: float) -> None:
+        """Change the body's mass (a payload poured out); the controller is not told."""
+        p.changeDynamics(self.body, -1, mass=mass_kg, physicsClientId=self.client)
+
+    # -- stepping ----------------------------------------------------------------------------------
+    def step(self, ref: Reference) -> ControlOutput | None:
+        """One control period: sense, estimate, control, then `substeps` physics steps."""
+        prof = self.profile
+        t0 = time.perf_counter() if prof is not None else 0.0
+        st = self.true_state()
+        if self.sensors_on:
+            meas = self.mocap.sample(st.position, st.quat_wxyz)
+            gyro = self.gyro.sample(st.omega_body)
+            pos, vel, q = self.estimator.update(gyro, meas)
+        else:
+            pos, vel, q, gyro = st.position, st.velocity, st.quat_wxyz, st.omega_body
+        t1 = time.perf_counter() if prof is not None else 0.0
+        out = None
+        if self.armed:
+            out = self.controller.update(pos, vel, q, gyro, ref)
+            if self.sensors_on:
+                self.estimator.record_input(out.accel_world)
+            self.actuators.set_command(out.allocation.u)
+        else:
+            if self.sensors_on:
+                self.estimator.record_input((0.0, 0.0, 0.0))
+            self.actuators.set_command((0.0,) * 6)
+        self.last_output = out
+        t2 = time.perf_counter() if prof is not None else 0.0
+        # body drag, held over the substeps, in the body frame: −c|v|v
+        v = st.velocity
+        R = st.R
+        c = -self._drag * math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+        dx, dy, dz = c * v[0], c * v[1], c * v[2]
+        drag_b = (R[0] * dx + R[3] * dy + R[6] * dz, R[1] * dx + R[4] * dy + R[7] * dz,
+                  R[2] * dx + R[5] * dy + R[8] * dz)
+        kcs, l1, l2, kmkf, flat = self._wrench_consts
+        cid, body = self.client, self.body
+        act = self.actuators
+        t_aero = t_bullet = 0.0
+        for _ in range(self.substeps):
+            ta = time.perf_counter() if prof is not None else 0.0
+            u = act.step()
+            (fx, fy, fz), tau = body_wrench(u[0], u[1], u[2], u[3], u[4], u[5], kcs, l1, l2, kmkf, flat)
+            tb = time.perf_counter() if prof is not None else 0.0
+            p.applyExternalForce(body, -1, (fx + drag_b[0], fy + drag_b[1], fz + drag_b[2]), ZERO3,
+                                 p.LINK_FRAME, physicsClientId=cid)
+            p.applyExternalTorque(body, -1, tau, p.LINK_FRAME, physicsClientId=cid)
+            p.stepSimulation(physicsClientId=cid)
+            for hook in self.physics_hooks:
+                hook(self)
+            if prof is not None:
+                tc = time.perf_counter()
+                t_aero += tb - ta
+                t_bullet += tc - tb
+        self.time_s += self.control_dt
+        if prof is not None:
+            t3 = time.perf_counter()
+            prof["sensors_estimator"] = prof.get("sensors_estimator", 0.0) + (t1 - t0)
+            prof["controller"] = prof.get("controller", 0.0) + (t2 - t1)
+            prof["aero_actuators"] = prof.get("aero_actuators", 0.0) + t_aero
+            prof["pybullet"] = prof.get("pybullet", 0.0) + t_bullet
+            prof["bookkeeping"] = prof.get("bookkeeping", 0.0) + (t3 - t2) - t_aero - t_bullet
+            prof["steps"] = prof.get("steps", 0.0) + self.substeps
+        return out
+
+    def close(self) -> None:
+        if self._owns_client and self.client is not None:
+            try:
+                p.disconnect(physicsClientId=self.client)
+            except p.error:
+                pass
+            self.client = None
+
+    def __enter__(self) -> Simulation:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

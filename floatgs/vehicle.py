@@ -1,0 +1,154 @@
+"""The `Vehicle` interface the UI (and the MAVLink server) fly, and the types it exchanges.
+
+Two implementations exist: the in-process simulated vehicle (`floatgs.sim.vehicle.SimulatedVehicle`)
+and the MAVLink vehicle (`floatgs.link`). Frames: world is ENU (z up), body is FLU; quaternions are
+(w, x, y, z), body to world.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from enum import Enum
+from typing import Protocol, runtime_checkable
+
+
+class FlightMode(str, Enum):
+    """Control mode of the FLOAT drone."""
+
+    FULLY_ACTUATED = "fa"  # lateral force from the control surfaces, attitude free
+    UNDERACTUATED = "ua"  # thrust along body z only, attitude from the trajectory (flatness)
+
+    @classmethod
+    def parse(cls, value: str | FlightMode) -> FlightMode:
+        if isinstance(value, FlightMode):
+            return value
+        text = str(value).strip().lower()
+        aliases = {"fa": cls.FULLY_ACTUATED, "fully-actuated": cls.FULLY_ACTUATED,
+                   "fully_actuated": cls.FULLY_ACTUATED, "ua": cls.UNDERACTUATED,
+                   "underactuated": cls.UNDERACTUATED}
+        if text not in aliases:
+            raise ValueError(f"mode: unknown flight mode {value!r} (expected 'fa' or 'ua')")
+        return aliases[text]
+
+
+def _finite_tuple(name: str, value, length: int) -> tuple[float, ...]:
+    """Return `value` as a tuple of `length` finite floats, or raise ValueError naming `name`."""
+    try:
+        items = tuple(float(v) for v in value)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name}: expected {length} numbers, got {value!r}") from exc
+    if len(items) != length:
+        raise ValueError(f"{name}: expected {length} numbers, got {len(items)}")
+    for i, v in enumerate(items):
+        if not math.isfinite(v):
+            raise ValueError(f"{name}[{i}]: value must be finite, got {v}")
+    return items
+
+
+@dataclass(frozen=True)
+class Setpoint:
+    """A position + attitude setpoint in the world frame.
+
+    In underactuated mode roll and pitch are ignored (the attitude follows from the thrust direction);
+    yaw is always used.
+    """
+
+    position_m: tuple[float, float, float]
+    attitude_rpy_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "position_m", _finite_tuple("position_m", self.position_m, 3))
+        object.__setattr__(self, "attitude_rpy_rad",
+                           _finite_tuple("attitude_rpy_rad", self.attitude_rpy_rad, 3))
+
+
+@dataclass(frozen=True)
+class Actuators:
+    """Actuator values u = (f1, f2, θ1, θ2, δ1, δ2): rotor thrusts (N) and servo angles (rad)."""
+
+    f1_n: float = 0.0
+    f2_n: float = 0.0
+    theta1_rad: float = 0.0
+    theta2_rad: float = 0.0
+    delta1_rad: float = 0.0
+    delta2_rad: float = 0.0
+
+    def as_tuple(self) -> tuple[float, float, float, float, float, float]:
+        return (self.f1_n, self.f2_n, self.theta1_rad, self.theta2_rad, self.delta1_rad, self.delta2_rad)
+
+
+@dataclass(frozen=True)
+class VehicleState:
+    """A snapshot of the vehicle, as the UI and the link see it."""
+
+    time_s: float = 0.0
+    position_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    velocity_m_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    quaternion_wxyz: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+    body_rate_rad_s: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    actuators: Actuators = field(default_factory=Actuators)
+    actuator_commands: Actuators = field(default_factory=Actuators)
+    reference_position_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    reference_quaternion_wxyz: tuple[float, float, float, float] = (1.0, 0.0, 0.0, 0.0)
+    body_force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)  # commanded T_B
+    mode: FlightMode = FlightMode.FULLY_ACTUATED
+    mode_blend: float = 0.0  # 0 = fully-actuated, 1 = underactuated, between while switching
+    armed: bool = False
+    saturated: bool = False  # the last allocation could not meet the demanded wrench
+    saturation: str = ""  # which limits bound ("servo", "thrust", "lateral", "torque")
+    battery_v: float = float("nan")
+    real_time_factor: float = float("nan")
+    link_ok: bool = True
+    status_text: str = ""
+
+    @property
+    def rpy_rad(self) -> tuple[float, float, float]:
+        """Roll, pitch, yaw (ZYX Euler) of the attitude."""
+        return quat_to_rpy(self.quaternion_wxyz)
+
+
+@dataclass(frozen=True)
+class CommandResult:
+    """The outcome of a command sent to a vehicle."""
+
+    accepted: bool
+    message: str = ""
+
+
+@runtime_checkable
+class Vehicle(Protocol):
+    """What the UI flies: a simulated drone or a real one behind MAVLink."""
+
+    def state(self) -> VehicleState:
+        """The latest snapshot (never the live world)."""
+
+    def arm(self) -> CommandResult: ...
+
+    def disarm(self) -> CommandResult: ...
+
+    def set_mode(self, mode: FlightMode | str) -> CommandResult: ...
+
+    def set_setpoint(self, setpoint: Setpoint) -> CommandResult:
+        """Fly to `setpoint`. Raises ValueError (naming the field) on a non-finite value."""
+
+    def close(self) -> None: ...
+
+
+def quat_to_rpy(q: tuple[float, float, float, float]) -> tuple[float, float, float]:
+    """(w, x, y, z) → ZYX roll, pitch, yaw (rad)."""
+    w, x, y, z = q
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    sp = max(-1.0, min(1.0, 2.0 * (w * y - z * x)))
+    pitch = math.asin(sp)
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+def rpy_to_quat(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
+    """ZYX roll, pitch, yaw (rad) → (w, x, y, z)."""
+    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    return (cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)
