@@ -13,7 +13,7 @@ Body wrench (s = √2/2, a = Fθ1, b = Fθ2, c = Fδ1, d = Fδ2):
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from floatgs.airframe.params import AirframeParams
 
@@ -85,9 +85,8 @@ def mix(thrust: tuple[float, float, float], torque: tuple[float, float, float],
             SQRT2 * (tx * l1 + ty * l1 + ux - uy) / den2)
 
 
-@dataclass(frozen=True)
-class Allocation:
-    """Result of `allocate_wrench`: the actuator command and what it achieves."""
+class Allocation(NamedTuple):
+    """Result of an allocation: the actuator command and how far it had to give way."""
 
     u: tuple[float, float, float, float, float, float]
     lateral_scale: float  # 1 = full lateral force, < 1 = reduced to stay within the servos
@@ -99,10 +98,15 @@ class Allocator:
     """Saturation-aware allocation (T_B, τ_B) → u with the constants of one airframe.
 
     Priority when infeasible: collective thrust, then roll/pitch torque, then lateral force, then yaw
-    torque. Never NaN: every division is by a rotor thrust of at least `thrust_min_n`.
+    torque. Lateral force is given up by one common scale k (its direction is kept). Never NaN: every
+    division is by a rotor thrust of at least `thrust_min_n`.
+
+    With the flat-plate model the surfaces' drag takes thrust away; the rotors make it up by solving
+    total = Tz + drag(total) by fixed-point passes (|d drag/d total| ≈ 0.1). In the control loop one
+    pass per tick from the previous tick's drag (warm start) suffices; a cold call takes `passes` = 4.
     """
 
-    def __init__(self, params: AirframeParams) -> None:
+    def __init__(self, params: AirframeParams, passes: int = 1) -> None:
         s, r = params.surfaces, params.rotors
         self.kcs, self.l1, self.l2 = s.kcs_per_rad, s.l1_m, s.l2_m
         self.km_kf = r.km_over_kf_m
@@ -110,94 +114,84 @@ class Allocator:
         self.fmin, self.fmax = r.thrust_min_n, r.thrust_max_n
         self.limit_rad = s.servo_limit_rad
         self.lift_per_q = surface_lift(1.0, self.limit_rad, self.flat_plate)  # max lift / q
-        self._drag_guess = 0.0  # surfaces' thrust loss of the previous call: warm start
+        self.passes = passes if self.flat_plate else 1
+        self._drag_guess = 0.0  # surfaces' thrust loss of the previous call
 
     def allocate(self, tx: float, ty: float, tz: float, ux: float, uy: float, uz: float) -> Allocation:
-        if not all(map(math.isfinite, (tx, ty, tz, ux, uy, uz))):
-            raise ValueError("allocate_wrench: non-finite wrench demand")
-        fmin, fmax, c = self.fmin, self.fmax, self.km_kf
+        if not (math.isfinite(tx + ty + tz + ux + uy + uz)):
+            raise ValueError(f"allocate_wrench: non-finite wrench demand T={(tx, ty, tz)}, tau={(ux, uy, uz)}")
+        fmin2, fmax2 = 2.0 * self.fmin, 2.0 * self.fmax
         l1, l2 = self.l1, self.l2
         inv_l = 1.0 / (l1 + l2)
-        flags = []
-        # Pair forces and moments: θ-pair pushes along (−1, 1)/√2, δ-pair along (1, 1)/√2.
+        flat = self.flat_plate
+        thrust_flag = yaw_flag = clipped = False
+        # Pair forces and moments: θ-pair pushes along (−1, 1)/√2, δ-pair along (1, 1)/√2; each pair
+        # splits as upper = (P l2 − M)/(l1+l2), lower = (P l1 + M)/(l1+l2).
         p_th, p_de = (ty - tx) * S2, (tx + ty) * S2
-        m_th, m_de = (ux + uy) * S2, (ux - uy) * S2
+        m_th, m_de = (ux + uy) * S2 * inv_l, (ux - uy) * S2 * inv_l
+        w2, w1 = l2 * inv_l, l1 * inv_l
         drag = self._drag_guess
-        k = 1.0
-        # Fixed point total = Tz + drag(total): the drag shrinks as thrust grows (|d drag/d total| ≈ 0.1),
-        # so three passes from a warm start leave well under a milli-newton.
-        for _ in range(3 if self.flat_plate else 1):
+        for _ in range(self.passes):
             total = tz + drag
-            if total < 2.0 * fmin:
-                total = 2.0 * fmin
-                flags.append("thrust")
-            elif total > 2.0 * fmax:
-                total = 2.0 * fmax
-                flags.append("thrust")
-            dz = uz / c  # f1 − f2
-            lo = max(2.0 * fmin - total, total - 2.0 * fmax)
-            hi = min(2.0 * fmax - total, total - 2.0 * fmin)
+            if total < fmin2:
+                total, thrust_flag = fmin2, True
+            elif total > fmax2:
+                total, thrust_flag = fmax2, True
+            dz = uz / self.km_kf  # f1 − f2
+            lo = max(fmin2 - total, total - fmax2)
+            hi = min(fmax2 - total, total - fmin2)
             if dz < lo:
-                dz = lo
-                flags.append("yaw")
+                dz, yaw_flag = lo, True
             elif dz > hi:
-                dz = hi
-                flags.append("yaw")
+                dz, yaw_flag = hi, True
             f1 = 0.5 * (total + dz)
-            f2 = 0.5 * (total - dz)
             q1 = self.kcs * f1
-            q2 = self.kcs * (f1 + f2)
+            q2 = self.kcs * total
             lim1 = q1 * self.lift_per_q
             lim2 = q2 * self.lift_per_q
             # Largest k in [0, 1] scaling the lateral pair forces that keeps every lift in its limit.
             k = 1.0
-            for p, m in ((p_th, m_th), (p_de, m_de)):
-                k = _scale_limit(k, p * l2 * inv_l, -m * inv_l, lim1)
-                k = _scale_limit(k, p * l1 * inv_l, m * inv_l, lim2)
-            a = (k * p_th * l2 - m_th) * inv_l
-            b = (k * p_th * l1 + m_th) * inv_l
-            cc = (k * p_de * l2 - m_de) * inv_l
-            d = (k * p_de * l1 + m_de) * inv_l
-            clipped = False
+            for alpha, beta, lim in ((p_th * w2, -m_th, lim1), (p_th * w1, m_th, lim2),
+                                     (p_de * w2, -m_de, lim1), (p_de * w1, m_de, lim2)):
+                if abs(beta) >= lim:
+                    k = 0.0
+                elif alpha > 1e-12:
+                    k = min(k, (lim - beta) / alpha)
+                elif alpha < -1e-12:
+                    k = min(k, (lim + beta) / -alpha)
+            k = max(k, 0.0)
+            a = k * p_th * w2 - m_th
+            b = k * p_th * w1 + m_th
+            c = k * p_de * w2 - m_de
+            d = k * p_de * w1 + m_de
             tol1, tol2 = lim1 * (1.0 + 1e-9), lim2 * (1.0 + 1e-9)
-            if abs(a) > tol1 or abs(cc) > tol1 or abs(b) > tol2 or abs(d) > tol2:
+            if abs(a) > tol1 or abs(c) > tol1 or abs(b) > tol2 or abs(d) > tol2:
                 clipped = True  # torque alone exceeds the surfaces: clip, the attitude loop will see it
-                a, cc = _clip(a, lim1), _clip(cc, lim1)
+                a, c = _clip(a, lim1), _clip(c, lim1)
                 b, d = _clip(b, lim2), _clip(d, lim2)
-            th1 = surface_angle(q1, a, self.flat_plate)
-            th2 = surface_angle(q2, b, self.flat_plate)
-            de1 = surface_angle(q1, cc, self.flat_plate)
-            de2 = surface_angle(q2, d, self.flat_plate)
-            if not self.flat_plate:
-                break
-            s1, s2, s3, s4 = math.sin(th1), math.sin(th2), math.sin(de1), math.sin(de2)
-            drag = q1 * (s1 * s1 + s3 * s3) + q2 * (s2 * s2 + s4 * s4)
+            if flat:
+                th1 = 0.5 * math.asin(_clip(2.0 * a / q1, 1.0))
+                th2 = 0.5 * math.asin(_clip(2.0 * b / q2, 1.0))
+                de1 = 0.5 * math.asin(_clip(2.0 * c / q1, 1.0))
+                de2 = 0.5 * math.asin(_clip(2.0 * d / q2, 1.0))
+                s1, s2, s3, s4 = math.sin(th1), math.sin(th2), math.sin(de1), math.sin(de2)
+                drag = q1 * (s1 * s1 + s3 * s3) + q2 * (s2 * s2 + s4 * s4)
+            else:
+                th1, th2, de1, de2 = a / q1, b / q2, c / q1, d / q2
         self._drag_guess = drag
-        if k < 1.0 - 1e-9:
-            flags.append("lateral")
-        if clipped:
-            flags.append("torque")
         lim = self.limit_rad
-        u = (f1, f2, _clip(th1, lim), _clip(th2, lim), _clip(de1, lim), _clip(de2, lim))
-        flags = sorted(set(flags))
-        return Allocation(u, k, bool(flags), ",".join(flags))
+        u = (f1, total - f1, _clip(th1, lim), _clip(th2, lim), _clip(de1, lim), _clip(de2, lim))
+        if not (thrust_flag or yaw_flag or clipped or k < 1.0 - 1e-9):
+            return Allocation(u, 1.0, False, "")
+        flags = [name for name, on in (("lateral", k < 1.0 - 1e-9), ("thrust", thrust_flag),
+                                       ("torque", clipped), ("yaw", yaw_flag)) if on]
+        return Allocation(u, k, True, ",".join(flags))
 
 
 def allocate_wrench(thrust: tuple[float, float, float], torque: tuple[float, float, float],
                     params: AirframeParams) -> Allocation:
-    """Saturation-aware allocation of a body wrench for `params` (see `Allocator`)."""
-    return Allocator(params).allocate(*thrust, *torque)
-
-
-def _scale_limit(k: float, alpha: float, beta: float, limit: float) -> float:
-    """Tighten k so that |alpha·k + beta| ≤ limit (k = 0 when even beta alone breaks it)."""
-    if abs(beta) >= limit:
-        return 0.0
-    if alpha > 1e-12:
-        k = min(k, (limit - beta) / alpha)
-    elif alpha < -1e-12:
-        k = min(k, (limit + beta) / -alpha)
-    return max(k, 0.0)
+    """Saturation-aware allocation of a body wrench for `params` (see `Allocator`), from cold."""
+    return Allocator(params, passes=4).allocate(*thrust, *torque)
 
 
 def _clip(x: float, lim: float) -> float:

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from floatgs.control.so3 import Mat3, Vec3, mat_T_mul
 
+ZERO3 = (0.0, 0.0, 0.0)
+
 
 def attitude_error(R: Mat3, R_r: Mat3) -> tuple[Vec3, Mat3]:
     """R_e = ½(R_rᵀR − RᵀR_r)^∨, and R_rᵀR (to carry reference rates into the body frame)."""
@@ -18,6 +20,8 @@ def rate_command(R: Mat3, R_r: Mat3, omega_r: Vec3, alpha_r: Vec3, kr: Vec3) -> 
     grows to 180°), so the sign here is minus.
     """
     e, m = attitude_error(R, R_r)
+    if omega_r == ZERO3 and alpha_r == ZERO3:
+        return (-kr[0] * e[0], -kr[1] * e[1], -kr[2] * e[2]), ZERO3, e
     # RᵀR_r = mᵀ
     wf = (m[0] * omega_r[0] + m[3] * omega_r[1] + m[6] * omega_r[2],
           m[1] * omega_r[0] + m[4] * omega_r[1] + m[7] * omega_r[2],

@@ -8,7 +8,7 @@ only what must persist between ticks: the integrators, the mode blend and the al
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from floatgs.airframe.params import AirframeParams
 from floatgs.airframe.wrench import Allocation, Allocator
@@ -21,8 +21,10 @@ from floatgs.control.trajectories import Reference
 from floatgs.vehicle import FlightMode
 
 
-@dataclass(frozen=True, slots=True)
-class ControlOutput:
+ZERO3 = (0.0, 0.0, 0.0)
+
+
+class ControlOutput(NamedTuple):
     allocation: Allocation
     body_force: Vec3  # T_d
     torque: Vec3  # τ_d
@@ -66,6 +68,8 @@ class FlightController:
         self.pos_int = [0.0, 0.0, 0.0]
         self.rate_int = [0.0, 0.0, 0.0]
         self._last_alloc: Allocation | None = None
+        self._fa_rpy: Vec3 | None = None
+        self._fa_R: Mat3 = rpy_to_mat(0.0, 0.0, 0.0)
         self._prev_omega: Vec3 | None = None
 
     def hover_trim(self) -> tuple[float, ...]:
@@ -85,18 +89,25 @@ class FlightController:
         thrust_sat = last is not None and "thrust" in last.saturation
         pr = ref.position
         lim = self.pos_int_limit
-        for i in range(3):
-            if (i < 2 and lateral_sat) or (i == 2 and thrust_sat):
-                continue
-            self.pos_int[i] = max(-lim, min(lim, self.pos_int[i] + (pr[i] - p[i]) * dt))
+        pi = self.pos_int
+        if not lateral_sat:
+            pi[0] = max(-lim, min(lim, pi[0] + (pr[0] - p[0]) * dt))
+            pi[1] = max(-lim, min(lim, pi[1] + (pr[1] - p[1]) * dt))
+        if not thrust_sat:
+            pi[2] = max(-lim, min(lim, pi[2] + (pr[2] - p[2]) * dt))
         acc_d = desired_acceleration(p, v, pr, ref.velocity, ref.acceleration, self.pos_int,
                                      self.kp, self.kv, self.ki, self.drag_per_kg)
         force = world_force(self.mass, acc_d)
 
         # -- attitude reference: the user's (FA) or from flatness (UA), blended while switching
         if w_ua < 1.0:
-            R_fa = rpy_to_mat(*ref.rpy)
-            w_fa, a_fa = euler_rates_to_body(ref.rpy, ref.rpy_rate, ref.rpy_acc)
+            if ref.rpy != self._fa_rpy:  # a held attitude is converted once
+                self._fa_rpy, self._fa_R = ref.rpy, rpy_to_mat(*ref.rpy)
+            R_fa = self._fa_R
+            if ref.rpy_rate == ZERO3 and ref.rpy_acc == ZERO3:
+                w_fa = a_fa = ZERO3
+            else:
+                w_fa, a_fa = euler_rates_to_body(ref.rpy, ref.rpy_rate, ref.rpy_acc)
         if w_ua > 0.0:
             m = self.mass
             j, s = ref.jerk, ref.snap
@@ -119,9 +130,10 @@ class FlightController:
         wd, a_ff, _ = rate_command(R, R_r, w_r, a_r, self.kr)
         torque_sat = last is not None and "torque" in last.saturation
         if not torque_sat:
-            for i in range(3):
-                li = self.rate_int_limit[i]
-                self.rate_int[i] = max(-li, min(li, self.rate_int[i] + (wd[i] - omega[i]) * dt))
+            ri, (l0, l1, l2) = self.rate_int, self.rate_int_limit
+            ri[0] = max(-l0, min(l0, ri[0] + (wd[0] - omega[0]) * dt))
+            ri[1] = max(-l1, min(l1, ri[1] + (wd[1] - omega[1]) * dt))
+            ri[2] = max(-l2, min(l2, ri[2] + (wd[2] - omega[2]) * dt))
         tau = rate_torque(wd, omega, self.rate_int, a_ff, self.inertia, self.kpw, self.kiw)
         if self.kdw[0] or self.kdw[1] or self.kdw[2]:
             prev = self._prev_omega or omega
@@ -129,6 +141,13 @@ class FlightController:
             self._prev_omega = omega
 
         alloc = self.allocator.allocate(thrust[0], thrust[1], thrust[2], tau[0], tau[1], tau[2])
+        if alloc.lateral_scale < 1.0 and R[8] > 0.3:
+            # The servos cannot give all the lateral force: keep the height, let the position drift.
+            # Choose Tz so that the world-z force is still F_z with the lateral force that remains.
+            k = alloc.lateral_scale
+            tz = (force[2] - R[6] * k * thrust[0] - R[7] * k * thrust[1]) / R[8]
+            thrust = (thrust[0], thrust[1], tz)
+            alloc = self.allocator.allocate(thrust[0], thrust[1], tz, tau[0], tau[1], tau[2])
         self._last_alloc = alloc
         # acceleration this command asks for, in the world (estimator input)
         k = alloc.lateral_scale

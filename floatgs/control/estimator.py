@@ -46,29 +46,45 @@ class StateEstimator:
         self.reset((0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0))
 
     def reset(self, position: Vec3, quat: Quat) -> None:
+        k = self.latency_ticks
         self.p = list(position)
         self.v = [0.0, 0.0, 0.0]
         self.b = [0.0, 0.0, 0.0]
         self.q: Quat = tuple(quat)
-        # (a_x, a_y, a_z, w_x, w_y, w_z) for the last latency_ticks + 1 ticks
-        self.history: deque[tuple[float, ...]] = deque(
-            [(0.0,) * 6] * (self.latency_ticks + 1), maxlen=self.latency_ticks + 1)
+        # Inputs of the last k + 1 ticks, oldest first: (a_x, a_y, a_z, Δq) with Δq = exp(ω dt) the
+        # gyro's rotation over the tick. [0] advances the delayed state; [1:] is the latency window.
+        self.history: deque[tuple[float, float, float, Quat]] = deque(
+            [(0.0, 0.0, 0.0, (1.0, 0.0, 0.0, 0.0))] * (k + 1), maxlen=k + 1)
+        # Running sums over the window (j = 1..k, oldest first) for the prediction to now:
+        #   p_now = p + k dt v + dt² Σ (k − j + ½) a_j + ½ (k dt)² b,   v_now = v + dt Σ a_j + k dt b
+        #   q_now = q ⊗ Δq_1 ⊗ … ⊗ Δq_k
+        self.s1 = [0.0, 0.0, 0.0]
+        self.s2 = [0.0, 0.0, 0.0]
+        self.window: Quat = (1.0, 0.0, 0.0, 0.0)
+        self._ticks = 0
+        self._gyro: Vec3 = (0.0, 0.0, 0.0)
 
     def update(self, gyro: Vec3, mocap: tuple[Vec3, Quat] | None) -> tuple[Vec3, Vec3, Quat]:
         """Advance the delayed filter one tick, correct with `mocap` (the pose at t − d) if given,
         and return position, velocity and attitude predicted to now."""
         dt = self.dt
         p, v, b = self.p, self.v, self.b
-        u = self.history[0]  # input of tick n − k − 1
-        for i in range(3):
-            a = u[i] + b[i]
-            p[i] += v[i] * dt + 0.5 * a * dt * dt
-            v[i] += a * dt
-        q = quat_mul(self.q, quat_exp(u[3] * dt, u[4] * dt, u[5] * dt))
+        ax, ay, az, dq = self.history[0]  # input of tick n − k − 1
+        hdt = 0.5 * dt * dt
+        a = ax + b[0]
+        p[0] += v[0] * dt + a * hdt
+        v[0] += a * dt
+        a = ay + b[1]
+        p[1] += v[1] * dt + a * hdt
+        v[1] += a * dt
+        a = az + b[2]
+        p[2] += v[2] * dt + a * hdt
+        v[2] += a * dt
+        q = quat_mul(self.q, dq)
         if mocap is not None:
             pm, qm = mocap
             kp, kv, kb = self.gains
-            for i in range(3):
+            for i in (0, 1, 2):
                 r = pm[i] - p[i]
                 p[i] += kp * r
                 v[i] += kv * r
@@ -77,20 +93,44 @@ class StateEstimator:
             k = self.ATTITUDE_GAIN
             q = quat_mul(q, quat_exp(e[0] * k, e[1] * k, e[2] * k))
         self.q = q = quat_normalize(q)
-        # carry to now through the last k ticks
-        pp, vv = list(p), list(v)
-        hist = self.history
-        for j in range(1, len(hist)):
-            h = hist[j]
-            for i in range(3):
-                a = h[i] + b[i]
-                pp[i] += vv[i] * dt + 0.5 * a * dt * dt
-                vv[i] += a * dt
-            q = quat_mul(q, quat_exp(h[3] * dt, h[4] * dt, h[5] * dt))
+        kdt = self.latency_ticks * dt
+        dt2 = dt * dt
+        hb = 0.5 * kdt * kdt
+        s1, s2 = self.s1, self.s2
         self._gyro = gyro
-        return (pp[0], pp[1], pp[2]), (vv[0], vv[1], vv[2]), q
+        return ((p[0] + kdt * v[0] + dt2 * s2[0] + hb * b[0], p[1] + kdt * v[1] + dt2 * s2[1] + hb * b[1],
+                 p[2] + kdt * v[2] + dt2 * s2[2] + hb * b[2]),
+                (v[0] + dt * s1[0] + kdt * b[0], v[1] + dt * s1[1] + kdt * b[1], v[2] + dt * s1[2] + kdt * b[2]),
+                quat_mul(q, self.window))
 
     def record_input(self, accel_world: Vec3) -> None:
-        """Store this tick's commanded acceleration (world) and gyro, used by the next updates."""
-        g = self._gyro
-        self.history.append((accel_world[0], accel_world[1], accel_world[2], g[0], g[1], g[2]))
+        """Store this tick's commanded acceleration (world) and gyro, and slide the latency window."""
+        g, dt = self._gyro, self.dt
+        dq = quat_exp(g[0] * dt, g[1] * dt, g[2] * dt)
+        hist = self.history
+        k = self.latency_ticks
+        if k > 0:
+            old = hist[1]  # leaves the window
+            s1, s2 = self.s1, self.s2
+            self._ticks += 1
+            if self._ticks % 1000 == 0:
+                hist.append((accel_world[0], accel_world[1], accel_world[2], dq))
+                self._recompute_window()
+                return
+            for i in (0, 1, 2):
+                s2[i] += s1[i] - (k + 0.5) * old[i] + 0.5 * accel_world[i]
+                s1[i] += accel_world[i] - old[i]
+            w = quat_mul(quat_mul((old[3][0], -old[3][1], -old[3][2], -old[3][3]), self.window), dq)
+            self.window = quat_normalize(w)
+        hist.append((accel_world[0], accel_world[1], accel_world[2], dq))
+
+    def _recompute_window(self) -> None:
+        """Rebuild the running sums from the history (bounds their rounding drift)."""
+        k = self.latency_ticks
+        items = list(self.history)[1:]
+        self.s1 = [sum(h[i] for h in items) for i in range(3)]
+        self.s2 = [sum((k - j + 0.5) * h[i] for j, h in enumerate(items, start=1)) for i in range(3)]
+        w: Quat = (1.0, 0.0, 0.0, 0.0)
+        for h in items:
+            w = quat_mul(w, h[3])
+        self.window = quat_normalize(w)

@@ -26,10 +26,13 @@ def flat_attitude(force: Vec3, dforce: Vec3, ddforce: Vec3, yaw: float,
     if f < 1e-6:
         force, f = (0.0, 0.0, 1.0), 1.0
     z = (force[0] / f, force[1] / f, force[2] / f)
+    inv_f = 1.0 / f
     fd = _dot(z, dforce)
-    zd = tuple((dforce[i] - fd * z[i]) / f for i in range(3))
+    zd = ((dforce[0] - fd * z[0]) * inv_f, (dforce[1] - fd * z[1]) * inv_f, (dforce[2] - fd * z[2]) * inv_f)
     fdd = _dot(zd, dforce) + _dot(z, ddforce)
-    zdd = tuple((ddforce[i] - fdd * z[i] - 2.0 * fd * zd[i]) / f for i in range(3))
+    zdd = ((ddforce[0] - fdd * z[0] - 2.0 * fd * zd[0]) * inv_f,
+           (ddforce[1] - fdd * z[1] - 2.0 * fd * zd[1]) * inv_f,
+           (ddforce[2] - fdd * z[2] - 2.0 * fd * zd[2]) * inv_f)
     cy, sy = math.cos(yaw), math.sin(yaw)
     xc = (cy, sy, 0.0)
     n = cross(z, xc)
@@ -40,7 +43,8 @@ def flat_attitude(force: Vec3, dforce: Vec3, ddforce: Vec3, yaw: float,
     yb = (n[0] / nn, n[1] / nn, n[2] / nn)
     xb = cross(yb, z)
     xcd = (-sy * yaw_rate, cy * yaw_rate, 0.0)
-    nd = tuple(a + b for a, b in zip(cross(zd, xc), cross(z, xcd), strict=True))
+    n1, n2 = cross(zd, xc), cross(z, xcd)
+    nd = (n1[0] + n2[0], n1[1] + n2[1], n1[2] + n2[2])
     wx, wy = -_dot(zd, yb), _dot(zd, xb)
     wz = -_dot(nd, xb) / nn
     ax = -_dot(zdd, yb) + wz * wy

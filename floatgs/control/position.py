@@ -14,9 +14,11 @@ def desired_acceleration(p: Vec3, v: Vec3, p_r: Vec3, v_r: Vec3, a_r: Vec3, inte
     The integral removes the offset of an unknown mass or control-surface gain; the last term cancels
     the body drag the reference speed will meet.
     """
-    speed = (v_r[0] * v_r[0] + v_r[1] * v_r[1] + v_r[2] * v_r[2]) ** 0.5 * drag_per_kg
-    return tuple(a_r[i] + kv[i] * (v_r[i] + kp[i] * (p_r[i] - p[i]) - v[i]) + ki[i] * integral[i]
-                 + speed * v_r[i] for i in range(3))
+    vx, vy, vz = v_r
+    d = (vx * vx + vy * vy + vz * vz) ** 0.5 * drag_per_kg
+    return (a_r[0] + kv[0] * (vx + kp[0] * (p_r[0] - p[0]) - v[0]) + ki[0] * integral[0] + d * vx,
+            a_r[1] + kv[1] * (vy + kp[1] * (p_r[1] - p[1]) - v[1]) + ki[1] * integral[1] + d * vy,
+            a_r[2] + kv[2] * (vz + kp[2] * (p_r[2] - p[2]) - v[2]) + ki[2] * integral[2] + d * vz)
 
 
 def world_force(mass_kg: float, acc_d: Vec3) -> Vec3:

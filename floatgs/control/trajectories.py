@@ -10,6 +10,7 @@ from __future__ import annotations
 import bisect
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 from floatgs.vehicle import FlightMode
 
@@ -17,8 +18,7 @@ Vec3 = tuple[float, float, float]
 ZERO: Vec3 = (0.0, 0.0, 0.0)
 
 
-@dataclass(frozen=True, slots=True)
-class Reference:
+class Reference(NamedTuple):
     position: Vec3
     velocity: Vec3 = ZERO
     acceleration: Vec3 = ZERO

@@ -1,0 +1,254 @@
+"""The simulated FLOAT drone behind the `Vehicle` interface.
+
+The loop owns the world: `arm`, `set_mode`, `set_setpoint` and the mission calls only enqueue
+commands (they may come from UI threads); `step` applies them at the start of a control tick, flies
+the reference and refreshes the snapshot that `state()` hands out. `start()` runs the loop in a
+thread paced to real time; headless callers use `run_for`.
+"""
+
+from __future__ import annotations
+
+import math
+import queue
+import threading
+import time
+from collections.abc import Callable
+from typing import Any
+
+from floatgs.airframe.params import AirframeParams
+from floatgs.control.so3 import mat_to_quat
+from floatgs.control.trajectories import Reference, SetpointFilter
+from floatgs.sim.simulation import SimConfig, Simulation
+from floatgs.vehicle import Actuators, CommandResult, FlightMode, Setpoint, VehicleState, rpy_to_quat
+
+GROUND_CLEARANCE_M = 0.146  # CoM height when the hull stands on the floor
+
+
+class SimulatedVehicle:
+    """An in-process simulated FLOAT drone. Implements `floatgs.vehicle.Vehicle`."""
+
+    SNAPSHOT_EVERY = 5  # control ticks between snapshots (100 Hz at 500 Hz control)
+
+    def __init__(self, params: AirframeParams | None = None, config: SimConfig = SimConfig(),
+                 start_position: tuple[float, float, float] = (0.0, 0.0, GROUND_CLEARANCE_M),
+                 armed: bool = False, sim: Simulation | None = None) -> None:
+        airborne = start_position[2] > GROUND_CLEARANCE_M + 0.01
+        self.sim = sim or Simulation(params, config, start_position=start_position)
+        self.sim.reset(start_position, airborne=airborne and armed)
+        self.sim.armed = armed
+        self.filter = SetpointFilter(start_position)
+        self.mission: Any = None  # an object with sample(t) and duration_s
+        self.mission_name = ""
+        self._mission_t0: float | None = None
+        self._commands: queue.SimpleQueue[tuple[str, Any]] = queue.SimpleQueue()
+        self._lock = threading.Lock()
+        self._snapshot = VehicleState()
+        self._tick = 0
+        self._thread: threading.Thread | None = None
+        self._stop = threading.Event()
+        self._rtf = float("nan")
+        self.paused = False
+        self.status_text = "disarmed" if not armed else "armed"
+        self.listeners: list[Callable[[SimulatedVehicle], None]] = []  # called in the loop after each tick
+        self._refresh_snapshot(None)
+
+    # -- Vehicle interface (any thread) --------------------------------------------------------------
+    def state(self) -> VehicleState:
+        with self._lock:
+            return self._snapshot
+
+    def arm(self) -> CommandResult:
+        self._commands.put(("arm", None))
+        return CommandResult(True, "arming")
+
+    def disarm(self) -> CommandResult:
+        self._commands.put(("disarm", None))
+        return CommandResult(True, "disarming")
+
+    def set_mode(self, mode: FlightMode | str) -> CommandResult:
+        m = FlightMode.parse(mode)
+        self._commands.put(("mode", m))
+        return CommandResult(True, f"mode {m.value}")
+
+    def set_setpoint(self, setpoint: Setpoint) -> CommandResult:
+        if not isinstance(setpoint, Setpoint):
+            raise ValueError(f"setpoint: expected a Setpoint, got {type(setpoint).__name__}")
+        # Setpoint validates on construction; check again in case one was built around that.
+        for name in ("position_m", "attitude_rpy_rad"):
+            for i, v in enumerate(getattr(setpoint, name)):
+                if not math.isfinite(v):
+                    raise ValueError(f"{name}[{i}]: value must be finite, got {v}")
+        self._commands.put(("setpoint", setpoint))
+        return CommandResult(True, "setpoint")
+
+    def start_mission(self, trajectory: Any, name: str = "mission") -> CommandResult:
+        """Fly to the trajectory's start, then fly it; hold its last point afterwards."""
+        if not hasattr(trajectory, "sample"):
+            raise ValueError("trajectory: needs a sample(t) method")
+        self._commands.put(("mission", (trajectory, name)))
+        return CommandResult(True, f"mission {name}")
+
+    def stop_mission(self) -> CommandResult:
+        self._commands.put(("stop_mission", None))
+        return CommandResult(True, "mission stopped")
+
+    def reset(self, position: tuple[float, float, float] | None = None) -> CommandResult:
+        self._commands.put(("reset", position))
+        return CommandResult(True, "reset")
+
+    def set_paused(self, paused: bool) -> None:
+        self.paused = bool(paused)
+
+    def close(self) -> None:
+        self.stop()
+        self.sim.close()
+
+    # -- the loop (one thread) ----------------------------------------------------------------------
+    def _apply(self, kind: str, arg: Any) -> None:
+        sim = self.sim
+        if kind == "arm":
+            if not sim.armed:
+                st = sim.true_state()
+                sim.controller.reset()
+                sim.armed = True
+                self.filter.reset(tuple(st.position), (0.0, 0.0, self.state().rpy_rad[2]))
+                self.status_text = "armed"
+        elif kind == "disarm":
+            sim.armed = False
+            self.mission = None
+            self.status_text = "disarmed"
+        elif kind == "mode":
+            sim.controller.modes.request(arg)
+        elif kind == "setpoint":
+            self.mission = None
+            self.filter.set_target(arg.position_m, arg.attitude_rpy_rad)
+        elif kind == "mission":
+            traj, name = arg
+            start = traj.sample(0.0)
+            self.filter.set_target(start.position, start.rpy)
+            self.mission, self.mission_name, self._mission_t0 = traj, name, None
+            self.status_text = f"{name}: flying to start"
+        elif kind == "stop_mission":
+            if self.mission is not None:
+                self._hold_here()
+            self.mission = None
+            self.status_text = "holding"
+        elif kind == "reset":
+            pos = arg or (0.0, 0.0, GROUND_CLEARANCE_M)
+            airborne = pos[2] > GROUND_CLEARANCE_M + 0.01
+            sim.armed = airborne and sim.armed
+            sim.reset(pos, airborne=sim.armed)
+            self.filter.reset(pos)
+            self.mission = None
+            self.status_text = "reset"
+
+    def _hold_here(self) -> None:
+        st = self.sim.true_state()
+        rpy = self.state().rpy_rad
+        self.filter.reset(tuple(st.position), (0.0, 0.0, rpy[2]))
+
+    def _reference(self) -> Reference:
+        dt = self.sim.control_dt
+        if self.mission is None:
+            return self.filter.step(dt)
+        if self._mission_t0 is None:  # flying to the start
+            ref = self.filter.step(dt)
+            st = self.sim.true_state()
+            err = math.dist(st.position, self.filter.target_p)
+            if err < 0.05 and math.hypot(*st.velocity) < 0.1 and math.dist(ref.position, self.filter.target_p) < 1e-3:
+                self._mission_t0 = self.sim.time_s
+                self.status_text = f"{self.mission_name}: running"
+            return ref
+        t = self.sim.time_s - self._mission_t0
+        ref = self.mission.sample(t)
+        if t >= getattr(self.mission, "duration_s", math.inf):
+            self.filter.reset(ref.position, ref.rpy)
+            self.mission = None
+            self.status_text = f"{self.mission_name}: done"
+        return ref
+
+    def step(self) -> None:
+        """One control tick: apply queued commands, fly, refresh the snapshot."""
+        while True:
+            try:
+                kind, arg = self._commands.get_nowait()
+            except queue.Empty:
+                break
+            try:
+                self._apply(kind, arg)
+            except Exception as exc:  # a bad command must not stop the loop
+                self.status_text = f"command {kind} failed: {exc}"
+        ref = self._reference()
+        out = self.sim.step(ref)
+        self._tick += 1
+        if self._tick % self.SNAPSHOT_EVERY == 0:
+            self._refresh_snapshot(ref, out)
+        for listener in self.listeners:
+            listener(self)
+
+    def run_for(self, seconds: float) -> None:
+        """Headless: step as fast as possible for `seconds` of simulated time."""
+        for _ in range(int(round(seconds / self.sim.control_dt))):
+            self.step()
+
+    def start(self) -> None:
+        """Run the loop in a background thread, paced to real time."""
+        if self._thread is not None:
+            return
+        self._stop.clear()
+        self._thread = threading.Thread(target=self._run_paced, name="sim-loop", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        if self._thread is not None:
+            self._stop.set()
+            self._thread.join(timeout=5.0)
+            self._thread = None
+
+    def _run_paced(self) -> None:
+        dt = self.sim.control_dt
+        wall0 = time.perf_counter()
+        sim0 = self.sim.time_s
+        window: list[tuple[float, float]] = []
+        while not self._stop.is_set():
+            if self.paused:
+                time.sleep(0.02)
+                wall0, sim0 = time.perf_counter(), self.sim.time_s
+                continue
+            self.step()
+            ahead = (self.sim.time_s - sim0) - (time.perf_counter() - wall0)
+            if ahead > 0.002:
+                time.sleep(ahead)
+            elif ahead < -0.25:  # too far behind (slow machine): do not try to catch up
+                wall0, sim0 = time.perf_counter(), self.sim.time_s
+            if self._tick % 50 == 0:
+                now = time.perf_counter()
+                window.append((now, self.sim.time_s))
+                window = window[-20:]
+                if len(window) > 1 and now > window[0][0]:
+                    self._rtf = (window[-1][1] - window[0][1]) / (now - window[0][0])
+            if self.sim.time_s > 1e9:  # pragma: no cover
+                break
+
+    def _refresh_snapshot(self, ref: Reference | None, out: Any = None) -> None:
+        sim = self.sim
+        st = sim.true_state()
+        act = Actuators(*sim.actuators.state)
+        cmd = Actuators(*sim.actuators.command)
+        if ref is not None:
+            ref_pos = ref.position
+            ref_q = mat_to_quat(out.reference_attitude) if out is not None else rpy_to_quat(*ref.rpy)
+        else:
+            ref_pos, ref_q = tuple(st.position), st.quat_wxyz
+        alloc = out.allocation if out is not None else None
+        mode_blend = sim.controller.modes.b
+        snap = VehicleState(
+            time_s=sim.time_s, position_m=tuple(st.position), velocity_m_s=tuple(st.velocity),
+            quaternion_wxyz=st.quat_wxyz, body_rate_rad_s=st.omega_body, actuators=act,
+            actuator_commands=cmd, reference_position_m=tuple(ref_pos), reference_quaternion_wxyz=ref_q,
+            body_force_n=tuple(out.body_force) if out is not None else (0.0, 0.0, 0.0),
+            mode=sim.controller.modes.mode, mode_blend=mode_blend, armed=sim.armed,
+            saturated=bool(alloc and alloc.saturated), saturation=alloc.saturation if alloc else "",
+            real_time_factor=self._rtf, link_ok=True, status_text=self.status_text)
+        with self._lock:
+            self._snapshot = snap
