@@ -72,7 +72,7 @@ def _convert(value: Any, hint: Any, source: str, key: str) -> Any:
             return tuple(_convert(v, args[0], source, f"{key}[{i}]") for i, v in enumerate(value))
         if len(value) != len(args):
             raise ConfigError(source, key, f"expected {len(args)} values, got {len(value)}")
-        return tuple(_convert(v, a, source, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args)))
+        return tuple(_convert(v, a, source, f"{key}[{i}]") for i, (v, a) in enumerate(zip(value, args, strict=True)))
     if origin in (typing.Union, types.UnionType):
         errors = []
         for arg in typing.get_args(hint):

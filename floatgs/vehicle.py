@@ -9,11 +9,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from enum import Enum
+from enum import StrEnum
 from typing import Protocol, runtime_checkable
 
 
-class FlightMode(str, Enum):
+class FlightMode(StrEnum):
     """Control mode of the FLOAT drone."""
 
     FULLY_ACTUATED = "fa"  # lateral force from the control surfaces, attitude free

@@ -20,7 +20,6 @@ from floatgs.control.so3 import Mat3, Quat, Vec3, mat_to_quat, mat_vec, quat_sle
 from floatgs.control.trajectories import Reference
 from floatgs.vehicle import FlightMode
 
-
 ZERO3 = (0.0, 0.0, 0.0)
 
 
@@ -31,6 +30,7 @@ class ControlOutput(NamedTuple):
     reference_attitude: Mat3  # R_r actually tracked (after the mode blend)
     accel_world: Vec3  # acceleration the command should produce (for the estimator)
     ua_weight: float
+    rate_setpoint: Vec3  # ω_d
 
 
 def euler_rates_to_body(rpy: Vec3, rate: Vec3, acc: Vec3) -> tuple[Vec3, Vec3]:
@@ -153,4 +153,4 @@ class FlightController:
         k = alloc.lateral_scale
         fb = mat_vec(R, (thrust[0] * k, thrust[1] * k, thrust[2]))
         acc_cmd = (fb[0] / self.mass, fb[1] / self.mass, fb[2] / self.mass - GRAVITY)
-        return ControlOutput(alloc, thrust, tau, R_r, acc_cmd, w_ua)
+        return ControlOutput(alloc, thrust, tau, R_r, acc_cmd, w_ua, wd)

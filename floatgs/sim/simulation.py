@@ -92,6 +92,7 @@ class Simulation:
         self.time_s = 0.0
         self.armed = True
         self.last_output: ControlOutput | None = None
+        self.last_state: TrueState | None = None  # true state at the start of the last step
         self.physics_hooks: list[Callable[[Simulation], None]] = []  # called after every physics step
         self.profile: dict[str, float] | None = None  # set to {} to accumulate per-part seconds
         self.reset(start_position, start_rpy, mode)
@@ -127,7 +128,7 @@ class Simulation:
         """One control period: sense, estimate, control, then `substeps` physics steps."""
         prof = self.profile
         t0 = time.perf_counter() if prof is not None else 0.0
-        st = self.true_state()
+        self.last_state = st = self.true_state()
         if self.sensors_on:
             meas = self.mocap.sample(st.position, st.quat_wxyz)
             gyro = self.gyro.sample(st.omega_body)

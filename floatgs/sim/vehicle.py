@@ -206,7 +206,6 @@ class SimulatedVehicle:
             self._thread = None
 
     def _run_paced(self) -> None:
-        dt = self.sim.control_dt
         wall0 = time.perf_counter()
         sim0 = self.sim.time_s
         window: list[tuple[float, float]] = []

@@ -1,0 +1,89 @@
+"""`floatgs bench`: whole-process speed figures (median of several runs in one process).
+
+Parts of the project add their own figures with a line in `PROVIDERS`: (flag or None,
+"module:function" returning a dict of JSON keys). A provider with a flag runs only when that flag
+is given; imported only when it runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import statistics
+import time
+from collections.abc import Callable
+from typing import Any
+
+RUNS = 3
+
+
+def _median_rtf(run: Callable[[], tuple[float, float]], runs: int = RUNS) -> float:
+    rtfs = []
+    for _ in range(runs):
+        sim_s, wall_s = run()
+        rtfs.append(sim_s / wall_s)
+    return statistics.median(rtfs)
+
+
+def core_bench() -> dict[str, Any]:
+    """Hover and figure-8 real-time factors, and where one physics step's time goes."""
+    from floatgs.control.trajectories import Hold, bimodal_figure8
+    from floatgs.experiments.tracking import fly
+    from floatgs.sim.simulation import SimConfig, Simulation
+
+    def hover() -> tuple[float, float]:
+        with Simulation(config=SimConfig(ground=False), start_position=(0.0, 0.0, 1.0)) as sim:
+            t0 = time.perf_counter()
+            fly(sim, Hold((0.0, 0.0, 1.0)), duration_s=20.0)
+            return 20.0, time.perf_counter() - t0
+
+    traj = bimodal_figure8()
+
+    def figure8(profile: bool = False) -> tuple[float, float]:
+        with Simulation(config=SimConfig(ground=False), start_position=traj.sample(0.0).position) as sim:
+            if profile:
+                sim.profile = {}
+            t0 = time.perf_counter()
+            fly(sim, traj)
+            wall = time.perf_counter() - t0
+            if profile:
+                figure8.profile = dict(sim.profile)  # type: ignore[attr-defined]
+            return traj.duration_s, wall
+
+    out: dict[str, Any] = {"hover_rtf": _median_rtf(hover), "figure8_rtf": _median_rtf(figure8)}
+    figure8(profile=True)
+    prof = figure8.profile  # type: ignore[attr-defined]
+    steps = prof.pop("steps")
+    for key, seconds in prof.items():
+        out[f"{key}_us"] = 1e6 * seconds / steps
+    out["physics_step_us"] = 1e6 / out["figure8_rtf"] / 1000.0
+    return out
+
+
+PROVIDERS: list[tuple[str | None, str]] = [
+    (None, "floatgs.bench:core_bench"),
+]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("bench", help="speed benchmarks (real-time factors, per-part timings)")
+    p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+    p.add_argument("--ui", action="store_true", help="also benchmark the web UI in a headless browser")
+    p.add_argument("--link", action="store_true", help="also benchmark the MAVLink link")
+    p.add_argument("--only", choices=("core", "flags"), help="'flags': only the providers of the given flags")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from floatgs.cli import print_result
+
+    result: dict[str, Any] = {}
+    for flag, provider in PROVIDERS:
+        if flag is None and args.only == "flags":
+            continue
+        if flag is not None and not getattr(args, flag, False):
+            continue
+        module, _, func = provider.partition(":")
+        result.update(getattr(importlib.import_module(module), func)())
+    print_result(result, args.json)
+    return 0

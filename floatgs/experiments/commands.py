@@ -1,0 +1,33 @@
+"""`floatgs experiment figure8|attitude`."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("experiment", help="run one of the paper's tracking experiments headless")
+    p.add_argument("name", choices=("figure8", "attitude"))
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--mismatch", action="store_true",
+                   help="plant differs from the controller's model: Kcs -10 %%, mass +5 %%")
+    p.add_argument("--out", metavar="DIR", help="write the run as CSV and a PNG figure here")
+    p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+    p.set_defaults(func=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    from floatgs.cli import print_result
+
+    if args.name == "figure8":
+        from floatgs.experiments.figure8 import Figure8Config, run_figure8
+
+        result = run_figure8(Figure8Config(seed=args.seed, mismatch=args.mismatch, out_dir=args.out,
+                                           progress=True))
+    else:
+        from floatgs.experiments.attitude import AttitudeConfig, run_attitude
+
+        result = run_attitude(AttitudeConfig(seed=args.seed, mismatch=args.mismatch, out_dir=args.out,
+                                             progress=True))
+    print_result(result, args.json)
+    return 0

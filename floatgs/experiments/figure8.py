@@ -1,0 +1,61 @@
+"""The paper's bi-modal figure-8 (Fig. 7): FA lap at 1.5 m/s / 0.7 m/s² with the attitude held level,
+switch to UA in flight, UA laps at 3 m/s / 3 m/s² with the attitude from flatness, and back."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from floatgs.control.trajectories import bimodal_figure8
+from floatgs.experiments.tracking import Progress, TrackingLog, fly, rmse
+from floatgs.sim.simulation import SimConfig, Simulation
+
+
+@dataclass(frozen=True)
+class Figure8Config:
+    seed: int = 0
+    mismatch: bool = False
+    fa_laps: int = 1
+    ua_laps: int = 2
+    out_dir: str | None = None  # write CSV and PNG here
+    progress: bool = False
+
+
+def figure8_metrics(log: TrackingLog) -> dict[str, float]:
+    err = log.pos_error
+    fa = log.ua_weight <= 0.0
+    ua = log.ua_weight >= 1.0
+    return {
+        "rmse_m": rmse(err),
+        "rmse_fa_m": rmse(err[fa]),
+        "rmse_ua_m": rmse(err[ua]),
+        "max_tilt_fa_deg": float(np.max(log.tilt_deg[fa])) if fa.any() else float("nan"),
+        "max_error_m": float(np.max(np.linalg.norm(err, axis=1))),
+        "max_speed_ref_m_s": float(np.max(np.linalg.norm(log.v_ref, axis=1))),
+        "saturated_fraction": float(np.mean(log.saturated)),
+    }
+
+
+def run_figure8(config: Figure8Config = Figure8Config()) -> dict[str, Any]:
+    """Fly the bi-modal figure-8 headless; returns the metrics (and artefact paths with out_dir)."""
+    traj = bimodal_figure8(fa_laps=config.fa_laps, ua_laps=config.ua_laps)
+    start = traj.sample(0.0)
+    wall0 = time.perf_counter()
+    with Simulation(config=SimConfig(seed=config.seed, mismatch=config.mismatch, ground=False),
+                    start_position=start.position) as sim:
+        log = fly(sim, traj, progress=Progress(traj.duration_s, config.progress, label="figure8"))
+    wall = time.perf_counter() - wall0
+    result: dict[str, Any] = figure8_metrics(log)
+    result.update(sim_s=float(traj.duration_s), wall_s=wall, seed=config.seed, mismatch=config.mismatch)
+    if config.out_dir:
+        out = Path(config.out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        result["csv"] = str(log.write_csv(out / "figure8.csv"))
+        from floatgs.experiments.plots import plot_figure8
+
+        result["png"] = str(plot_figure8(log, result, out / "figure8.png"))
+    return result

@@ -1,0 +1,143 @@
+"""Fly a trajectory headless and log it; the tracking metrics the experiments report."""
+
+from __future__ import annotations
+
+import csv
+import math
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from floatgs.sim.simulation import Simulation
+
+
+class Progress:
+    """A progress bar on stderr, shown only once a run has taken more than `after_s` of wall time."""
+
+    def __init__(self, total_s: float, enabled: bool = True, after_s: float = 2.0, label: str = "") -> None:
+        self.total, self.enabled, self.after, self.label = total_s, enabled, after_s, label
+        self.t0 = time.perf_counter()
+        self.shown = False
+
+    def update(self, done_s: float) -> None:
+        if not self.enabled or time.perf_counter() - self.t0 < self.after:
+            return
+        frac = min(1.0, done_s / self.total) if self.total > 0 else 1.0
+        bar = "#" * int(30 * frac) + "." * (30 - int(30 * frac))
+        sys.stderr.write(f"\r{self.label} [{bar}] {100 * frac:5.1f}%  sim {done_s:6.1f}/{self.total:.1f} s")
+        sys.stderr.flush()
+        self.shown = True
+
+    def close(self) -> None:
+        if self.shown:
+            sys.stderr.write("\n")
+            sys.stderr.flush()
+
+
+@dataclass
+class TrackingLog:
+    """One row per control tick, all in SI; R and R_ref are row-major 3×3 (body → world)."""
+
+    t: np.ndarray
+    p: np.ndarray
+    p_ref: np.ndarray
+    v_ref: np.ndarray
+    a_ref: np.ndarray
+    R: np.ndarray
+    R_ref: np.ndarray
+    omega: np.ndarray
+    omega_cmd: np.ndarray
+    u: np.ndarray
+    ua_weight: np.ndarray
+    saturated: np.ndarray
+
+    @property
+    def pos_error(self) -> np.ndarray:
+        return self.p_ref - self.p
+
+    @property
+    def tilt_deg(self) -> np.ndarray:
+        return np.degrees(np.arccos(np.clip(self.R[:, 8], -1.0, 1.0)))
+
+    @property
+    def attitude_error_deg(self) -> np.ndarray:
+        """Geodesic angle between R and R_ref: arccos((tr(R_refᵀR) − 1)/2)."""
+        tr = np.einsum("ij,ij->i", self.R, self.R_ref)
+        return np.degrees(np.arccos(np.clip((tr - 1.0) / 2.0, -1.0, 1.0)))
+
+    @staticmethod
+    def rpy_deg(R: np.ndarray) -> np.ndarray:
+        roll = np.arctan2(R[:, 7], R[:, 8])
+        pitch = -np.arcsin(np.clip(R[:, 6], -1.0, 1.0))
+        yaw = np.arctan2(R[:, 3], R[:, 0])
+        return np.degrees(np.stack([roll, pitch, yaw], axis=1))
+
+    def write_csv(self, path: str | Path, every: int = 5) -> Path:
+        """Write every `every`-th row (100 Hz at 500 Hz control)."""
+        path = Path(path)
+        rpy, rpy_ref = self.rpy_deg(self.R), self.rpy_deg(self.R_ref)
+        header = (["t_s", "x_m", "y_m", "z_m", "x_ref_m", "y_ref_m", "z_ref_m", "vx_ref_m_s", "vy_ref_m_s",
+                   "vz_ref_m_s", "ax_ref_m_s2", "ay_ref_m_s2", "az_ref_m_s2", "roll_deg", "pitch_deg",
+                   "yaw_deg", "roll_ref_deg", "pitch_ref_deg", "yaw_ref_deg", "p_rad_s", "q_rad_s", "r_rad_s",
+                   "p_cmd_rad_s", "q_cmd_rad_s", "r_cmd_rad_s", "f1_n", "f2_n", "theta1_rad", "theta2_rad",
+                   "delta1_rad", "delta2_rad", "ua_weight", "saturated"])
+        cols = np.column_stack([self.t, self.p, self.p_ref, self.v_ref, self.a_ref, rpy, rpy_ref, self.omega,
+                                self.omega_cmd, self.u, self.ua_weight, self.saturated])
+        with path.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow(header)
+            for row in cols[::every]:
+                w.writerow([f"{x:.6g}" for x in row])
+        return path
+
+
+def fly(sim: Simulation, trajectory: Any, duration_s: float | None = None,
+        progress: Progress | None = None) -> TrackingLog:
+    """Fly `trajectory` (sampled at the simulation's clock) for its duration and log every tick."""
+    duration = duration_s if duration_s is not None else trajectory.duration_s
+    n = int(round(duration / sim.control_dt))
+    rows = []
+    append = rows.append
+    sample, step, act = trajectory.sample, sim.step, sim.actuators
+    t0 = sim.time_s
+    for i in range(n):
+        t = sim.time_s
+        ref = sample(t - t0)
+        out = step(ref)
+        append((t, sim.last_state, ref, out, tuple(act.state)))
+        if progress is not None and i % 1000 == 0:
+            progress.update(t - t0)
+    if progress is not None:
+        progress.update(duration)
+        progress.close()
+    return _to_log(rows)
+
+
+def _to_log(rows: list) -> TrackingLog:
+    nan3 = (math.nan,) * 3
+    t = np.array([r[0] for r in rows])
+    p = np.array([r[1].position for r in rows])
+    R = np.array([r[1].R for r in rows])
+    omega = np.array([r[1].omega_body for r in rows])
+    refs = [r[2] for r in rows]
+    outs = [r[3] for r in rows]
+    return TrackingLog(
+        t=t, p=p, p_ref=np.array([x.position for x in refs]), v_ref=np.array([x.velocity for x in refs]),
+        a_ref=np.array([x.acceleration for x in refs]), R=R,
+        R_ref=np.array([o.reference_attitude if o is not None else (math.nan,) * 9 for o in outs]),
+        omega=omega, omega_cmd=np.array([o.rate_setpoint if o is not None else nan3 for o in outs]),
+        u=np.array([r[4] for r in rows]),
+        ua_weight=np.array([o.ua_weight if o is not None else 0.0 for o in outs]),
+        saturated=np.array([bool(o is not None and o.allocation.saturated) for o in outs], dtype=float))
+
+
+def rmse(err: np.ndarray) -> float:
+    """sqrt(mean ‖e‖²) over the samples (rows)."""
+    if len(err) == 0:
+        return math.nan
+    e = err.reshape(len(err), -1)
+    return float(np.sqrt(np.mean(np.sum(e * e, axis=1))))
