@@ -119,6 +119,7 @@ class ControlGains:
     rate_ki: Vec3
     rate_kd: Vec3
     rate_integral_limit_nm: float
+    gyro_cutoff_hz: Vec3
     force_lookahead_s: float
     mode_blend_s: float
     estimator_accel_noise_m_s2: float
@@ -133,6 +134,9 @@ class ControlGains:
                 if v < 0:
                     raise ValueError(f"{key}[{i}]: must not be negative, got {v}")
         _positive(mode_blend_s=self.mode_blend_s, estimator_accel_noise_m_s2=self.estimator_accel_noise_m_s2)
+        for i, v in enumerate(self.gyro_cutoff_hz):
+            if not v > 0:
+                raise ValueError(f"gyro_cutoff_hz[{i}]: must be positive, got {v}")
 
 
 @dataclass(frozen=True)

@@ -60,6 +60,7 @@ class FlightController:
         self.pos_int_limit = g.position_integral_limit_m_s
         self.rate_int_limit = tuple(g.rate_integral_limit_nm / k if k > 0 else 0.0 for k in g.rate_ki)
         self.lookahead = g.force_lookahead_s
+        self.gyro_alpha = tuple(1.0 - math.exp(-2.0 * math.pi * hz * control_dt_s) for hz in g.gyro_cutoff_hz)
         self.allocator = Allocator(params)
         self.modes = ModeManager(mode, g.mode_blend_s)
         self.reset()
@@ -71,6 +72,7 @@ class FlightController:
         self._fa_rpy: Vec3 | None = None
         self._fa_R: Mat3 = rpy_to_mat(0.0, 0.0, 0.0)
         self._prev_omega: Vec3 | None = None
+        self._omega_f = [0.0, 0.0, 0.0]
 
     def hover_trim(self) -> tuple[float, ...]:
         """Actuator values that hold a level hover."""
@@ -78,6 +80,13 @@ class FlightController:
 
     def update(self, p: Vec3, v: Vec3, q: Quat, omega: Vec3, ref: Reference) -> ControlOutput:
         dt = self.dt
+        # gyro low-pass: yaw acts through a 12 mm torque arm (kM/kF), so raw gyro noise would
+        # make the rotors jitter by tenths of a newton every tick
+        f, (kx, ky, kz) = self._omega_f, self.gyro_alpha
+        f[0] += kx * (omega[0] - f[0])
+        f[1] += ky * (omega[1] - f[1])
+        f[2] += kz * (omega[2] - f[2])
+        omega = (f[0], f[1], f[2])
         R = quat_to_mat(*q)
         if ref.mode is not None and ref.mode is not self.modes.mode:
             self.modes.request(ref.mode)

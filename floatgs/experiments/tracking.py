@@ -51,7 +51,8 @@ class TrackingLog:
     R_ref: np.ndarray
     omega: np.ndarray
     omega_cmd: np.ndarray
-    u: np.ndarray
+    u: np.ndarray  # actuator states
+    u_cmd: np.ndarray  # actuator commands (the allocation's output)
     ua_weight: np.ndarray
     saturated: np.ndarray
 
@@ -131,6 +132,7 @@ def _to_log(rows: list) -> TrackingLog:
         R_ref=np.array([o.reference_attitude if o is not None else (math.nan,) * 9 for o in outs]),
         omega=omega, omega_cmd=np.array([o.rate_setpoint if o is not None else nan3 for o in outs]),
         u=np.array([r[4] for r in rows]),
+        u_cmd=np.array([o.allocation.u if o is not None else (math.nan,) * 6 for o in outs]),
         ua_weight=np.array([o.ua_weight if o is not None else 0.0 for o in outs]),
         saturated=np.array([bool(o is not None and o.allocation.saturated) for o in outs], dtype=float))
 

@@ -1,0 +1,118 @@
+"""The simulated vehicle behind the Vehicle interface, and bad input."""
+
+import json
+import math
+import subprocess
+import sys
+
+import pytest
+
+from floatgs.sim.simulation import SimConfig
+from floatgs.sim.vehicle import GROUND_CLEARANCE_M, SimulatedVehicle
+from floatgs.vehicle import FlightMode, Setpoint, Vehicle
+
+
+@pytest.fixture
+def vehicle():
+    v = SimulatedVehicle(config=SimConfig(seed=3))
+    yield v
+    v.close()
+
+
+def test_is_a_vehicle_and_starts_disarmed_on_the_ground(vehicle):
+    assert isinstance(vehicle, Vehicle)
+    vehicle.run_for(0.5)
+    s = vehicle.state()
+    assert not s.armed and s.position_m[2] == pytest.approx(GROUND_CLEARANCE_M, abs=0.005)
+
+
+def test_arm_take_off_fly_to_a_tilted_setpoint_and_switch_modes(vehicle):
+    vehicle.arm()
+    vehicle.set_setpoint(Setpoint((0.5, -0.3, 1.2), (math.radians(15), 0.0, math.radians(30))))
+    vehicle.run_for(8.0)
+    s = vehicle.state()
+    assert s.armed and math.dist(s.position_m, (0.5, -0.3, 1.2)) < 0.01
+    roll, pitch, yaw = s.rpy_rad
+    assert math.degrees(roll) == pytest.approx(15, abs=0.5) and math.degrees(yaw) == pytest.approx(30, abs=0.5)
+    vehicle.set_mode("ua")
+    vehicle.run_for(4.0)
+    s = vehicle.state()
+    assert s.mode is FlightMode.UNDERACTUATED and s.mode_blend == 1.0
+    assert abs(math.degrees(s.rpy_rad[0])) < 1.0  # UA: roll follows the thrust, which is vertical
+    assert math.dist(s.position_m, (0.5, -0.3, 1.2)) < 0.02
+    vehicle.disarm()
+    vehicle.run_for(2.0)
+    assert not vehicle.state().armed and vehicle.state().position_m[2] < 0.3  # motors off: it falls
+
+
+@pytest.mark.parametrize("bad", [
+    dict(position_m=(math.nan, 0.0, 1.0)),
+    dict(position_m=(0.0, math.inf, 1.0)),
+    dict(position_m=(0.0, 0.0, 1.0), attitude_rpy_rad=(0.0, -math.inf, 0.0)),
+    dict(position_m=(0.0, 0.0)),
+    dict(position_m=("a", 0.0, 1.0)),
+])
+def test_non_finite_setpoint_raises_naming_the_field(bad):
+    with pytest.raises(ValueError) as e:
+        Setpoint(**bad)
+    assert ("position_m" in str(e.value)) or ("attitude_rpy_rad" in str(e.value))
+
+
+def test_bypassed_setpoint_validation_is_refused_and_state_unchanged(vehicle):
+    vehicle.arm()
+    vehicle.set_setpoint(Setpoint((0.0, 0.0, 1.0)))
+    vehicle.run_for(8.0)
+    before = vehicle.state()
+    sp = Setpoint((0.0, 0.0, 1.0))
+    object.__setattr__(sp, "position_m", (0.0, math.nan, 1.0))  # built around the validation
+    with pytest.raises(ValueError, match=r"position_m\[1\]"):
+        vehicle.set_setpoint(sp)
+    with pytest.raises(ValueError, match="setpoint"):
+        vehicle.set_setpoint((0.0, 0.0, 1.0))  # not a Setpoint
+    with pytest.raises(ValueError, match="mode"):
+        vehicle.set_mode("sideways")
+    vehicle.run_for(1.0)
+    after = vehicle.state()
+    assert math.dist(after.position_m, before.position_m) < 0.005
+    assert after.reference_position_m == pytest.approx((0.0, 0.0, 1.0), abs=1e-4)
+    assert all(math.isfinite(x) for x in after.actuator_commands.as_tuple())
+
+
+def test_mission_flies_to_start_then_runs_and_holds_after(vehicle):
+    from floatgs.control.trajectories import Figure8
+
+    vehicle.arm()
+    traj = Figure8.constant(0.5, 0.3, laps=0.25, ramp_s=2.0, center=(0.0, 0.0, 1.0))
+    vehicle.start_mission(traj, "small figure-8")
+    vehicle.run_for(6.0)  # take-off to the start point
+    assert "running" in vehicle.status_text or "done" in vehicle.status_text
+    vehicle.run_for(traj.duration_s + 2.0)
+    assert "done" in vehicle.status_text
+    end = traj.sample(traj.duration_s).position
+    assert math.dist(vehicle.state().position_m, end) < 0.02
+
+
+def test_paced_loop_runs_in_real_time_thread():
+    v = SimulatedVehicle(start_position=(0.0, 0.0, 1.0), armed=True)
+    try:
+        v.start()
+        import time
+
+        time.sleep(1.0)
+        v.set_setpoint(Setpoint((0.2, 0.0, 1.0)))
+        time.sleep(1.0)
+        s = v.state()
+        assert 1.5 < s.time_s < 2.5  # paced, not free-running (generous: a loaded CI machine)
+    finally:
+        v.close()
+
+
+def test_cli_experiment_json_is_the_last_stdout_line(tmp_path):
+    out = subprocess.run([sys.executable, "-m", "floatgs.cli", "experiment", "attitude", "--json", "--out",
+                          str(tmp_path)], capture_output=True, text=True, timeout=300, check=True)
+    result = json.loads(out.stdout.strip().splitlines()[-1])
+    for key in ("att_rmse_deg", "pos_rmse_m", "sim_s", "wall_s"):
+        assert key in result and math.isfinite(result[key])
+    assert (tmp_path / "attitude.csv").stat().st_size > 10_000
+    assert (tmp_path / "attitude.png").stat().st_size > 10_000
+    assert "[" not in out.stdout  # the progress bar goes to stderr only
