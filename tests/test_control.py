@@ -162,7 +162,7 @@ def test_mode_manager_blends_monotonically_over_blend_time():
     mm = ModeManager(FlightMode.FULLY_ACTUATED, blend_s=1.0)
     mm.request(FlightMode.UNDERACTUATED)
     w = [mm.step(0.01) for _ in range(150)]
-    assert w[0] > 0 and w[-1] == 1.0 and all(b >= a for a, b in zip(w, w[1:]))
+    assert w[0] > 0 and w[-1] == 1.0 and all(b >= a for a, b in zip(w, w[1:], strict=False))
     assert w[98] < 1.0 and w[100] == 1.0
     assert max(np.diff(w)) < 0.016  # smoothstep: ≤ 1.5 × the linear rate
 
