@@ -15,9 +15,10 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-from floatgs.airframe.params import AirframeParams
+from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.control.so3 import mat_to_quat
 from floatgs.control.trajectories import Reference, SetpointFilter
+from floatgs.scene import SceneSpec, load_scene
 from floatgs.sim.simulation import SimConfig, Simulation
 from floatgs.vehicle import Actuators, CommandResult, FlightMode, Setpoint, VehicleState, rpy_to_quat
 
@@ -31,7 +32,18 @@ class SimulatedVehicle:
 
     def __init__(self, params: AirframeParams | None = None, config: SimConfig = SimConfig(),
                  start_position: tuple[float, float, float] = (0.0, 0.0, GROUND_CLEARANCE_M),
-                 armed: bool = False, sim: Simulation | None = None) -> None:
+                 armed: bool = False, sim: Simulation | None = None,
+                 scene: str | SceneSpec | None = None) -> None:
+        # A scene: its world is built into the simulation and the drone starts at its start position
+        # (on the floor below it while disarmed); the watering can's payload is added to the airframe.
+        spec = load_scene(scene) if isinstance(scene, str) else scene
+        if spec is not None:
+            from floatgs.sim.scenes import scene_airframe
+
+            params = scene_airframe(spec, params or load_airframe())
+            if start_position == (0.0, 0.0, GROUND_CLEARANCE_M):
+                sx, sy, sz = spec.start_position_m
+                start_position = (sx, sy, sz if armed else GROUND_CLEARANCE_M)
         airborne = start_position[2] > GROUND_CLEARANCE_M + 0.01
         self.sim = sim or Simulation(params, config, start_position=start_position)
         self.sim.reset(start_position, airborne=airborne and armed)
@@ -50,6 +62,14 @@ class SimulatedVehicle:
         self.paused = False
         self.status_text = "disarmed" if not armed else "armed"
         self.listeners: list[Callable[[SimulatedVehicle], None]] = []  # called in the loop after each tick
+        self.scene: SceneSpec | None = spec
+        self.scene_world: Any = None
+        self._scene_snapshot: dict[str, Any] = {}
+        self._mission_time: float | None = None
+        if spec is not None:
+            from floatgs.sim.scenes import build_scene
+
+            self.scene_world = build_scene(self.sim, spec)
         self._refresh_snapshot(None)
 
     # -- Vehicle interface (any thread) --------------------------------------------------------------
@@ -96,6 +116,19 @@ class SimulatedVehicle:
         self._commands.put(("reset", position))
         return CommandResult(True, "reset")
 
+    def scene_snapshot(self) -> dict[str, Any]:
+        """The scene's moving things (numpy copies taken in the loop): cloth_vertices, cloth_faces, water_drops."""
+        with self._lock:
+            return self._scene_snapshot
+
+    def scene_mission(self) -> Any:
+        """The scene's mission as a trajectory (sample(t), duration_s), or None without a scene."""
+        if self.scene is None:
+            return None
+        from floatgs.control.waypoints import WaypointPath
+
+        return WaypointPath(self.scene.waypoints)
+
     def set_paused(self, paused: bool) -> None:
         self.paused = bool(paused)
 
@@ -140,6 +173,8 @@ class SimulatedVehicle:
             sim.reset(pos, airborne=sim.armed)
             self.filter.reset(pos)
             self.mission = None
+            if self.scene_world is not None:
+                self.scene_world.reset()
             self.status_text = "reset"
 
     def _hold_here(self) -> None:
@@ -149,6 +184,7 @@ class SimulatedVehicle:
 
     def _reference(self) -> Reference:
         dt = self.sim.control_dt
+        self._mission_time = None
         if self.mission is None:
             return self.filter.step(dt)
         if self._mission_t0 is None:  # flying to the start
@@ -160,6 +196,7 @@ class SimulatedVehicle:
                 self.status_text = f"{self.mission_name}: running"
             return ref
         t = self.sim.time_s - self._mission_t0
+        self._mission_time = t
         ref = self.mission.sample(t)
         if t >= getattr(self.mission, "duration_s", math.inf):
             self.filter.reset(ref.position, ref.rpy)
@@ -178,8 +215,11 @@ class SimulatedVehicle:
                 self._apply(kind, arg)
             except Exception as exc:  # a bad command must not stop the loop
                 self.status_text = f"command {kind} failed: {exc}"
+        mission = self.mission
         ref = self._reference()
         out = self.sim.step(ref)
+        if self.scene_world is not None:
+            self.scene_world.update(self.sim, mission, self._mission_time)
         self._tick += 1
         if self._tick % self.SNAPSHOT_EVERY == 0:
             self._refresh_snapshot(ref, out)
@@ -249,5 +289,7 @@ class SimulatedVehicle:
             mode=sim.controller.modes.mode, mode_blend=mode_blend, armed=sim.armed,
             saturated=bool(alloc and alloc.saturated), saturation=alloc.saturation if alloc else "",
             real_time_factor=self._rtf, link_ok=True, status_text=self.status_text)
+        scene_snap = self.scene_world.snapshot() if self.scene_world is not None else {}
         with self._lock:
             self._snapshot = snap
+            self._scene_snapshot = scene_snap

@@ -1,0 +1,63 @@
+"""The common part of the scene worlds: static geometry as PyBullet bodies, the world interface."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import pybullet as p
+
+from floatgs.scene import Box, Cylinder, SceneSpec
+from floatgs.vehicle import rpy_to_quat
+
+
+def _shape(client: int, g: Box | Cylinder) -> tuple[int, tuple, tuple]:
+    if isinstance(g, Box):
+        half = tuple(0.5 * s for s in g.size_m)
+        shape = p.createCollisionShape(p.GEOM_BOX, halfExtents=half, physicsClientId=client)
+        w, x, y, z = rpy_to_quat(*g.rpy_rad)
+        return shape, tuple(g.center_m), (x, y, z, w)
+    shape = p.createCollisionShape(p.GEOM_CYLINDER, radius=g.radius_m, height=g.height_m, physicsClientId=client)
+    return shape, tuple(g.center_m), (0.0, 0.0, 0.0, 1.0)
+
+
+def add_static_geometry(client: int, geometry: Sequence[Box | Cylinder]) -> dict[str, int]:
+    """One static (mass 0) body per geometry item; returns name → body id."""
+    out = {}
+    for g in geometry:
+        shape, pos, orn = _shape(client, g)
+        out[g.name] = p.createMultiBody(0.0, shape, basePosition=pos, baseOrientation=orn, physicsClientId=client)
+    return out
+
+
+def add_compound(client: int, geometry: Sequence[Box]) -> int:
+    """Several boxes as ONE static body (one contact query for the whole wall)."""
+    kinds, halves, positions, orns = [], [], [], []
+    for g in geometry:
+        w, x, y, z = rpy_to_quat(*g.rpy_rad)
+        kinds.append(p.GEOM_BOX)
+        halves.append([0.5 * s for s in g.size_m])
+        positions.append(list(g.center_m))
+        orns.append([x, y, z, w])
+    shape = p.createCollisionShapeArray(kinds, halfExtents=halves, collisionFramePositions=positions,
+                                        collisionFrameOrientations=orns, physicsClientId=client)
+    return p.createMultiBody(0.0, shape, physicsClientId=client)
+
+
+class SceneWorld:
+    """A scene built into a simulation. Subclasses add their bodies, hooks and metrics."""
+
+    def __init__(self, sim: Any, spec: SceneSpec) -> None:
+        self.sim = sim
+        self.spec = spec
+
+    def update(self, sim: Any, mission: Any, t_mission: float | None) -> None:
+        """Once per control tick, after the physics (mission events: hooks, pouring)."""
+
+    def snapshot(self) -> dict[str, np.ndarray]:
+        """Copies of the moving things, world metres (keys cloth_vertices, cloth_faces, water_drops)."""
+        return {}
+
+    def reset(self) -> None:
+        """Back to the scene's initial state (the drone is reset by the vehicle)."""
