@@ -47,28 +47,31 @@ class WaypointPath:
             prev_p, prev_r = p1, r1
         self.duration_s = t
         self._starts = [s[0] for s in self.segments]
+        self._holds = [Reference(s[4], rpy=s[6], mode=s[7]) for s in self.segments]
+        self._drpy = [(s[6][0] - s[5][0], s[6][1] - s[5][1], math.remainder(s[6][2] - s[5][2], 2.0 * math.pi))
+                      for s in self.segments]
 
     def sample(self, t: float) -> Reference:
-        i = max(0, bisect.bisect_right(self._starts, t) - 1)
+        i = bisect.bisect_right(self._starts, t) - 1
+        if i < 0:
+            i = 0
         t0, move, _hold, p0, p1, r0, r1, mode = self.segments[i]
         dt = t - t0
         if move <= 0.0 or dt >= move:
-            return Reference(p1, rpy=r1, mode=mode)
-        tau = max(0.0, dt / move)
+            return self._holds[i]
+        tau = dt / move if dt > 0.0 else 0.0
         s, s1, s2, s3, s4 = _quintic(tau)
-        k1, k2, k3, k4 = 1.0 / move, 1.0 / move**2, 1.0 / move**3, 1.0 / move**4
-        dp = (p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2])
-        dr = (r1[0] - r0[0], r1[1] - r0[1], math.remainder(r1[2] - r0[2], 2.0 * math.pi))
+        k1 = 1.0 / move
+        k2, k3 = k1 * k1, k1 * k1 * k1
+        c1, c2, c3, c4 = s1 * k1, s2 * k2, s3 * k3, s4 * k2 * k2
+        dx, dy, dz = p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]
+        ra, rb, rc = self._drpy[i]
         return Reference(
-            tuple(p0[k] + dp[k] * s for k in range(3)),
-            tuple(dp[k] * s1 * k1 for k in range(3)),
-            tuple(dp[k] * s2 * k2 for k in range(3)),
-            tuple(dp[k] * s3 * k3 for k in range(3)),
-            tuple(dp[k] * s4 * k4 for k in range(3)),
-            tuple(r0[k] + dr[k] * s for k in range(3)),
-            tuple(dr[k] * s1 * k1 for k in range(3)),
-            tuple(dr[k] * s2 * k2 for k in range(3)),
-            mode)
+            (p0[0] + dx * s, p0[1] + dy * s, p0[2] + dz * s),
+            (dx * c1, dy * c1, dz * c1), (dx * c2, dy * c2, dz * c2), (dx * c3, dy * c3, dz * c3),
+            (dx * c4, dy * c4, dz * c4),
+            (r0[0] + ra * s, r0[1] + rb * s, r0[2] + rc * s), (ra * c1, rb * c1, rc * c1),
+            (ra * c2, rb * c2, rc * c2), mode)
 
     def active(self, t: float, on: str, off: str) -> bool:
         """Whether the last of the `on` / `off` events up to time t was `on`."""

@@ -8,6 +8,8 @@ from typing import Any
 import numpy as np
 import pybullet as p
 
+from floatgs.airframe.wake import Jet, float_jet
+from floatgs.airframe.wrench import body_wrench
 from floatgs.scene import Box, Cylinder, SceneSpec
 from floatgs.vehicle import rpy_to_quat
 
@@ -61,3 +63,19 @@ class SceneWorld:
 
     def reset(self) -> None:
         """Back to the scene's initial state (the drone is reset by the vehicle)."""
+
+
+def float_jets(sim: Any) -> list[Jet]:
+    """FLOAT's jet from the actuator state: thrust f1 + f2, deflected by the surfaces' lateral force.
+
+    The lateral force is the body-frame (Tx, Ty) of the actual actuator positions, in the world.
+    """
+    u = sim.actuators.state
+    kcs, l1, l2, kmkf, flat = sim._wrench_consts
+    (fx, fy, _fz), _ = body_wrench(u[0], u[1], u[2], u[3], u[4], u[5], kcs, l1, l2, kmkf, flat)
+    st = sim.last_state or sim.true_state()
+    R = st.R
+    z = (R[2], R[5], R[8])
+    lat = (R[0] * fx + R[1] * fy, R[3] * fx + R[4] * fy, R[6] * fx + R[7] * fy)
+    r = sim.plant.rotors
+    return [float_jet(st.position, z, u[0] + u[1], lat, r.jet_exit_z_m, r.radius_m)]

@@ -1,0 +1,78 @@
+"""The inclined-gap mission: approach, roll to the slot angle, cross on its centre line, level out.
+
+In FA mode the drone holds the roll while flying straight; in UA mode the same path is flown with the
+attitude from flatness (level on a straight line), which is 268 mm wide across a 250 mm slot.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from floatgs.control.waypoints import WaypointPath
+from floatgs.experiments.scene_run import SceneLog, fly_scene
+from floatgs.experiments.tracking import Progress, rmse
+from floatgs.scene import SceneSpec, load_scene
+from floatgs.sim.scenes.gap import GapWorld
+from floatgs.sim.simulation import SimConfig, Simulation
+
+
+@dataclass(frozen=True)
+class GapConfig:
+    scene: str = "gap"  # name or path of the scene file
+    mode: str = "fa"
+    seed: int = 0
+    out_dir: str | None = None
+    progress: bool = False
+
+
+def gap_traversed(spec: SceneSpec, log: SceneLog) -> bool:
+    """CoM beyond the wall's far face by the margin, near the slot's line, and not tumbled."""
+    g, crit = spec.params, spec.criteria
+    end = log.p[-1]
+    beyond = end[0] > g.wall_x_m + 0.5 * g.wall_thickness_m + crit.traverse_margin_m
+    on_line = math.hypot(end[1] - g.slot_center_m[1], end[2] - g.slot_center_m[2]) < 0.5 * g.slot_length_m
+    upright = float(np.max(log.tilt_deg)) < 60.0
+    return bool(beyond and on_line and upright)
+
+
+def run_gap(config: GapConfig = GapConfig()) -> dict[str, Any]:
+    """Fly the gap mission; returns traversed, penetrations, min_clearance_m and tracking figures."""
+    spec = load_scene(config.scene)
+    traj = WaypointPath(spec.waypoints, mode=config.mode)
+    wall0 = time.perf_counter()
+    with Simulation(config=SimConfig(seed=config.seed), start_position=spec.start_position_m) as sim:
+        world = GapWorld(sim, spec)
+        log = fly_scene(sim, world, traj, progress=Progress(traj.duration_s, config.progress, label="gap"))
+    wall = time.perf_counter() - wall0
+    crossing = np.abs(log.p[:, 0] - spec.params.wall_x_m) < 0.2
+    a = math.radians(spec.params.slot_angle_deg)
+    roll = np.degrees(np.arctan2(log.R[:, 7], log.R[:, 8]))
+    result: dict[str, Any] = {
+        "scene": "gap", "mode": config.mode, "seed": config.seed,
+        "traversed": gap_traversed(spec, log),
+        "penetrations": int(world.penetrations),
+        "contact_ticks": int(world.contact_ticks),
+        "max_penetration_depth_m": float(world.max_depth_m),
+        "min_clearance_m": float(world.min_clearance_m),
+        "roll_at_wall_deg": float(np.mean(roll[crossing])) if crossing.any() else math.nan,
+        "slot_angle_deg": math.degrees(a),
+        "pos_err_rmse_m": rmse(log.pos_error),
+        "pos_err_max_m": float(np.max(np.linalg.norm(log.pos_error, axis=1))),
+        "sim_s": float(traj.duration_s), "wall_s": wall,
+    }
+    ok = result["traversed"] and result["penetrations"] <= spec.criteria.max_penetrations
+    result["passed"] = bool(ok) if config.mode == "fa" else bool(
+        result["penetrations"] > 0 or not result["traversed"])
+    if config.out_dir:
+        from floatgs.experiments.scene_plots import plot_gap
+
+        out = Path(config.out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        result["png"] = str(plot_gap(spec, log, result, out / f"gap_{config.mode}.png"))
+    return result

@@ -1,0 +1,57 @@
+"""Fly a scene's mission headless: the simulation, the scene world's per-tick update, and a log."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from floatgs.experiments.tracking import Progress
+
+
+@dataclass
+class SceneLog:
+    """One row per control tick (SI): time, position, reference position, R row-major, extra per tick."""
+
+    t: np.ndarray
+    p: np.ndarray
+    p_ref: np.ndarray
+    R: np.ndarray
+    saturated: np.ndarray
+    extra: np.ndarray  # whatever `sample_extra` returned each tick (float), or zeros
+
+    @property
+    def pos_error(self) -> np.ndarray:
+        return self.p_ref - self.p
+
+    @property
+    def tilt_deg(self) -> np.ndarray:
+        return np.degrees(np.arccos(np.clip(self.R[:, 8], -1.0, 1.0)))
+
+
+def fly_scene(sim: Any, world: Any, trajectory: Any, duration_s: float | None = None,
+              progress: Progress | None = None, sample_extra: Any = None) -> SceneLog:
+    """Fly `trajectory` from t = 0 of the simulation clock, calling `world.update` after every tick."""
+    duration = trajectory.duration_s if duration_s is None else duration_s
+    n = int(round(duration / sim.control_dt))
+    t0 = sim.time_s
+    rows = []
+    append = rows.append
+    sample, step, update = trajectory.sample, sim.step, world.update
+    for i in range(n):
+        tm = sim.time_s - t0
+        ref = sample(tm)
+        out = step(ref)
+        update(sim, trajectory, tm)
+        st = sim.last_state
+        append((tm, st.position, ref.position, st.R, bool(out is not None and out.allocation.saturated),
+                sample_extra() if sample_extra is not None else 0.0))
+        if progress is not None and i % 500 == 0:
+            progress.update(tm)
+    if progress is not None:
+        progress.update(duration)
+        progress.close()
+    cols = list(zip(*rows, strict=True)) if rows else [[]] * 6
+    return SceneLog(np.array(cols[0]), np.array(cols[1]), np.array(cols[2]), np.array(cols[3]),
+                    np.array(cols[4], dtype=float), np.array(cols[5], dtype=float))
