@@ -1,0 +1,140 @@
+"""pymavlink set-up and one MAVLink endpoint: open a connection string, send (thread-safe), receive.
+
+MAVLink 2 with the `ardupilotmega` dialect (a superset of common.xml, so ArduPilot and PX4 telemetry
+decode too). Every message received and sent goes to the session's .tlog when one is open.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import threading
+from typing import Any
+
+os.environ["MAVLINK20"] = "1"  # before pymavlink picks its wire protocol
+
+from pymavlink import mavutil  # noqa: E402
+
+from floatgs.link.signing import apply_signing  # noqa: E402
+from floatgs.link.tlog import TlogWriter  # noqa: E402
+
+DIALECT = "ardupilotmega"
+mavutil.set_dialect(DIALECT)
+
+_NET_PREFIXES = ("udpin:", "udpout:", "udp:", "udpbcast:", "tcp:", "tcpin:")
+_HOSTPORT = re.compile(r"^[^:\s]+:(\d+)$")
+URL_HELP = ("expected udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT, tcpin:HOST:PORT "
+            "or a serial device such as /dev/ttyUSB0,57600")
+
+
+def mavlink() -> Any:
+    """The generated dialect module (message classes, enums, constants)."""
+    return mavutil.mavlink
+
+
+def parse_url(url: str) -> tuple[str, int | None]:
+    """Validate a connection string; return (device for pymavlink, baud or None). Raises ValueError naming it."""
+    if not isinstance(url, str) or not url.strip():
+        raise ValueError(f"url: empty connection string ({URL_HELP})")
+    url = url.strip()
+    for prefix in _NET_PREFIXES:
+        if url.startswith(prefix):
+            rest = url[len(prefix):]
+            m = _HOSTPORT.match(rest)
+            if not m or not 0 < int(m.group(1)) < 65536:
+                raise ValueError(f"url: {url!r}: bad HOST:PORT after {prefix!r} ({URL_HELP})")
+            return url, None
+    if url.startswith("/dev/") or url.upper().startswith("COM"):
+        device, _, baud = _split_baud(url)
+        if baud is not None and baud <= 0:
+            raise ValueError(f"url: {url!r}: baud rate must be positive")
+        return device, baud
+    raise ValueError(f"url: {url!r}: unknown connection string ({URL_HELP})")
+
+
+def _split_baud(url: str) -> tuple[str, str, int | None]:
+    for sep in (",", ":"):
+        if sep in url:
+            device, _, baud = url.rpartition(sep)
+            try:
+                return device, sep, int(baud)
+            except ValueError as exc:
+                raise ValueError(f"url: {url!r}: baud rate {baud!r} is not an integer") from exc
+    return url, "", None
+
+
+def open_connection(url: str, source_system: int, source_component: int) -> Any:
+    """A pymavlink mavfile for `url`; OSError if it cannot be opened (port in use, no device, refused)."""
+    device, baud = parse_url(url)
+    kwargs: dict[str, Any] = {"source_system": source_system, "source_component": source_component,
+                              "dialect": DIALECT}
+    if device.startswith("tcp:"):
+        kwargs["retries"] = 0
+    if baud is not None:
+        kwargs["baud"] = baud
+    conn = mavutil.mavlink_connection(device, **kwargs)
+    conn.mav.robust_parsing = True
+    return conn
+
+
+class Endpoint:
+    """One open MAVLink connection: thread-safe `send`, `receive` for the one I/O thread, .tlog, signing."""
+
+    def __init__(self, url: str, source_system: int, source_component: int,
+                 signing_key: bytes | None = None, tlog_path: str | None = None) -> None:
+        self.url = url
+        self.conn = open_connection(url, source_system, source_component)
+        self.mav = self.conn.mav
+        self._send_lock = threading.Lock()
+        self.tlog = TlogWriter(tlog_path) if tlog_path else None
+        self.signed = signing_key is not None
+        if signing_key is not None:
+            apply_signing(self.conn, signing_key)
+        self.bad_packets = 0
+        self.received = 0
+
+    def send(self, msg: Any) -> None:
+        """Pack and send one message (any thread)."""
+        with self._send_lock:
+            self.mav.send(msg)
+            if self.tlog is not None:
+                self.tlog.write(msg.get_msgbuf())
+
+    def wait(self, timeout_s: float) -> None:
+        """Block until data may be readable or `timeout_s` passed."""
+        if timeout_s > 0:
+            self.conn.select(timeout_s)
+
+    def receive(self) -> list[Any]:
+        """All messages that can be read now (BAD_DATA counted and dropped)."""
+        out = []
+        for _ in range(1000):
+            msg = self.conn.recv_msg()
+            if msg is None:
+                break
+            if msg.get_type() == "BAD_DATA":
+                self.bad_packets += 1
+                continue
+            self.received += 1
+            if self.tlog is not None:
+                self.tlog.write(msg.get_msgbuf())
+            out.append(msg)
+        return out
+
+    def packet_loss_pct(self) -> float:
+        return float(self.conn.packet_loss())
+
+    def local_address(self) -> tuple[str, int] | None:
+        port = getattr(self.conn, "port", None)
+        try:
+            return port.getsockname() if port is not None else None
+        except OSError:
+            return None
+
+    def close(self) -> None:
+        try:
+            self.conn.close()
+        except Exception:  # noqa: BLE001 - closing a dead port must not raise
+            pass
+        if self.tlog is not None:
+            self.tlog.close()

@@ -1,0 +1,84 @@
+"""SITL parameters (floatgs/link/sitl.toml) as typed, validated dataclasses."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from pathlib import Path
+
+from floatgs.config import load_section, read_toml
+
+DEFAULT_PATH = Path(__file__).with_name("sitl.toml")
+
+
+@dataclass(frozen=True)
+class TelemetryRates:
+    heartbeat_hz: float
+    attitude_quaternion_hz: float
+    attitude_hz: float
+    local_position_ned_hz: float
+    position_target_local_ned_hz: float
+    attitude_target_hz: float
+    actuator_output_status_hz: float
+    servo_output_raw_hz: float
+    battery_status_hz: float
+    sys_status_hz: float
+
+    def validate(self) -> None:
+        for f in fields(self):
+            v = getattr(self, f.name)
+            if not 0.0 < v <= 500.0:
+                raise ValueError(f"{f.name}: rate must be in (0, 500] Hz, got {v}")
+
+
+@dataclass(frozen=True)
+class FailsafeParams:
+    link_timeout_s: float
+    land_after_s: float
+    landed_height_m: float
+    landed_speed_m_s: float
+
+    def validate(self) -> None:
+        if not self.link_timeout_s > 0:
+            raise ValueError(f"link_timeout_s: must be positive, got {self.link_timeout_s}")
+        for name in ("land_after_s", "landed_height_m", "landed_speed_m_s"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name}: must not be negative, got {getattr(self, name)}")
+
+
+@dataclass(frozen=True)
+class BatteryParams:
+    cells: int
+    capacity_mah: float
+    cell_full_v: float
+    cell_empty_v: float
+    internal_resistance_ohm: float
+    figure_of_merit: float
+    drive_efficiency: float
+    avionics_current_a: float
+
+    def validate(self) -> None:
+        if not 1 <= self.cells <= 10:
+            raise ValueError(f"cells: expected 1..10 (BATTERY_STATUS has 10 cell slots), got {self.cells}")
+        if not self.capacity_mah > 0:
+            raise ValueError(f"capacity_mah: must be positive, got {self.capacity_mah}")
+        if not 0 < self.cell_empty_v < self.cell_full_v:
+            raise ValueError("cell_empty_v: must be positive and below cell_full_v")
+        for name in ("figure_of_merit", "drive_efficiency"):
+            if not 0 < getattr(self, name) <= 1:
+                raise ValueError(f"{name}: must be in (0, 1], got {getattr(self, name)}")
+        for name in ("internal_resistance_ohm", "avionics_current_a"):
+            if getattr(self, name) < 0:
+                raise ValueError(f"{name}: must not be negative, got {getattr(self, name)}")
+
+
+@dataclass(frozen=True)
+class SitlConfig:
+    telemetry: TelemetryRates
+    failsafe: FailsafeParams
+    battery: BatteryParams
+
+
+def load_sitl_config(path: str | Path | None = None) -> SitlConfig:
+    """Load and validate the SITL parameters; ConfigError names the file and key on a bad one."""
+    p = Path(path) if path is not None else DEFAULT_PATH
+    return load_section(SitlConfig, read_toml(p), str(p))

@@ -1,0 +1,91 @@
+"""Vehicle-side encoding: a `VehicleState` snapshot → the telemetry messages of docs/mavlink.md."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from floatgs.link import frames, protocol
+from floatgs.link.battery import Battery
+from floatgs.vehicle import VehicleState, quat_to_rpy
+
+_INT16_MAX = 32767
+_SENSORS = 1 | 2 | 32768 | (1 << 25)  # 3D gyro, 3D accel, motor outputs, battery
+
+
+def _ms(state: VehicleState) -> int:
+    return int(state.time_s * 1000.0) & 0xFFFFFFFF
+
+
+def attitude_quaternion(mav: Any, st: VehicleState) -> Any:
+    q = frames.quat_enu_flu_to_ned_frd(st.quaternion_wxyz)
+    p, q_, r = frames.flu_to_frd(st.body_rate_rad_s)
+    return mav.MAVLink_attitude_quaternion_message(_ms(st), q[0], q[1], q[2], q[3], p, q_, r, (0.0, 0.0, 0.0, 0.0))
+
+
+def attitude(mav: Any, st: VehicleState) -> Any:
+    roll, pitch, yaw = frames.rpy_enu_to_ned(st.rpy_rad)
+    p, q, r = frames.flu_to_frd(st.body_rate_rad_s)
+    return mav.MAVLink_attitude_message(_ms(st), roll, pitch, yaw, p, q, r)
+
+
+def local_position_ned(mav: Any, st: VehicleState) -> Any:
+    x, y, z = frames.enu_to_ned(st.position_m)
+    vx, vy, vz = frames.enu_to_ned(st.velocity_m_s)
+    return mav.MAVLink_local_position_ned_message(_ms(st), x, y, z, vx, vy, vz)
+
+
+def position_target_local_ned(mav: Any, st: VehicleState) -> Any:
+    x, y, z = frames.enu_to_ned(st.reference_position_m)
+    yaw = frames.yaw_enu_to_ned(quat_to_rpy(st.reference_quaternion_wxyz)[2])
+    return mav.MAVLink_position_target_local_ned_message(
+        _ms(st), protocol.MAV_FRAME_LOCAL_NED, protocol.POSITION_TYPE_MASK, x, y, z, 0, 0, 0, 0, 0, 0, yaw, 0)
+
+
+def attitude_target(mav: Any, st: VehicleState) -> Any:
+    q = frames.quat_enu_flu_to_ned_frd(st.reference_quaternion_wxyz)
+    return mav.MAVLink_attitude_target_message(_ms(st), protocol.ATTITUDE_TYPE_MASK, q, 0, 0, 0, 0)
+
+
+def actuator_output_status(mav: Any, st: VehicleState) -> Any:
+    values = list(st.actuators.as_tuple()) + list(st.actuator_commands.as_tuple()) + [0.0] * 20
+    return mav.MAVLink_actuator_output_status_message(int(st.time_s * 1e6), protocol.ACTUATOR_ACTIVE_MASK, values)
+
+
+def servo_output_raw(mav: Any, st: VehicleState, thrust_max_n: float, servo_limit_rad: float) -> Any:
+    c = st.actuator_commands
+    if st.armed:
+        motors = [protocol.thrust_to_pwm(c.f1_n, thrust_max_n), protocol.thrust_to_pwm(c.f2_n, thrust_max_n)]
+    else:
+        motors = [1000, 1000]
+    servos = [protocol.angle_to_pwm(a, servo_limit_rad) for a in (c.theta1_rad, c.theta2_rad, c.delta1_rad,
+                                                                   c.delta2_rad)]
+    return mav.MAVLink_servo_output_raw_message(int(st.time_s * 1e6) & 0xFFFFFFFF, 0, *motors, *servos, 0, 0)
+
+
+def battery_status(mav: Any, battery: Battery) -> Any:
+    return mav.MAVLink_battery_status_message(
+        0, 1, 1, _INT16_MAX, battery.cell_voltages_mv(), int(round(battery.current_a * 100.0)),
+        int(round(battery.used_mah)), int(battery.energy_j / 100.0), int(round(100.0 * battery.remaining)))
+
+
+def sys_status(mav: Any, battery: Battery, drop_rate_pct: float, errors_comm: int) -> Any:
+    return mav.MAVLink_sys_status_message(
+        _SENSORS, _SENSORS, _SENSORS, 0, int(round(battery.voltage_v * 1000.0)),
+        int(round(battery.current_a * 100.0)), int(round(100.0 * battery.remaining)),
+        min(10000, int(drop_rate_pct * 100.0)), min(65535, errors_comm), 0, 0, 0, 0)
+
+
+def heartbeat(mav: Any, st: VehicleState, guidance: int) -> Any:
+    base = protocol.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | protocol.MAV_MODE_FLAG_GUIDED_ENABLED
+    if st.armed:
+        base |= protocol.MAV_MODE_FLAG_SAFETY_ARMED
+    if guidance != protocol.GUIDANCE_SETPOINT:
+        status = mav.MAV_STATE_CRITICAL
+    else:
+        status = mav.MAV_STATE_ACTIVE if st.armed else mav.MAV_STATE_STANDBY
+    return mav.MAVLink_heartbeat_message(protocol.MAV_TYPE_COAXIAL, protocol.MAV_AUTOPILOT_GENERIC, base,
+                                         protocol.encode_custom_mode(st.mode, guidance), status, 3)
+
+
+def statustext(mav: Any, text: str, severity: int) -> Any:
+    return mav.MAVLink_statustext_message(severity, text.encode("utf-8")[:50], 0, 0)

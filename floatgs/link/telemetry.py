@@ -1,0 +1,244 @@
+"""Ground-station decoding: MAVLink telemetry of one vehicle → `VehicleState`.
+
+Generic first (HEARTBEAT, ATTITUDE[_QUATERNION], LOCAL_POSITION_NED, BATTERY_STATUS, SYS_STATUS,
+STATUSTEXT decode the same from PX4, ArduPilot or a FLOAT); the FLOAT-specific parts (custom_mode,
+actuator layout) only when the heartbeat says the vehicle speaks docs/mavlink.md. Touched by one
+thread (the link's I/O loop); `vehicle_state()` returns an immutable snapshot.
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+import time
+from typing import Any
+
+from floatgs.link import frames, protocol
+from floatgs.vehicle import Actuators, FlightMode, VehicleState
+
+_NOT_A_VEHICLE = {protocol.MAV_TYPE_GCS, 18, 26, 27}  # GCS, ONBOARD_CONTROLLER, GIMBAL, ADSB
+_UINT16_MAX = 65535
+
+
+def enum_name(enum: str, value: int, prefix: str) -> str:
+    """'MAV_AUTOPILOT_PX4' → 'PX4' from the dialect's enum tables; the number when unknown."""
+    from floatgs.link.codec import mavlink
+
+    entry = mavlink().enums.get(enum, {}).get(value)
+    if entry is None:
+        return str(value)
+    name = entry.name
+    return name[len(prefix):] if name.startswith(prefix) else name
+
+
+class RateMeter:
+    """Messages per second per type over the last few seconds."""
+
+    def __init__(self, window_s: float = 3.0) -> None:
+        self.counts: collections.Counter[str] = collections.Counter()
+        self.window_s = window_s
+        self._marks: collections.deque[tuple[float, dict[str, int]]] = collections.deque()
+        self.first_s: float | None = None
+
+    def add(self, mtype: str, now_s: float) -> None:
+        self.counts[mtype] += 1
+        if self.first_s is None:
+            self.first_s = now_s
+        if not self._marks or now_s - self._marks[-1][0] >= 0.5:
+            self._marks.append((now_s, dict(self.counts)))
+            while len(self._marks) > 2 and now_s - self._marks[1][0] >= self.window_s:
+                self._marks.popleft()
+
+    def rates_hz(self, now_s: float) -> dict[str, float]:
+        if not self._marks:
+            return {}
+        t0, old = self._marks[0]
+        dt = now_s - t0
+        if dt < 0.5:
+            return {}
+        return {k: round((v - old.get(k, 0)) / dt, 2) for k, v in sorted(self.counts.items())}
+
+
+class TelemetryDecoder:
+    """Folds one vehicle's messages into its state; locks onto the first vehicle heartbeat."""
+
+    def __init__(self, thrust_max_n: float = 12.0, servo_limit_rad: float = math.radians(25.0)) -> None:
+        self.thrust_max_n = thrust_max_n
+        self.servo_limit_rad = servo_limit_rad
+        self.target: tuple[int, int] | None = None
+        self.autopilot = -1
+        self.mav_type = -1
+        self.base_mode = 0
+        self.custom_mode = 0
+        self.system_status = 0
+        self.is_float = False
+        self.last_heartbeat_s = -math.inf
+        self.heartbeats = 0
+        self.rates = RateMeter()
+        self.ignored = 0  # messages from other systems
+        self.status_log: collections.deque[str] = collections.deque(maxlen=20)
+        self._time_s = 0.0
+        self._pos = (0.0, 0.0, 0.0)
+        self._vel = (0.0, 0.0, 0.0)
+        self._q = (1.0, 0.0, 0.0, 0.0)
+        self._rates = (0.0, 0.0, 0.0)
+        self._ref_pos: tuple[float, float, float] | None = None
+        self._ref_q: tuple[float, float, float, float] | None = None
+        self._act = Actuators()
+        self._cmd = Actuators()
+        self._battery_v = math.nan
+        self._status = ""
+        self._last_quat_s = -math.inf
+        self.have_position = False
+        self.have_attitude = False
+        self._handlers = {
+            "HEARTBEAT": self._heartbeat, "ATTITUDE_QUATERNION": self._attitude_quaternion,
+            "ATTITUDE": self._attitude, "LOCAL_POSITION_NED": self._local_position,
+            "SERVO_OUTPUT_RAW": self._servo_output_raw, "ACTUATOR_OUTPUT_STATUS": self._actuator_output,
+            "BATTERY_STATUS": self._battery_status, "SYS_STATUS": self._sys_status,
+            "STATUSTEXT": self._statustext, "POSITION_TARGET_LOCAL_NED": self._position_target,
+            "ATTITUDE_TARGET": self._attitude_target,
+        }
+
+    # -- input ---------------------------------------------------------------------------------------
+    def handle(self, msg: Any, now_s: float | None = None) -> bool:
+        """Decode one message; True if it came from the tracked vehicle."""
+        now_s = time.monotonic() if now_s is None else now_s
+        src = (msg.get_srcSystem(), msg.get_srcComponent())
+        mtype = msg.get_type()
+        if self.target is None:
+            if mtype != "HEARTBEAT" or not self._looks_like_vehicle(msg):
+                self.ignored += 1
+                return False
+            self.target = src
+        if src != self.target:
+            self.ignored += 1
+            return False
+        self.rates.add(mtype, now_s)
+        handler = self._handlers.get(mtype)
+        if handler is not None:
+            handler(msg, now_s)
+        return True
+
+    @staticmethod
+    def _looks_like_vehicle(msg: Any) -> bool:
+        return msg.type not in _NOT_A_VEHICLE and msg.autopilot != protocol.MAV_AUTOPILOT_INVALID
+
+    def _heartbeat(self, msg: Any, now_s: float) -> None:
+        self.autopilot, self.mav_type = msg.autopilot, msg.type
+        self.base_mode, self.custom_mode, self.system_status = msg.base_mode, msg.custom_mode, msg.system_status
+        self.is_float = protocol.is_float_heartbeat(msg.autopilot, msg.type, msg.custom_mode)
+        self.last_heartbeat_s = now_s
+        self.heartbeats += 1
+
+    def _attitude_quaternion(self, msg: Any, now_s: float) -> None:
+        self._q = frames.quat_ned_frd_to_enu_flu((msg.q1, msg.q2, msg.q3, msg.q4))
+        self._rates = frames.frd_to_flu((msg.rollspeed, msg.pitchspeed, msg.yawspeed))
+        self._time_s = msg.time_boot_ms * 1e-3
+        self._last_quat_s = now_s
+        self.have_attitude = True
+
+    def _attitude(self, msg: Any, now_s: float) -> None:
+        if now_s - self._last_quat_s < 0.5:  # the quaternion is the better source
+            return
+        from floatgs.vehicle import rpy_to_quat
+
+        self._q = rpy_to_quat(*frames.rpy_ned_to_enu((msg.roll, msg.pitch, msg.yaw)))
+        self._rates = frames.frd_to_flu((msg.rollspeed, msg.pitchspeed, msg.yawspeed))
+        self._time_s = msg.time_boot_ms * 1e-3
+        self.have_attitude = True
+
+    def _local_position(self, msg: Any, now_s: float) -> None:
+        self._pos = frames.ned_to_enu((msg.x, msg.y, msg.z))
+        self._vel = frames.ned_to_enu((msg.vx, msg.vy, msg.vz))
+        self.have_position = True
+
+    def _position_target(self, msg: Any, now_s: float) -> None:
+        if not msg.type_mask & (protocol.POS_IGNORE_X | protocol.POS_IGNORE_Y | protocol.POS_IGNORE_Z):
+            self._ref_pos = frames.ned_to_enu((msg.x, msg.y, msg.z))
+
+    def _attitude_target(self, msg: Any, now_s: float) -> None:
+        if not msg.type_mask & protocol.ATT_IGNORE_ATTITUDE:
+            try:
+                self._ref_q = frames.quat_ned_frd_to_enu_flu(tuple(msg.q))
+            except ValueError:
+                pass
+
+    def _servo_output_raw(self, msg: Any, now_s: float) -> None:
+        if not self.is_float:
+            return
+        f, a = self.thrust_max_n, self.servo_limit_rad
+        self._cmd = Actuators(protocol.pwm_to_thrust(msg.servo1_raw, f), protocol.pwm_to_thrust(msg.servo2_raw, f),
+                              protocol.pwm_to_angle(msg.servo3_raw, a), protocol.pwm_to_angle(msg.servo4_raw, a),
+                              protocol.pwm_to_angle(msg.servo5_raw, a), protocol.pwm_to_angle(msg.servo6_raw, a))
+
+    def _actuator_output(self, msg: Any, now_s: float) -> None:
+        if not self.is_float:
+            return
+        u = [v if math.isfinite(v) else 0.0 for v in msg.actuator[:12]]
+        if msg.active & 0x3F == 0x3F:
+            self._act = Actuators(*u[:6])
+        if msg.active & 0xFC0 == 0xFC0:
+            self._cmd = Actuators(*u[6:12])
+
+    def _battery_status(self, msg: Any, now_s: float) -> None:
+        cells = [v for v in msg.voltages if v != _UINT16_MAX]
+        if cells:
+            self._battery_v = sum(cells) * 1e-3
+
+    def _sys_status(self, msg: Any, now_s: float) -> None:
+        if msg.voltage_battery not in (0, _UINT16_MAX) and math.isnan(self._battery_v):
+            self._battery_v = msg.voltage_battery * 1e-3
+
+    def _statustext(self, msg: Any, now_s: float) -> None:
+        text = msg.text if isinstance(msg.text, str) else bytes(msg.text).decode("utf-8", "replace")
+        self._status = text.rstrip("\x00")
+        self.status_log.append(self._status)
+
+    # -- output --------------------------------------------------------------------------------------
+    @property
+    def armed(self) -> bool:
+        return bool(self.base_mode & protocol.MAV_MODE_FLAG_SAFETY_ARMED)
+
+    @property
+    def flight_mode(self) -> FlightMode:
+        decoded = protocol.decode_custom_mode(self.custom_mode) if self.is_float else None
+        return decoded[0] if decoded else FlightMode.FULLY_ACTUATED
+
+    @property
+    def guidance(self) -> int:
+        decoded = protocol.decode_custom_mode(self.custom_mode) if self.is_float else None
+        return decoded[1] if decoded else protocol.GUIDANCE_SETPOINT
+
+    def mode_string(self) -> str:
+        """'fa' / 'ua' (+ failsafe) for a FLOAT, else pymavlink's name for PX4 / ArduPilot modes."""
+        if self.heartbeats == 0:
+            return ""
+        if self.is_float:
+            return protocol.mode_name(self.custom_mode)
+        from floatgs.link.codec import mavutil
+
+        class _Hb:  # mode_string_v10 reads these fields only
+            autopilot, type, base_mode, custom_mode = self.autopilot, self.mav_type, self.base_mode, self.custom_mode
+
+            @staticmethod
+            def get_type() -> str:
+                return "HEARTBEAT"
+
+        return mavutil.mode_string_v10(_Hb)
+
+    def autopilot_name(self) -> str:
+        return enum_name("MAV_AUTOPILOT", self.autopilot, "MAV_AUTOPILOT_") if self.heartbeats else ""
+
+    def vehicle_type_name(self) -> str:
+        return enum_name("MAV_TYPE", self.mav_type, "MAV_TYPE_") if self.heartbeats else ""
+
+    def vehicle_state(self, link_ok: bool, status_override: str = "") -> VehicleState:
+        mode = self.flight_mode
+        return VehicleState(
+            time_s=self._time_s, position_m=self._pos, velocity_m_s=self._vel, quaternion_wxyz=self._q,
+            body_rate_rad_s=self._rates, actuators=self._act, actuator_commands=self._cmd,
+            reference_position_m=self._ref_pos if self._ref_pos is not None else self._pos,
+            reference_quaternion_wxyz=self._ref_q if self._ref_q is not None else self._q,
+            mode=mode, mode_blend=1.0 if mode is FlightMode.UNDERACTUATED else 0.0, armed=self.armed,
+            battery_v=self._battery_v, link_ok=link_ok, status_text=status_override or self._status)
