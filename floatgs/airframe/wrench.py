@@ -149,40 +149,40 @@ class Allocator:
             q2 = self.kcs * total
             lim1 = q1 * self.lift_per_q
             lim2 = q2 * self.lift_per_q
-            # Largest k in [0, 1] scaling the lateral pair forces that keeps every lift in its limit.
+            a = p_th * w2 - m_th
+            b = p_th * w1 + m_th
+            c = p_de * w2 - m_de
+            d = p_de * w1 + m_de
             k = 1.0
-            for alpha, beta, lim in ((p_th * w2, -m_th, lim1), (p_th * w1, m_th, lim2),
-                                     (p_de * w2, -m_de, lim1), (p_de * w1, m_de, lim2)):
-                if abs(beta) >= lim:
-                    k = 0.0
-                elif alpha > 1e-12:
-                    k = min(k, (lim - beta) / alpha)
-                elif alpha < -1e-12:
-                    k = min(k, (lim + beta) / -alpha)
-            k = max(k, 0.0)
-            a = k * p_th * w2 - m_th
-            b = k * p_th * w1 + m_th
-            c = k * p_de * w2 - m_de
-            d = k * p_de * w1 + m_de
-            tol1, tol2 = lim1 * (1.0 + 1e-9), lim2 * (1.0 + 1e-9)
-            if abs(a) > tol1 or abs(c) > tol1 or abs(b) > tol2 or abs(d) > tol2:
-                clipped = True  # torque alone exceeds the surfaces: clip, the attitude loop will see it
-                a, c = _clip(a, lim1), _clip(c, lim1)
-                b, d = _clip(b, lim2), _clip(d, lim2)
+            if not (-lim1 <= a <= lim1 and -lim2 <= b <= lim2 and -lim1 <= c <= lim1 and -lim2 <= d <= lim2):
+                # Largest k in [0, 1] scaling the lateral pair forces that keeps every lift in its limit.
+                k = _lateral_scale(((p_th * w2, -m_th, lim1), (p_th * w1, m_th, lim2),
+                                    (p_de * w2, -m_de, lim1), (p_de * w1, m_de, lim2)))
+                a = k * p_th * w2 - m_th
+                b = k * p_th * w1 + m_th
+                c = k * p_de * w2 - m_de
+                d = k * p_de * w1 + m_de
+                tol1, tol2 = lim1 * (1.0 + 1e-9), lim2 * (1.0 + 1e-9)
+                if abs(a) > tol1 or abs(c) > tol1 or abs(b) > tol2 or abs(d) > tol2:
+                    clipped = True  # torque alone exceeds the surfaces: clip, the attitude loop will see it
+                    a, c = _clip(a, lim1), _clip(c, lim1)
+                    b, d = _clip(b, lim2), _clip(d, lim2)
             if flat:
-                th1 = 0.5 * math.asin(_clip(2.0 * a / q1, 1.0))
-                th2 = 0.5 * math.asin(_clip(2.0 * b / q2, 1.0))
-                de1 = 0.5 * math.asin(_clip(2.0 * c / q1, 1.0))
-                de2 = 0.5 * math.asin(_clip(2.0 * d / q2, 1.0))
+                # |2F/q| ≤ sin(2 θ_max) < 1 here, so asin is safe
+                th1 = 0.5 * math.asin(2.0 * a / q1)
+                th2 = 0.5 * math.asin(2.0 * b / q2)
+                de1 = 0.5 * math.asin(2.0 * c / q1)
+                de2 = 0.5 * math.asin(2.0 * d / q2)
                 s1, s2, s3, s4 = math.sin(th1), math.sin(th2), math.sin(de1), math.sin(de2)
                 drag = q1 * (s1 * s1 + s3 * s3) + q2 * (s2 * s2 + s4 * s4)
             else:
                 th1, th2, de1, de2 = a / q1, b / q2, c / q1, d / q2
         self._drag_guess = drag
+        if not (thrust_flag or yaw_flag or clipped or k < 1.0 - 1e-9):
+            # every lift within its limit, so every angle is within the servo range
+            return Allocation((f1, total - f1, th1, th2, de1, de2), 1.0, False, "")
         lim = self.limit_rad
         u = (f1, total - f1, _clip(th1, lim), _clip(th2, lim), _clip(de1, lim), _clip(de2, lim))
-        if not (thrust_flag or yaw_flag or clipped or k < 1.0 - 1e-9):
-            return Allocation(u, 1.0, False, "")
         flags = [name for name, on in (("lateral", k < 1.0 - 1e-9), ("thrust", thrust_flag),
                                        ("torque", clipped), ("yaw", yaw_flag)) if on]
         return Allocation(u, k, True, ",".join(flags))
@@ -192,6 +192,20 @@ def allocate_wrench(thrust: tuple[float, float, float], torque: tuple[float, flo
                     params: AirframeParams) -> Allocation:
     """Saturation-aware allocation of a body wrench for `params` (see `Allocator`), from cold."""
     return Allocator(params, passes=4).allocate(*thrust, *torque)
+
+
+def _lateral_scale(constraints: tuple[tuple[float, float, float], ...]) -> float:
+    """Largest k in [0, 1] with |alpha k + beta| ≤ limit for every (alpha, beta, limit); 0 when a
+    beta alone breaks its limit (the torque then has to be clipped)."""
+    k = 1.0
+    for alpha, beta, limit in constraints:
+        if abs(beta) >= limit:
+            return 0.0
+        if alpha > 1e-12:
+            k = min(k, (limit - beta) / alpha)
+        elif alpha < -1e-12:
+            k = min(k, (limit + beta) / -alpha)
+    return max(k, 0.0)
 
 
 def _clip(x: float, lim: float) -> float:

@@ -46,6 +46,10 @@ def euler_rates_to_body(rpy: Vec3, rate: Vec3, acc: Vec3) -> tuple[Vec3, Vec3]:
     return w, wd
 
 
+def _clamp(x: float, lim: float) -> float:
+    return lim if x > lim else -lim if x < -lim else x
+
+
 class FlightController:
     def __init__(self, params: AirframeParams, control_dt_s: float,
                  mode: FlightMode = FlightMode.FULLY_ACTUATED) -> None:
@@ -100,10 +104,10 @@ class FlightController:
         lim = self.pos_int_limit
         pi = self.pos_int
         if not lateral_sat:
-            pi[0] = max(-lim, min(lim, pi[0] + (pr[0] - p[0]) * dt))
-            pi[1] = max(-lim, min(lim, pi[1] + (pr[1] - p[1]) * dt))
+            pi[0] = _clamp(pi[0] + (pr[0] - p[0]) * dt, lim)
+            pi[1] = _clamp(pi[1] + (pr[1] - p[1]) * dt, lim)
         if not thrust_sat:
-            pi[2] = max(-lim, min(lim, pi[2] + (pr[2] - p[2]) * dt))
+            pi[2] = _clamp(pi[2] + (pr[2] - p[2]) * dt, lim)
         acc_d = desired_acceleration(p, v, pr, ref.velocity, ref.acceleration, self.pos_int,
                                      self.kp, self.kv, self.ki, self.drag_per_kg)
         force = world_force(self.mass, acc_d)
@@ -140,9 +144,9 @@ class FlightController:
         torque_sat = last is not None and "torque" in last.saturation
         if not torque_sat:
             ri, (l0, l1, l2) = self.rate_int, self.rate_int_limit
-            ri[0] = max(-l0, min(l0, ri[0] + (wd[0] - omega[0]) * dt))
-            ri[1] = max(-l1, min(l1, ri[1] + (wd[1] - omega[1]) * dt))
-            ri[2] = max(-l2, min(l2, ri[2] + (wd[2] - omega[2]) * dt))
+            ri[0] = _clamp(ri[0] + (wd[0] - omega[0]) * dt, l0)
+            ri[1] = _clamp(ri[1] + (wd[1] - omega[1]) * dt, l1)
+            ri[2] = _clamp(ri[2] + (wd[2] - omega[2]) * dt, l2)
         tau = rate_torque(wd, omega, self.rate_int, a_ff, self.inertia, self.kpw, self.kiw)
         if self.kdw[0] or self.kdw[1] or self.kdw[2]:
             prev = self._prev_omega or omega

@@ -28,6 +28,8 @@ class ModeManager:
     def step(self, dt: float) -> float:
         """Advance the blend; returns the smoothed weight of the UA law in [0, 1]."""
         target = 1.0 if self.mode is FlightMode.UNDERACTUATED else 0.0
+        if self.b == target:
+            return target
         d = dt / self.blend_s
         if self.b < target:
             self.b = min(target, self.b + d)

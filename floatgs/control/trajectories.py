@@ -101,9 +101,11 @@ class PhaseSchedule:
         if t <= 0.0:
             leg = self.legs[0]
             return leg.phase0, leg.rate0, 0.0, 0.0, 0.0, leg.mode
-        i = bisect.bisect_right(self._starts, t) - 1
-        leg = self.legs[i]
+        leg = self._leg
         dt = t - leg.t0
+        if not 0.0 <= dt < leg.duration:  # time moved to another leg (usually the next one)
+            self._leg = leg = self.legs[bisect.bisect_right(self._starts, t) - 1]
+            dt = t - leg.t0
         if dt >= leg.duration:  # past the end
             return self.phase, self.rate, 0.0, 0.0, 0.0, leg.mode
         dr = leg.rate1 - leg.rate0
@@ -116,6 +118,7 @@ class PhaseSchedule:
 
     def finish(self) -> PhaseSchedule:
         self._starts = self.starts
+        self._leg = self.legs[0]
         return self
 
 

@@ -96,45 +96,48 @@ class TrackingLog:
         return path
 
 
+# Column layout of the log buffer: one flat row of floats per control tick.
+_COLUMNS = (("t", 1), ("p", 3), ("R", 9), ("omega", 3), ("p_ref", 3), ("v_ref", 3), ("a_ref", 3),
+            ("R_ref", 9), ("omega_cmd", 3), ("u_cmd", 6), ("u", 6), ("ua_weight", 1), ("saturated", 1))
+_WIDTH = sum(w for _, w in _COLUMNS)
+_NAN_OUT = (math.nan,) * 18  # R_ref, omega_cmd, u_cmd while disarmed
+
+
 def fly(sim: Simulation, trajectory: Any, duration_s: float | None = None,
         progress: Progress | None = None) -> TrackingLog:
-    """Fly `trajectory` (sampled at the simulation's clock) for its duration and log every tick."""
+    """Fly `trajectory` (sampled at the simulation's clock) for its duration and log every tick.
+
+    Each tick writes one flat row into a preallocated array: keeping the tick's objects alive
+    instead costs more than the simulation step itself (allocator and garbage-collector pressure).
+    """
     duration = duration_s if duration_s is not None else trajectory.duration_s
     n = int(round(duration / sim.control_dt))
-    rows = []
-    append = rows.append
+    buf = np.empty((n, _WIDTH))
     sample, step, act = trajectory.sample, sim.step, sim.actuators
     t0 = sim.time_s
     for i in range(n):
         t = sim.time_s
         ref = sample(t - t0)
         out = step(ref)
-        append((t, sim.last_state, ref, out, tuple(act.state)))
+        st = sim.last_state
+        if out is not None:
+            tail = (out.reference_attitude + out.rate_setpoint + out.allocation.u + tuple(act.state)
+                    + (out.ua_weight, 1.0 if out.allocation.saturated else 0.0))
+        else:
+            tail = _NAN_OUT + tuple(act.state) + (0.0, 0.0)
+        buf[i] = ((t,) + st.position + st.R + st.omega_body + ref.position + ref.velocity + ref.acceleration
+                  + tail)
         if progress is not None and i % 1000 == 0:
             progress.update(t - t0)
     if progress is not None:
         progress.update(duration)
         progress.close()
-    return _to_log(rows)
-
-
-def _to_log(rows: list) -> TrackingLog:
-    nan3 = (math.nan,) * 3
-    t = np.array([r[0] for r in rows])
-    p = np.array([r[1].position for r in rows])
-    R = np.array([r[1].R for r in rows])
-    omega = np.array([r[1].omega_body for r in rows])
-    refs = [r[2] for r in rows]
-    outs = [r[3] for r in rows]
-    return TrackingLog(
-        t=t, p=p, p_ref=np.array([x.position for x in refs]), v_ref=np.array([x.velocity for x in refs]),
-        a_ref=np.array([x.acceleration for x in refs]), R=R,
-        R_ref=np.array([o.reference_attitude if o is not None else (math.nan,) * 9 for o in outs]),
-        omega=omega, omega_cmd=np.array([o.rate_setpoint if o is not None else nan3 for o in outs]),
-        u=np.array([r[4] for r in rows]),
-        u_cmd=np.array([o.allocation.u if o is not None else (math.nan,) * 6 for o in outs]),
-        ua_weight=np.array([o.ua_weight if o is not None else 0.0 for o in outs]),
-        saturated=np.array([bool(o is not None and o.allocation.saturated) for o in outs], dtype=float))
+    cols = {}
+    j = 0
+    for name, width in _COLUMNS:
+        cols[name] = buf[:, j] if width == 1 else buf[:, j:j + width]
+        j += width
+    return TrackingLog(**cols)
 
 
 def rmse(err: np.ndarray) -> float:

@@ -12,6 +12,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pybullet as p
@@ -28,6 +29,7 @@ from floatgs.sim.sensors import Gyro, MotionCapture
 from floatgs.vehicle import FlightMode, rpy_to_quat
 
 ZERO3 = (0.0, 0.0, 0.0)
+LINK = p.LINK_FRAME
 
 
 @dataclass(frozen=True)
@@ -50,8 +52,7 @@ class SimConfig:
             raise ValueError("control_rate_hz: must divide physics_rate_hz")
 
 
-@dataclass(slots=True)
-class TrueState:
+class TrueState(NamedTuple):
     position: Vec3
     velocity: Vec3
     quat_wxyz: Quat
@@ -100,8 +101,9 @@ class Simulation:
     # -- state -------------------------------------------------------------------------------------
     def true_state(self) -> TrueState:
         cid = self.client
-        pos, orn = p.getBasePositionAndOrientation(self.body, physicsClientId=cid)
-        lin, ang = p.getBaseVelocity(self.body, physicsClientId=cid)
+        # physicsClientId passed positionally: keyword parsing costs ~0.2 µs a call in this loop
+        pos, orn = p.getBasePositionAndOrientation(self.body, cid)
+        lin, ang = p.getBaseVelocity(self.body, cid)
         R = p.getMatrixFromQuaternion(orn)
         wb = (R[0] * ang[0] + R[3] * ang[1] + R[6] * ang[2], R[1] * ang[0] + R[4] * ang[1] + R[7] * ang[2],
               R[2] * ang[0] + R[5] * ang[1] + R[8] * ang[2])
@@ -164,10 +166,9 @@ class Simulation:
             u = act.step()
             (fx, fy, fz), tau = body_wrench(u[0], u[1], u[2], u[3], u[4], u[5], kcs, l1, l2, kmkf, flat)
             tb = time.perf_counter() if prof is not None else 0.0
-            p.applyExternalForce(body, -1, (fx + drag_b[0], fy + drag_b[1], fz + drag_b[2]), ZERO3,
-                                 p.LINK_FRAME, physicsClientId=cid)
-            p.applyExternalTorque(body, -1, tau, p.LINK_FRAME, physicsClientId=cid)
-            p.stepSimulation(physicsClientId=cid)
+            p.applyExternalForce(body, -1, (fx + drag_b[0], fy + drag_b[1], fz + drag_b[2]), ZERO3, LINK, cid)
+            p.applyExternalTorque(body, -1, tau, LINK, cid)
+            p.stepSimulation(cid)
             for hook in self.physics_hooks:
                 hook(self)
             if prof is not None:
