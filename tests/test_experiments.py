@@ -83,3 +83,18 @@ def test_mode_switch_is_seamless():
     fa_max = err[1:][steady & (w[1:] <= 0)].max()
     ua_max = err[1:][steady & (w[1:] >= 1)].max()
     assert err[1:][blending].max() <= max(fa_max, ua_max)
+
+
+def test_hover_is_an_equilibrium_of_the_simulated_plant():
+    """With perfect sensors the hover trim holds the drone still: wrench map, mass, gravity and the
+    PyBullet body agree (forces in the right frame, no hidden damping)."""
+    from floatgs.airframe.params import load_airframe
+    from floatgs.control.trajectories import Hold
+
+    params = load_airframe(overrides={"sensors": {"enabled": False}})
+    with Simulation(params, SimConfig(ground=False), start_position=(0.3, -0.2, 1.5)) as sim:
+        trim = sim.controller.hover_trim()
+        log = fly(sim, Hold((0.3, -0.2, 1.5)), duration_s=3.0)
+    assert np.abs(log.pos_error).max() < 1e-5
+    assert np.allclose(log.u_cmd[-1], trim, atol=1e-6)
+    assert log.tilt_deg.max() < 1e-4

@@ -34,9 +34,12 @@ class ActuatorModel:
     def set_command(self, u: tuple[float, ...]) -> None:
         fmax, lim = self.fmax, self.limit
         f1, f2, a, b, c, d = u
-        self.command = [min(max(f1, 0.0), fmax), min(max(f2, 0.0), fmax),
-                        min(max(a, -lim), lim), min(max(b, -lim), lim),
-                        min(max(c, -lim), lim), min(max(d, -lim), lim)]
+        self.command = [fmax if f1 > fmax else 0.0 if f1 < 0.0 else f1,
+                        fmax if f2 > fmax else 0.0 if f2 < 0.0 else f2,
+                        lim if a > lim else -lim if a < -lim else a,
+                        lim if b > lim else -lim if b < -lim else b,
+                        lim if c > lim else -lim if c < -lim else c,
+                        lim if d > lim else -lim if d < -lim else d]
 
     def step(self) -> list[float]:
         """Advance one physics step; returns the actuator state (the live list)."""

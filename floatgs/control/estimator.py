@@ -106,7 +106,9 @@ class StateEstimator:
     def record_input(self, accel_world: Vec3) -> None:
         """Store this tick's commanded acceleration (world) and gyro, and slide the latency window."""
         g, dt = self._gyro, self.dt
-        dq = quat_exp(g[0] * dt, g[1] * dt, g[2] * dt)
+        hx, hy, hz = 0.5 * g[0] * dt, 0.5 * g[1] * dt, 0.5 * g[2] * dt
+        # exp of a rotation of a few milliradians: cos/sin to second order, then renormalised
+        dq = quat_normalize((1.0 - 0.5 * (hx * hx + hy * hy + hz * hz), hx, hy, hz))
         hist = self.history
         k = self.latency_ticks
         if k > 0:

@@ -3,14 +3,12 @@ holding each peak for π/2 s, second half continuous, position held."""
 
 from __future__ import annotations
 
-import time
+import math
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 from floatgs.control.trajectories import AttitudeSine
-from floatgs.experiments.tracking import Progress, TrackingLog, fly, rmse
-from floatgs.sim.simulation import SimConfig, Simulation
+from floatgs.experiments.tracking import TrackingLog, rmse, run_tracking_experiment
 
 
 @dataclass(frozen=True)
@@ -37,22 +35,9 @@ def attitude_metrics(log: TrackingLog) -> dict[str, float]:
 
 def run_attitude(config: AttitudeConfig = AttitudeConfig()) -> dict[str, Any]:
     """Fly the hover attitude sine headless; returns the metrics (and artefact paths with out_dir)."""
-    import math
+    from floatgs.experiments.plots import plot_attitude
 
     traj = AttitudeSine(amplitude_rad=math.radians(config.amplitude_deg), omega_rad_s=config.omega_rad_s,
                         cycles=config.cycles)
-    wall0 = time.perf_counter()
-    with Simulation(config=SimConfig(seed=config.seed, mismatch=config.mismatch, ground=False),
-                    start_position=traj.position) as sim:
-        log = fly(sim, traj, progress=Progress(traj.duration_s, config.progress, label="attitude"))
-    wall = time.perf_counter() - wall0
-    result: dict[str, Any] = attitude_metrics(log)
-    result.update(sim_s=float(traj.duration_s), wall_s=wall, seed=config.seed, mismatch=config.mismatch)
-    if config.out_dir:
-        out = Path(config.out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        result["csv"] = str(log.write_csv(out / "attitude.csv"))
-        from floatgs.experiments.plots import plot_attitude
-
-        result["png"] = str(plot_attitude(log, result, out / "attitude.png"))
-    return result
+    return run_tracking_experiment("attitude", traj, config.seed, config.mismatch, config.progress,
+                                   config.out_dir, attitude_metrics, plot_attitude)

@@ -3,16 +3,13 @@ switch to UA in flight, UA laps at 3 m/s / 3 m/s² with the attitude from flatne
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from floatgs.control.trajectories import bimodal_figure8
-from floatgs.experiments.tracking import Progress, TrackingLog, fly, rmse
-from floatgs.sim.simulation import SimConfig, Simulation
+from floatgs.experiments.tracking import TrackingLog, rmse, run_tracking_experiment
 
 
 @dataclass(frozen=True)
@@ -42,20 +39,8 @@ def figure8_metrics(log: TrackingLog) -> dict[str, float]:
 
 def run_figure8(config: Figure8Config = Figure8Config()) -> dict[str, Any]:
     """Fly the bi-modal figure-8 headless; returns the metrics (and artefact paths with out_dir)."""
-    traj = bimodal_figure8(fa_laps=config.fa_laps, ua_laps=config.ua_laps)
-    start = traj.sample(0.0)
-    wall0 = time.perf_counter()
-    with Simulation(config=SimConfig(seed=config.seed, mismatch=config.mismatch, ground=False),
-                    start_position=start.position) as sim:
-        log = fly(sim, traj, progress=Progress(traj.duration_s, config.progress, label="figure8"))
-    wall = time.perf_counter() - wall0
-    result: dict[str, Any] = figure8_metrics(log)
-    result.update(sim_s=float(traj.duration_s), wall_s=wall, seed=config.seed, mismatch=config.mismatch)
-    if config.out_dir:
-        out = Path(config.out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        result["csv"] = str(log.write_csv(out / "figure8.csv"))
-        from floatgs.experiments.plots import plot_figure8
+    from floatgs.experiments.plots import plot_figure8
 
-        result["png"] = str(plot_figure8(log, result, out / "figure8.png"))
-    return result
+    traj = bimodal_figure8(fa_laps=config.fa_laps, ua_laps=config.ua_laps)
+    return run_tracking_experiment("figure8", traj, config.seed, config.mismatch, config.progress,
+                                   config.out_dir, figure8_metrics, plot_figure8)

@@ -6,13 +6,14 @@ import csv
 import math
 import sys
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from floatgs.sim.simulation import Simulation
+from floatgs.sim.simulation import SimConfig, Simulation
 
 
 class Progress:
@@ -138,6 +139,27 @@ def fly(sim: Simulation, trajectory: Any, duration_s: float | None = None,
         cols[name] = buf[:, j] if width == 1 else buf[:, j:j + width]
         j += width
     return TrackingLog(**cols)
+
+
+def run_tracking_experiment(name: str, trajectory: Any, seed: int, mismatch: bool, progress: bool,
+                            out_dir: str | None, metrics: Callable[[TrackingLog], dict[str, float]],
+                            plot: Callable[[TrackingLog, dict[str, Any], Path], Path]) -> dict[str, Any]:
+    """Fly `trajectory` in free space from its start, compute `metrics`, and with `out_dir` write
+    `<name>.csv` and `<name>.png` (by `plot`). Returns the metrics with sim_s, wall_s and paths."""
+    wall0 = time.perf_counter()
+    start = trajectory.sample(0.0)
+    with Simulation(config=SimConfig(seed=seed, mismatch=mismatch, ground=False),
+                    start_position=start.position, start_rpy=start.rpy) as sim:
+        log = fly(sim, trajectory, progress=Progress(trajectory.duration_s, progress, label=name))
+    result: dict[str, Any] = metrics(log)
+    result.update(sim_s=float(trajectory.duration_s), wall_s=time.perf_counter() - wall0, seed=seed,
+                  mismatch=mismatch)
+    if out_dir:
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        result["csv"] = str(log.write_csv(out / f"{name}.csv"))
+        result["png"] = str(plot(log, result, out / f"{name}.png"))
+    return result
 
 
 def rmse(err: np.ndarray) -> float:

@@ -1,0 +1,23 @@
+"""Airframe geometry shared by the simulation (collision hull) and the UI (drawing): pure, no PyBullet."""
+
+from __future__ import annotations
+
+import math
+
+from floatgs.airframe.params import AirframeParams
+
+
+def hull_outline(params: AirframeParams, points: int = 72) -> list[tuple[float, float]]:
+    """Horizontal outline of the hull: the (depth × width) rectangle ∩ the circumscribed circle.
+
+    Body x is the depth (230 mm), body y the width (180 mm, the narrowest side), as the gap needs.
+    """
+    b = params.body
+    hx, hy, r = 0.5 * b.hull_depth_m, 0.5 * b.hull_width_m, 0.5 * b.hull_diameter_m
+    out: list[tuple[float, float]] = []
+    for i in range(points):
+        a = 2.0 * math.pi * i / points
+        pt = (max(-hx, min(hx, r * math.cos(a))), max(-hy, min(hy, r * math.sin(a))))
+        if not out or (abs(pt[0] - out[-1][0]) > 1e-9 or abs(pt[1] - out[-1][1]) > 1e-9):
+            out.append(pt)
+    return out
