@@ -92,6 +92,7 @@ class Endpoint:
             apply_signing(self.conn, signing_key)
         self.bad_packets = 0
         self.received = 0
+        self._udp = isinstance(self.conn, mavutil.mavudp)
 
     def send(self, msg: Any) -> None:
         """Pack and send one message (any thread)."""
@@ -106,20 +107,51 @@ class Endpoint:
             self.conn.select(timeout_s)
 
     def receive(self) -> list[Any]:
-        """All messages that can be read now (BAD_DATA counted and dropped)."""
-        out = []
+        """All messages that can be read now (BAD_DATA counted and dropped).
+
+        On UDP each datagram is parsed on its own and a partial packet at its end is dropped: a packet
+        never spans datagrams, so a truncated datagram cannot splice into the next one.
+        """
+        out: list[Any] = []
+        if self._udp:
+            for _ in range(1000):
+                data = self.conn.recv()
+                if not data:
+                    break
+                try:
+                    msgs = self.mav.parse_buffer(data) or []
+                except Exception:  # noqa: BLE001 - whatever the bytes, a bad datagram is only counted
+                    msgs = []
+                    self.bad_packets += 1
+                    self._reset_parser()
+                if self.mav.buf_len() > 0:
+                    self.bad_packets += 1
+                    self._reset_parser()
+                for msg in msgs:
+                    self._accept(msg, out)
+            return out
         for _ in range(1000):
             msg = self.conn.recv_msg()
             if msg is None:
                 break
-            if msg.get_type() == "BAD_DATA":
-                self.bad_packets += 1
-                continue
-            self.received += 1
-            if self.tlog is not None:
-                self.tlog.write(msg.get_msgbuf())
-            out.append(msg)
+            self._accept(msg, out)
         return out
+
+    def _accept(self, msg: Any, out: list[Any]) -> None:
+        if msg.get_type() == "BAD_DATA":
+            self.bad_packets += 1
+            return
+        if self._udp:
+            self.conn.post_message(msg)  # sequence / loss accounting, as recv_msg does
+        self.received += 1
+        if self.tlog is not None:
+            self.tlog.write(msg.get_msgbuf())
+        out.append(msg)
+
+    def _reset_parser(self) -> None:
+        self.mav.buf = bytearray()
+        self.mav.buf_index = 0
+        self.mav.expected_length = mavlink().HEADER_LEN_V1 + 2
 
     def packet_loss_pct(self) -> float:
         return float(self.conn.packet_loss())

@@ -183,6 +183,7 @@ class SitlServer:
                 self.gcs_heartbeats += 1
         elif mtype in ("COMMAND_LONG", "COMMAND_INT"):
             if self._for_us(msg):
+                self.last_gcs_heartbeat_s = now  # a command proves the link as well as a heartbeat
                 self._command(msg)
         elif mtype == "SET_MODE":
             if msg.target_system == self.system_id:

@@ -10,6 +10,7 @@ from floatgs.vehicle import VehicleState, quat_to_rpy
 
 _INT16_MAX = 32767
 _SENSORS = 1 | 2 | 32768 | (1 << 25)  # 3D gyro, 3D accel, motor outputs, battery
+_HEALTHY = 0xFFFFFFFF  # no fault anywhere (a 0 bit would read as a fault, e.g. "fence breach" in MAVProxy)
 
 
 def _ms(state: VehicleState) -> int:
@@ -70,7 +71,7 @@ def battery_status(mav: Any, battery: Battery) -> Any:
 
 def sys_status(mav: Any, battery: Battery, drop_rate_pct: float, errors_comm: int) -> Any:
     return mav.MAVLink_sys_status_message(
-        _SENSORS, _SENSORS, _SENSORS, 0, int(round(battery.voltage_v * 1000.0)),
+        _SENSORS, _SENSORS, _HEALTHY, 0, int(round(battery.voltage_v * 1000.0)),
         int(round(battery.current_a * 100.0)), int(round(100.0 * battery.remaining)),
         min(10000, int(drop_rate_pct * 100.0)), min(65535, errors_comm), 0, 0, 0, 0)
 

@@ -82,7 +82,7 @@ class MavlinkVehicle:
 
     def arm(self) -> CommandResult:
         result = self._command(protocol.MAV_CMD_COMPONENT_ARM_DISARM, (1.0,), "arm",
-                               lambda: self.decoder.armed)
+                               lambda: self.state().armed)
         if result.accepted:
             with self._lock:  # hold where it is until the user commands a setpoint
                 self._setpoint, self._in_control = None, False
@@ -90,7 +90,7 @@ class MavlinkVehicle:
 
     def disarm(self) -> CommandResult:
         result = self._command(protocol.MAV_CMD_COMPONENT_ARM_DISARM, (0.0,), "disarm",
-                               lambda: not self.decoder.armed)
+                               lambda: not self.state().armed)
         if result.accepted:
             with self._lock:
                 self._setpoint, self._in_control = None, False
@@ -101,7 +101,7 @@ class MavlinkVehicle:
         custom = protocol.encode_custom_mode(m)
         return self._command(protocol.MAV_CMD_DO_SET_MODE,
                              (float(protocol.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED), float(custom)), f"mode {m.value}",
-                             lambda: (not self.decoder.is_float) or self.decoder.flight_mode is m)
+                             lambda: (not self.decoder.is_float) or self.state().mode is m)
 
     def set_setpoint(self, setpoint: Setpoint) -> CommandResult:
         if not isinstance(setpoint, Setpoint):
@@ -217,7 +217,10 @@ class MavlinkVehicle:
             try:
                 ep.wait(max(0.0, min(next_hb, next_sp, next_status) - now))
                 for msg in ep.receive():
-                    self._handle(msg)
+                    if self._handle(msg):
+                        next_status = 0.0  # a heartbeat: publish arming / mode changes at once
+                        if self.decoder.heartbeats == 1:
+                            next_hb = 0.0  # introduce ourselves at once (a udpin port learns its peer now)
                 now = time.monotonic()
                 if now >= next_hb:
                     next_hb = now + 1.0
@@ -242,14 +245,17 @@ class MavlinkVehicle:
                 self._stop.wait(1.0)
         self._publish(time.monotonic())
 
-    def _handle(self, msg: Any) -> None:
+    def _handle(self, msg: Any) -> bool:
+        """Decode one message; True if it was the vehicle's heartbeat."""
         if not self.decoder.handle(msg):
-            return
-        if msg.get_type() == "COMMAND_ACK":
+            return False
+        mtype = msg.get_type()
+        if mtype == "COMMAND_ACK":
             wait = self._ack
             if wait is not None and msg.command == wait.command:
                 wait.result = msg.result
                 wait.event.set()
+        return mtype == "HEARTBEAT"
 
     def _watch_link(self, now: float) -> None:
         age = now - self.decoder.last_heartbeat_s
