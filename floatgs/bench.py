@@ -50,7 +50,33 @@ def core_bench() -> dict[str, Any]:
                 figure8.profile = dict(sim.profile)  # type: ignore[attr-defined]
             return traj.duration_s, wall
 
-    out: dict[str, Any] = {"hover_rtf": _median_rtf(hover), "figure8_rtf": _median_rtf(figure8)}
+    def bare_pybullet() -> tuple[float, float]:
+        """The ceiling: one body, six forces and a state read per 1 kHz step, no Python model."""
+        import pybullet as p
+
+        from floatgs.airframe.params import load_airframe
+        from floatgs.sim.drone_body import create_drone_body
+
+        cid = p.connect(p.DIRECT)
+        try:
+            p.setTimeStep(0.001, cid)
+            body = create_drone_body(cid, load_airframe(), (0.0, 0.0, 1.0))
+            force, zero = (0.0, 0.0, 9.34), (0.0, 0.0, 0.0)
+            t0 = time.perf_counter()
+            for _ in range(20000):
+                for _ in range(6):
+                    p.applyExternalForce(body, -1, force, zero, p.LINK_FRAME, cid)
+                p.getBasePositionAndOrientation(body, cid)
+                p.getBaseVelocity(body, cid)
+                p.stepSimulation(cid)
+            return 20.0, time.perf_counter() - t0
+        finally:
+            p.disconnect(cid)
+
+    out: dict[str, Any] = {"hover_rtf": _median_rtf(hover), "figure8_rtf": _median_rtf(figure8),
+                           "bare_pybullet_rtf": _median_rtf(bare_pybullet)}
+    # the same machine's ceiling in the same run: robust to how busy the host is
+    out["figure8_over_bare_pybullet"] = out["figure8_rtf"] / out["bare_pybullet_rtf"]
     figure8(profile=True)
     prof = figure8.profile  # type: ignore[attr-defined]
     steps = prof.pop("steps")
