@@ -9,6 +9,7 @@ from __future__ import annotations
 import os
 import re
 import threading
+import time
 from typing import Any
 
 os.environ["MAVLINK20"] = "1"  # before pymavlink picks its wire protocol
@@ -90,8 +91,9 @@ class Endpoint:
         self.signed = signing_key is not None
         if signing_key is not None:
             apply_signing(self.conn, signing_key)
-        self.bad_packets = 0
+        self.bad_packets = 0  # BAD_DATA, and datagrams ending in a partial packet
         self.received = 0
+        self.datagrams = 0
         self._udp = isinstance(self.conn, mavutil.mavudp)
 
     def send(self, msg: Any) -> None:
@@ -115,9 +117,10 @@ class Endpoint:
         out: list[Any] = []
         if self._udp:
             for _ in range(1000):
-                data = self.conn.recv()
-                if not data:
+                data = self._recv_datagram()
+                if data is None:
                     break
+                self.datagrams += 1
                 try:
                     msgs = self.mav.parse_buffer(data) or []
                 except Exception:  # noqa: BLE001 - whatever the bytes, a bad datagram is only counted
@@ -136,6 +139,20 @@ class Endpoint:
                 break
             self._accept(msg, out)
         return out
+
+    def _recv_datagram(self) -> bytes | None:
+        """One datagram (possibly empty), or None when none is waiting; keeps mavudp's peer bookkeeping."""
+        c = self.conn
+        try:
+            data, addr = c.port.recvfrom(65535)
+        except (BlockingIOError, InterruptedError, ConnectionRefusedError):
+            return None
+        if c.udp_server:
+            c.clients.add(addr)
+            c.clients_last_alive[addr] = time.time()
+        elif c.broadcast:
+            c.last_address = addr
+        return data
 
     def _accept(self, msg: Any, out: list[Any]) -> None:
         if msg.get_type() == "BAD_DATA":
