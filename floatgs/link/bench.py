@@ -1,0 +1,134 @@
+"""`floatgs bench --link`: ground-station decoding throughput and setpoint latency over loopback UDP."""
+
+from __future__ import annotations
+
+import math
+import socket
+import statistics
+import threading
+import time
+from typing import Any
+
+RUNS = 3
+
+
+def _telemetry_datagrams(n: int) -> list[bytes]:
+    """`n` packets of the SITL's telemetry mix, one per datagram, from a moving, tilted state."""
+    from floatgs.link import sitl_telemetry as tm
+    from floatgs.link.battery import Battery
+    from floatgs.link.codec import mavlink
+    from floatgs.link.config import load_sitl_config
+    from floatgs.vehicle import Actuators, VehicleState, rpy_to_quat
+
+    mav = mavlink()
+    enc = mav.MAVLink(None, srcSystem=1, srcComponent=1)
+    cfg = load_sitl_config()
+    battery = Battery(cfg.battery, 0.0762, 1.225)
+    rates = {"attitude_quaternion": cfg.telemetry.attitude_quaternion_hz, "local_position_ned":
+             cfg.telemetry.local_position_ned_hz, "actuator_output_status": cfg.telemetry.actuator_output_status_hz,
+             "attitude": cfg.telemetry.attitude_hz, "servo_output_raw": cfg.telemetry.servo_output_raw_hz,
+             "position_target_local_ned": cfg.telemetry.position_target_local_ned_hz,
+             "attitude_target": cfg.telemetry.attitude_target_hz, "heartbeat": cfg.telemetry.heartbeat_hz,
+             "sys_status": cfg.telemetry.sys_status_hz}
+    total = sum(rates.values())
+    out: list[bytes] = []
+    i = 0
+    while len(out) < n:
+        t = i / total
+        st = VehicleState(time_s=t, position_m=(math.sin(t), math.cos(t), 1.0), velocity_m_s=(0.1, 0.2, 0.0),
+                          quaternion_wxyz=rpy_to_quat(0.1 * math.sin(t), 0.05, t), body_rate_rad_s=(0.1, 0.2, 0.3),
+                          actuators=Actuators(4.6, 4.7, 0.1, -0.1, 0.05, -0.05), armed=True)
+        for name, hz in rates.items():
+            if len(out) >= n:
+                break
+            if i % max(1, round(total / hz)) != 0 and name != "attitude_quaternion":
+                continue
+            if name == "servo_output_raw":
+                msg = tm.servo_output_raw(mav, st, 12.0, math.radians(25))
+            elif name == "sys_status":
+                msg = tm.sys_status(mav, battery, 0.0, 0)
+            elif name == "heartbeat":
+                msg = tm.heartbeat(mav, st, 0)
+            else:
+                msg = getattr(tm, name)(mav, st)
+            out.append(bytes(msg.pack(enc)))
+        i += 1
+    return out
+
+
+def decode_rate(n: int = 20000) -> float:
+    """Messages per second through the ground station's parse + decode path, one core."""
+    from floatgs.link.codec import mavlink
+    from floatgs.link.telemetry import TelemetryDecoder
+
+    datagrams = _telemetry_datagrams(n)
+    parser = mavlink().MAVLink(None)
+    parser.robust_parsing = True
+    decoder = TelemetryDecoder()
+    t0 = time.perf_counter()
+    count = 0
+    for d in datagrams:
+        for msg in parser.parse_buffer(d) or ():
+            decoder.handle(msg, t0)
+            count += 1
+    elapsed = time.perf_counter() - t0
+    if count != n or not decoder.is_float:
+        raise RuntimeError(f"decode bench: decoded {count} of {n} messages")
+    return count / elapsed
+
+
+def setpoint_latency_ms(samples: int = 200) -> tuple[float, float]:
+    """Median and 95th percentile, ms: MavlinkVehicle.set_setpoint → the SITL hands it to the vehicle."""
+    from floatgs.link.sitl import SitlServer
+    from floatgs.link.vehicle import MavlinkVehicle
+    from floatgs.sim.vehicle import SimulatedVehicle
+    from floatgs.vehicle import Setpoint
+
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    vehicle = SimulatedVehicle()
+    server = SitlServer(vehicle, f"udpin:127.0.0.1:{port}")
+    arrived: dict[float, float] = {}
+    got = threading.Event()
+
+    def on_setpoint(sp: Setpoint, t: float) -> None:
+        arrived.setdefault(round(sp.position_m[2], 6), t)
+        got.set()
+
+    server.setpoint_listeners.append(on_setpoint)
+    vehicle.start()
+    server.start()
+    latencies = []
+    try:
+        with MavlinkVehicle(f"udpout:127.0.0.1:{port}") as gcs:
+            deadline = time.monotonic() + 10
+            while not gcs.link_status()["connected"] and time.monotonic() < deadline:
+                time.sleep(0.02)
+            if not gcs.arm().accepted:
+                raise RuntimeError("latency bench: the SITL did not arm")
+            for i in range(samples):
+                z = round(0.3 + 1e-4 * i, 6)
+                got.clear()
+                t0 = time.perf_counter()
+                gcs.set_setpoint(Setpoint((0.0, 0.0, z)))
+                while z not in arrived and got.wait(0.5):
+                    got.clear()
+                if z in arrived:
+                    latencies.append(1000.0 * (arrived[z] - t0))
+                time.sleep(0.01)
+            gcs.disarm()
+    finally:
+        server.close()
+        vehicle.close()
+    if len(latencies) < samples // 2:
+        raise RuntimeError(f"latency bench: only {len(latencies)} of {samples} setpoints arrived")
+    latencies.sort()
+    return statistics.median(latencies), latencies[int(0.95 * (len(latencies) - 1))]
+
+
+def link_bench() -> dict[str, Any]:
+    rates = [decode_rate() for _ in range(RUNS)]
+    median_ms, p95_ms = setpoint_latency_ms()
+    return {"mavlink_decode_msgs_s": statistics.median(rates), "setpoint_latency_ms": median_ms,
+            "setpoint_latency_p95_ms": p95_ms}
