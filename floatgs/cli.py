@@ -12,6 +12,7 @@ from typing import Any
 COMMAND_MODULES = (
     "floatgs.experiments.commands",
     "floatgs.bench",
+    "floatgs.ui.commands",
     "floatgs.link.commands",
 )
 

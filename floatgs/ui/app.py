@@ -1,0 +1,238 @@
+"""The ground station: a viser server, the current vehicle, and the render thread.
+
+Flow (DESIGN §8): the vehicle's own loop owns the world; GUI callbacks (viser's thread pool) only
+call `Vehicle` methods, which enqueue; the render thread reads `vehicle.state()` snapshots and pushes
+the 3-D view at `RENDER_HZ` and the plots at `PLOT_HZ`, pacing itself so viser's sender is not
+starved. Nothing here imports PyBullet: the simulated vehicle is built by `make_simulated_vehicle`,
+which imports it lazily.
+"""
+
+from __future__ import annotations
+
+import inspect
+import logging
+import math
+import threading
+import time
+from typing import Any
+
+import viser
+
+from floatgs.airframe.params import AirframeParams, load_airframe
+from floatgs.ui.drone_view import DroneView
+from floatgs.ui.history import TelemetryHistory
+from floatgs.ui.limits import GROUND_CLEARANCE_M, TiltLimiter, Workspace
+from floatgs.ui.missions import MissionControl
+from floatgs.ui.ownership import ControlOwnership
+from floatgs.ui.recording import Recorder
+from floatgs.ui.scene_view import SceneView
+
+log = logging.getLogger("floatgs.ui")
+
+RENDER_HZ = 50.0
+PLOT_HZ = 20.0
+STATUS_HZ = 4.0
+TRAIL_HZ = 10.0
+EMPTY_SCENE = "empty"
+
+
+def scene_module() -> Any | None:
+    """floatgs.scene once the scenes part exists, else None (the UI then offers an empty world)."""
+    try:
+        import floatgs.scene as scene
+    except ImportError:
+        return None
+    return scene
+
+
+def available_scenes() -> list[str]:
+    mod = scene_module()
+    names = list(mod.list_scenes()) if mod is not None else []
+    return [*names, EMPTY_SCENE]
+
+
+def default_scene() -> str:
+    names = available_scenes()
+    return "gap" if "gap" in names else names[0]
+
+
+def make_simulated_vehicle(scene: str | None) -> tuple[Any, Any]:
+    """A started-later SimulatedVehicle in `scene` (None / "empty": a floor only) and its SceneSpec."""
+    from floatgs.sim.vehicle import SimulatedVehicle
+
+    spec = None
+    if scene and scene != EMPTY_SCENE:
+        mod = scene_module()
+        if mod is None:
+            raise ValueError(f"scene: {scene!r} is unavailable (floatgs.scene is not installed); use 'empty'")
+        spec = mod.load_scene(scene)
+        if "scene" not in inspect.signature(SimulatedVehicle).parameters:
+            raise ValueError(f"scene: the simulated vehicle cannot build scenes yet; use '{EMPTY_SCENE}'")
+        return SimulatedVehicle(scene=spec), spec
+    return SimulatedVehicle(), None
+
+
+def scene_workspace(spec: Any | None) -> Workspace:
+    """The scene's workspace with its floor raised to the standing CoM height (a setpoint below it
+    would press the drone into the floor)."""
+    if spec is None:
+        return Workspace()
+    lo = tuple(spec.workspace_min_m)
+    return Workspace((lo[0], lo[1], max(lo[2], GROUND_CLEARANCE_M)), tuple(spec.workspace_max_m))
+
+
+class GroundStation:
+    """One viser server flying one vehicle at a time; several browsers may watch."""
+
+    def __init__(self, host: str = "127.0.0.1", port: int = 8080, scene: str | None = None,
+                 params: AirframeParams | None = None) -> None:
+        self.params = params or load_airframe()
+        self.tilt = TiltLimiter(self.params)
+        self.ownership = ControlOwnership()
+        self.missions = MissionControl()
+        self.recorder = Recorder()
+        self.history = TelemetryHistory(window_s=10.0, capacity=int(12 * PLOT_HZ))
+        self.workspace = Workspace()
+        self.scene_name = EMPTY_SCENE
+        self.scene_spec: Any = None
+        self.vehicle: Any = None
+        self.source = "Simulation"
+        self._vehicle_lock = threading.RLock()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self.stats = {"frames": 0, "plot_updates": 0, "render_ms_max": 0.0}
+        self.rmse_sum_m2, self.rmse_n = 0.0, 0
+        self.last_slider: tuple[float, Any] | None = None  # (arrival time.time(), Setpoint) for the bench
+        self.show_trails = True
+
+        self.server = viser.ViserServer(host=host, port=port, label="floatgs — FLOAT ground station", verbose=False)
+        self.host, self.port = host, self.server.get_port()
+        self.server.gui.configure_theme(control_width="large", show_logo=False, show_share_button=False,
+                                        brand_color=(25, 113, 194))
+        self.server.initial_camera.up = (0.0, 0.0, 1.0)
+        self.scene_view = SceneView(self.server.scene)
+        self.drone_view = DroneView(self.server.scene, self.params)
+        from floatgs.ui.panels import Panels  # after the views: the panels reference them
+
+        self.panels = Panels(self)
+        self.server.on_client_connect(self.panels.client_connected)
+        self.server.on_client_disconnect(self.panels.client_disconnected)
+        self.switch_scene(scene if scene is not None else default_scene())
+
+    @property
+    def url(self) -> str:
+        return f"http://{self.host}:{self.port}"
+
+    # -- vehicles --------------------------------------------------------------------------------
+    def switch_scene(self, scene: str) -> None:
+        """Draw `scene`; with the simulation as source, fly a new SimulatedVehicle in it."""
+        if self.source == "Simulation":
+            vehicle, spec = make_simulated_vehicle(scene)
+            self.use_vehicle(vehicle, "Simulation")
+        else:
+            mod = scene_module()
+            spec = mod.load_scene(scene) if mod is not None and scene != EMPTY_SCENE else None
+        self.scene_name, self.scene_spec = scene, spec
+        self.workspace = scene_workspace(spec)
+        self.scene_view.set_scene(spec)
+        self.panels.scene_changed()
+        self.frame_camera()
+
+    def frame_camera(self) -> None:
+        """Look at the middle between the drone's start and the workspace centre, from front-left above."""
+        lo, hi = self.workspace.min_m, self.workspace.max_m
+        start = self.vehicle.state().position_m
+        target = [0.5 * (start[i] + 0.5 * (lo[i] + hi[i])) for i in range(2)] + [0.8]
+        span = min(max(hi[0] - lo[0], hi[1] - lo[1]) * 0.55, 3.0)
+        eye = (target[0] - 0.75 * span - 0.6, target[1] - 1.1 * span - 0.9, target[2] + 0.45 * span + 0.5)
+        self.server.initial_camera.position = eye
+        self.server.initial_camera.look_at = tuple(target)
+        for client in self.server.get_clients().values():
+            client.camera.position = eye
+            client.camera.look_at = tuple(target)
+
+    def use_vehicle(self, vehicle: Any, source: str) -> None:
+        """Make `vehicle` current (starting its loop if it has one) and close the previous one."""
+        with self._vehicle_lock:
+            old, self.vehicle, self.source = self.vehicle, vehicle, source
+            if hasattr(vehicle, "start"):
+                vehicle.start()
+        self.missions.stop(old) if old is not None and self.missions.streamer else None
+        if old is not None:
+            try:
+                old.close()
+            except Exception:  # a dying link must not stop the switch
+                log.exception("closing the previous vehicle failed")
+        self.history.clear()
+        self.reset_rmse()
+        self.scene_view.clear_dynamic()
+
+    def reset_rmse(self) -> None:
+        self.rmse_sum_m2, self.rmse_n = 0.0, 0
+
+    @property
+    def rmse_m(self) -> float:
+        return math.sqrt(self.rmse_sum_m2 / self.rmse_n) if self.rmse_n else float("nan")
+
+    # -- render loop -----------------------------------------------------------------------------
+    def start(self) -> None:
+        if self._thread is None:
+            self._stop.clear()
+            self._thread = threading.Thread(target=self._render_loop, name="ui-render", daemon=True)
+            self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+            self._thread = None
+        self.missions.stop(self.vehicle) if self.missions.streamer else None
+        with self._vehicle_lock:
+            if self.vehicle is not None:
+                self.vehicle.close()
+        self.server.stop()
+
+    def _render_loop(self) -> None:
+        period = 1.0 / RENDER_HZ
+        t_next = time.perf_counter()
+        next_plot = next_status = next_trail = t_next
+        last = t_next
+        while not self._stop.is_set():
+            now = time.perf_counter()
+            try:
+                self._render_frame(now - last, now >= next_trail)
+                if now >= next_trail:
+                    next_trail = now + 1.0 / TRAIL_HZ
+                if now >= next_plot:
+                    next_plot = max(next_plot + 1.0 / PLOT_HZ, now)
+                    if self.history.append(self.vehicle.state()) and self.panels.plots.update(self.history):
+                        self.stats["plot_updates"] += 1
+                if now >= next_status:
+                    next_status = now + 1.0 / STATUS_HZ
+                    self.panels.refresh(self.vehicle.state())
+            except Exception:  # the view must keep going whatever one frame did
+                log.exception("render frame failed")
+            last = now
+            self.stats["render_ms_max"] = max(self.stats["render_ms_max"], 1e3 * (time.perf_counter() - now))
+            t_next += period
+            delay = t_next - time.perf_counter()
+            if delay > 0:
+                time.sleep(delay)
+            else:
+                t_next = time.perf_counter()
+
+    def _render_frame(self, dt: float, trail: bool) -> None:
+        vehicle = self.vehicle
+        state = vehicle.state()
+        snap = vehicle.scene_snapshot() if hasattr(vehicle, "scene_snapshot") else None
+        with self.server.atomic():
+            self.drone_view.update(state, dt)
+            self.scene_view.update_reference(state, trail and self.show_trails)
+            self.scene_view.update_snapshot(snap)
+        self.recorder.add(state)
+        if state.armed and trail:
+            err = math.dist(state.position_m, state.reference_position_m)
+            if math.isfinite(err):
+                self.rmse_sum_m2 += err * err
+                self.rmse_n += 1
+        self.stats["frames"] += 1

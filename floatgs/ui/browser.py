@@ -1,0 +1,49 @@
+"""Headless Chromium for the UI tests and `floatgs bench --ui` (DESIGN §6 recipe: Debian's chromium,
+Python Playwright, never `playwright install`; WebGL through SwiftShader)."""
+
+from __future__ import annotations
+
+import socket
+from contextlib import contextmanager
+from typing import Any
+
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+
+# JS run in the page: the pose of a scene node and the newest x of every uPlot chart.
+JS_POSE = "(name) => { const p = window.__viserMutable?.nodePoseData?.[name]; return p ? " \
+          "{position: p.position, wxyz: p.wxyz} : null; }"
+JS_PLOT_X = "() => Object.values(window.__viserTestpoints?.uplots ?? {}).map(u => " \
+            "{ const x = u.chart.data?.[1]; return x && x.length ? x[x.length - 1] : null; })"
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@contextmanager
+def chromium(headless: bool = True):
+    from playwright.sync_api import sync_playwright
+
+    with sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, headless=headless)
+        try:
+            yield browser
+        finally:
+            browser.close()
+
+
+def open_page(browser: Any, url: str, width: int = 1600, height: int = 1000, timeout_s: float = 30.0) -> Any:
+    """A new page on the UI, returned once the panels and the drone node exist."""
+    page = browser.new_page(viewport={"width": width, "height": height})
+    page.goto(url)
+    page.get_by_role("button", name="Take control").wait_for(timeout=timeout_s * 1000)
+    page.wait_for_function("() => !!window.__viserMutable?.nodePoseData?.['/drone']", timeout=timeout_s * 1000)
+    return page
+
+
+def drone_pose(page: Any) -> dict | None:
+    return page.evaluate(JS_POSE, "/drone")

@@ -1,0 +1,133 @@
+"""The world in the 3-D view: floor, the scene's static geometry, the live cloth and water drops
+(from `vehicle.scene_snapshot()`), the reference marker and the reference / flown trails."""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from typing import Any
+
+import numpy as np
+import viser
+
+from floatgs.vehicle import VehicleState
+
+
+def _rgb(color: Any) -> tuple[int, int, int]:
+    c = tuple(float(v) for v in color)
+    if max(c) <= 1.0:
+        c = tuple(255.0 * v for v in c)
+    return (int(c[0]), int(c[1]), int(c[2]))
+
+
+def _rpy_wxyz(rpy: Any) -> tuple[float, float, float, float]:
+    from floatgs.vehicle import rpy_to_quat
+
+    return rpy_to_quat(*(float(a) for a in rpy))
+
+
+class SceneView:
+    """Scene nodes under /world; `set_scene(spec)` redraws the static part, `update(...)` the rest."""
+
+    def __init__(self, scene: viser.SceneApi, trail_points: int = 150) -> None:
+        self.scene = scene
+        scene.set_up_direction("+z")
+        self.grid = scene.add_grid("/world/floor", width=8.0, height=8.0, cell_size=0.25, section_size=1.0,
+                                   plane_color=(236, 240, 244), plane_opacity=1.0, shadow_opacity=0.25,
+                                   cell_color=(205, 210, 216), section_color=(150, 158, 168))
+        self.static: list[Any] = []
+        self.cloth = None
+        self.cloth_faces_n = -1
+        self.drops = None
+        self.ref_marker = scene.add_icosphere("/world/reference", radius=0.025, color=(47, 158, 68), opacity=0.8)
+        self.ref_axes = scene.add_frame("/world/reference/axes", axes_length=0.12, axes_radius=0.003)
+        self.trail_ref: deque[tuple[float, float, float]] = deque(maxlen=trail_points)
+        self.trail_act: deque[tuple[float, float, float]] = deque(maxlen=trail_points)
+        # A fixed number of segments (padded), so the per-segment colours always match the points.
+        self.trail_n = trail_points
+        empty = np.zeros((trail_points - 1, 2, 3), np.float32)
+        self.ref_line = scene.add_line_segments("/world/trail_reference", empty, (47, 158, 68), thickness=0.006)
+        self.act_line = scene.add_line_segments("/world/trail_flown", empty, (25, 113, 194), thickness=0.004)
+        self.workspace_box = None
+
+    # -- static scene ----------------------------------------------------------------------------
+    def set_scene(self, spec: Any | None) -> None:
+        """Draw `spec.geometry` (Box / Cylinder of floatgs.scene) and the workspace outline."""
+        for handle in self.static:
+            handle.remove()
+        self.static = []
+        self.clear_dynamic()
+        if spec is None:
+            return
+        for i, g in enumerate(getattr(spec, "geometry", ())):
+            name = f"/world/scene/{i}_{getattr(g, 'name', 'part')}".replace(" ", "_")
+            color = _rgb(getattr(g, "color_rgb", (0.6, 0.6, 0.6)))
+            if hasattr(g, "size_m"):
+                self.static.append(self.scene.add_box(
+                    name, color, tuple(g.size_m), position=tuple(g.center_m),
+                    wxyz=_rpy_wxyz(getattr(g, "rpy_rad", (0.0, 0.0, 0.0)))))
+            elif hasattr(g, "radius_m"):
+                self.static.append(self.scene.add_cylinder(
+                    name, float(g.radius_m), float(g.height_m), color, position=tuple(g.center_m)))
+        lo = np.array(getattr(spec, "workspace_min_m", (0, 0, 0)), float)
+        hi = np.array(getattr(spec, "workspace_max_m", (0, 0, 0)), float)
+        if np.all(hi > lo):
+            self.static.append(self.scene.add_box("/world/workspace", (120, 120, 120), tuple(hi - lo),
+                                                  wireframe=True, position=tuple(0.5 * (lo + hi)),
+                                                  cast_shadow=False, receive_shadow=False))
+
+    def clear_dynamic(self) -> None:
+        for attr in ("cloth", "drops"):
+            handle = getattr(self, attr)
+            if handle is not None:
+                handle.remove()
+                setattr(self, attr, None)
+        self.cloth_faces_n = -1
+        self.trail_ref.clear()
+        self.trail_act.clear()
+
+    # -- moving things ---------------------------------------------------------------------------
+    def update_snapshot(self, snap: dict[str, np.ndarray] | None) -> None:
+        """Cloth vertices (deformed live) and water drops from `vehicle.scene_snapshot()`."""
+        if not snap:
+            return
+        verts, faces = snap.get("cloth_vertices"), snap.get("cloth_faces")
+        if verts is not None and faces is not None and len(verts) and np.all(np.isfinite(verts)):
+            verts = np.asarray(verts, np.float32)
+            if self.cloth is None or self.cloth_faces_n != len(faces):
+                if self.cloth is not None:
+                    self.cloth.remove()
+                self.cloth = self.scene.add_mesh_simple("/world/cloth", verts, np.asarray(faces, np.uint32),
+                                                        color=(190, 120, 200), side="double", flat_shading=False)
+                self.cloth_faces_n = len(faces)
+            else:
+                self.cloth.vertices = verts
+        drops = snap.get("water_drops")
+        if drops is not None:
+            drops = np.asarray(drops, np.float32).reshape(-1, 3)
+            drops = drops[np.all(np.isfinite(drops), axis=1)]
+            if len(drops) == 0:
+                drops = np.zeros((1, 3), np.float32) - 100.0  # keep the node; park it out of sight
+            if self.drops is None:
+                self.drops = self.scene.add_point_cloud("/world/drops", drops, (30, 110, 230), point_size=0.012,
+                                                        point_shape="circle")
+            else:
+                self.drops.points = drops
+
+    def update_reference(self, state: VehicleState, trail: bool) -> None:
+        vals = (*state.reference_position_m, *state.reference_quaternion_wxyz, *state.position_m)
+        if not all(math.isfinite(v) for v in vals):
+            return
+        self.ref_marker.position = state.reference_position_m
+        self.ref_marker.wxyz = state.reference_quaternion_wxyz
+        if not trail:
+            return
+        for buf, p in ((self.trail_ref, state.reference_position_m), (self.trail_act, state.position_m)):
+            if not buf or math.dist(buf[-1], p) > 0.005:
+                buf.append(tuple(p))
+        for buf, line in ((self.trail_ref, self.ref_line), (self.trail_act, self.act_line)):
+            if len(buf) >= 2:
+                pts = np.asarray(buf, np.float32)
+                if len(pts) < self.trail_n:
+                    pts = np.vstack([np.repeat(pts[:1], self.trail_n - len(pts), axis=0), pts])
+                line.points = np.stack([pts[:-1], pts[1:]], axis=1)

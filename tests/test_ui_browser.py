@@ -1,0 +1,226 @@
+"""The web UI in a real (headless) browser: Debian chromium driven by Playwright (DESIGN §6).
+
+One ground station (empty world, for speed) serves the whole module; the tests run in order on it
+and share the first page, which holds control.
+"""
+
+from __future__ import annotations
+
+import io
+import math
+import shutil
+import time
+
+import pytest
+
+pytest.importorskip("playwright.sync_api", reason="the browser tests need the Python playwright package")
+if shutil.which("chromium") is None and not __import__("os").path.exists("/usr/bin/chromium"):
+    pytest.skip("the browser tests need Debian's chromium (.ci/run installs it)", allow_module_level=True)
+
+from floatgs.ui.app import GroundStation  # noqa: E402
+from floatgs.ui.browser import chromium, drone_pose, free_port, open_page  # noqa: E402
+from floatgs.vehicle import FlightMode  # noqa: E402
+
+
+def wait_until(predicate, timeout_s: float = 10.0, what: str = "condition") -> None:
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end:
+        if predicate():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
+
+
+@pytest.fixture(scope="module")
+def station():
+    st = GroundStation(port=free_port(), scene="empty")
+    st.start()
+    yield st
+    st.stop()
+
+
+@pytest.fixture(scope="module")
+def browser():
+    with chromium() as b:
+        yield b
+
+
+@pytest.fixture(scope="module")
+def page(station, browser):
+    p = open_page(browser, station.url, width=1600, height=1000)
+    wait_until(lambda: station.ownership.holder is not None, what="the first client to get control")
+    yield p
+    p.close()
+
+
+def notification_text(page) -> str:
+    return page.locator(".mantine-Notification-root, [class*=Notification]").all_inner_texts().__str__()
+
+
+def slider(page, station, name: str):
+    """The thumb of one setpoint slider (x, y, z, roll, pitch, yaw), found by its element id.
+    A disabled slider has no thumb (count 0)."""
+    panels = station.panels
+    handle = dict(zip("x y z roll pitch yaw".split(), (*panels.pos, *panels.att), strict=True))[name]
+    return page.locator(f'[id="{handle._impl.uuid}"]').get_by_role("slider")
+
+
+def test_page_shows_all_panels(page, station):
+    for name in ("Take control", "Arm", "Disarm", "Fully-actuated", "Underactuated", "Go", "Hold here",
+                 "Start", "Stop", "Pause", "Reset", "Start recording", "Download CSV"):
+        assert page.get_by_role("button", name=name, exact=True).count() >= 1, name
+    assert page.get_by_role("slider").count() >= 6  # x, y, z, roll, pitch, yaw
+    assert page.get_by_role("combobox").count() >= 3  # source, mission, scene
+    for text in ("Vehicle", "Mode", "Setpoint", "Missions", "Scene", "Recording", "Live plots",
+                 "You have control"):
+        assert page.get_by_text(text).filter(visible=True).count() >= 1, text
+    page.wait_for_function("() => Object.keys(window.__viserTestpoints?.uplots ?? {}).length === 4")
+    assert "RTF" in page.get_by_text("mode FA").first.inner_text()
+
+
+def test_setpoint_refused_while_disarmed(page, station):
+    slider(page, station, "z").focus()
+    page.keyboard.press("ArrowRight")
+    page.get_by_text("Arm the drone first").first.wait_for(timeout=5000)
+    assert not station.vehicle.state().armed
+
+
+def test_arm_needs_the_confirmation(page, station):
+    page.get_by_role("button", name="Arm", exact=True).click()
+    confirm = page.get_by_role("button", name="Confirm arm")
+    confirm.wait_for(timeout=5000)
+    time.sleep(0.3)
+    assert not station.vehicle.state().armed  # the first click only asks
+    confirm.click()
+    wait_until(lambda: station.vehicle.state().armed, what="armed")
+    assert page.get_by_role("button", name="Confirm arm").count() == 0
+
+
+def test_position_slider_flies_the_drone_there(page, station):
+    z_slider = slider(page, station, "z")
+    z_slider.focus()
+    for _ in range(60):  # +0.60 m in 0.01 m steps; the browser sends at most one change per 50 ms
+        page.keyboard.press("ArrowRight")
+    time.sleep(0.3)
+    target = station.panels.last_setpoint.position_m[2]
+    assert target == pytest.approx(0.146 + 0.60, abs=0.02)
+    wait_until(lambda: abs(station.vehicle.state().position_m[2] - target) < 0.03, 12.0, "the drone at the z setpoint")
+    pose = drone_pose(page)  # and the browser shows it there
+    assert pose["position"][2] == pytest.approx(target, abs=0.05)
+
+
+def test_switch_to_underactuated_and_back(page, station):
+    page.get_by_role("button", name="Underactuated", exact=True).click()
+    wait_until(lambda: station.vehicle.state().mode == FlightMode.UNDERACTUATED, what="UA mode")
+    roll = slider(page, station, "roll")
+    wait_until(lambda: roll.count() == 0, 5.0, "the roll slider disabled in UA")
+    assert slider(page, station, "pitch").count() == 0 and slider(page, station, "yaw").count() == 1
+    assert page.get_by_text("roll and pitch follow from the thrust direction").first.is_visible()
+    page.get_by_role("button", name="Fully-actuated", exact=True).click()
+    wait_until(lambda: station.vehicle.state().mode == FlightMode.FULLY_ACTUATED, what="FA mode")
+    wait_until(lambda: roll.count() == 1, 5.0, "the roll slider enabled in FA")
+
+
+def test_infeasible_tilt_is_clamped_and_user_told(page, station):
+    roll = slider(page, station, "roll")
+    roll.focus()
+    page.keyboard.press("End")  # the slider's maximum is beyond what the servos hold
+    page.get_by_text("Setpoint clamped").first.wait_for(timeout=5000)
+    limit = station.tilt.max_tilt_rad(0.0)
+    sent = station.panels.last_setpoint.attitude_rpy_rad[0]
+    assert sent == pytest.approx(limit, abs=math.radians(0.3))
+    for s in (station.panels.att[0],):  # back to level for the next tests (as the server would)
+        s.value = 0.0
+    station.panels.command_setpoint(None, station.panels.last_setpoint.position_m, (0.0, 0.0, 0.0), None)
+    wait_until(lambda: abs(station.vehicle.state().rpy_rad[0]) < math.radians(2), 8.0, "level again")
+
+
+def test_bad_typed_input_is_refused_or_clamped(page, station):
+    box = page.locator("input.mantine-TextInput-input").filter(visible=True).last  # "Go to x, y, z"
+    assert box.input_value() == station.panels.goto.value
+    before = station.panels.last_setpoint
+    box.fill("nan, 0, 1")
+    page.get_by_role("button", name="Go", exact=True).click()
+    page.get_by_text("must be finite").first.wait_for(timeout=5000)
+    assert station.panels.last_setpoint == before  # nothing was sent
+    box.fill("0, 0, 99")
+    page.get_by_role("button", name="Go", exact=True).click()
+    page.get_by_text("z clamped to the workspace").first.wait_for(timeout=5000)
+    assert station.panels.last_setpoint.position_m[2] == station.workspace.max_m[2]
+    box.fill("0, 0, 0.8")
+    page.get_by_role("button", name="Go", exact=True).click()
+    wait_until(lambda: station.panels.last_setpoint.position_m[2] == pytest.approx(0.8), what="setpoint 0.8")
+    assert all(math.isfinite(v) for v in station.vehicle.state().position_m)
+
+
+def test_mission_starts_and_stops(page, station):
+    page.get_by_role("combobox").nth(1).click()
+    page.get_by_role("option", name="Attitude sine (hover)").click()
+    page.get_by_role("button", name="Start", exact=True).click()
+    wait_until(lambda: station.vehicle.mission is not None, what="the mission to start")
+    page.get_by_text("Running:").first.wait_for(timeout=5000)
+    time.sleep(1.0)
+    page.get_by_role("button", name="Stop", exact=True).first.click()
+    wait_until(lambda: station.vehicle.mission is None, what="the mission to stop")
+    assert station.vehicle.state().armed
+
+
+def test_3d_canvas_is_not_blank(page, station, tmp_path):
+    from PIL import Image
+
+    path = tmp_path / "ui.png"
+    page.screenshot(path=str(path))
+    canvas = page.locator("canvas").first
+    box = canvas.bounding_box()
+    img = Image.open(path).convert("RGB")
+    crop = img.crop((int(box["x"]), int(box["y"]), int(box["x"] + box["width"]), int(box["y"] + box["height"])))
+    colors = crop.resize((160, 100)).getcolors(maxcolors=20000)
+    assert colors is not None and len(colors) > 50, "the 3-D view looks blank"
+    # The drone hull is drawn: some bluish-grey pixels near the centre region of the canvas.
+    assert max(count for count, _ in colors) < 0.9 * 160 * 100
+
+
+def test_second_page_cannot_command(page, station, browser):
+    other = open_page(browser, station.url, width=1200, height=800)
+    try:
+        other.get_by_text("Watching").first.wait_for(timeout=5000)
+        mode_before = station.vehicle.state().mode
+        other.get_by_role("button", name="Underactuated", exact=True).click()
+        other.get_by_text("Command refused").first.wait_for(timeout=5000)
+        time.sleep(0.3)
+        assert station.vehicle.state().mode == mode_before
+        z_before = station.panels.last_setpoint.position_m[2]
+        slider(other, station, "z").focus()
+        other.keyboard.press("ArrowRight")
+        time.sleep(0.5)
+        assert station.panels.last_setpoint.position_m[2] == z_before
+        # Taking control moves it: now the first page is the one refused.
+        other.get_by_role("button", name="Take control").click()
+        other.get_by_text("You have control.").first.wait_for(timeout=5000)
+        page.get_by_text("Watching").first.wait_for(timeout=5000)
+        page.get_by_role("button", name="Underactuated", exact=True).click()
+        page.get_by_text("Command refused").first.wait_for(timeout=5000)
+    finally:
+        holder_was_other = station.ownership.holder != min(station.ownership.clients)
+        other.close()
+    # The holder's browser closed: control is released and the drone holds where it was.
+    assert holder_was_other
+    wait_until(lambda: station.ownership.holder is None, what="control released")
+    z = station.vehicle.state().position_m[2]
+    time.sleep(1.0)
+    state = station.vehicle.state()
+    assert state.armed and abs(state.position_m[2] - z) < 0.05
+    page.get_by_role("button", name="Take control").click()
+    wait_until(lambda: station.ownership.holder is not None, what="control back")
+
+
+def test_record_and_download_csv(page, station):
+    page.get_by_role("button", name="Start recording").click()
+    wait_until(lambda: len(station.recorder) > 20, what="samples recorded")
+    page.get_by_role("button", name="Stop", exact=True).last.click()
+    with page.expect_download(timeout=10000) as info:
+        page.get_by_role("button", name="Download CSV").click()
+    text = open(info.value.path()).read()
+    rows = list(io.StringIO(text))
+    assert rows[0].startswith("time_s,x_m,y_m,z_m")
+    assert len(rows) > 20 and "theta1_cmd_rad" in rows[0] and "x_ref_m" in rows[0]
