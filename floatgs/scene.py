@@ -145,10 +145,8 @@ class CurtainParams:
     nodes_y: int
     nodes_z: int
     mass_kg: float
-    spring_stiffness: float
-    spring_damping: float
-    bending_stiffness: float
     drag_cd: float  # per-node wake drag, flat plate normal to the flow
+    cloth_rate_hz: float  # the cloth's own world steps at this rate (a divisor of the control rate)
     hooks_body_m: tuple[Vec3, ...]  # hook tips in the body frame
     hook_engage_m: float  # a hook takes the nodes within this distance of its tip
     station_clearance_m: float  # hull front to the curtain while the wake is measured
@@ -164,9 +162,10 @@ class CurtainParams:
 
     def validate(self) -> None:
         _positive(width_m=self.width_m, height_m=self.height_m, mass_kg=self.mass_kg,
-                  spring_stiffness=self.spring_stiffness, hook_engage_m=self.hook_engage_m,
+                  hook_engage_m=self.hook_engage_m,
                   station_clearance_m=self.station_clearance_m, station_measure_s=self.station_measure_s,
-                  quad_arm_m=self.quad_arm_m, hex_arm_m=self.hex_arm_m, drag_cd=self.drag_cd)
+                  quad_arm_m=self.quad_arm_m, hex_arm_m=self.hex_arm_m, drag_cd=self.drag_cd,
+                  cloth_rate_hz=self.cloth_rate_hz)
         if self.nodes_y < 20 or self.nodes_z < 20:
             raise ValueError(f"nodes_y: the cloth needs at least 20 x 20 nodes, got {self.nodes_y} x {self.nodes_z}")
         if not self.hooks_body_m:

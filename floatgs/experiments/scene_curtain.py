@@ -95,6 +95,7 @@ def run_mission(spec: SceneSpec, seed: int, progress: bool) -> dict[str, Any]:
         log = fly_scene(sim, world, traj, progress=Progress(traj.duration_s, progress, label="curtain"),
                         sample_extra=extra)
         frames["end"] = world.positions.copy()
+        world.close()
     ws_lo, ws_hi = np.asarray(spec.workspace_min_m), np.asarray(spec.workspace_max_m)
     inside = bool(np.all((log.p >= ws_lo - 0.02) & (log.p <= ws_hi + 0.02)))
     return {"hooked": bool(world.hooked), "hooked_nodes": int(len(world.hooked_nodes)),
@@ -142,6 +143,7 @@ def run_station(spec: SceneSpec, vehicle: str, seed: int, settle_s: float, measu
                         sample_extra=extra)
         final = world.positions.copy()
         jets_end = list(world.jets)
+        world.close()
     arr = np.array(samples) if samples else np.full((1, 4), math.nan)
     late = log.t >= settle_s
     return {"mdot_plus_kg_s": float(np.mean(arr[:, 0])), "pi_plus_n": float(np.mean(arr[:, 1])),

@@ -134,6 +134,8 @@ class SimulatedVehicle:
 
     def close(self) -> None:
         self.stop()
+        if self.scene_world is not None:
+            self.scene_world.close()
         self.sim.close()
 
     # -- the loop (one thread) ----------------------------------------------------------------------

@@ -64,6 +64,9 @@ class SceneWorld:
     def reset(self) -> None:
         """Back to the scene's initial state (the drone is reset by the vehicle)."""
 
+    def close(self) -> None:
+        """Release what the scene holds outside the simulation's world (the cloth's own world)."""
+
 
 def float_jets(sim: Any) -> list[Jet]:
     """FLOAT's jet from the actuator state: thrust f1 + f2, deflected by the surfaces' lateral force.

@@ -1,17 +1,21 @@
-"""The curtain: a mass-spring cloth (PyBullet classic soft body) hanging from a rail, the drone's hooks,
-and the rotor wake as drag on every cloth node.
+"""The curtain: a cloth (PyBullet classic soft body) hanging from a rail, the drone's hooks, and the
+rotor wake as drag on every cloth node.
 
 - The cloth is a regular grid (nodes_y × nodes_z) written to an OBJ and loaded with `loadSoftBody` in
-  the classic soft-body world (the default world of a DIRECT client: per-node forces work there, not in
-  the deformable world). Its top row is anchored to the world (the rail).
+  the classic soft-body world (the default world of a DIRECT client: per-node forces work there, not
+  in the deformable world), in a world of its own coupled to the drone (see `CurtainWorld`). Its top
+  row is anchored to the world (the rail). The classic world ignores the spring parameters of
+  `loadSoftBody` and keeps Bullet's default cloth material (near-inextensible links, bending
+  constraints), so none are given.
 - Hooks: when the mission asks for them ("engage"), every node within `hook_engage_m` of a hook tip
-  is anchored to the drone (a maximal-coordinates body) with `createSoftBodyAnchor`; "release"
-  removes those anchors. Engagement is by distance on `getMeshData` (soft bodies report no contacts).
+  is anchored to the drone's maximal-coordinates proxy with `createSoftBodyAnchor`, the pivot given
+  in the body frame where the node is; "release" removes those anchors. Engagement is by distance
+  on `getMeshData` (soft bodies report no contact points).
 - Wake: once per control tick the jets are computed from the drone (FLOAT's deflected jet, or a
-  replacement `jets_override` — the tilted quadrotor / hexarotor of the comparison); after every
-  physics step each node gets F_i = ½ρ Cd A_i (u_rel·n_i)|u_rel·n_i| n_i with u_rel = u_wake − v_node,
-  n_i the local cloth normal and A_i the node's share of the cloth area. Forces below 1 µN (a
-  3000th of a node's weight) are not sent to PyBullet; each call costs ≈ 1 µs.
+  replacement `jets_override`: the tilted quadrotor / hexarotor of the comparison); at every cloth
+  step each node gets F_i = ½ρ Cd A_i (u_rel·n_i)|u_rel·n_i| n_i with u_rel = u_wake − v_node, n_i
+  the local cloth normal and A_i the node's share of the cloth area. Forces below 1 µN (a 5000th of
+  a node's weight) are not sent to PyBullet; each call costs ≈ 1 µs.
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ import pybullet as p
 
 from floatgs.airframe.wake import Jet, jet_velocity, normal_drag
 from floatgs.scene import SceneSpec
+from floatgs.sim.drone_body import create_drone_body
 from floatgs.sim.scenes.base import SceneWorld, add_static_geometry, float_jets
 
 MIN_FORCE_N = 1e-6
@@ -68,12 +73,37 @@ def grid_normals(P: np.ndarray, ny: int, nz: int) -> np.ndarray:
 
 
 class CurtainWorld(SceneWorld):
+    """The cloth in its own PyBullet world, stepped once per control tick and coupled to the drone.
+
+    The cloth world holds the cloth and a proxy of the drone (same hull, mass and inertia, maximal
+    coordinates: the hooks' anchors act on it). At `cloth_rate_hz` the proxy is put at the drone's
+    true pose and velocity with its weight cancelled, the wake drag is applied to every node and the
+    cloth world steps once. The proxy's change of momentum in that step is
+    the cloth's pull (anchors) and push (contacts) on the drone: F = m Δv / dt, τ_B = J Δω_B / dt,
+    applied to the real drone until the next cloth step through `sim.physics_hooks`.
+    (One shared world would cost ≈ 0.45 ms of cloth per 1 ms physics step: the classic soft-body
+    solver's iterations are fixed at 20 from Python, so it cannot run the curtain in real time ×1.5.)
+    """
+
     def __init__(self, sim: Any, spec: SceneSpec, wake: bool = True) -> None:
         super().__init__(sim, spec)
         c = self.c = spec.params
-        cid = sim.client
-        p.setPhysicsEngineParameter(numSolverIterations=CLOTH_SOLVER_ITERATIONS, physicsClientId=cid)
-        self.bodies = add_static_geometry(cid, spec.geometry)
+        self.bodies = add_static_geometry(sim.client, [g for g in spec.geometry if g.name != "rail"])
+        cc = self.cc = p.connect(p.DIRECT)
+        self.every = max(1, int(round(1.0 / (c.cloth_rate_hz * sim.control_dt))))
+        self.dt = self.every * sim.control_dt
+        self._tick = 0
+        p.setGravity(0.0, 0.0, -9.81, physicsClientId=cc)
+        p.setTimeStep(self.dt, physicsClientId=cc)
+        p.setPhysicsEngineParameter(numSolverIterations=CLOTH_SOLVER_ITERATIONS, physicsClientId=cc)
+        if sim.config.ground:
+            plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cc)
+            p.createMultiBody(0.0, plane, physicsClientId=cc)
+        st = sim.true_state()
+        q = st.quat_wxyz
+        self.proxy = create_drone_body(cc, sim.plant, st.position, (q[1], q[2], q[3], q[0]))
+        self.mass = sim.plant.body.mass_kg
+        self.inertia = sim.plant.body.inertia_kg_m2
         rest, self.faces = cloth_grid(c)
         fd, path = tempfile.mkstemp(suffix=".obj", prefix="floatgs_cloth_")
         with os.fdopen(fd, "w") as fh:  # vertices relative to the top-left node (the base position)
@@ -84,10 +114,8 @@ class CurtainWorld(SceneWorld):
         try:
             self.cloth = p.loadSoftBody(
                 path, basePosition=tuple(rest[0]), mass=c.mass_kg, useNeoHookean=0, useBendingSprings=1,
-                useMassSpring=1, springElasticStiffness=c.spring_stiffness,
-                springDampingStiffness=c.spring_damping, springBendingStiffness=c.bending_stiffness,
-                useSelfCollision=0, frictionCoeff=0.5, useFaceContact=0, collisionMargin=0.01,
-                physicsClientId=cid)
+                useMassSpring=1, useSelfCollision=0, frictionCoeff=0.5, useFaceContact=0, collisionMargin=0.01,
+                physicsClientId=cc)
         finally:
             os.unlink(path)
         self.rest = self._mesh()
@@ -95,44 +123,77 @@ class CurtainWorld(SceneWorld):
         if self.n_nodes != c.nodes_y * c.nodes_z:
             raise RuntimeError(f"cloth: PyBullet made {self.n_nodes} nodes, expected {c.nodes_y * c.nodes_z}")
         for k in range(c.nodes_y):  # the top row hangs on the rail
-            p.createSoftBodyAnchor(self.cloth, k, -1, -1, physicsClientId=cid)
+            p.createSoftBodyAnchor(self.cloth, k, -1, -1, physicsClientId=cc)
         self.areas = node_areas(c)
         self.rho = sim.plant.rotors.air_density_kg_m3
         self.wake_on = wake
         self.jets: list[Jet] = []
         self.jets_override: Callable[[Any], list[Jet]] | None = None
         self.positions = self.rest.copy()
-        self._prev = self.rest.copy()
         self.anchors: list[int] = []
         self.hooked_nodes: np.ndarray = np.zeros(0, dtype=np.int64)
         self.hooked = False
         self.pull_m = 0.0
         self._hook_rest = np.zeros((0, 3))
-        sim.physics_hooks.append(self._physics_step)
+        self.force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)  # cloth on the drone, world
+        self.torque_nm: tuple[float, float, float] = (0.0, 0.0, 0.0)  # body frame
+        sim.physics_hooks.append(self._apply_coupling)
 
-    # -- per physics step -------------------------------------------------------------------------
+    def close(self) -> None:
+        if self.cc is not None:
+            try:
+                p.disconnect(physicsClientId=self.cc)
+            except p.error:
+                pass
+            self.cc = None
+
     def _mesh(self) -> np.ndarray:
-        _, verts = p.getMeshData(self.cloth, -1, flags=p.MESH_DATA_SIMULATION_MESH,
-                                 physicsClientId=self.sim.client)
+        _, verts = p.getMeshData(self.cloth, -1, flags=p.MESH_DATA_SIMULATION_MESH, physicsClientId=self.cc)
         return np.asarray(verts, dtype=float)
 
-    def _physics_step(self, sim: Any) -> None:
-        P = self._mesh()
-        vel = (P - self.positions) / sim.physics_dt
-        self.positions = P
-        if not (self.wake_on and self.jets):
-            return
-        u = jet_velocity(P, self.jets, self.rho) - vel
-        n = grid_normals(P, self.c.nodes_y, self.c.nodes_z)
-        F = normal_drag(u, n, self.areas, self.rho, self.c.drag_cd)
-        big = np.flatnonzero(np.abs(F).max(axis=1) > MIN_FORCE_N)
-        apply, cloth, cid, frame = p.applyExternalForce, self.cloth, sim.client, p.WORLD_FRAME
-        zero = (0.0, 0.0, 0.0)
-        for k, f in zip(big.tolist(), F[big].tolist(), strict=True):
-            apply(cloth, k, f, zero, frame, physicsClientId=cid)
+    def _apply_coupling(self, sim: Any) -> None:
+        """After each physics step of the drone's world: the cloth's force and torque for the next one."""
+        if self.force_n[0] or self.force_n[1] or self.force_n[2]:
+            pos = sim.last_state.position if sim.last_state is not None else (0.0, 0.0, 0.0)
+            p.applyExternalForce(sim.body, -1, self.force_n, pos, p.WORLD_FRAME, physicsClientId=sim.client)
+            p.applyExternalTorque(sim.body, -1, self.torque_nm, p.LINK_FRAME, physicsClientId=sim.client)
 
-    # -- per control tick -------------------------------------------------------------------------
+    def _step_cloth(self, sim: Any) -> None:
+        cc, proxy, dt = self.cc, self.proxy, self.dt
+        st = sim.true_state()
+        q = st.quat_wxyz
+        ang = p.getBaseVelocity(sim.body, physicsClientId=sim.client)[1]
+        p.resetBasePositionAndOrientation(proxy, st.position, (q[1], q[2], q[3], q[0]), physicsClientId=cc)
+        p.resetBaseVelocity(proxy, st.velocity, ang, physicsClientId=cc)
+        p.applyExternalForce(proxy, -1, (0.0, 0.0, self.mass * 9.81), st.position, p.WORLD_FRAME,
+                             physicsClientId=cc)
+        P = self.positions
+        if self.wake_on and self.jets:
+            vel = (P - self._prev) / dt if hasattr(self, "_prev") else np.zeros_like(P)
+            u = jet_velocity(P, self.jets, self.rho) - vel
+            n = grid_normals(P, self.c.nodes_y, self.c.nodes_z)
+            F = normal_drag(u, n, self.areas, self.rho, self.c.drag_cd)
+            big = np.flatnonzero(np.abs(F).max(axis=1) > MIN_FORCE_N)
+            apply, cloth, frame = p.applyExternalForce, self.cloth, p.WORLD_FRAME
+            zero = (0.0, 0.0, 0.0)
+            for k, f in zip(big.tolist(), F[big].tolist(), strict=True):
+                apply(cloth, k, f, zero, frame, physicsClientId=cc)
+        p.stepSimulation(physicsClientId=cc)
+        lin2, ang2 = p.getBaseVelocity(proxy, physicsClientId=cc)
+        m = self.mass
+        self.force_n = (m * (lin2[0] - st.velocity[0]) / dt, m * (lin2[1] - st.velocity[1]) / dt,
+                        m * (lin2[2] - st.velocity[2]) / dt)
+        R = st.R
+        dw = (ang2[0] - ang[0], ang2[1] - ang[1], ang2[2] - ang[2])
+        dwb = (R[0] * dw[0] + R[3] * dw[1] + R[6] * dw[2], R[1] * dw[0] + R[4] * dw[1] + R[7] * dw[2],
+               R[2] * dw[0] + R[5] * dw[1] + R[8] * dw[2])
+        J = self.inertia
+        self.torque_nm = (J[0] * dwb[0] / dt, J[1] * dwb[1] / dt, J[2] * dwb[2] / dt)
+        self._prev = P
+        self.positions = self._mesh()
+
     def update(self, sim: Any, mission: Any, t_mission: float | None) -> None:
+        """Once per control tick: mission hooks, the wake's jets, then one cloth step."""
         if self.wake_on:
             self.jets = self.jets_override(sim) if self.jets_override is not None else (
                 float_jets(sim) if sim.armed else [])
@@ -142,6 +203,9 @@ class CurtainWorld(SceneWorld):
                 self.engage(sim)
             elif not want and self.anchors:
                 self.release(sim)
+        self._tick += 1
+        if self._tick % self.every == 0:
+            self._step_cloth(sim)
         if self.anchors:
             d = self._hook_rest[:, 0] - self.positions[self.hooked_nodes, 0]  # away from the plane (−x)
             self.pull_m = max(self.pull_m, float(np.mean(d)))
@@ -157,8 +221,14 @@ class CurtainWorld(SceneWorld):
         d = np.linalg.norm(self.positions[:, None, :] - tips[None, :, :], axis=2)
         nodes = np.flatnonzero((d < self.c.hook_engage_m).any(axis=1))
         nodes = nodes[nodes >= self.c.nodes_y]  # not the rail row
+        cid = self.cc
+        st = sim.true_state()
+        pos, orn = st.position, (st.quat_wxyz[1], st.quat_wxyz[2], st.quat_wxyz[3], st.quat_wxyz[0])
+        inv_p, inv_o = p.invertTransform(pos, orn)
         for k in nodes.tolist():
-            self.anchors.append(p.createSoftBodyAnchor(self.cloth, k, sim.body, -1, physicsClientId=sim.client))
+            # the pivot is given in the body frame (PyBullet's default (0,0,0) would pull the node to the CoM)
+            local, _ = p.multiplyTransforms(inv_p, inv_o, self.positions[k].tolist(), (0.0, 0.0, 0.0, 1.0))
+            self.anchors.append(p.createSoftBodyAnchor(self.cloth, k, self.proxy, -1, local, physicsClientId=cid))
         if len(nodes):
             self.hooked = True
             self.hooked_nodes = nodes
@@ -167,7 +237,7 @@ class CurtainWorld(SceneWorld):
 
     def release(self, sim: Any) -> None:
         for a in self.anchors:
-            p.removeConstraint(a, physicsClientId=sim.client)
+            p.removeConstraint(a, physicsClientId=self.cc)
         self.anchors = []
 
     def snapshot(self) -> dict[str, np.ndarray]:
