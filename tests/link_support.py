@@ -41,6 +41,8 @@ class UdpRelay:
         self.vehicle_port = self.a.getsockname()[1]
         self.gcs_port = free_udp_port()
         self.cut = False
+        self.drop_every = 0  # > 0: drop every n-th datagram (each direction counted together)
+        self._count = 0
         self._vehicle_addr: tuple[str, int] | None = None
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
@@ -53,6 +55,11 @@ class UdpRelay:
                 try:
                     data, addr = sock.recvfrom(65535)
                 except OSError:
+                    continue
+                self._count += 1
+                if self.drop_every and self._count % self.drop_every == 0:
+                    if sock is self.a:
+                        self._vehicle_addr = addr
                     continue
                 if sock is self.a:
                     self._vehicle_addr = addr

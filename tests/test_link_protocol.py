@@ -8,11 +8,13 @@ import subprocess
 import sys
 import time
 
+import pytest
 from link_support import free_udp_port, raw_client, running_sitl, wait_until
 
 from floatgs.cli import main
 from floatgs.link import protocol
 from floatgs.link.codec import mavlink, mavutil
+from floatgs.scene import load_scene
 
 
 def _acks(ep, timeout_s=1.5):
@@ -97,7 +99,9 @@ def test_commands_setpoints_and_telemetry_rates():
 def test_cli_sitl_and_connect_with_tlog(tmp_path):
     port = free_udp_port()
     sitl = subprocess.Popen([sys.executable, "-m", "floatgs.cli", "sitl", "--connect", f"udpout:127.0.0.1:{port}",
-                             "--seconds", "20", "--json"], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                             "--scene", "gap", "--seconds", "20", "--json"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    start = load_scene("gap").start_position_m
     try:
         out = subprocess.run([sys.executable, "-m", "floatgs.cli", "connect", f"udpin:127.0.0.1:{port}",
                               "--seconds", "3", "--json", "--tlog-dir", str(tmp_path)],
@@ -107,7 +111,8 @@ def test_cli_sitl_and_connect_with_tlog(tmp_path):
         assert report["vehicle_detected"] and report["autopilot"] == "GENERIC"
         assert report["vehicle_type"] == "COAXIAL" and report["mode"] == "fa" and report["armed"] is False
         assert report["message_rates_hz"]["ATTITUDE_QUATERNION"] > 30
-        assert report["position_enu_m"][2] > 0.1 and report["battery_v"] > 14
+        assert report["position_enu_m"][:2] == pytest.approx(start[:2], abs=0.02)  # at the scene's start
+        assert report["battery_v"] > 14
         tlog = report["tlog"]
     finally:
         sitl.terminate()
