@@ -14,6 +14,7 @@ COMMAND_MODULES = (
     "floatgs.bench",
     "floatgs.ui.commands",
     "floatgs.link.commands",
+    "floatgs.experiments.scene_commands",
 )
 
 
