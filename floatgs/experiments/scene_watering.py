@@ -1,0 +1,78 @@
+"""The watering mission: fly to the pot, tilt-hover so the can pours, level out, fly away.
+
+Metrics: poured_kg, in_pot_fraction (of the water that landed), pos_err_rmse_m while water flows
+(the drone's mass is changing then) and the mass change itself.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from floatgs.airframe.params import load_airframe
+from floatgs.control.waypoints import WaypointPath
+from floatgs.experiments.scene_run import fly_scene
+from floatgs.experiments.tracking import Progress, rmse
+from floatgs.scene import load_scene
+from floatgs.sim.scenes import scene_airframe
+from floatgs.sim.scenes.watering import WateringWorld
+from floatgs.sim.simulation import SimConfig, Simulation
+
+
+@dataclass(frozen=True)
+class WateringConfig:
+    scene: str = "watering"
+    mode: str = "fa"
+    seed: int = 0
+    wake: bool = True  # wake drag on the drops
+    out_dir: str | None = None
+    progress: bool = False
+
+
+def run_watering(config: WateringConfig = WateringConfig()) -> dict[str, Any]:
+    spec = load_scene(config.scene)
+    traj = WaypointPath(spec.waypoints, mode=config.mode)
+    params = scene_airframe(spec, load_airframe())
+    wall0 = time.perf_counter()
+    with Simulation(params, SimConfig(seed=config.seed), start_position=spec.start_position_m) as sim:
+        world = WateringWorld(sim, spec, wake=config.wake)
+        start_mass = sim.plant.body.mass_kg
+        drops: dict[str, np.ndarray] = {}
+
+        def extra() -> float:
+            if world.pouring and len(world.pos) > len(drops.get("max", ())):
+                drops["max"] = world.pos.copy()
+            return world.flow_kg_s
+
+        log = fly_scene(sim, world, traj, progress=Progress(traj.duration_s, config.progress, label="watering"),
+                        sample_extra=extra)
+    wall = time.perf_counter() - wall0
+    pouring = log.extra > 0.0
+    crit = spec.criteria
+    result: dict[str, Any] = {
+        "scene": "watering", "mode": config.mode, "seed": config.seed,
+        "poured_kg": float(world.poured_kg),
+        "landed_kg": float(world.landed_kg),
+        "in_pot_fraction": float(world.in_pot_fraction),
+        "pos_err_rmse_m": rmse(log.pos_error[pouring]),
+        "pos_err_max_pour_m": float(np.max(np.linalg.norm(log.pos_error[pouring], axis=1))) if pouring.any()
+        else float("nan"),
+        "pour_s": float(pouring.sum() * sim.control_dt),
+        "mass_start_kg": float(start_mass),
+        "mass_end_kg": float(world.dry_mass_kg + world.water_kg),
+        "drops_in_flight_end": int(len(world.pos)),
+        "sim_s": float(traj.duration_s), "wall_s": wall,
+    }
+    result["passed"] = bool(result["in_pot_fraction"] >= crit.min_in_pot_fraction
+                            and result["pos_err_rmse_m"] <= crit.max_pos_err_rmse_m and result["poured_kg"] > 0)
+    if config.out_dir:
+        from floatgs.experiments.scene_plots import plot_watering
+
+        out = Path(config.out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        result["png"] = str(plot_watering(spec, log, world, drops.get("max"), result, out / "watering.png"))
+    return result
