@@ -88,6 +88,7 @@ def core_bench() -> dict[str, Any]:
 
 PROVIDERS: list[tuple[str | None, str]] = [
     (None, "floatgs.bench:core_bench"),
+    (None, "floatgs.experiments.scene_bench:scene_bench"),
     ("link", "floatgs.link.bench:link_bench"),
 ]
 

@@ -52,8 +52,8 @@ def draw_geometry(ax, geometry, axes: tuple[int, int]) -> None:
                                        fc=g.color_rgb, ec="k", lw=0.4, alpha=0.8))
 
 
-def path_views(fig, slots, spec: SceneSpec, log: SceneLog, extra_geometry=()) -> None:
-    """Top (x-y) and side (x-z) views of reference and flown path over the scene."""
+def path_views(fig, slots, spec: SceneSpec, log: SceneLog, extra_geometry=(), bounds=None) -> None:
+    """Top (x-y) and side (x-z) views of reference and flown path over the scene (default bounds: the workspace)."""
     geometry = tuple(spec.geometry) + tuple(extra_geometry)
     for ax, axes, title in ((fig.add_subplot(slots[0]), (0, 1), "top view"),
                             (fig.add_subplot(slots[1]), (0, 2), "side view")):
@@ -66,7 +66,8 @@ def path_views(fig, slots, spec: SceneSpec, log: SceneLog, extra_geometry=()) ->
         ax.set_ylabel("y [m]" if axes[1] == 1 else "z [m]")
         ax.set_title(title)
         ax.set_aspect("equal")
-        lo, hi = np.asarray(spec.workspace_min_m), np.asarray(spec.workspace_max_m)
+        lo, hi = (np.asarray(spec.workspace_min_m), np.asarray(spec.workspace_max_m)) if bounds is None else (
+            np.asarray(bounds[0]), np.asarray(bounds[1]))
         ax.set_xlim(min(lo[axes[0]], log.p[:, axes[0]].min()) - 0.1, max(hi[axes[0]], log.p[:, axes[0]].max()) + 0.1)
         ax.set_ylim(min(lo[axes[1]], log.p[:, axes[1]].min()) - 0.1, max(hi[axes[1]], log.p[:, axes[1]].max()) + 0.1)
         ax.legend(fontsize=7, loc="best")
@@ -88,7 +89,8 @@ def plot_gap(spec: SceneSpec, log: SceneLog, metrics: dict[str, Any], path: str 
     # the hull in the slot's plane when the CoM crosses the wall
     ax = fig.add_subplot(gs[1, 0])
     draw_geometry(ax, [b for b in spec.geometry if b.name.startswith("wall_")], (1, 2))
-    i = int(np.argmin(np.abs(log.p[:, 0] - g.wall_x_m)))
+    entering = np.flatnonzero(log.p[:, 0] >= g.wall_x_m - 0.15)  # the hull's front at the wall face
+    i = int(entering[0]) if len(entering) else len(log.t) - 1
     verts = np.asarray(hull_vertices(load_airframe())) @ log.R[i].reshape(3, 3).T + log.p[i]
     ax.add_patch(_hull_patch(verts[:, [1, 2]], fc="#1f77b4", ec="k", alpha=0.6, label="hull at the wall"))
     ax.set_aspect("equal")
@@ -96,7 +98,7 @@ def plot_gap(spec: SceneSpec, log: SceneLog, metrics: dict[str, Any], path: str 
     ax.set_ylim(g.slot_center_m[2] - 0.45, g.slot_center_m[2] + 0.45)
     ax.set_xlabel("y [m]")
     ax.set_ylabel("z [m]")
-    ax.set_title(f"hull in the slot at x = {log.p[i, 0]:.2f} m (mode {metrics['mode']})")
+    ax.set_title(f"hull entering the slot, x = {log.p[i, 0]:.2f} m (mode {metrics['mode']})")
     ax.legend(fontsize=8)
     ax = fig.add_subplot(gs[1, 1])
     roll = np.degrees(np.arctan2(log.R[:, 7], log.R[:, 8]))
@@ -124,7 +126,10 @@ def plot_curtain(spec: SceneSpec, mission: dict[str, Any], station: dict[str, An
     fig = plt.figure(figsize=(13, 8))
     gs = fig.add_gridspec(2, 2)
     if mission:
-        path_views(fig, (gs[0, 0], gs[0, 1]), spec, mission["_log"])
+        half = 0.5 * c.width_m + 0.1
+        path_views(fig, (gs[0, 0], gs[0, 1]), spec, mission["_log"],
+                   bounds=((-0.1, c.center_y_m - half, 0.0),
+                           (c.plane_x_m + 0.2, c.center_y_m + half, c.rail_z_m + 0.1)))
         ax = fig.get_axes()[1]
         fr = mission["_frames"]
         for key, style in (("rest", "k-"), ("pulled", "r-")):

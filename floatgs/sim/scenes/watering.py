@@ -52,6 +52,8 @@ class WateringWorld(SceneWorld):
         w = self.w = spec.params
         self.bodies = add_static_geometry(sim.client, spec.geometry)
         self.pot_ids = {self.bodies[n] for n in POT_BODIES if n in self.bodies}
+        self._pot = self.bodies.get("pot", -2)
+        self._pot_top = w.pot_center_m[2]
         self.dry_mass_kg = sim.plant.body.mass_kg - w.water_kg  # the plant was built with can and water
         self.wake_on = wake
         self.rho = sim.plant.rotors.air_density_kg_m3
@@ -127,7 +129,8 @@ class WateringWorld(SceneWorld):
             if body < 0 or body == sim.body:
                 continue
             keep[i] = False
-            inside = body in self.pot_ids
+            # in the pot: on the flowers, or on the pot's top (the soil), not down its outer wall
+            inside = body in self.pot_ids and (body != self._pot or hit[3][2] >= self._pot_top - 0.005)
             self.landed_kg += self.mass[i]
             if inside:
                 self.in_pot_kg += self.mass[i]
