@@ -88,8 +88,9 @@ class Waypoint:
     action: str = ""
 
     def validate(self) -> None:
-        if self.move_s < 0 or self.hold_s < 0:
-            raise ValueError("move_s: move_s and hold_s must not be negative")
+        for key in ("move_s", "hold_s"):
+            if getattr(self, key) < 0:
+                raise ValueError(f"{key}: must not be negative, got {getattr(self, key)}")
         if self.mode not in MODES:
             raise ValueError(f"mode: must be one of {', '.join(MODES)}, got {self.mode!r}")
         if self.action not in ("", "engage", "release", "pour", "stop_pour"):
