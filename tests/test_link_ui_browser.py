@@ -1,0 +1,78 @@
+"""The web UI flying `floatgs sitl` over MAVLink, in a headless browser (DESIGN §6 recipe)."""
+
+from __future__ import annotations
+
+import os
+import shutil
+
+import pytest
+
+pytest.importorskip("playwright.sync_api", reason="the browser tests need the Python playwright package")
+if shutil.which("chromium") is None and not os.path.exists("/usr/bin/chromium"):
+    pytest.skip("the browser tests need Debian's chromium (.ci/run installs it)", allow_module_level=True)
+
+from link_support import free_udp_port, running_sitl, wait_until  # noqa: E402
+
+from floatgs.ui.app import GroundStation  # noqa: E402
+from floatgs.ui.browser import chromium, drone_pose, free_port, open_page  # noqa: E402
+from floatgs.vehicle import FlightMode  # noqa: E402
+
+
+def _input_of(page, handle):
+    """The visible text box showing `handle`'s current value (viser gives text inputs no stable id)."""
+    assert wait_until(lambda: any(b.input_value() == handle.value for b in
+                                  page.locator("input.mantine-TextInput-input").filter(visible=True).all()), 5)
+    for b in page.locator("input.mantine-TextInput-input").filter(visible=True).all():
+        if b.input_value() == handle.value:
+            return b
+    raise AssertionError(f"no text box shows {handle.value!r}")
+
+
+def test_ui_connects_to_sitl_arms_and_flies_it():
+    port = free_udp_port()
+    with running_sitl(f"udpout:127.0.0.1:{port}") as (sim, server):
+        station = GroundStation(port=free_port(), scene="empty")
+        station.start()
+        try:
+            with chromium() as browser:
+                page = open_page(browser, station.url, width=1280, height=800)
+                assert wait_until(lambda: station.ownership.holder is not None, 10)
+                panels = station.panels
+
+                # Vehicle panel: MAVLink source, connection string, Connect
+                page.get_by_role("combobox").first.click()
+                page.get_by_role("option", name="MAVLink").click()
+                box = _input_of(page, panels.url)
+                url = f"udpin:127.0.0.1:{port}"
+                box.fill(url)
+                box.press("Enter")
+                assert wait_until(lambda: panels.url.value == url, 5), panels.url.value
+                page.get_by_role("button", name="Connect", exact=True).click()
+                assert wait_until(lambda: station.source == "MAVLink" and hasattr(station.vehicle, "link_status")
+                                  and station.vehicle.link_status()["connected"], 10)
+                page.get_by_text("Link: connected").first.wait_for(timeout=10000)
+                assert server.gcs_heartbeats > 0
+
+                # arm through the confirmation, then fly a typed position: the simulated drone goes there
+                page.get_by_role("button", name="Arm", exact=True).click()
+                page.get_by_role("button", name="Confirm arm").click()
+                assert wait_until(lambda: sim.state().armed and station.vehicle.state().armed, 10)
+                goto = _input_of(page, panels.goto)
+                goto.fill("0.2, -0.1, 0.8")
+                goto.press("Enter")
+                assert wait_until(lambda: panels.goto.value == "0.2, -0.1, 0.8", 5)
+                page.get_by_role("button", name="Go", exact=True).click()
+                assert wait_until(lambda: abs(sim.state().position_m[2] - 0.8) < 0.04
+                                  and abs(sim.state().position_m[0] - 0.2) < 0.04, 12), sim.state().position_m
+                assert wait_until(lambda: (p := drone_pose(page)) is not None
+                                  and abs(p["position"][2] - 0.8) < 0.06, 5)  # the browser draws it there
+
+                # mode over MAVLink from the Mode panel
+                page.get_by_role("button", name="Underactuated", exact=True).click()
+                assert wait_until(lambda: sim.state().mode is FlightMode.UNDERACTUATED, 10)
+                assert wait_until(lambda: station.vehicle.state().mode is FlightMode.UNDERACTUATED, 5)
+
+                page.get_by_role("button", name="Disconnect", exact=True).click()
+                assert wait_until(lambda: station.source == "Simulation", 10)
+        finally:
+            station.stop()
