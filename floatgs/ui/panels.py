@@ -189,7 +189,8 @@ class Panels:
             return
         handle = event.client.add_notification("Connecting", self.url.value, loading=True, with_close_button=False)
         try:
-            vehicle = MavlinkVehicle(self.url.value.strip(), signing_passphrase=self.passphrase.value or None)
+            vehicle = MavlinkVehicle(self.url.value.strip(), signing_passphrase=self.passphrase.value or None,
+                                     tlog_dir="tlogs")  # each MAVLink session recorded as tlogs/floatgs-*.tlog
         finally:
             handle.remove()
         self.station.use_vehicle(vehicle, "MAVLink")
