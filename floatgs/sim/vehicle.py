@@ -119,7 +119,8 @@ class SimulatedVehicle:
     def scene_snapshot(self) -> dict[str, Any]:
         """The scene's moving things (numpy copies taken in the loop): cloth_vertices, cloth_faces, water_drops."""
         with self._lock:
-            return self._scene_snapshot
+            snap = self._scene_snapshot
+        return {k: v.copy() for k, v in snap.items()}
 
     def scene_mission(self) -> Any:
         """The scene's mission as a trajectory (sample(t), duration_s), or None without a scene."""

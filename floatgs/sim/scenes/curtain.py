@@ -96,9 +96,8 @@ class CurtainWorld(SceneWorld):
         p.setGravity(0.0, 0.0, -9.81, physicsClientId=cc)
         p.setTimeStep(self.dt, physicsClientId=cc)
         p.setPhysicsEngineParameter(numSolverIterations=CLOTH_SOLVER_ITERATIONS, physicsClientId=cc)
-        if sim.config.ground:
-            plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cc)
-            p.createMultiBody(0.0, plane, physicsClientId=cc)
+        # no floor in the cloth's world: the hem hangs above it, and Bullet's soft-rigid margin against a
+        # plane 10 cm away already crumples the hem's corners
         st = sim.true_state()
         q = st.quat_wxyz
         self.proxy = create_drone_body(cc, sim.plant, st.position, (q[1], q[2], q[3], q[0]))

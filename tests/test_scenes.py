@@ -1,0 +1,129 @@
+"""Scene missions flown headless against their pass criteria, the vehicle's scene API and the CLI."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from floatgs.cli import main
+from floatgs.experiments.scene_curtain import VEHICLES, CurtainConfig, run_curtain
+from floatgs.experiments.scene_gap import GapConfig, run_gap
+from floatgs.experiments.scene_watering import WateringConfig, run_watering
+from floatgs.scene import load_scene
+from floatgs.sim.vehicle import SimulatedVehicle
+
+
+def test_gap_fa_crosses_without_touching():
+    r = run_gap(GapConfig(mode="fa"))
+    assert r["traversed"] is True
+    assert r["penetrations"] == 0
+    # rolled 20°: the hull is 180 mm across the 250 mm slot, so ≈ 3.5 cm each side minus tracking error
+    assert 0.02 < r["min_clearance_m"] < 0.036
+    assert r["roll_at_wall_deg"] == pytest.approx(20.0, abs=1.0)
+    assert r["passed"]
+
+
+def test_gap_ua_cannot_pass_level():
+    r = run_gap(GapConfig(mode="ua"))
+    assert r["penetrations"] > 0 or not r["traversed"]
+    assert r["min_clearance_m"] < 0.005
+    assert r["passed"]  # the expected outcome for UA
+
+
+def test_watering_pours_into_the_pot_while_holding_position():
+    spec = load_scene("watering")
+    r = run_watering(WateringConfig())
+    assert r["poured_kg"] > 0.05
+    assert r["mass_end_kg"] == pytest.approx(r["mass_start_kg"] - r["poured_kg"], abs=1e-9)
+    assert r["in_pot_fraction"] >= spec.criteria.min_in_pot_fraction
+    assert r["pos_err_rmse_m"] <= spec.criteria.max_pos_err_rmse_m
+    assert r["landed_kg"] == pytest.approx(r["poured_kg"], rel=1e-6)  # all landed by the end
+    assert r["passed"]
+
+
+def test_curtain_mission_hooks_and_pulls():
+    spec = load_scene("curtain")
+    r = run_curtain(CurtainConfig(station=False))
+    assert r["hooked"] is True and r["hooked_nodes"] >= 2
+    assert r["pull_m"] >= spec.criteria.min_pull_m
+    assert r["in_workspace"]
+    assert r["max_tilt_deg"] < 10.0
+    assert r["passed"]
+
+
+def test_curtain_wake_ordering_float_quad_hex():
+    rows = {v: run_curtain(CurtainConfig(vehicle=v, mission=False, station_settle_s=1.5, station_measure_s=0.5))
+            for v in VEHICLES}
+    for other in ("quad", "hex"):
+        assert rows["float"]["pi_plus_n"] < rows[other]["pi_plus_n"]
+        assert rows["float"]["wake_deflection_m"] < rows[other]["wake_deflection_m"]
+    assert rows["float"]["wake_deflection_m"] > 0.005  # the wake does move the cloth
+    assert rows["float"]["station_pos_err_max_m"] < 0.05
+
+
+def test_curtain_without_wake_stays_put():
+    from floatgs.sim.scenes.curtain import CurtainWorld
+    from floatgs.sim.simulation import Simulation
+
+    spec = load_scene("curtain")
+    with Simulation(start_position=(0.2, 0.0, 1.0)) as sim:
+        world = CurtainWorld(sim, spec, wake=False)
+        for _ in range(250):
+            world.update(sim, None, None)
+        assert world.deflection_m() < 1e-3
+        world.close()
+
+
+def test_simulated_vehicle_scene_api():
+    v = SimulatedVehicle(scene="curtain", armed=True)
+    try:
+        assert v.scene is not None and v.scene.name == "curtain"
+        assert v.state().position_m == pytest.approx(v.scene.start_position_m, abs=1e-6)
+        mission = v.scene_mission()
+        assert mission.duration_s > 0 and hasattr(mission, "sample")
+        v.start_mission(mission, "curtain")
+        v.run_for(0.2)
+        snap = v.scene_snapshot()
+        verts, faces = snap["cloth_vertices"], snap["cloth_faces"]
+        assert verts.shape == (400, 3) and faces.shape[1] == 3 and faces.max() < 400
+        verts[:] = 0.0  # a copy: the world is untouched
+        assert v.scene_snapshot()["cloth_vertices"].max() > 1.0
+    finally:
+        v.close()
+    w = SimulatedVehicle(scene=load_scene("watering"))  # disarmed: on the floor below the start
+    try:
+        assert w.state().position_m[2] == pytest.approx(0.146, abs=1e-3)
+        assert w.scene_snapshot()["water_drops"].shape == (0, 3)
+    finally:
+        w.close()
+    plain = SimulatedVehicle()
+    try:
+        assert plain.scene is None and plain.scene_mission() is None and plain.scene_snapshot() == {}
+    finally:
+        plain.close()
+
+
+def test_vehicle_pours_water_drops_in_the_loop():
+    v = SimulatedVehicle(scene="watering", armed=True)
+    try:
+        v.start_mission(v.scene_mission(), "watering")
+        v.run_for(9.0)
+        drops = v.scene_snapshot()["water_drops"]
+        assert len(drops) > 10 and np.all(np.isfinite(drops))
+    finally:
+        v.close()
+
+
+def test_cli_scene_json_and_unknown(capsys, tmp_path):
+    assert main(["scene", "gap", "--json", "--out", str(tmp_path)]) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    result = json.loads(out[-1])
+    assert result["penetrations"] == 0 and result["traversed"] is True
+    assert (tmp_path / "gap_fa.png").stat().st_size > 10_000
+    assert main(["scene", "moon"]) == 2
+    err = capsys.readouterr().err
+    assert "moon" in err and "gap" in err and "curtain" in err and "watering" in err
+    assert main(["scene", "gap", "--vehicle", "quad"]) == 2
+    assert "--vehicle" in capsys.readouterr().err
