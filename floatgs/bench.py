@@ -90,6 +90,7 @@ PROVIDERS: list[tuple[str | None, str]] = [
     (None, "floatgs.bench:core_bench"),
     (None, "floatgs.experiments.scene_bench:scene_bench"),
     ("link", "floatgs.link.bench:link_bench"),
+    ("ui", "floatgs.ui.bench:ui_bench"),
 ]
 
 

@@ -102,7 +102,8 @@ class GroundStation:
         self._thread: threading.Thread | None = None
         self.stats = {"frames": 0, "plot_updates": 0, "render_ms_max": 0.0}
         self.rmse_sum_m2, self.rmse_n = 0.0, 0
-        self.last_slider: tuple[float, Any] | None = None  # (arrival time.time(), Setpoint) for the bench
+        self.last_slider: tuple[float, Any] | None = None  # (arrival time.time(), Setpoint) of the last slider move
+        self.slider_probe: Any = None  # f(arrival, position) called before a slider setpoint is sent (bench)
         self.show_trails = True
 
         self.server = viser.ViserServer(host=host, port=port, label="floatgs — FLOAT ground station", verbose=False)
@@ -143,8 +144,8 @@ class GroundStation:
         lo, hi = self.workspace.min_m, self.workspace.max_m
         start = self.vehicle.state().position_m
         target = [0.5 * (start[i] + 0.5 * (lo[i] + hi[i])) for i in range(2)] + [0.8]
-        span = min(max(hi[0] - lo[0], hi[1] - lo[1]) * 0.55, 3.0)
-        eye = (target[0] - 0.75 * span - 0.6, target[1] - 1.1 * span - 0.9, target[2] + 0.45 * span + 0.5)
+        span = min(max(hi[0] - lo[0], hi[1] - lo[1]) * 0.4, 2.0)
+        eye = (target[0] - 0.6 * span - 0.3, target[1] - 1.0 * span - 0.6, target[2] + 0.35 * span + 0.3)
         self.server.initial_camera.position = eye
         self.server.initial_camera.look_at = tuple(target)
         for client in self.server.get_clients().values():

@@ -19,7 +19,7 @@ import viser
 from floatgs.ui.limits import parse_vector
 from floatgs.ui.mission_panel import MissionPanel
 from floatgs.ui.plots import LivePlots
-from floatgs.vehicle import FlightMode, Setpoint
+from floatgs.vehicle import FlightMode, Setpoint, quat_to_rpy
 
 if TYPE_CHECKING:
     from floatgs.ui.app import GroundStation
@@ -279,6 +279,8 @@ class Panels:
             st.missions.stop(st.vehicle)
         if arrival is not None:
             st.last_slider = (arrival, sp)
+            if st.slider_probe is not None:  # `floatgs bench --ui` times arrival → applied in the loop
+                st.slider_probe(arrival, sp.position_m)
         st.vehicle.set_setpoint(sp)
         self.last_setpoint = sp
         if messages or arrival is None:  # echoing every slider value back would fight a moving slider
@@ -335,6 +337,10 @@ class Panels:
                 f"t = {state.time_s:.1f} s · {state.status_text}")
         if text != self.status.content:
             self.status.content = text
+        if st.missions.running(st.vehicle) and state.armed:  # the sliders follow the mission's reference
+            ref_rpy = quat_to_rpy(state.reference_quaternion_wxyz)
+            self.last_setpoint = Setpoint(st.workspace.clamp(state.reference_position_m)[0], ref_rpy)
+            self.sync_sliders()
         if st.source != "Simulation" and hasattr(st.vehicle, "link_status"):
             self.link.content = link_status_text(st.vehicle.link_status())
         self.mission_panel.refresh(state)

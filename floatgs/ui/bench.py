@@ -1,0 +1,134 @@
+"""`floatgs bench --ui`: the ground station with one headless browser connected.
+
+- `ui_rtf`: simulated / wall time over `DURATION_S` (60 s) in the default scene, armed and flying
+  the scene's mission (then holding), with the browser watching.
+- `ui_pose_hz`: how often the BROWSER's copy of the drone pose changes
+  (`window.__viserMutable.nodePoseData['/drone']`, polled in the page every 4 ms); median of the
+  three 20 s thirds of the run.
+- `ui_plot_hz`: how often the browser's uPlot charts get new data (the chart's `data` object is
+  replaced on each push; `window.__viserTestpoints.uplots`); median of the thirds.
+- `slider_to_setpoint_ms`: server side, from the moment viser decoded a slider change (the
+  handle's `update_timestamp`) to the control tick in which the simulation loop applied the new
+  setpoint (a loop listener sees the setpoint filter's target change); median over `SLIDER_MOVES`
+  key presses on the z slider in the browser, with the p95 as `slider_to_setpoint_ms_p95`.
+"""
+
+from __future__ import annotations
+
+import statistics
+import threading
+import time
+from typing import Any
+
+DURATION_S = 60.0
+SLIDER_MOVES = 30
+
+JS_COUNTERS = """() => {
+  const c = window.__benchCounters = {pose: 0, plot: 0};
+  let lastPose = null; const lastData = {};
+  setInterval(() => {
+    const p = window.__viserMutable?.nodePoseData?.['/drone'];
+    if (p) { const k = p.position.join(',') + p.wxyz.join(','); if (k !== lastPose) { c.pose++; lastPose = k; } }
+    const u = window.__viserTestpoints?.uplots ?? {};
+    let changed = false;
+    for (const [id, v] of Object.entries(u)) {
+      if (v.chart.data !== lastData[id]) { lastData[id] = v.chart.data; changed = true; }
+    }
+    if (changed) c.plot++;
+  }, 4);
+}"""
+
+
+class _SetpointProbe:
+    """A loop listener noting when the simulated vehicle's setpoint target reaches a sent value."""
+
+    def __init__(self) -> None:
+        self.lock = threading.Lock()
+        self.waiting: tuple[float, tuple[float, ...]] | None = None  # (arrival, target position)
+        self.latencies_ms: list[float] = []
+
+    def expect(self, arrival: float, position: tuple[float, ...]) -> None:
+        with self.lock:
+            self.waiting = (arrival, tuple(position))
+
+    def __call__(self, vehicle: Any) -> None:
+        with self.lock:
+            if self.waiting is None:
+                return
+            arrival, target = self.waiting
+            if all(abs(a - b) < 1e-9 for a, b in zip(vehicle.filter.target_p, target, strict=True)):
+                self.latencies_ms.append(1e3 * (time.time() - arrival))
+                self.waiting = None
+
+
+def ui_bench() -> dict[str, Any]:
+    from floatgs.ui.app import GroundStation
+    from floatgs.ui.browser import chromium, free_port, open_page
+
+    station = GroundStation(port=free_port())
+    station.start()
+    try:
+        with chromium() as browser:
+            page = open_page(browser, station.url, width=1600, height=1000)
+            vehicle = station.vehicle
+            page.get_by_role("button", name="Arm", exact=True).click()
+            page.get_by_role("button", name="Confirm arm").click()
+            t_end = time.monotonic() + 10.0
+            while not vehicle.state().armed and time.monotonic() < t_end:
+                time.sleep(0.05)
+            latencies = _slider_latencies(station, page)
+            if hasattr(vehicle, "scene_mission") and vehicle.scene_mission() is not None:
+                vehicle.start_mission(vehicle.scene_mission(), "scene mission")
+            page.evaluate(JS_COUNTERS)
+            thirds, (sim0, wall0) = [], (vehicle.state().time_s, time.perf_counter())
+            for _ in range(3):
+                c0 = page.evaluate("() => ({...window.__benchCounters})")
+                w0 = time.perf_counter()
+                time.sleep(DURATION_S / 3)
+                c1 = page.evaluate("() => ({...window.__benchCounters})")
+                dw = time.perf_counter() - w0
+                thirds.append(((c1["pose"] - c0["pose"]) / dw, (c1["plot"] - c0["plot"]) / dw))
+            rtf = (vehicle.state().time_s - sim0) / (time.perf_counter() - wall0)
+            page.close()
+    finally:
+        station.stop()
+    return {
+        "ui_rtf": rtf,
+        "ui_pose_hz": statistics.median(t[0] for t in thirds),
+        "ui_plot_hz": statistics.median(t[1] for t in thirds),
+        "slider_to_setpoint_ms": statistics.median(latencies) if latencies else float("nan"),
+        "slider_to_setpoint_ms_p95": _p95(latencies),
+        "ui_bench_scene": station.scene_name,
+    }
+
+
+def _p95(values: list[float]) -> float:
+    if not values:
+        return float("nan")
+    ordered = sorted(values)
+    return ordered[min(len(ordered) - 1, int(round(0.95 * (len(ordered) - 1))))]
+
+
+def _slider_latencies(station: Any, page: Any) -> list[float]:
+    """Press the z slider's arrow key `SLIDER_MOVES` times; per press, arrival → applied in the loop."""
+    probe = _SetpointProbe()
+    vehicle = station.vehicle
+    if not hasattr(vehicle, "listeners"):
+        return []
+    vehicle.listeners.append(probe)
+    station.slider_probe = probe.expect
+    handle = station.panels.pos[2]
+    thumb = page.locator(f'[id="{handle._impl.uuid}"]').get_by_role("slider")
+    thumb.focus()
+    try:
+        for i in range(SLIDER_MOVES):
+            sent = len(probe.latencies_ms)
+            page.keyboard.press("ArrowRight" if i % 2 == 0 else "ArrowLeft")
+            t_end = time.monotonic() + 2.0
+            while len(probe.latencies_ms) == sent and time.monotonic() < t_end:
+                time.sleep(0.002)
+            time.sleep(0.12)  # more than the browser's 50 ms slider throttle
+    finally:
+        station.slider_probe = None
+        vehicle.listeners.remove(probe)
+    return probe.latencies_ms
