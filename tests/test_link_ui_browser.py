@@ -28,7 +28,8 @@ def _input_of(page, handle):
     raise AssertionError(f"no text box shows {handle.value!r}")
 
 
-def test_ui_connects_to_sitl_arms_and_flies_it():
+def test_ui_connects_to_sitl_arms_and_flies_it(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # the UI records the MAVLink session to ./tlogs
     port = free_udp_port()
     with running_sitl(f"udpout:127.0.0.1:{port}") as (sim, server):
         station = GroundStation(port=free_port(), scene="empty")
@@ -74,5 +75,7 @@ def test_ui_connects_to_sitl_arms_and_flies_it():
 
                 page.get_by_role("button", name="Disconnect", exact=True).click()
                 assert wait_until(lambda: station.source == "Simulation", 10)
+            tlogs = list((tmp_path / "tlogs").glob("floatgs-*.tlog"))
+            assert len(tlogs) == 1 and tlogs[0].stat().st_size > 10_000
         finally:
             station.stop()
