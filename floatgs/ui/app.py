@@ -111,6 +111,7 @@ class GroundStation:
         self.server.gui.configure_theme(control_width="large", show_logo=False, show_share_button=False,
                                         brand_color=(25, 113, 194))
         self.server.initial_camera.up = (0.0, 0.0, 1.0)
+        self.server.scene.configure_default_lights(True, cast_shadow=False)  # see the View folder's "Shadows"
         self.scene_view = SceneView(self.server.scene)
         self.drone_view = DroneView(self.server.scene, self.params)
         from floatgs.ui.panels import Panels  # after the views: the panels reference them

@@ -40,11 +40,14 @@ class MissionPanel:
         with gui.add_folder("View", order=8, expand_by_default=False):
             self.trails = gui.add_checkbox("Trails (reference green, flown blue)", True)
             self.wake = gui.add_checkbox("Wake (rotor jet)", False)
+            self.shadows = gui.add_checkbox("Shadows", False, hint="Off by default: software WebGL (no GPU) "
+                                            "renders several times slower with shadows")
         self.buttons.on_click(guard(self._on_mission_button))
         self.scene.on_update(guard(self._on_scene, revert=self._revert_scene))
         self.record.on_click(guard(self._on_record, needs_control=False))
         self.trails.on_update(guard(self._on_view, needs_control=False))
         self.wake.on_update(guard(self._on_view, needs_control=False))
+        self.shadows.on_update(guard(self._on_shadows, needs_control=False))
         self.paused = False
 
     def _on_mission_button(self, event: Any) -> None:
@@ -118,6 +121,9 @@ class MissionPanel:
         self.station.drone_view.show_wake = self.wake.value
         for line in (self.station.scene_view.ref_line, self.station.scene_view.act_line):
             line.visible = self.trails.value
+
+    def _on_shadows(self, _event: Any) -> None:
+        self.station.server.scene.configure_default_lights(True, cast_shadow=self.shadows.value)
 
     def scene_changed(self) -> None:
         st = self.station

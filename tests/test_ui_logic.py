@@ -1,0 +1,234 @@
+"""The UI's plain logic, without a browser: control ownership, setpoint limits, input parsing,
+telemetry history, recording, missions."""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+
+import pytest
+
+from floatgs.airframe.params import load_airframe
+from floatgs.airframe.wrench import allocate_wrench
+from floatgs.ui.history import INDEX, TelemetryHistory, attitude_error_deg
+from floatgs.ui.limits import TiltLimiter, Workspace, parse_vector
+from floatgs.ui.missions import (
+    ATTITUDE_SINE,
+    FIGURE8_BIMODAL,
+    FIGURE8_FA,
+    FIGURE8_UA,
+    SCENE_MISSION,
+    MissionControl,
+    build_mission,
+)
+from floatgs.ui.ownership import ControlOwnership
+from floatgs.ui.recording import CSV_COLUMNS, Recorder
+from floatgs.vehicle import Actuators, FlightMode, VehicleState, rpy_to_quat
+
+# -- control ownership ---------------------------------------------------------------------------
+
+
+def test_first_client_gets_control_and_others_are_refused():
+    own = ControlOwnership()
+    assert own.client_joined(1) is True
+    assert own.client_joined(2) is False
+    assert own.check(1).accepted
+    refused = own.check(2)
+    assert not refused.accepted and "#1" in refused.message
+    assert not own.check(None).accepted  # a command with no client never passes
+
+
+def test_take_control_moves_it_and_reports_the_previous_holder():
+    own = ControlOwnership()
+    own.client_joined(1)
+    own.client_joined(2)
+    assert own.take(2) == 1
+    assert own.holder == 2 and not own.check(1).accepted and own.check(2).accepted
+    assert own.take(2) is None  # taking what you hold changes nothing
+
+
+def test_holder_leaving_releases_control_and_nobody_may_command():
+    own = ControlOwnership()
+    own.client_joined(1)
+    own.client_joined(2)
+    assert own.client_left(2) is False  # a watcher leaving changes nothing
+    assert own.holder == 1
+    assert own.client_left(1) is True
+    assert own.holder is None
+    verdict = own.check(3)
+    assert not verdict.accepted and "Take control" in verdict.message
+    assert own.client_joined(4) is True  # the next arrival may fly
+
+
+def test_release_only_by_the_holder():
+    own = ControlOwnership()
+    own.client_joined(1)
+    assert own.release(2) is False and own.holder == 1
+    assert own.release(1) is True and own.holder is None
+
+
+# -- limits --------------------------------------------------------------------------------------
+
+
+def test_workspace_clamps_and_names_the_axes():
+    ws = Workspace((-1.0, -1.0, 0.2), (1.0, 1.0, 2.0))
+    pos, axes = ws.clamp((3.0, 0.5, 0.0))
+    assert pos == (1.0, 0.5, 0.2) and axes == ["x", "z"]
+    assert ws.clamp((0.0, 0.0, 1.0)) == ((0.0, 0.0, 1.0), [])
+    with pytest.raises(ValueError, match="y: value must be finite"):
+        ws.clamp((0.0, float("nan"), 1.0))
+
+
+def test_workspace_rejects_an_empty_box():
+    with pytest.raises(ValueError, match="axis z"):
+        Workspace((0.0, 0.0, 2.0), (1.0, 1.0, 1.0))
+
+
+@pytest.fixture(scope="module")
+def tilt():
+    return TiltLimiter()
+
+
+def test_tilt_limit_comes_from_the_allocation(tilt):
+    axis, diag = tilt.max_tilt_rad(0.0), tilt.max_tilt_rad(math.pi / 4)
+    assert math.radians(15) < axis < math.radians(30)
+    assert diag < 0.8 * axis  # one surface pair carries a diagonal tilt
+    assert tilt.max_tilt_rad(math.pi / 2) == pytest.approx(axis, abs=1e-3)  # roll and pitch alike
+    # Just inside the limit the hover wrench (with the margin) allocates unsaturated, just outside not.
+    params, w = load_airframe(), tilt.weight_n
+    for t, saturated in ((0.98 * axis, False), (1.05 * axis, True)):
+        force = (0.0, w * math.sin(t) * tilt.margin, w * math.cos(t))
+        assert allocate_wrench(force, (0.0, 0.0, 0.0), params).saturated is saturated
+
+
+def test_tilt_clamp_keeps_the_direction_and_reports_it(tilt):
+    r, p, clamped = tilt.clamp(math.radians(40), math.radians(40))
+    assert clamped and r == pytest.approx(p)
+    assert math.hypot(r, p) == pytest.approx(tilt.max_tilt_rad(math.pi / 4), abs=1e-3)
+    assert tilt.clamp(math.radians(5), 0.0) == (math.radians(5), 0.0, False)
+    with pytest.raises(ValueError, match="roll"):
+        tilt.clamp(float("nan"), 0.0)
+    with pytest.raises(ValueError, match="margin"):
+        TiltLimiter(margin=0.5)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("1, 2", "expected 3 comma-separated numbers"),
+    ("1, x, 3", r"Go to\[1\]: 'x' is not a number"),
+    ("nan, 0, 1", r"Go to\[0\]: value must be finite"),
+    ("0, inf, 1", r"Go to\[1\]: value must be finite"),
+    ("", "expected 3"),
+])
+def test_parse_vector_refuses_bad_text(text, message):
+    with pytest.raises(ValueError, match=message):
+        parse_vector(text, 3, "Go to")
+
+
+def test_parse_vector_accepts_spaces_and_semicolons():
+    assert parse_vector("1 2.5;-3", 3, "p") == (1.0, 2.5, -3.0)
+
+
+# -- history and recording -----------------------------------------------------------------------
+
+
+def _state(t: float, z: float = 1.0, z_ref: float = 1.0, roll_deg: float = 0.0) -> VehicleState:
+    return VehicleState(time_s=t, position_m=(0.0, 0.0, z), reference_position_m=(0.0, 0.0, z_ref),
+                        quaternion_wxyz=rpy_to_quat(math.radians(roll_deg), 0.0, 0.0),
+                        actuator_commands=Actuators(4.5, 4.6, 0.1, 0.0, 0.0, -0.1), armed=True)
+
+
+def test_history_keeps_the_window_and_skips_repeats_and_nan():
+    h = TelemetryHistory(window_s=2.0, capacity=50)
+    for i in range(100):
+        h.append(_state(0.05 * i, z=1.0 + 0.001 * i))
+    assert not h.append(_state(0.05 * 99))  # the same snapshot again
+    assert not h.append(_state(10.0, z=float("nan")))
+    rows = h.window()
+    assert rows[-1, 0] == pytest.approx(4.95) and rows[0, 0] >= 4.95 - 2.0
+    assert list(rows[:, 0]) == sorted(rows[:, 0])
+    assert rows[-1, INDEX["z"]] == pytest.approx(1.099)
+    assert rows[-1, INDEX["theta1"]] == pytest.approx(math.degrees(0.1))
+    h.append(_state(0.1))  # time went back: a new vehicle, start over
+    assert len(h) == 1
+
+
+def test_tracking_errors_in_the_history():
+    h = TelemetryHistory()
+    h.append(_state(0.0, z=1.0, z_ref=1.02, roll_deg=10.0))
+    row = h.window()[-1]
+    assert row[INDEX["pos_err_mm"]] == pytest.approx(20.0)
+    assert row[INDEX["att_err_deg"]] == pytest.approx(10.0, abs=1e-6)
+    assert attitude_error_deg((1, 0, 0, 0), (-1, 0, 0, 0)) == pytest.approx(0.0)
+
+
+def test_recorder_writes_state_reference_and_actuators():
+    rec = Recorder()
+    assert not rec.add(_state(0.0))  # not recording yet
+    rec.start()
+    for i in range(5):
+        rec.add(_state(0.01 * i, z=1.0 + i))
+    rec.add(_state(0.04))  # repeat: skipped
+    rec.stop()
+    assert not rec.add(_state(1.0))
+    rows = list(csv.DictReader(io.StringIO(rec.csv_bytes().decode())))
+    assert len(rows) == 5 and tuple(rows[0]) == CSV_COLUMNS
+    assert float(rows[4]["z_m"]) == 5.0 and float(rows[4]["z_ref_m"]) == 1.0
+    assert float(rows[0]["theta1_cmd_rad"]) == pytest.approx(0.1) and rows[0]["mode"] == "fa"
+
+
+# -- missions ------------------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("name", [FIGURE8_FA, FIGURE8_UA, FIGURE8_BIMODAL, ATTITUDE_SINE])
+def test_missions_stay_in_the_workspace(name):
+    ws = Workspace((-1.6, -1.0, 0.146), (1.6, 1.0, 2.0))
+    traj = build_mission(name, ws)
+    for k in range(0, 400):
+        p = traj.sample(traj.duration_s * k / 399).position
+        assert ws.clamp(p)[1] == [], (name, p)
+
+
+def test_mission_modes():
+    ws = Workspace()
+    assert build_mission(FIGURE8_UA, ws).sample(1.0).mode == FlightMode.UNDERACTUATED
+    assert build_mission(FIGURE8_FA, ws).sample(1.0).mode == FlightMode.FULLY_ACTUATED
+    modes = {build_mission(FIGURE8_BIMODAL, ws).sample(t).mode for t in range(0, 60, 2)}
+    assert modes == {FlightMode.FULLY_ACTUATED, FlightMode.UNDERACTUATED}
+
+
+def test_unknown_or_unavailable_missions_are_named():
+    with pytest.raises(ValueError, match="unknown mission 'loop'"):
+        build_mission("loop", Workspace())
+    with pytest.raises(ValueError, match="no mission of its own"):
+        build_mission(SCENE_MISSION, Workspace(), vehicle=None)
+
+
+class _StreamTarget:
+    """A vehicle without start_mission: missions are streamed to it as setpoints."""
+
+    def __init__(self):
+        self.setpoints, self.modes = [], []
+
+    def set_setpoint(self, sp):
+        self.setpoints.append(sp)
+
+    def set_mode(self, mode):
+        self.modes.append(mode)
+
+
+def test_missions_are_streamed_to_a_vehicle_that_cannot_fly_them():
+    import time
+
+    target = _StreamTarget()
+    mc = MissionControl()
+    traj = build_mission(FIGURE8_UA, Workspace())
+    assert mc.start(target, traj, FIGURE8_UA).accepted
+    time.sleep(0.3)
+    assert mc.running(target)
+    mc.stop(target)
+    n = len(target.setpoints)
+    assert n >= 5 and target.modes == [FlightMode.UNDERACTUATED]
+    assert all(math.isfinite(v) for sp in target.setpoints for v in sp.position_m)
+    time.sleep(0.1)
+    assert len(target.setpoints) == n  # stopped means stopped
