@@ -122,8 +122,12 @@ class Simulation:
         self.actuators.reset(self.controller.hover_trim() if airborne else None)
 
     def set_plant_mass(self, mass_kg: float) -> None:
-        """Change the body's mass (a payload poured out); the controller is not told."""
-        p.changeDynamics(self.body, -1, mass=mass_kg, physicsClientId=self.client)
+        """Change the body's mass (a payload poured out); the controller is not told.
+
+        The inertia stays the airframe's: PyBullet's changeDynamics(mass=) alone would recompute it
+        from the collision hull (≈ 1.3–1.8× larger here)."""
+        p.changeDynamics(self.body, -1, mass=mass_kg, localInertiaDiagonal=self.plant.body.inertia_kg_m2,
+                         physicsClientId=self.client)
 
     # -- stepping ----------------------------------------------------------------------------------
     def step(self, ref: Reference) -> ControlOutput | None:
