@@ -127,3 +127,22 @@ def test_cli_scene_json_and_unknown(capsys, tmp_path):
     assert "moon" in err and "gap" in err and "curtain" in err and "watering" in err
     assert main(["scene", "gap", "--vehicle", "quad"]) == 2
     assert "--vehicle" in capsys.readouterr().err
+
+
+def test_set_plant_mass_keeps_inertia():
+    import pybullet as p
+
+    from floatgs.sim.simulation import Simulation
+
+    with Simulation() as sim:
+        sim.set_plant_mass(1.1)
+        mass, _, inertia = p.getDynamicsInfo(sim.body, -1, physicsClientId=sim.client)[:3]
+        assert mass == pytest.approx(1.1)
+        assert inertia == pytest.approx(sim.plant.body.inertia_kg_m2)
+
+
+def test_watering_level_can_does_not_pour():
+    # UA flies the same waypoints level (roll and pitch from flatness): the outlet stays above the water
+    r = run_watering(WateringConfig(mode="ua"))
+    assert r["poured_kg"] == 0.0
+    assert not r["passed"]

@@ -25,7 +25,8 @@ def _quintic(tau: float) -> tuple[float, float, float, float, float]:
 class WaypointPath:
     """Fly through `waypoints` (objects with position_m, rpy_rad, move_s, hold_s, mode, action).
 
-    `mode` overrides every waypoint's mode ("fa" / "ua") when given. `events` lists
+    `mode` overrides every waypoint's mode ("fa" / "ua") when given; a UA waypoint keeps only its yaw
+    (an underactuated drone's roll and pitch follow from its acceleration). `events` lists
     (time_s, action) for the waypoints with an action, at the moment each is reached.
     """
 
@@ -39,6 +40,8 @@ class WaypointPath:
         for w in waypoints:
             m = FlightMode.parse(mode if mode is not None else w.mode)
             p1, r1 = tuple(w.position_m), tuple(w.rpy_rad)
+            if m is FlightMode.UNDERACTUATED:  # UA takes roll and pitch from flatness: only yaw is free
+                r1 = (0.0, 0.0, r1[2])
             self.segments.append((t, w.move_s, w.hold_s, prev_p, p1, prev_r, r1, m))
             t += w.move_s
             if w.action:
