@@ -65,3 +65,21 @@ def test_lossy_link_reports_loss_and_commands_still_get_through():
 
 def test_decode_bench_path_decodes_everything():
     assert decode_rate(n=300) > 0  # raises if any of the 300 telemetry packets failed to decode
+
+
+def test_nothing_there_is_reported_not_raised(capsys):
+    from floatgs.cli import main
+    from floatgs.link.commands import connect_report
+
+    port = free_udp_port()
+    report = connect_report(f"udpin:127.0.0.1:{port}", 0.4)
+    assert report["vehicle_detected"] is False and report["armed"] is None
+    assert "waiting for a vehicle heartbeat" in report["link_message"]
+    assert main(["connect", f"udpin:127.0.0.1:{port}", "--seconds", "0.3", "--no-tlog", "--json"]) == 1
+    assert '"vehicle_detected": false' in capsys.readouterr().out.strip().splitlines()[-1]
+    # a serial device that is not plugged in: retried, and said so; commands answer instead of hanging
+    with MavlinkVehicle("/dev/ttyFLOAT-missing,57600") as gcs:
+        assert wait_until(lambda: "cannot open" in gcs.link_status()["message"], 3)
+        assert not gcs.link_status()["connected"]
+        r = gcs.arm()
+        assert not r.accepted and "no vehicle" in r.message

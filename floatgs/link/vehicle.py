@@ -77,6 +77,7 @@ class MavlinkVehicle:
     def link_status(self) -> dict[str, Any]:
         with self._lock:
             status = dict(self._status)
+            status["message"], status["connected"] = self._message, self._connected
         status["heartbeat_age_s"] = time.monotonic() - self.decoder.last_heartbeat_s
         return status
 
@@ -194,6 +195,8 @@ class MavlinkVehicle:
     def _open(self) -> bool:
         try:
             self._endpoint = Endpoint(self.url, self.system_id, GCS_COMPONENT_ID, self._key, self.tlog_path)
+            if self.decoder.target is None:
+                self._set_message(f"opened {self.url}; waiting for a vehicle heartbeat")
             return True
         except (OSError, ValueError) as exc:
             self._set_message(f"cannot open {self.url}: {exc}; retrying")
