@@ -195,6 +195,7 @@ class WateringParams:
     discharge_coefficient: float
     drop_diameter_m: float
     drops_per_s: float
+    particle_rate_hz: float  # drops are integrated at this rate (a divisor of the control rate)
     pot_center_m: Vec3  # centre of the pot's top (soil)
     pot_radius_m: float
     pot_height_m: float
@@ -203,6 +204,7 @@ class WateringParams:
         _positive(can_mass_kg=self.can_mass_kg, water_kg=self.water_kg, can_radius_m=self.can_radius_m,
                   spout_diameter_m=self.spout_diameter_m, discharge_coefficient=self.discharge_coefficient,
                   drop_diameter_m=self.drop_diameter_m, drops_per_s=self.drops_per_s,
+                  particle_rate_hz=self.particle_rate_hz,
                   pot_radius_m=self.pot_radius_m, pot_height_m=self.pot_height_m)
 
 

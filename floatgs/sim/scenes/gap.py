@@ -9,7 +9,8 @@ import pybullet as p
 from floatgs.scene import Box, SceneSpec
 from floatgs.sim.scenes.base import SceneWorld, add_compound, add_static_geometry
 
-NEAR_M = 0.5  # clearance is queried only while the drone is this close to the wall plane
+NEAR_M = 0.3  # contacts and clearance are queried only while the CoM is this close to the wall plane
+             # (the hull reaches 0.19 m from its CoM)
 
 
 class GapWorld(SceneWorld):

@@ -8,9 +8,10 @@ so an upright can with its outlet above the water does not pour and a tilt towar
 The water leaves at √(2 g h) along the spout (body +x from the can's axis to the outlet), plus
 the drone's velocity. Each control tick the mass ρ_w Q dt leaves the can and the drone's mass is set
 to airframe + can + water (the controller is not told). Drops are `drops_per_s` numerical particles,
-each carrying its share of the flow, integrated at the control rate:
+each carrying its share of the flow, integrated at `particle_rate_hz`:
     v̇ = g + 3ρ Cd |u_wake − v| (u_wake − v) / (4 ρ_w d)      (sphere drag, Cd = 0.47)
-and landed by `rayTestBatch` from the old to the new position (the drone's own body is skipped).
+and landed by `rayTestBatch` from the old to the new position (the drone's own body is skipped; drops
+above the highest static thing are not ray-tested).
 """
 
 from __future__ import annotations
@@ -57,6 +58,12 @@ class WateringWorld(SceneWorld):
         self.dry_mass_kg = sim.plant.body.mass_kg - w.water_kg  # the plant was built with can and water
         self.wake_on = wake
         self.rho = sim.plant.rotors.air_density_kg_m3
+        self.every = max(1, int(round(1.0 / (w.particle_rate_hz * sim.control_dt))))
+        # drops above everything static can only hit the drone (skipped): no ray test up there
+        tops = [g.center_m[2] + 0.5 * (g.height_m if hasattr(g, "height_m") else max(g.size_m))
+                for g in spec.geometry]
+        self.ray_below_z = max(tops, default=0.0) + 0.05
+        self._tick = 0
         self.reset()
 
     def reset(self) -> None:
@@ -91,8 +98,9 @@ class WateringWorld(SceneWorld):
             self.poured_kg += dm
             sim.set_plant_mass(self.dry_mass_kg + self.water_kg)
             self._emit(st, h, dm, dt)
-        if len(self.pos):
-            self._advance(sim, dt)
+        self._tick += 1
+        if len(self.pos) and self._tick % self.every == 0:
+            self._advance(sim, dt * self.every)
 
     def _emit(self, st: Any, head_m: float, dm: float, dt: float) -> None:
         w, R = self.w, st.R
@@ -122,9 +130,10 @@ class WateringWorld(SceneWorld):
             acc = GRAVITY + sphere_drag_accel(u - self.vel, self.w.drop_diameter_m, RHO_WATER, self.rho)
         vel = self.vel + acc * dt
         new = self.pos + vel * dt
-        hits = p.rayTestBatch(self.pos.tolist(), new.tolist(), physicsClientId=sim.client)
+        low = np.flatnonzero(new[:, 2] < self.ray_below_z)
+        hits = p.rayTestBatch(self.pos[low].tolist(), new[low].tolist(), physicsClientId=sim.client) if len(low) else ()
         keep = np.ones(len(new), dtype=bool)
-        for i, hit in enumerate(hits):
+        for i, hit in zip(low.tolist(), hits, strict=True):
             body = hit[0]
             if body < 0 or body == sim.body:
                 continue
