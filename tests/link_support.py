@@ -17,6 +17,12 @@ def free_udp_port() -> int:
         return s.getsockname()[1]
 
 
+def free_tcp_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
 def wait_until(pred: Callable[[], Any], timeout_s: float, step_s: float = 0.02) -> bool:
     """Poll `pred` until it is truthy or `timeout_s` passes; returns its last truthiness."""
     deadline = time.monotonic() + timeout_s

@@ -6,7 +6,7 @@ import math
 import time
 
 import pytest
-from link_support import UdpRelay, free_udp_port, raw_client, running_sitl, wait_until
+from link_support import UdpRelay, free_tcp_port, free_udp_port, raw_client, running_sitl, wait_until
 
 from floatgs.link.bench import decode_rate
 from floatgs.link.codec import mavlink
@@ -83,3 +83,25 @@ def test_nothing_there_is_reported_not_raised(capsys):
         assert not gcs.link_status()["connected"]
         r = gcs.arm()
         assert not r.accepted and "no vehicle" in r.message
+
+
+def test_tcp_ground_station_reconnects_after_the_vehicle_restarts():
+    port = free_tcp_port()
+    url = f"tcp:127.0.0.1:{port}"
+    with running_sitl(f"tcpin:127.0.0.1:{port}") as (sim, server):
+        gcs = MavlinkVehicle(url)
+        try:
+            assert wait_until(lambda: gcs.link_status()["connected"], 5)
+            assert gcs.arm().accepted and sim.state().armed
+        except BaseException:
+            gcs.close()
+            raise
+    try:  # the vehicle is gone (its port closed): link lost, the ground station keeps retrying
+        assert wait_until(lambda: not gcs.link_status()["connected"], 5)
+        assert "link lost" in gcs.link_status()["message"] and not gcs.state().link_ok
+        with running_sitl(f"tcpin:127.0.0.1:{port}") as (sim, server):  # it reboots, disarmed
+            assert wait_until(lambda: gcs.link_status()["connected"], 10), gcs.link_status()
+            assert wait_until(lambda: not gcs.state().armed, 2)
+            assert gcs.arm().accepted and sim.state().armed
+    finally:
+        gcs.close()

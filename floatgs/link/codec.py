@@ -95,6 +95,8 @@ class Endpoint:
         self.received = 0
         self.datagrams = 0
         self._udp = isinstance(self.conn, mavutil.mavudp)
+        self._tcp_client = isinstance(self.conn, mavutil.mavtcp)
+        self._readable = False
 
     def send(self, msg: Any) -> None:
         """Pack and send one message (any thread)."""
@@ -105,8 +107,7 @@ class Endpoint:
 
     def wait(self, timeout_s: float) -> None:
         """Block until data may be readable or `timeout_s` passed."""
-        if timeout_s > 0:
-            self.conn.select(timeout_s)
+        self._readable = bool(self.conn.select(timeout_s)) if timeout_s > 0 else False
 
     def receive(self) -> list[Any]:
         """All messages that can be read now (BAD_DATA counted and dropped).
@@ -133,11 +134,14 @@ class Endpoint:
                 for msg in msgs:
                     self._accept(msg, out)
             return out
+        before = self.mav.total_bytes_received
         for _ in range(1000):
             msg = self.conn.recv_msg()
             if msg is None:
                 break
             self._accept(msg, out)
+        if self._tcp_client and self._readable and self.mav.total_bytes_received == before:
+            raise ConnectionResetError(f"{self.url}: the peer closed the connection")  # readable, yet EOF
         return out
 
     def _recv_datagram(self) -> bytes | None:

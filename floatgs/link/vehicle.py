@@ -199,13 +199,16 @@ class MavlinkVehicle:
                 self._set_message(f"opened {self.url}; waiting for a vehicle heartbeat")
             return True
         except (OSError, ValueError) as exc:
-            self._set_message(f"cannot open {self.url}: {exc}; retrying")
+            lost = "link lost; " if self.link_losses and not self._connected else ""
+            self._set_message(f"{lost}cannot open {self.url}: {exc}; retrying")
             return False
 
     def _reopen(self) -> None:
         if self._endpoint is not None:
             self._endpoint.close()
             self._endpoint = None
+        if not self._connected:
+            self.decoder.target = None  # lock onto whichever vehicle answers on the new connection
 
     def _run(self) -> None:
         next_hb = next_sp = next_status = 0.0
@@ -213,6 +216,9 @@ class MavlinkVehicle:
         reopenable = not self.url.startswith(("udpin:", "udpout:", "udp:", "udpbcast:"))
         while not self._stop.is_set():
             if self._endpoint is None and not self._open():
+                now = time.monotonic()
+                self._watch_link(now)
+                self._publish(now)
                 self._stop.wait(1.0)
                 continue
             ep = self._endpoint
