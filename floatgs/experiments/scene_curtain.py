@@ -101,8 +101,8 @@ def run_mission(spec: SceneSpec, seed: int, progress: bool) -> dict[str, Any]:
     return {"hooked": bool(world.hooked), "hooked_nodes": int(len(world.hooked_nodes)),
             "pull_m": float(world.pull_m), "in_workspace": inside,
             "max_tilt_deg": float(np.max(log.tilt_deg)),
-            "mission_sim_s": float(traj.duration_s), "_log": log, "_frames": frames,
-            "_faces": world.faces}
+            "mission_sim_s": float(traj.duration_s), "mission_flight_wall_s": log.wall_s,
+            "_log": log, "_frames": frames, "_faces": world.faces}
 
 
 def run_station(spec: SceneSpec, vehicle: str, seed: int, settle_s: float, measure_s: float,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from typing import Any
 
@@ -20,6 +21,7 @@ class SceneLog:
     R: np.ndarray
     saturated: np.ndarray
     extra: np.ndarray  # whatever `sample_extra` returned each tick (float), or zeros
+    wall_s: float = 0.0  # wall time of the flight itself (no set-up)
 
     @property
     def pos_error(self) -> np.ndarray:
@@ -34,6 +36,7 @@ def fly_scene(sim: Any, world: Any, trajectory: Any, duration_s: float | None = 
               progress: Progress | None = None, sample_extra: Any = None) -> SceneLog:
     """Fly `trajectory` from t = 0 of the simulation clock, calling `world.update` after every tick."""
     duration = trajectory.duration_s if duration_s is None else duration_s
+    wall0 = time.perf_counter()
     n = int(round(duration / sim.control_dt))
     t0 = sim.time_s
     rows = []
@@ -54,4 +57,4 @@ def fly_scene(sim: Any, world: Any, trajectory: Any, duration_s: float | None = 
         progress.close()
     cols = list(zip(*rows, strict=True)) if rows else [[]] * 6
     return SceneLog(np.array(cols[0]), np.array(cols[1]), np.array(cols[2]), np.array(cols[3]),
-                    np.array(cols[4], dtype=float), np.array(cols[5], dtype=float))
+                    np.array(cols[4], dtype=float), np.array(cols[5], dtype=float), time.perf_counter() - wall0)
