@@ -157,3 +157,40 @@ def test_battery_hover_draw_is_plausible():
         b.step(0.1, (hover_thrust, hover_thrust), armed=True)
     assert 10.0 < b.current_a < 25.0 and 0.7 < b.remaining < 0.95
     assert b.voltage_v < cfg.cells * cfg.cell_full_v and len(b.cell_voltages_mv()) == 10
+
+
+def _wire(*msgs, system_id=1):
+    """Pack and parse back: messages as the ground station receives them (source ids set)."""
+    from floatgs.link.codec import mavlink
+
+    enc = mavlink().MAVLink(None, srcSystem=system_id, srcComponent=1)
+    dec = mavlink().MAVLink(None)
+    return [dec.parse_char(bytes(m.pack(enc))) for m in msgs]
+
+
+def test_decoder_servo_outputs_statustext_and_targets():
+    from floatgs.link.codec import mavlink
+    from floatgs.link.telemetry import TelemetryDecoder
+
+    m = mavlink()
+    lim = math.radians(25)
+    d = TelemetryDecoder(thrust_max_n=12.0, servo_limit_rad=lim)
+    ua = protocol.encode_custom_mode("ua", protocol.GUIDANCE_HOLD)
+    q_ref = frames.quat_enu_flu_to_ned_frd(rpy_to_quat(0.1, 0.0, 0.3))
+    msgs = _wire(m.MAVLink_heartbeat_message(3, 0, 1 | 128, ua, 5, 3),
+                 m.MAVLink_servo_output_raw_message(0, 0, 1500, 1250, 1750, 1500, 1000, 2000, 0, 0),
+                 m.MAVLink_statustext_message(2, b"failsafe: link lost, holding position", 0, 0),
+                 m.MAVLink_position_target_local_ned_message(0, 1, protocol.POSITION_TYPE_MASK, 1.0, 2.0, -3.0,
+                                                             0, 0, 0, 0, 0, 0, 0, 0),
+                 m.MAVLink_attitude_target_message(0, protocol.ATTITUDE_TYPE_MASK, q_ref, 0, 0, 0, 0))
+    for msg in msgs:
+        assert d.handle(msg, 0.0)
+    assert d.is_float and d.armed and d.guidance == protocol.GUIDANCE_HOLD and d.mode_string() == "ua/failsafe-hold"
+    st = d.vehicle_state(link_ok=True)
+    assert st.mode is FlightMode.UNDERACTUATED and st.status_text.startswith("failsafe: link lost")
+    assert st.actuator_commands.as_tuple() == pytest.approx((6.0, 3.0, lim / 2, 0.0, -lim, lim))
+    assert st.reference_position_m == pytest.approx((2.0, 1.0, 3.0))
+    assert quat_to_rpy(st.reference_quaternion_wxyz) == pytest.approx((0.1, 0.0, 0.3), abs=1e-6)
+    # another system's traffic is counted and ignored
+    other = _wire(m.MAVLink_heartbeat_message(3, 0, 0, 0, 3, 3), system_id=9)[0]
+    assert not d.handle(other, 0.0) and d.armed
