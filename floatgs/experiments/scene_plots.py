@@ -191,7 +191,7 @@ def plot_watering(spec: SceneSpec, log: SceneLog, world: Any, drops: np.ndarray 
     gs = fig.add_gridspec(2, 2)
     path_views(fig, (gs[0, 0], gs[0, 1]), spec, log)
     if drops is not None and len(drops):
-        fig.get_axes()[1].scatter(drops[:, 0], drops[:, 2], s=2, c="#17becf", label="water in flight")
+        fig.get_axes()[1].scatter(drops[:, 0], drops[:, 2], s=2, c="#17becf", label="water in flight (mid-pour)")
     ax = fig.add_subplot(gs[1, 0])
     ax.add_patch(Circle(w.pot_center_m[:2], w.pot_radius_m, fc="#b85c33", alpha=0.4, ec="k"))
     if world.landings:

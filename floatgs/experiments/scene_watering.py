@@ -41,11 +41,14 @@ def run_watering(config: WateringConfig = WateringConfig()) -> dict[str, Any]:
     with Simulation(params, SimConfig(seed=config.seed), start_position=spec.start_position_m) as sim:
         world = WateringWorld(sim, spec, wake=config.wake)
         start_mass = sim.plant.body.mass_kg
-        drops: dict[str, np.ndarray] = {}
+        shots: list[np.ndarray] = []  # the drops in flight every 0.5 s while pouring
+        every = int(round(0.5 / sim.control_dt))
+        tick = [0]
 
         def extra() -> float:
-            if world.pouring and len(world.pos) > len(drops.get("max", ())):
-                drops["max"] = world.pos.copy()
+            tick[0] += 1
+            if world.pouring and tick[0] % every == 0:
+                shots.append(world.pos.copy())
             return world.flow_kg_s
 
         log = fly_scene(sim, world, traj, progress=Progress(traj.duration_s, config.progress, label="watering"),
@@ -74,5 +77,6 @@ def run_watering(config: WateringConfig = WateringConfig()) -> dict[str, Any]:
 
         out = Path(config.out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        result["png"] = str(plot_watering(spec, log, world, drops.get("max"), result, out / "watering.png"))
+        mid = shots[len(shots) // 2] if shots else None
+        result["png"] = str(plot_watering(spec, log, world, mid, result, out / "watering.png"))
     return result
