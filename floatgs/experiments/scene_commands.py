@@ -41,8 +41,7 @@ def run(args: argparse.Namespace) -> int:
 
         if args.compare:
             result = compare_curtain(seed=args.seed, out_dir=args.out, progress=True, scene=source)
-            if result.get("markdown"):
-                print(open(result["markdown"]).read())
+            print(result.pop("table"))
         else:
             result = run_curtain(CurtainConfig(scene=source, vehicle=args.vehicle, seed=args.seed,
                                                out_dir=args.out, progress=True))

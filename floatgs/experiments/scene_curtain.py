@@ -206,12 +206,13 @@ def compare_curtain(seed: int = 0, out_dir: str | None = None, progress: bool = 
             result[k] = fl[k]
     result["float_lowest"] = bool(all(fl[k] < rows[v][k] for v in ("quad", "hex")
                                       for k in ("pi_plus_n", "wake_deflection_m")))
+    table = compare_table(rows)
+    result["table"] = table
     if out_dir:
         from floatgs.experiments.scene_plots import plot_curtain_compare
 
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)
-        table = compare_table(rows)
         (out / "curtain_compare.md").write_text(table)
         result["markdown"] = str(out / "curtain_compare.md")
         result["png"] = str(plot_curtain_compare(rows, out / "curtain_compare.png"))
