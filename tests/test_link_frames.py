@@ -194,3 +194,18 @@ def test_decoder_servo_outputs_statustext_and_targets():
     # another system's traffic is counted and ignored
     other = _wire(m.MAVLink_heartbeat_message(3, 0, 0, 0, 3, 3), system_id=9)[0]
     assert not d.handle(other, 0.0) and d.armed
+
+
+def test_decoder_survives_unusable_values():
+    from floatgs.link.codec import mavlink
+    from floatgs.link.telemetry import TelemetryDecoder
+
+    m = mavlink()
+    d = TelemetryDecoder()
+    for msg in _wire(m.MAVLink_heartbeat_message(3, 0, 1, protocol.encode_custom_mode("fa"), 3, 3),
+                     m.MAVLink_attitude_quaternion_message(0, 0.0, 0.0, 0.0, 0.0, 0, 0, 0),
+                     m.MAVLink_attitude_quaternion_message(0, math.nan, 0.0, 0.0, 1.0, 0, 0, 0),
+                     m.MAVLink_local_position_ned_message(0, 1.0, math.inf, 0.0, 0, 0, 0)):
+        d.handle(msg, 0.0)
+    st = d.vehicle_state(True)
+    assert d.decode_errors == 3 and st.quaternion_wxyz == (1.0, 0.0, 0.0, 0.0) and st.position_m == (0.0, 0.0, 0.0)

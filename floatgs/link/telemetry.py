@@ -31,6 +31,11 @@ def enum_name(enum: str, value: int, prefix: str) -> str:
     return name[len(prefix):] if name.startswith(prefix) else name
 
 
+def _finite(*values: float) -> None:
+    if not all(math.isfinite(v) for v in values):
+        raise ValueError("non-finite value in telemetry")
+
+
 class RateMeter:
     """Messages per second per type over the last few seconds."""
 
@@ -76,6 +81,7 @@ class TelemetryDecoder:
         self.heartbeats = 0
         self.rates = RateMeter()
         self.ignored = 0  # messages from other systems
+        self.decode_errors = 0  # well-formed messages with unusable values
         self.status_log: collections.deque[str] = collections.deque(maxlen=20)
         self._time_s = 0.0
         self._pos = (0.0, 0.0, 0.0)
@@ -117,7 +123,10 @@ class TelemetryDecoder:
         self.rates.add(mtype, now_s)
         handler = self._handlers.get(mtype)
         if handler is not None:
-            handler(msg, now_s)
+            try:
+                handler(msg, now_s)
+            except (ValueError, TypeError, ArithmeticError):  # a value we cannot use (zero quaternion, ...)
+                self.decode_errors += 1
         return True
 
     @staticmethod
@@ -132,6 +141,7 @@ class TelemetryDecoder:
         self.heartbeats += 1
 
     def _attitude_quaternion(self, msg: Any, now_s: float) -> None:
+        _finite(msg.rollspeed, msg.pitchspeed, msg.yawspeed)
         self._q = frames.quat_ned_frd_to_enu_flu((msg.q1, msg.q2, msg.q3, msg.q4))
         self._rates = frames.frd_to_flu((msg.rollspeed, msg.pitchspeed, msg.yawspeed))
         self._time_s = msg.time_boot_ms * 1e-3
@@ -143,17 +153,20 @@ class TelemetryDecoder:
             return
         from floatgs.vehicle import rpy_to_quat
 
+        _finite(msg.roll, msg.pitch, msg.yaw, msg.rollspeed, msg.pitchspeed, msg.yawspeed)
         self._q = rpy_to_quat(*frames.rpy_ned_to_enu((msg.roll, msg.pitch, msg.yaw)))
         self._rates = frames.frd_to_flu((msg.rollspeed, msg.pitchspeed, msg.yawspeed))
         self._time_s = msg.time_boot_ms * 1e-3
         self.have_attitude = True
 
     def _local_position(self, msg: Any, now_s: float) -> None:
+        _finite(msg.x, msg.y, msg.z, msg.vx, msg.vy, msg.vz)
         self._pos = frames.ned_to_enu((msg.x, msg.y, msg.z))
         self._vel = frames.ned_to_enu((msg.vx, msg.vy, msg.vz))
         self.have_position = True
 
     def _position_target(self, msg: Any, now_s: float) -> None:
+        _finite(msg.x, msg.y, msg.z)
         if not msg.type_mask & (protocol.POS_IGNORE_X | protocol.POS_IGNORE_Y | protocol.POS_IGNORE_Z):
             self._ref_pos = frames.ned_to_enu((msg.x, msg.y, msg.z))
 
