@@ -16,7 +16,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("sitl", help="run the simulated drone as a MAVLink vehicle (docs/mavlink.md)")
     p.add_argument("--connect", default="udpout:127.0.0.1:14550",
                    help="where to serve (default udpout:127.0.0.1:14550, a ground station listening on 14550)")
-    p.add_argument("--scene", default=None, help="scene to fly in (see `floatgs scenes` when available)")
+    p.add_argument("--scene", default=None, help="scene to fly in: gap, curtain or watering (default: an empty floor)")
     p.add_argument("--signing-passphrase", default=None, help="MAVLink 2 signing: accept only packets signed "
                    "with SHA-256(passphrase)")
     p.add_argument("--failsafe-land-s", type=float, default=None,
