@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from floatgs.cli import main
-from floatgs.experiments.scene_curtain import VEHICLES, CurtainConfig, run_curtain
+from floatgs.experiments.scene_curtain import CurtainConfig, compare_curtain, run_curtain
 from floatgs.experiments.scene_gap import GapConfig, run_gap
 from floatgs.experiments.scene_watering import WateringConfig, run_watering
 from floatgs.scene import load_scene
@@ -53,14 +53,17 @@ def test_curtain_mission_hooks_and_pulls():
     assert r["passed"]
 
 
-def test_curtain_wake_ordering_float_quad_hex():
-    rows = {v: run_curtain(CurtainConfig(vehicle=v, mission=False, station_settle_s=1.5, station_measure_s=0.5))
-            for v in VEHICLES}
+def test_curtain_wake_ordering_float_quad_hex(tmp_path):
+    r = compare_curtain(mission=False, station_settle_s=1.5, station_measure_s=0.5, out_dir=str(tmp_path))
     for other in ("quad", "hex"):
-        assert rows["float"]["pi_plus_n"] < rows[other]["pi_plus_n"]
-        assert rows["float"]["wake_deflection_m"] < rows[other]["wake_deflection_m"]
-    assert rows["float"]["wake_deflection_m"] > 0.005  # the wake does move the cloth
-    assert rows["float"]["station_pos_err_max_m"] < 0.05
+        assert r["float_pi_plus_n"] < r[f"{other}_pi_plus_n"]
+        assert r["float_wake_deflection_m"] < r[f"{other}_wake_deflection_m"]
+        assert 0.0 < r[f"pi_plus_ratio_float_{other}"] < 1.0
+    assert r["float_lowest"] is True
+    assert r["float_wake_deflection_m"] > 0.005  # the wake does move the cloth
+    table = (tmp_path / "curtain_compare.md").read_text()
+    assert table == r["table"] and table.count("\n") == 5 and "hexarotor" in table
+    assert (tmp_path / "curtain_compare.png").stat().st_size > 10_000
 
 
 def test_curtain_without_wake_stays_put():

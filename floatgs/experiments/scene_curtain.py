@@ -187,10 +187,12 @@ def run_curtain(config: CurtainConfig = CurtainConfig()) -> dict[str, Any]:
 
 
 def compare_curtain(seed: int = 0, out_dir: str | None = None, progress: bool = False,
-                    scene: str = "curtain", mission: bool = True) -> dict[str, Any]:
+                    scene: str = "curtain", mission: bool = True, station_settle_s: float | None = None,
+                    station_measure_s: float | None = None) -> dict[str, Any]:
     """FLOAT (mission + station), the tilted quadrotor and the hexarotor (station): table and ratios."""
     rows = {v: run_curtain(CurtainConfig(scene=scene, vehicle=v, seed=seed, mission=mission, progress=progress,
-                                         out_dir=out_dir))
+                                         out_dir=out_dir, station_settle_s=station_settle_s,
+                                         station_measure_s=station_measure_s))
             for v in VEHICLES}
     fl = rows["float"]
     result: dict[str, Any] = {"scene": "curtain", "compare": True, "seed": seed}
