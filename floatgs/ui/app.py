@@ -111,7 +111,8 @@ class GroundStation:
         self.server.gui.configure_theme(control_width="large", show_logo=False, show_share_button=False,
                                         brand_color=(25, 113, 194))
         self.server.initial_camera.up = (0.0, 0.0, 1.0)
-        self.server.scene.configure_default_lights(True, cast_shadow=False)  # see the View folder's "Shadows"
+        self.ambient = self.server.scene.add_light_ambient("/lights/ambient", intensity=1.3)
+        self.set_lighting(high_quality=False)
         self.scene_view = SceneView(self.server.scene)
         self.drone_view = DroneView(self.server.scene, self.params)
         from floatgs.ui.panels import Panels  # after the views: the panels reference them
@@ -120,6 +121,13 @@ class GroundStation:
         self.server.on_client_connect(self.panels.client_connected)
         self.server.on_client_disconnect(self.panels.client_disconnected)
         self.switch_scene(scene if scene is not None else default_scene())
+
+    def set_lighting(self, high_quality: bool) -> None:
+        """Shadows + environment map, or (default) plain lights: software WebGL is several times faster."""
+        scene = self.server.scene
+        scene.configure_default_lights(True, cast_shadow=high_quality)
+        scene.configure_environment_map("warehouse" if high_quality else None)
+        self.ambient.visible = not high_quality
 
     @property
     def url(self) -> str:

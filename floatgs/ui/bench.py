@@ -7,6 +7,8 @@
   three 20 s thirds of the run.
 - `ui_plot_hz`: how often the browser's uPlot charts get new data (the chart's `data` object is
   replaced on each push; `window.__viserTestpoints.uplots`); median of the thirds.
+- `ui_ws_frames_hz`: websocket messages the browser received per second (what the server delivers;
+  `ui_pose_hz` below it means the browser's renderer, software WebGL here, is the limit).
 - `slider_to_setpoint_ms`: server side, from the moment viser decoded a slider change (the
   handle's `update_timestamp`) to the control tick in which the simulation loop applied the new
   setpoint (a loop listener sees the setpoint filter's target change); median over `SLIDER_MOVES`
@@ -22,6 +24,7 @@ from typing import Any
 
 DURATION_S = 60.0
 SLIDER_MOVES = 30
+VIEWPORT = (1280, 800)  # the browser window; the 3-D canvas is what the docked panels leave of it
 
 JS_COUNTERS = """() => {
   const c = window.__benchCounters = {pose: 0, plot: 0};
@@ -69,7 +72,12 @@ def ui_bench() -> dict[str, Any]:
     station.start()
     try:
         with chromium() as browser:
-            page = open_page(browser, station.url, width=1600, height=1000)
+            page = open_page(browser, station.url, width=VIEWPORT[0], height=VIEWPORT[1])
+            frames = [0]
+            page.on("websocket", lambda ws: ws.on("framereceived", lambda _f: frames.__setitem__(0, frames[0] + 1)))
+            page.reload()  # so the websocket opens after the listener is attached
+            page.get_by_role("button", name="Take control").wait_for(timeout=30000)
+            page.wait_for_function("() => !!window.__viserMutable?.nodePoseData?.['/drone']", timeout=30000)
             vehicle = station.vehicle
             page.get_by_role("button", name="Arm", exact=True).click()
             page.get_by_role("button", name="Confirm arm").click()
@@ -82,12 +90,12 @@ def ui_bench() -> dict[str, Any]:
             page.evaluate(JS_COUNTERS)
             thirds, (sim0, wall0) = [], (vehicle.state().time_s, time.perf_counter())
             for _ in range(3):
-                c0 = page.evaluate("() => ({...window.__benchCounters})")
+                c0, f0 = page.evaluate("() => ({...window.__benchCounters})"), frames[0]
                 w0 = time.perf_counter()
                 time.sleep(DURATION_S / 3)
-                c1 = page.evaluate("() => ({...window.__benchCounters})")
+                c1, f1 = page.evaluate("() => ({...window.__benchCounters})"), frames[0]
                 dw = time.perf_counter() - w0
-                thirds.append(((c1["pose"] - c0["pose"]) / dw, (c1["plot"] - c0["plot"]) / dw))
+                thirds.append(((c1["pose"] - c0["pose"]) / dw, (c1["plot"] - c0["plot"]) / dw, (f1 - f0) / dw))
             rtf = (vehicle.state().time_s - sim0) / (time.perf_counter() - wall0)
             page.close()
     finally:
@@ -98,7 +106,9 @@ def ui_bench() -> dict[str, Any]:
         "ui_plot_hz": statistics.median(t[1] for t in thirds),
         "slider_to_setpoint_ms": statistics.median(latencies) if latencies else float("nan"),
         "slider_to_setpoint_ms_p95": _p95(latencies),
+        "ui_ws_frames_hz": statistics.median(t[2] for t in thirds),
         "ui_bench_scene": station.scene_name,
+        "ui_bench_viewport": f"{VIEWPORT[0]}x{VIEWPORT[1]}",
     }
 
 

@@ -40,8 +40,9 @@ class MissionPanel:
         with gui.add_folder("View", order=8, expand_by_default=False):
             self.trails = gui.add_checkbox("Trails (reference green, flown blue)", True)
             self.wake = gui.add_checkbox("Wake (rotor jet)", False)
-            self.shadows = gui.add_checkbox("Shadows", False, hint="Off by default: software WebGL (no GPU) "
-                                            "renders several times slower with shadows")
+            self.shadows = gui.add_checkbox("High-quality lighting", False,
+                                            hint="Shadows and an environment map. Off by default: software "
+                                                 "WebGL (no GPU) renders several times slower with them.")
         self.buttons.on_click(guard(self._on_mission_button))
         self.scene.on_update(guard(self._on_scene, revert=self._revert_scene))
         self.record.on_click(guard(self._on_record, needs_control=False))
@@ -123,7 +124,7 @@ class MissionPanel:
             line.visible = self.trails.value
 
     def _on_shadows(self, _event: Any) -> None:
-        self.station.server.scene.configure_default_lights(True, cast_shadow=self.shadows.value)
+        self.station.set_lighting(high_quality=self.shadows.value)
 
     def scene_changed(self) -> None:
         st = self.station
