@@ -105,3 +105,53 @@ def test_tcp_ground_station_reconnects_after_the_vehicle_restarts():
             assert gcs.arm().accepted and sim.state().armed
     finally:
         gcs.close()
+
+
+def test_setpoint_stream_on_the_wire():
+    """What the ground station sends, read by a bare endpoint playing an armed FLOAT."""
+    from floatgs.link import frames, protocol
+    from floatgs.vehicle import Setpoint, quat_to_rpy
+
+    mav = mavlink()
+    port = free_udp_port()
+    armed_fa = (mav.MAV_TYPE_COAXIAL, 0, 1 | 8 | 128, protocol.encode_custom_mode("fa"), 4, 3)
+    with MavlinkVehicle(f"udpin:127.0.0.1:{port}") as gcs, raw_client(f"udpout:127.0.0.1:{port}", system_id=1) as ep:
+        def pump(seconds, heartbeat=armed_fa):
+            got, deadline, next_hb = [], time.monotonic() + seconds, 0.0
+            while time.monotonic() < deadline:
+                if heartbeat is not None and time.monotonic() >= next_hb:
+                    ep.send(mav.MAVLink_heartbeat_message(*heartbeat))
+                    next_hb = time.monotonic() + 0.5
+                ep.wait(0.02)
+                got += ep.receive()
+            return got
+
+        pump(0.5)
+        assert gcs.link_status()["connected"] and gcs.state().armed
+        assert gcs.set_setpoint(Setpoint((1.0, 2.0, 3.0), (0.1, -0.2, 0.3))).accepted
+        msgs = pump(1.5)
+        pos = [m for m in msgs if m.get_type() == "SET_POSITION_TARGET_LOCAL_NED"]
+        att = [m for m in msgs if m.get_type() == "SET_ATTITUDE_TARGET"]
+        assert len(pos) == len(att) >= 20
+        p = pos[-1]
+        assert (p.target_system, p.target_component, p.coordinate_frame, p.type_mask) == (1, 1, 1, 2552)
+        assert (p.x, p.y, p.z) == pytest.approx((2.0, 1.0, -3.0)) and p.yaw == pytest.approx(math.pi / 2 - 0.3)
+        a = att[-1]
+        assert a.type_mask == 71
+        assert quat_to_rpy(frames.quat_ned_frd_to_enu_flu(tuple(a.q))) == pytest.approx((0.1, -0.2, 0.3), abs=1e-6)
+        stamps = [m.time_boot_ms for m in pos]
+        assert 40.0 <= (stamps[-1] - stamps[0]) / (len(stamps) - 1) <= 60.0  # 20 Hz, on the sender's clock
+
+        # the vehicle reports disarmed: the stream stops at once
+        msgs = pump(1.0, heartbeat=(armed_fa[0], 0, 1 | 8, armed_fa[3], 3, 3))
+        late = [m for m in msgs[len(msgs) // 2:] if m.get_type().startswith("SET_")]
+        assert not gcs.state().armed and not late
+        # armed again, a new setpoint streams; then the vehicle goes silent: link lost, the stream stops
+        pump(0.3)
+        assert gcs.set_setpoint(Setpoint((0.0, 0.0, 1.0))).accepted
+        assert any(m.get_type() == "SET_POSITION_TARGET_LOCAL_NED" for m in pump(0.5))
+        msgs = pump(3.0, heartbeat=None)
+        assert not gcs.link_status()["connected"]
+        tail = [m for m in msgs if m.get_type().startswith("SET_")]
+        assert len(tail) <= 2 * 20 * 2.1  # at most what was streamed before the 2 s timeout
+        assert not any(m.get_type().startswith("SET_") for m in pump(0.5, heartbeat=None))
