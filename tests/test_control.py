@@ -89,7 +89,7 @@ def test_attitude_law_sign_converges_from_large_errors():
             R = quat_to_mat(*q)
             wd, _, _ = rate_command(R, R_r, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (8.0, 8.0, 8.0))
             q = quat_mul(q, quat_exp(wd[0] * 0.002, wd[1] * 0.002, wd[2] * 0.002))
-        e, _ = attitude_error(quat_to_mat(*q), R_r)
+        e = attitude_error(quat_to_mat(*q), R_r)
         assert np.linalg.norm(e) < 1e-6
 
 
@@ -175,3 +175,13 @@ def test_setpoint_filter_is_smooth_and_reaches_target():
     assert np.abs(v).max() <= 1.0 + 1e-9
     assert np.allclose(refs[-1].position, (2.0, -1.0, 1.5), atol=1e-3)
     assert refs[-1].rpy[0] == pytest.approx(0.2) and refs[-1].rpy[2] == pytest.approx(3.0)
+
+
+def test_attitude_error_is_the_vee_of_the_skew_part():
+    rng = np.random.default_rng(5)
+    for _ in range(50):
+        R = np.array(rpy_to_mat(*rng.uniform(-3, 3, 3))).reshape(3, 3)
+        Rr = np.array(rpy_to_mat(*rng.uniform(-3, 3, 3))).reshape(3, 3)
+        M = Rr.T @ R - R.T @ Rr
+        e = attitude_error(tuple(R.ravel()), tuple(Rr.ravel()))
+        assert np.allclose(e, 0.5 * np.array([M[2, 1], M[0, 2], M[1, 0]]), atol=1e-12)
