@@ -153,7 +153,7 @@ class GroundStation:
         lo, hi = self.workspace.min_m, self.workspace.max_m
         start = self.vehicle.state().position_m
         target = [0.5 * (start[i] + 0.5 * (lo[i] + hi[i])) for i in range(2)] + [0.8]
-        span = min(max(hi[0] - lo[0], hi[1] - lo[1]) * 0.4, 2.0)
+        span = min(max(max(hi[0] - lo[0], hi[1] - lo[1]) * 0.4, 1.2), 2.0)
         eye = (target[0] - 0.6 * span - 0.3, target[1] - 1.0 * span - 0.6, target[2] + 0.35 * span + 0.3)
         self.server.initial_camera.position = eye
         self.server.initial_camera.look_at = tuple(target)

@@ -20,7 +20,7 @@ from floatgs.airframe.params import AirframeParams
 from floatgs.vehicle import VehicleState
 
 THRUST_ARROW_M_PER_N = 0.02
-LATERAL_ARROW_M_PER_N = 0.15
+LATERAL_ARROW_M_PER_N = 0.08
 ROTOR_VISUAL_REV_S = 2.3  # at hover thrust; displayed spin (a real 150 rev/s would alias at 30-60 Hz)
 
 
