@@ -102,6 +102,7 @@ def run_mission(spec: SceneSpec, seed: int, progress: bool) -> dict[str, Any]:
             "pull_m": float(world.pull_m), "in_workspace": inside,
             "max_tilt_deg": float(np.max(log.tilt_deg)),
             "mission_sim_s": float(traj.duration_s), "mission_flight_wall_s": log.wall_s,
+            "mission_flight_cpu_s": log.cpu_s,
             "_log": log, "_frames": frames, "_faces": world.faces}
 
 

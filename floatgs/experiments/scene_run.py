@@ -22,6 +22,7 @@ class SceneLog:
     saturated: np.ndarray
     extra: np.ndarray  # whatever `sample_extra` returned each tick (float), or zeros
     wall_s: float = 0.0  # wall time of the flight itself (no set-up)
+    cpu_s: float = 0.0  # CPU time of this process during the flight (what a shared machine does not distort)
 
     @property
     def pos_error(self) -> np.ndarray:
@@ -36,7 +37,7 @@ def fly_scene(sim: Any, world: Any, trajectory: Any, duration_s: float | None = 
               progress: Progress | None = None, sample_extra: Any = None) -> SceneLog:
     """Fly `trajectory` from t = 0 of the simulation clock, calling `world.update` after every tick."""
     duration = trajectory.duration_s if duration_s is None else duration_s
-    wall0 = time.perf_counter()
+    wall0, cpu0 = time.perf_counter(), time.process_time()
     n = int(round(duration / sim.control_dt))
     t0 = sim.time_s
     rows = []
@@ -57,4 +58,5 @@ def fly_scene(sim: Any, world: Any, trajectory: Any, duration_s: float | None = 
         progress.close()
     cols = list(zip(*rows, strict=True)) if rows else [[]] * 6
     return SceneLog(np.array(cols[0]), np.array(cols[1]), np.array(cols[2]), np.array(cols[3]),
-                    np.array(cols[4], dtype=float), np.array(cols[5], dtype=float), time.perf_counter() - wall0)
+                    np.array(cols[4], dtype=float), np.array(cols[5], dtype=float), time.perf_counter() - wall0,
+                    time.process_time() - cpu0)
