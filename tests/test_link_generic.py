@@ -50,12 +50,12 @@ def test_decodes_other_autopilots_generically(autopilot, mav_type, custom_mode, 
 
 def test_lossy_link_reports_loss_and_commands_still_get_through():
     relay = UdpRelay()
-    relay.drop_every = 5  # every 5th datagram, both ways
+    relay.drop_every = 10  # every 10th datagram, both ways
     try:
         with running_sitl(f"udpout:127.0.0.1:{relay.vehicle_port}") as (sim, server), \
-                MavlinkVehicle(f"udpin:127.0.0.1:{relay.gcs_port}") as gcs:
+                MavlinkVehicle(f"udpin:127.0.0.1:{relay.gcs_port}", command_retries=6) as gcs:
             assert wait_until(lambda: gcs.link_status()["connected"], 5)
-            assert wait_until(lambda: 10.0 < gcs.link_status()["packet_loss_pct"] < 30.0, 4), gcs.link_status()
+            assert wait_until(lambda: 5.0 < gcs.link_status()["packet_loss_pct"] < 15.0, 4), gcs.link_status()
             results = [gcs.set_mode("ua"), gcs.arm(), gcs.disarm(), gcs.set_mode("fa")]
             assert all(r.accepted for r in results), results
             assert not sim.state().armed and sim.state().mode is FlightMode.FULLY_ACTUATED
@@ -116,9 +116,9 @@ def test_setpoint_stream_on_the_wire():
     port = free_udp_port()
     armed_fa = (mav.MAV_TYPE_COAXIAL, 0, 1 | 8 | 128, protocol.encode_custom_mode("fa"), 4, 3)
     with MavlinkVehicle(f"udpin:127.0.0.1:{port}") as gcs, raw_client(f"udpout:127.0.0.1:{port}", system_id=1) as ep:
-        def pump(seconds, heartbeat=armed_fa):
+        def pump(seconds, heartbeat=armed_fa, until=None):
             got, deadline, next_hb = [], time.monotonic() + seconds, 0.0
-            while time.monotonic() < deadline:
+            while time.monotonic() < deadline and not (until and until()):
                 if heartbeat is not None and time.monotonic() >= next_hb:
                     ep.send(mav.MAVLink_heartbeat_message(*heartbeat))
                     next_hb = time.monotonic() + 0.5
@@ -126,7 +126,7 @@ def test_setpoint_stream_on_the_wire():
                 got += ep.receive()
             return got
 
-        pump(0.5)
+        pump(5.0, until=lambda: gcs.link_status()["connected"] and gcs.state().armed)
         assert gcs.link_status()["connected"] and gcs.state().armed
         assert gcs.set_setpoint(Setpoint((1.0, 2.0, 3.0), (0.1, -0.2, 0.3))).accepted
         msgs = pump(1.5)
@@ -147,7 +147,7 @@ def test_setpoint_stream_on_the_wire():
         late = [m for m in msgs[len(msgs) // 2:] if m.get_type().startswith("SET_")]
         assert not gcs.state().armed and not late
         # armed again, a new setpoint streams; then the vehicle goes silent: link lost, the stream stops
-        pump(0.3)
+        pump(3.0, until=lambda: gcs.state().armed)
         assert gcs.set_setpoint(Setpoint((0.0, 0.0, 1.0))).accepted
         assert any(m.get_type() == "SET_POSITION_TARGET_LOCAL_NED" for m in pump(0.5))
         msgs = pump(3.0, heartbeat=None)

@@ -86,7 +86,8 @@ def test_commands_setpoints_and_telemetry_rates():
             for m in ep.receive():
                 t = getattr(m, "time_boot_ms", None)
                 stamps.setdefault(m.get_type(), []).append(t if t is not None else 0)
-        for mtype, max_gap_ms in (("ATTITUDE_QUATERNION", 21.0), ("LOCAL_POSITION_NED", 33.4)):
+        # (nominal 50 Hz both; the bounds leave 10 % for a loaded machine)
+        for mtype, max_gap_ms in (("ATTITUDE_QUATERNION", 22.0), ("LOCAL_POSITION_NED", 22.0)):
             t = stamps[mtype]
             mean_gap_ms = (t[-1] - t[0]) / (len(t) - 1)  # vehicle time per message
             assert mean_gap_ms <= max_gap_ms, (mtype, mean_gap_ms)

@@ -136,8 +136,8 @@ class SitlServer:
             self._streams[0][1] = now  # heartbeat now, then 1 Hz again
         for stream in self._streams:
             period, due, make = stream
-            if now >= due:
-                stream[1] = now + period if now - due > period else due + period
+            if now >= due:  # keep the rate through scheduling jitter; after a long stall, restart the grid
+                stream[1] = due + period if now - due < 3.0 * period else now + period
                 self._send(make(st))
         if st.status_text and st.status_text != self._last_text:
             self._last_text = st.status_text
