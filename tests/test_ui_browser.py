@@ -224,3 +224,44 @@ def test_record_and_download_csv(page, station):
     rows = list(io.StringIO(text))
     assert rows[0].startswith("time_s,x_m,y_m,z_m")
     assert len(rows) > 20 and "theta1_cmd_rad" in rows[0] and "x_ref_m" in rows[0]
+
+
+def test_pause_resume_and_reset(page, station):
+    page.get_by_role("button", name="Pause", exact=True).click()
+    page.get_by_text("press Pause again to resume").first.wait_for(timeout=5000)
+    t0 = station.vehicle.state().time_s
+    time.sleep(0.5)
+    assert station.vehicle.state().time_s == t0  # the simulation is frozen
+    page.get_by_role("button", name="Pause", exact=True).click()
+    wait_until(lambda: station.vehicle.state().time_s > t0 + 0.2, what="the simulation to run again")
+    page.get_by_role("button", name="Reset", exact=True).click()
+    wait_until(lambda: not station.vehicle.state().armed and station.vehicle.state().position_m[2] < 0.2,
+               what="reset to the start, disarmed")
+
+
+def test_an_exception_in_a_callback_becomes_a_notification(page, station):
+    page.get_by_role("combobox").first.click()
+    page.get_by_role("option", name="MAVLink").click()
+    url_box = page.locator("input.mantine-TextInput-input").filter(visible=True).first
+    url_box.fill("no-such-scheme:::")
+    url_box.press("Enter")
+    wait_until(lambda: station.panels.url.value == "no-such-scheme:::", 5.0, "the typed connection string")
+    t0 = station.vehicle.state().time_s
+    page.get_by_role("button", name="Connect", exact=True).click()
+    page.get_by_text("ValueError").first.wait_for(timeout=10000)
+    assert station.source == "Simulation"
+    wait_until(lambda: station.vehicle.state().time_s > t0 + 0.5, what="the simulation to keep running")
+    page.get_by_role("combobox").first.click()
+    page.get_by_role("option", name="Simulation").click()
+
+
+def test_scene_selector_builds_a_new_simulated_vehicle(page, station):
+    old = station.vehicle
+    page.get_by_role("combobox").nth(2).click()
+    page.get_by_role("option", name="gap").click()
+    wait_until(lambda: station.scene_name == "gap" and station.vehicle is not old, 30.0, "the gap scene")
+    assert station.vehicle.scene is not None and station.vehicle.scene.name == "gap"
+    page.get_by_text("Inclined gap").first.wait_for(timeout=5000)
+    assert page.evaluate("() => Object.keys(window.__viserMutable.nodePoseData)"
+                         ".some(n => n.startsWith('/world/scene/'))")
+    assert station.panels.pos[0].min == station.workspace.min_m[0]
