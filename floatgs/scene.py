@@ -148,6 +148,7 @@ class CurtainParams:
     mass_kg: float
     drag_cd: float  # per-node wake drag, flat plate normal to the flow
     cloth_rate_hz: float  # the cloth's own world steps at this rate (a divisor of the control rate)
+    shared_world: bool  # true: the cloth in the drone's world at the physics rate (slower, see CurtainWorld)
     hooks_body_m: tuple[Vec3, ...]  # hook tips in the body frame
     hook_engage_m: float  # a hook takes the nodes within this distance of its tip
     station_clearance_m: float  # hull front to the curtain while the wake is measured

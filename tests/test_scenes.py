@@ -149,3 +149,26 @@ def test_watering_level_can_does_not_pour():
     r = run_watering(WateringConfig(mode="ua"))
     assert r["poured_kg"] == 0.0
     assert not r["passed"]
+
+
+def test_curtain_shared_world_hooks_the_drone_itself():
+    """The plainer variant: cloth in the drone's world, hooks anchored on the drone body, drag per physics step."""
+    import dataclasses
+
+    from floatgs.control.waypoints import WaypointPath
+    from floatgs.experiments.scene_run import fly_scene
+    from floatgs.sim.scenes.curtain import CurtainWorld
+    from floatgs.sim.simulation import Simulation
+
+    spec = load_scene("curtain")
+    spec = dataclasses.replace(spec, params=dataclasses.replace(spec.params, shared_world=True))
+    path = WaypointPath(spec.waypoints[:3])  # approach, engage, start pulling
+    with Simulation(start_position=spec.start_position_m) as sim:
+        world = CurtainWorld(sim, spec)
+        assert world.cc == sim.client and world.proxy == sim.body
+        hooks = len(sim.physics_hooks)
+        fly_scene(sim, world, path, duration_s=path.event_time("engage") + 1.5)
+        assert len(sim.physics_hooks) == hooks
+        assert world.hooked and len(world.anchors) >= 2
+        assert world.pull_m > 0.02  # the hooked nodes follow the drone back
+        assert world.deflection_m() < 0.5

@@ -81,26 +81,35 @@ class CurtainWorld(SceneWorld):
     cloth world steps once. The proxy's change of momentum in that step is
     the cloth's pull (anchors) and push (contacts) on the drone: F = m Δv / dt, τ_B = J Δω_B / dt,
     applied to the real drone until the next cloth step through `sim.physics_hooks`.
-    (One shared world would cost ≈ 0.45 ms of cloth per 1 ms physics step: the classic soft-body
-    solver's iterations are fixed at 20 from Python, so it cannot run the curtain in real time ×1.5.)
+    With `shared_world` (scene file or argument) the cloth lives in the drone's own world instead:
+    stepped with every physics step, hooks anchored on the drone body itself, drag applied through
+    `sim.physics_hooks` after every step. That is the plainer model, but the classic soft-body solver
+    (20 iterations, not settable from Python) then costs ≈ 0.45 ms per 1 ms physics step and the
+    curtain runs at ≈ 1× real time on this machine, below the 1.5× the UI needs.
     """
 
-    def __init__(self, sim: Any, spec: SceneSpec, wake: bool = True) -> None:
+    def __init__(self, sim: Any, spec: SceneSpec, wake: bool = True, shared_world: bool | None = None) -> None:
         super().__init__(sim, spec)
         c = self.c = spec.params
+        self.shared = c.shared_world if shared_world is None else shared_world
         self.bodies = add_static_geometry(sim.client, [g for g in spec.geometry if g.name != "rail"])
-        cc = self.cc = p.connect(p.DIRECT)
-        self.every = max(1, int(round(1.0 / (c.cloth_rate_hz * sim.control_dt))))
-        self.dt = self.every * sim.control_dt
         self._tick = 0
-        p.setGravity(0.0, 0.0, -9.81, physicsClientId=cc)
-        p.setTimeStep(self.dt, physicsClientId=cc)
+        if self.shared:  # the cloth in the drone's world: stepped with it, hooks on the drone itself
+            cc = self.cc = sim.client
+            self.every, self.dt = 1, sim.physics_dt
+            self.proxy = sim.body
+        else:
+            cc = self.cc = p.connect(p.DIRECT)
+            self.every = max(1, int(round(1.0 / (c.cloth_rate_hz * sim.control_dt))))
+            self.dt = self.every * sim.control_dt
+            p.setGravity(0.0, 0.0, -9.81, physicsClientId=cc)
+            p.setTimeStep(self.dt, physicsClientId=cc)
+            # no floor in the cloth's world: the hem hangs above it, and Bullet's soft-rigid margin
+            # against a plane 10 cm away already crumples the hem's corners
+            st = sim.true_state()
+            q = st.quat_wxyz
+            self.proxy = create_drone_body(cc, sim.plant, st.position, (q[1], q[2], q[3], q[0]))
         p.setPhysicsEngineParameter(numSolverIterations=CLOTH_SOLVER_ITERATIONS, physicsClientId=cc)
-        # no floor in the cloth's world: the hem hangs above it, and Bullet's soft-rigid margin against a
-        # plane 10 cm away already crumples the hem's corners
-        st = sim.true_state()
-        q = st.quat_wxyz
-        self.proxy = create_drone_body(cc, sim.plant, st.position, (q[1], q[2], q[3], q[0]))
         self.mass = sim.plant.body.mass_kg
         self.inertia = sim.plant.body.inertia_kg_m2
         rest, self.faces = cloth_grid(c)
@@ -121,6 +130,9 @@ class CurtainWorld(SceneWorld):
         self.n_nodes = len(self.rest)
         if self.n_nodes != c.nodes_y * c.nodes_z:
             raise RuntimeError(f"cloth: PyBullet made {self.n_nodes} nodes, expected {c.nodes_y * c.nodes_z}")
+        if self.shared and getattr(sim, "ground_body", None) is not None:
+            # Bullet's soft-rigid margin against the floor 10 cm below the hem crumples its corners
+            p.setCollisionFilterPair(self.cloth, sim.ground_body, -1, -1, 0, physicsClientId=cc)
         for k in range(c.nodes_y):  # the top row hangs on the rail
             p.createSoftBodyAnchor(self.cloth, k, -1, -1, physicsClientId=cc)
         self.areas = node_areas(c)
@@ -136,10 +148,11 @@ class CurtainWorld(SceneWorld):
         self._hook_rest = np.zeros((0, 3))
         self.force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)  # cloth on the drone, world
         self.torque_nm: tuple[float, float, float] = (0.0, 0.0, 0.0)  # body frame
-        sim.physics_hooks.append(self._apply_coupling)
+        self._prev = self.rest.copy()
+        sim.physics_hooks.append(self._shared_step if self.shared else self._apply_coupling)
 
     def close(self) -> None:
-        if self.cc is not None:
+        if self.cc is not None and not self.shared:
             try:
                 p.disconnect(physicsClientId=self.cc)
             except p.error:
@@ -157,6 +170,24 @@ class CurtainWorld(SceneWorld):
             p.applyExternalForce(sim.body, -1, self.force_n, pos, p.WORLD_FRAME, physicsClientId=sim.client)
             p.applyExternalTorque(sim.body, -1, self.torque_nm, p.LINK_FRAME, physicsClientId=sim.client)
 
+    def _apply_drag(self, P: np.ndarray, dt: float) -> None:
+        """Wake drag on every node from its relative velocity to the wake (forces below 1 µN skipped)."""
+        if not (self.wake_on and self.jets):
+            return
+        u = jet_velocity(P, self.jets, self.rho) - (P - self._prev) / dt
+        n = grid_normals(P, self.c.nodes_y, self.c.nodes_z)
+        F = normal_drag(u, n, self.areas, self.rho, self.c.drag_cd)
+        big = np.flatnonzero(np.abs(F).max(axis=1) > MIN_FORCE_N)
+        apply, cloth, frame, cc = p.applyExternalForce, self.cloth, p.WORLD_FRAME, self.cc
+        zero = (0.0, 0.0, 0.0)
+        for k, f in zip(big.tolist(), F[big].tolist(), strict=True):
+            apply(cloth, k, f, zero, frame, physicsClientId=cc)
+
+    def _shared_step(self, sim: Any) -> None:
+        """Shared world, after every physics step: read the cloth, drag for the next step."""
+        self._prev, self.positions = self.positions, self._mesh()
+        self._apply_drag(self.positions, self.dt)
+
     def _step_cloth(self, sim: Any) -> None:
         cc, proxy, dt = self.cc, self.proxy, self.dt
         st = sim.true_state()
@@ -167,16 +198,7 @@ class CurtainWorld(SceneWorld):
         p.applyExternalForce(proxy, -1, (0.0, 0.0, self.mass * 9.81), st.position, p.WORLD_FRAME,
                              physicsClientId=cc)
         P = self.positions
-        if self.wake_on and self.jets:
-            vel = (P - self._prev) / dt if hasattr(self, "_prev") else np.zeros_like(P)
-            u = jet_velocity(P, self.jets, self.rho) - vel
-            n = grid_normals(P, self.c.nodes_y, self.c.nodes_z)
-            F = normal_drag(u, n, self.areas, self.rho, self.c.drag_cd)
-            big = np.flatnonzero(np.abs(F).max(axis=1) > MIN_FORCE_N)
-            apply, cloth, frame = p.applyExternalForce, self.cloth, p.WORLD_FRAME
-            zero = (0.0, 0.0, 0.0)
-            for k, f in zip(big.tolist(), F[big].tolist(), strict=True):
-                apply(cloth, k, f, zero, frame, physicsClientId=cc)
+        self._apply_drag(P, dt)
         p.stepSimulation(physicsClientId=cc)
         lin2, ang2 = p.getBaseVelocity(proxy, physicsClientId=cc)
         m = self.mass
@@ -203,7 +225,7 @@ class CurtainWorld(SceneWorld):
             elif not want and self.anchors:
                 self.release(sim)
         self._tick += 1
-        if self._tick % self.every == 0:
+        if not self.shared and self._tick % self.every == 0:
             self._step_cloth(sim)
         if self.anchors:
             d = self._hook_rest[:, 0] - self.positions[self.hooked_nodes, 0]  # away from the plane (−x)
