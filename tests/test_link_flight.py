@@ -60,6 +60,9 @@ def test_fly_switch_mode_lose_link_and_reconnect():
             r = gcs.set_mode("ua")
             assert r.accepted, r.message
             assert gcs.state().mode is FlightMode.UNDERACTUATED and sim.state().mode is FlightMode.UNDERACTUATED
+            blends = []
+            assert wait_until(lambda: blends.append(gcs.state().mode_blend) or blends[-1] == 1.0, 4)
+            assert any(0.0 < b < 1.0 for b in blends)  # the blend is reported while it happens
             assert wait_until(lambda: max(abs(math.degrees(a)) for a in sim.state().rpy_rad[:2]) < 2.0, 5)
             assert _near(sim.state().position_m, target, 0.06)
 

@@ -209,3 +209,20 @@ def test_decoder_survives_unusable_values():
         d.handle(msg, 0.0)
     st = d.vehicle_state(True)
     assert d.decode_errors == 3 and st.quaternion_wxyz == (1.0, 0.0, 0.0, 0.0) and st.position_m == (0.0, 0.0, 0.0)
+
+
+def test_mode_blend_and_saturation_named_values():
+    from floatgs.link.codec import mavlink
+    from floatgs.link.telemetry import TelemetryDecoder
+
+    assert protocol.encode_saturation("thrust, lateral") == 5 and protocol.decode_saturation(5) == "thrust, lateral"
+    assert protocol.encode_saturation("") == 0 and protocol.decode_saturation(protocol.encode_saturation("gimbal")) \
+        == "other"
+    m = mavlink()
+    d = TelemetryDecoder()
+    for msg in _wire(m.MAVLink_heartbeat_message(3, 0, 1, protocol.encode_custom_mode("ua"), 3, 3),
+                     m.MAVLink_named_value_float_message(0, b"mode_blend", 0.4),
+                     m.MAVLink_named_value_int_message(0, b"saturation", 5)):
+        d.handle(msg, 0.0)
+    st = d.vehicle_state(True)
+    assert st.mode_blend == pytest.approx(0.4) and st.saturated and st.saturation == "thrust, lateral"

@@ -98,7 +98,7 @@ def test_fuzz_ground_station_endpoint():
     port = free_udp_port()
     with running_sitl(f"udpout:127.0.0.1:{port}") as (sim, server), \
             MavlinkVehicle(f"udpin:127.0.0.1:{port}") as gcs:
-        assert wait_until(lambda: gcs.link_status()["connected"] and len(gcs.decoder.rates.counts) >= 10, 5)
+        assert wait_until(lambda: gcs.link_status()["connected"] and len(gcs.decoder.rates.counts) >= 12, 5)
         target = gcs.decoder.target
         types_before = set(gcs.decoder.rates.counts)
         got = _blast(port, seed=2, received=lambda: gcs._endpoint.datagrams)

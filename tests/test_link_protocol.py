@@ -92,7 +92,8 @@ def test_commands_setpoints_and_telemetry_rates():
             mean_gap_ms = (t[-1] - t[0]) / (len(t) - 1)  # vehicle time per message
             assert mean_gap_ms <= max_gap_ms, (mtype, mean_gap_ms)
         for mtype in ("HEARTBEAT", "SERVO_OUTPUT_RAW", "ACTUATOR_OUTPUT_STATUS", "BATTERY_STATUS", "SYS_STATUS",
-                      "ATTITUDE", "POSITION_TARGET_LOCAL_NED", "ATTITUDE_TARGET"):
+                      "ATTITUDE", "POSITION_TARGET_LOCAL_NED", "ATTITUDE_TARGET", "NAMED_VALUE_FLOAT",
+                      "NAMED_VALUE_INT"):
             assert mtype in stamps, mtype
         assert _command(ep, protocol.MAV_CMD_COMPONENT_ARM_DISARM, 0.0) == mav.MAV_RESULT_ACCEPTED
 

@@ -20,6 +20,7 @@ class TelemetryRates:
     attitude_target_hz: float
     actuator_output_status_hz: float
     servo_output_raw_hz: float
+    named_values_hz: float
     battery_status_hz: float
     sys_status_hz: float
 

@@ -55,6 +55,30 @@ ACTUATOR_COUNT = 6
 ACTUATOR_ACTIVE_MASK = (1 << 12) - 1
 
 
+# NAMED_VALUE_FLOAT "mode_blend" (0 = FA … 1 = UA while switching) and NAMED_VALUE_INT "saturation" (bits below).
+NAME_MODE_BLEND = "mode_blend"
+NAME_SATURATION = "saturation"
+SATURATION_BITS = {"thrust": 1, "yaw": 2, "lateral": 4, "torque": 8, "servo": 16}
+SATURATION_OTHER = 32
+
+
+def encode_saturation(limits: str) -> int:
+    """'thrust, lateral' → 1 | 4: the allocation limits that bound, as NAMED_VALUE_INT bits."""
+    bits = 0
+    for name in (n.strip().lower() for n in limits.split(",")):
+        if name:
+            bits |= SATURATION_BITS.get(name, SATURATION_OTHER)
+    return bits
+
+
+def decode_saturation(bits: int) -> str:
+    """Inverse of `encode_saturation` (names in bit order)."""
+    names = [n for n, b in SATURATION_BITS.items() if bits & b]
+    if bits & SATURATION_OTHER:
+        names.append("other")
+    return ", ".join(names)
+
+
 def encode_custom_mode(mode: FlightMode | str, guidance: int = GUIDANCE_SETPOINT) -> int:
     """FLOAT custom_mode for `mode` and `guidance` (see the module docstring)."""
     if guidance not in GUIDANCE_NAMES:

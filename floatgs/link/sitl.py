@@ -75,6 +75,8 @@ class SitlServer:
             [1.0 / r.actuator_output_status_hz, 0.0, lambda st: tm.actuator_output_status(self.mav, st)],
             [1.0 / r.servo_output_raw_hz, 0.0,
              lambda st: tm.servo_output_raw(self.mav, st, self.thrust_max_n, self.servo_limit_rad)],
+            [1.0 / r.named_values_hz, 0.0, lambda st: tm.mode_blend(self.mav, st)],
+            [1.0 / r.named_values_hz, 0.0, lambda st: tm.saturation(self.mav, st)],
             [1.0 / r.battery_status_hz, 0.0, lambda st: tm.battery_status(self.mav, self.battery)],
             [1.0 / r.sys_status_hz, 0.0, lambda st: tm.sys_status(self.mav, self.battery,
                                                                     self.endpoint.packet_loss_pct(),

@@ -88,5 +88,14 @@ def heartbeat(mav: Any, st: VehicleState, guidance: int) -> Any:
                                          protocol.encode_custom_mode(st.mode, guidance), status, 3)
 
 
+def mode_blend(mav: Any, st: VehicleState) -> Any:
+    return mav.MAVLink_named_value_float_message(_ms(st), protocol.NAME_MODE_BLEND.encode(), float(st.mode_blend))
+
+
+def saturation(mav: Any, st: VehicleState) -> Any:
+    bits = protocol.encode_saturation(st.saturation) if st.saturated else 0
+    return mav.MAVLink_named_value_int_message(_ms(st), protocol.NAME_SATURATION.encode(), bits)
+
+
 def statustext(mav: Any, text: str, severity: int) -> Any:
     return mav.MAVLink_statustext_message(severity, text.encode("utf-8")[:50], 0, 0)

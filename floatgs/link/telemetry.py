@@ -93,6 +93,8 @@ class TelemetryDecoder:
         self._act = Actuators()
         self._cmd = Actuators()
         self._battery_v = math.nan
+        self._blend: float | None = None
+        self._saturation_bits = 0
         self._status = ""
         self._last_quat_s = -math.inf
         self.have_position = False
@@ -103,7 +105,8 @@ class TelemetryDecoder:
             "SERVO_OUTPUT_RAW": self._servo_output_raw, "ACTUATOR_OUTPUT_STATUS": self._actuator_output,
             "BATTERY_STATUS": self._battery_status, "SYS_STATUS": self._sys_status,
             "STATUSTEXT": self._statustext, "POSITION_TARGET_LOCAL_NED": self._position_target,
-            "ATTITUDE_TARGET": self._attitude_target,
+            "ATTITUDE_TARGET": self._attitude_target, "NAMED_VALUE_FLOAT": self._named_value,
+            "NAMED_VALUE_INT": self._named_value,
         }
 
     # -- input ---------------------------------------------------------------------------------------
@@ -194,6 +197,17 @@ class TelemetryDecoder:
         if msg.active & 0xFC0 == 0xFC0:
             self._cmd = Actuators(*u[6:12])
 
+    def _named_value(self, msg: Any, now_s: float) -> None:
+        if not self.is_float:
+            return
+        name = msg.name if isinstance(msg.name, str) else bytes(msg.name).decode("ascii", "replace")
+        name = name.rstrip("\x00")
+        if name == protocol.NAME_MODE_BLEND:
+            _finite(msg.value)
+            self._blend = min(1.0, max(0.0, float(msg.value)))
+        elif name == protocol.NAME_SATURATION:
+            self._saturation_bits = int(msg.value)
+
     def _battery_status(self, msg: Any, now_s: float) -> None:
         cells = [v for v in msg.voltages if v != _UINT16_MAX]
         if cells:
@@ -248,10 +262,12 @@ class TelemetryDecoder:
 
     def vehicle_state(self, link_ok: bool, status_override: str = "") -> VehicleState:
         mode = self.flight_mode
+        blend = self._blend if self._blend is not None else (1.0 if mode is FlightMode.UNDERACTUATED else 0.0)
         return VehicleState(
             time_s=self._time_s, position_m=self._pos, velocity_m_s=self._vel, quaternion_wxyz=self._q,
             body_rate_rad_s=self._rates, actuators=self._act, actuator_commands=self._cmd,
             reference_position_m=self._ref_pos if self._ref_pos is not None else self._pos,
             reference_quaternion_wxyz=self._ref_q if self._ref_q is not None else self._q,
-            mode=mode, mode_blend=1.0 if mode is FlightMode.UNDERACTUATED else 0.0, armed=self.armed,
+            mode=mode, mode_blend=blend, armed=self.armed, saturated=self._saturation_bits != 0,
+            saturation=protocol.decode_saturation(self._saturation_bits),
             battery_v=self._battery_v, link_ok=link_ok, status_text=status_override or self._status)
