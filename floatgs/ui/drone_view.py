@@ -96,7 +96,8 @@ class DroneView:
         for z, name in ((-hz, "bottom"), (hz, "top")):  # rims make the outline readable
             ring = np.array([(x, y, z) for x, y in hull_outline(params)])
             seg = np.stack([ring, np.roll(ring, -1, axis=0)], axis=1)
-            scene.add_line_segments(f"{root}/rim_{name}", seg, (40, 60, 80), thickness=0.004)
+            scene.add_line_segments(f"{root}/rim_{name}", seg, (40, 60, 80), thickness=1.5,
+                                    thickness_units="screen")  # screen lines: one pass (cheaper in software GL)
         self.axes = scene.add_frame(f"{root}/axes", axes_length=0.09, axes_radius=0.004)
         # Rotors: two-blade props on a hub, upper at the top, lower between the surface pairs.
         self.rotor_z = {"upper": hz - 0.03, "lower": 0.5 * (s.l1_m - s.l2_m) + 0.01}

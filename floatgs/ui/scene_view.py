@@ -46,8 +46,10 @@ class SceneView:
         # A fixed number of segments (padded), so the per-segment colours always match the points.
         self.trail_n = trail_points
         empty = np.zeros((trail_points - 1, 2, 3), np.float32)
-        self.ref_line = scene.add_line_segments("/world/trail_reference", empty, (47, 158, 68), thickness=0.006)
-        self.act_line = scene.add_line_segments("/world/trail_flown", empty, (25, 113, 194), thickness=0.004)
+        self.ref_line = scene.add_line_segments("/world/trail_reference", empty, (47, 158, 68), thickness=2.5,
+                                                thickness_units="screen")
+        self.act_line = scene.add_line_segments("/world/trail_flown", empty, (25, 113, 194), thickness=2.0,
+                                                thickness_units="screen")
         self.workspace_box = None
 
     # -- static scene ----------------------------------------------------------------------------
