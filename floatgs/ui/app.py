@@ -149,12 +149,17 @@ class GroundStation:
         self.frame_camera()
 
     def frame_camera(self) -> None:
-        """Look at the middle between the drone's start and the workspace centre, from front-left above."""
+        """Look at the middle between the drone's start and the workspace centre, from the side of the
+        workspace's long axis (missions mostly run along it), a little above."""
         lo, hi = self.workspace.min_m, self.workspace.max_m
-        start = self.vehicle.state().position_m
-        target = [0.5 * (start[i] + 0.5 * (lo[i] + hi[i])) for i in range(2)] + [0.8]
-        span = min(max(max(hi[0] - lo[0], hi[1] - lo[1]) * 0.4, 1.2), 2.0)
-        eye = (target[0] - 0.6 * span - 0.3, target[1] - 1.0 * span - 0.6, target[2] + 0.35 * span + 0.3)
+        target = [0.5 * (lo[i] + hi[i]) for i in range(2)] + [0.8]
+        ex, ey = hi[0] - lo[0], hi[1] - lo[1]
+        d = min(max(0.9 * max(ex, ey), 1.8), 4.0)
+        # Nearly side-on and from above, so a wall across the long axis hides little of the path.
+        if ex >= ey:  # long axis x: look along +y
+            eye = (target[0] - 0.25 * d, target[1] - d, target[2] + 0.55 * d)
+        else:
+            eye = (target[0] - d, target[1] + 0.25 * d, target[2] + 0.55 * d)
         self.server.initial_camera.position = eye
         self.server.initial_camera.look_at = tuple(target)
         for client in self.server.get_clients().values():
