@@ -23,9 +23,12 @@ class _Output:
         self._thread.start()
 
     def _read(self, stream) -> None:
-        while chunk := os.read(stream.fileno(), 4096):
-            with self._lock:
-                self.text += chunk.decode("utf-8", "replace")
+        try:
+            while chunk := os.read(stream.fileno(), 4096):
+                with self._lock:
+                    self.text += chunk.decode("utf-8", "replace")
+        except (OSError, ValueError):  # the pipe was closed while we read
+            pass
 
     def has(self, needle: str) -> bool:
         with self._lock:
