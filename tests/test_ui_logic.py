@@ -232,3 +232,12 @@ def test_missions_are_streamed_to_a_vehicle_that_cannot_fly_them():
     assert all(math.isfinite(v) for sp in target.setpoints for v in sp.position_m)
     time.sleep(0.1)
     assert len(target.setpoints) == n  # stopped means stopped
+
+
+def test_scene_mission_without_a_simulated_vehicle_flies_the_scene_waypoints():
+    from floatgs.scene import load_scene
+
+    spec = load_scene("gap")
+    traj = build_mission(SCENE_MISSION, Workspace(), vehicle=None, scene=spec)
+    assert traj.sample(0.0).position == pytest.approx(spec.waypoints[0].position_m)
+    assert traj.duration_s > 0

@@ -59,7 +59,7 @@ class MissionPanel:
                 self.notify(client, "Disarmed", "Arm the drone before starting a mission.", "yellow")
                 return
             name = self.mission.value
-            traj = build_mission(name, st.workspace, vehicle)
+            traj = build_mission(name, st.workspace, vehicle, st.scene_spec)
             result = st.missions.start(vehicle, traj, name)
             st.reset_rmse()
             self.notify(client, "Mission", f"{name}: {result.message} ({traj.duration_s:.0f} s)", "green")

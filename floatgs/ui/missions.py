@@ -41,7 +41,7 @@ def mission_center(workspace: Workspace, start: tuple[float, float, float] | Non
     return (cx, cy, z)
 
 
-def build_mission(name: str, workspace: Workspace, vehicle: Any = None) -> Any:
+def build_mission(name: str, workspace: Workspace, vehicle: Any = None, scene: Any = None) -> Any:
     """The trajectory for mission `name`; ValueError naming the mission when it is unknown or unavailable."""
     center = mission_center(workspace)
     half = min(0.5 * (workspace.max_m[0] - workspace.min_m[0]), workspace.max_m[1] - workspace.min_m[1])
@@ -58,6 +58,10 @@ def build_mission(name: str, workspace: Workspace, vehicle: Any = None) -> Any:
         return AttitudeSine(position=center)
     if name == SCENE_MISSION:
         traj = vehicle.scene_mission() if vehicle is not None and hasattr(vehicle, "scene_mission") else None
+        if traj is None and scene is not None and getattr(scene, "waypoints", None):
+            from floatgs.control.waypoints import WaypointPath  # a MAVLink drone flies the same waypoints
+
+            traj = WaypointPath(scene.waypoints)
         if traj is None:
             raise ValueError("mission: this scene has no mission of its own (pick a scene: gap, curtain, watering)")
         return traj
