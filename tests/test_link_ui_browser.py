@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import os
 import shutil
 
@@ -11,7 +12,7 @@ pytest.importorskip("playwright.sync_api", reason="the browser tests need the Py
 if shutil.which("chromium") is None and not os.path.exists("/usr/bin/chromium"):
     pytest.skip("the browser tests need Debian's chromium (.ci/run installs it)", allow_module_level=True)
 
-from link_support import free_udp_port, running_sitl, wait_until  # noqa: E402
+from link_support import UdpRelay, running_sitl, wait_until  # noqa: E402
 
 from floatgs.ui.app import GroundStation  # noqa: E402
 from floatgs.ui.browser import chromium, drone_pose, free_port, open_page  # noqa: E402
@@ -28,10 +29,12 @@ def _input_of(page, handle):
     raise AssertionError(f"no text box shows {handle.value!r}")
 
 
-def test_ui_connects_to_sitl_arms_and_flies_it(tmp_path, monkeypatch):
+def test_ui_connects_to_sitl_arms_and_flies_it(tmp_path, monkeypatch, request):
     monkeypatch.chdir(tmp_path)  # the UI records the MAVLink session to ./tlogs
-    port = free_udp_port()
-    with running_sitl(f"udpout:127.0.0.1:{port}") as (sim, server):
+    relay = UdpRelay()  # the "radio": cut and restored below
+    request.addfinalizer(relay.close)
+    port = relay.gcs_port
+    with running_sitl(f"udpout:127.0.0.1:{relay.vehicle_port}", failsafe_land_s=30.0) as (sim, server):
         station = GroundStation(port=free_port(), scene="empty")
         station.start()
         try:
@@ -67,6 +70,29 @@ def test_ui_connects_to_sitl_arms_and_flies_it(tmp_path, monkeypatch):
                                   and abs(sim.state().position_m[0] - 0.2) < 0.04, 12), sim.state().position_m
                 assert wait_until(lambda: (p := drone_pose(page)) is not None
                                   and abs(p["position"][2] - 0.8) < 0.06, 5)  # the browser draws it there
+
+                # fully-actuated: the roll slider tilts the hull in place
+                page.get_by_role("button", name="Fully-actuated", exact=True).click()
+                roll = page.locator(f'[id="{panels.att[0]._impl.uuid}"]').get_by_role("slider")
+                roll.focus()
+                for _ in range(12):  # +6° in 0.5° steps
+                    page.keyboard.press("ArrowRight")
+                assert wait_until(lambda: abs(math.degrees(sim.state().rpy_rad[0]) - 6.0) < 1.0, 10), \
+                    sim.state().rpy_rad
+                assert abs(sim.state().position_m[2] - 0.8) < 0.05
+
+                # the radio goes down: the UI says so, the vehicle holds; back up, a new setpoint takes control
+                relay.cut = True
+                page.get_by_text("link LOST").first.wait_for(timeout=10000)
+                assert wait_until(lambda: server.failsafe.active, 5)
+                relay.cut = False
+                page.get_by_text("Link: connected").first.wait_for(timeout=10000)
+                goto.fill("0, 0, 1.0")
+                goto.press("Enter")
+                assert wait_until(lambda: panels.goto.value == "0, 0, 1.0", 5)
+                page.get_by_role("button", name="Go", exact=True).click()
+                assert wait_until(lambda: not server.failsafe.active and abs(sim.state().position_m[2] - 1.0) < 0.05,
+                                  12), sim.state().position_m
 
                 # mode over MAVLink from the Mode panel
                 page.get_by_role("button", name="Underactuated", exact=True).click()
