@@ -101,6 +101,7 @@ def test_ui_connects_to_sitl_arms_and_flies_it(tmp_path, monkeypatch, request):
 
                 page.get_by_role("button", name="Disconnect", exact=True).click()
                 assert wait_until(lambda: station.source == "Simulation", 10)
+                page.get_by_text("Back to the simulated drone").first.wait_for(timeout=10000)
             tlogs = list((tmp_path / "tlogs").glob("floatgs-*.tlog"))
             assert len(tlogs) == 1 and tlogs[0].stat().st_size > 10_000
         finally:
