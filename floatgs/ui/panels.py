@@ -281,7 +281,9 @@ class Panels:
             st.last_slider = (arrival, sp)
             if st.slider_probe is not None:  # `floatgs bench --ui` times arrival → applied in the loop
                 st.slider_probe(arrival, sp.position_m)
-        st.vehicle.set_setpoint(sp)
+        result = st.vehicle.set_setpoint(sp)
+        if result is not None and not result.accepted:  # e.g. a MAVLink vehicle whose link is down
+            notify(client, "Setpoint not sent", result.message, "red", 3.0)
         self.last_setpoint = sp
         if messages or arrival is None:  # echoing every slider value back would fight a moving slider
             self.sync_sliders()
