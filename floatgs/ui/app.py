@@ -154,7 +154,7 @@ class GroundStation:
         lo, hi = self.workspace.min_m, self.workspace.max_m
         target = [0.5 * (lo[i] + hi[i]) for i in range(2)] + [0.8]
         ex, ey = hi[0] - lo[0], hi[1] - lo[1]
-        d = min(max(0.9 * max(ex, ey), 1.8), 4.0)
+        d = min(max(0.9 * max(ex, ey), 1.8), 6.5)
         # Nearly side-on and from above, so a wall across the long axis hides little of the path.
         if ex >= ey:  # long axis x: look along +y
             eye = (target[0] - 0.25 * d, target[1] - d, target[2] + 0.55 * d)
