@@ -85,6 +85,10 @@ def test_ui_connects_to_sitl_arms_and_flies_it(tmp_path, monkeypatch, request):
                 relay.cut = True
                 page.get_by_text("link LOST").first.wait_for(timeout=10000)
                 assert wait_until(lambda: server.failsafe.active, 5)
+                z = page.locator(f'[id="{panels.pos[2]._impl.uuid}"]').get_by_role("slider")
+                z.focus()
+                page.keyboard.press("ArrowRight")  # a command while the link is down is refused, visibly
+                page.get_by_text("Setpoint not sent").first.wait_for(timeout=10000)
                 relay.cut = False
                 page.get_by_text("Link: connected").first.wait_for(timeout=10000)
                 goto.fill("0, 0, 1.0")
