@@ -241,3 +241,20 @@ def test_scene_mission_without_a_simulated_vehicle_flies_the_scene_waypoints():
     traj = build_mission(SCENE_MISSION, Workspace(), vehicle=None, scene=spec)
     assert traj.sample(0.0).position == pytest.approx(spec.waypoints[0].position_m)
     assert traj.duration_s > 0
+
+
+def test_serve_refuses_an_unknown_scene_or_port(capsys):
+    from floatgs.cli import main
+
+    assert main(["serve", "--scene", "moon"]) == 2
+    err = capsys.readouterr().err
+    assert "--scene: unknown scene 'moon'" in err and "gap" in err
+    assert main(["serve", "--port", "70000"]) == 2
+    assert "--port" in capsys.readouterr().err
+
+
+def test_serve_binds_localhost_by_default():
+    from floatgs.cli import build_parser
+
+    args = build_parser().parse_args(["serve"])
+    assert args.host == "127.0.0.1" and args.port == 8080 and args.scene is None
