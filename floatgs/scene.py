@@ -254,6 +254,30 @@ class SceneSpec:
     waypoints: tuple[Waypoint, ...] = ()
 
 
+def obstacle_near_path(scene: SceneSpec, points: Any, margin_m: float) -> str | None:
+    """The name of the first piece of scene geometry that comes within `margin_m` of a path point
+    (N×3, world metres), or None. Boxes are checked in their own frame, cylinders as upright."""
+    import numpy as np
+
+    from floatgs.control.so3 import rpy_to_mat
+
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    for g in scene.geometry:
+        rel = pts - np.asarray(g.center_m)
+        if isinstance(g, Box):
+            R = np.array(rpy_to_mat(*g.rpy_rad)).reshape(3, 3)
+            local = np.abs(rel @ R)  # rows: Rᵀ·rel
+            outside = np.maximum(local - 0.5 * np.asarray(g.size_m), 0.0)
+            dist = np.linalg.norm(outside, axis=1)
+        else:
+            radial = np.maximum(np.hypot(rel[:, 0], rel[:, 1]) - g.radius_m, 0.0)
+            vertical = np.maximum(np.abs(rel[:, 2]) - 0.5 * g.height_m, 0.0)
+            dist = np.hypot(radial, vertical)
+        if dist.size and float(dist.min()) < margin_m:
+            return g.name
+    return None
+
+
 # --- loading --------------------------------------------------------------------------------------
 
 def list_scenes() -> list[str]:

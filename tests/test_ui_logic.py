@@ -4,9 +4,11 @@ telemetry history, recording, missions."""
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import math
 
+import numpy as np
 import pytest
 
 from floatgs.airframe.params import load_airframe
@@ -258,3 +260,23 @@ def test_serve_binds_localhost_by_default():
 
     args = build_parser().parse_args(["serve"])
     assert args.host == "127.0.0.1" and args.port == 8080 and args.scene is None
+
+
+def test_generic_missions_keep_clear_of_scene_geometry():
+    from floatgs.scene import Box, load_scene, obstacle_near_path
+    from floatgs.ui.limits import Workspace
+    from floatgs.ui.missions import CLEARANCE_M, MISSIONS, SCENE_MISSION, build_mission
+
+    gap = load_scene("gap")
+    ws = Workspace(gap.workspace_min_m, gap.workspace_max_m)
+    for name in MISSIONS:
+        if name == SCENE_MISSION:
+            continue
+        traj = build_mission(name, ws, None, gap)
+        path = [traj.sample(t).position for t in np.linspace(0.0, traj.duration_s, 400)]
+        assert obstacle_near_path(gap, path, CLEARANCE_M) is None
+    # a wall straight through the start point: nothing fits, and the refusal names the obstacle
+    blocked = dataclasses.replace(gap, geometry=(Box("blocker", gap.start_position_m, (0.1, 10.0, 10.0),
+                                                     (0.0, 0.0, 0.0), (1.0, 0.0, 0.0)),))
+    with pytest.raises(ValueError, match="blocker"):
+        build_mission(MISSIONS[0], ws, None, blocked)

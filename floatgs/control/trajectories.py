@@ -163,6 +163,7 @@ class Figure8:
         """A figure-8 scaled to vmax/amax, flown `laps` times between smooth start and stop ramps."""
         amp = lemniscate_amplitude(vmax_m_s, amax_m_s2)
         w = lemniscate_rate(amp, vmax_m_s, amax_m_s2)
+        ramp_s = min(ramp_s, math.pi * laps / w)  # each ramp takes at most a quarter of the phase
         sched = PhaseSchedule().ramp(w, ramp_s, mode)
         end = 2.0 * math.pi * laps
         sched.cruise_to(end - 0.5 * w * ramp_s, mode).ramp(0.0, ramp_s, mode)
@@ -204,6 +205,9 @@ def bimodal_figure8(center: Vec3 = (0.0, 0.0, 1.0), fa_vmax: float = 1.5, fa_ama
     w_fa = lemniscate_rate(amp, fa_vmax, fa_amax)
     w_ua = lemniscate_rate(amp, ua_vmax, ua_amax)
     two_pi = 2.0 * math.pi
+    # small figure-8s turn fast: keep each ramp within a quarter lap of phase
+    ramp_s = min(ramp_s, math.pi * fa_laps / w_fa)
+    speed_change_s = min(speed_change_s, math.pi * ua_laps / (w_fa + w_ua))
     s = PhaseSchedule().ramp(w_fa, ramp_s, FA)
     s.cruise_to(two_pi * fa_laps, FA)
     s.cruise_for(blend_s, UA)  # the switch, at constant speed through the centre

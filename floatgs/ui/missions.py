@@ -41,11 +41,38 @@ def mission_center(workspace: Workspace, start: tuple[float, float, float] | Non
     return (cx, cy, z)
 
 
+CLEARANCE_M = 0.2  # a generic mission must keep this far from the scene's geometry (hull radius 0.125 m)
+
+
 def build_mission(name: str, workspace: Workspace, vehicle: Any = None, scene: Any = None) -> Any:
-    """The trajectory for mission `name`; ValueError naming the mission when it is unknown or unavailable."""
-    center = mission_center(workspace)
+    """The trajectory for mission `name`; ValueError naming the mission when it is unknown, unavailable
+    or would fly into the scene's geometry.
+
+    In a scene, the generic missions are centred on the scene's start point and shrunk (halving the
+    figure-8 up to three times) until their path keeps `CLEARANCE_M` from every obstacle.
+    """
+    if name == SCENE_MISSION or scene is None or not getattr(scene, "geometry", None):
+        return _build_mission(name, workspace, vehicle, scene, mission_center(workspace), 1.0)
+    from floatgs.scene import obstacle_near_path
+
+    sx, sy, _ = scene.start_position_m
+    center = (sx, sy, mission_center(workspace)[2])
+    hit = None
+    for shrink in (1.0, 0.5, 0.25, 0.125):
+        traj = _build_mission(name, workspace, vehicle, scene, center, shrink)
+        n = max(2, int(traj.duration_s / 0.05))
+        path = [traj.sample(traj.duration_s * i / (n - 1)).position for i in range(n)]
+        hit = obstacle_near_path(scene, path, CLEARANCE_M)
+        if hit is None:
+            return traj
+    raise ValueError(f"mission: {name} would fly into the {hit} of the {scene.name} scene; "
+                     "fly it in the empty scene (Scene selector) or pick the scene mission")
+
+
+def _build_mission(name: str, workspace: Workspace, vehicle: Any, scene: Any,
+                   center: tuple[float, float, float], shrink: float) -> Any:
     half = min(0.5 * (workspace.max_m[0] - workspace.min_m[0]), workspace.max_m[1] - workspace.min_m[1])
-    amp_max = 0.8 * half  # x spans ±A, y ±A/2
+    amp_max = 0.8 * half * shrink  # x spans ±A, y ±A/2
     FA, UA = FlightMode.FULLY_ACTUATED, FlightMode.UNDERACTUATED
     if name == FIGURE8_FA:
         return Figure8.constant(_fit_speed(1.5, 0.7, amp_max), 0.7, laps=2, center=center, mode=FA)
