@@ -16,25 +16,13 @@ import math
 import numpy as np
 import viser
 
+from floatgs.airframe.geometry import hull_outline
 from floatgs.airframe.params import AirframeParams
 from floatgs.vehicle import VehicleState
 
 THRUST_ARROW_M_PER_N = 0.02
 LATERAL_ARROW_M_PER_N = 0.08
 ROTOR_VISUAL_REV_S = 2.3  # at hover thrust; displayed spin (a real 150 rev/s would alias at 30-60 Hz)
-
-
-def hull_outline(params: AirframeParams, points: int = 72) -> list[tuple[float, float]]:
-    """Horizontal hull outline: the (depth × width) rectangle ∩ the circumscribed circle."""
-    b = params.body
-    hx, hy, r = 0.5 * b.hull_depth_m, 0.5 * b.hull_width_m, 0.5 * b.hull_diameter_m
-    out: list[tuple[float, float]] = []
-    for i in range(points):
-        a = 2.0 * math.pi * i / points
-        pt = (max(-hx, min(hx, r * math.cos(a))), max(-hy, min(hy, r * math.sin(a))))
-        if not out or math.dist(pt, out[-1]) > 1e-9:
-            out.append(pt)
-    return out
 
 
 def prism_mesh(outline: list[tuple[float, float]], z0: float, z1: float) -> tuple[np.ndarray, np.ndarray]:
