@@ -63,6 +63,18 @@ class Setpoint:
                            _finite_tuple("attitude_rpy_rad", self.attitude_rpy_rad, 3))
 
 
+def checked_setpoint(setpoint: object) -> Setpoint:
+    """`setpoint` if it is a Setpoint with finite values (again: one can be built around the
+    constructor's check), else ValueError naming the field."""
+    if not isinstance(setpoint, Setpoint):
+        raise ValueError(f"setpoint: expected a Setpoint, got {type(setpoint).__name__}")
+    for name in ("position_m", "attitude_rpy_rad"):
+        for i, v in enumerate(getattr(setpoint, name)):
+            if not math.isfinite(v):
+                raise ValueError(f"{name}[{i}]: value must be finite, got {v}")
+    return setpoint
+
+
 @dataclass(frozen=True)
 class Actuators:
     """Actuator values u = (f1, f2, θ1, θ2, δ1, δ2): rotor thrusts (N) and servo angles (rad)."""

@@ -20,7 +20,7 @@ from floatgs.link.codec import Endpoint, mavlink, parse_url
 from floatgs.link.signing import key_from_passphrase
 from floatgs.link.telemetry import TelemetryDecoder
 from floatgs.link.tlog import session_path
-from floatgs.vehicle import CommandResult, FlightMode, Setpoint, VehicleState
+from floatgs.vehicle import CommandResult, FlightMode, Setpoint, VehicleState, checked_setpoint
 
 GCS_SYSTEM_ID = 255
 GCS_COMPONENT_ID = 190  # MAV_COMP_ID_MISSIONPLANNER
@@ -105,12 +105,7 @@ class MavlinkVehicle:
                              lambda: (not self.decoder.is_float) or self.state().mode is m)
 
     def set_setpoint(self, setpoint: Setpoint) -> CommandResult:
-        if not isinstance(setpoint, Setpoint):
-            raise ValueError(f"setpoint: expected a Setpoint, got {type(setpoint).__name__}")
-        for name in ("position_m", "attitude_rpy_rad"):
-            for i, v in enumerate(getattr(setpoint, name)):
-                if not math.isfinite(v):
-                    raise ValueError(f"{name}[{i}]: value must be finite, got {v}")
+        checked_setpoint(setpoint)
         with self._lock:
             if not self._connected:
                 return CommandResult(False, "link lost: setpoint not sent")

@@ -20,7 +20,7 @@ from floatgs.control.so3 import mat_to_quat
 from floatgs.control.trajectories import Reference, SetpointFilter
 from floatgs.scene import SceneSpec, load_scene
 from floatgs.sim.simulation import SimConfig, Simulation
-from floatgs.vehicle import Actuators, CommandResult, FlightMode, Setpoint, VehicleState, rpy_to_quat
+from floatgs.vehicle import Actuators, CommandResult, FlightMode, Setpoint, VehicleState, checked_setpoint, rpy_to_quat
 
 GROUND_CLEARANCE_M = 0.146  # CoM height when the hull stands on the floor
 
@@ -91,13 +91,7 @@ class SimulatedVehicle:
         return CommandResult(True, f"mode {m.value}")
 
     def set_setpoint(self, setpoint: Setpoint) -> CommandResult:
-        if not isinstance(setpoint, Setpoint):
-            raise ValueError(f"setpoint: expected a Setpoint, got {type(setpoint).__name__}")
-        # Setpoint validates on construction; check again in case one was built around that.
-        for name in ("position_m", "attitude_rpy_rad"):
-            for i, v in enumerate(getattr(setpoint, name)):
-                if not math.isfinite(v):
-                    raise ValueError(f"{name}[{i}]: value must be finite, got {v}")
+        checked_setpoint(setpoint)
         self._commands.put(("setpoint", setpoint))
         return CommandResult(True, "setpoint")
 
