@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import gc
 import math
 import sys
 import time
@@ -116,6 +117,26 @@ def fly(sim: Simulation, trajectory: Any, duration_s: float | None = None,
     buf = np.empty((n, _WIDTH))
     sample, step, act = trajectory.sample, sim.step, sim.actuators
     t0 = sim.time_s
+    gc_was_enabled = gc.isenabled()
+    gc.disable()  # the loop makes no cycles; full collections would rescan the whole heap every few ms
+    try:
+        _fly_into(buf, n, sim, sample, step, act, t0, progress)
+    finally:
+        if gc_was_enabled:
+            gc.enable()
+    if progress is not None:
+        progress.update(duration)
+        progress.close()
+    cols = {}
+    j = 0
+    for name, width in _COLUMNS:
+        cols[name] = buf[:, j] if width == 1 else buf[:, j:j + width]
+        j += width
+    return TrackingLog(**cols)
+
+
+def _fly_into(buf: np.ndarray, n: int, sim: Simulation, sample: Any, step: Any, act: Any, t0: float,
+              progress: Progress | None) -> None:
     for i in range(n):
         t = sim.time_s
         ref = sample(t - t0)
@@ -130,15 +151,6 @@ def fly(sim: Simulation, trajectory: Any, duration_s: float | None = None,
                   + tail)
         if progress is not None and i % 1000 == 0:
             progress.update(t - t0)
-    if progress is not None:
-        progress.update(duration)
-        progress.close()
-    cols = {}
-    j = 0
-    for name, width in _COLUMNS:
-        cols[name] = buf[:, j] if width == 1 else buf[:, j:j + width]
-        j += width
-    return TrackingLog(**cols)
 
 
 def run_tracking_experiment(name: str, trajectory: Any, seed: int, mismatch: bool, progress: bool,

@@ -8,7 +8,7 @@ from collections import deque
 import numpy as np
 
 from floatgs.airframe.params import SensorParams
-from floatgs.control.so3 import Quat, Vec3, quat_exp, quat_mul
+from floatgs.control.so3 import Quat, Vec3, quat_mul, quat_normalize
 
 
 class _Noise:
@@ -49,7 +49,8 @@ class MotionCapture:
         (px, py, pz), q = self.buffer[0]
         n = self.noise.next()
         s, a = self.pos_sigma, self.att_sigma
-        qn = quat_mul(q, quat_exp(n[3] * a, n[4] * a, n[5] * a))
+        # a noise rotation of a few milliradians: exp to first order, renormalised
+        qn = quat_normalize(quat_mul(q, (1.0, 0.5 * n[3] * a, 0.5 * n[4] * a, 0.5 * n[5] * a)))
         return (px + n[0] * s, py + n[1] * s, pz + n[2] * s), qn
 
     def reset(self) -> None:
