@@ -173,12 +173,12 @@ class Simulation:
             p.applyExternalForce(body, -1, (fx + drag_b[0], fy + drag_b[1], fz + drag_b[2]), ZERO3, LINK, cid)
             p.applyExternalTorque(body, -1, tau, LINK, cid)
             p.stepSimulation(cid)
-            for hook in self.physics_hooks:
-                hook(self)
             if prof is not None:
                 tc = time.perf_counter()
                 t_aero += tb - ta
                 t_bullet += tc - tb
+            for hook in self.physics_hooks:  # scene forces (counted as bookkeeping when profiling)
+                hook(self)
         self.time_s += self.control_dt
         if prof is not None:
             t3 = time.perf_counter()
