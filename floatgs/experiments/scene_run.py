@@ -8,11 +8,11 @@ from typing import Any
 
 import numpy as np
 
-from floatgs.experiments.tracking import Progress
+from floatgs.experiments.tracking import PoseLog, Progress
 
 
 @dataclass
-class SceneLog:
+class SceneLog(PoseLog):
     """One row per control tick (SI): time, position, reference position, R row-major, extra per tick."""
 
     t: np.ndarray
@@ -23,14 +23,6 @@ class SceneLog:
     extra: np.ndarray  # whatever `sample_extra` returned each tick (float), or zeros
     wall_s: float = 0.0  # wall time of the flight itself (no set-up)
     cpu_s: float = 0.0  # CPU time of this process during the flight (what a shared machine does not distort)
-
-    @property
-    def pos_error(self) -> np.ndarray:
-        return self.p_ref - self.p
-
-    @property
-    def tilt_deg(self) -> np.ndarray:
-        return np.degrees(np.arccos(np.clip(self.R[:, 8], -1.0, 1.0)))
 
 
 def fly_scene(sim: Any, world: Any, trajectory: Any, duration_s: float | None = None,

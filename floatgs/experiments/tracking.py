@@ -40,8 +40,24 @@ class Progress:
             sys.stderr.flush()
 
 
+class PoseLog:
+    """What every flight log derives from its position, reference and attitude columns."""
+
+    p: np.ndarray
+    p_ref: np.ndarray
+    R: np.ndarray  # row-major 3×3 per row, body → world
+
+    @property
+    def pos_error(self) -> np.ndarray:
+        return self.p_ref - self.p
+
+    @property
+    def tilt_deg(self) -> np.ndarray:
+        return np.degrees(np.arccos(np.clip(self.R[:, 8], -1.0, 1.0)))
+
+
 @dataclass
-class TrackingLog:
+class TrackingLog(PoseLog):
     """One row per control tick, all in SI; R and R_ref are row-major 3×3 (body → world)."""
 
     t: np.ndarray
@@ -57,14 +73,6 @@ class TrackingLog:
     u_cmd: np.ndarray  # actuator commands (the allocation's output)
     ua_weight: np.ndarray
     saturated: np.ndarray
-
-    @property
-    def pos_error(self) -> np.ndarray:
-        return self.p_ref - self.p
-
-    @property
-    def tilt_deg(self) -> np.ndarray:
-        return np.degrees(np.arccos(np.clip(self.R[:, 8], -1.0, 1.0)))
 
     @property
     def attitude_error_deg(self) -> np.ndarray:
