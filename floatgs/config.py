@@ -114,6 +114,20 @@ def load_section(cls: type[T], table: dict[str, Any], source: str, prefix: str =
     return obj
 
 
+def require_positive(**values: float) -> None:
+    """For a dataclass's validate(): ValueError("key: must be positive, got v") for the first value ≤ 0."""
+    for key, v in values.items():
+        if not v > 0.0:
+            raise ValueError(f"{key}: must be positive, got {v}")
+
+
+def require_non_negative(**values: float) -> None:
+    """For a dataclass's validate(): ValueError("key: must not be negative, got v") for the first v < 0."""
+    for key, v in values.items():
+        if v < 0.0:
+            raise ValueError(f"{key}: must not be negative, got {v}")
+
+
 def merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:
     """Recursive dict merge (override wins), for per-run parameter overrides."""
     out = dict(base)

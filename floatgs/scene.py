@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from floatgs.config import ConfigError, load_section, read_toml
+from floatgs.config import ConfigError, load_section, read_toml, require_positive
 
 SCENES_DIR = Path(__file__).resolve().parent.parent / "scenes"
 
@@ -67,7 +67,7 @@ class _CylinderEntry:
     color_rgb: Vec3
 
     def validate(self) -> None:
-        _positive(radius_m=self.radius_m, height_m=self.height_m)
+        require_positive(radius_m=self.radius_m, height_m=self.height_m)
         _check_color(self.color_rgb)
 
 
@@ -119,7 +119,7 @@ class GapParams:
     color_rgb: Vec3
 
     def validate(self) -> None:
-        _positive(wall_thickness_m=self.wall_thickness_m, wall_width_m=self.wall_width_m,
+        require_positive(wall_thickness_m=self.wall_thickness_m, wall_width_m=self.wall_width_m,
                   wall_height_m=self.wall_height_m, slot_width_m=self.slot_width_m,
                   slot_length_m=self.slot_length_m)
         if self.slot_width_m >= self.wall_width_m or self.slot_length_m >= self.wall_height_m:
@@ -163,7 +163,7 @@ class CurtainParams:
     cloth_color_rgb: Vec3
 
     def validate(self) -> None:
-        _positive(width_m=self.width_m, height_m=self.height_m, mass_kg=self.mass_kg,
+        require_positive(width_m=self.width_m, height_m=self.height_m, mass_kg=self.mass_kg,
                   hook_engage_m=self.hook_engage_m,
                   station_clearance_m=self.station_clearance_m, station_measure_s=self.station_measure_s,
                   quad_arm_m=self.quad_arm_m, hex_arm_m=self.hex_arm_m, drag_cd=self.drag_cd,
@@ -202,7 +202,7 @@ class WateringParams:
     pot_height_m: float
 
     def validate(self) -> None:
-        _positive(can_mass_kg=self.can_mass_kg, water_kg=self.water_kg, can_radius_m=self.can_radius_m,
+        require_positive(can_mass_kg=self.can_mass_kg, water_kg=self.water_kg, can_radius_m=self.can_radius_m,
                   spout_diameter_m=self.spout_diameter_m, discharge_coefficient=self.discharge_coefficient,
                   drop_diameter_m=self.drop_diameter_m, drops_per_s=self.drops_per_s,
                   particle_rate_hz=self.particle_rate_hz,
@@ -376,11 +376,6 @@ def _array(table: dict[str, Any], key: str, src: str, required: bool = False) ->
 def _rad3(deg: Vec3) -> Vec3:
     return (math.radians(deg[0]), math.radians(deg[1]), math.radians(deg[2]))
 
-
-def _positive(**values: float) -> None:
-    for key, v in values.items():
-        if not v > 0.0:
-            raise ValueError(f"{key}: must be positive, got {v}")
 
 
 def _check_color(rgb: Vec3) -> None:

@@ -8,17 +8,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from floatgs.config import ConfigError, load_section, merge, read_toml
+from floatgs.config import ConfigError, load_section, merge, read_toml, require_non_negative, require_positive
 
 DEFAULT_AIRFRAME_FILE = Path(__file__).with_name("float_drone.toml")
 
 Vec3 = tuple[float, float, float]
 
-
-def _positive(**values: float) -> None:
-    for key, v in values.items():
-        if not v > 0.0:
-            raise ValueError(f"{key}: must be positive, got {v}")
 
 
 @dataclass(frozen=True)
@@ -32,13 +27,12 @@ class BodyParams:
     drag_coefficient_n_s2_m2: float
 
     def validate(self) -> None:
-        _positive(mass_kg=self.mass_kg, hull_width_m=self.hull_width_m, hull_depth_m=self.hull_depth_m,
+        require_positive(mass_kg=self.mass_kg, hull_width_m=self.hull_width_m, hull_depth_m=self.hull_depth_m,
                   hull_diameter_m=self.hull_diameter_m, hull_height_m=self.hull_height_m)
         for i, j in enumerate(self.inertia_kg_m2):
             if not j > 0:
                 raise ValueError(f"inertia_kg_m2[{i}]: must be positive, got {j}")
-        if self.drag_coefficient_n_s2_m2 < 0:
-            raise ValueError("drag_coefficient_n_s2_m2: must not be negative")
+        require_non_negative(drag_coefficient_n_s2_m2=self.drag_coefficient_n_s2_m2)
 
 
 @dataclass(frozen=True)
@@ -52,7 +46,7 @@ class RotorParams:
     air_density_kg_m3: float
 
     def validate(self) -> None:
-        _positive(radius_m=self.radius_m, km_over_kf_m=self.km_over_kf_m, thrust_max_n=self.thrust_max_n,
+        require_positive(radius_m=self.radius_m, km_over_kf_m=self.km_over_kf_m, thrust_max_n=self.thrust_max_n,
                   thrust_min_n=self.thrust_min_n, motor_time_constant_s=self.motor_time_constant_s,
                   air_density_kg_m3=self.air_density_kg_m3)
         if self.thrust_min_n >= self.thrust_max_n:
@@ -74,7 +68,7 @@ class SurfaceParams:
     servo_time_constant_s: float
 
     def validate(self) -> None:
-        _positive(kcs_per_rad=self.kcs_per_rad, l1_m=self.l1_m, l2_m=self.l2_m,
+        require_positive(kcs_per_rad=self.kcs_per_rad, l1_m=self.l1_m, l2_m=self.l2_m,
                   servo_limit_deg=self.servo_limit_deg, servo_rate_limit_deg_s=self.servo_rate_limit_deg_s,
                   servo_time_constant_s=self.servo_time_constant_s)
         if self.lift_model not in ("flat_plate", "linear"):
@@ -101,11 +95,10 @@ class SensorParams:
     gyro_noise_rad_s: float
 
     def validate(self) -> None:
-        _positive(mocap_rate_hz=self.mocap_rate_hz)
-        for key in ("mocap_latency_s", "mocap_position_noise_m", "mocap_attitude_noise_deg",
-                    "gyro_noise_rad_s"):
-            if getattr(self, key) < 0:
-                raise ValueError(f"{key}: must not be negative")
+        require_positive(mocap_rate_hz=self.mocap_rate_hz)
+        require_non_negative(mocap_latency_s=self.mocap_latency_s, mocap_position_noise_m=self.mocap_position_noise_m,
+                             mocap_attitude_noise_deg=self.mocap_attitude_noise_deg,
+                             gyro_noise_rad_s=self.gyro_noise_rad_s)
 
 
 @dataclass(frozen=True)
@@ -133,7 +126,7 @@ class ControlGains:
             for i, v in enumerate(getattr(self, key)):
                 if v < 0:
                     raise ValueError(f"{key}[{i}]: must not be negative, got {v}")
-        _positive(mode_blend_s=self.mode_blend_s, estimator_accel_noise_m_s2=self.estimator_accel_noise_m_s2)
+        require_positive(mode_blend_s=self.mode_blend_s, estimator_accel_noise_m_s2=self.estimator_accel_noise_m_s2)
         for i, v in enumerate(self.gyro_cutoff_hz):
             if not v > 0:
                 raise ValueError(f"gyro_cutoff_hz[{i}]: must be positive, got {v}")

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, fields
 from pathlib import Path
 
-from floatgs.config import load_section, read_toml
+from floatgs.config import load_section, read_toml, require_non_negative, require_positive
 
 DEFAULT_PATH = Path(__file__).with_name("sitl.toml")
 
@@ -39,11 +39,9 @@ class FailsafeParams:
     landed_speed_m_s: float
 
     def validate(self) -> None:
-        if not self.link_timeout_s > 0:
-            raise ValueError(f"link_timeout_s: must be positive, got {self.link_timeout_s}")
-        for name in ("land_after_s", "landed_height_m", "landed_speed_m_s"):
-            if getattr(self, name) < 0:
-                raise ValueError(f"{name}: must not be negative, got {getattr(self, name)}")
+        require_positive(link_timeout_s=self.link_timeout_s)
+        require_non_negative(land_after_s=self.land_after_s, landed_height_m=self.landed_height_m,
+                             landed_speed_m_s=self.landed_speed_m_s)
 
 
 @dataclass(frozen=True)
@@ -60,16 +58,14 @@ class BatteryParams:
     def validate(self) -> None:
         if not 1 <= self.cells <= 10:
             raise ValueError(f"cells: expected 1..10 (BATTERY_STATUS has 10 cell slots), got {self.cells}")
-        if not self.capacity_mah > 0:
-            raise ValueError(f"capacity_mah: must be positive, got {self.capacity_mah}")
+        require_positive(capacity_mah=self.capacity_mah)
         if not 0 < self.cell_empty_v < self.cell_full_v:
             raise ValueError("cell_empty_v: must be positive and below cell_full_v")
         for name in ("figure_of_merit", "drive_efficiency"):
             if not 0 < getattr(self, name) <= 1:
                 raise ValueError(f"{name}: must be in (0, 1], got {getattr(self, name)}")
-        for name in ("internal_resistance_ohm", "avionics_current_a"):
-            if getattr(self, name) < 0:
-                raise ValueError(f"{name}: must not be negative, got {getattr(self, name)}")
+        require_non_negative(internal_resistance_ohm=self.internal_resistance_ohm,
+                             avionics_current_a=self.avionics_current_a)
 
 
 @dataclass(frozen=True)
