@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import gc
 import math
+import struct
 import sys
 import time
 from collections.abc import Callable
@@ -106,10 +107,11 @@ class TrackingLog(PoseLog):
         return path
 
 
-# Column layout of the log buffer: one flat row of floats per control tick.
+# Column layout of the log: one flat row of doubles per control tick.
 _COLUMNS = (("t", 1), ("p", 3), ("R", 9), ("omega", 3), ("p_ref", 3), ("v_ref", 3), ("a_ref", 3),
             ("R_ref", 9), ("omega_cmd", 3), ("u_cmd", 6), ("u", 6), ("ua_weight", 1), ("saturated", 1))
 _WIDTH = sum(w for _, w in _COLUMNS)
+_ROW = struct.Struct(f"{_WIDTH}d")
 _NAN_OUT = (math.nan,) * 18  # R_ref, omega_cmd, u_cmd while disarmed
 
 
@@ -117,46 +119,49 @@ def fly(sim: Simulation, trajectory: Any, duration_s: float | None = None,
         progress: Progress | None = None) -> TrackingLog:
     """Fly `trajectory` (sampled at the simulation's clock) for its duration and log every tick.
 
-    Each tick writes one flat row into a preallocated array: keeping the tick's objects alive
-    instead costs more than the simulation step itself (allocator and garbage-collector pressure).
+    Each tick packs one row of doubles into a preallocated buffer: keeping the tick's objects alive
+    instead costs more than the simulation step itself (allocator and garbage-collector pressure),
+    and packing is half the cost of assigning a row of Python floats to a numpy array.
     """
     duration = duration_s if duration_s is not None else trajectory.duration_s
     n = int(round(duration / sim.control_dt))
-    buf = np.empty((n, _WIDTH))
-    sample, step, act = trajectory.sample, sim.step, sim.actuators
+    buf = bytearray(n * _ROW.size)
     t0 = sim.time_s
     gc_was_enabled = gc.isenabled()
     gc.disable()  # the loop makes no cycles; full collections would rescan the whole heap every few ms
     try:
-        _fly_into(buf, n, sim, sample, step, act, t0, progress)
+        _fly_into(buf, n, sim, trajectory.sample, t0, progress)
     finally:
         if gc_was_enabled:
             gc.enable()
     if progress is not None:
         progress.update(duration)
         progress.close()
+    rows = np.frombuffer(buf, dtype=np.float64).reshape(n, _WIDTH)
     cols = {}
     j = 0
     for name, width in _COLUMNS:
-        cols[name] = buf[:, j] if width == 1 else buf[:, j:j + width]
+        cols[name] = rows[:, j] if width == 1 else rows[:, j:j + width]
         j += width
     return TrackingLog(**cols)
 
 
-def _fly_into(buf: np.ndarray, n: int, sim: Simulation, sample: Any, step: Any, act: Any, t0: float,
+def _fly_into(buf: bytearray, n: int, sim: Simulation, sample: Any, t0: float,
               progress: Progress | None) -> None:
+    step, act, pack, size = sim.step, sim.actuators, _ROW.pack_into, _ROW.size
     for i in range(n):
         t = sim.time_s
         ref = sample(t - t0)
         out = step(ref)
         st = sim.last_state
         if out is not None:
-            tail = (out.reference_attitude + out.rate_setpoint + out.allocation.u + tuple(act.state)
-                    + (out.ua_weight, 1.0 if out.allocation.saturated else 0.0))
+            alloc = out.allocation
+            pack(buf, i * size, t, *st.position, *st.R, *st.omega_body, *ref.position, *ref.velocity,
+                 *ref.acceleration, *out.reference_attitude, *out.rate_setpoint, *alloc.u, *act.state,
+                 out.ua_weight, 1.0 if alloc.saturated else 0.0)
         else:
-            tail = _NAN_OUT + tuple(act.state) + (0.0, 0.0)
-        buf[i] = ((t,) + st.position + st.R + st.omega_body + ref.position + ref.velocity + ref.acceleration
-                  + tail)
+            pack(buf, i * size, t, *st.position, *st.R, *st.omega_body, *ref.position, *ref.velocity,
+                 *ref.acceleration, *_NAN_OUT, *act.state, 0.0, 0.0)
         if progress is not None and i % 1000 == 0:
             progress.update(t - t0)
 
