@@ -33,6 +33,13 @@ def kalman_gains(period_s: float, accel_noise: float, bias_noise: float, pos_noi
 
 
 class StateEstimator:
+    """Attitude bookkeeping: the gyro's increments are chained into G_n = Δq_0 ⊗ … ⊗ Δq_{n−1}, and
+    the estimate is C ⊗ G with one world-frame correction C. Then the delayed attitude (at t − d) is
+    C ⊗ G_{n−k}, the attitude now is C ⊗ G_n, and a mocap residual r (world frame) updates only C:
+    C ← exp(k_a r) ⊗ C — one product per tick instead of sliding a window product (the same filter as
+    correcting the delayed attitude in the body frame and carrying it across the window).
+    """
+
     ATTITUDE_GAIN = 0.1  # fraction of the mocap attitude residual applied per sample
     BIAS_NOISE = 0.5  # m/s²/√s, random walk of the acceleration bias
 
@@ -50,26 +57,31 @@ class StateEstimator:
         self.p = list(position)
         self.v = [0.0, 0.0, 0.0]
         self.b = [0.0, 0.0, 0.0]
-        self.q: Quat = tuple(quat)
-        # Inputs of the last k + 1 ticks, oldest first: (a_x, a_y, a_z, Δq) with Δq = exp(ω dt) the
-        # gyro's rotation over the tick. [0] advances the delayed state; [1:] is the latency window.
+        self.correction: Quat = tuple(quat)  # C
+        self.gyro_chain: Quat = (1.0, 0.0, 0.0, 0.0)  # G_n
+        # Inputs of the last k + 1 ticks, oldest first: (a_x, a_y, a_z, G) with G the gyro chain
+        # before that tick. [0] advances the delayed state; [1:] is the latency window.
         self.history: deque[tuple[float, float, float, Quat]] = deque(
-            [(0.0, 0.0, 0.0, (1.0, 0.0, 0.0, 0.0))] * (k + 1), maxlen=k + 1)
+            [(0.0, 0.0, 0.0, self.gyro_chain)] * (k + 1), maxlen=k + 1)
         # Running sums over the window (j = 1..k, oldest first) for the prediction to now:
         #   p_now = p + k dt v + dt² Σ (k − j + ½) a_j + ½ (k dt)² b,   v_now = v + dt Σ a_j + k dt b
-        #   q_now = q ⊗ Δq_1 ⊗ … ⊗ Δq_k
         self.s1 = [0.0, 0.0, 0.0]
         self.s2 = [0.0, 0.0, 0.0]
-        self.window: Quat = (1.0, 0.0, 0.0, 0.0)
         self._ticks = 0
         self._gyro: Vec3 = (0.0, 0.0, 0.0)
+
+    @property
+    def q(self) -> Quat:
+        """The delayed attitude (at t − d): C ⊗ G_{n−k}."""
+        return quat_normalize(quat_mul(self.correction, self.history[1][3] if self.latency_ticks else
+                                       self.gyro_chain))
 
     def update(self, gyro: Vec3, mocap: tuple[Vec3, Quat] | None) -> tuple[Vec3, Vec3, Quat]:
         """Advance the delayed filter one tick, correct with `mocap` (the pose at t − d) if given,
         and return position, velocity and attitude predicted to now."""
         dt = self.dt
         p, v, b = self.p, self.v, self.b
-        ax, ay, az, dq = self.history[0]  # input of tick n − k − 1
+        ax, ay, az, _ = self.history[0]  # input of tick n − k − 1
         hdt = 0.5 * dt * dt
         a = ax + b[0]
         p[0] += v[0] * dt + a * hdt
@@ -80,19 +92,26 @@ class StateEstimator:
         a = az + b[2]
         p[2] += v[2] * dt + a * hdt
         v[2] += a * dt
-        q = quat_mul(self.q, dq)
         if mocap is not None:
             pm, qm = mocap
             kp, kv, kb = self.gains
-            for i in (0, 1, 2):
-                r = pm[i] - p[i]
-                p[i] += kp * r
-                v[i] += kv * r
-                b[i] += kb * r
-            e = quat_log(quat_mul((q[0], -q[1], -q[2], -q[3]), qm))
+            r = pm[0] - p[0]
+            p[0] += kp * r
+            v[0] += kv * r
+            b[0] += kb * r
+            r = pm[1] - p[1]
+            p[1] += kp * r
+            v[1] += kv * r
+            b[1] += kb * r
+            r = pm[2] - p[2]
+            p[2] += kp * r
+            v[2] += kv * r
+            b[2] += kb * r
+            c = self.correction
+            w, x, y, z = quat_mul(c, self.history[1][3]) if self.latency_ticks else quat_mul(c, self.gyro_chain)
+            e = quat_log(quat_mul(qm, (w, -x, -y, -z)))  # residual in the world frame
             k = self.ATTITUDE_GAIN
-            q = quat_mul(q, quat_exp(e[0] * k, e[1] * k, e[2] * k))
-        self.q = q = quat_normalize(q)
+            self.correction = quat_normalize(quat_mul(quat_exp(e[0] * k, e[1] * k, e[2] * k), c))
         kdt = self.latency_ticks * dt
         dt2 = dt * dt
         hb = 0.5 * kdt * kdt
@@ -101,38 +120,38 @@ class StateEstimator:
         return ((p[0] + kdt * v[0] + dt2 * s2[0] + hb * b[0], p[1] + kdt * v[1] + dt2 * s2[1] + hb * b[1],
                  p[2] + kdt * v[2] + dt2 * s2[2] + hb * b[2]),
                 (v[0] + dt * s1[0] + kdt * b[0], v[1] + dt * s1[1] + kdt * b[1], v[2] + dt * s1[2] + kdt * b[2]),
-                quat_mul(q, self.window))
+                quat_mul(self.correction, self.gyro_chain))
 
     def record_input(self, accel_world: Vec3) -> None:
         """Store this tick's commanded acceleration (world) and gyro, and slide the latency window."""
         g, dt = self._gyro, self.dt
         hx, hy, hz = 0.5 * g[0] * dt, 0.5 * g[1] * dt, 0.5 * g[2] * dt
-        # exp of a rotation of a few milliradians: cos/sin to second order, then renormalised
-        dq = quat_normalize((1.0 - 0.5 * (hx * hx + hy * hy + hz * hz), hx, hy, hz))
         hist = self.history
+        ax, ay, az = accel_world
+        hist.append((ax, ay, az, self.gyro_chain))
+        # Δq = exp(ω dt): a rotation of a few milliradians, cos/sin to second order; the chain is
+        # renormalised, which normalises Δq with it
+        self.gyro_chain = quat_normalize(quat_mul(self.gyro_chain, (1.0 - 0.5 * (hx * hx + hy * hy + hz * hz),
+                                                                    hx, hy, hz)))
         k = self.latency_ticks
         if k > 0:
-            old = hist[1]  # leaves the window
-            s1, s2 = self.s1, self.s2
             self._ticks += 1
             if self._ticks % 1000 == 0:
-                hist.append((accel_world[0], accel_world[1], accel_world[2], dq))
-                self._recompute_window()
+                self._recompute_sums()
                 return
-            for i in (0, 1, 2):
-                s2[i] += s1[i] - (k + 0.5) * old[i] + 0.5 * accel_world[i]
-                s1[i] += accel_world[i] - old[i]
-            w = quat_mul(quat_mul((old[3][0], -old[3][1], -old[3][2], -old[3][3]), self.window), dq)
-            self.window = quat_normalize(w)
-        hist.append((accel_world[0], accel_world[1], accel_world[2], dq))
+            old = hist[0]  # left the window (it advances the delayed state next tick)
+            s1, s2 = self.s1, self.s2
+            kh = k + 0.5
+            s2[0] += s1[0] - kh * old[0] + 0.5 * ax
+            s2[1] += s1[1] - kh * old[1] + 0.5 * ay
+            s2[2] += s1[2] - kh * old[2] + 0.5 * az
+            s1[0] += ax - old[0]
+            s1[1] += ay - old[1]
+            s1[2] += az - old[2]
 
-    def _recompute_window(self) -> None:
+    def _recompute_sums(self) -> None:
         """Rebuild the running sums from the history (bounds their rounding drift)."""
         k = self.latency_ticks
         items = list(self.history)[1:]
         self.s1 = [sum(h[i] for h in items) for i in range(3)]
         self.s2 = [sum((k - j + 0.5) * h[i] for j, h in enumerate(items, start=1)) for i in range(3)]
-        w: Quat = (1.0, 0.0, 0.0, 0.0)
-        for h in items:
-            w = quat_mul(w, h[3])
-        self.window = quat_normalize(w)
