@@ -116,39 +116,40 @@ class Allocator:
         self.lift_per_q = surface_lift(1.0, self.limit_rad, self.flat_plate)  # max lift / q
         self.passes = passes if self.flat_plate else 1
         self._drag_guess = 0.0  # surfaces' thrust loss of the previous call
+        inv_l = 1.0 / (self.l1 + self.l2)
+        # what every call needs, unpacked at once: range of the rotor sum, pair split weights, ...
+        self._consts = (2.0 * self.fmin, 2.0 * self.fmax, self.l2 * inv_l, self.l1 * inv_l, S2 * inv_l,
+                        1.0 / self.km_kf, self.kcs, self.lift_per_q, self.flat_plate, self.passes)
 
     def allocate(self, tx: float, ty: float, tz: float, ux: float, uy: float, uz: float) -> Allocation:
         if not (math.isfinite(tx + ty + tz + ux + uy + uz)):
             raise ValueError(f"allocate_wrench: non-finite wrench demand T={(tx, ty, tz)}, tau={(ux, uy, uz)}")
-        fmin2, fmax2 = 2.0 * self.fmin, 2.0 * self.fmax
-        l1, l2 = self.l1, self.l2
-        inv_l = 1.0 / (l1 + l2)
-        flat = self.flat_plate
+        fmin2, fmax2, w2, w1, s2_inv_l, inv_kmkf, kcs, lift_per_q, flat, passes = self._consts
         thrust_flag = yaw_flag = clipped = False
         # Pair forces and moments: θ-pair pushes along (−1, 1)/√2, δ-pair along (1, 1)/√2; each pair
         # splits as upper = (P l2 − M)/(l1+l2), lower = (P l1 + M)/(l1+l2).
         p_th, p_de = (ty - tx) * S2, (tx + ty) * S2
-        m_th, m_de = (ux + uy) * S2 * inv_l, (ux - uy) * S2 * inv_l
-        w2, w1 = l2 * inv_l, l1 * inv_l
+        m_th, m_de = (ux + uy) * s2_inv_l, (ux - uy) * s2_inv_l
+        dz0 = uz * inv_kmkf  # f1 − f2 asked for
         drag = self._drag_guess
-        for _ in range(self.passes):
+        for _ in range(passes):
             total = tz + drag
             if total < fmin2:
                 total, thrust_flag = fmin2, True
             elif total > fmax2:
                 total, thrust_flag = fmax2, True
-            dz = uz / self.km_kf  # f1 − f2
-            lo = max(fmin2 - total, total - fmax2)
-            hi = min(fmax2 - total, total - fmin2)
+            dz = dz0
+            lo = fmin2 - total if total < 0.5 * (fmin2 + fmax2) else total - fmax2
+            hi = -lo
             if dz < lo:
                 dz, yaw_flag = lo, True
             elif dz > hi:
                 dz, yaw_flag = hi, True
             f1 = 0.5 * (total + dz)
-            q1 = self.kcs * f1
-            q2 = self.kcs * total
-            lim1 = q1 * self.lift_per_q
-            lim2 = q2 * self.lift_per_q
+            q1 = kcs * f1
+            q2 = kcs * total
+            lim1 = q1 * lift_per_q
+            lim2 = q2 * lift_per_q
             a = p_th * w2 - m_th
             b = p_th * w1 + m_th
             c = p_de * w2 - m_de

@@ -15,8 +15,8 @@ from floatgs.airframe.wrench import Allocation, Allocator
 from floatgs.control.attitude import rate_command, rate_torque
 from floatgs.control.flatness import flat_attitude
 from floatgs.control.modes import ModeManager
-from floatgs.control.position import GRAVITY, body_force, desired_acceleration, world_force
-from floatgs.control.so3 import Mat3, Quat, Vec3, mat_to_quat, mat_vec, quat_slerp, quat_to_mat, rpy_to_mat
+from floatgs.control.position import GRAVITY, body_force, position_force
+from floatgs.control.so3 import Mat3, Quat, Vec3, mat_to_quat, quat_slerp, quat_to_mat, rpy_to_mat
 from floatgs.control.trajectories import Reference
 from floatgs.vehicle import FlightMode
 
@@ -44,10 +44,6 @@ def euler_rates_to_body(rpy: Vec3, rate: Vec3, acc: Vec3) -> tuple[Vec3, Vec3]:
           ddth * cf - dth * dphi * sf + ddpsi * sf * ct + dpsi * dphi * cf * ct - dpsi * dth * sf * st,
           -ddth * sf - dth * dphi * cf + ddpsi * cf * ct - dpsi * dphi * sf * ct - dpsi * dth * cf * st)
     return w, wd
-
-
-def _clamp(x: float, lim: float) -> float:
-    return lim if x > lim else -lim if x < -lim else x
 
 
 class FlightController:
@@ -98,19 +94,18 @@ class FlightController:
 
         # -- position: integral with anti-windup on the axes the last allocation could not meet
         last = self._last_alloc
-        lateral_sat = last is not None and last.lateral_scale < 1.0
-        thrust_sat = last is not None and "thrust" in last.saturation
         pr = ref.position
         lim = self.pos_int_limit
         pi = self.pos_int
-        if not lateral_sat:
-            pi[0] = _clamp(pi[0] + (pr[0] - p[0]) * dt, lim)
-            pi[1] = _clamp(pi[1] + (pr[1] - p[1]) * dt, lim)
-        if not thrust_sat:
-            pi[2] = _clamp(pi[2] + (pr[2] - p[2]) * dt, lim)
-        acc_d = desired_acceleration(p, v, pr, ref.velocity, ref.acceleration, self.pos_int,
-                                     self.kp, self.kv, self.ki, self.drag_per_kg)
-        force = world_force(self.mass, acc_d)
+        if last is None or last.lateral_scale >= 1.0:
+            x, y = pi[0] + (pr[0] - p[0]) * dt, pi[1] + (pr[1] - p[1]) * dt
+            pi[0] = lim if x > lim else -lim if x < -lim else x
+            pi[1] = lim if y > lim else -lim if y < -lim else y
+        if last is None or "thrust" not in last.saturation:
+            z = pi[2] + (pr[2] - p[2]) * dt
+            pi[2] = lim if z > lim else -lim if z < -lim else z
+        force = position_force(p, v, pr, ref.velocity, ref.acceleration, pi, self.kp, self.kv, self.ki,
+                               self.drag_per_kg, self.mass)
 
         # -- attitude reference: the user's (FA) or from flatness (UA), blended while switching
         if w_ua < 1.0:
@@ -141,12 +136,12 @@ class FlightController:
 
         # -- attitude → rate → torque
         wd, a_ff, _ = rate_command(R, R_r, w_r, a_r, self.kr)
-        torque_sat = last is not None and "torque" in last.saturation
-        if not torque_sat:
+        if last is None or "torque" not in last.saturation:
             ri, (l0, l1, l2) = self.rate_int, self.rate_int_limit
-            ri[0] = _clamp(ri[0] + (wd[0] - omega[0]) * dt, l0)
-            ri[1] = _clamp(ri[1] + (wd[1] - omega[1]) * dt, l1)
-            ri[2] = _clamp(ri[2] + (wd[2] - omega[2]) * dt, l2)
+            x, y, z = ri[0] + (wd[0] - omega[0]) * dt, ri[1] + (wd[1] - omega[1]) * dt, ri[2] + (wd[2] - omega[2]) * dt
+            ri[0] = l0 if x > l0 else -l0 if x < -l0 else x
+            ri[1] = l1 if y > l1 else -l1 if y < -l1 else y
+            ri[2] = l2 if z > l2 else -l2 if z < -l2 else z
         tau = rate_torque(wd, omega, self.rate_int, a_ff, self.inertia, self.kpw, self.kiw)
         if self.kdw[0] or self.kdw[1] or self.kdw[2]:
             prev = self._prev_omega or omega
@@ -162,8 +157,9 @@ class FlightController:
             thrust = (thrust[0], thrust[1], tz)
             alloc = self.allocator.allocate(thrust[0], thrust[1], tz, tau[0], tau[1], tau[2])
         self._last_alloc = alloc
-        # acceleration this command asks for, in the world (estimator input)
-        k = alloc.lateral_scale
-        fb = mat_vec(R, (thrust[0] * k, thrust[1] * k, thrust[2]))
-        acc_cmd = (fb[0] / self.mass, fb[1] / self.mass, fb[2] / self.mass - GRAVITY)
+        # acceleration this command asks for, in the world (estimator input): R (k Tx, k Ty, Tz) / m
+        k = alloc.lateral_scale / self.mass
+        bx, by, bz = thrust[0] * k, thrust[1] * k, thrust[2] / self.mass
+        acc_cmd = (R[0] * bx + R[1] * by + R[2] * bz, R[3] * bx + R[4] * by + R[5] * bz,
+                   R[6] * bx + R[7] * by + R[8] * bz - GRAVITY)
         return ControlOutput(alloc, thrust, tau, R_r, acc_cmd, w_ua, wd)
