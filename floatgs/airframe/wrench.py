@@ -16,6 +16,7 @@ import math
 from typing import NamedTuple
 
 from floatgs.airframe.params import AirframeParams
+from floatgs.records import record_maker
 
 S2 = math.sqrt(0.5)
 SQRT2 = math.sqrt(2.0)
@@ -92,6 +93,9 @@ class Allocation(NamedTuple):
     lateral_scale: float  # 1 = full lateral force, < 1 = reduced to stay within the servos
     saturated: bool
     saturation: str  # comma-separated limits that bound: thrust, yaw, lateral, torque
+
+
+_new_allocation = record_maker(Allocation)
 
 
 class Allocator:
@@ -181,7 +185,7 @@ class Allocator:
         self._drag_guess = drag
         if not (thrust_flag or yaw_flag or clipped or k < 1.0 - 1e-9):
             # every lift within its limit, so every angle is within the servo range
-            return Allocation((f1, total - f1, th1, th2, de1, de2), 1.0, False, "")
+            return _new_allocation(((f1, total - f1, th1, th2, de1, de2), 1.0, False, ""))
         lim = self.limit_rad
         u = (f1, total - f1, _clip(th1, lim), _clip(th2, lim), _clip(de1, lim), _clip(de2, lim))
         flags = [name for name, on in (("lateral", k < 1.0 - 1e-9), ("thrust", thrust_flag),

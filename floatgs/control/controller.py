@@ -18,6 +18,7 @@ from floatgs.control.modes import ModeManager
 from floatgs.control.position import GRAVITY, body_force, position_force
 from floatgs.control.so3 import Mat3, Quat, Vec3, mat_to_quat, quat_slerp, quat_to_mat, rpy_to_mat
 from floatgs.control.trajectories import Reference
+from floatgs.records import record_maker
 from floatgs.vehicle import FlightMode
 
 ZERO3 = (0.0, 0.0, 0.0)
@@ -31,6 +32,9 @@ class ControlOutput(NamedTuple):
     accel_world: Vec3  # acceleration the command should produce (for the estimator)
     ua_weight: float
     rate_setpoint: Vec3  # ω_d
+
+
+_new_output = record_maker(ControlOutput)
 
 
 def euler_rates_to_body(rpy: Vec3, rate: Vec3, acc: Vec3) -> tuple[Vec3, Vec3]:
@@ -60,6 +64,7 @@ class FlightController:
         self.pos_int_limit = g.position_integral_limit_m_s
         self.rate_int_limit = tuple(g.rate_integral_limit_nm / k if k > 0 else 0.0 for k in g.rate_ki)
         self.lookahead = g.force_lookahead_s
+        self._use_kd = any(self.kdw)
         self.gyro_alpha = tuple(1.0 - math.exp(-2.0 * math.pi * hz * control_dt_s) for hz in g.gyro_cutoff_hz)
         self.allocator = Allocator(params)
         self.modes = ModeManager(mode, g.mode_blend_s)
@@ -143,7 +148,7 @@ class FlightController:
             ri[1] = l1 if y > l1 else -l1 if y < -l1 else y
             ri[2] = l2 if z > l2 else -l2 if z < -l2 else z
         tau = rate_torque(wd, omega, self.rate_int, a_ff, self.inertia, self.kpw, self.kiw)
-        if self.kdw[0] or self.kdw[1] or self.kdw[2]:
+        if self._use_kd:
             prev = self._prev_omega or omega
             tau = tuple(tau[i] - self.kdw[i] * (omega[i] - prev[i]) / dt for i in range(3))
             self._prev_omega = omega
@@ -162,4 +167,4 @@ class FlightController:
         bx, by, bz = thrust[0] * k, thrust[1] * k, thrust[2] / self.mass
         acc_cmd = (R[0] * bx + R[1] * by + R[2] * bz, R[3] * bx + R[4] * by + R[5] * bz,
                    R[6] * bx + R[7] * by + R[8] * bz - GRAVITY)
-        return ControlOutput(alloc, thrust, tau, R_r, acc_cmd, w_ua, wd)
+        return _new_output((alloc, thrust, tau, R_r, acc_cmd, w_ua, wd))

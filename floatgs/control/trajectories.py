@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from floatgs.records import record_maker
 from floatgs.vehicle import FlightMode
 
 Vec3 = tuple[float, float, float]
@@ -28,6 +29,9 @@ class Reference(NamedTuple):
     rpy_rate: Vec3 = ZERO
     rpy_acc: Vec3 = ZERO
     mode: FlightMode | None = None  # None: keep whatever mode the vehicle is in
+
+
+_new_reference = record_maker(Reference)
 
 
 class Hold:
@@ -180,13 +184,13 @@ class Figure8:
         r1s = r1 * r1
         kj2, ks3, ks2 = 3.0 * r1 * r2, 6.0 * r1s * r2, 3.0 * r2 * r2 + 4.0 * r1 * r3
         cx, cy, cz = self.center
-        return Reference(
+        return _new_reference((
             (cx + x0, cy + y0, cz),
             (x1 * r1, y1 * r1, 0.0),
             (x2 * r1s + x1 * r2, y2 * r1s + y1 * r2, 0.0),
             (x3 * r1s * r1 + x2 * kj2 + x1 * r3, y3 * r1s * r1 + y2 * kj2 + y1 * r3, 0.0),
             (x4 * r1s * r1s + x3 * ks3 + x2 * ks2 + x1 * r4, y4 * r1s * r1s + y3 * ks3 + y2 * ks2 + y1 * r4, 0.0),
-            self.rpy, ZERO, ZERO, mode)
+            self.rpy, ZERO, ZERO, mode))
 
 
 def bimodal_figure8(center: Vec3 = (0.0, 0.0, 1.0), fa_vmax: float = 1.5, fa_amax: float = 0.7,

@@ -24,6 +24,7 @@ from floatgs.control.controller import ControlOutput, FlightController
 from floatgs.control.estimator import StateEstimator
 from floatgs.control.so3 import Quat, Vec3
 from floatgs.control.trajectories import Reference
+from floatgs.records import record_maker
 from floatgs.sim.drone_body import create_drone_body
 from floatgs.sim.sensors import Gyro, MotionCapture
 from floatgs.vehicle import FlightMode, rpy_to_quat
@@ -58,6 +59,9 @@ class TrueState(NamedTuple):
     quat_wxyz: Quat
     omega_body: Vec3
     R: tuple[float, ...]
+
+
+_new_state = record_maker(TrueState)
 
 
 class Simulation:
@@ -107,7 +111,7 @@ class Simulation:
         R = p.getMatrixFromQuaternion(orn)
         wb = (R[0] * ang[0] + R[3] * ang[1] + R[6] * ang[2], R[1] * ang[0] + R[4] * ang[1] + R[7] * ang[2],
               R[2] * ang[0] + R[5] * ang[1] + R[8] * ang[2])
-        return TrueState(pos, lin, (orn[3], orn[0], orn[1], orn[2]), wb, R)
+        return _new_state((pos, lin, (orn[3], orn[0], orn[1], orn[2]), wb, R))
 
     def reset(self, position: Vec3, rpy: Vec3 = ZERO3, mode: FlightMode = FlightMode.FULLY_ACTUATED,
               airborne: bool = True) -> None:
