@@ -48,7 +48,9 @@ class ActuatorModel:
         x[0] += (cmd[0] - x[0]) * al
         x[1] += (cmd[1] - x[1]) * al
         g, mx = self.servo_gain, self.servo_step_max
-        for i in (2, 3, 4, 5):
-            dx = (cmd[i] - x[i]) * g
-            x[i] += mx if dx > mx else -mx if dx < -mx else dx
+        d2, d3, d4, d5 = (cmd[2] - x[2]) * g, (cmd[3] - x[3]) * g, (cmd[4] - x[4]) * g, (cmd[5] - x[5]) * g
+        x[2] += mx if d2 > mx else -mx if d2 < -mx else d2
+        x[3] += mx if d3 > mx else -mx if d3 < -mx else d3
+        x[4] += mx if d4 > mx else -mx if d4 < -mx else d4
+        x[5] += mx if d5 > mx else -mx if d5 < -mx else d5
         return x

@@ -16,7 +16,7 @@ import numpy as np
 import scipy.linalg
 
 from floatgs.airframe.params import AirframeParams
-from floatgs.control.so3 import Quat, Vec3, quat_exp, quat_log, quat_mul, quat_normalize
+from floatgs.control.so3 import Quat, Vec3, quat_mul, quat_normalize
 
 
 def kalman_gains(period_s: float, accel_noise: float, bias_noise: float, pos_noise: float) -> Vec3:
@@ -109,9 +109,11 @@ class StateEstimator:
             b[2] += kb * r
             c = self.correction
             w, x, y, z = quat_mul(c, self.history[1][3]) if self.latency_ticks else quat_mul(c, self.gyro_chain)
-            e = quat_log(quat_mul(qm, (w, -x, -y, -z)))  # residual in the world frame
-            k = self.ATTITUDE_GAIN
-            self.correction = quat_normalize(quat_mul(quat_exp(e[0] * k, e[1] * k, e[2] * k), c))
+            # residual in the world frame, r = qm ⊗ q⁻¹; its vector part is sin(angle/2) along the axis,
+            # the half rotation vector to third order in the milliradian residuals of a mocap sample
+            rw, rx, ry, rz = quat_mul(qm, (w, -x, -y, -z))
+            k = self.ATTITUDE_GAIN if rw >= 0.0 else -self.ATTITUDE_GAIN  # the short way round
+            self.correction = quat_normalize(quat_mul((1.0, k * rx, k * ry, k * rz), c))
         kdt = self.latency_ticks * dt
         dt2 = dt * dt
         hb = 0.5 * kdt * kdt
