@@ -31,7 +31,7 @@ class Reference(NamedTuple):
     mode: FlightMode | None = None  # None: keep whatever mode the vehicle is in
 
 
-_new_reference = record_maker(Reference)
+reference_from_fields = record_maker(Reference)  # all nine fields in one tuple: the loop's fast path
 
 
 class Hold:
@@ -184,7 +184,7 @@ class Figure8:
         r1s = r1 * r1
         kj2, ks3, ks2 = 3.0 * r1 * r2, 6.0 * r1s * r2, 3.0 * r2 * r2 + 4.0 * r1 * r3
         cx, cy, cz = self.center
-        return _new_reference((
+        return reference_from_fields((
             (cx + x0, cy + y0, cz),
             (x1 * r1, y1 * r1, 0.0),
             (x2 * r1s + x1 * r2, y2 * r1s + y1 * r2, 0.0),

@@ -11,7 +11,7 @@ import bisect
 import math
 from collections.abc import Sequence
 
-from floatgs.control.trajectories import ZERO, Reference, Vec3
+from floatgs.control.trajectories import ZERO, Reference, Vec3, reference_from_fields
 from floatgs.vehicle import FlightMode
 
 
@@ -69,12 +69,12 @@ class WaypointPath:
         c1, c2, c3, c4 = s1 * k1, s2 * k2, s3 * k3, s4 * k2 * k2
         dx, dy, dz = p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]
         ra, rb, rc = self._drpy[i]
-        return Reference(
+        return reference_from_fields((
             (p0[0] + dx * s, p0[1] + dy * s, p0[2] + dz * s),
             (dx * c1, dy * c1, dz * c1), (dx * c2, dy * c2, dz * c2), (dx * c3, dy * c3, dz * c3),
             (dx * c4, dy * c4, dz * c4),
             (r0[0] + ra * s, r0[1] + rb * s, r0[2] + rc * s), (ra * c1, rb * c1, rc * c1),
-            (ra * c2, rb * c2, rc * c2), mode)
+            (ra * c2, rb * c2, rc * c2), mode))
 
     def active(self, t: float, on: str, off: str) -> bool:
         """Whether the last of the `on` / `off` events up to time t was `on`."""

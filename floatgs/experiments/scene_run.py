@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from floatgs.experiments.tracking import PoseLog, Progress
+from floatgs.experiments.tracking import PoseLog, Progress, gc_paused
 
 
 @dataclass
@@ -35,16 +35,17 @@ def fly_scene(sim: Any, world: Any, trajectory: Any, duration_s: float | None = 
     rows = []
     append = rows.append
     sample, step, update = trajectory.sample, sim.step, world.update
-    for i in range(n):
-        tm = sim.time_s - t0
-        ref = sample(tm)
-        out = step(ref)
-        update(sim, trajectory, tm)
-        st = sim.last_state
-        append((tm, st.position, ref.position, st.R, bool(out is not None and out.allocation.saturated),
-                sample_extra() if sample_extra is not None else 0.0))
-        if progress is not None and i % 500 == 0:
-            progress.update(tm)
+    with gc_paused():
+        for i in range(n):
+            tm = sim.time_s - t0
+            ref = sample(tm)
+            out = step(ref)
+            update(sim, trajectory, tm)
+            st = sim.last_state
+            append((tm, st.position, ref.position, st.R, out is not None and out.allocation.saturated,
+                    sample_extra() if sample_extra is not None else 0.0))
+            if progress is not None and i % 500 == 0:
+                progress.update(tm)
     if progress is not None:
         progress.update(duration)
         progress.close()

@@ -8,7 +8,8 @@ import math
 import struct
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -107,6 +108,19 @@ class TrackingLog(PoseLog):
         return path
 
 
+@contextmanager
+def gc_paused() -> Iterator[None]:
+    """The garbage collector off for a flight loop: the loop makes no reference cycles, and the
+    collections its allocations trigger would rescan the whole heap every few milliseconds."""
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
+
+
 # Column layout of the log: one flat row of doubles per control tick.
 _COLUMNS = (("t", 1), ("p", 3), ("R", 9), ("omega", 3), ("p_ref", 3), ("v_ref", 3), ("a_ref", 3),
             ("R_ref", 9), ("omega_cmd", 3), ("u_cmd", 6), ("u", 6), ("ua_weight", 1), ("saturated", 1))
@@ -126,14 +140,8 @@ def fly(sim: Simulation, trajectory: Any, duration_s: float | None = None,
     duration = duration_s if duration_s is not None else trajectory.duration_s
     n = int(round(duration / sim.control_dt))
     buf = bytearray(n * _ROW.size)
-    t0 = sim.time_s
-    gc_was_enabled = gc.isenabled()
-    gc.disable()  # the loop makes no cycles; full collections would rescan the whole heap every few ms
-    try:
-        _fly_into(buf, n, sim, trajectory.sample, t0, progress)
-    finally:
-        if gc_was_enabled:
-            gc.enable()
+    with gc_paused():
+        _fly_into(buf, n, sim, trajectory.sample, sim.time_s, progress)
     if progress is not None:
         progress.update(duration)
         progress.close()
