@@ -14,20 +14,21 @@ class ModeManager:
     """
 
     def __init__(self, mode: FlightMode = FlightMode.FULLY_ACTUATED, blend_s: float = 1.0) -> None:
-        self.mode = mode
         self.blend_s = blend_s
-        self.b = 1.0 if mode is FlightMode.UNDERACTUATED else 0.0
+        self.reset(mode)
 
     def request(self, mode: FlightMode) -> None:
         self.mode = mode
+        # b's target, kept as a number: an Enum member lookup costs ~0.5 µs in the control loop
+        self.target = 1.0 if mode is FlightMode.UNDERACTUATED else 0.0
 
     def reset(self, mode: FlightMode) -> None:
-        self.mode = mode
-        self.b = 1.0 if mode is FlightMode.UNDERACTUATED else 0.0
+        self.request(mode)
+        self.b = self.target
 
     def step(self, dt: float) -> float:
         """Advance the blend; returns the smoothed weight of the UA law in [0, 1]."""
-        target = 1.0 if self.mode is FlightMode.UNDERACTUATED else 0.0
+        target = self.target
         if self.b == target:
             return target
         d = dt / self.blend_s
