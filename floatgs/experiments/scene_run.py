@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import struct
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -25,15 +26,22 @@ class SceneLog(PoseLog):
     cpu_s: float = 0.0  # CPU time of this process during the flight (what a shared machine does not distort)
 
 
+_ROW = struct.Struct("18d")  # t, p (3), p_ref (3), R (9), saturated, extra
+
+
 def fly_scene(sim: Any, world: Any, trajectory: Any, duration_s: float | None = None,
               progress: Progress | None = None, sample_extra: Any = None) -> SceneLog:
-    """Fly `trajectory` from t = 0 of the simulation clock, calling `world.update` after every tick."""
+    """Fly `trajectory` from t = 0 of the simulation clock, calling `world.update` after every tick.
+
+    Rows are packed as doubles into one buffer (as `fly` does): a list of per-tick tuples would
+    leave tens of thousands of objects for the garbage collector to scan when the flight ends.
+    """
     duration = trajectory.duration_s if duration_s is None else duration_s
     wall0, cpu0 = time.perf_counter(), time.process_time()
     n = int(round(duration / sim.control_dt))
     t0 = sim.time_s
-    rows = []
-    append = rows.append
+    buf = bytearray(n * _ROW.size)
+    pack, size = _ROW.pack_into, _ROW.size
     sample, step, update = trajectory.sample, sim.step, world.update
     with gc_paused():
         for i in range(n):
@@ -42,14 +50,14 @@ def fly_scene(sim: Any, world: Any, trajectory: Any, duration_s: float | None = 
             out = step(ref)
             update(sim, trajectory, tm)
             st = sim.last_state
-            append((tm, st.position, ref.position, st.R, out is not None and out.allocation.saturated,
-                    sample_extra() if sample_extra is not None else 0.0))
+            pack(buf, i * size, tm, *st.position, *ref.position, *st.R,
+                 1.0 if out is not None and out.allocation.saturated else 0.0,
+                 sample_extra() if sample_extra is not None else 0.0)
             if progress is not None and i % 500 == 0:
                 progress.update(tm)
     if progress is not None:
         progress.update(duration)
         progress.close()
-    cols = list(zip(*rows, strict=True)) if rows else [[]] * 6
-    return SceneLog(np.array(cols[0]), np.array(cols[1]), np.array(cols[2]), np.array(cols[3]),
-                    np.array(cols[4], dtype=float), np.array(cols[5], dtype=float), time.perf_counter() - wall0,
-                    time.process_time() - cpu0)
+    rows = np.frombuffer(buf, dtype=np.float64).reshape(n, 18)
+    return SceneLog(rows[:, 0], rows[:, 1:4], rows[:, 4:7], rows[:, 7:16], rows[:, 16], rows[:, 17],
+                    time.perf_counter() - wall0, time.process_time() - cpu0)
