@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections import deque
+from collections.abc import Callable, Iterator
 
 import numpy as np
 
@@ -11,21 +13,16 @@ from floatgs.airframe.params import SensorParams
 from floatgs.control.so3 import Quat, Vec3, quat_mul, quat_normalize
 
 
-class _Noise:
-    """Standard normal draws handed out as plain-float rows, drawn ahead in blocks (cheap per call)."""
+def normal_rows(rng: np.random.Generator, width: int, block: int = 4096) -> Callable[[], list[float]]:
+    """A function returning the next row of `width` standard normal draws as plain floats.
 
-    def __init__(self, rng: np.random.Generator, width: int, block: int = 4096) -> None:
-        self.rng, self.width, self.block = rng, width, block
-        self._rows: list[list[float]] = []
-        self._i = 0
+    Rows are drawn ahead in blocks and handed out by a C-level iterator: one call per sample costs
+    a quarter of a Python method's in the control loop."""
+    def blocks() -> Iterator[list[list[float]]]:
+        while True:
+            yield rng.standard_normal((block, width)).tolist()
 
-    def next(self) -> list[float]:
-        if self._i >= len(self._rows):
-            self._rows = self.rng.standard_normal((self.block, self.width)).tolist()
-            self._i = 0
-        row = self._rows[self._i]
-        self._i += 1
-        return row
+    return itertools.chain.from_iterable(blocks()).__next__
 
 
 class MotionCapture:
@@ -36,7 +33,7 @@ class MotionCapture:
         self.every = max(1, int(round(1.0 / (params.mocap_rate_hz * control_dt_s))))
         self.pos_sigma = params.mocap_position_noise_m
         self.att_sigma = math.radians(params.mocap_attitude_noise_deg)
-        self.noise = _Noise(rng, 6)
+        self.noise = normal_rows(rng, 6)
         self.buffer: deque[tuple[Vec3, Quat]] = deque(maxlen=self.latency_ticks + 1)
         self.tick = 0
 
@@ -47,7 +44,7 @@ class MotionCapture:
         if len(self.buffer) <= self.latency_ticks or self.tick % self.every:
             return None
         (px, py, pz), q = self.buffer[0]
-        n = self.noise.next()
+        n = self.noise()
         s, a = self.pos_sigma, self.att_sigma
         # a noise rotation of a few milliradians: exp to first order, renormalised
         qn = quat_normalize(quat_mul(q, (1.0, 0.5 * n[3] * a, 0.5 * n[4] * a, 0.5 * n[5] * a)))
@@ -63,8 +60,8 @@ class Gyro:
 
     def __init__(self, params: SensorParams, rng: np.random.Generator) -> None:
         self.sigma = params.gyro_noise_rad_s
-        self.noise = _Noise(rng, 3)
+        self.noise = normal_rows(rng, 3)
 
     def sample(self, omega_body: Vec3) -> Vec3:
-        n, s = self.noise.next(), self.sigma
+        n, s = self.noise(), self.sigma
         return (omega_body[0] + n[0] * s, omega_body[1] + n[1] * s, omega_body[2] + n[2] * s)
