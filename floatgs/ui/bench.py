@@ -2,13 +2,17 @@
 
 - `ui_rtf`: simulated / wall time over `DURATION_S` (60 s) in the default scene, armed and flying
   the scene's mission (then holding), with the browser watching.
-- `ui_pose_hz`: how often the BROWSER's copy of the drone pose changes
-  (`window.__viserMutable.nodePoseData['/drone']`, polled in the page every 4 ms); median of the
-  three 20 s thirds of the run.
-- `ui_plot_hz`: how often the browser's uPlot charts get new data (the chart's `data` object is
-  replaced on each push; `window.__viserTestpoints.uplots`); median of the thirds.
+- `ui_pose_hz`: how often the 3-D view DRAWS a new drone pose: counted once per displayed frame
+  (requestAnimationFrame), when three.js rendered a frame since the last one
+  (`__viserTestpoints.rendererInfo.render.frame`) and the browser's copy of the pose
+  (`window.__viserMutable.nodePoseData['/drone']`) differs from the one the previous rendered frame
+  drew; median of the three 20 s thirds of the run. (A poll on a 4 ms timer under-counts: Chromium
+  starves timers while the page renders, it ran at ≈ 8 Hz with frames at ≈ 14 Hz.)
+- `ui_plot_hz`: how often a displayed frame shows new chart data (some uPlot chart's `data` object
+  was replaced since the previous frame; `window.__viserTestpoints.uplots`); median of the thirds.
+- `ui_render_hz`: frames the 3-D view rendered per second (the ceiling of `ui_pose_hz`).
 - `ui_ws_frames_hz`: websocket messages the browser received per second (what the server delivers;
-  `ui_pose_hz` below it means the browser's renderer, software WebGL here, is the limit).
+  `ui_render_hz` below it means the browser's renderer, software WebGL here, is the limit).
 - `slider_to_setpoint_ms`: server side, from the moment viser decoded a slider change (the
   handle's `update_timestamp`) to the control tick in which the simulation loop applied the new
   setpoint (a loop listener sees the setpoint filter's target change); median over `SLIDER_MOVES`
@@ -27,18 +31,25 @@ SLIDER_MOVES = 30
 VIEWPORT = (1280, 800)  # the browser window; the 3-D canvas is what the docked panels leave of it
 
 JS_COUNTERS = """() => {
-  const c = window.__benchCounters = {pose: 0, plot: 0};
-  let lastPose = null; const lastData = {};
-  setInterval(() => {
+  const c = window.__benchCounters = {pose: 0, plot: 0, render: 0};
+  let lastFrame = null, lastPose = null; const lastData = {};
+  const tick = () => {
+    const frame = window.__viserTestpoints?.rendererInfo?.render?.frame;
     const p = window.__viserMutable?.nodePoseData?.['/drone'];
-    if (p) { const k = p.position.join(',') + p.wxyz.join(','); if (k !== lastPose) { c.pose++; lastPose = k; } }
-    const u = window.__viserTestpoints?.uplots ?? {};
+    if (frame !== undefined && frame !== lastFrame) {
+      if (lastFrame !== null) c.render += frame - lastFrame;
+      lastFrame = frame;
+      const k = p ? p.position.join(',') + p.wxyz.join(',') : null;
+      if (k !== null && k !== lastPose) { c.pose++; lastPose = k; }
+    }
     let changed = false;
-    for (const [id, v] of Object.entries(u)) {
+    for (const [id, v] of Object.entries(window.__viserTestpoints?.uplots ?? {})) {
       if (v.chart.data !== lastData[id]) { lastData[id] = v.chart.data; changed = true; }
     }
     if (changed) c.plot++;
-  }, 4);
+    requestAnimationFrame(tick);
+  };
+  requestAnimationFrame(tick);
 }"""
 
 
@@ -95,7 +106,7 @@ def ui_bench() -> dict[str, Any]:
                 time.sleep(DURATION_S / 3)
                 c1, f1 = page.evaluate("() => ({...window.__benchCounters})"), frames[0]
                 dw = time.perf_counter() - w0
-                thirds.append(((c1["pose"] - c0["pose"]) / dw, (c1["plot"] - c0["plot"]) / dw, (f1 - f0) / dw))
+                thirds.append(tuple((c1[k] - c0[k]) / dw for k in ("pose", "plot", "render")) + ((f1 - f0) / dw,))
             rtf = (vehicle.state().time_s - sim0) / (time.perf_counter() - wall0)
             page.close()
     finally:
@@ -106,7 +117,8 @@ def ui_bench() -> dict[str, Any]:
         "ui_plot_hz": statistics.median(t[1] for t in thirds),
         "slider_to_setpoint_ms": statistics.median(latencies) if latencies else float("nan"),
         "slider_to_setpoint_ms_p95": _p95(latencies),
-        "ui_ws_frames_hz": statistics.median(t[2] for t in thirds),
+        "ui_render_hz": statistics.median(t[2] for t in thirds),
+        "ui_ws_frames_hz": statistics.median(t[3] for t in thirds),
         "ui_bench_scene": station.scene_name,
         "ui_bench_viewport": f"{VIEWPORT[0]}x{VIEWPORT[1]}",
     }
