@@ -8,8 +8,11 @@ from contextlib import contextmanager
 from typing import Any
 
 CHROMIUM = "/usr/bin/chromium"
+# --webgl-msaa-sample-count=0: WebGL without 4x multisampling. SwiftShader rasterises every sample
+# on the CPU; without it the 3-D view renders ~25 % more frames here (a GPU antialiases for free).
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                 "--disable-background-networking", "--disable-component-update", "--disable-sync"]
+                 "--disable-background-networking", "--disable-component-update", "--disable-sync",
+                 "--webgl-msaa-sample-count=0"]
 
 # JS run in the page: the pose of a scene node and the newest x of every uPlot chart.
 JS_POSE = "(name) => { const p = window.__viserMutable?.nodePoseData?.[name]; return p ? " \
