@@ -280,3 +280,25 @@ def test_generic_missions_keep_clear_of_scene_geometry():
                                                      (0.0, 0.0, 0.0), (1.0, 0.0, 0.0)),))
     with pytest.raises(ValueError, match="blocker"):
         build_mission(MISSIONS[0], ws, None, blocked)
+
+
+# -- 3-D view geometry -----------------------------------------------------------------------------
+
+
+def test_hull_outline_without_collinear_points_keeps_the_shape():
+    from floatgs.airframe.geometry import hull_outline
+    from floatgs.ui.drone_view import without_collinear
+
+    full = hull_outline(load_airframe())
+    kept = without_collinear(full)
+    assert 8 <= len(kept) < len(full)
+
+    def on_polygon(p: tuple[float, float]) -> bool:
+        for a, b in zip(kept, kept[1:] + kept[:1], strict=True):
+            ab, ap = np.subtract(b, a), np.subtract(p, a)
+            t = float(np.clip(np.dot(ap, ab) / np.dot(ab, ab), 0.0, 1.0))
+            if np.linalg.norm(ap - t * ab) < 1e-9:
+                return True
+        return False
+
+    assert all(on_polygon(p) for p in full)  # every dropped point lies on an edge that is kept

@@ -38,6 +38,19 @@ def prism_mesh(outline: list[tuple[float, float]], z0: float, z1: float) -> tupl
     return verts.astype(np.float32), np.array(faces, dtype=np.uint32)
 
 
+def without_collinear(outline: list[tuple[float, float]], tol_m: float = 1e-6) -> list[tuple[float, float]]:
+    """`outline` less the points lying on a straight edge between their neighbours (the clipped
+    rectangle's flat sides): the same shape in fewer triangles and rim segments, which software
+    WebGL pays for one by one (72 points → 28 for the FLOAT hull)."""
+    n = len(outline)
+    keep = []
+    for i in range(n):
+        (ax, ay), (bx, by), (cx, cy) = outline[i - 1], outline[i], outline[(i + 1) % n]
+        if abs((bx - ax) * (cy - ay) - (by - ay) * (cx - ax)) > tol_m * math.dist((ax, ay), (cx, cy)):
+            keep.append(outline[i])
+    return keep
+
+
 def cone_mesh(r0: float, r1: float, length: float, segments: int = 24) -> tuple[np.ndarray, np.ndarray]:
     """An open truncated cone from z = 0 (radius r0) down to z = −length (radius r1)."""
     a = np.linspace(0.0, 2.0 * math.pi, segments, endpoint=False)
@@ -78,14 +91,16 @@ class DroneView:
         hz = 0.5 * b.hull_height_m
         self.hover_n = 0.5 * b.mass_kg * 9.81
         self.frame = scene.add_frame(root, show_axes=False)
-        verts, faces = prism_mesh(hull_outline(params), -hz, hz)
+        outline = without_collinear(hull_outline(params))
+        verts, faces = prism_mesh(outline, -hz, hz)
         self.hull = scene.add_mesh_simple(f"{root}/hull", verts, faces, color=(120, 150, 180), opacity=0.28,
                                           side="double", cast_shadow=True)
-        for z, name in ((-hz, "bottom"), (hz, "top")):  # rims make the outline readable
-            ring = np.array([(x, y, z) for x, y in hull_outline(params)])
-            seg = np.stack([ring, np.roll(ring, -1, axis=0)], axis=1)
-            scene.add_line_segments(f"{root}/rim_{name}", seg, (40, 60, 80), thickness=1.5,
-                                    thickness_units="screen")  # screen lines: one pass (cheaper in software GL)
+        rims = []  # top and bottom rims make the outline readable
+        for z in (-hz, hz):
+            ring = np.array([(x, y, z) for x, y in outline])
+            rims.append(np.stack([ring, np.roll(ring, -1, axis=0)], axis=1))
+        scene.add_line_segments(f"{root}/rims", np.concatenate(rims), (40, 60, 80), thickness=1.5,
+                                thickness_units="screen")  # screen lines: one pass (cheaper in software GL)
         self.axes = scene.add_frame(f"{root}/axes", axes_length=0.09, axes_radius=0.004)
         # Rotors: two-blade props on a hub, upper at the top, lower between the surface pairs.
         self.rotor_z = {"upper": hz - 0.03, "lower": 0.5 * (s.l1_m - s.l2_m) + 0.01}

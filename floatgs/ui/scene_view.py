@@ -29,7 +29,7 @@ def _rpy_wxyz(rpy: Any) -> tuple[float, float, float, float]:
 class SceneView:
     """Scene nodes under /world; `set_scene(spec)` redraws the static part, `update(...)` the rest."""
 
-    def __init__(self, scene: viser.SceneApi, trail_points: int = 150) -> None:
+    def __init__(self, scene: viser.SceneApi, trail_points: int = 80) -> None:
         self.scene = scene
         scene.set_up_direction("+z")
         self.grid = scene.add_grid("/world/floor", width=8.0, height=8.0, cell_size=0.25, section_size=1.0,
@@ -44,6 +44,8 @@ class SceneView:
         self.trail_ref: deque[tuple[float, float, float]] = deque(maxlen=trail_points)
         self.trail_act: deque[tuple[float, float, float]] = deque(maxlen=trail_points)
         # A fixed number of segments (padded), so the per-segment colours always match the points.
+        # 80 points: 8 s of flight at TRAIL_HZ. Software WebGL draws each segment of a screen-width
+        # line as an instance of its own (~30 µs each here), so a longer trail costs frame rate.
         self.trail_n = trail_points
         empty = np.zeros((trail_points - 1, 2, 3), np.float32)
         self.ref_line = scene.add_line_segments("/world/trail_reference", empty, (47, 158, 68), thickness=2.5,
