@@ -143,7 +143,8 @@ class FlightController:
         wd, a_ff, _ = rate_command(R, R_r, w_r, a_r, self.kr)
         if last is None or "torque" not in last.saturation:
             ri, (l0, l1, l2) = self.rate_int, self.rate_int_limit
-            x, y, z = ri[0] + (wd[0] - omega[0]) * dt, ri[1] + (wd[1] - omega[1]) * dt, ri[2] + (wd[2] - omega[2]) * dt
+            x, y = ri[0] + (wd[0] - omega[0]) * dt, ri[1] + (wd[1] - omega[1]) * dt
+            z = ri[2] + (wd[2] - omega[2]) * dt
             ri[0] = l0 if x > l0 else -l0 if x < -l0 else x
             ri[1] = l1 if y > l1 else -l1 if y < -l1 else y
             ri[2] = l2 if z > l2 else -l2 if z < -l2 else z
