@@ -14,7 +14,7 @@ import time
 from collections.abc import Callable
 from typing import Any
 
-RUNS = 3
+RUNS = 5  # median of five: one slow run (a busy host) does not move it
 
 
 def _median_rtf(run: Callable[[], tuple[float, float]], runs: int = RUNS) -> float:
