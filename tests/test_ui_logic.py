@@ -302,3 +302,27 @@ def test_hull_outline_without_collinear_points_keeps_the_shape():
         return False
 
     assert all(on_polygon(p) for p in full)  # every dropped point lies on an edge that is kept
+
+
+def test_workspace_outline_is_the_boxs_twelve_edges():
+    from floatgs.ui.scene_view import box_edges
+
+    seg = box_edges(np.array([-1.0, -0.5, 0.0]), np.array([1.0, 0.5, 2.0]))
+    assert seg.shape == (12, 2, 3)
+    steps = np.abs(seg[:, 1] - seg[:, 0])
+    assert np.all(np.count_nonzero(steps > 0, axis=1) == 1)  # each edge runs along one axis
+    assert sorted(np.round(steps.sum(axis=1), 6)) == [1.0] * 4 + [2.0] * 8
+
+
+def test_floor_covers_the_workspace_and_a_margin_on_whole_metres():
+    from types import SimpleNamespace
+
+    from floatgs.ui.scene_view import FLOOR_M, SceneView
+
+    view = SimpleNamespace(grid=SimpleNamespace())
+    SceneView.fit_floor(view, (np.array([-1.6, -1.0, 0.0]), np.array([1.6, 1.0, 2.0])))  # the gap's
+    assert view.grid.position == (0.0, 0.0, 0.0) and (view.grid.width, view.grid.height) == (6.0, 4.0)
+    SceneView.fit_floor(view, (np.array([0.0, -0.15, 0.85]), np.array([0.4, 0.15, 1.15])))  # a small one
+    assert (view.grid.width, view.grid.height) == (4.0, 4.0)
+    SceneView.fit_floor(view, None)
+    assert (view.grid.width, view.grid.height) == (FLOOR_M, FLOOR_M)

@@ -12,6 +12,16 @@ import viser
 
 from floatgs.vehicle import VehicleState
 
+FLOOR_M = 8.0  # side of the floor grid without a scene
+FLOOR_MARGIN_M = 1.0  # with one: floor beyond the workspace on each side (whole metres, ≥ 2 m from the centre)
+
+
+def box_edges(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """The 12 edges of the axis-aligned box [lo, hi] as (12, 2, 3) segments."""
+    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
+    edges = [(i, j) for i in range(8) for j in range(i + 1, 8) if bin(i ^ j).count("1") == 1]
+    return np.array([[corners[i], corners[j]] for i, j in edges], np.float32)
+
 
 def _rgb(color: Any) -> tuple[int, int, int]:
     c = tuple(float(v) for v in color)
@@ -32,7 +42,7 @@ class SceneView:
     def __init__(self, scene: viser.SceneApi, trail_points: int = 80) -> None:
         self.scene = scene
         scene.set_up_direction("+z")
-        self.grid = scene.add_grid("/world/floor", width=8.0, height=8.0, cell_size=0.25, section_size=1.0,
+        self.grid = scene.add_grid("/world/floor", width=FLOOR_M, height=FLOOR_M, cell_size=0.25, section_size=1.0,
                                    plane_color=(236, 240, 244), plane_opacity=1.0, shadow_opacity=0.25,
                                    cell_color=(205, 210, 216), section_color=(150, 158, 168))
         self.static: list[Any] = []
@@ -62,6 +72,7 @@ class SceneView:
         self.static = []
         self.clear_dynamic()
         if spec is None:
+            self.fit_floor(None)
             return
         for i, g in enumerate(getattr(spec, "geometry", ())):
             name = f"/world/scene/{i}_{getattr(g, 'name', 'part')}".replace(" ", "_")
@@ -75,10 +86,24 @@ class SceneView:
                     name, float(g.radius_m), float(g.height_m), color, position=tuple(g.center_m)))
         lo = np.array(getattr(spec, "workspace_min_m", (0, 0, 0)), float)
         hi = np.array(getattr(spec, "workspace_max_m", (0, 0, 0)), float)
-        if np.all(hi > lo):
-            self.static.append(self.scene.add_box("/world/workspace", (120, 120, 120), tuple(hi - lo),
-                                                  wireframe=True, position=tuple(0.5 * (lo + hi)),
-                                                  cast_shadow=False, receive_shadow=False))
+        if np.all(hi > lo):  # screen lines: a wireframe box's long GL lines cost more in software GL
+            self.static.append(self.scene.add_line_segments("/world/workspace", box_edges(lo, hi), (120, 120, 120),
+                                                            thickness=1.0, thickness_units="screen"))
+            self.fit_floor((lo, hi))
+        else:
+            self.fit_floor(None)
+
+    def fit_floor(self, workspace: tuple[np.ndarray, np.ndarray] | None) -> None:
+        """The floor grid under the workspace and a margin (or FLOOR_M square without one): floor far
+        beyond the scene is only pixels for software WebGL to shade."""
+        if workspace is None:
+            self.grid.position, self.grid.width, self.grid.height = (0.0, 0.0, 0.0), FLOOR_M, FLOOR_M
+            return
+        lo, hi = workspace
+        centre = np.round(0.5 * (lo[:2] + hi[:2]))  # whole metres, so the 1 m sections stay on them
+        half = np.maximum(np.ceil(np.maximum(centre - lo[:2], hi[:2] - centre) + FLOOR_MARGIN_M), 2.0)
+        self.grid.position = (float(centre[0]), float(centre[1]), 0.0)
+        self.grid.width, self.grid.height = 2.0 * float(half[0]), 2.0 * float(half[1])
 
     def clear_dynamic(self) -> None:
         for attr in ("cloth", "drops"):
