@@ -93,8 +93,9 @@ class DroneView:
         self.frame = scene.add_frame(root, show_axes=False)
         outline = without_collinear(hull_outline(params))
         verts, faces = prism_mesh(outline, -hz, hz)
+        # Front faces only: a see-through double-sided mesh is drawn twice (back, then front).
         self.hull = scene.add_mesh_simple(f"{root}/hull", verts, faces, color=(120, 150, 180), opacity=0.28,
-                                          side="double", cast_shadow=True)
+                                          side="front", cast_shadow=True)
         rims = []  # top and bottom rims make the outline readable
         for z in (-hz, hz):
             ring = np.array([(x, y, z) for x, y in outline])

@@ -49,7 +49,8 @@ class SceneView:
         self.cloth = None
         self.cloth_faces_n = -1
         self.drops = None
-        self.ref_marker = scene.add_icosphere("/world/reference", radius=0.025, color=(47, 158, 68), opacity=0.8)
+        # Opaque: a see-through marker costs a blended, sorted draw in software WebGL.
+        self.ref_marker = scene.add_icosphere("/world/reference", radius=0.025, color=(47, 158, 68))
         self.ref_axes = scene.add_frame("/world/reference/axes", axes_length=0.12, axes_radius=0.003)
         self.trail_ref: deque[tuple[float, float, float]] = deque(maxlen=trail_points)
         self.trail_act: deque[tuple[float, float, float]] = deque(maxlen=trail_points)
