@@ -17,12 +17,26 @@ from typing import Any
 RUNS = 5  # median of five: one slow run (a busy host) does not move it
 
 
-def _median_rtf(run: Callable[[], tuple[float, float]], runs: int = RUNS) -> float:
-    rtfs = []
+def _median_rtf(run: Callable[[], tuple[float, float, float]], runs: int = RUNS) -> tuple[float, float]:
+    """Median real-time factors of `run` (returning simulated, wall and CPU seconds): on the wall clock,
+    and on this thread's CPU time, which a host shared with other work distorts much less."""
+    wall, cpu = [], []
     for _ in range(runs):
-        sim_s, wall_s = run()
-        rtfs.append(sim_s / wall_s)
-    return statistics.median(rtfs)
+        sim_s, wall_s, cpu_s = run()
+        wall.append(sim_s / wall_s)
+        cpu.append(sim_s / cpu_s)
+    return statistics.median(wall), statistics.median(cpu)
+
+
+class _Timer:
+    """Wall and thread CPU seconds of a `with` block."""
+
+    def __enter__(self) -> _Timer:
+        self.wall0, self.cpu0 = time.perf_counter(), time.thread_time()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.wall_s, self.cpu_s = time.perf_counter() - self.wall0, time.thread_time() - self.cpu0
 
 
 def core_bench() -> dict[str, Any]:
@@ -31,26 +45,24 @@ def core_bench() -> dict[str, Any]:
     from floatgs.experiments.tracking import fly
     from floatgs.sim.simulation import SimConfig, Simulation
 
-    def hover() -> tuple[float, float]:
-        with Simulation(config=SimConfig(ground=False), start_position=(0.0, 0.0, 1.0)) as sim:
-            t0 = time.perf_counter()
+    def hover() -> tuple[float, float, float]:
+        with Simulation(config=SimConfig(ground=False), start_position=(0.0, 0.0, 1.0)) as sim, _Timer() as tm:
             fly(sim, Hold((0.0, 0.0, 1.0)), duration_s=20.0)
-            return 20.0, time.perf_counter() - t0
+        return 20.0, tm.wall_s, tm.cpu_s
 
     traj = bimodal_figure8()
 
-    def figure8(profile: bool = False) -> tuple[float, float]:
+    def figure8(profile: bool = False) -> tuple[float, float, float]:
         with Simulation(config=SimConfig(ground=False), start_position=traj.sample(0.0).position) as sim:
             if profile:
                 sim.profile = {}
-            t0 = time.perf_counter()
-            fly(sim, traj)
-            wall = time.perf_counter() - t0
+            with _Timer() as tm:
+                fly(sim, traj)
             if profile:
                 figure8.profile = dict(sim.profile)  # type: ignore[attr-defined]
-            return traj.duration_s, wall
+        return traj.duration_s, tm.wall_s, tm.cpu_s
 
-    def bare_pybullet() -> tuple[float, float]:
+    def bare_pybullet() -> tuple[float, float, float]:
         """The ceiling: one body, six forces and a state read per 1 kHz step, no Python model."""
         import pybullet as p
 
@@ -62,19 +74,20 @@ def core_bench() -> dict[str, Any]:
             p.setTimeStep(0.001, cid)
             body = create_drone_body(cid, load_airframe(), (0.0, 0.0, 1.0))
             force, zero = (0.0, 0.0, 9.34), (0.0, 0.0, 0.0)
-            t0 = time.perf_counter()
-            for _ in range(20000):
-                for _ in range(6):
-                    p.applyExternalForce(body, -1, force, zero, p.LINK_FRAME, cid)
-                p.getBasePositionAndOrientation(body, cid)
-                p.getBaseVelocity(body, cid)
-                p.stepSimulation(cid)
-            return 20.0, time.perf_counter() - t0
+            with _Timer() as tm:
+                for _ in range(20000):
+                    for _ in range(6):
+                        p.applyExternalForce(body, -1, force, zero, p.LINK_FRAME, cid)
+                    p.getBasePositionAndOrientation(body, cid)
+                    p.getBaseVelocity(body, cid)
+                    p.stepSimulation(cid)
+            return 20.0, tm.wall_s, tm.cpu_s
         finally:
             p.disconnect(cid)
 
-    out: dict[str, Any] = {"hover_rtf": _median_rtf(hover), "figure8_rtf": _median_rtf(figure8),
-                           "bare_pybullet_rtf": _median_rtf(bare_pybullet)}
+    out: dict[str, Any] = {}
+    for name, run in (("hover", hover), ("figure8", figure8), ("bare_pybullet", bare_pybullet)):
+        out[f"{name}_rtf"], out[f"{name}_cpu_rtf"] = _median_rtf(run)
     # the same machine's ceiling in the same run: robust to how busy the host is
     out["figure8_over_bare_pybullet"] = out["figure8_rtf"] / out["bare_pybullet_rtf"]
     figure8(profile=True)
