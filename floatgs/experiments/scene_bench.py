@@ -3,7 +3,7 @@
 gap_rtf: the FA gap mission; curtain_rtf: the curtain mission with the cloth, the hooks and the wake
 drag (FLOAT); watering_rtf: the watering mission with the particles. Default rates, one process. Like
 `figure8_rtf`, the flight itself is timed on the wall clock (building the world is not; the gap's
-figure with it is `gap_with_setup_rtf`). `*_cpu_rtf` divide by this process's CPU time instead, which
+figure with it is `gap_with_setup_rtf`). `*_cpu_rtf` divide by the flying thread's CPU time instead, which
 a machine shared with other work distorts much less.
 """
 

@@ -23,7 +23,7 @@ class SceneLog(PoseLog):
     saturated: np.ndarray
     extra: np.ndarray  # whatever `sample_extra` returned each tick (float), or zeros
     wall_s: float = 0.0  # wall time of the flight itself (no set-up)
-    cpu_s: float = 0.0  # CPU time of this process during the flight (what a shared machine does not distort)
+    cpu_s: float = 0.0  # CPU time of the flying thread (what a shared machine does not distort)
 
 
 _ROW = struct.Struct("18d")  # t, p (3), p_ref (3), R (9), saturated, extra
@@ -37,7 +37,7 @@ def fly_scene(sim: Any, world: Any, trajectory: Any, duration_s: float | None = 
     leave tens of thousands of objects for the garbage collector to scan when the flight ends.
     """
     duration = trajectory.duration_s if duration_s is None else duration_s
-    wall0, cpu0 = time.perf_counter(), time.process_time()
+    wall0, cpu0 = time.perf_counter(), time.thread_time()
     n = int(round(duration / sim.control_dt))
     t0 = sim.time_s
     buf = bytearray(n * _ROW.size)
@@ -60,4 +60,4 @@ def fly_scene(sim: Any, world: Any, trajectory: Any, duration_s: float | None = 
         progress.close()
     rows = np.frombuffer(buf, dtype=np.float64).reshape(n, 18)
     return SceneLog(rows[:, 0], rows[:, 1:4], rows[:, 4:7], rows[:, 7:16], rows[:, 16], rows[:, 17],
-                    time.perf_counter() - wall0, time.process_time() - cpu0)
+                    time.perf_counter() - wall0, time.thread_time() - cpu0)
