@@ -63,7 +63,6 @@ class SceneView:
                                                 thickness_units="screen")
         self.act_line = scene.add_line_segments("/world/trail_flown", empty, (25, 113, 194), thickness=2.0,
                                                 thickness_units="screen")
-        self.workspace_box = None
 
     # -- static scene ----------------------------------------------------------------------------
     def set_scene(self, spec: Any | None) -> None:
