@@ -73,8 +73,11 @@ class StateEstimator:
     @property
     def q(self) -> Quat:
         """The delayed attitude (at t − d): C ⊗ G_{n−k}."""
-        return quat_normalize(quat_mul(self.correction, self.history[1][3] if self.latency_ticks else
-                                       self.gyro_chain))
+        return quat_normalize(quat_mul(self.correction, self._delayed_chain()))
+
+    def _delayed_chain(self) -> Quat:
+        """G_{n−k}: the gyro chain at the time the mocap samples belong to."""
+        return self.history[1][3] if self.latency_ticks else self.gyro_chain
 
     def update(self, gyro: Vec3, mocap: tuple[Vec3, Quat] | None) -> tuple[Vec3, Vec3, Quat]:
         """Advance the delayed filter one tick, correct with `mocap` (the pose at t − d) if given,
@@ -108,7 +111,7 @@ class StateEstimator:
             v[2] += kv * r
             b[2] += kb * r
             c = self.correction
-            w, x, y, z = quat_mul(c, self.history[1][3]) if self.latency_ticks else quat_mul(c, self.gyro_chain)
+            w, x, y, z = quat_mul(c, self._delayed_chain())
             # residual in the world frame, r = qm ⊗ q⁻¹; its vector part is sin(angle/2) along the axis,
             # the half rotation vector to third order in the milliradian residuals of a mocap sample
             rw, rx, ry, rz = quat_mul(qm, (w, -x, -y, -z))

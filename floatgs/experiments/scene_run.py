@@ -26,7 +26,8 @@ class SceneLog(PoseLog):
     cpu_s: float = 0.0  # CPU time of the flying thread (what a shared machine does not distort)
 
 
-_ROW = struct.Struct("18d")  # t, p (3), p_ref (3), R (9), saturated, extra
+_WIDTH = 18  # t, p (3), p_ref (3), R (9), saturated, extra
+_ROW = struct.Struct(f"{_WIDTH}d")
 
 
 def fly_scene(sim: Any, world: Any, trajectory: Any, duration_s: float | None = None,
@@ -58,6 +59,6 @@ def fly_scene(sim: Any, world: Any, trajectory: Any, duration_s: float | None = 
     if progress is not None:
         progress.update(duration)
         progress.close()
-    rows = np.frombuffer(buf, dtype=np.float64).reshape(n, 18)
+    rows = np.frombuffer(buf, dtype=np.float64).reshape(n, _WIDTH)
     return SceneLog(rows[:, 0], rows[:, 1:4], rows[:, 4:7], rows[:, 7:16], rows[:, 16], rows[:, 17],
                     time.perf_counter() - wall0, time.thread_time() - cpu0)
