@@ -287,7 +287,7 @@ def test_generic_missions_keep_clear_of_scene_geometry():
 
 def test_hull_outline_without_collinear_points_keeps_the_shape():
     from floatgs.airframe.geometry import hull_outline
-    from floatgs.ui.drone_view import without_collinear
+    from floatgs.ui.meshes import without_collinear
 
     full = hull_outline(load_airframe())
     kept = without_collinear(full)
@@ -305,13 +305,51 @@ def test_hull_outline_without_collinear_points_keeps_the_shape():
 
 
 def test_workspace_outline_is_the_boxs_twelve_edges():
-    from floatgs.ui.scene_view import box_edges
+    from floatgs.ui.meshes import box_edges
 
     seg = box_edges(np.array([-1.0, -0.5, 0.0]), np.array([1.0, 0.5, 2.0]))
     assert seg.shape == (12, 2, 3)
     steps = np.abs(seg[:, 1] - seg[:, 0])
     assert np.all(np.count_nonzero(steps > 0, axis=1) == 1)  # each edge runs along one axis
     assert sorted(np.round(steps.sum(axis=1), 6)) == [1.0] * 4 + [2.0] * 8
+
+
+@pytest.mark.parametrize("sides", [3, 4, 6])
+def test_line_tubes_enclose_their_segments_with_faces_pointing_out(sides):
+    from floatgs.ui.meshes import polyline_segments, segment_tubes, tube_faces
+
+    rng = np.random.default_rng(1)
+    pts = np.vstack([rng.normal(size=(5, 3)), [[0.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, 0.0, 1.0]]])
+    seg = polyline_segments(pts)  # random directions, a vertical one and a zero-length one
+    radius = 0.01
+    verts, faces = segment_tubes(seg, radius, sides), tube_faces(len(seg), sides)
+    assert verts.shape == (len(seg) * 2 * sides, 3) and np.all(np.isfinite(verts))
+    assert faces.shape == (len(seg) * 2 * sides, 3) and faces.max() == len(verts) - 1
+    for k, (a, b) in enumerate(seg):
+        ring_a, ring_b = verts[2 * sides * k: 2 * sides * k + sides], verts[2 * sides * k + sides: 2 * sides * (k + 1)]
+        if np.linalg.norm(b - a) > 0:
+            np.testing.assert_allclose(np.linalg.norm(ring_a - a, axis=1), radius, rtol=1e-5)
+            np.testing.assert_allclose(ring_b - ring_a, np.broadcast_to(b - a, ring_a.shape), atol=1e-6)
+        else:
+            np.testing.assert_allclose(ring_a, ring_b)  # a zero-length segment draws nothing
+    tri = verts[faces].astype(np.float64)
+    normal = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+    seg_of = faces[:, 0] // (2 * sides)
+    a, b = seg[seg_of, 0], seg[seg_of, 1]
+    centre = tri.mean(axis=1)
+    axis_dir = (b - a) / np.maximum(np.linalg.norm(b - a, axis=1, keepdims=True), 1e-12)
+    radial = centre - a - np.sum((centre - a) * axis_dir, axis=1, keepdims=True) * axis_dir
+    real = np.linalg.norm(normal, axis=1) > 1e-12
+    assert np.all(np.sum(normal * radial, axis=1)[real] > 0)  # counter-clockwise seen from outside
+
+
+def test_closed_polyline_joins_the_last_point_to_the_first():
+    from floatgs.ui.meshes import polyline_segments
+
+    square = [(0, 0, 0), (1, 0, 0), (1, 1, 0), (0, 1, 0)]
+    assert polyline_segments(square).shape == (3, 2, 3)
+    closed = polyline_segments(square, closed=True)
+    assert closed.shape == (4, 2, 3) and tuple(closed[-1, 1]) == (0, 0, 0)
 
 
 def test_floor_covers_the_workspace_and_a_margin_on_whole_metres():

@@ -18,49 +18,13 @@ import viser
 
 from floatgs.airframe.geometry import hull_outline
 from floatgs.airframe.params import AirframeParams
+from floatgs.ui.meshes import cone_mesh, polyline_segments, prism_mesh, segment_tubes, tube_faces, without_collinear
 from floatgs.vehicle import VehicleState
 
 THRUST_ARROW_M_PER_N = 0.02
+RIM_RADIUS_M = 0.002
 LATERAL_ARROW_M_PER_N = 0.08
 ROTOR_VISUAL_REV_S = 2.3  # at hover thrust; displayed spin (a real 150 rev/s would alias at 30-60 Hz)
-
-
-def prism_mesh(outline: list[tuple[float, float]], z0: float, z1: float) -> tuple[np.ndarray, np.ndarray]:
-    """Vertices and triangles of the outline extruded from z0 to z1 (side walls and both caps)."""
-    n = len(outline)
-    ring = np.array(outline)
-    verts = np.vstack([np.column_stack([ring, np.full(n, z0)]), np.column_stack([ring, np.full(n, z1)]),
-                       [[0.0, 0.0, z0], [0.0, 0.0, z1]]])
-    faces = []
-    for i in range(n):
-        j = (i + 1) % n
-        faces += [(i, j, n + j), (i, n + j, n + i), (2 * n, j, i), (2 * n + 1, n + i, n + j)]
-    return verts.astype(np.float32), np.array(faces, dtype=np.uint32)
-
-
-def without_collinear(outline: list[tuple[float, float]], tol_m: float = 1e-6) -> list[tuple[float, float]]:
-    """`outline` less the points lying on a straight edge between their neighbours (the clipped
-    rectangle's flat sides): the same shape in fewer triangles and rim segments, which software
-    WebGL pays for one by one (72 points → 28 for the FLOAT hull)."""
-    n = len(outline)
-    keep = []
-    for i in range(n):
-        (ax, ay), (bx, by), (cx, cy) = outline[i - 1], outline[i], outline[(i + 1) % n]
-        if abs((bx - ax) * (cy - ay) - (by - ay) * (cx - ax)) > tol_m * math.dist((ax, ay), (cx, cy)):
-            keep.append(outline[i])
-    return keep
-
-
-def cone_mesh(r0: float, r1: float, length: float, segments: int = 24) -> tuple[np.ndarray, np.ndarray]:
-    """An open truncated cone from z = 0 (radius r0) down to z = −length (radius r1)."""
-    a = np.linspace(0.0, 2.0 * math.pi, segments, endpoint=False)
-    top = np.column_stack([r0 * np.cos(a), r0 * np.sin(a), np.zeros(segments)])
-    bottom = np.column_stack([r1 * np.cos(a), r1 * np.sin(a), np.full(segments, -length)])
-    faces = []
-    for i in range(segments):
-        j = (i + 1) % segments
-        faces += [(i, segments + i, segments + j), (i, segments + j, j)]
-    return np.vstack([top, bottom]).astype(np.float32), np.array(faces, dtype=np.uint32)
 
 
 def axis_angle_wxyz(axis: tuple[float, float, float], angle_rad: float) -> tuple[float, float, float, float]:
@@ -96,12 +60,9 @@ class DroneView:
         # Front faces only: a see-through double-sided mesh is drawn twice (back, then front).
         self.hull = scene.add_mesh_simple(f"{root}/hull", verts, faces, color=(120, 150, 180), opacity=0.28,
                                           side="front", cast_shadow=True)
-        rims = []  # top and bottom rims make the outline readable
-        for z in (-hz, hz):
-            ring = np.array([(x, y, z) for x, y in outline])
-            rims.append(np.stack([ring, np.roll(ring, -1, axis=0)], axis=1))
-        scene.add_line_segments(f"{root}/rims", np.concatenate(rims), (40, 60, 80), thickness=1.5,
-                                thickness_units="screen")  # screen lines: one pass (cheaper in software GL)
+        rims = np.concatenate([polyline_segments([(x, y, z) for x, y in outline], closed=True) for z in (-hz, hz)])
+        scene.add_mesh_simple(f"{root}/rims", segment_tubes(rims, RIM_RADIUS_M), tube_faces(len(rims)),
+                              color=(40, 60, 80), cast_shadow=False, receive_shadow=False)  # make the outline readable
         self.axes = scene.add_frame(f"{root}/axes", axes_length=0.09, axes_radius=0.004)
         # Rotors: two-blade props on a hub, upper at the top, lower between the surface pairs.
         self.rotor_z = {"upper": hz - 0.03, "lower": 0.5 * (s.l1_m - s.l2_m) + 0.01}

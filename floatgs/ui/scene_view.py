@@ -10,17 +10,13 @@ from typing import Any
 import numpy as np
 import viser
 
+from floatgs.ui.meshes import box_edges, polyline_segments, segment_tubes, tube_faces
 from floatgs.vehicle import VehicleState
 
 FLOOR_M = 8.0  # side of the floor grid without a scene
+TRAIL_RADIUS_M = 0.006  # ≈ 2 px across at the default view
+OUTLINE_RADIUS_M = 0.004  # the workspace box's edges
 FLOOR_MARGIN_M = 1.0  # with one: floor beyond the workspace on each side (whole metres, ≥ 2 m from the centre)
-
-
-def box_edges(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
-    """The 12 edges of the axis-aligned box [lo, hi] as (12, 2, 3) segments."""
-    corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
-    edges = [(i, j) for i in range(8) for j in range(i + 1, 8) if bin(i ^ j).count("1") == 1]
-    return np.array([[corners[i], corners[j]] for i, j in edges], np.float32)
 
 
 def _rgb(color: Any) -> tuple[int, int, int]:
@@ -54,15 +50,15 @@ class SceneView:
         self.ref_axes = scene.add_frame("/world/reference/axes", axes_length=0.12, axes_radius=0.003)
         self.trail_ref: deque[tuple[float, float, float]] = deque(maxlen=trail_points)
         self.trail_act: deque[tuple[float, float, float]] = deque(maxlen=trail_points)
-        # A fixed number of segments (padded), so the per-segment colours always match the points.
-        # 80 points: 8 s of flight at TRAIL_HZ. Software WebGL draws each segment of a screen-width
-        # line as an instance of its own (~30 µs each here), so a longer trail costs frame rate.
+        # A fixed number of segments (padded with the first point), so the tube's faces never change
+        # and an update only sends vertices. 80 points: 8 s of flight at TRAIL_HZ.
         self.trail_n = trail_points
-        empty = np.zeros((trail_points - 1, 2, 3), np.float32)
-        self.ref_line = scene.add_line_segments("/world/trail_reference", empty, (47, 158, 68), thickness=2.5,
-                                                thickness_units="screen")
-        self.act_line = scene.add_line_segments("/world/trail_flown", empty, (25, 113, 194), thickness=2.0,
-                                                thickness_units="screen")
+        faces = tube_faces(trail_points - 1)
+        empty = segment_tubes(np.zeros((trail_points - 1, 2, 3)), TRAIL_RADIUS_M)
+        self.ref_line = scene.add_mesh_simple("/world/trail_reference", empty, faces, color=(47, 158, 68),
+                                              cast_shadow=False, receive_shadow=False)
+        self.act_line = scene.add_mesh_simple("/world/trail_flown", empty, faces, color=(25, 113, 194),
+                                              cast_shadow=False, receive_shadow=False)
 
     # -- static scene ----------------------------------------------------------------------------
     def set_scene(self, spec: Any | None) -> None:
@@ -86,9 +82,11 @@ class SceneView:
                     name, float(g.radius_m), float(g.height_m), color, position=tuple(g.center_m)))
         lo = np.array(getattr(spec, "workspace_min_m", (0, 0, 0)), float)
         hi = np.array(getattr(spec, "workspace_max_m", (0, 0, 0)), float)
-        if np.all(hi > lo):  # screen lines: a wireframe box's long GL lines cost more in software GL
-            self.static.append(self.scene.add_line_segments("/world/workspace", box_edges(lo, hi), (120, 120, 120),
-                                                            thickness=1.0, thickness_units="screen"))
+        if np.all(hi > lo):
+            edges = box_edges(lo, hi)
+            self.static.append(self.scene.add_mesh_simple(
+                "/world/workspace", segment_tubes(edges, OUTLINE_RADIUS_M), tube_faces(len(edges)),
+                color=(120, 120, 120), cast_shadow=False, receive_shadow=False))
             self.fit_floor((lo, hi))
         else:
             self.fit_floor(None)
@@ -159,4 +157,4 @@ class SceneView:
                 pts = np.asarray(buf, np.float32)
                 if len(pts) < self.trail_n:
                     pts = np.vstack([np.repeat(pts[:1], self.trail_n - len(pts), axis=0), pts])
-                line.points = np.stack([pts[:-1], pts[1:]], axis=1)
+                line.vertices = segment_tubes(polyline_segments(pts), TRAIL_RADIUS_M)
