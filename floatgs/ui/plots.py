@@ -15,7 +15,9 @@ RED, GREEN, BLUE = "#d9480f", "#2b8a3e", "#1971c2"
 PURPLE, ORANGE, GREY = "#862e9c", "#e67700", "#868e96"
 
 
-def _series(label: str, color: str, dash: bool = False, scale: str = "y", width: float = 1.6) -> dict:
+def _series(label: str, color: str, dash: bool = False, scale: str = "y", width: float = 1.0) -> dict:
+    # 1 px: the canvas draws hairlines on a fast path; a 1.6 px stroke cost ~10 % of the page's
+    # frame rate in software rendering (a chart redraws 20 times a second).
     s: dict = {"label": label, "stroke": color, "width": width, "scale": scale, "points": {"show": False}}
     if dash:
         s["dash"] = [6, 4]
@@ -56,8 +58,7 @@ class LivePlots:
             ({"label": "t"}, _series("f1", ORANGE, scale="N"), _series("f2", PURPLE, scale="N"),
              _series("θ1", RED, scale="deg"), _series("θ2", RED, True, scale="deg"),
              _series("δ1", BLUE, scale="deg"), _series("δ2", BLUE, True, scale="deg"),
-             _series(f"+{lim:.0f}°", GREY, True, scale="deg", width=1.0),
-             _series(f"−{lim:.0f}°", GREY, True, scale="deg", width=1.0)),
+             _series(f"+{lim:.0f}°", GREY, True, scale="deg"), _series(f"−{lim:.0f}°", GREY, True, scale="deg")),
             title=f"Actuators: thrust (N, 0–{self.thrust_max_n:.0f}), servos (deg, limit ±{lim:.0f})",
             scales={"x": x_scale, "N": {"auto": False, "range": (0.0, self.thrust_max_n)},
                     "deg": {"auto": False, "range": (-lim - 5.0, lim + 5.0)}},
