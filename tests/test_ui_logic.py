@@ -352,6 +352,30 @@ def test_closed_polyline_joins_the_last_point_to_the_first():
     assert closed.shape == (4, 2, 3) and tuple(closed[-1, 1]) == (0, 0, 0)
 
 
+def test_trails_follow_the_reference_and_the_flown_path():
+    import viser
+
+    from floatgs.ui.browser import free_port
+    from floatgs.ui.meshes import TUBE_SIDES
+    from floatgs.ui.scene_view import SceneView
+
+    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+    try:
+        view = SceneView(server.scene, trail_points=10)
+        path = [(0.1 * k, 0.0, 1.0) for k in range(15)]
+        for k, p in enumerate(path):
+            view.update_reference(VehicleState(time_s=0.1 * k, position_m=p, reference_position_m=(p[0], 0.5, 1.0)),
+                                  trail=True)
+        view.update_reference(VehicleState(position_m=(float("nan"),) * 3), trail=True)  # ignored
+        for mesh, y in ((view.flown_trail, 0.0), (view.ref_trail, 0.5)):
+            rings = np.asarray(mesh.vertices).reshape(9, 2, TUBE_SIDES, 3).mean(axis=2)  # segment ends
+            np.testing.assert_allclose(rings[:, 0, 0], [0.1 * k for k in range(5, 14)], atol=1e-6)  # newest 10 points
+            np.testing.assert_allclose(rings[:, 1, 0], [0.1 * k for k in range(6, 15)], atol=1e-6)
+            np.testing.assert_allclose(rings[..., 1:], np.broadcast_to([y, 1.0], (9, 2, 2)), atol=1e-6)
+    finally:
+        server.stop()
+
+
 def test_floor_covers_the_workspace_and_a_margin_on_whole_metres():
     from types import SimpleNamespace
 

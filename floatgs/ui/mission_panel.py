@@ -120,8 +120,8 @@ class MissionPanel:
     def _on_view(self, _event: Any) -> None:
         self.station.show_trails = self.trails.value
         self.station.drone_view.show_wake = self.wake.value
-        for line in (self.station.scene_view.ref_line, self.station.scene_view.act_line):
-            line.visible = self.trails.value
+        for trail in (self.station.scene_view.ref_trail, self.station.scene_view.flown_trail):
+            trail.visible = self.trails.value
 
     def _on_shadows(self, _event: Any) -> None:
         self.station.set_lighting(high_quality=self.shadows.value)

@@ -48,16 +48,16 @@ class SceneView:
         # Opaque: a see-through marker costs a blended, sorted draw in software WebGL.
         self.ref_marker = scene.add_icosphere("/world/reference", radius=0.025, color=(47, 158, 68))
         self.ref_axes = scene.add_frame("/world/reference/axes", axes_length=0.12, axes_radius=0.003)
-        self.trail_ref: deque[tuple[float, float, float]] = deque(maxlen=trail_points)
-        self.trail_act: deque[tuple[float, float, float]] = deque(maxlen=trail_points)
+        self.ref_points: deque[tuple[float, float, float]] = deque(maxlen=trail_points)
+        self.flown_points: deque[tuple[float, float, float]] = deque(maxlen=trail_points)
         # A fixed number of segments (padded with the first point), so the tube's faces never change
         # and an update only sends vertices. 80 points: 8 s of flight at TRAIL_HZ.
         self.trail_n = trail_points
         faces = tube_faces(trail_points - 1)
         empty = segment_tubes(np.zeros((trail_points - 1, 2, 3)), TRAIL_RADIUS_M)
-        self.ref_line = scene.add_mesh_simple("/world/trail_reference", empty, faces, color=(47, 158, 68),
+        self.ref_trail = scene.add_mesh_simple("/world/trail_reference", empty, faces, color=(47, 158, 68),
                                               cast_shadow=False, receive_shadow=False)
-        self.act_line = scene.add_mesh_simple("/world/trail_flown", empty, faces, color=(25, 113, 194),
+        self.flown_trail = scene.add_mesh_simple("/world/trail_flown", empty, faces, color=(25, 113, 194),
                                               cast_shadow=False, receive_shadow=False)
 
     # -- static scene ----------------------------------------------------------------------------
@@ -110,8 +110,8 @@ class SceneView:
                 handle.remove()
                 setattr(self, attr, None)
         self.cloth_faces_n = -1
-        self.trail_ref.clear()
-        self.trail_act.clear()
+        self.ref_points.clear()
+        self.flown_points.clear()
 
     # -- moving things ---------------------------------------------------------------------------
     def update_snapshot(self, snap: dict[str, np.ndarray] | None) -> None:
@@ -149,12 +149,12 @@ class SceneView:
         self.ref_marker.wxyz = state.reference_quaternion_wxyz
         if not trail:
             return
-        for buf, p in ((self.trail_ref, state.reference_position_m), (self.trail_act, state.position_m)):
+        for buf, p in ((self.ref_points, state.reference_position_m), (self.flown_points, state.position_m)):
             if not buf or math.dist(buf[-1], p) > 0.005:
                 buf.append(tuple(p))
-        for buf, line in ((self.trail_ref, self.ref_line), (self.trail_act, self.act_line)):
+        for buf, mesh in ((self.ref_points, self.ref_trail), (self.flown_points, self.flown_trail)):
             if len(buf) >= 2:
                 pts = np.asarray(buf, np.float32)
                 if len(pts) < self.trail_n:
                     pts = np.vstack([np.repeat(pts[:1], self.trail_n - len(pts), axis=0), pts])
-                line.vertices = segment_tubes(polyline_segments(pts), TRAIL_RADIUS_M)
+                mesh.vertices = segment_tubes(polyline_segments(pts), TRAIL_RADIUS_M)
