@@ -14,7 +14,9 @@ from floatgs.ui.meshes import box_edges, polyline_segments, segment_tubes, tube_
 from floatgs.vehicle import VehicleState
 
 FLOOR_M = 8.0  # side of the floor grid without a scene
-TRAIL_RADIUS_M = 0.006  # ≈ 2 px across at the default view
+# The flown trail a little thicker than the reference: where the two coincide it is drawn whole
+# rather than striped with the reference (two equal tubes would fight over each pixel's depth).
+FLOWN_TRAIL_RADIUS_M, REFERENCE_TRAIL_RADIUS_M = 0.006, 0.0045
 OUTLINE_RADIUS_M = 0.004  # the workspace box's edges
 FLOOR_MARGIN_M = 1.0  # with one: floor beyond the workspace on each side (whole metres, ≥ 2 m from the centre)
 
@@ -54,7 +56,7 @@ class SceneView:
         # and an update only sends vertices. 80 points: 8 s of flight at TRAIL_HZ.
         self.trail_n = trail_points
         faces = tube_faces(trail_points - 1)
-        empty = segment_tubes(np.zeros((trail_points - 1, 2, 3)), TRAIL_RADIUS_M)
+        empty = segment_tubes(np.zeros((trail_points - 1, 2, 3)), 0.0)
         self.ref_trail = scene.add_mesh_simple("/world/trail_reference", empty, faces, color=(47, 158, 68),
                                               cast_shadow=False, receive_shadow=False)
         self.flown_trail = scene.add_mesh_simple("/world/trail_flown", empty, faces, color=(25, 113, 194),
@@ -152,9 +154,10 @@ class SceneView:
         for buf, p in ((self.ref_points, state.reference_position_m), (self.flown_points, state.position_m)):
             if not buf or math.dist(buf[-1], p) > 0.005:
                 buf.append(tuple(p))
-        for buf, mesh in ((self.ref_points, self.ref_trail), (self.flown_points, self.flown_trail)):
+        for buf, mesh, radius_m in ((self.ref_points, self.ref_trail, REFERENCE_TRAIL_RADIUS_M),
+                                    (self.flown_points, self.flown_trail, FLOWN_TRAIL_RADIUS_M)):
             if len(buf) >= 2:
                 pts = np.asarray(buf, np.float32)
                 if len(pts) < self.trail_n:
                     pts = np.vstack([np.repeat(pts[:1], self.trail_n - len(pts), axis=0), pts])
-                mesh.vertices = segment_tubes(polyline_segments(pts), TRAIL_RADIUS_M)
+                mesh.vertices = segment_tubes(polyline_segments(pts), radius_m)
