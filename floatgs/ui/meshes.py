@@ -70,8 +70,8 @@ def prism_mesh(outline: list[tuple[float, float]], z0: float, z1: float) -> tupl
 
 def without_collinear(outline: list[tuple[float, float]], tol_m: float = 1e-6) -> list[tuple[float, float]]:
     """`outline` less the points lying on a straight edge between their neighbours (the clipped
-    rectangle's flat sides): the same shape in fewer triangles and rim segments, which software
-    WebGL pays for one by one (72 points → 28 for the FLOAT hull)."""
+    rectangle's flat sides): the same shape in fewer triangles and rim segments (72 points → 28 for
+    the FLOAT hull)."""
     n = len(outline)
     keep = []
     for i in range(n):
