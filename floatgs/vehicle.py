@@ -12,6 +12,8 @@ from dataclasses import dataclass, field
 from enum import StrEnum
 from typing import Protocol, runtime_checkable
 
+from floatgs.control.so3 import quat_to_rpy
+
 
 class FlightMode(StrEnum):
     """Control mode of the FLOAT drone."""
@@ -145,22 +147,3 @@ class Vehicle(Protocol):
         """Fly to `setpoint`. Raises ValueError (naming the field) on a non-finite value."""
 
     def close(self) -> None: ...
-
-
-def quat_to_rpy(q: tuple[float, float, float, float]) -> tuple[float, float, float]:
-    """(w, x, y, z) → ZYX roll, pitch, yaw (rad)."""
-    w, x, y, z = q
-    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    sp = max(-1.0, min(1.0, 2.0 * (w * y - z * x)))
-    pitch = math.asin(sp)
-    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return roll, pitch, yaw
-
-
-def rpy_to_quat(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
-    """ZYX roll, pitch, yaw (rad) → (w, x, y, z)."""
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return (cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
-            cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)

@@ -8,19 +8,20 @@ import random
 import pytest
 
 from floatgs.config import ConfigError
+from floatgs.control.so3 import quat_mul, quat_to_rpy, rpy_to_quat
 from floatgs.link import frames, protocol
 from floatgs.link.battery import Battery, rotor_power_w
 from floatgs.link.codec import parse_url
 from floatgs.link.config import load_sitl_config
 from floatgs.link.failsafe import Failsafe
 from floatgs.link.signing import key_from_passphrase
-from floatgs.vehicle import FlightMode, quat_to_rpy, rpy_to_quat
+from floatgs.vehicle import FlightMode
 
 
 def _rot(q, v):
     """Rotate v by unit quaternion q (w, x, y, z)."""
     w, x, y, z = q
-    p = frames.quat_multiply(frames.quat_multiply(q, (0.0, *v)), (w, -x, -y, -z))
+    p = quat_mul(quat_mul(q, (0.0, *v)), (w, -x, -y, -z))
     return p[1:]
 
 

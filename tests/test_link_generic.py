@@ -109,8 +109,9 @@ def test_tcp_ground_station_reconnects_after_the_vehicle_restarts():
 
 def test_setpoint_stream_on_the_wire():
     """What the ground station sends, read by a bare endpoint playing an armed FLOAT."""
+    from floatgs.control.so3 import quat_to_rpy
     from floatgs.link import frames, protocol
-    from floatgs.vehicle import Setpoint, quat_to_rpy
+    from floatgs.vehicle import Setpoint
 
     mav = mavlink()
     port = free_udp_port()

@@ -13,6 +13,7 @@ import pytest
 
 from floatgs.airframe.params import load_airframe
 from floatgs.airframe.wrench import allocate_wrench
+from floatgs.control.so3 import rpy_to_quat
 from floatgs.ui.history import INDEX, TelemetryHistory, attitude_error_deg
 from floatgs.ui.limits import TiltLimiter, Workspace, parse_vector
 from floatgs.ui.missions import (
@@ -26,7 +27,7 @@ from floatgs.ui.missions import (
 )
 from floatgs.ui.ownership import ControlOwnership
 from floatgs.ui.recording import CSV_COLUMNS, Recorder
-from floatgs.vehicle import Actuators, FlightMode, VehicleState, rpy_to_quat
+from floatgs.vehicle import Actuators, FlightMode, VehicleState
 
 # -- control ownership ---------------------------------------------------------------------------
 

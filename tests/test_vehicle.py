@@ -8,7 +8,7 @@ import sys
 import pytest
 
 from floatgs.sim.simulation import SimConfig
-from floatgs.sim.vehicle import GROUND_CLEARANCE_M, SimulatedVehicle
+from floatgs.sim.vehicle import SimulatedVehicle
 from floatgs.vehicle import FlightMode, Setpoint, Vehicle
 
 
@@ -23,7 +23,7 @@ def test_is_a_vehicle_and_starts_disarmed_on_the_ground(vehicle):
     assert isinstance(vehicle, Vehicle)
     vehicle.run_for(0.5)
     s = vehicle.state()
-    assert not s.armed and s.position_m[2] == pytest.approx(GROUND_CLEARANCE_M, abs=0.005)
+    assert not s.armed and s.position_m[2] == pytest.approx(vehicle.standing_height_m, abs=0.005)
 
 
 def test_arm_take_off_fly_to_a_tilted_setpoint_and_switch_modes(vehicle):

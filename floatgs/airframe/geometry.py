@@ -21,3 +21,9 @@ def hull_outline(params: AirframeParams, points: int = 72) -> list[tuple[float, 
         if not out or (abs(pt[0] - out[-1][0]) > 1e-9 or abs(pt[1] - out[-1][1]) > 1e-9):
             out.append(pt)
     return out
+
+
+def standing_height_m(params: AirframeParams) -> float:
+    """CoM height of the drone standing upright on a floor at z = 0: the hull is centred on the CoM,
+    so it is half the hull height."""
+    return 0.5 * params.body.hull_height_m

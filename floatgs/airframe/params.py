@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from floatgs.config import ConfigError, load_section, merge, read_toml, require_non_negative, require_positive
+from floatgs.constants import GRAVITY_M_S2
 
 DEFAULT_AIRFRAME_FILE = Path(__file__).with_name("float_drone.toml")
 
@@ -149,7 +150,7 @@ class AirframeParams:
 
     @property
     def hover_thrust_n(self) -> float:
-        return self.body.mass_kg * 9.81
+        return self.body.mass_kg * GRAVITY_M_S2
 
     def with_mismatch(self, kcs_scale: float = 0.9, mass_scale: float = 1.05) -> AirframeParams:
         """The same airframe with a different Kcs and mass: a plant the controller does not know."""

@@ -28,9 +28,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from floatgs.constants import GRAVITY_M_S2
+
 SPREAD_RATE = 0.094 / math.sqrt(math.log(2.0))  # k: Gaussian width growth of a round turbulent jet
 KAPPA = 1.0  # jet deflection per unit lateral-to-thrust ratio, from momentum balance
-G = 9.81
 
 
 @dataclass(frozen=True)
@@ -93,7 +94,7 @@ def rotation_to(z_axis: np.ndarray) -> np.ndarray:
 def tilted_quad_jets(center_m, mass_kg: float, lateral_force_n, arm_m: float, radius_m: float,
                      yaw_rad: float = 0.0) -> list[Jet]:
     """A quadrotor holding (F_lat, mg) by tilting: z_B ∥ F, four jets of |F|/4 from X-configuration hubs."""
-    F = np.asarray(lateral_force_n, dtype=float) + np.array([0.0, 0.0, mass_kg * G])
+    F = np.asarray(lateral_force_n, dtype=float) + np.array([0.0, 0.0, mass_kg * GRAVITY_M_S2])
     R = rotation_to(F)
     zb = R[:, 2]
     c = np.asarray(center_m, dtype=float)
@@ -133,7 +134,7 @@ def hexarotor_thrusts(mass_kg: float, lateral_force_n, arm_m: float, cant_rad: f
     A[:3] = dirs.T
     A[3:] = (np.cross(hubs, dirs) + (sigma * km_over_kf_m)[:, None] * dirs).T
     b = np.concatenate([np.asarray(lateral_force_n, dtype=float), [0.0, 0.0, 0.0]])
-    b[2] += mass_kg * G
+    b[2] += mass_kg * GRAVITY_M_S2
     f, res = nnls(A, b)
     return f, float(res)
 

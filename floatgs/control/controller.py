@@ -12,10 +12,11 @@ from typing import NamedTuple
 
 from floatgs.airframe.params import AirframeParams
 from floatgs.airframe.wrench import Allocation, Allocator
+from floatgs.constants import GRAVITY_M_S2
 from floatgs.control.attitude import rate_command, rate_torque
 from floatgs.control.flatness import flat_attitude
 from floatgs.control.modes import ModeManager
-from floatgs.control.position import GRAVITY, body_force, position_force
+from floatgs.control.position import body_force, position_force
 from floatgs.control.so3 import Mat3, Quat, Vec3, mat_to_quat, quat_slerp, quat_to_mat, rpy_to_mat
 from floatgs.control.trajectories import Reference
 from floatgs.records import record_maker
@@ -81,7 +82,7 @@ class FlightController:
 
     def hover_trim(self) -> tuple[float, ...]:
         """Actuator values that hold a level hover."""
-        return self.allocator.allocate(0.0, 0.0, self.mass * GRAVITY, 0.0, 0.0, 0.0).u
+        return self.allocator.allocate(0.0, 0.0, self.mass * GRAVITY_M_S2, 0.0, 0.0, 0.0).u
 
     def update(self, p: Vec3, v: Vec3, q: Quat, omega: Vec3, ref: Reference) -> ControlOutput:
         dt = self.dt
@@ -167,5 +168,5 @@ class FlightController:
         k = alloc.lateral_scale / self.mass
         bx, by, bz = thrust[0] * k, thrust[1] * k, thrust[2] / self.mass
         acc_cmd = (R[0] * bx + R[1] * by + R[2] * bz, R[3] * bx + R[4] * by + R[5] * bz,
-                   R[6] * bx + R[7] * by + R[8] * bz - GRAVITY)
+                   R[6] * bx + R[7] * by + R[8] * bz - GRAVITY_M_S2)
         return _new_output((alloc, thrust, tau, R_r, acc_cmd, w_ua, wd))

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
+from floatgs.constants import GRAVITY_M_S2
 from floatgs.control.so3 import Mat3, Vec3
-
-GRAVITY = 9.81
 
 
 def position_force(p: Vec3, v: Vec3, p_r: Vec3, v_r: Vec3, a_r: Vec3, integral: Vec3, kp: Vec3, kv: Vec3,
                    ki: Vec3, drag_per_kg: float, mass_kg: float) -> Vec3:
-    """The world force F = m(p̈_d − g), g = (0, 0, −9.81), for the desired acceleration
+    """The world force F = m(p̈_d − g), g = (0, 0, −GRAVITY_M_S2), for the desired acceleration
 
         p̈_d = p̈_r + Kv(ṗ_r + Kp(p_r − p) − ṗ) + Ki ∫(p_r − p) + (c_d/m)|ṗ_r|ṗ_r.
 
@@ -21,7 +20,7 @@ def position_force(p: Vec3, v: Vec3, p_r: Vec3, v_r: Vec3, a_r: Vec3, integral: 
     return (mass_kg * (a_r[0] + kv[0] * (vx + kp[0] * (p_r[0] - p[0]) - v[0]) + ki[0] * integral[0] + d * vx),
             mass_kg * (a_r[1] + kv[1] * (vy + kp[1] * (p_r[1] - p[1]) - v[1]) + ki[1] * integral[1] + d * vy),
             mass_kg * (a_r[2] + kv[2] * (vz + kp[2] * (p_r[2] - p[2]) - v[2]) + ki[2] * integral[2] + d * vz
-                       + GRAVITY))
+                       + GRAVITY_M_S2))
 
 
 def body_force(force_world: Vec3, R: Mat3, omega: Vec3, lookahead_s: float, lateral_gain: float) -> Vec3:

@@ -1,7 +1,8 @@
 """Rotation helpers in plain floats (3-vectors as tuples, matrices as row-major 9-tuples).
 
-numpy costs ~10× more than this on one 3-vector (DESIGN §5); these run in the 500 Hz loop.
-Quaternions are (w, x, y, z), body to world.
+The one home of the project's rotation arithmetic. numpy costs ~10× more than this on one 3-vector,
+and these run in the 500 Hz loop. Quaternions are (w, x, y, z), body to world (Hamilton product);
+Euler angles are ZYX roll, pitch, yaw: R = Rz(yaw) Ry(pitch) Rx(roll).
 """
 
 from __future__ import annotations
@@ -76,6 +77,7 @@ def cross(a: Vec3, b: Vec3) -> Vec3:
 
 
 def quat_mul(a: Quat, b: Quat) -> Quat:
+    """Hamilton product a ⊗ b."""
     aw, ax, ay, az = a
     bw, bx, by, bz = b
     return (aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
@@ -101,6 +103,32 @@ def quat_log(q: Quat) -> Vec3:
         return (2.0 * x, 2.0 * y, 2.0 * z)
     k = 2.0 * math.atan2(n, w) / n
     return (x * k, y * k, z * k)
+
+
+def quat_axis_angle(axis: Vec3, angle_rad: float) -> Quat:
+    """Rotation by `angle_rad` about `axis` (any non-zero length): (cos(a/2), n sin(a/2))."""
+    s = math.sin(0.5 * angle_rad)
+    n = math.sqrt(axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2])
+    return (math.cos(0.5 * angle_rad), axis[0] / n * s, axis[1] / n * s, axis[2] / n * s)
+
+
+def quat_to_rpy(q: Quat) -> Vec3:
+    """(w, x, y, z) → ZYX roll, pitch, yaw (rad)."""
+    w, x, y, z = q
+    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
+    sp = max(-1.0, min(1.0, 2.0 * (w * y - z * x)))
+    pitch = math.asin(sp)
+    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    return roll, pitch, yaw
+
+
+def rpy_to_quat(roll: float, pitch: float, yaw: float) -> Quat:
+    """ZYX roll, pitch, yaw (rad) → (w, x, y, z)."""
+    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
+    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
+    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
+    return (cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
+            cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)
 
 
 def quat_normalize(q: Quat) -> Quat:

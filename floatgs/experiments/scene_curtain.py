@@ -23,7 +23,8 @@ from typing import Any
 import numpy as np
 import pybullet as p
 
-from floatgs.airframe.wake import G, hexarotor_jets, plane_flux, tilted_quad_jets
+from floatgs.airframe.wake import hexarotor_jets, plane_flux, tilted_quad_jets
+from floatgs.constants import GRAVITY_M_S2
 from floatgs.control.trajectories import Hold
 from floatgs.control.waypoints import WaypointPath
 from floatgs.experiments.scene_run import fly_scene
@@ -62,7 +63,7 @@ def comparison_jets(vehicle: str, spec: SceneSpec, sim: Simulation) -> list:
     """The replacement wake at the station: same mass, same lateral force, same clearance."""
     c, r = spec.params, sim.plant.rotors
     m = sim.plant.body.mass_kg
-    f_lat = (-c.station_force_over_weight * m * G, 0.0, 0.0)
+    f_lat = (-c.station_force_over_weight * m * GRAVITY_M_S2, 0.0, 0.0)
     if vehicle == "quad":
         reach = c.quad_arm_m / math.sqrt(2.0) + r.radius_m
         center = (c.plane_x_m - c.station_clearance_m - reach, c.center_y_m, c.station_z_m)
@@ -113,7 +114,7 @@ def run_station(spec: SceneSpec, vehicle: str, seed: int, settle_s: float, measu
         pos = station_position(spec, sim.plant.body.mass_kg, sim.plant.body.hull_depth_m)
         sim.reset(pos)
         world = CurtainWorld(sim, spec)
-        push = c.station_force_over_weight * sim.plant.body.mass_kg * G
+        push = c.station_force_over_weight * sim.plant.body.mass_kg * GRAVITY_M_S2
         ramp_s = 0.5
 
         def disturbance(s: Simulation) -> None:  # the task's reaction: toward the curtain, ramped in

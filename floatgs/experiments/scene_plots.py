@@ -17,17 +17,10 @@ from matplotlib.patches import Circle, Polygon, Rectangle  # noqa: E402
 from scipy.spatial import ConvexHull  # noqa: E402
 
 from floatgs.airframe.params import load_airframe  # noqa: E402
+from floatgs.control.so3 import rpy_to_mat  # noqa: E402
 from floatgs.experiments.scene_run import SceneLog  # noqa: E402
 from floatgs.scene import Box, Cylinder, SceneSpec  # noqa: E402
 from floatgs.sim.drone_body import hull_vertices  # noqa: E402
-from floatgs.vehicle import rpy_to_quat  # noqa: E402
-
-
-def _rot(rpy: tuple[float, float, float]) -> np.ndarray:
-    w, x, y, z = rpy_to_quat(*rpy)
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])
 
 
 def _hull_patch(points2d: np.ndarray, **kw: Any) -> Polygon:
@@ -40,7 +33,8 @@ def draw_geometry(ax, geometry, axes: tuple[int, int]) -> None:
     for g in geometry:
         if isinstance(g, Box):
             corners = np.array([[sx, sy, sz] for sx in (-0.5, 0.5) for sy in (-0.5, 0.5) for sz in (-0.5, 0.5)])
-            pts = (corners * np.asarray(g.size_m)) @ _rot(g.rpy_rad).T + np.asarray(g.center_m)
+            R = np.array(rpy_to_mat(*g.rpy_rad)).reshape(3, 3)
+            pts = (corners * np.asarray(g.size_m)) @ R.T + np.asarray(g.center_m)
             ax.add_patch(_hull_patch(pts[:, list(axes)], fc=g.color_rgb, ec="k", lw=0.4, alpha=0.8))
         elif isinstance(g, Cylinder):
             c = g.center_m

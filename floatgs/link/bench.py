@@ -14,11 +14,12 @@ RUNS = 3
 
 def _telemetry_datagrams(n: int) -> list[bytes]:
     """`n` packets of the SITL's telemetry mix, one per datagram, from a moving, tilted state."""
+    from floatgs.control.so3 import rpy_to_quat
     from floatgs.link import sitl_telemetry as tm
     from floatgs.link.battery import Battery
     from floatgs.link.codec import mavlink
     from floatgs.link.config import load_sitl_config
-    from floatgs.vehicle import Actuators, VehicleState, rpy_to_quat
+    from floatgs.vehicle import Actuators, VehicleState
 
     mav = mavlink()
     enc = mav.MAVLink(None, srcSystem=1, srcComponent=1)

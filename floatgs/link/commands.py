@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import inspect
 import math
 import signal
 import sys
@@ -37,16 +36,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.set_defaults(func=run_connect)
 
 
-def _vehicle_kwargs(scene: str | None) -> dict[str, Any]:
-    if scene is None:
-        return {}
-    from floatgs.sim.vehicle import SimulatedVehicle
-
-    if "scene" not in inspect.signature(SimulatedVehicle).parameters:
-        raise ValueError(f"--scene {scene!r}: this SimulatedVehicle has no scene support yet")
-    return {"scene": scene}
-
-
 def run_sitl(args: argparse.Namespace) -> int:
     from floatgs.cli import print_result
     from floatgs.link.codec import parse_url
@@ -60,8 +49,9 @@ def run_sitl(args: argparse.Namespace) -> int:
         raise ValueError(f"--seconds: must be positive, got {args.seconds}")
     if not 1 <= args.system_id <= 254:
         raise ValueError(f"--system-id: must be 1..254, got {args.system_id}")
-    vehicle = SimulatedVehicle(**_vehicle_kwargs(args.scene))
+    vehicle = SimulatedVehicle(scene=args.scene)
     server = SitlServer(vehicle, args.connect, args.signing_passphrase, failsafe_land_s=args.failsafe_land_s,
+                        airframe=vehicle.airframe,
                         system_id=args.system_id, tlog_path=args.tlog)
     stop = threading.Event()
     previous = signal.signal(signal.SIGTERM, lambda *_: stop.set())

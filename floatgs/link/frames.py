@@ -18,8 +18,7 @@ from __future__ import annotations
 
 import math
 
-Vec3 = tuple[float, float, float]
-Quat = tuple[float, float, float, float]
+from floatgs.control.so3 import Quat, Vec3, quat_mul
 
 _S = math.sqrt(0.5)
 _Q_M: Quat = (0.0, _S, _S, 0.0)  # ENU ↔ NED
@@ -46,16 +45,6 @@ def frd_to_flu(v: Vec3) -> Vec3:
     return (float(v[0]), -float(v[1]), -float(v[2]))
 
 
-def quat_multiply(a: Quat, b: Quat) -> Quat:
-    """Hamilton product a ⊗ b of (w, x, y, z) quaternions."""
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return (aw * bw - ax * bx - ay * by - az * bz,
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw)
-
-
 def _canonical(q: Quat) -> Quat:
     """Unit quaternion with w ≥ 0 (q and -q are the same rotation). Raises ValueError on a zero or non-finite q."""
     n = math.sqrt(sum(c * c for c in q))
@@ -67,7 +56,7 @@ def _canonical(q: Quat) -> Quat:
 
 def quat_enu_flu_to_ned_frd(q: Quat) -> Quat:
     """Attitude FLU → ENU (w, x, y, z) → attitude FRD → NED: q_M ⊗ q ⊗ q_F."""
-    return _canonical(quat_multiply(quat_multiply(_Q_M, _canonical(tuple(map(float, q)))), _Q_F))
+    return _canonical(quat_mul(quat_mul(_Q_M, _canonical(tuple(map(float, q)))), _Q_F))
 
 
 def quat_ned_frd_to_enu_flu(q: Quat) -> Quat:

@@ -14,6 +14,9 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+from floatgs.airframe.geometry import standing_height_m
+from floatgs.airframe.params import AirframeParams, load_airframe
+from floatgs.control.so3 import quat_to_rpy
 from floatgs.link import frames, protocol
 from floatgs.link import sitl_telemetry as tm
 from floatgs.link.battery import Battery
@@ -21,9 +24,8 @@ from floatgs.link.codec import Endpoint, mavlink
 from floatgs.link.config import SitlConfig, load_sitl_config
 from floatgs.link.failsafe import Failsafe
 from floatgs.link.signing import key_from_passphrase
-from floatgs.vehicle import FlightMode, Setpoint, VehicleState, quat_to_rpy
+from floatgs.vehicle import FlightMode, Setpoint, VehicleState
 
-GROUND_CLEARANCE_M = 0.146
 _CONTROLLERS = {protocol.MAV_TYPE_GCS, 18}  # heartbeats that keep the link alive: GCS, onboard controller
 _POS_LIMIT_M = 1000.0
 
@@ -33,7 +35,8 @@ class SitlServer:
 
     def __init__(self, vehicle: Any, url: str = "udpout:127.0.0.1:14550", signing_passphrase: str | None = None,
                  config: SitlConfig | None = None, failsafe_land_s: float | None = None,
-                 system_id: int = 1, component_id: int = 1, tlog_path: str | None = None) -> None:
+                 system_id: int = 1, component_id: int = 1, tlog_path: str | None = None,
+                 airframe: AirframeParams | None = None) -> None:
         self.vehicle = vehicle
         self.config = config or load_sitl_config()
         fs = self.config.failsafe
@@ -42,11 +45,8 @@ class SitlServer:
         key = key_from_passphrase(signing_passphrase) if signing_passphrase else None
         self.endpoint = Endpoint(url, system_id, component_id, key, tlog_path)
         self.mav = mavlink()
-        params = getattr(getattr(vehicle, "sim", None), "params", None)
-        if params is None:
-            from floatgs.airframe.params import load_airframe
-
-            params = load_airframe()
+        params = airframe or load_airframe()  # the airframe `vehicle` flies: limits, battery, landing height
+        self.standing_height_m = standing_height_m(params)
         self.thrust_max_n = params.rotors.thrust_max_n
         self.servo_limit_rad = math.radians(params.surfaces.servo_limit_deg)
         self.battery = Battery(self.config.battery, params.rotors.radius_m, params.rotors.air_density_kg_m3)
@@ -161,12 +161,12 @@ class SitlServer:
             self._status("failsafe: link lost, holding position")
             self._hb_soon = now
         elif event == "land":
-            self.vehicle.set_setpoint(Setpoint((x, y, GROUND_CLEARANCE_M - 0.05), (0.0, 0.0, yaw)))
+            self.vehicle.set_setpoint(Setpoint((x, y, self.standing_height_m - 0.05), (0.0, 0.0, yaw)))
             self._status("failsafe: landing")
             self._hb_soon = now
         elif self.failsafe.state == protocol.GUIDANCE_LAND and st.armed:
             fs = self.config.failsafe
-            if z < GROUND_CLEARANCE_M + fs.landed_height_m and math.hypot(*st.velocity_m_s) < fs.landed_speed_m_s:
+            if z < self.standing_height_m + fs.landed_height_m and math.hypot(*st.velocity_m_s) < fs.landed_speed_m_s:
                 self.vehicle.disarm()
                 self._status("failsafe: landed, disarmed")
                 self._hb_soon = now + 0.05

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from typing import Any
 
+from floatgs.control.so3 import quat_to_rpy
 from floatgs.link import frames, protocol
 from floatgs.link.battery import Battery
-from floatgs.vehicle import VehicleState, quat_to_rpy
+from floatgs.vehicle import VehicleState
 
 _INT16_MAX = 32767
 _SENSORS = 1 | 2 | 32768 | (1 << 25)  # 3D gyro, 3D accel, motor outputs, battery

@@ -154,7 +154,7 @@ class TelemetryDecoder:
     def _attitude(self, msg: Any, now_s: float) -> None:
         if now_s - self._last_quat_s < 0.5:  # the quaternion is the better source
             return
-        from floatgs.vehicle import rpy_to_quat
+        from floatgs.control.so3 import rpy_to_quat
 
         _finite(msg.roll, msg.pitch, msg.yaw, msg.rollspeed, msg.pitchspeed, msg.yawspeed)
         self._q = rpy_to_quat(*frames.rpy_ned_to_enu((msg.roll, msg.pitch, msg.yaw)))

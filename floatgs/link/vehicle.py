@@ -176,7 +176,7 @@ class MavlinkVehicle:
         t_ms = int(time.monotonic() * 1000) & 0xFFFFFFFF
         n, e, d = frames.enu_to_ned(sp.position_m)
         yaw = frames.yaw_enu_to_ned(sp.attitude_rpy_rad[2])
-        from floatgs.vehicle import rpy_to_quat
+        from floatgs.control.so3 import rpy_to_quat
 
         q = frames.quat_enu_flu_to_ned_frd(rpy_to_quat(*sp.attitude_rpy_rad))
         ep.send(mav.MAVLink_set_position_target_local_ned_message(

@@ -20,14 +20,15 @@ import pybullet as p
 from floatgs.airframe.actuators import ActuatorModel
 from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.airframe.wrench import body_wrench
+from floatgs.constants import GRAVITY_M_S2
 from floatgs.control.controller import ControlOutput, FlightController
 from floatgs.control.estimator import StateEstimator
-from floatgs.control.so3 import Quat, Vec3
+from floatgs.control.so3 import Quat, Vec3, rpy_to_quat
 from floatgs.control.trajectories import Reference
 from floatgs.records import record_maker
 from floatgs.sim.drone_body import create_drone_body
 from floatgs.sim.sensors import Gyro, MotionCapture
-from floatgs.vehicle import FlightMode, rpy_to_quat
+from floatgs.vehicle import FlightMode
 
 ZERO3 = (0.0, 0.0, 0.0)
 LINK = p.LINK_FRAME
@@ -78,7 +79,7 @@ class Simulation:
         self.substeps = int(round(config.physics_rate_hz / config.control_rate_hz))
         self.client = client if client is not None else p.connect(p.DIRECT)
         self._owns_client = client is None
-        p.setGravity(0.0, 0.0, -9.81, physicsClientId=self.client)
+        p.setGravity(0.0, 0.0, -GRAVITY_M_S2, physicsClientId=self.client)
         p.setTimeStep(self.physics_dt, physicsClientId=self.client)
         if config.ground:
             # a slab rather than an infinite plane: a plane's bounding box always overlaps the drone's,

@@ -15,14 +15,14 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+from floatgs.airframe.geometry import standing_height_m
 from floatgs.airframe.params import AirframeParams, load_airframe
-from floatgs.control.so3 import mat_to_quat
+from floatgs.control.so3 import mat_to_quat, rpy_to_quat
 from floatgs.control.trajectories import Reference, SetpointFilter
 from floatgs.scene import SceneSpec, load_scene
+from floatgs.sim.scenes import build_scene, scene_airframe
 from floatgs.sim.simulation import SimConfig, Simulation
-from floatgs.vehicle import Actuators, CommandResult, FlightMode, Setpoint, VehicleState, checked_setpoint, rpy_to_quat
-
-GROUND_CLEARANCE_M = 0.146  # CoM height when the hull stands on the floor
+from floatgs.vehicle import Actuators, CommandResult, FlightMode, Setpoint, VehicleState, checked_setpoint
 
 
 class SimulatedVehicle:
@@ -31,20 +31,21 @@ class SimulatedVehicle:
     SNAPSHOT_EVERY = 5  # control ticks between snapshots (100 Hz at 500 Hz control)
 
     def __init__(self, params: AirframeParams | None = None, config: SimConfig = SimConfig(),
-                 start_position: tuple[float, float, float] = (0.0, 0.0, GROUND_CLEARANCE_M),
+                 start_position: tuple[float, float, float] | None = None,
                  armed: bool = False, sim: Simulation | None = None,
                  scene: str | SceneSpec | None = None) -> None:
-        # A scene: its world is built into the simulation and the drone starts at its start position
-        # (on the floor below it while disarmed); the watering can's payload is added to the airframe.
+        """`start_position` None: standing on the floor at the origin, or in a scene at its start
+        position (on the floor below it while disarmed). A scene's world is built into the simulation
+        and its payload (the watering can) added to the airframe."""
         spec = load_scene(scene) if isinstance(scene, str) else scene
+        params = params or (sim.model if sim is not None else load_airframe())
         if spec is not None:
-            from floatgs.sim.scenes import scene_airframe
-
-            params = scene_airframe(spec, params or load_airframe())
-            if start_position == (0.0, 0.0, GROUND_CLEARANCE_M):
-                sx, sy, sz = spec.start_position_m
-                start_position = (sx, sy, sz if armed else GROUND_CLEARANCE_M)
-        airborne = start_position[2] > GROUND_CLEARANCE_M + 0.01
+            params = scene_airframe(spec, params)
+        self.standing_height_m = standing_height_m(params)
+        if start_position is None:
+            sx, sy, sz = spec.start_position_m if spec is not None else (0.0, 0.0, self.standing_height_m)
+            start_position = (sx, sy, sz if armed else self.standing_height_m)
+        airborne = start_position[2] > self.standing_height_m + 0.01
         self.sim = sim or Simulation(params, config, start_position=start_position)
         self.sim.reset(start_position, airborne=airborne and armed)
         self.sim.armed = armed
@@ -67,10 +68,13 @@ class SimulatedVehicle:
         self._scene_snapshot: dict[str, Any] = {}
         self._mission_time: float | None = None
         if spec is not None:
-            from floatgs.sim.scenes import build_scene
-
             self.scene_world = build_scene(self.sim, spec)
         self._refresh_snapshot(None)
+
+    @property
+    def airframe(self) -> AirframeParams:
+        """The airframe this vehicle's controller flies (with a scene's payload on board)."""
+        return self.sim.model
 
     # -- Vehicle interface (any thread) --------------------------------------------------------------
     def state(self) -> VehicleState:
@@ -164,8 +168,8 @@ class SimulatedVehicle:
             self.mission = None
             self.status_text = "holding"
         elif kind == "reset":
-            pos = arg or (0.0, 0.0, GROUND_CLEARANCE_M)
-            airborne = pos[2] > GROUND_CLEARANCE_M + 0.01
+            pos = arg or (0.0, 0.0, self.standing_height_m)
+            airborne = pos[2] > self.standing_height_m + 0.01
             sim.armed = airborne and sim.armed
             sim.reset(pos, airborne=sim.armed)
             self.filter.reset(pos)

@@ -18,10 +18,11 @@ from typing import Any
 
 import viser
 
+from floatgs.airframe.geometry import standing_height_m
 from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.ui.drone_view import DroneView
 from floatgs.ui.history import TelemetryHistory
-from floatgs.ui.limits import GROUND_CLEARANCE_M, TiltLimiter, Workspace
+from floatgs.ui.limits import TiltLimiter, Workspace
 from floatgs.ui.missions import MissionControl
 from floatgs.ui.ownership import ControlOwnership
 from floatgs.ui.recording import Recorder
@@ -72,13 +73,10 @@ def make_simulated_vehicle(scene: str | None) -> tuple[Any, Any]:
     return SimulatedVehicle(), None
 
 
-def scene_workspace(spec: Any | None) -> Workspace:
-    """The scene's workspace with its floor raised to the standing CoM height (a setpoint below it
-    would press the drone into the floor)."""
-    if spec is None:
-        return Workspace()
-    lo = tuple(spec.workspace_min_m)
-    return Workspace((lo[0], lo[1], max(lo[2], GROUND_CLEARANCE_M)), tuple(spec.workspace_max_m))
+def scene_workspace(spec: Any | None, floor_z_m: float) -> Workspace:
+    """The scene's workspace (the default box in the empty world), its floor raised to `floor_z_m`."""
+    box = Workspace() if spec is None else Workspace(tuple(spec.workspace_min_m), tuple(spec.workspace_max_m))
+    return box.floored(floor_z_m)
 
 
 class GroundStation:
@@ -92,7 +90,7 @@ class GroundStation:
         self.missions = MissionControl()
         self.recorder = Recorder()
         self.history = TelemetryHistory(window_s=10.0, capacity=int(12 * PLOT_HZ))
-        self.workspace = Workspace()
+        self.workspace = scene_workspace(None, standing_height_m(self.params))
         self.scene_name = EMPTY_SCENE
         self.scene_spec: Any = None
         self.vehicle: Any = None
@@ -143,7 +141,7 @@ class GroundStation:
             mod = scene_module()
             spec = mod.load_scene(scene) if mod is not None and scene != EMPTY_SCENE else None
         self.scene_name, self.scene_spec = scene, spec
-        self.workspace = scene_workspace(spec)
+        self.workspace = scene_workspace(spec, standing_height_m(self.params))
         self.scene_view.set_scene(spec)
         self.panels.scene_changed()
         self.frame_camera()

@@ -18,6 +18,8 @@ import viser
 
 from floatgs.airframe.geometry import hull_outline
 from floatgs.airframe.params import AirframeParams
+from floatgs.constants import GRAVITY_M_S2
+from floatgs.control.so3 import quat_axis_angle, quat_mul
 from floatgs.ui.meshes import cone_mesh, polyline_segments, prism_mesh, segment_tubes, tube_faces, without_collinear
 from floatgs.vehicle import VehicleState
 
@@ -25,19 +27,6 @@ THRUST_ARROW_M_PER_N = 0.02
 RIM_RADIUS_M = 0.002
 LATERAL_ARROW_M_PER_N = 0.08
 ROTOR_VISUAL_REV_S = 2.3  # at hover thrust; displayed spin (a real 150 rev/s would alias at 30-60 Hz)
-
-
-def axis_angle_wxyz(axis: tuple[float, float, float], angle_rad: float) -> tuple[float, float, float, float]:
-    s = math.sin(0.5 * angle_rad)
-    n = math.sqrt(sum(a * a for a in axis))
-    return (math.cos(0.5 * angle_rad), axis[0] / n * s, axis[1] / n * s, axis[2] / n * s)
-
-
-def quat_mul(a: tuple[float, ...], b: tuple[float, ...]) -> tuple[float, float, float, float]:
-    aw, ax, ay, az = a
-    bw, bx, by, bz = b
-    return (aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw)
 
 
 # (name, actuator index in u, hinge yaw (deg), sign of the hinge rotation, which pair)
@@ -53,7 +42,7 @@ class DroneView:
         self.root = root
         b, s, r = params.body, params.surfaces, params.rotors
         hz = 0.5 * b.hull_height_m
-        self.hover_n = 0.5 * b.mass_kg * 9.81
+        self.hover_n = 0.5 * b.mass_kg * GRAVITY_M_S2
         self.frame = scene.add_frame(root, show_axes=False)
         outline = without_collinear(hull_outline(params))
         verts, faces = prism_mesh(outline, -hz, hz)
@@ -79,7 +68,7 @@ class DroneView:
         for name, _idx, yaw_deg, _sign, pair in SURFACES:
             z = s.l1_m if pair == "upper" else -s.l2_m
             z += 0.5 * chord + 0.003 if name.startswith("theta") else -0.5 * chord - 0.003
-            base = axis_angle_wxyz((0.0, 0.0, 1.0), math.radians(yaw_deg))
+            base = quat_axis_angle((0.0, 0.0, 1.0), math.radians(yaw_deg))
             hinge = scene.add_frame(f"{root}/surf_{name}", show_axes=False, position=(0.0, 0.0, z), wxyz=base)
             color = (214, 72, 15) if name.startswith("theta") else (25, 113, 194)
             scene.add_box(f"{root}/surf_{name}/vane", color, (span, 0.004, chord), position=(0, 0, -0.5 * chord))
@@ -107,10 +96,10 @@ class DroneView:
             if state.armed:
                 rate = 2.0 * math.pi * ROTOR_VISUAL_REV_S * math.sqrt(max(f, 0.0) / self.hover_n)
                 self.rotor_angle[name] = (self.rotor_angle[name] + direction * rate * dt) % (2.0 * math.pi)
-            self.rotors[name].wxyz = axis_angle_wxyz((0.0, 0.0, 1.0), self.rotor_angle[name])
+            self.rotors[name].wxyz = quat_axis_angle((0.0, 0.0, 1.0), self.rotor_angle[name])
         for name, idx, _yaw, sign, _pair in SURFACES:
             hinge, base = self.surfaces[name]
-            hinge.wxyz = quat_mul(base, axis_angle_wxyz((1.0, 0.0, 0.0), sign * u[idx]))
+            hinge.wxyz = quat_mul(base, quat_axis_angle((1.0, 0.0, 0.0), sign * u[idx]))
         top = 0.5 * self.params.body.hull_height_m
         thrust = max(f1 + f2, 0.0) * THRUST_ARROW_M_PER_N
         tx, ty, _ = state.body_force_n

@@ -11,7 +11,8 @@ import math
 
 import numpy as np
 
-from floatgs.vehicle import VehicleState, quat_to_rpy
+from floatgs.control.so3 import quat_to_rpy
+from floatgs.vehicle import VehicleState
 
 COLUMNS = ("t", "x", "y", "z", "x_ref", "y_ref", "z_ref", "roll", "pitch", "yaw",
            "roll_ref", "pitch_ref", "yaw_ref", "f1", "f2", "theta1", "theta2", "delta1", "delta2",

@@ -14,10 +14,9 @@ from dataclasses import dataclass
 
 from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.airframe.wrench import Allocator
+from floatgs.constants import GRAVITY_M_S2
 
-GRAVITY_M_S2 = 9.81
-GROUND_CLEARANCE_M = 0.146  # CoM height of the drone standing on the floor
-DEFAULT_WORKSPACE_MIN_M = (-4.0, -4.0, GROUND_CLEARANCE_M)
+DEFAULT_WORKSPACE_MIN_M = (-4.0, -4.0, 0.0)  # the empty world's box; its floor is raised by `floored`
 DEFAULT_WORKSPACE_MAX_M = (4.0, 4.0, 3.0)
 
 
@@ -44,6 +43,12 @@ class Workspace:
             _finite(f"workspace_max_m[{i}]", hi)
             if not lo < hi:
                 raise ValueError(f"workspace: min {lo} must be below max {hi} on axis {'xyz'[i]}")
+
+    def floored(self, floor_z_m: float) -> Workspace:
+        """The same box with its floor raised to at least `floor_z_m` (the CoM height standing on the
+        floor: a setpoint below it would press the drone into the floor)."""
+        lo = self.min_m
+        return Workspace((lo[0], lo[1], max(lo[2], floor_z_m)), self.max_m)
 
     def clamp(self, position_m: tuple[float, float, float]) -> tuple[tuple[float, float, float], list[str]]:
         """The position clamped into the box, and the axes that were clamped ("x", "y", "z")."""

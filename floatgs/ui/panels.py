@@ -16,10 +16,11 @@ from typing import TYPE_CHECKING, Any
 
 import viser
 
+from floatgs.control.so3 import quat_to_rpy
 from floatgs.ui.limits import parse_vector
 from floatgs.ui.mission_panel import MissionPanel
 from floatgs.ui.plots import LivePlots
-from floatgs.vehicle import FlightMode, Setpoint, quat_to_rpy
+from floatgs.vehicle import FlightMode, Setpoint
 
 if TYPE_CHECKING:
     from floatgs.ui.app import GroundStation

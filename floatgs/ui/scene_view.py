@@ -29,7 +29,7 @@ def _rgb(color: Any) -> tuple[int, int, int]:
 
 
 def _rpy_wxyz(rpy: Any) -> tuple[float, float, float, float]:
-    from floatgs.vehicle import rpy_to_quat
+    from floatgs.control.so3 import rpy_to_quat
 
     return rpy_to_quat(*(float(a) for a in rpy))
 

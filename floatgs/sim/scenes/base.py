@@ -10,8 +10,8 @@ import pybullet as p
 
 from floatgs.airframe.wake import Jet, float_jet
 from floatgs.airframe.wrench import body_wrench
+from floatgs.control.so3 import rpy_to_quat
 from floatgs.scene import Box, Cylinder, SceneSpec
-from floatgs.vehicle import rpy_to_quat
 
 
 def _shape(client: int, g: Box | Cylinder) -> tuple[int, tuple, tuple]:

@@ -29,6 +29,7 @@ import numpy as np
 import pybullet as p
 
 from floatgs.airframe.wake import Jet, jet_velocity, normal_drag
+from floatgs.constants import GRAVITY_M_S2
 from floatgs.scene import SceneSpec
 from floatgs.sim.drone_body import create_drone_body
 from floatgs.sim.scenes.base import SceneWorld, add_static_geometry, float_jets
@@ -102,7 +103,7 @@ class CurtainWorld(SceneWorld):
             cc = self.cc = p.connect(p.DIRECT)
             self.every = max(1, int(round(1.0 / (c.cloth_rate_hz * sim.control_dt))))
             self.dt = self.every * sim.control_dt
-            p.setGravity(0.0, 0.0, -9.81, physicsClientId=cc)
+            p.setGravity(0.0, 0.0, -GRAVITY_M_S2, physicsClientId=cc)
             p.setTimeStep(self.dt, physicsClientId=cc)
             # no floor in the cloth's world: the hem hangs above it, and Bullet's soft-rigid margin
             # against a plane 10 cm away already crumples the hem's corners
@@ -195,7 +196,7 @@ class CurtainWorld(SceneWorld):
         ang = p.getBaseVelocity(sim.body, physicsClientId=sim.client)[1]
         p.resetBasePositionAndOrientation(proxy, st.position, (q[1], q[2], q[3], q[0]), physicsClientId=cc)
         p.resetBaseVelocity(proxy, st.velocity, ang, physicsClientId=cc)
-        p.applyExternalForce(proxy, -1, (0.0, 0.0, self.mass * 9.81), st.position, p.WORLD_FRAME,
+        p.applyExternalForce(proxy, -1, (0.0, 0.0, self.mass * GRAVITY_M_S2), st.position, p.WORLD_FRAME,
                              physicsClientId=cc)
         P = self.positions
         self._apply_drag(P, dt)

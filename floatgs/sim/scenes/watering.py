@@ -23,11 +23,11 @@ import numpy as np
 import pybullet as p
 
 from floatgs.airframe.wake import jet_velocity, sphere_drag_accel
+from floatgs.constants import GRAVITY_M_S2, WATER_DENSITY_KG_M3
 from floatgs.scene import SceneSpec
 from floatgs.sim.scenes.base import SceneWorld, add_static_geometry, float_jets
 
-RHO_WATER = 1000.0
-GRAVITY = np.array([0.0, 0.0, -9.81])
+G_WORLD_M_S2 = np.array([0.0, 0.0, -GRAVITY_M_S2])
 POT_BODIES = ("pot", "stem", "flower_a", "flower_b")
 
 
@@ -44,7 +44,7 @@ def spout_flow_m3_s(head_m: float, diameter_m: float, cd: float) -> float:
     """Q = Cd (π d²/4) √(2 g h) for h > 0, else 0."""
     if head_m <= 0.0:
         return 0.0
-    return cd * math.pi * diameter_m**2 / 4.0 * math.sqrt(2.0 * 9.81 * head_m)
+    return cd * math.pi * diameter_m**2 / 4.0 * math.sqrt(2.0 * GRAVITY_M_S2 * head_m)
 
 
 class WateringWorld(SceneWorld):
@@ -88,10 +88,10 @@ class WateringWorld(SceneWorld):
         dt = sim.control_dt
         st = sim.last_state
         w = self.w
-        depth = self.water_kg / (RHO_WATER * math.pi * w.can_radius_m**2)
+        depth = self.water_kg / (WATER_DENSITY_KG_M3 * math.pi * w.can_radius_m**2)
         h = spout_head_m(st.R, w.can_center_body_m, w.spout_body_m, depth) if self.water_kg > 0 else 0.0
         q = spout_flow_m3_s(h, w.spout_diameter_m, w.discharge_coefficient)
-        dm = min(self.water_kg, RHO_WATER * q * dt)
+        dm = min(self.water_kg, WATER_DENSITY_KG_M3 * q * dt)
         self.flow_kg_s = dm / dt
         if dm > 0.0:
             self.water_kg -= dm
@@ -115,7 +115,7 @@ class WateringWorld(SceneWorld):
         axis_b /= max(np.linalg.norm(axis_b), 1e-9)
         Rm = np.asarray(R).reshape(3, 3)
         outlet = np.asarray(st.position) + Rm @ np.asarray(s)
-        v0 = math.sqrt(2.0 * 9.81 * head_m) * (Rm @ axis_b) + np.asarray(st.velocity)
+        v0 = math.sqrt(2.0 * GRAVITY_M_S2 * head_m) * (Rm @ axis_b) + np.asarray(st.velocity)
         new_pos = np.repeat(outlet[None, :], n, axis=0)
         new_vel = np.repeat(v0[None, :], n, axis=0)
         self.pos = np.vstack([self.pos, new_pos])
@@ -124,10 +124,10 @@ class WateringWorld(SceneWorld):
         self._mass_acc = 0.0
 
     def _advance(self, sim: Any, dt: float) -> None:
-        acc = GRAVITY
+        acc = G_WORLD_M_S2
         if self.wake_on and sim.armed:
             u = jet_velocity(self.pos, float_jets(sim), self.rho)
-            acc = GRAVITY + sphere_drag_accel(u - self.vel, self.w.drop_diameter_m, RHO_WATER, self.rho)
+            acc = G_WORLD_M_S2 + sphere_drag_accel(u - self.vel, self.w.drop_diameter_m, WATER_DENSITY_KG_M3, self.rho)
         vel = self.vel + acc * dt
         new = self.pos + vel * dt
         low = np.flatnonzero(new[:, 2] < self.ray_below_z)
