@@ -39,6 +39,66 @@ class _Timer:
         self.wall_s, self.cpu_s = time.perf_counter() - self.wall0, time.thread_time() - self.cpu0
 
 
+def profiled_simulation(**kwargs: Any) -> Any:
+    """A `Simulation` whose step phases are timed: `.seconds` sums wall seconds per
+    part (sensors_estimator, controller, aero_actuators, pybullet, bookkeeping = the rest of the
+    step) and `.physics_steps` counts the physics steps."""
+    from floatgs.sim.simulation import Simulation
+
+    clock = time.perf_counter
+
+    class ProfiledSimulation(Simulation):
+        def __init__(self, **kw: Any) -> None:
+            self.seconds = dict.fromkeys(("sensors_estimator", "controller", "aero_actuators", "pybullet"), 0.0)
+            self.step_s = 0.0
+            self.physics_steps = 0
+            super().__init__(**kw)
+
+        def step(self, ref: Any) -> Any:
+            t0 = clock()
+            out = super().step(ref)
+            self.step_s += clock() - t0
+            return out
+
+        def true_state(self) -> Any:
+            t0 = clock()
+            st = super().true_state()
+            self.seconds["sensors_estimator"] += clock() - t0
+            return st
+
+        def _estimate(self, st: Any) -> Any:
+            t0 = clock()
+            est = super()._estimate(st)
+            self.seconds["sensors_estimator"] += clock() - t0
+            return est
+
+        def _control(self, estimate: Any, ref: Any) -> Any:
+            t0 = clock()
+            out = super()._control(estimate, ref)
+            self.seconds["controller"] += clock() - t0
+            return out
+
+        def _advance_actuators(self) -> Any:
+            t0 = clock()
+            wrench = super()._advance_actuators()
+            self.seconds["aero_actuators"] += clock() - t0
+            self.physics_steps += 1
+            return wrench
+
+        def _advance_physics(self, force: Any, torque: Any, drag_b: Any) -> None:
+            t0 = clock()
+            super()._advance_physics(force, torque, drag_b)
+            self.seconds["pybullet"] += clock() - t0
+
+        def per_step_us(self) -> dict[str, float]:
+            """Microseconds per physics step of each part."""
+            parts = dict(self.seconds)
+            parts["bookkeeping"] = self.step_s - sum(self.seconds.values())
+            return {f"{k}_us": 1e6 * v / self.physics_steps for k, v in parts.items()}
+
+    return ProfiledSimulation(**kwargs)
+
+
 def core_bench() -> dict[str, Any]:
     """Hover and figure-8 real-time factors, and where one physics step's time goes."""
     from floatgs.control.trajectories import Hold, bimodal_figure8
@@ -52,14 +112,10 @@ def core_bench() -> dict[str, Any]:
 
     traj = bimodal_figure8()
 
-    def figure8(profile: bool = False) -> tuple[float, float, float]:
+    def figure8() -> tuple[float, float, float]:
         with Simulation(config=SimConfig(ground=False), start_position=traj.sample(0.0).position) as sim:
-            if profile:
-                sim.profile = {}
             with _Timer() as tm:
                 fly(sim, traj)
-            if profile:
-                figure8.profile = dict(sim.profile)  # type: ignore[attr-defined]
         return traj.duration_s, tm.wall_s, tm.cpu_s
 
     def bare_pybullet() -> tuple[float, float, float]:
@@ -90,11 +146,9 @@ def core_bench() -> dict[str, Any]:
         out[f"{name}_rtf"], out[f"{name}_cpu_rtf"] = _median_rtf(run)
     # the same machine's ceiling in the same run: robust to how busy the host is
     out["figure8_over_bare_pybullet"] = out["figure8_rtf"] / out["bare_pybullet_rtf"]
-    figure8(profile=True)
-    prof = figure8.profile  # type: ignore[attr-defined]
-    steps = prof.pop("steps")
-    for key, seconds in prof.items():
-        out[f"{key}_us"] = 1e6 * seconds / steps
+    with profiled_simulation(config=SimConfig(ground=False), start_position=traj.sample(0.0).position) as sim:
+        fly(sim, traj)
+        out.update(sim.per_step_us())
     out["physics_step_us"] = 1e6 / out["figure8_rtf"] / 1000.0
     return out
 

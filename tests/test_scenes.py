@@ -97,7 +97,7 @@ def test_simulated_vehicle_scene_api():
         v.close()
     w = SimulatedVehicle(scene=load_scene("watering"))  # disarmed: on the floor below the start
     try:
-        assert w.state().position_m[2] == pytest.approx(0.146, abs=1e-3)
+        assert w.state().position_m[2] == pytest.approx(w.standing_height_m, abs=1e-3)
         assert w.scene_snapshot()["water_drops"].shape == (0, 3)
     finally:
         w.close()
@@ -156,7 +156,7 @@ def test_curtain_shared_world_hooks_the_drone_itself():
     import dataclasses
 
     from floatgs.control.waypoints import WaypointPath
-    from floatgs.experiments.scene_run import fly_scene
+    from floatgs.experiments.tracking import fly
     from floatgs.sim.scenes.curtain import CurtainWorld
     from floatgs.sim.simulation import Simulation
 
@@ -167,7 +167,7 @@ def test_curtain_shared_world_hooks_the_drone_itself():
         world = CurtainWorld(sim, spec)
         assert world.cc == sim.client and world.proxy == sim.body
         hooks = len(sim.physics_hooks)
-        fly_scene(sim, world, path, duration_s=path.event_time("engage") + 1.5)
+        fly(sim, path, world=world, duration_s=path.event_time("engage") + 1.5)
         assert len(sim.physics_hooks) == hooks
         assert world.hooked and len(world.anchors) >= 2
         assert world.pull_m > 0.02  # the hooked nodes follow the drone back

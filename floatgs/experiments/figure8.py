@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from floatgs.control.trajectories import bimodal_figure8
-from floatgs.experiments.tracking import TrackingLog, rmse, run_tracking_experiment
+from floatgs.experiments.tracking import FlightLog, rmse, run_tracking_experiment
 
 
 @dataclass(frozen=True)
@@ -22,7 +22,7 @@ class Figure8Config:
     progress: bool = False
 
 
-def figure8_metrics(log: TrackingLog) -> dict[str, float]:
+def figure8_metrics(log: FlightLog) -> dict[str, float]:
     err = log.pos_error
     fa = log.ua_weight <= 0.0
     ua = log.ua_weight >= 1.0

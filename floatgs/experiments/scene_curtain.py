@@ -27,8 +27,7 @@ from floatgs.airframe.wake import hexarotor_jets, plane_flux, tilted_quad_jets
 from floatgs.constants import GRAVITY_M_S2
 from floatgs.control.trajectories import Hold
 from floatgs.control.waypoints import WaypointPath
-from floatgs.experiments.scene_run import fly_scene
-from floatgs.experiments.tracking import Progress
+from floatgs.experiments.tracking import Progress, fly
 from floatgs.scene import SceneSpec, load_scene
 from floatgs.sim.scenes.curtain import CurtainWorld
 from floatgs.sim.simulation import SimConfig, Simulation
@@ -93,7 +92,7 @@ def run_mission(spec: SceneSpec, seed: int, progress: bool) -> dict[str, Any]:
                 frames["pulled"] = world.positions.copy()
             return float(len(world.anchors))
 
-        log = fly_scene(sim, world, traj, progress=Progress(traj.duration_s, progress, label="curtain"),
+        log = fly(sim, traj, world=world, progress=Progress(traj.duration_s, progress, label="curtain"),
                         sample_extra=extra)
         frames["end"] = world.positions.copy()
         world.close()
@@ -140,7 +139,7 @@ def run_station(spec: SceneSpec, vehicle: str, seed: int, settle_s: float, measu
                 samples.append((flux.mdot_plus_kg_s, flux.pi_plus_n, world.deflection_m(), lat))
             return world.deflection_m()
 
-        log = fly_scene(sim, world, hold, progress=Progress(settle_s + measure_s, progress,
+        log = fly(sim, hold, world=world, progress=Progress(settle_s + measure_s, progress,
                                                              label=f"curtain station ({vehicle})"),
                         sample_extra=extra)
         final = world.positions.copy()

@@ -15,8 +15,7 @@ from typing import Any
 import numpy as np
 
 from floatgs.control.waypoints import WaypointPath
-from floatgs.experiments.scene_run import SceneLog, fly_scene
-from floatgs.experiments.tracking import Progress, rmse
+from floatgs.experiments.tracking import FlightLog, Progress, fly, rmse
 from floatgs.scene import SceneSpec, load_scene
 from floatgs.sim.scenes.gap import GapWorld
 from floatgs.sim.simulation import SimConfig, Simulation
@@ -31,7 +30,7 @@ class GapConfig:
     progress: bool = False
 
 
-def gap_traversed(spec: SceneSpec, log: SceneLog) -> bool:
+def gap_traversed(spec: SceneSpec, log: FlightLog) -> bool:
     """CoM beyond the wall's far face by the margin, near the slot's line, and not tumbled."""
     g, crit = spec.params, spec.criteria
     end = log.p[-1]
@@ -48,7 +47,7 @@ def run_gap(config: GapConfig = GapConfig()) -> dict[str, Any]:
     wall0 = time.perf_counter()
     with Simulation(config=SimConfig(seed=config.seed), start_position=spec.start_position_m) as sim:
         world = GapWorld(sim, spec)
-        log = fly_scene(sim, world, traj, progress=Progress(traj.duration_s, config.progress, label="gap"))
+        log = fly(sim, traj, world=world, progress=Progress(traj.duration_s, config.progress, label="gap"))
     wall = time.perf_counter() - wall0
     crossing = np.abs(log.p[:, 0] - spec.params.wall_x_m) < 0.2
     a = math.radians(spec.params.slot_angle_deg)

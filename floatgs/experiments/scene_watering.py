@@ -15,8 +15,7 @@ import numpy as np
 
 from floatgs.airframe.params import load_airframe
 from floatgs.control.waypoints import WaypointPath
-from floatgs.experiments.scene_run import fly_scene
-from floatgs.experiments.tracking import Progress, rmse
+from floatgs.experiments.tracking import Progress, fly, rmse
 from floatgs.scene import load_scene
 from floatgs.sim.scenes import scene_airframe
 from floatgs.sim.scenes.watering import WateringWorld
@@ -51,7 +50,7 @@ def run_watering(config: WateringConfig = WateringConfig()) -> dict[str, Any]:
                 shots.append(world.pos.copy())
             return world.flow_kg_s
 
-        log = fly_scene(sim, world, traj, progress=Progress(traj.duration_s, config.progress, label="watering"),
+        log = fly(sim, traj, world=world, progress=Progress(traj.duration_s, config.progress, label="watering"),
                         sample_extra=extra)
     wall = time.perf_counter() - wall0
     pouring = log.extra > 0.0

@@ -5,17 +5,17 @@ from __future__ import annotations
 import csv
 import gc
 import math
-import struct
 import sys
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
+from floatgs.records import PackedRows
 from floatgs.sim.simulation import SimConfig, Simulation
 
 
@@ -42,12 +42,29 @@ class Progress:
             sys.stderr.flush()
 
 
-class PoseLog:
-    """What every flight log derives from its position, reference and attitude columns."""
+@dataclass
+class FlightLog:
+    """One row per control tick, all in SI; R and R_ref are row-major 3×3 (body → world).
 
+    `t` counts from the start of the flight. While disarmed R_ref, omega_cmd and u_cmd are NaN.
+    """
+
+    t: np.ndarray
     p: np.ndarray
+    R: np.ndarray
+    omega: np.ndarray
     p_ref: np.ndarray
-    R: np.ndarray  # row-major 3×3 per row, body → world
+    v_ref: np.ndarray
+    a_ref: np.ndarray
+    R_ref: np.ndarray
+    omega_cmd: np.ndarray
+    u_cmd: np.ndarray  # actuator commands (the allocation's output)
+    u: np.ndarray  # actuator states
+    ua_weight: np.ndarray
+    saturated: np.ndarray
+    extra: np.ndarray  # what the flight's `sample_extra` returned each tick, or zeros
+    wall_s: float = 0.0  # wall time of the flight itself (no set-up)
+    cpu_s: float = 0.0  # CPU time of the flying thread (what a shared machine does not distort)
 
     @property
     def pos_error(self) -> np.ndarray:
@@ -56,25 +73,6 @@ class PoseLog:
     @property
     def tilt_deg(self) -> np.ndarray:
         return np.degrees(np.arccos(np.clip(self.R[:, 8], -1.0, 1.0)))
-
-
-@dataclass
-class TrackingLog(PoseLog):
-    """One row per control tick, all in SI; R and R_ref are row-major 3×3 (body → world)."""
-
-    t: np.ndarray
-    p: np.ndarray
-    p_ref: np.ndarray
-    v_ref: np.ndarray
-    a_ref: np.ndarray
-    R: np.ndarray
-    R_ref: np.ndarray
-    omega: np.ndarray
-    omega_cmd: np.ndarray
-    u: np.ndarray  # actuator states
-    u_cmd: np.ndarray  # actuator commands (the allocation's output)
-    ua_weight: np.ndarray
-    saturated: np.ndarray
 
     @property
     def attitude_error_deg(self) -> np.ndarray:
@@ -121,62 +119,68 @@ def gc_paused() -> Iterator[None]:
             gc.enable()
 
 
-# Column layout of the log: one flat row of doubles per control tick.
+# Column groups of the log: one flat row of doubles per control tick (`FlightLog`'s array fields).
 _COLUMNS = (("t", 1), ("p", 3), ("R", 9), ("omega", 3), ("p_ref", 3), ("v_ref", 3), ("a_ref", 3),
-            ("R_ref", 9), ("omega_cmd", 3), ("u_cmd", 6), ("u", 6), ("ua_weight", 1), ("saturated", 1))
-_WIDTH = sum(w for _, w in _COLUMNS)
-_ROW = struct.Struct(f"{_WIDTH}d")
+            ("R_ref", 9), ("omega_cmd", 3), ("u_cmd", 6), ("u", 6), ("ua_weight", 1), ("saturated", 1),
+            ("extra", 1))
 _NAN_OUT = (math.nan,) * 18  # R_ref, omega_cmd, u_cmd while disarmed
 
 
-def fly(sim: Simulation, trajectory: Any, duration_s: float | None = None,
-        progress: Progress | None = None) -> TrackingLog:
-    """Fly `trajectory` (sampled at the simulation's clock) for its duration and log every tick.
+class World(Protocol):
+    """What a flight calls after every control tick besides the simulation (a scene's world)."""
 
-    Each tick packs one row of doubles into a preallocated buffer: keeping the tick's objects alive
-    instead costs more than the simulation step itself (allocator and garbage-collector pressure),
-    and packing is half the cost of assigning a row of Python floats to a numpy array.
+    def update(self, sim: Simulation, mission: Any, t_mission: float | None) -> None: ...
+
+
+def fly(sim: Simulation, trajectory: Any, duration_s: float | None = None, progress: Progress | None = None,
+        world: World | None = None, sample_extra: Callable[[], float] | None = None) -> FlightLog:
+    """Fly `trajectory` from the simulation's present time for its duration (or `duration_s`) and log
+    every tick; with a `world`, call `world.update(sim, trajectory, t)` after each tick, and log what
+    `sample_extra()` returns in the `extra` column.
+
+    The garbage collector is paused and each row packed into a preallocated buffer (`PackedRows`):
+    keeping the tick's objects alive instead costs more than the simulation step itself.
     """
     duration = duration_s if duration_s is not None else trajectory.duration_s
-    n = int(round(duration / sim.control_dt))
-    buf = bytearray(n * _ROW.size)
+    wall0, cpu0 = time.perf_counter(), time.thread_time()
+    rows = PackedRows(_COLUMNS, int(round(duration / sim.control_dt)))
     with gc_paused():
-        _fly_into(buf, n, sim, trajectory.sample, sim.time_s, progress)
+        _fly_into(rows, sim, trajectory, world, sample_extra, progress)
     if progress is not None:
         progress.update(duration)
         progress.close()
-    rows = np.frombuffer(buf, dtype=np.float64).reshape(n, _WIDTH)
-    cols = {}
-    j = 0
-    for name, width in _COLUMNS:
-        cols[name] = rows[:, j] if width == 1 else rows[:, j:j + width]
-        j += width
-    return TrackingLog(**cols)
+    return FlightLog(**rows.columns(), wall_s=time.perf_counter() - wall0, cpu_s=time.thread_time() - cpu0)
 
 
-def _fly_into(buf: bytearray, n: int, sim: Simulation, sample: Any, t0: float,
-              progress: Progress | None) -> None:
-    step, act, pack, size = sim.step, sim.actuators, _ROW.pack_into, _ROW.size
-    for i in range(n):
-        t = sim.time_s
-        ref = sample(t - t0)
+def _fly_into(rows: PackedRows, sim: Simulation, trajectory: Any, world: World | None,
+              sample_extra: Callable[[], float] | None, progress: Progress | None) -> None:
+    step, act, pack, size, sample = sim.step, sim.actuators, rows.pack, rows.row_size, trajectory.sample
+    update = world.update if world is not None else None
+    t0 = sim.time_s
+    buf = rows.buffer
+    for i in range(rows.rows):
+        t = sim.time_s - t0
+        ref = sample(t)
         out = step(ref)
+        if update is not None:
+            update(sim, trajectory, t)
         st = sim.last_state
+        x = sample_extra() if sample_extra is not None else 0.0
         if out is not None:
             alloc = out.allocation
             pack(buf, i * size, t, *st.position, *st.R, *st.omega_body, *ref.position, *ref.velocity,
                  *ref.acceleration, *out.reference_attitude, *out.rate_setpoint, *alloc.u, *act.state,
-                 out.ua_weight, 1.0 if alloc.saturated else 0.0)
+                 out.ua_weight, 1.0 if alloc.saturated else 0.0, x)
         else:
             pack(buf, i * size, t, *st.position, *st.R, *st.omega_body, *ref.position, *ref.velocity,
-                 *ref.acceleration, *_NAN_OUT, *act.state, 0.0, 0.0)
+                 *ref.acceleration, *_NAN_OUT, *act.state, 0.0, 0.0, x)
         if progress is not None and i % 1000 == 0:
-            progress.update(t - t0)
+            progress.update(t)
 
 
 def run_tracking_experiment(name: str, trajectory: Any, seed: int, mismatch: bool, progress: bool,
-                            out_dir: str | None, metrics: Callable[[TrackingLog], dict[str, float]],
-                            plot: Callable[[TrackingLog, dict[str, Any], Path], Path]) -> dict[str, Any]:
+                            out_dir: str | None, metrics: Callable[[FlightLog], dict[str, float]],
+                            plot: Callable[[FlightLog, dict[str, Any], Path], Path]) -> dict[str, Any]:
     """Fly `trajectory` in free space from its start, compute `metrics`, and with `out_dir` write
     `<name>.csv` and `<name>.png` (by `plot`). Returns the metrics with sim_s, wall_s and paths."""
     wall0 = time.perf_counter()

@@ -9,7 +9,6 @@ external forces after every step).
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -105,7 +104,6 @@ class Simulation:
         self.last_output: ControlOutput | None = None
         self.last_state: TrueState | None = None  # true state at the start of the last step
         self.physics_hooks: list[Callable[[Simulation], None]] = []  # called after every physics step
-        self.profile: dict[str, float] | None = None  # set to {} to accumulate per-part seconds
         self.reset(start_position, start_rpy, mode)
 
     # -- state -------------------------------------------------------------------------------------
@@ -141,64 +139,76 @@ class Simulation:
 
     # -- stepping ----------------------------------------------------------------------------------
     def step(self, ref: Reference) -> ControlOutput | None:
-        """One control period: sense, estimate, control, then `substeps` physics steps."""
-        prof = self.profile
-        t0 = time.perf_counter() if prof is not None else 0.0
+        """One control period: sense and estimate, control, then `substeps` physics steps.
+
+        Each phase is a method of its own, so a caller can time them (`floatgs bench` does) without
+        the loop knowing."""
         self.last_state = st = self.true_state()
-        if self.sensors_on:
-            meas = self.mocap.sample(st.position, st.quat_wxyz)
-            gyro = self.gyro.sample(st.omega_body)
-            pos, vel, q = self.estimator.update(gyro, meas)
-        else:
-            pos, vel, q, gyro = st.position, st.velocity, st.quat_wxyz, st.omega_body
-        t1 = time.perf_counter() if prof is not None else 0.0
+        out = self._control(self._estimate(st), ref)
+        drag_b = self._drag_body(st)
+        hooks = self.physics_hooks
+        for _ in range(self.substeps):
+            force, torque = self._advance_actuators()
+            self._advance_physics(force, torque, drag_b)
+            for hook in hooks:  # scene forces
+                hook(self)
+        self.time_s += self.control_dt
+        return out
+
+    def _estimate(self, st: TrueState) -> tuple[Vec3, Vec3, Quat, Vec3]:
+        """Position, velocity, attitude and body rates the controller sees: sampled sensors through the
+        estimator, or the true state with the sensors off."""
+        if not self.sensors_on:
+            return st.position, st.velocity, st.quat_wxyz, st.omega_body
+        meas = self.mocap.sample(st.position, st.quat_wxyz)
+        gyro = self.gyro.sample(st.omega_body)
+        pos, vel, q = self.estimator.update(gyro, meas)
+        return pos, vel, q, gyro
+
+    def _control(self, estimate: tuple[Vec3, Vec3, Quat, Vec3], ref: Reference) -> ControlOutput | None:
+        """The controller's actuator command (all zero while disarmed), handed to the actuators."""
         out = None
         if self.armed:
+            pos, vel, q, gyro = estimate
             out = self.controller.update(pos, vel, q, gyro, ref)
             if self.sensors_on:
                 self.estimator.record_input(out.accel_world)
             self.actuators.set_command(out.allocation.u)
         else:
             if self.sensors_on:
-                self.estimator.record_input((0.0, 0.0, 0.0))
+                self.estimator.record_input(ZERO3)
             self.actuators.set_command((0.0,) * 6)
         self.last_output = out
-        t2 = time.perf_counter() if prof is not None else 0.0
-        # body drag, held over the substeps, in the body frame: −c|v|v
+        return out
+
+    def _drag_body(self, st: TrueState) -> Vec3:
+        """Body drag −c|v|v in the body frame (Rᵀ of the world vector), held over the substeps."""
         v = st.velocity
         R = st.R
         c = -self._drag * math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
         dx, dy, dz = c * v[0], c * v[1], c * v[2]
-        drag_b = (R[0] * dx + R[3] * dy + R[6] * dz, R[1] * dx + R[4] * dy + R[7] * dz,
-                  R[2] * dx + R[5] * dy + R[8] * dz)
+        return (R[0] * dx + R[3] * dy + R[6] * dz, R[1] * dx + R[4] * dy + R[7] * dz,
+                R[2] * dx + R[5] * dy + R[8] * dz)
+
+    def _advance_actuators(self) -> tuple[Vec3, Vec3]:
+        """Step the actuators one physics step; the body-frame force and torque they now make."""
+        u = self.actuators.step()
         kcs, l1, l2, kmkf, flat = self._wrench_consts
+        return body_wrench(u[0], u[1], u[2], u[3], u[4], u[5], kcs, l1, l2, kmkf, flat)
+
+    def _advance_physics(self, force: Vec3, torque: Vec3, drag_b: Vec3) -> None:
+        """Apply the actuators' wrench and the drag to the body and run one PyBullet step."""
         cid, body = self.client, self.body
-        act = self.actuators
-        t_aero = t_bullet = 0.0
-        for _ in range(self.substeps):
-            ta = time.perf_counter() if prof is not None else 0.0
-            u = act.step()
-            (fx, fy, fz), tau = body_wrench(u[0], u[1], u[2], u[3], u[4], u[5], kcs, l1, l2, kmkf, flat)
-            tb = time.perf_counter() if prof is not None else 0.0
-            p.applyExternalForce(body, -1, (fx + drag_b[0], fy + drag_b[1], fz + drag_b[2]), ZERO3, LINK, cid)
-            p.applyExternalTorque(body, -1, tau, LINK, cid)
-            p.stepSimulation(cid)
-            if prof is not None:
-                tc = time.perf_counter()
-                t_aero += tb - ta
-                t_bullet += tc - tb
-            for hook in self.physics_hooks:  # scene forces (counted as bookkeeping when profiling)
-                hook(self)
-        self.time_s += self.control_dt
-        if prof is not None:
-            t3 = time.perf_counter()
-            prof["sensors_estimator"] = prof.get("sensors_estimator", 0.0) + (t1 - t0)
-            prof["controller"] = prof.get("controller", 0.0) + (t2 - t1)
-            prof["aero_actuators"] = prof.get("aero_actuators", 0.0) + t_aero
-            prof["pybullet"] = prof.get("pybullet", 0.0) + t_bullet
-            prof["bookkeeping"] = prof.get("bookkeeping", 0.0) + (t3 - t2) - t_aero - t_bullet
-            prof["steps"] = prof.get("steps", 0.0) + self.substeps
-        return out
+        p.applyExternalForce(body, -1, (force[0] + drag_b[0], force[1] + drag_b[1], force[2] + drag_b[2]),
+                             ZERO3, LINK, cid)
+        p.applyExternalTorque(body, -1, torque, LINK, cid)
+        p.stepSimulation(cid)
+
+    def actuator_wrench(self) -> tuple[Vec3, Vec3]:
+        """Body-frame force and torque of the actuators' present state (rotors, surfaces, reaction torque)."""
+        u = self.actuators.state
+        kcs, l1, l2, kmkf, flat = self._wrench_consts
+        return body_wrench(u[0], u[1], u[2], u[3], u[4], u[5], kcs, l1, l2, kmkf, flat)
 
     def close(self) -> None:
         if self._owns_client and self.client is not None:

@@ -9,7 +9,6 @@ import numpy as np
 import pybullet as p
 
 from floatgs.airframe.wake import Jet, float_jet
-from floatgs.airframe.wrench import body_wrench
 from floatgs.control.so3 import rpy_to_quat
 from floatgs.scene import Box, Cylinder, SceneSpec
 
@@ -74,8 +73,7 @@ def float_jets(sim: Any) -> list[Jet]:
     The lateral force is the body-frame (Tx, Ty) of the actual actuator positions, in the world.
     """
     u = sim.actuators.state
-    kcs, l1, l2, kmkf, flat = sim._wrench_consts
-    (fx, fy, _fz), _ = body_wrench(u[0], u[1], u[2], u[3], u[4], u[5], kcs, l1, l2, kmkf, flat)
+    (fx, fy, _fz), _ = sim.actuator_wrench()
     st = sim.last_state or sim.true_state()
     R = st.R
     z = (R[2], R[5], R[8])
