@@ -113,6 +113,8 @@ class VehicleState:
     real_time_factor: float = float("nan")
     link_ok: bool = True
     status_text: str = ""
+    autopilot_mode: str = ""  # the autopilot's flight mode by name ("OFFBOARD", "GUIDED", "HOLD", ...)
+    float_component: bool = False  # a FLOAT controller reports `mode` (FA / UA); without one, `mode` means nothing
 
     @property
     def rpy_rad(self) -> tuple[float, float, float]:
@@ -128,6 +130,46 @@ class CommandResult:
     message: str = ""
 
 
+@dataclass(frozen=True)
+class Parameter:
+    """One vehicle parameter as the vehicle reported it (PARAM_VALUE), with its bounds when known."""
+
+    name: str
+    value: float
+    integer: bool = False
+    min_value: float = -math.inf
+    max_value: float = math.inf
+    description: str = ""
+
+    def out_of_range(self, value: float) -> str:
+        """'' if `value` is finite and within the known bounds, else why not."""
+        if not math.isfinite(value):
+            return f"{self.name}: {value} is not a finite number"
+        if self.integer and value != int(value):
+            return f"{self.name}: expects an integer, got {value:g}"
+        if not self.min_value <= value <= self.max_value:
+            return f"{self.name}: {value:g} is outside [{self.min_value:g}, {self.max_value:g}]"
+        return ""
+
+
+@dataclass(frozen=True)
+class ParamResult:
+    """The outcome of reading or setting one parameter: the value the vehicle reports afterwards."""
+
+    accepted: bool
+    message: str = ""
+    parameter: Parameter | None = None
+
+
+@dataclass(frozen=True)
+class ParamList:
+    """All parameters fetched; `complete` is False when some never arrived (`message` says how many)."""
+
+    complete: bool
+    message: str
+    parameters: tuple[Parameter, ...] = ()
+
+
 @runtime_checkable
 class Vehicle(Protocol):
     """What the UI flies: a simulated drone or a real one behind MAVLink."""
@@ -137,14 +179,62 @@ class Vehicle(Protocol):
 
     def arm(self) -> CommandResult: ...
 
-    def disarm(self) -> CommandResult: ...
-
-    def set_mode(self, mode: FlightMode | str) -> CommandResult: ...
+    def disarm(self) -> CommandResult:
+        """A normal disarm; an autopilot may refuse it in the air (see `FlightActions.kill`)."""
 
     def set_setpoint(self, setpoint: Setpoint) -> CommandResult:
         """Fly to `setpoint`. Raises ValueError (naming the field) on a non-finite value."""
 
     def close(self) -> None: ...
+
+
+@runtime_checkable
+class ControlModes(Protocol):
+    """The FLOAT controller's FA / UA control mode. Not an autopilot flight mode: only a vehicle with a
+    FLOAT component has it (`VehicleState.float_component`), which reports it back in `VehicleState.mode`."""
+
+    def set_control_mode(self, mode: FlightMode | str) -> CommandResult: ...
+
+
+@runtime_checkable
+class AutopilotModes(Protocol):
+    """The autopilot's flight modes by name; the current one is `VehicleState.autopilot_mode`."""
+
+    def available_modes(self) -> tuple[str, ...]:
+        """The mode names this vehicle can be asked for (empty until it is known)."""
+
+    def set_autopilot_mode(self, name: str) -> CommandResult:
+        """Request mode `name`; accepted only once the vehicle reports it as its mode."""
+
+
+@runtime_checkable
+class FlightActions(Protocol):
+    """Take off, land, return and kill, however the vehicle's autopilot spells them."""
+
+    def takeoff(self, height_m: float) -> CommandResult:
+        """Climb to `height_m` above the floor where it is (armed first) and hold there."""
+
+    def land(self) -> CommandResult:
+        """Descend where it is; the vehicle disarms once landed."""
+
+    def return_home(self) -> CommandResult:
+        """Fly back above the take-off point and land there."""
+
+    def kill(self) -> CommandResult:
+        """Force disarm now, in the air too: the rotors stop and the drone falls."""
+
+
+@runtime_checkable
+class Parameters(Protocol):
+    """The vehicle's parameters: list, read, and set with confirmation from the vehicle."""
+
+    def fetch_parameters(self) -> ParamList: ...
+
+    def get_parameter(self, name: str) -> ParamResult: ...
+
+    def set_parameter(self, name: str, value: float) -> ParamResult:
+        """Accepted only when the vehicle reports `value` back; a refused or out-of-range value is
+        reported with the value the vehicle kept."""
 
 
 def quat_to_rpy(q: tuple[float, float, float, float]) -> tuple[float, float, float]:

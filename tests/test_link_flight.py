@@ -33,7 +33,7 @@ def test_fly_switch_mode_lose_link_and_reconnect():
             # disarmed: a setpoint is refused by the ground station and never reaches the vehicle
             assert not gcs.set_setpoint(Setpoint((0.0, 0.0, 1.0))).accepted
 
-            r = gcs.set_mode(FlightMode.FULLY_ACTUATED)
+            r = gcs.set_control_mode(FlightMode.FULLY_ACTUATED)
             assert r.accepted, r.message
             r = gcs.arm()
             assert r.accepted, r.message
@@ -57,7 +57,7 @@ def test_fly_switch_mode_lose_link_and_reconnect():
             assert wait_until(lambda: _angle_err_deg(gcs.state().rpy_rad, rpy) < 2.0, 1)
 
             # underactuated: roll and pitch follow from the thrust direction, so the hull levels out
-            r = gcs.set_mode("ua")
+            r = gcs.set_control_mode("ua")
             assert r.accepted, r.message
             assert gcs.state().mode is FlightMode.UNDERACTUATED and sim.state().mode is FlightMode.UNDERACTUATED
             blends = []

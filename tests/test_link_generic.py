@@ -56,7 +56,7 @@ def test_lossy_link_reports_loss_and_commands_still_get_through():
                 MavlinkVehicle(f"udpin:127.0.0.1:{relay.gcs_port}", command_retries=6) as gcs:
             assert wait_until(lambda: gcs.link_status()["connected"], 5)
             assert wait_until(lambda: 5.0 < gcs.link_status()["packet_loss_pct"] < 15.0, 4), gcs.link_status()
-            results = [gcs.set_mode("ua"), gcs.arm(), gcs.disarm(), gcs.set_mode("fa")]
+            results = [gcs.set_control_mode("ua"), gcs.arm(), gcs.disarm(), gcs.set_control_mode("fa")]
             assert all(r.accepted for r in results), results
             assert not sim.state().armed and sim.state().mode is FlightMode.FULLY_ACTUATED
     finally:

@@ -215,8 +215,13 @@ class _StreamTarget:
     def set_setpoint(self, sp):
         self.setpoints.append(sp)
 
-    def set_mode(self, mode):
+    def set_control_mode(self, mode):
         self.modes.append(mode)
+
+    def state(self):
+        from floatgs.vehicle import VehicleState
+
+        return VehicleState(float_component=True)
 
 
 def test_missions_are_streamed_to_a_vehicle_that_cannot_fly_them():

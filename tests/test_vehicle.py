@@ -34,7 +34,7 @@ def test_arm_take_off_fly_to_a_tilted_setpoint_and_switch_modes(vehicle):
     assert s.armed and math.dist(s.position_m, (0.5, -0.3, 1.2)) < 0.01
     roll, pitch, yaw = s.rpy_rad
     assert math.degrees(roll) == pytest.approx(15, abs=0.5) and math.degrees(yaw) == pytest.approx(30, abs=0.5)
-    vehicle.set_mode("ua")
+    vehicle.set_control_mode("ua")
     vehicle.run_for(4.0)
     s = vehicle.state()
     assert s.mode is FlightMode.UNDERACTUATED and s.mode_blend == 1.0
@@ -70,7 +70,7 @@ def test_bypassed_setpoint_validation_is_refused_and_state_unchanged(vehicle):
     with pytest.raises(ValueError, match="setpoint"):
         vehicle.set_setpoint((0.0, 0.0, 1.0))  # not a Setpoint
     with pytest.raises(ValueError, match="mode"):
-        vehicle.set_mode("sideways")
+        vehicle.set_control_mode("sideways")
     vehicle.run_for(1.0)
     after = vehicle.state()
     assert math.dist(after.position_m, before.position_m) < 0.005

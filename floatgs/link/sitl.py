@@ -1,6 +1,6 @@
 """`SitlServer`: a `SimulatedVehicle` behind a MAVLink endpoint, speaking docs/mavlink.md.
 
-It only uses the vehicle's public interface (state, arm, disarm, set_mode, set_setpoint), the way
+It only uses the vehicle's public interface (state, arm, disarm, set_control_mode, set_setpoint), the way
 firmware would drive its controller. One thread: send the telemetry that is due, wait for input
 until the next message is due, decode and act on what arrived, run the link-loss failsafe.
 A malformed or unexpected packet is counted and dropped, never acted on.
@@ -230,7 +230,7 @@ class SitlServer:
         if decoded is None:
             return mav.MAV_RESULT_DENIED
         mode: FlightMode = decoded[0]
-        self.vehicle.set_mode(mode)
+        self.vehicle.set_control_mode(mode)
         self._hb_soon = time.monotonic() + 0.03
         return mav.MAV_RESULT_ACCEPTED
 

@@ -270,4 +270,5 @@ class TelemetryDecoder:
             reference_quaternion_wxyz=self._ref_q if self._ref_q is not None else self._q,
             mode=mode, mode_blend=blend, armed=self.armed, saturated=self._saturation_bits != 0,
             saturation=protocol.decode_saturation(self._saturation_bits),
-            battery_v=self._battery_v, link_ok=link_ok, status_text=status_override or self._status)
+            battery_v=self._battery_v, link_ok=link_ok, status_text=status_override or self._status,
+            autopilot_mode=self.mode_string(), float_component=self.is_float)

@@ -97,7 +97,7 @@ class MavlinkVehicle:
                 self._setpoint, self._in_control = None, False
         return result
 
-    def set_mode(self, mode: FlightMode | str) -> CommandResult:
+    def set_control_mode(self, mode: FlightMode | str) -> CommandResult:
         m = FlightMode.parse(mode)
         custom = protocol.encode_custom_mode(m)
         return self._command(protocol.MAV_CMD_DO_SET_MODE,

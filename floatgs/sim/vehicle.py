@@ -1,6 +1,8 @@
-"""The simulated FLOAT drone behind the `Vehicle` interface.
+"""The simulated FLOAT drone behind the `Vehicle` interface (and `ControlModes`, `AutopilotModes`,
+`FlightActions`, `Parameters`).
 
-The loop owns the world: `arm`, `set_mode`, `set_setpoint` and the mission calls only enqueue
+The loop owns the world: `arm`, `set_control_mode`, `set_setpoint`, the flight actions, parameter
+writes and the mission calls only enqueue
 commands (they may come from UI threads); `step` applies them at the start of a control tick, flies
 the reference and refreshes the snapshot that `state()` hands out. `start()` runs the loop in a
 thread paced to real time; headless callers use `run_for`.
@@ -13,6 +15,7 @@ import queue
 import threading
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 from floatgs.airframe.params import AirframeParams, load_airframe
@@ -20,9 +23,28 @@ from floatgs.control.so3 import mat_to_quat
 from floatgs.control.trajectories import Reference, SetpointFilter
 from floatgs.scene import SceneSpec, load_scene
 from floatgs.sim.simulation import SimConfig, Simulation
-from floatgs.vehicle import Actuators, CommandResult, FlightMode, Setpoint, VehicleState, checked_setpoint, rpy_to_quat
+from floatgs.sim.vehicle_params import controller_parameters
+from floatgs.vehicle import (
+    Actuators,
+    CommandResult,
+    FlightMode,
+    ParamList,
+    ParamResult,
+    Setpoint,
+    VehicleState,
+    checked_setpoint,
+    rpy_to_quat,
+)
 
 GROUND_CLEARANCE_M = 0.146  # CoM height when the hull stands on the floor
+
+# The FLOAT's own guidance modes (it has no autopilot): follow setpoints, hold where it is, land where it
+# is (disarm once down), return above the point where it was armed and land there.
+SETPOINT, HOLD, LAND, RETURN = "SETPOINT", "HOLD", "LAND", "RETURN"
+GUIDANCE_MODES = (SETPOINT, HOLD, LAND, RETURN)
+LANDED_HEIGHT_M = 0.03  # CoM this close to standing height, and
+LANDED_SPEED_M_S = 0.15  # slower than this: landed
+TAKEOFF_MAX_M = 10.0
 
 
 class SimulatedVehicle:
@@ -61,6 +83,10 @@ class SimulatedVehicle:
         self._rtf = float("nan")
         self.paused = False
         self.status_text = "disarmed" if not armed else "armed"
+        self.guidance = HOLD
+        self.home_m = tuple(start_position)
+        self._arm_requested = armed
+        self.parameters = controller_parameters(self.sim.controller)
         self.listeners: list[Callable[[SimulatedVehicle], None]] = []  # called in the loop after each tick
         self.scene: SceneSpec | None = spec
         self.scene_world: Any = None
@@ -78,17 +104,76 @@ class SimulatedVehicle:
             return self._snapshot
 
     def arm(self) -> CommandResult:
+        self._arm_requested = True
         self._commands.put(("arm", None))
         return CommandResult(True, "arming")
 
     def disarm(self) -> CommandResult:
+        self._arm_requested = False
         self._commands.put(("disarm", None))
         return CommandResult(True, "disarming")
 
-    def set_mode(self, mode: FlightMode | str) -> CommandResult:
+    def set_control_mode(self, mode: FlightMode | str) -> CommandResult:
         m = FlightMode.parse(mode)
         self._commands.put(("mode", m))
         return CommandResult(True, f"mode {m.value}")
+
+    # -- AutopilotModes, FlightActions -----------------------------------------------------------------
+    def available_modes(self) -> tuple[str, ...]:
+        return GUIDANCE_MODES
+
+    def set_autopilot_mode(self, name: str) -> CommandResult:
+        mode = str(name).strip().upper()
+        if mode not in GUIDANCE_MODES:
+            return CommandResult(False, f"mode {name!r}: unknown; expected one of {', '.join(GUIDANCE_MODES)}")
+        if mode in (LAND, RETURN) and not self._arm_requested:
+            return CommandResult(False, f"mode {mode}: disarmed")
+        self._commands.put(("guidance", mode))
+        return CommandResult(True, f"mode {mode}")
+
+    def takeoff(self, height_m: float) -> CommandResult:
+        h = float(height_m)
+        if not 0.1 <= h <= TAKEOFF_MAX_M:
+            return CommandResult(False, f"takeoff: height_m must be in [0.1, {TAKEOFF_MAX_M:g}] m, got {height_m}")
+        if not self._arm_requested:
+            return CommandResult(False, "takeoff: disarmed; arm first")
+        self._commands.put(("takeoff", h))
+        return CommandResult(True, f"taking off to {h:g} m")
+
+    def land(self) -> CommandResult:
+        return self.set_autopilot_mode(LAND)
+
+    def return_home(self) -> CommandResult:
+        return self.set_autopilot_mode(RETURN)
+
+    def kill(self) -> CommandResult:
+        """Motors off at once, wherever it is (the simulated drone has no in-air check to force)."""
+        self._arm_requested = False
+        self._commands.put(("disarm", None))
+        return CommandResult(True, "killed: motors off")
+
+    # -- Parameters ------------------------------------------------------------------------------------
+    def fetch_parameters(self) -> ParamList:
+        params = tuple(self.parameters.all())
+        return ParamList(True, f"{len(params)} parameters", params)
+
+    def get_parameter(self, name: str) -> ParamResult:
+        try:
+            return ParamResult(True, "read", self.parameters.get(name))
+        except ValueError as exc:
+            return ParamResult(False, str(exc))
+
+    def set_parameter(self, name: str, value: float) -> ParamResult:
+        """Checked now, applied by the loop at its next tick."""
+        try:
+            current = self.parameters.get(name)
+        except ValueError as exc:
+            return ParamResult(False, str(exc))
+        why = current.out_of_range(float(value))
+        if why:
+            return ParamResult(False, why, current)
+        self._commands.put(("param", (name, float(value))))
+        return ParamResult(True, f"{name} = {float(value):g}", replace(current, value=float(value)))
 
     def set_setpoint(self, setpoint: Setpoint) -> CommandResult:
         checked_setpoint(setpoint)
@@ -142,6 +227,8 @@ class SimulatedVehicle:
                 sim.controller.reset()
                 sim.armed = True
                 self.filter.reset(tuple(st.position), (0.0, 0.0, self.state().rpy_rad[2]))
+                self.home_m = tuple(st.position)
+                self.guidance = HOLD
                 self.status_text = "armed"
         elif kind == "disarm":
             sim.armed = False
@@ -149,8 +236,23 @@ class SimulatedVehicle:
             self.status_text = "disarmed"
         elif kind == "mode":
             sim.controller.modes.request(arg)
+        elif kind == "param":
+            self.parameters.set(*arg)
+        elif kind == "guidance":
+            self._guidance(arg)
+        elif kind == "takeoff":
+            if not sim.armed:
+                self.status_text = "takeoff refused: disarmed"
+                return
+            st = sim.true_state()
+            self.mission = None
+            self.guidance = HOLD
+            self.filter.set_target((st.position[0], st.position[1], GROUND_CLEARANCE_M + arg),
+                                   (0.0, 0.0, self.state().rpy_rad[2]))
+            self.status_text = f"taking off to {arg:g} m"
         elif kind == "setpoint":
             self.mission = None
+            self.guidance = SETPOINT
             self.filter.set_target(arg.position_m, arg.attitude_rpy_rad)
         elif kind == "mission":
             traj, name = arg
@@ -173,6 +275,44 @@ class SimulatedVehicle:
             if self.scene_world is not None:
                 self.scene_world.reset()
             self.status_text = "reset"
+
+    def _guidance(self, mode: str) -> None:
+        """Enter a guidance mode: HOLD / LAND where it is, RETURN above home first, SETPOINT keeps the target."""
+        if mode != SETPOINT:
+            self.mission = None
+        if mode in (LAND, RETURN) and not self.sim.armed:
+            self.status_text = f"{mode.lower()} refused: disarmed"
+            return
+        self.guidance = mode
+        if mode == HOLD:
+            self._hold_here()
+        elif mode == LAND:
+            self._land_here()
+        elif mode == RETURN:
+            z = max(self.sim.true_state().position[2], self.home_m[2] + 0.5)
+            self.filter.set_target((self.home_m[0], self.home_m[1], z), (0.0, 0.0, self.state().rpy_rad[2]))
+        self.status_text = {HOLD: "holding", LAND: "landing", RETURN: "returning home",
+                            SETPOINT: "following setpoints"}[mode]
+
+    def _land_here(self) -> None:
+        st = self.sim.true_state()
+        self.filter.set_target((st.position[0], st.position[1], GROUND_CLEARANCE_M - 0.05),
+                               (0.0, 0.0, self.state().rpy_rad[2]))
+
+    def _guide(self) -> None:
+        """LAND: disarm once down; RETURN: land once above home."""
+        if not self.sim.armed or self.guidance not in (LAND, RETURN):
+            return
+        st = self.sim.true_state()
+        if self.guidance == RETURN:
+            if math.dist(st.position[:2], self.home_m[:2]) < 0.05 and math.hypot(*st.velocity) < 0.1:
+                self.guidance = LAND
+                self._land_here()
+                self.status_text = "returned: landing"
+        elif st.position[2] < GROUND_CLEARANCE_M + LANDED_HEIGHT_M and math.hypot(*st.velocity) < LANDED_SPEED_M_S:
+            self.sim.armed = False
+            self._arm_requested = False
+            self.status_text = "landed, disarmed"
 
     def _hold_here(self) -> None:
         st = self.sim.true_state()
@@ -212,6 +352,7 @@ class SimulatedVehicle:
                 self._apply(kind, arg)
             except Exception as exc:  # a bad command must not stop the loop
                 self.status_text = f"command {kind} failed: {exc}"
+        self._guide()
         mission = self.mission
         ref = self._reference()
         out = self.sim.step(ref)
@@ -285,7 +426,8 @@ class SimulatedVehicle:
             body_force_n=tuple(out.body_force) if out is not None else (0.0, 0.0, 0.0),
             mode=sim.controller.modes.mode, mode_blend=mode_blend, armed=sim.armed,
             saturated=bool(alloc and alloc.saturated), saturation=alloc.saturation if alloc else "",
-            real_time_factor=self._rtf, link_ok=True, status_text=self.status_text)
+            real_time_factor=self._rtf, link_ok=True, status_text=self.status_text,
+            autopilot_mode=self.guidance, float_component=True)
         scene_snap = self.scene_world.snapshot() if self.scene_world is not None else {}
         with self._lock:
             self._snapshot = snap

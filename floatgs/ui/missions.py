@@ -15,7 +15,7 @@ from typing import Any
 
 from floatgs.control.trajectories import AttitudeSine, Figure8, bimodal_figure8, lemniscate_amplitude
 from floatgs.ui.limits import Workspace
-from floatgs.vehicle import CommandResult, FlightMode, Setpoint
+from floatgs.vehicle import CommandResult, ControlModes, FlightMode, Setpoint
 
 STREAM_RATE_HZ = 50.0
 MISSION_HEIGHT_M = 1.0
@@ -95,6 +95,14 @@ def _build_mission(name: str, workspace: Workspace, vehicle: Any, scene: Any,
     raise ValueError(f"mission: unknown mission {name!r}; known: {', '.join(MISSIONS)}")
 
 
+def switches_control_mode(trajectory: Any, step_s: float = 0.5) -> bool:
+    """Whether flying `trajectory` sets the FA / UA control mode (any sample carries a mode)."""
+    duration = getattr(trajectory, "duration_s", 0.0)
+    duration = duration if math.isfinite(duration) else 60.0
+    n = int(duration / step_s) + 1
+    return any(trajectory.sample(min(duration, i * step_s)).mode is not None for i in range(n + 1))
+
+
 class SetpointStreamer:
     """Streams a trajectory to a vehicle with `set_setpoint` (and its mode changes) from a thread."""
 
@@ -123,7 +131,7 @@ class SetpointStreamer:
                 ref = self.trajectory.sample(t)
                 if ref.mode is not None and ref.mode != mode:
                     mode = ref.mode
-                    self.vehicle.set_mode(mode)
+                    self.vehicle.set_control_mode(mode)
                 self.vehicle.set_setpoint(Setpoint(ref.position, ref.rpy))
                 t += self.period
             next_tick += self.period
@@ -143,6 +151,10 @@ class MissionControl:
         return hasattr(vehicle, "start_mission")
 
     def start(self, vehicle: Any, trajectory: Any, name: str) -> CommandResult:
+        if switches_control_mode(trajectory) and not (isinstance(vehicle, ControlModes)
+                                                      and vehicle.state().float_component):
+            return CommandResult(False, f"{name} switches FA / UA, which needs a FLOAT controller on the "
+                                 "vehicle; none reports on this link")
         self.stop(vehicle)
         if self.simulated(vehicle):
             return vehicle.start_mission(trajectory, name)

@@ -19,7 +19,8 @@ import viser
 from floatgs.ui.limits import parse_vector
 from floatgs.ui.mission_panel import MissionPanel
 from floatgs.ui.plots import LivePlots
-from floatgs.vehicle import FlightMode, Setpoint, quat_to_rpy
+from floatgs.ui.text import plain
+from floatgs.vehicle import ControlModes, FlightMode, Setpoint, quat_to_rpy
 
 if TYPE_CHECKING:
     from floatgs.ui.app import GroundStation
@@ -228,7 +229,11 @@ class Panels:
 
     def _on_mode(self, event: Any) -> None:
         mode = FlightMode.UNDERACTUATED if self.mode.value == UA_LABEL else FlightMode.FULLY_ACTUATED
-        result = self.station.vehicle.set_mode(mode)
+        vehicle = self.station.vehicle
+        if not (isinstance(vehicle, ControlModes) and vehicle.state().float_component):
+            notify(event.client, "Mode", "FA / UA needs a FLOAT controller; none reports on this link.", "red", 5)
+            return
+        result = vehicle.set_control_mode(mode)
         self.show_mode(mode)
         notify(event.client, "Mode", f"{self.mode.value}: {result.message}", "blue" if result.accepted else "red", 3)
 
@@ -331,9 +336,11 @@ class Panels:
         health = "link OK" if state.link_ok else "**link LOST**"
         if state.saturated:
             health += f", saturated ({state.saturation})"
-        mode = "UA" if state.mode == FlightMode.UNDERACTUATED else "FA"
-        if 0.0 < state.mode_blend < 1.0:
-            mode += f" (blending {state.mode_blend:.0%})"
+        mode = plain(state.autopilot_mode) or "–"
+        if state.float_component:
+            mode += " · " + ("UA" if state.mode == FlightMode.UNDERACTUATED else "FA")
+            if 0.0 < state.mode_blend < 1.0:
+                mode += f" (blending {state.mode_blend:.0%})"
         text = (f"**{st.source}** · scene **{st.scene_name}** · mode **{mode}** · "
                 f"{'**ARMED**' if state.armed else 'disarmed'} · RTF {rtf} · {health} · RMSE {rmse}  \n"
                 f"t = {state.time_s:.1f} s · {state.status_text}")

@@ -1,0 +1,109 @@
+"""The typed capabilities beside `Vehicle` (control modes, autopilot modes, flight actions, parameters)
+on the in-process simulated FLOAT: each really flies the simulated drone."""
+
+import math
+
+import pytest
+
+from floatgs.sim.simulation import SimConfig
+from floatgs.sim.vehicle import GROUND_CLEARANCE_M, SimulatedVehicle
+from floatgs.vehicle import AutopilotModes, ControlModes, FlightActions, Parameters, Setpoint, Vehicle
+
+
+@pytest.fixture
+def vehicle():
+    v = SimulatedVehicle(config=SimConfig(seed=5))
+    yield v
+    v.close()
+
+
+def test_the_simulated_float_has_every_capability(vehicle):
+    for protocol in (Vehicle, ControlModes, AutopilotModes, FlightActions, Parameters):
+        assert isinstance(vehicle, protocol), protocol.__name__
+    st = vehicle.state()
+    assert st.float_component and st.autopilot_mode in vehicle.available_modes()
+
+
+def test_takeoff_refused_while_disarmed_then_takeoff_hold_and_land(vehicle):
+    r = vehicle.takeoff(1.0)
+    assert not r.accepted and "arm" in r.message
+    assert not vehicle.takeoff(math.nan).accepted and not vehicle.takeoff(50.0).accepted
+    vehicle.arm()
+    assert vehicle.takeoff(1.0).accepted
+    vehicle.run_for(5.0)
+    st = vehicle.state()
+    assert st.armed and st.position_m[2] == pytest.approx(GROUND_CLEARANCE_M + 1.0, abs=0.02)
+    assert st.autopilot_mode == "HOLD"
+    assert vehicle.land().accepted
+    vehicle.run_for(1.0)
+    assert vehicle.state().autopilot_mode == "LAND"
+    vehicle.run_for(5.0)
+    st = vehicle.state()
+    assert not st.armed and st.position_m[2] < GROUND_CLEARANCE_M + 0.02  # down and disarmed by itself
+    assert not vehicle.land().accepted  # nothing to land
+
+
+def test_return_home_flies_back_and_lands_at_the_arming_point(vehicle):
+    vehicle.arm()
+    vehicle.set_setpoint(Setpoint((1.0, 0.5, 1.0)))
+    vehicle.run_for(5.0)
+    assert vehicle.state().autopilot_mode == "SETPOINT"
+    assert vehicle.return_home().accepted
+    vehicle.run_for(12.0)
+    st = vehicle.state()
+    assert not st.armed and math.hypot(*st.position_m[:2]) < 0.08
+
+
+def test_mode_by_name_and_unknown_mode_named(vehicle):
+    vehicle.arm()
+    vehicle.set_setpoint(Setpoint((0.0, 0.0, 0.8)))
+    vehicle.run_for(3.0)
+    assert vehicle.set_autopilot_mode("hold").accepted
+    vehicle.run_for(0.1)
+    assert vehicle.state().autopilot_mode == "HOLD"
+    r = vehicle.set_autopilot_mode("OFFBOARD")
+    assert not r.accepted and "OFFBOARD" in r.message and "SETPOINT" in r.message
+
+
+def test_kill_stops_the_motors_in_the_air(vehicle):
+    vehicle.arm()
+    vehicle.set_setpoint(Setpoint((0.0, 0.0, 1.2)))
+    vehicle.run_for(4.0)
+    assert vehicle.kill().accepted
+    vehicle.run_for(1.5)
+    st = vehicle.state()
+    assert not st.armed and st.position_m[2] < 0.4
+
+
+def test_parameters_list_get_set_and_the_gain_changes_the_flight(vehicle):
+    listed = vehicle.fetch_parameters()
+    names = [p.name for p in listed.parameters]
+    assert listed.complete and "FLT_POS_KP_Z" in names and all(len(n) <= 16 for n in names)
+    kp = vehicle.get_parameter("FLT_POS_KP_Z").parameter
+    assert kp is not None and kp.min_value > 0 and kp.value > 0
+    r = vehicle.set_parameter("FLT_POS_KP_Z", 1000.0)
+    assert not r.accepted and "outside" in r.message and r.parameter.value == kp.value
+    assert not vehicle.set_parameter("NO_SUCH", 1.0).accepted
+    assert not vehicle.get_parameter("NO_SUCH").accepted
+
+    def worst_roll_deg(settings):
+        v = SimulatedVehicle(config=SimConfig(seed=5))
+        try:
+            v.arm()
+            v.set_setpoint(Setpoint((0.0, 0.0, 1.0)))
+            v.run_for(3.0)
+            for name, value in settings.items():
+                assert v.set_parameter(name, value).accepted
+            v.set_setpoint(Setpoint((0.5, 0.0, 1.5)))
+            worst = 0.0
+            for _ in range(20):
+                v.run_for(0.2)
+                worst = max(worst, abs(math.degrees(v.state().rpy_rad[0])))
+            for name, value in settings.items():
+                assert v.get_parameter(name).parameter.value == pytest.approx(value)
+            return worst
+        finally:
+            v.close()
+
+    assert worst_roll_deg({}) < 1.0
+    assert worst_roll_deg({"FLT_RATE_KP_R": 0.001}) > 3.0  # a roll-rate gain near zero: it wobbles
