@@ -3,6 +3,11 @@
 Two implementations exist: the in-process simulated vehicle (`floatgs.sim.vehicle.SimulatedVehicle`)
 and the MAVLink vehicle (`floatgs.link`). Frames: world is ENU (z up), body is FLU; quaternions are
 (w, x, y, z), body to world.
+
+Beside `Vehicle`, what only some vehicles can do is a capability protocol of its own (control modes,
+autopilot modes, flight actions, parameters, missions, pause, reset, scene snapshots, link health),
+runtime-checkable: a user of a vehicle checks `isinstance(vehicle, Capability)` once, when it gets
+the vehicle.
 """
 
 from __future__ import annotations
@@ -10,9 +15,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
 
 from floatgs.control.so3 import quat_to_rpy
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from floatgs.control.trajectories import Reference
 
 
 class FlightMode(StrEnum):
@@ -238,3 +248,79 @@ class Parameters(Protocol):
         """Accepted only when the vehicle reports `value` back; a refused or out-of-range value is
         reported with the value the vehicle kept."""
 
+
+class Trajectory(Protocol):
+    """A reference to fly: `sample(t)` for t from 0 to `duration_s` seconds (infinite: until stopped)."""
+
+    duration_s: float
+
+    def sample(self, t: float) -> Reference: ...
+
+
+@runtime_checkable
+class Missions(Protocol):
+    """Flies a whole trajectory itself, sampled in its own control loop (full feed-forward): first to
+    the trajectory's start, then along it, holding its last point afterwards."""
+
+    def start_mission(self, trajectory: Trajectory, name: str = "mission") -> CommandResult: ...
+
+    def stop_mission(self) -> CommandResult:
+        """Stop flying the mission and hold where the vehicle is."""
+
+    def running_mission(self) -> str | None:
+        """The name of the mission being flown (or flown to), None when there is none."""
+
+
+@runtime_checkable
+class Pausable(Protocol):
+    """Its world can be frozen and resumed (a simulation)."""
+
+    def set_paused(self, paused: bool) -> CommandResult: ...
+
+
+@runtime_checkable
+class Resettable(Protocol):
+    """Can be put back at rest somewhere, its world with it (a simulation)."""
+
+    def reset(self, position_m: tuple[float, float, float] | None = None) -> CommandResult:
+        """At rest at `position_m` (None: standing on the floor at the origin); a position on the
+        floor disarms it, one in the air keeps it armed if it was."""
+
+
+@runtime_checkable
+class SceneSnapshots(Protocol):
+    """Flies in a scene with moving things, and hands out copies of them."""
+
+    def scene_snapshot(self) -> dict[str, np.ndarray]:
+        """Copies taken in the vehicle's loop, world metres: `cloth_vertices` (N×3) with `cloth_faces`
+        (M×3 vertex indices), `water_drops` (K×3); absent keys: not in this scene."""
+
+
+@runtime_checkable
+class LinkHealth(Protocol):
+    """A vehicle behind a link that reports how the link is doing."""
+
+    def link_status(self) -> dict[str, Any]:
+        """connected (bool), heartbeat_age_s, packet_loss_pct, autopilot (str), message (str)."""
+
+
+@dataclass(frozen=True)
+class Capabilities:
+    """One vehicle and what it can do beyond `Vehicle`, checked once: each optional field is the
+    vehicle itself, typed as that capability, or None when it does not have it."""
+
+    vehicle: Vehicle
+    missions: Missions | None = None
+    pause: Pausable | None = None
+    reset: Resettable | None = None
+    snapshots: SceneSnapshots | None = None
+    link: LinkHealth | None = None
+
+    @classmethod
+    def of(cls, vehicle: Vehicle) -> Capabilities:
+        return cls(vehicle,
+                   missions=vehicle if isinstance(vehicle, Missions) else None,
+                   pause=vehicle if isinstance(vehicle, Pausable) else None,
+                   reset=vehicle if isinstance(vehicle, Resettable) else None,
+                   snapshots=vehicle if isinstance(vehicle, SceneSnapshots) else None,
+                   link=vehicle if isinstance(vehicle, LinkHealth) else None)

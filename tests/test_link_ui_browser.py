@@ -15,7 +15,8 @@ if shutil.which("chromium") is None and not os.path.exists("/usr/bin/chromium"):
 from link_support import UdpRelay, running_sitl, wait_until  # noqa: E402
 
 from floatgs.ui.app import GroundStation  # noqa: E402
-from floatgs.ui.browser import chromium, drone_pose, free_port, open_page  # noqa: E402
+from floatgs.ui.browser import chromium, drone_pose, free_port, open_page, slider_thumb  # noqa: E402
+from floatgs.ui.commands import vehicle_sources  # noqa: E402
 from floatgs.vehicle import FlightMode  # noqa: E402
 
 
@@ -35,7 +36,7 @@ def test_ui_connects_to_sitl_arms_and_flies_it(tmp_path, monkeypatch, request):
     request.addfinalizer(relay.close)
     port = relay.gcs_port
     with running_sitl(f"udpout:127.0.0.1:{relay.vehicle_port}", failsafe_land_s=30.0) as (sim, server):
-        station = GroundStation(port=free_port(), scene="empty")
+        station = GroundStation(vehicle_sources(), port=free_port(), scene="empty")
         station.start()
         try:
             with chromium() as browser:
@@ -52,8 +53,8 @@ def test_ui_connects_to_sitl_arms_and_flies_it(tmp_path, monkeypatch, request):
                 box.press("Enter")
                 assert wait_until(lambda: panels.url.value == url, 5), panels.url.value
                 page.get_by_role("button", name="Connect", exact=True).click()
-                assert wait_until(lambda: station.source == "MAVLink" and hasattr(station.vehicle, "link_status")
-                                  and station.vehicle.link_status()["connected"], 10)
+                assert wait_until(lambda: station.source == "MAVLink" and station.caps.link is not None
+                                  and station.caps.link.link_status()["connected"], 10)
                 page.get_by_text("Link: connected").first.wait_for(timeout=10000)
                 assert server.gcs_heartbeats > 0
 
@@ -73,7 +74,7 @@ def test_ui_connects_to_sitl_arms_and_flies_it(tmp_path, monkeypatch, request):
 
                 # fully-actuated: the roll slider tilts the hull in place
                 page.get_by_role("button", name="Fully-actuated", exact=True).click()
-                roll = page.locator(f'[id="{panels.att[0]._impl.uuid}"]').get_by_role("slider")
+                roll = slider_thumb(page, "roll (deg)")
                 roll.focus()
                 for _ in range(12):  # +6° in 0.5° steps
                     page.keyboard.press("ArrowRight")
@@ -85,7 +86,7 @@ def test_ui_connects_to_sitl_arms_and_flies_it(tmp_path, monkeypatch, request):
                 relay.cut = True
                 page.get_by_text("link LOST").first.wait_for(timeout=10000)
                 assert wait_until(lambda: server.failsafe.active, 5)
-                z = page.locator(f'[id="{panels.pos[2]._impl.uuid}"]').get_by_role("slider")
+                z = slider_thumb(page, "z (m)")
                 z.focus()
                 page.keyboard.press("ArrowRight")  # a command while the link is down is refused, visibly
                 page.get_by_text("Setpoint not sent").first.wait_for(timeout=10000)

@@ -18,7 +18,8 @@ if shutil.which("chromium") is None and not __import__("os").path.exists("/usr/b
     pytest.skip("the browser tests need Debian's chromium (.ci/run installs it)", allow_module_level=True)
 
 from floatgs.ui.app import GroundStation  # noqa: E402
-from floatgs.ui.browser import chromium, drone_pose, free_port, open_page  # noqa: E402
+from floatgs.ui.browser import chromium, drone_pose, free_port, open_page, slider_thumb  # noqa: E402
+from floatgs.ui.commands import vehicle_sources  # noqa: E402
 from floatgs.vehicle import FlightMode  # noqa: E402
 
 
@@ -33,7 +34,7 @@ def wait_until(predicate, timeout_s: float = 10.0, what: str = "condition") -> N
 
 @pytest.fixture(scope="module")
 def station():
-    st = GroundStation(port=free_port(), scene="empty")
+    st = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene="empty")
     st.start()
     yield st
     st.stop()
@@ -58,11 +59,8 @@ def notification_text(page) -> str:
 
 
 def slider(page, station, name: str):
-    """The thumb of one setpoint slider (x, y, z, roll, pitch, yaw), found by its element id.
-    A disabled slider has no thumb (count 0)."""
-    panels = station.panels
-    handle = dict(zip("x y z roll pitch yaw".split(), (*panels.pos, *panels.att), strict=True))[name]
-    return page.locator(f'[id="{handle._impl.uuid}"]').get_by_role("slider")
+    """The thumb of one setpoint slider (x, y, z, roll, pitch, yaw); a disabled slider has none (count 0)."""
+    return slider_thumb(page, f"{name} (m)" if name in "xyz" else f"{name} (deg)")
 
 
 def test_page_shows_all_panels(page, station):
@@ -157,11 +155,11 @@ def test_mission_starts_and_stops(page, station):
     page.get_by_role("combobox").nth(1).click()
     page.get_by_role("option", name="Attitude sine (hover)").click()
     page.get_by_role("button", name="Start", exact=True).click()
-    wait_until(lambda: station.vehicle.mission is not None, what="the mission to start")
+    wait_until(lambda: station.missions.running(station.caps) is not None, what="the mission to start")
     page.get_by_text("Running:").first.wait_for(timeout=5000)
     time.sleep(1.0)
     page.get_by_role("button", name="Stop", exact=True).first.click()
-    wait_until(lambda: station.vehicle.mission is None, what="the mission to stop")
+    wait_until(lambda: station.missions.running(station.caps) is None, what="the mission to stop")
     assert station.vehicle.state().armed
 
 

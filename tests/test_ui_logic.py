@@ -204,7 +204,7 @@ def test_unknown_or_unavailable_missions_are_named():
     with pytest.raises(ValueError, match="unknown mission 'loop'"):
         build_mission("loop", Workspace())
     with pytest.raises(ValueError, match="no mission of its own"):
-        build_mission(SCENE_MISSION, Workspace(), vehicle=None)
+        build_mission(SCENE_MISSION, Workspace())
 
 
 class _StreamTarget:
@@ -228,13 +228,17 @@ class _StreamTarget:
 def test_missions_are_streamed_to_a_vehicle_that_cannot_fly_them():
     import time
 
+    from floatgs.vehicle import Capabilities
+
     target = _StreamTarget()
+    caps = Capabilities.of(target)
+    assert caps.missions is None and caps.pause is None
     mc = MissionControl()
     traj = build_mission(FIGURE8_UA, Workspace())
-    assert mc.start(target, traj, FIGURE8_UA).accepted
+    assert mc.start(caps, traj, FIGURE8_UA).accepted
     time.sleep(0.3)
-    assert mc.running(target)
-    mc.stop(target)
+    assert mc.running(caps) == FIGURE8_UA
+    mc.stop(caps)
     n = len(target.setpoints)
     assert n >= 5 and target.modes == [FlightMode.UNDERACTUATED]
     assert all(math.isfinite(v) for sp in target.setpoints for v in sp.position_m)
@@ -246,7 +250,7 @@ def test_scene_mission_without_a_simulated_vehicle_flies_the_scene_waypoints():
     from floatgs.scene import load_scene
 
     spec = load_scene("gap")
-    traj = build_mission(SCENE_MISSION, Workspace(), vehicle=None, scene=spec)
+    traj = build_mission(SCENE_MISSION, Workspace(), scene=spec)
     assert traj.sample(0.0).position == pytest.approx(spec.waypoints[0].position_m)
     assert traj.duration_s > 0
 
@@ -278,14 +282,14 @@ def test_generic_missions_keep_clear_of_scene_geometry():
     for name in MISSIONS:
         if name == SCENE_MISSION:
             continue
-        traj = build_mission(name, ws, None, gap)
+        traj = build_mission(name, ws, gap)
         path = [traj.sample(t).position for t in np.linspace(0.0, traj.duration_s, 400)]
         assert obstacle_near_path(gap, path, CLEARANCE_M) is None
     # a wall straight through the start point: nothing fits, and the refusal names the obstacle
     blocked = dataclasses.replace(gap, geometry=(Box("blocker", gap.start_position_m, (0.1, 10.0, 10.0),
                                                      (0.0, 0.0, 0.0), (1.0, 0.0, 0.0)),))
     with pytest.raises(ValueError, match="blocker"):
-        build_mission(MISSIONS[0], ws, None, blocked)
+        build_mission(MISSIONS[0], ws, blocked)
 
 
 # -- 3-D view geometry -----------------------------------------------------------------------------

@@ -7,7 +7,19 @@ import pytest
 
 from floatgs.sim.simulation import SimConfig
 from floatgs.sim.vehicle import SimulatedVehicle
-from floatgs.vehicle import AutopilotModes, ControlModes, FlightActions, Parameters, Setpoint, Vehicle
+from floatgs.vehicle import (
+    AutopilotModes,
+    ControlModes,
+    FlightActions,
+    LinkHealth,
+    Missions,
+    Parameters,
+    Pausable,
+    Resettable,
+    SceneSnapshots,
+    Setpoint,
+    Vehicle,
+)
 
 
 @pytest.fixture
@@ -18,8 +30,10 @@ def vehicle():
 
 
 def test_the_simulated_float_has_every_capability(vehicle):
-    for protocol in (Vehicle, ControlModes, AutopilotModes, FlightActions, Parameters):
+    for protocol in (Vehicle, ControlModes, AutopilotModes, FlightActions, Parameters, Missions, Pausable,
+                     Resettable, SceneSnapshots):
         assert isinstance(vehicle, protocol), protocol.__name__
+    assert not isinstance(vehicle, LinkHealth)
     st = vehicle.state()
     assert st.float_component and st.autopilot_mode in vehicle.available_modes()
 
@@ -107,3 +121,31 @@ def test_parameters_list_get_set_and_the_gain_changes_the_flight(vehicle):
 
     assert worst_roll_deg({}) < 1.0
     assert worst_roll_deg({"FLT_RATE_KP_R": 0.001}) > 3.0  # a roll-rate gain near zero: it wobbles
+
+
+def test_the_mavlink_vehicle_has_the_link_capabilities_and_not_the_simulation_ones():
+    from floatgs.link.vehicle import MavlinkVehicle
+
+    for protocol in (Vehicle, LinkHealth):
+        assert issubclass(MavlinkVehicle, protocol), protocol.__name__
+    for protocol in (Missions, Pausable, Resettable, SceneSnapshots):
+        assert not issubclass(MavlinkVehicle, protocol), protocol.__name__
+
+
+def test_a_mission_runs_pauses_and_resets(vehicle):
+    from floatgs.control.trajectories import Hold
+
+    assert vehicle.running_mission() is None
+    vehicle.arm()
+    vehicle.start_mission(Hold((0.0, 0.0, 0.6), duration_s=1.0), "hop")
+    vehicle.run_for(0.1)
+    assert vehicle.running_mission() == "hop"
+    assert vehicle.set_paused(True).accepted and vehicle.paused
+    vehicle.set_paused(False)
+    vehicle.stop_mission()
+    vehicle.run_for(0.1)
+    assert vehicle.running_mission() is None
+    vehicle.reset((1.0, 0.5, vehicle.standing_height_m))
+    vehicle.run_for(0.2)
+    st = vehicle.state()
+    assert not st.armed and st.position_m[:2] == pytest.approx((1.0, 0.5), abs=0.01)

@@ -1,11 +1,10 @@
 """The simulated FLOAT drone behind the `Vehicle` interface (and `ControlModes`, `AutopilotModes`,
-`FlightActions`, `Parameters`).
+`FlightActions`, `Parameters`, `Missions`, `Pausable`, `Resettable`, `SceneSnapshots`).
 
 The loop owns the world: `arm`, `set_control_mode`, `set_setpoint`, the flight actions, parameter
-writes and the mission calls only enqueue
-commands (they may come from UI threads); `step` applies them at the start of a control tick, flies
-the reference and refreshes the snapshot that `state()` hands out. `start()` runs the loop in a
-thread paced to real time; headless callers use `run_for`.
+writes and the mission calls only enqueue commands (they may come from UI threads); `step` applies
+them at the start of a control tick, flies the reference and refreshes the snapshot that `state()`
+hands out. `start()` runs the loop in a thread paced to real time; headless callers use `run_for`.
 """
 
 from __future__ import annotations
@@ -33,6 +32,7 @@ from floatgs.vehicle import (
     ParamList,
     ParamResult,
     Setpoint,
+    Trajectory,
     VehicleState,
     checked_setpoint,
 )
@@ -71,7 +71,7 @@ class SimulatedVehicle:
         self.sim.reset(start_position, airborne=airborne and armed)
         self.sim.armed = armed
         self.filter = SetpointFilter(start_position)
-        self.mission: Any = None  # an object with sample(t) and duration_s
+        self.mission: Trajectory | None = None
         self.mission_name = ""
         self._mission_t0: float | None = None
         self._commands: queue.SimpleQueue[tuple[str, Any]] = queue.SimpleQueue()
@@ -183,10 +183,8 @@ class SimulatedVehicle:
         self._commands.put(("setpoint", setpoint))
         return CommandResult(True, "setpoint")
 
-    def start_mission(self, trajectory: Any, name: str = "mission") -> CommandResult:
+    def start_mission(self, trajectory: Trajectory, name: str = "mission") -> CommandResult:
         """Fly to the trajectory's start, then fly it; hold its last point afterwards."""
-        if not hasattr(trajectory, "sample"):
-            raise ValueError("trajectory: needs a sample(t) method")
         self._commands.put(("mission", (trajectory, name)))
         return CommandResult(True, f"mission {name}")
 
@@ -194,8 +192,11 @@ class SimulatedVehicle:
         self._commands.put(("stop_mission", None))
         return CommandResult(True, "mission stopped")
 
-    def reset(self, position: tuple[float, float, float] | None = None) -> CommandResult:
-        self._commands.put(("reset", position))
+    def running_mission(self) -> str | None:
+        return self.mission_name if self.mission is not None else None
+
+    def reset(self, position_m: tuple[float, float, float] | None = None) -> CommandResult:
+        self._commands.put(("reset", position_m))
         return CommandResult(True, "reset")
 
     def scene_snapshot(self) -> dict[str, Any]:
@@ -212,8 +213,9 @@ class SimulatedVehicle:
 
         return WaypointPath(self.scene.waypoints)
 
-    def set_paused(self, paused: bool) -> None:
+    def set_paused(self, paused: bool) -> CommandResult:
         self.paused = bool(paused)
+        return CommandResult(True, "paused" if self.paused else "resumed")
 
     def close(self) -> None:
         self.stop()
@@ -338,7 +340,7 @@ class SimulatedVehicle:
         t = self.sim.time_s - self._mission_t0
         self._mission_time = t
         ref = self.mission.sample(t)
-        if t >= getattr(self.mission, "duration_s", math.inf):
+        if t >= self.mission.duration_s:
             self.filter.reset(ref.position, ref.rpy)
             self.mission = None
             self.status_text = f"{self.mission_name}: done"

@@ -1,32 +1,35 @@
 """The ground station: a viser server, the current vehicle, and the render thread.
 
-Flow (DESIGN §8): the vehicle's own loop owns the world; GUI callbacks (viser's thread pool) only
-call `Vehicle` methods, which enqueue; the render thread reads `vehicle.state()` snapshots and pushes
-the 3-D view at `RENDER_HZ` and the plots at `PLOT_HZ`, pacing itself so viser's sender is not
-starved. Nothing here imports PyBullet: the simulated vehicle is built by `make_simulated_vehicle`,
-which imports it lazily.
+Flow: the vehicle's own loop owns the world; GUI callbacks (viser's thread pool) only call `Vehicle`
+methods, which enqueue; the render thread reads `vehicle.state()` snapshots and pushes the 3-D view
+at `RENDER_HZ` and the plots at `PLOT_HZ`, pacing itself so viser's sender is not starved. The
+station never builds a vehicle: its command hands it `VehicleSources` (nothing in floatgs.ui but
+the command imports the simulation or the link).
 """
 
 from __future__ import annotations
 
-import inspect
 import logging
 import math
 import threading
 import time
-from typing import Any
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import viser
 
 from floatgs.airframe.geometry import standing_height_m
 from floatgs.airframe.params import AirframeParams, load_airframe
+from floatgs.scene import SceneSpec, list_scenes, load_scene
 from floatgs.ui.drone_view import DroneView
 from floatgs.ui.history import TelemetryHistory
 from floatgs.ui.limits import TiltLimiter, Workspace
 from floatgs.ui.missions import MissionControl
 from floatgs.ui.ownership import ControlOwnership
+from floatgs.ui.panels import Panels
 from floatgs.ui.recording import Recorder
 from floatgs.ui.scene_view import SceneView
+from floatgs.vehicle import Capabilities, Setpoint, Vehicle
 
 log = logging.getLogger("floatgs.ui")
 
@@ -37,19 +40,20 @@ TRAIL_HZ = 10.0
 EMPTY_SCENE = "empty"
 
 
-def scene_module() -> Any | None:
-    """floatgs.scene once the scenes part exists, else None (the UI then offers an empty world)."""
-    try:
-        import floatgs.scene as scene
-    except ImportError:
-        return None
-    return scene
+@dataclass(frozen=True)
+class VehicleSources:
+    """Where the ground station's vehicles come from; each returns a vehicle that is already running.
+
+    `simulated(spec)`: a simulated drone in scene `spec` (None: a floor only), disarmed.
+    `mavlink(url, signing_passphrase)`: the vehicle behind a MAVLink connection string.
+    """
+
+    simulated: Callable[[SceneSpec | None], Vehicle]
+    mavlink: Callable[[str, str | None], Vehicle]
 
 
 def available_scenes() -> list[str]:
-    mod = scene_module()
-    names = list(mod.list_scenes()) if mod is not None else []
-    return [*names, EMPTY_SCENE]
+    return [*list_scenes(), EMPTY_SCENE]
 
 
 def default_scene() -> str:
@@ -57,23 +61,12 @@ def default_scene() -> str:
     return "gap" if "gap" in names else names[0]
 
 
-def make_simulated_vehicle(scene: str | None) -> tuple[Any, Any]:
-    """A started-later SimulatedVehicle in `scene` (None / "empty": a floor only) and its SceneSpec."""
-    from floatgs.sim.vehicle import SimulatedVehicle
-
-    spec = None
-    if scene and scene != EMPTY_SCENE:
-        mod = scene_module()
-        if mod is None:
-            raise ValueError(f"scene: {scene!r} is unavailable (floatgs.scene is not installed); use 'empty'")
-        spec = mod.load_scene(scene)
-        if "scene" not in inspect.signature(SimulatedVehicle).parameters:
-            raise ValueError(f"scene: the simulated vehicle cannot build scenes yet; use '{EMPTY_SCENE}'")
-        return SimulatedVehicle(scene=spec), spec
-    return SimulatedVehicle(), None
+def scene_spec(scene: str) -> SceneSpec | None:
+    """The scene named `scene` (a name or a path to a TOML file); None for the empty world."""
+    return None if scene == EMPTY_SCENE else load_scene(scene)
 
 
-def scene_workspace(spec: Any | None, floor_z_m: float) -> Workspace:
+def scene_workspace(spec: SceneSpec | None, floor_z_m: float) -> Workspace:
     """The scene's workspace (the default box in the empty world), its floor raised to `floor_z_m`."""
     box = Workspace() if spec is None else Workspace(tuple(spec.workspace_min_m), tuple(spec.workspace_max_m))
     return box.floored(floor_z_m)
@@ -82,26 +75,29 @@ def scene_workspace(spec: Any | None, floor_z_m: float) -> Workspace:
 class GroundStation:
     """One viser server flying one vehicle at a time; several browsers may watch."""
 
-    def __init__(self, host: str = "127.0.0.1", port: int = 8080, scene: str | None = None,
+    def __init__(self, sources: VehicleSources, host: str = "127.0.0.1", port: int = 8080, scene: str | None = None,
                  params: AirframeParams | None = None) -> None:
+        self.sources = sources
         self.params = params or load_airframe()
         self.tilt = TiltLimiter(self.params)
         self.ownership = ControlOwnership()
         self.missions = MissionControl()
         self.recorder = Recorder()
         self.history = TelemetryHistory(window_s=10.0, capacity=int(12 * PLOT_HZ))
-        self.workspace = scene_workspace(None, standing_height_m(self.params))
-        self.scene_name = EMPTY_SCENE
-        self.scene_spec: Any = None
-        self.vehicle: Any = None
         self.source = "Simulation"
+        self.scene_names = available_scenes()
+        self.scene_name = scene if scene is not None else default_scene()
+        self.scene_spec = scene_spec(self.scene_name)
+        self.workspace = scene_workspace(self.scene_spec, standing_height_m(self.params))
+        self.caps = Capabilities.of(sources.simulated(self.scene_spec))
         self._vehicle_lock = threading.RLock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self.stats = {"frames": 0, "plot_updates": 0, "render_ms_max": 0.0}
         self.rmse_sum_m2, self.rmse_n = 0.0, 0
-        self.last_slider: tuple[float, Any] | None = None  # (arrival time.time(), Setpoint) of the last slider move
-        self.slider_probe: Any = None  # f(arrival, position) called before a slider setpoint is sent (bench)
+        self.last_slider: tuple[float, Setpoint] | None = None  # (arrival time.time(), setpoint) of the last slider
+        # f(arrival, position) called before a slider setpoint is sent (`floatgs bench --ui`)
+        self.slider_probe: Callable[[float, tuple[float, float, float]], None] | None = None
         self.show_trails = True
 
         self.server = viser.ViserServer(host=host, port=port, label="floatgs — FLOAT ground station", verbose=False)
@@ -113,12 +109,10 @@ class GroundStation:
         self.set_lighting(high_quality=False)
         self.scene_view = SceneView(self.server.scene)
         self.drone_view = DroneView(self.server.scene, self.params)
-        from floatgs.ui.panels import Panels  # after the views: the panels reference them
-
         self.panels = Panels(self)
         self.server.on_client_connect(self.panels.client_connected)
         self.server.on_client_disconnect(self.panels.client_disconnected)
-        self.switch_scene(scene if scene is not None else default_scene())
+        self._show_scene()
 
     def set_lighting(self, high_quality: bool) -> None:
         """Shadows + environment map, or (default) plain lights: software WebGL is several times faster."""
@@ -131,18 +125,23 @@ class GroundStation:
     def url(self) -> str:
         return f"http://{self.host}:{self.port}"
 
+    @property
+    def vehicle(self) -> Vehicle:
+        """The vehicle being flown (`caps` says what else it can do)."""
+        return self.caps.vehicle
+
     # -- vehicles --------------------------------------------------------------------------------
     def switch_scene(self, scene: str) -> None:
         """Draw `scene`; with the simulation as source, fly a new SimulatedVehicle in it."""
+        spec = scene_spec(scene)
         if self.source == "Simulation":
-            vehicle, spec = make_simulated_vehicle(scene)
-            self.use_vehicle(vehicle, "Simulation")
-        else:
-            mod = scene_module()
-            spec = mod.load_scene(scene) if mod is not None and scene != EMPTY_SCENE else None
+            self.use_vehicle(self.sources.simulated(spec), "Simulation")
         self.scene_name, self.scene_spec = scene, spec
         self.workspace = scene_workspace(spec, standing_height_m(self.params))
-        self.scene_view.set_scene(spec)
+        self._show_scene()
+
+    def _show_scene(self) -> None:
+        self.scene_view.set_scene(self.scene_spec)
         self.panels.scene_changed()
         self.frame_camera()
 
@@ -164,18 +163,17 @@ class GroundStation:
             client.camera.position = eye
             client.camera.look_at = tuple(target)
 
-    def use_vehicle(self, vehicle: Any, source: str) -> None:
-        """Make `vehicle` current (starting its loop if it has one) and close the previous one."""
+    def use_vehicle(self, vehicle: Vehicle, source: str) -> None:
+        """Make the (running) `vehicle` current, its capabilities checked once, and close the previous one."""
+        caps = Capabilities.of(vehicle)
         with self._vehicle_lock:
-            old, self.vehicle, self.source = self.vehicle, vehicle, source
-            if hasattr(vehicle, "start"):
-                vehicle.start()
-        self.missions.stop(old) if old is not None and self.missions.streamer else None
-        if old is not None:
-            try:
-                old.close()
-            except Exception:  # a dying link must not stop the switch
-                log.exception("closing the previous vehicle failed")
+            old, self.caps, self.source = self.caps, caps, source
+        if self.missions.streamer:
+            self.missions.stop(old)
+        try:
+            old.vehicle.close()
+        except Exception:  # a dying link must not stop the switch
+            log.exception("closing the previous vehicle failed")
         self.history.clear()
         self.reset_rmse()
         self.scene_view.clear_dynamic()
@@ -199,10 +197,10 @@ class GroundStation:
         if self._thread is not None:
             self._thread.join(timeout=5.0)
             self._thread = None
-        self.missions.stop(self.vehicle) if self.missions.streamer else None
+        if self.missions.streamer:
+            self.missions.stop(self.caps)
         with self._vehicle_lock:
-            if self.vehicle is not None:
-                self.vehicle.close()
+            self.vehicle.close()
         self.server.stop()
 
     def _render_loop(self) -> None:
@@ -235,9 +233,9 @@ class GroundStation:
                 t_next = time.perf_counter()
 
     def _render_frame(self, dt: float, trail: bool) -> None:
-        vehicle = self.vehicle
-        state = vehicle.state()
-        snap = vehicle.scene_snapshot() if hasattr(vehicle, "scene_snapshot") else None
+        caps = self.caps
+        state = caps.vehicle.state()
+        snap = caps.snapshots.scene_snapshot() if caps.snapshots is not None else None
         with self.server.atomic():
             self.drone_view.update(state, dt)
             self.scene_view.update_reference(state, trail and self.show_trails)

@@ -24,7 +24,10 @@ from __future__ import annotations
 import statistics
 import threading
 import time
-from typing import Any
+from collections.abc import Callable
+from typing import Any, Protocol, runtime_checkable
+
+from floatgs.control.trajectories import SetpointFilter
 
 DURATION_S = 60.0
 SLIDER_MOVES = 30
@@ -53,6 +56,15 @@ JS_COUNTERS = """() => {
 }"""
 
 
+@runtime_checkable
+class _LoopListeners(Protocol):
+    """A vehicle that calls `listeners` after every control tick and filters its setpoint toward
+    `filter.target_p` (the simulated drone)."""
+
+    listeners: list[Callable[[Any], None]]
+    filter: SetpointFilter
+
+
 class _SetpointProbe:
     """A loop listener noting when the simulated vehicle's setpoint target reaches a sent value."""
 
@@ -78,8 +90,10 @@ class _SetpointProbe:
 def ui_bench() -> dict[str, Any]:
     from floatgs.ui.app import GroundStation
     from floatgs.ui.browser import chromium, free_port, open_page
+    from floatgs.ui.commands import vehicle_sources
+    from floatgs.ui.missions import SCENE_MISSION, build_mission
 
-    station = GroundStation(port=free_port())
+    station = GroundStation(vehicle_sources(tlog_dir=None), port=free_port())
     station.start()
     try:
         with chromium() as browser:
@@ -96,8 +110,9 @@ def ui_bench() -> dict[str, Any]:
             while not vehicle.state().armed and time.monotonic() < t_end:
                 time.sleep(0.05)
             latencies = _slider_latencies(station, page)
-            if hasattr(vehicle, "scene_mission") and vehicle.scene_mission() is not None:
-                vehicle.start_mission(vehicle.scene_mission(), "scene mission")
+            if station.scene_spec is not None:
+                station.missions.start(station.caps, build_mission(SCENE_MISSION, station.workspace,
+                                                                   station.scene_spec), "scene mission")
             page.evaluate(JS_COUNTERS)
             thirds, (sim0, wall0) = [], (vehicle.state().time_s, time.perf_counter())
             for _ in range(3):
@@ -133,14 +148,15 @@ def _p95(values: list[float]) -> float:
 
 def _slider_latencies(station: Any, page: Any) -> list[float]:
     """Press the z slider's arrow key `SLIDER_MOVES` times; per press, arrival → applied in the loop."""
+    from floatgs.ui.browser import slider_thumb
+
     probe = _SetpointProbe()
     vehicle = station.vehicle
-    if not hasattr(vehicle, "listeners"):
+    if not isinstance(vehicle, _LoopListeners):
         return []
     vehicle.listeners.append(probe)
     station.slider_probe = probe.expect
-    handle = station.panels.pos[2]
-    thumb = page.locator(f'[id="{handle._impl.uuid}"]').get_by_role("slider")
+    thumb = slider_thumb(page, "z (m)")
     thumb.focus()
     try:
         for i in range(SLIDER_MOVES):

@@ -1,5 +1,5 @@
-"""Headless Chromium for the UI tests and `floatgs bench --ui` (DESIGN §6 recipe: Debian's chromium,
-Python Playwright, never `playwright install`; WebGL through SwiftShader)."""
+"""Headless Chromium for the UI tests and `floatgs bench --ui`: Debian's chromium driven by Python
+Playwright (never `playwright install`), WebGL through SwiftShader (software rendering)."""
 
 from __future__ import annotations
 
@@ -46,6 +46,13 @@ def open_page(browser: Any, url: str, width: int = 1600, height: int = 1000, tim
     page.get_by_role("button", name="Take control").wait_for(timeout=timeout_s * 1000)
     page.wait_for_function("() => !!window.__viserMutable?.nodePoseData?.['/drone']", timeout=timeout_s * 1000)
     return page
+
+
+def slider_thumb(page: Any, label: str) -> Any:
+    """The thumb of the GUI slider labelled `label` (its label's `for` names the slider's element);
+    a disabled slider has no thumb (count 0)."""
+    uuid = page.locator("label").filter(has_text=label).first.get_attribute("for")
+    return page.locator(f'[id="{uuid}"]').get_by_role("slider")
 
 
 def drone_pose(page: Any) -> dict | None:

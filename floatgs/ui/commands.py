@@ -1,9 +1,19 @@
-"""`floatgs serve`: the web UI flying the simulated drone, paced to real time."""
+"""`floatgs serve`: the web UI flying the simulated drone, paced to real time.
+
+This is where the ground station's vehicles are made (`vehicle_sources`): the one module of
+floatgs.ui that imports the simulation and the MAVLink link; the rest of the UI flies what it is given.
+"""
 
 from __future__ import annotations
 
 import argparse
 import time
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from floatgs.scene import SceneSpec
+    from floatgs.ui.app import VehicleSources
+    from floatgs.vehicle import Vehicle
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -15,6 +25,26 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run)
 
 
+def vehicle_sources(tlog_dir: str | None = "tlogs") -> VehicleSources:
+    """The simulated FLOAT (started, paced to real time) and MAVLink vehicles (each session recorded
+    as `tlog_dir`/floatgs-*.tlog; None: not recorded)."""
+    from floatgs.ui.app import VehicleSources
+
+    def simulated(spec: SceneSpec | None) -> Vehicle:
+        from floatgs.sim.vehicle import SimulatedVehicle
+
+        vehicle = SimulatedVehicle(scene=spec)
+        vehicle.start()
+        return vehicle
+
+    def mavlink(url: str, signing_passphrase: str | None) -> Vehicle:
+        from floatgs.link.vehicle import MavlinkVehicle
+
+        return MavlinkVehicle(url, signing_passphrase=signing_passphrase, tlog_dir=tlog_dir)
+
+    return VehicleSources(simulated, mavlink)
+
+
 def run(args: argparse.Namespace) -> int:
     from floatgs.ui.app import GroundStation, available_scenes
 
@@ -22,7 +52,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--port: must be 1-65535, got {args.port}")
     if args.scene is not None and args.scene not in available_scenes():
         raise ValueError(f"--scene: unknown scene {args.scene!r}; known: {', '.join(available_scenes())}")
-    station = GroundStation(host=args.host, port=args.port, scene=args.scene)
+    station = GroundStation(vehicle_sources(), host=args.host, port=args.port, scene=args.scene)
     station.start()
     print(f"floatgs ground station: {station.url}  (scene {station.scene_name}; Ctrl-C to stop)", flush=True)
     try:

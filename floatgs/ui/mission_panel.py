@@ -7,6 +7,7 @@ import time
 from typing import TYPE_CHECKING, Any
 
 from floatgs.ui.missions import MISSIONS, SCENE_MISSION, build_mission
+from floatgs.ui.notices import notify
 
 if TYPE_CHECKING:
     from floatgs.ui.panels import Panels
@@ -14,12 +15,8 @@ if TYPE_CHECKING:
 
 class MissionPanel:
     def __init__(self, panels: Panels) -> None:
-        from floatgs.ui.app import available_scenes
-        from floatgs.ui.panels import notify
-
         self.panels = panels
         self.station = panels.station
-        self.notify = notify
         gui = panels.gui
         guard = panels.guard
         with gui.add_folder("Missions", order=5):
@@ -30,7 +27,7 @@ class MissionPanel:
                                                      "at the scene's start, disarmed.")
             self.progress = gui.add_markdown("No mission running.")
         with gui.add_folder("Scene", order=6):
-            names = available_scenes()
+            names = self.station.scene_names
             self.scene = gui.add_dropdown("Scene", names, initial_value=names[0],
                                           hint="Switching builds a new simulated drone in that scene.")
             self.scene_info = gui.add_markdown("")
@@ -52,43 +49,44 @@ class MissionPanel:
         self.paused = False
 
     def _on_mission_button(self, event: Any) -> None:
-        st, vehicle, which = self.station, self.station.vehicle, self.buttons.value
+        st, which = self.station, self.buttons.value
+        caps = st.caps
+        vehicle = caps.vehicle
         client = event.client
         if which == "Start":
             if not vehicle.state().armed:
-                self.notify(client, "Disarmed", "Arm the drone before starting a mission.", "yellow")
+                notify(client, "Disarmed", "Arm the drone before starting a mission.", "yellow")
                 return
             name = self.mission.value
-            traj = build_mission(name, st.workspace, vehicle, st.scene_spec)
-            result = st.missions.start(vehicle, traj, name)
+            traj = build_mission(name, st.workspace, st.scene_spec)
+            result = st.missions.start(caps, traj, name)
             st.reset_rmse()
-            self.notify(client, "Mission", f"{name}: {result.message} ({traj.duration_s:.0f} s)", "green")
+            notify(client, "Mission", f"{name}: {result.message} ({traj.duration_s:.0f} s)", "green")
         elif which == "Stop":
-            st.missions.stop(vehicle)
+            st.missions.stop(caps)
             self.panels.sync_sliders_to_vehicle(hold=False)
-            self.notify(client, "Mission", "Stopped: holding here.", "blue", 3)
+            notify(client, "Mission", "Stopped: holding here.", "blue", 3)
         elif which == "Pause":
             self.paused = not self.paused
-            result = st.missions.set_paused(vehicle, self.paused)
-            self.notify(client, "Simulation" if st.missions.simulated(vehicle) else "Mission",
+            result = st.missions.set_paused(caps, self.paused)
+            notify(client, "Simulation" if st.missions.streamer is None else "Mission",
                         result.message + (" — press Pause again to resume" if self.paused else ""), "blue", 4)
         elif which == "Reset":
-            st.missions.stop(vehicle)
+            st.missions.stop(caps)
             if self.paused:
                 self.paused = False
-                st.missions.set_paused(vehicle, False)
-            if not hasattr(vehicle, "reset"):
-                self.notify(client, "Reset", "Only the simulated drone can be reset.", "yellow")
+                st.missions.set_paused(caps, False)
+            if caps.reset is None:
+                notify(client, "Reset", "Only the simulated drone can be reset.", "yellow")
                 return
             spec = st.scene_spec
-            start = tuple(spec.start_position_m) if spec is not None else None
-            vehicle.reset(start)
+            caps.reset.reset(spec.start_position_m if spec is not None else None)
             st.history.clear()
             st.reset_rmse()
             st.scene_view.clear_dynamic()
             time.sleep(0.05)  # let the loop apply it before the sliders read the pose
             self.panels.sync_sliders_to_vehicle(hold=False)
-            self.notify(client, "Reset", "The drone is back at the start.", "blue", 3)
+            notify(client, "Reset", "The drone is back at the start.", "blue", 3)
 
     def _on_scene(self, event: Any) -> None:
         name = self.scene.value
@@ -99,7 +97,7 @@ class MissionPanel:
             self.station.switch_scene(name)
         finally:
             handle.remove()
-        self.notify(event.client, "Scene", f"{name}: a new simulated drone is ready (disarmed).", "green")
+        notify(event.client, "Scene", f"{name}: a new simulated drone is ready (disarmed).", "green")
 
     def _revert_scene(self) -> None:
         self.scene.value = self.station.scene_name
@@ -112,7 +110,7 @@ class MissionPanel:
             rec.stop()
         else:
             if len(rec) == 0:
-                self.notify(event.client, "Recording", "Nothing recorded yet: press Start recording.", "yellow")
+                notify(event.client, "Recording", "Nothing recorded yet: press Start recording.", "yellow")
                 return
             name = f"floatgs_{self.station.scene_name}_{time.strftime('%Y%m%d_%H%M%S')}.csv"
             event.client.send_file_download(name, rec.csv_bytes(), save_immediately=True)
@@ -132,16 +130,16 @@ class MissionPanel:
             self.scene.value = st.scene_name
         spec = st.scene_spec
         lo, hi = st.workspace.min_m, st.workspace.max_m
-        title = getattr(spec, "title", "") if spec is not None else "Empty world with a floor"
+        title = spec.title if spec is not None else "Empty world with a floor"
         self.scene_info.content = (f"{title}  \nWorkspace x {lo[0]:.1f}…{hi[0]:.1f}, y {lo[1]:.1f}…{hi[1]:.1f}, "
                                    f"z {lo[2]:.2f}…{hi[2]:.1f} m")
         self.mission.options = MISSIONS if spec is not None else tuple(m for m in MISSIONS if m != SCENE_MISSION)
 
     def refresh(self, state: Any) -> None:
         st = self.station
-        vehicle = st.vehicle
-        if st.missions.running(vehicle):
-            text = f"Running: **{getattr(vehicle, 'mission_name', self.mission.value)}** — {state.status_text}"
+        running = st.missions.running(st.caps)
+        if running is not None:
+            text = f"Running: **{running}** — {state.status_text}"
         else:
             text = "No mission running."
         if self.paused:

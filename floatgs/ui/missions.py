@@ -1,8 +1,8 @@
 """The missions the UI offers, sized to the workspace, and how they are flown on each vehicle kind.
 
-A `SimulatedVehicle` flies a trajectory itself (`start_mission`, full feed-forward, paced by its own
-loop); any other `Vehicle` (MAVLink) gets the trajectory's position + attitude streamed with
-`set_setpoint` at `STREAM_RATE_HZ` by a `SetpointStreamer` thread.
+A vehicle with `Missions` (the simulated drone) flies a trajectory itself (full feed-forward, paced
+by its own loop); any other `Vehicle` (MAVLink) gets the trajectory's position + attitude streamed
+with `set_setpoint` at `STREAM_RATE_HZ` by a `SetpointStreamer` thread.
 """
 
 from __future__ import annotations
@@ -11,11 +11,12 @@ import math
 import threading
 import time
 from collections.abc import Callable
-from typing import Any
 
 from floatgs.control.trajectories import AttitudeSine, Figure8, bimodal_figure8, lemniscate_amplitude
+from floatgs.control.waypoints import WaypointPath
+from floatgs.scene import SceneSpec, obstacle_near_path
 from floatgs.ui.limits import Workspace
-from floatgs.vehicle import CommandResult, ControlModes, FlightMode, Setpoint
+from floatgs.vehicle import Capabilities, CommandResult, ControlModes, FlightMode, Setpoint, Trajectory, Vehicle
 
 STREAM_RATE_HZ = 50.0
 MISSION_HEIGHT_M = 1.0
@@ -44,22 +45,20 @@ def mission_center(workspace: Workspace, start: tuple[float, float, float] | Non
 CLEARANCE_M = 0.2  # a generic mission must keep this far from the scene's geometry (hull radius 0.125 m)
 
 
-def build_mission(name: str, workspace: Workspace, vehicle: Any = None, scene: Any = None) -> Any:
+def build_mission(name: str, workspace: Workspace, scene: SceneSpec | None = None) -> Trajectory:
     """The trajectory for mission `name`; ValueError naming the mission when it is unknown, unavailable
     or would fly into the scene's geometry.
 
     In a scene, the generic missions are centred on the scene's start point and shrunk (halving the
     figure-8 up to three times) until their path keeps `CLEARANCE_M` from every obstacle.
     """
-    if name == SCENE_MISSION or scene is None or not getattr(scene, "geometry", None):
-        return _build_mission(name, workspace, vehicle, scene, mission_center(workspace), 1.0)
-    from floatgs.scene import obstacle_near_path
-
+    if name == SCENE_MISSION or scene is None or not scene.geometry:
+        return _build_mission(name, workspace, scene, mission_center(workspace), 1.0)
     sx, sy, _ = scene.start_position_m
     center = (sx, sy, mission_center(workspace)[2])
     hit = None
     for shrink in (1.0, 0.5, 0.25, 0.125):
-        traj = _build_mission(name, workspace, vehicle, scene, center, shrink)
+        traj = _build_mission(name, workspace, scene, center, shrink)
         n = max(2, int(traj.duration_s / 0.05))
         path = [traj.sample(traj.duration_s * i / (n - 1)).position for i in range(n)]
         hit = obstacle_near_path(scene, path, CLEARANCE_M)
@@ -69,8 +68,8 @@ def build_mission(name: str, workspace: Workspace, vehicle: Any = None, scene: A
                      "fly it in the empty scene (Scene selector) or pick the scene mission")
 
 
-def _build_mission(name: str, workspace: Workspace, vehicle: Any, scene: Any,
-                   center: tuple[float, float, float], shrink: float) -> Any:
+def _build_mission(name: str, workspace: Workspace, scene: SceneSpec | None,
+                   center: tuple[float, float, float], shrink: float) -> Trajectory:
     half = min(0.5 * (workspace.max_m[0] - workspace.min_m[0]), workspace.max_m[1] - workspace.min_m[1])
     amp_max = 0.8 * half * shrink  # x spans ±A, y ±A/2
     FA, UA = FlightMode.FULLY_ACTUATED, FlightMode.UNDERACTUATED
@@ -84,20 +83,15 @@ def _build_mission(name: str, workspace: Workspace, vehicle: Any, scene: Any,
     if name == ATTITUDE_SINE:
         return AttitudeSine(position=center)
     if name == SCENE_MISSION:
-        traj = vehicle.scene_mission() if vehicle is not None and hasattr(vehicle, "scene_mission") else None
-        if traj is None and scene is not None and getattr(scene, "waypoints", None):
-            from floatgs.control.waypoints import WaypointPath  # a MAVLink drone flies the same waypoints
-
-            traj = WaypointPath(scene.waypoints)
-        if traj is None:
-            raise ValueError("mission: this scene has no mission of its own (pick a scene: gap, curtain, watering)")
-        return traj
+        if scene is None:
+            raise ValueError("mission: the empty world has no mission of its own (pick a scene)")
+        return WaypointPath(scene.waypoints)
     raise ValueError(f"mission: unknown mission {name!r}; known: {', '.join(MISSIONS)}")
 
 
-def switches_control_mode(trajectory: Any, step_s: float = 0.5) -> bool:
+def switches_control_mode(trajectory: Trajectory, step_s: float = 0.5) -> bool:
     """Whether flying `trajectory` sets the FA / UA control mode (any sample carries a mode)."""
-    duration = getattr(trajectory, "duration_s", 0.0)
+    duration = trajectory.duration_s
     duration = duration if math.isfinite(duration) else 60.0
     n = int(duration / step_s) + 1
     return any(trajectory.sample(min(duration, i * step_s)).mode is not None for i in range(n + 1))
@@ -106,9 +100,9 @@ def switches_control_mode(trajectory: Any, step_s: float = 0.5) -> bool:
 class SetpointStreamer:
     """Streams a trajectory to a vehicle with `set_setpoint` (and its mode changes) from a thread."""
 
-    def __init__(self, vehicle: Any, trajectory: Any, rate_hz: float = STREAM_RATE_HZ,
-                 on_done: Callable[[str], None] | None = None) -> None:
-        self.vehicle, self.trajectory, self.period = vehicle, trajectory, 1.0 / rate_hz
+    def __init__(self, vehicle: Vehicle, trajectory: Trajectory, rate_hz: float = STREAM_RATE_HZ,
+                 on_done: Callable[[str], None] | None = None, name: str = "mission") -> None:
+        self.vehicle, self.trajectory, self.period, self.name = vehicle, trajectory, 1.0 / rate_hz, name
         self.on_done = on_done
         self.paused = False
         self._stop = threading.Event()
@@ -117,6 +111,9 @@ class SetpointStreamer:
     def start(self) -> None:
         self._thread.start()
 
+    def alive(self) -> bool:
+        return self._thread.is_alive()
+
     def stop(self) -> None:
         self._stop.set()
         if self._thread.is_alive() and threading.current_thread() is not self._thread:
@@ -124,7 +121,7 @@ class SetpointStreamer:
 
     def _run(self) -> None:
         t, mode = 0.0, None
-        duration = getattr(self.trajectory, "duration_s", math.inf)
+        duration = self.trajectory.duration_s
         next_tick = time.perf_counter()
         while not self._stop.is_set() and t <= duration:
             if not self.paused:
@@ -141,45 +138,44 @@ class SetpointStreamer:
 
 
 class MissionControl:
-    """Start / stop / pause / reset a mission on whichever vehicle is current."""
+    """Start / stop / pause a mission on whichever vehicle is current: flown by the vehicle itself when
+    it has `Missions`, else streamed as setpoints."""
 
     def __init__(self) -> None:
         self.streamer: SetpointStreamer | None = None
 
-    @staticmethod
-    def simulated(vehicle: Any) -> bool:
-        return hasattr(vehicle, "start_mission")
-
-    def start(self, vehicle: Any, trajectory: Any, name: str) -> CommandResult:
+    def start(self, caps: Capabilities, trajectory: Trajectory, name: str) -> CommandResult:
+        vehicle = caps.vehicle
         if switches_control_mode(trajectory) and not (isinstance(vehicle, ControlModes)
                                                       and vehicle.state().float_component):
             return CommandResult(False, f"{name} switches FA / UA, which needs a FLOAT controller on the "
                                  "vehicle; none reports on this link")
-        self.stop(vehicle)
-        if self.simulated(vehicle):
-            return vehicle.start_mission(trajectory, name)
-        self.streamer = SetpointStreamer(vehicle, trajectory)
+        self.stop(caps)
+        if caps.missions is not None:
+            return caps.missions.start_mission(trajectory, name)
+        self.streamer = SetpointStreamer(vehicle, trajectory, name=name)
         self.streamer.start()
         return CommandResult(True, f"streaming {name} at {STREAM_RATE_HZ:.0f} Hz")
 
-    def stop(self, vehicle: Any) -> CommandResult:
+    def stop(self, caps: Capabilities) -> CommandResult:
         if self.streamer is not None:
             self.streamer.stop()
             self.streamer = None
-        if self.simulated(vehicle):
-            return vehicle.stop_mission()
+        if caps.missions is not None:
+            return caps.missions.stop_mission()
         return CommandResult(True, "mission stopped")
 
-    def set_paused(self, vehicle: Any, paused: bool) -> CommandResult:
+    def set_paused(self, caps: Capabilities, paused: bool) -> CommandResult:
+        """Pause the stream, or else the vehicle's world (a simulation)."""
         if self.streamer is not None:
             self.streamer.paused = paused
-        elif hasattr(vehicle, "set_paused"):
-            vehicle.set_paused(paused)
-        else:
-            return CommandResult(False, "this vehicle cannot pause")
-        return CommandResult(True, "paused" if paused else "resumed")
+            return CommandResult(True, "paused" if paused else "resumed")
+        if caps.pause is not None:
+            return caps.pause.set_paused(paused)
+        return CommandResult(False, "this vehicle cannot pause")
 
-    def running(self, vehicle: Any) -> bool:
+    def running(self, caps: Capabilities) -> str | None:
+        """The running mission's name, or None."""
         if self.streamer is not None:
-            return self.streamer._thread.is_alive()
-        return getattr(vehicle, "mission", None) is not None
+            return self.streamer.name if self.streamer.alive() else None
+        return caps.missions.running_mission() if caps.missions is not None else None

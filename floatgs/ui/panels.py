@@ -19,6 +19,7 @@ import viser
 from floatgs.control.so3 import quat_to_rpy
 from floatgs.ui.limits import parse_vector
 from floatgs.ui.mission_panel import MissionPanel
+from floatgs.ui.notices import notify
 from floatgs.ui.plots import LivePlots
 from floatgs.ui.text import plain
 from floatgs.vehicle import ControlModes, FlightMode, Setpoint
@@ -30,11 +31,6 @@ log = logging.getLogger("floatgs.ui")
 
 FA_LABEL, UA_LABEL = "Fully-actuated", "Underactuated"
 UA_HINT = "Underactuated: roll and pitch follow from the thrust direction, so their sliders are off."
-
-
-def notify(client: Any, title: str, body: str, color: str = "blue", seconds: float = 5.0) -> None:
-    if client is not None:
-        client.add_notification(title, body, auto_close_seconds=seconds, color=color)
 
 
 def link_status_text(status: dict) -> str:
@@ -51,6 +47,7 @@ class Panels:
 
     def __init__(self, station: GroundStation) -> None:
         self.station = station
+        self.last_setpoint: Setpoint | None = None
         gui = station.server.gui
         self.gui = gui
         self.control_labels: dict[int, Any] = {}
@@ -143,9 +140,8 @@ class Panels:
         self.control_labels.pop(client.client_id, None)
         if self.station.ownership.client_left(client.client_id):
             # The holder left (maybe mid-command): hold the last safe setpoint and free the control.
-            vehicle = self.station.vehicle
-            if self.station.missions.running(vehicle):
-                self.station.missions.stop(vehicle)
+            if self.station.missions.running(self.station.caps) is not None:
+                self.station.missions.stop(self.station.caps)
             self.refresh_control_labels()
 
     def refresh_control_labels(self) -> None:
@@ -184,15 +180,9 @@ class Panels:
         if self.connect.value == "Disconnect":
             self._disconnect(event.client)
             return
-        try:
-            from floatgs.link.vehicle import MavlinkVehicle
-        except ImportError:
-            notify(event.client, "MAVLink unavailable", "floatgs.link.vehicle is not installed yet.", "red")
-            return
         handle = event.client.add_notification("Connecting", self.url.value, loading=True, with_close_button=False)
         try:
-            vehicle = MavlinkVehicle(self.url.value.strip(), signing_passphrase=self.passphrase.value or None,
-                                     tlog_dir="tlogs")  # each MAVLink session recorded as tlogs/floatgs-*.tlog
+            vehicle = self.station.sources.mavlink(self.url.value.strip(), self.passphrase.value or None)
         finally:
             handle.remove()
         self.station.use_vehicle(vehicle, "MAVLink")
@@ -281,8 +271,8 @@ class Panels:
         else:
             roll = pitch = 0.0
         sp = Setpoint(pos, (roll, pitch, math.remainder(yaw, 2 * math.pi)))
-        if st.missions.running(st.vehicle):
-            st.missions.stop(st.vehicle)
+        if st.missions.running(st.caps) is not None:
+            st.missions.stop(st.caps)
         if arrival is not None:
             st.last_slider = (arrival, sp)
             if st.slider_probe is not None:  # `floatgs bench --ui` times arrival → applied in the loop
@@ -302,7 +292,7 @@ class Panels:
         self.sync_sliders()
 
     def sync_sliders(self) -> None:
-        sp = getattr(self, "last_setpoint", None)
+        sp = self.last_setpoint
         if sp is None:
             return
         for s, v in zip(self.pos, sp.position_m, strict=True):
@@ -315,8 +305,8 @@ class Panels:
         st = self.station.vehicle.state()
         sp = Setpoint(self.station.workspace.clamp(st.position_m)[0], (0.0, 0.0, st.rpy_rad[2]))
         if hold:
-            if self.station.missions.running(self.station.vehicle):
-                self.station.missions.stop(self.station.vehicle)
+            if self.station.missions.running(self.station.caps) is not None:
+                self.station.missions.stop(self.station.caps)
             else:
                 self.station.vehicle.set_setpoint(sp)
         self.set_sliders(sp)
@@ -347,10 +337,10 @@ class Panels:
                 f"t = {state.time_s:.1f} s · {state.status_text}")
         if text != self.status.content:
             self.status.content = text
-        if st.missions.running(st.vehicle) and state.armed:  # the sliders follow the mission's reference
+        if st.missions.running(st.caps) is not None and state.armed:  # the sliders follow the mission's reference
             ref_rpy = quat_to_rpy(state.reference_quaternion_wxyz)
             self.last_setpoint = Setpoint(st.workspace.clamp(state.reference_position_m)[0], ref_rpy)
             self.sync_sliders()
-        if st.source != "Simulation" and hasattr(st.vehicle, "link_status"):
-            self.link.content = link_status_text(st.vehicle.link_status())
+        if st.caps.link is not None:
+            self.link.content = link_status_text(st.caps.link.link_status())
         self.mission_panel.refresh(state)

@@ -10,6 +10,8 @@ from typing import Any
 import numpy as np
 import viser
 
+from floatgs.control.so3 import rpy_to_quat
+from floatgs.scene import Box, SceneSpec
 from floatgs.ui.meshes import box_edges, polyline_segments, segment_tubes, tube_faces
 from floatgs.vehicle import VehicleState
 
@@ -28,12 +30,6 @@ def _rgb(color: Any) -> tuple[int, int, int]:
     return (int(c[0]), int(c[1]), int(c[2]))
 
 
-def _rpy_wxyz(rpy: Any) -> tuple[float, float, float, float]:
-    from floatgs.control.so3 import rpy_to_quat
-
-    return rpy_to_quat(*(float(a) for a in rpy))
-
-
 class SceneView:
     """Scene nodes under /world; `set_scene(spec)` redraws the static part, `update(...)` the rest."""
 
@@ -44,9 +40,9 @@ class SceneView:
                                    plane_color=(236, 240, 244), plane_opacity=1.0, shadow_opacity=0.25,
                                    cell_color=(205, 210, 216), section_color=(150, 158, 168))
         self.static: list[Any] = []
-        self.cloth = None
+        self.cloth: Any = None
         self.cloth_faces_n = -1
-        self.drops = None
+        self.drops: Any = None
         # Opaque: a see-through marker costs a blended, sorted draw in software WebGL.
         self.ref_marker = scene.add_icosphere("/world/reference", radius=0.025, color=(47, 158, 68))
         self.ref_axes = scene.add_frame("/world/reference/axes", axes_length=0.12, axes_radius=0.003)
@@ -63,8 +59,8 @@ class SceneView:
                                               cast_shadow=False, receive_shadow=False)
 
     # -- static scene ----------------------------------------------------------------------------
-    def set_scene(self, spec: Any | None) -> None:
-        """Draw `spec.geometry` (Box / Cylinder of floatgs.scene) and the workspace outline."""
+    def set_scene(self, spec: SceneSpec | None) -> None:
+        """Draw `spec.geometry` (boxes and upright cylinders) and the workspace outline."""
         for handle in self.static:
             handle.remove()
         self.static = []
@@ -72,26 +68,22 @@ class SceneView:
         if spec is None:
             self.fit_floor(None)
             return
-        for i, g in enumerate(getattr(spec, "geometry", ())):
-            name = f"/world/scene/{i}_{getattr(g, 'name', 'part')}".replace(" ", "_")
-            color = _rgb(getattr(g, "color_rgb", (0.6, 0.6, 0.6)))
-            if hasattr(g, "size_m"):
+        for i, g in enumerate(spec.geometry):
+            name = f"/world/scene/{i}_{g.name}".replace(" ", "_")
+            color = _rgb(g.color_rgb)
+            if isinstance(g, Box):
                 self.static.append(self.scene.add_box(
-                    name, color, tuple(g.size_m), position=tuple(g.center_m),
-                    wxyz=_rpy_wxyz(getattr(g, "rpy_rad", (0.0, 0.0, 0.0)))))
-            elif hasattr(g, "radius_m"):
+                    name, color, tuple(g.size_m), position=tuple(g.center_m), wxyz=rpy_to_quat(*g.rpy_rad)))
+            else:
                 self.static.append(self.scene.add_cylinder(
                     name, float(g.radius_m), float(g.height_m), color, position=tuple(g.center_m)))
-        lo = np.array(getattr(spec, "workspace_min_m", (0, 0, 0)), float)
-        hi = np.array(getattr(spec, "workspace_max_m", (0, 0, 0)), float)
-        if np.all(hi > lo):
-            edges = box_edges(lo, hi)
-            self.static.append(self.scene.add_mesh_simple(
-                "/world/workspace", segment_tubes(edges, OUTLINE_RADIUS_M), tube_faces(len(edges)),
-                color=(120, 120, 120), cast_shadow=False, receive_shadow=False))
-            self.fit_floor((lo, hi))
-        else:
-            self.fit_floor(None)
+        lo = np.array(spec.workspace_min_m, float)
+        hi = np.array(spec.workspace_max_m, float)
+        edges = box_edges(lo, hi)
+        self.static.append(self.scene.add_mesh_simple(
+            "/world/workspace", segment_tubes(edges, OUTLINE_RADIUS_M), tube_faces(len(edges)),
+            color=(120, 120, 120), cast_shadow=False, receive_shadow=False))
+        self.fit_floor((lo, hi))
 
     def fit_floor(self, workspace: tuple[np.ndarray, np.ndarray] | None) -> None:
         """The floor grid under the workspace and a margin (or FLOOR_M square without one): floor far
@@ -106,11 +98,10 @@ class SceneView:
         self.grid.width, self.grid.height = 2.0 * float(half[0]), 2.0 * float(half[1])
 
     def clear_dynamic(self) -> None:
-        for attr in ("cloth", "drops"):
-            handle = getattr(self, attr)
+        for handle in (self.cloth, self.drops):
             if handle is not None:
                 handle.remove()
-                setattr(self, attr, None)
+        self.cloth = self.drops = None
         self.cloth_faces_n = -1
         self.ref_points.clear()
         self.flown_points.clear()
