@@ -7,6 +7,7 @@ import csv
 import dataclasses
 import io
 import math
+import time
 
 import numpy as np
 import pytest
@@ -164,10 +165,11 @@ def test_tracking_errors_in_the_history():
     assert attitude_error_deg((1, 0, 0, 0), (-1, 0, 0, 0)) == pytest.approx(0.0)
 
 
-def test_recorder_writes_state_reference_and_actuators():
-    rec = Recorder()
+def test_recorder_writes_state_reference_and_actuators(tmp_path):
+    rec = Recorder(tmp_path)
     assert not rec.add(_state(0.0))  # not recording yet
-    rec.start()
+    path = rec.start("empty")
+    assert path.parent == tmp_path and path.read_text().startswith("time_s,x_m,")  # header on disk at once
     for i in range(5):
         rec.add(_state(0.01 * i, z=1.0 + i))
     rec.add(_state(0.04))  # repeat: skipped
@@ -177,6 +179,35 @@ def test_recorder_writes_state_reference_and_actuators():
     assert len(rows) == 5 and tuple(rows[0]) == CSV_COLUMNS
     assert float(rows[4]["z_m"]) == 5.0 and float(rows[4]["z_ref_m"]) == 1.0
     assert float(rows[0]["theta1_cmd_rad"]) == pytest.approx(0.1) and rows[0]["mode"] == "fa"
+    assert path.read_bytes() == rec.csv_bytes()
+
+
+def test_recorder_streams_to_disk_while_recording(tmp_path):
+    rec = Recorder(tmp_path, flush_every_s=0.2)
+    path = rec.start("run")
+    rec.add(_state(0.0, z=1.0))
+    rec.add(_state(0.01, z=2.0))
+    assert path.read_text().count("\n") <= 3
+    time.sleep(0.25)
+    rec.add(_state(0.02, z=3.0))  # the render frame after the interval writes everything pending
+    lines = path.read_text().splitlines()
+    assert len(lines) == 4 and lines[-1].split(",")[3] == "3"
+    assert rec.recording
+
+
+def test_recorder_write_failure_stops_and_says_so(tmp_path, monkeypatch):
+    import os as _os
+
+    rec = Recorder(tmp_path, flush_every_s=0.0)
+    rec.start("run")
+
+    def full(_fd, _data):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(_os, "write", full)
+    assert rec.add(_state(0.0))
+    assert not rec.recording and "No space left" in rec.error
+    assert not rec.add(_state(0.01))
 
 
 # -- missions ------------------------------------------------------------------------------------

@@ -15,6 +15,8 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
+
 from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.control.so3 import mat_to_quat
 from floatgs.control.trajectories import Reference, SetpointFilter
@@ -23,6 +25,26 @@ from floatgs.sim.simulation import SimConfig, Simulation
 from floatgs.vehicle import Actuators, CommandResult, FlightMode, Setpoint, VehicleState, checked_setpoint, rpy_to_quat
 
 GROUND_CLEARANCE_M = 0.146  # CoM height when the hull stands on the floor
+_VECTOR_FIELDS = ("position_m", "velocity_m_s", "quaternion_wxyz", "body_rate_rad_s", "reference_position_m",
+                  "reference_quaternion_wxyz", "body_force_n")
+
+
+def nonfinite_field(state: VehicleState, scene: dict[str, Any] | None = None) -> str:
+    """The first NaN / inf in a snapshot (or in the scene's moving things), as 'name[i] = value'; '' if none."""
+    for name in _VECTOR_FIELDS:
+        for i, v in enumerate(getattr(state, name)):
+            if not math.isfinite(v):
+                return f"{name}[{i}] = {v}"
+    for name in ("actuators", "actuator_commands"):
+        for key, v in vars(getattr(state, name)).items():
+            if not math.isfinite(v):
+                return f"{name}.{key} = {v}"
+    if not math.isfinite(state.mode_blend):
+        return f"mode_blend = {state.mode_blend}"
+    for key, arr in (scene or {}).items():
+        if getattr(arr, "dtype", None) is not None and arr.dtype.kind == "f" and not np.all(np.isfinite(arr)):
+            return f"scene {key} (non-finite values)"
+    return ""
 
 
 class SimulatedVehicle:
@@ -66,6 +88,8 @@ class SimulatedVehicle:
         self.scene_world: Any = None
         self._scene_snapshot: dict[str, Any] = {}
         self._mission_time: float | None = None
+        self._last_good_position = start_position
+        self.faults = 0  # NaN / inf states caught (each disarmed the drone)
         if spec is not None:
             from floatgs.sim.scenes import build_scene
 
@@ -174,6 +198,23 @@ class SimulatedVehicle:
                 self.scene_world.reset()
             self.status_text = "reset"
 
+    def _fault(self, what: str) -> None:
+        """A NaN / inf or a failed step: disarm, stop the mission, put the drone (and the scene) back at
+        rest on the floor below its last finite position, and say what went wrong in the status."""
+        self.faults += 1
+        t = self.sim.time_s
+        x, y, _ = self._last_good_position
+        sim = self.sim
+        sim.armed = False
+        self.mission = None
+        pos = (x, y, GROUND_CLEARANCE_M)
+        sim.reset(pos, airborne=False)
+        self.filter.reset(pos)
+        if self.scene_world is not None:
+            self.scene_world.reset()
+        self.status_text = f"FAULT at t = {t:.2f} s: {what}; disarmed and put back on the floor"
+        self._refresh_snapshot(None, check=False)
+
     def _hold_here(self) -> None:
         st = self.sim.true_state()
         rpy = self.state().rpy_rad
@@ -213,10 +254,14 @@ class SimulatedVehicle:
             except Exception as exc:  # a bad command must not stop the loop
                 self.status_text = f"command {kind} failed: {exc}"
         mission = self.mission
-        ref = self._reference()
-        out = self.sim.step(ref)
-        if self.scene_world is not None:
-            self.scene_world.update(self.sim, mission, self._mission_time)
+        try:
+            ref = self._reference()
+            out = self.sim.step(ref)
+            if self.scene_world is not None:
+                self.scene_world.update(self.sim, mission, self._mission_time)
+        except Exception as exc:  # e.g. NaN reaching the allocation: the loop goes on, disarmed
+            self._fault(f"the simulation step failed ({type(exc).__name__}: {exc})")
+            return
         self._tick += 1
         if self._tick % self.SNAPSHOT_EVERY == 0:
             self._refresh_snapshot(ref, out)
@@ -266,7 +311,7 @@ class SimulatedVehicle:
             if self.sim.time_s > 1e9:  # pragma: no cover
                 break
 
-    def _refresh_snapshot(self, ref: Reference | None, out: Any = None) -> None:
+    def _refresh_snapshot(self, ref: Reference | None, out: Any = None, check: bool = True) -> None:
         sim = self.sim
         st = sim.true_state()
         act = Actuators(*sim.actuators.state)
@@ -287,6 +332,13 @@ class SimulatedVehicle:
             saturated=bool(alloc and alloc.saturated), saturation=alloc.saturation if alloc else "",
             real_time_factor=self._rtf, link_ok=True, status_text=self.status_text)
         scene_snap = self.scene_world.snapshot() if self.scene_world is not None else {}
+        bad = nonfinite_field(snap, scene_snap)
+        if bad:
+            if not check:
+                raise RuntimeError(f"the simulation stays non-finite after a reset ({bad})")
+            self._fault(f"non-finite {bad} in the simulated state")
+            return
+        self._last_good_position = snap.position_m
         with self._lock:
             self._snapshot = snap
             self._scene_snapshot = scene_snap

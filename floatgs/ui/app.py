@@ -26,6 +26,7 @@ from floatgs.ui.missions import MissionControl
 from floatgs.ui.ownership import ControlOwnership
 from floatgs.ui.recording import Recorder
 from floatgs.ui.scene_view import SceneView
+from floatgs.ui.text import plain
 
 log = logging.getLogger("floatgs.ui")
 
@@ -85,12 +86,12 @@ class GroundStation:
     """One viser server flying one vehicle at a time; several browsers may watch."""
 
     def __init__(self, host: str = "127.0.0.1", port: int = 8080, scene: str | None = None,
-                 params: AirframeParams | None = None) -> None:
+                 params: AirframeParams | None = None, recordings_dir: str = "recordings") -> None:
         self.params = params or load_airframe()
         self.tilt = TiltLimiter(self.params)
         self.ownership = ControlOwnership()
         self.missions = MissionControl()
-        self.recorder = Recorder()
+        self.recorder = Recorder(recordings_dir)
         self.history = TelemetryHistory(window_s=10.0, capacity=int(12 * PLOT_HZ))
         self.workspace = Workspace()
         self.scene_name = EMPTY_SCENE
@@ -100,7 +101,8 @@ class GroundStation:
         self._vehicle_lock = threading.RLock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
-        self.stats = {"frames": 0, "plot_updates": 0, "render_ms_max": 0.0}
+        self.stats = {"frames": 0, "plot_updates": 0, "render_ms_max": 0.0, "render_errors": 0}
+        self._last_error_notice = -math.inf
         self.rmse_sum_m2, self.rmse_n = 0.0, 0
         self.last_slider: tuple[float, Any] | None = None  # (arrival time.time(), Setpoint) of the last slider move
         self.slider_probe: Any = None  # f(arrival, position) called before a slider setpoint is sent (bench)
@@ -178,6 +180,9 @@ class GroundStation:
                 old.close()
             except Exception:  # a dying link must not stop the switch
                 log.exception("closing the previous vehicle failed")
+        if self.recorder.recording:  # one recording is one vehicle's flight: the file is complete
+            self.recorder.stop("recording ended: the vehicle changed")
+        self.panels.mission_panel.paused = False
         self.history.clear()
         self.reset_rmse()
         self.scene_view.clear_dynamic()
@@ -202,6 +207,7 @@ class GroundStation:
             self._thread.join(timeout=5.0)
             self._thread = None
         self.missions.stop(self.vehicle) if self.missions.streamer else None
+        self.recorder.stop()
         with self._vehicle_lock:
             if self.vehicle is not None:
                 self.vehicle.close()
@@ -224,9 +230,11 @@ class GroundStation:
                         self.stats["plot_updates"] += 1
                 if now >= next_status:
                     next_status = now + 1.0 / STATUS_HZ
-                    self.panels.refresh(self.vehicle.state())
-            except Exception:  # the view must keep going whatever one frame did
-                log.exception("render frame failed")
+                    state = self.vehicle.state()
+                    self._watch_link(state)
+                    self.panels.refresh(state)
+            except Exception as exc:  # the view must keep going whatever one frame did
+                self._render_failed(exc)
             last = now
             self.stats["render_ms_max"] = max(self.stats["render_ms_max"], 1e3 * (time.perf_counter() - now))
             t_next += period
@@ -235,6 +243,31 @@ class GroundStation:
                 time.sleep(delay)
             else:
                 t_next = time.perf_counter()
+
+    def notify_all(self, title: str, body: str, color: str = "red") -> None:
+        """A notification to every browser (from the render thread: a client may be leaving)."""
+        for client in list(self.server.get_clients().values()):
+            try:
+                client.add_notification(title, body, auto_close_seconds=8.0, color=color)
+            except Exception:  # noqa: S110 - that client is gone; the others are told
+                pass
+
+    def _render_failed(self, exc: Exception) -> None:
+        """Log a failed frame and show it to the users (at most every 5 s); the loop goes on."""
+        log.exception("render frame failed")
+        self.stats["render_errors"] += 1
+        now = time.monotonic()
+        if now - self._last_error_notice >= 5.0:
+            self._last_error_notice = now
+            self.notify_all("View error", plain(f"the 3-D view or the panels failed to update: "
+                                                f"{type(exc).__name__}: {exc}"))
+
+    def _watch_link(self, state: Any) -> None:
+        """A mission streamed over a link that is lost stops: when the link comes back the vehicle
+        must not jump to wherever the mission has got to meanwhile."""
+        if not state.link_ok and self.missions.streamer is not None:
+            self.missions.stop(self.vehicle)
+            self.notify_all("Link lost", "The mission was stopped; the vehicle's own failsafe has it now.")
 
     def _render_frame(self, dt: float, trail: bool) -> None:
         vehicle = self.vehicle

@@ -12,6 +12,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="address to bind (default 127.0.0.1: only this machine can arm the drone)")
     p.add_argument("--port", type=int, default=8080, help="TCP port (default 8080)")
     p.add_argument("--scene", default=None, help="scene to start in (default: gap, or an empty world)")
+    p.add_argument("--recordings", default="recordings",
+                   help="directory the Record button writes its CSV files to (default recordings)")
     p.set_defaults(func=run)
 
 
@@ -22,7 +24,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--port: must be 1-65535, got {args.port}")
     if args.scene is not None and args.scene not in available_scenes():
         raise ValueError(f"--scene: unknown scene {args.scene!r}; known: {', '.join(available_scenes())}")
-    station = GroundStation(host=args.host, port=args.port, scene=args.scene)
+    station = GroundStation(host=args.host, port=args.port, scene=args.scene, recordings_dir=args.recordings)
     station.start()
     print(f"floatgs ground station: {station.url}  (scene {station.scene_name}; Ctrl-C to stop)", flush=True)
     try:

@@ -7,6 +7,7 @@ import time
 from typing import TYPE_CHECKING, Any
 
 from floatgs.ui.missions import MISSIONS, SCENE_MISSION, build_mission
+from floatgs.ui.text import plain
 
 if TYPE_CHECKING:
     from floatgs.ui.panels import Panels
@@ -107,15 +108,15 @@ class MissionPanel:
     def _on_record(self, event: Any) -> None:
         rec, which = self.station.recorder, self.record.value
         if which == "Start recording":
-            rec.start()
+            path = rec.start(self.station.scene_name)
+            self.notify(event.client, "Recording", f"Writing {plain(path)} on the server.", "blue", 4)
         elif which == "Stop":
             rec.stop()
         else:
-            if len(rec) == 0:
+            if len(rec) == 0 or rec.path is None:
                 self.notify(event.client, "Recording", "Nothing recorded yet: press Start recording.", "yellow")
                 return
-            name = f"floatgs_{self.station.scene_name}_{time.strftime('%Y%m%d_%H%M%S')}.csv"
-            event.client.send_file_download(name, rec.csv_bytes(), save_immediately=True)
+            event.client.send_file_download(rec.path.name, rec.csv_bytes(), save_immediately=True)
 
     def _on_view(self, _event: Any) -> None:
         self.station.show_trails = self.trails.value
@@ -150,6 +151,8 @@ class MissionPanel:
             self.progress.content = text
         rec = st.recorder
         rtext = (f"{'**Recording**' if rec.recording else 'Stopped'}: {len(rec)} samples, {rec.duration_s:.1f} s"
-                 if len(rec) or rec.recording else "Not recording.")
+                 f" in {plain(rec.path.name if rec.path else '')}" if len(rec) or rec.recording else "Not recording.")
+        if rec.error:
+            rtext += f"  \n**{plain(rec.error)}**"
         if rtext != self.record_info.content:
             self.record_info.content = rtext

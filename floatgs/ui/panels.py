@@ -19,6 +19,7 @@ import viser
 from floatgs.ui.limits import parse_vector
 from floatgs.ui.mission_panel import MissionPanel
 from floatgs.ui.plots import LivePlots
+from floatgs.ui.text import plain
 from floatgs.vehicle import FlightMode, Setpoint, quat_to_rpy
 
 if TYPE_CHECKING:
@@ -53,6 +54,9 @@ class Panels:
         self.gui = gui
         self.control_labels: dict[int, Any] = {}
         self.setpoint_lock = threading.Lock()
+        # Commands and a client's leaving are serialised: a command that was allowed has finished (and
+        # a leaving holder's mission is then stopped) or it is refused because the holder has left.
+        self.command_lock = threading.RLock()
         gui.main_panel.dock_left()
         gui.main_panel.set_width(390)
 
@@ -110,20 +114,24 @@ class Panels:
             client = event.client
             if client is None:  # a value set by the server itself (slider sync)
                 return
-            if needs_control:
-                verdict = self.station.ownership.check(event.client_id)
-                if not verdict.accepted:
-                    notify(client, "Command refused", verdict.message, "yellow")
-                    if revert is not None:
-                        revert()
-                    return
             try:
-                fn(event)
+                with self.command_lock:
+                    if needs_control:
+                        verdict = self.station.ownership.check(event.client_id)
+                        if not verdict.accepted:
+                            notify(client, "Command refused", verdict.message, "yellow")
+                            if revert is not None:
+                                revert()
+                            return
+                    fn(event)
             except Exception as exc:
                 log.exception("UI callback failed")
-                notify(client, "Error", f"{type(exc).__name__}: {exc}", "red", 8.0)
-                if revert is not None:
-                    revert()
+                try:
+                    notify(client, "Error", plain(f"{type(exc).__name__}: {exc}"), "red", 8.0)
+                    if revert is not None:
+                        revert()
+                except Exception:  # the client left meanwhile: the log has it
+                    log.exception("telling the client about the failure failed")
         return callback
 
     def client_connected(self, client: Any) -> None:
@@ -139,12 +147,13 @@ class Panels:
 
     def client_disconnected(self, client: Any) -> None:
         self.control_labels.pop(client.client_id, None)
-        if self.station.ownership.client_left(client.client_id):
-            # The holder left (maybe mid-command): hold the last safe setpoint and free the control.
-            vehicle = self.station.vehicle
-            if self.station.missions.running(vehicle):
-                self.station.missions.stop(vehicle)
-            self.refresh_control_labels()
+        with self.command_lock:  # after any command of this client that is running
+            if self.station.ownership.client_left(client.client_id):
+                # The holder left (maybe mid-command): hold the last safe setpoint and free the control.
+                vehicle = self.station.vehicle
+                if self.station.missions.running(vehicle):
+                    self.station.missions.stop(vehicle)
+                self.refresh_control_labels()
 
     def refresh_control_labels(self) -> None:
         holder = self.station.ownership.holder

@@ -1,71 +1,147 @@
-"""Record a run (state, reference, actuators) from vehicle snapshots and turn it into CSV bytes."""
+"""Record a run (state, reference, actuators) from vehicle snapshots, streamed to a CSV file on disk.
+
+The file is written while recording (format: `floatgs.replay.csvlog`): rows are collected and
+written in whole lines at least every `FLUSH_EVERY_S` with one unbuffered `write` each, so a kill
+-9 of the server loses at most the last `FLUSH_EVERY_S` (the operating system keeps what was
+written). Nothing grows in memory with the recording's length; `csv_bytes()` reads the file back.
+A write that fails (disk full, directory gone) stops the recording and says so in `error`.
+"""
 
 from __future__ import annotations
 
-import io
+import os
 import threading
+import time
+from pathlib import Path
 
+from floatgs.replay.csvlog import CSV_COLUMNS, csv_line, header_line
 from floatgs.vehicle import VehicleState
 
-CSV_COLUMNS = (
-    "time_s", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "qw", "qx", "qy", "qz",
-    "p_rad_s", "q_rad_s", "r_rad_s", "x_ref_m", "y_ref_m", "z_ref_m", "qw_ref", "qx_ref", "qy_ref", "qz_ref",
-    "f1_n", "f2_n", "theta1_rad", "theta2_rad", "delta1_rad", "delta2_rad",
-    "f1_cmd_n", "f2_cmd_n", "theta1_cmd_rad", "theta2_cmd_rad", "delta1_cmd_rad", "delta2_cmd_rad",
-    "body_force_x_n", "body_force_y_n", "body_force_z_n", "mode", "mode_blend", "armed", "saturated",
-)
+__all__ = ["CSV_COLUMNS", "FLUSH_EVERY_S", "Recorder", "recording_path"]
+
+FLUSH_EVERY_S = 0.5
+MAX_ROWS = 1_000_000  # ~5.5 h at 50 Hz, ~300 MB of CSV: then the recording stops and says so
 
 
-def state_fields(s: VehicleState) -> tuple:
-    return (s.time_s, *s.position_m, *s.velocity_m_s, *s.quaternion_wxyz, *s.body_rate_rad_s,
-            *s.reference_position_m, *s.reference_quaternion_wxyz, *s.actuators.as_tuple(),
-            *s.actuator_commands.as_tuple(), *s.body_force_n, s.mode.value, s.mode_blend,
-            int(s.armed), int(s.saturated))
+def recording_path(directory: str | Path, label: str) -> Path:
+    """A new file `DIR/floatgs_LABEL_YYYYmmdd_HHMMSS[_N].csv` (the directory is created)."""
+    d = Path(directory)
+    d.mkdir(parents=True, exist_ok=True)
+    safe = "".join(c if c.isalnum() or c in "-_" else "-" for c in label) or "run"
+    stem = f"floatgs_{safe}_{time.strftime('%Y%m%d_%H%M%S')}"
+    path, n = d / f"{stem}.csv", 2
+    while path.exists():
+        path, n = d / f"{stem}_{n}.csv", n + 1
+    return path
 
 
 class Recorder:
-    """Collects distinct snapshots while recording (thread-safe); `csv_bytes()` at any time."""
+    """Streams distinct snapshots to a CSV file while recording (thread-safe)."""
 
-    def __init__(self, max_rows: int = 200_000) -> None:
-        self._lock = threading.Lock()
-        self._rows: list[tuple] = []
-        self._last_t: float | None = None
+    def __init__(self, directory: str | Path = "recordings", max_rows: int = MAX_ROWS,
+                 flush_every_s: float = FLUSH_EVERY_S) -> None:
+        self.directory = Path(directory)
         self.max_rows = max_rows
+        self.flush_every_s = flush_every_s
+        self._lock = threading.Lock()
+        self._fd: int | None = None
+        self._pending: list[str] = []
+        self._last_flush = 0.0
+        self._last_t: float | None = None
+        self._rows = 0
+        self._t0: float | None = None
+        self._t1: float | None = None
+        self.path: Path | None = None
         self.recording = False
+        self.error = ""
 
-    def start(self) -> None:
+    def start(self, label: str = "run") -> Path:
+        """Open a new file (closing any open one) and start recording into it."""
         with self._lock:
-            self._rows, self._last_t, self.recording = [], None, True
+            self._close_locked()
+            path = recording_path(self.directory, label)
+            self._fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o644)
+            self.path, self.error = path, ""
+            self._pending, self._rows, self._last_t, self._t0, self._t1 = [header_line()], 0, None, None, None
+            self._flush_locked(time.monotonic())
+            self.recording = True
+            return path
 
-    def stop(self) -> None:
-        self.recording = False
+    def stop(self, reason: str = "") -> Path | None:
+        """Stop and close the file (all rows on disk); `reason`, if given, is kept in `error`."""
+        with self._lock:
+            self._close_locked()
+            if reason:
+                self.error = reason
+            return self.path
 
     def __len__(self) -> int:
-        with self._lock:
-            return len(self._rows)
+        return self._rows
 
     @property
     def duration_s(self) -> float:
         with self._lock:
-            return self._rows[-1][0] - self._rows[0][0] if len(self._rows) > 1 else 0.0
+            return self._t1 - self._t0 if self._t0 is not None and self._t1 is not None else 0.0
 
     def add(self, state: VehicleState) -> bool:
-        """Append a snapshot if recording and it is new; True if it was added."""
-        if not self.recording or state.time_s == self._last_t:
+        """Append a snapshot if recording and it is new; True if it was added. Called every render
+        frame: it also writes out what is pending once `flush_every_s` has passed."""
+        if not self.recording:
             return False
         with self._lock:
-            if len(self._rows) >= self.max_rows:
-                self.recording = False
+            if not self.recording:
                 return False
-            self._rows.append(state_fields(state))
-            self._last_t = state.time_s
-        return True
+            added = False
+            if state.time_s != self._last_t:
+                if self._rows >= self.max_rows:
+                    self._close_locked()
+                    self.error = f"stopped at {self.max_rows} samples (the longest recording)"
+                    return False
+                self._pending.append(csv_line(state))
+                self._rows += 1
+                self._last_t = state.time_s
+                self._t0 = state.time_s if self._t0 is None else self._t0
+                self._t1 = state.time_s
+                added = True
+            now = time.monotonic()
+            if now - self._last_flush >= self.flush_every_s:
+                self._flush_locked(now)
+            return added
 
     def csv_bytes(self) -> bytes:
+        """The last recording's file, as written so far."""
         with self._lock:
-            rows = list(self._rows)
-        out = io.StringIO()
-        out.write(",".join(CSV_COLUMNS) + "\n")
-        for row in rows:
-            out.write(",".join(v if isinstance(v, str) else f"{v:.6g}" for v in row) + "\n")
-        return out.getvalue().encode()
+            if self._fd is not None:
+                self._flush_locked(time.monotonic())
+            path = self.path
+        if path is None:
+            return header_line().encode()
+        return path.read_bytes()
+
+    # -- under the lock ------------------------------------------------------------------------------
+    def _flush_locked(self, now: float) -> None:
+        self._last_flush = now
+        if not self._pending or self._fd is None:
+            return
+        data = "".join(self._pending).encode()
+        self._pending = []
+        try:
+            view = memoryview(data)
+            while view:
+                view = view[os.write(self._fd, view):]
+        except OSError as exc:
+            self.error = f"writing {self.path.name if self.path else 'the recording'} failed: {exc.strerror or exc}"
+            self._close_locked(flush=False)
+
+    def _close_locked(self, flush: bool = True) -> None:
+        self.recording = False
+        if self._fd is None:
+            return
+        if flush:
+            self._flush_locked(time.monotonic())
+        fd, self._fd = self._fd, None
+        if fd is not None:
+            try:
+                os.close(fd)
+            except OSError:
+                pass

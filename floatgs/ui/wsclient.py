@@ -20,6 +20,7 @@ import msgspec
 import zstandard
 
 NOTIFICATIONS_KEPT = 50
+_CONTAINERS = ("Folder", "Form", "Panel", "TabGroup", "Markdown", "Html")
 
 
 @dataclass
@@ -45,12 +46,16 @@ class ViserClient:
 
     def __init__(self, url: str, token: str | None = None, origin: str | None = None,
                  timeout_s: float = 30.0) -> None:
+        from urllib.parse import urlencode, urlsplit, urlunsplit
+
         import viser
         from websockets.sync.client import connect
 
-        ws_url = url.replace("http://", "ws://").rstrip("/")
+        parts = urlsplit(url)
+        query = parts.query
         if token:
-            ws_url += f"/?token={token}"
+            query = "&".join(q for q in (query, urlencode({"token": token})) if q)
+        ws_url = urlunsplit(("wss" if parts.scheme == "https" else "ws", parts.netloc, parts.path or "/", query, ""))
         headers = {"Origin": origin} if origin else None
         self._ws = connect(ws_url, subprotocols=[f"viser-v{viser.__version__}"],  # type: ignore[list-item]
                            additional_headers=headers, open_timeout=timeout_s, max_size=None,
@@ -116,9 +121,10 @@ class ViserClient:
 
     # -- reading the mirrored GUI --------------------------------------------------------------------
     def find(self, label: str, kind: str | None = None) -> Widget | None:
+        """The widget labelled `label` (of `kind`; without one, an input: not a folder of that name)."""
         with self._lock:
             for w in self.widgets.values():
-                if w.label == label and (kind is None or w.kind == kind):
+                if w.label == label and (w.kind == kind if kind else w.kind not in _CONTAINERS):
                     return w
         return None
 

@@ -1,0 +1,105 @@
+"""The recording CSV: one row per vehicle snapshot, SI units named in the header.
+
+The header names every column with its unit as a suffix (`_s`, `_m`, `_m_s`, `_rad`, `_rad_s`, `_n`);
+quaternions (w, x, y, z, body → world, ENU / FLU) and `mode_blend` (0 fully-actuated … 1
+underactuated) have none; `mode` is `fa` / `ua`, `armed` and `saturated` are 0 / 1. The recorder
+(`floatgs.ui.recording`) writes it; `read_csv` reads it back into a `FlightLog` for replay.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from pathlib import Path
+
+import numpy as np
+
+from floatgs.replay.flightlog import FlightLog
+from floatgs.vehicle import Actuators, FlightMode, VehicleState
+
+CSV_COLUMNS = (
+    "time_s", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "qw", "qx", "qy", "qz",
+    "p_rad_s", "q_rad_s", "r_rad_s", "x_ref_m", "y_ref_m", "z_ref_m", "qw_ref", "qx_ref", "qy_ref", "qz_ref",
+    "f1_n", "f2_n", "theta1_rad", "theta2_rad", "delta1_rad", "delta2_rad",
+    "f1_cmd_n", "f2_cmd_n", "theta1_cmd_rad", "theta2_cmd_rad", "delta1_cmd_rad", "delta2_cmd_rad",
+    "body_force_x_n", "body_force_y_n", "body_force_z_n", "mode", "mode_blend", "armed", "saturated",
+)
+MODE_COLUMN = CSV_COLUMNS.index("mode")
+
+
+def state_fields(s: VehicleState) -> tuple:
+    """One CSV row (in `CSV_COLUMNS` order) of a snapshot."""
+    return (s.time_s, *s.position_m, *s.velocity_m_s, *s.quaternion_wxyz, *s.body_rate_rad_s,
+            *s.reference_position_m, *s.reference_quaternion_wxyz, *s.actuators.as_tuple(),
+            *s.actuator_commands.as_tuple(), *s.body_force_n, s.mode.value, s.mode_blend,
+            int(s.armed), int(s.saturated))
+
+
+def csv_line(s: VehicleState) -> str:
+    return ",".join(v if isinstance(v, str) else f"{v:.9g}" for v in state_fields(s)) + "\n"
+
+
+def header_line() -> str:
+    return ",".join(CSV_COLUMNS) + "\n"
+
+
+def numeric_row(s: VehicleState) -> np.ndarray:
+    """The row as numbers (mode: 0 fully-actuated, 1 underactuated): how a `FlightLog` stores it."""
+    f = list(state_fields(s))
+    f[MODE_COLUMN] = 1.0 if s.mode is FlightMode.UNDERACTUATED else 0.0
+    return np.array(f, dtype=float)
+
+
+def state_from_row(row: np.ndarray, status: str = "") -> VehicleState:
+    """The snapshot a numeric row holds (inverse of `numeric_row`)."""
+    r = [float(v) for v in row]
+    return VehicleState(
+        time_s=r[0], position_m=tuple(r[1:4]), velocity_m_s=tuple(r[4:7]), quaternion_wxyz=tuple(r[7:11]),
+        body_rate_rad_s=tuple(r[11:14]), reference_position_m=tuple(r[14:17]),
+        reference_quaternion_wxyz=tuple(r[17:21]), actuators=Actuators(*r[21:27]),
+        actuator_commands=Actuators(*r[27:33]), body_force_n=tuple(r[33:36]),
+        mode=FlightMode.UNDERACTUATED if r[36] >= 0.5 else FlightMode.FULLY_ACTUATED, mode_blend=r[37],
+        armed=r[38] >= 0.5, saturated=r[39] >= 0.5, link_ok=True, status_text=status)
+
+
+def read_csv(path: str | Path) -> FlightLog:
+    """A recording CSV as a `FlightLog`. A last line cut short (the recorder was killed mid-write)
+    is dropped; any other bad row is a ValueError naming the file, line and column."""
+    path = Path(path)
+    with open(path, newline="") as fh:
+        lines = fh.read().splitlines(keepends=True)
+    if not lines:
+        raise ValueError(f"{path.name}: empty file, not a floatgs recording")
+    header = next(csv.reader([lines[0]]))
+    if tuple(header) != CSV_COLUMNS:
+        missing = [c for c in CSV_COLUMNS if c not in header]
+        raise ValueError(f"{path.name}: not a floatgs recording CSV (missing columns: "
+                         f"{', '.join(missing[:5]) or 'none, but in another order'})")
+    if lines[-1] and not lines[-1].endswith("\n"):
+        lines = lines[:-1]  # cut short by a kill: everything before it is whole
+    rows = []
+    for lineno, fields in enumerate(csv.reader(lines[1:]), start=2):
+        if not fields:
+            continue
+        if len(fields) != len(CSV_COLUMNS):
+            raise ValueError(f"{path.name}: line {lineno}: {len(fields)} values, expected {len(CSV_COLUMNS)}")
+        values = []
+        for name, text in zip(CSV_COLUMNS, fields, strict=True):
+            if name == "mode":
+                try:
+                    values.append(1.0 if FlightMode.parse(text) is FlightMode.UNDERACTUATED else 0.0)
+                except ValueError as exc:
+                    raise ValueError(f"{path.name}: line {lineno}: {exc}") from None
+                continue
+            try:
+                v = float(text)
+            except ValueError:
+                raise ValueError(f"{path.name}: line {lineno}: {name} is not a number: {text!r}") from None
+            if not math.isfinite(v) and name != "mode_blend":
+                raise ValueError(f"{path.name}: line {lineno}: {name} is not finite: {text!r}")
+            values.append(v)
+        rows.append(values)
+    if not rows:
+        raise ValueError(f"{path.name}: the recording has no samples")
+    data = np.array(rows, dtype=float)
+    return FlightLog(source=path.name, kind="recording", rows=data, status=[""] * len(data))

@@ -1,0 +1,199 @@
+"""Faults that lose nothing: each case injected into a running ground station, watched through a
+websocket client that decodes what viser sends (the GUI as a browser gets it)."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import time
+
+import pytest
+from link_support import UdpRelay, running_sitl
+from ui_support import arm, serve_subprocess, status_time_s, wait_until
+
+from floatgs.replay.csvlog import CSV_COLUMNS, read_csv
+from floatgs.ui.app import GroundStation
+from floatgs.ui.browser import free_port
+from floatgs.ui.missions import FIGURE8_FA
+from floatgs.ui.wsclient import ViserClient
+
+
+@pytest.fixture
+def station(tmp_path):
+    st = GroundStation(port=free_port(), scene="empty", recordings_dir=str(tmp_path / "recordings"))
+    st.start()
+    yield st
+    st.stop()
+
+
+@pytest.fixture
+def pilot(station):
+    c = ViserClient(station.url)
+    wait_until(lambda: station.ownership.holder is not None, what="the pilot to get control")
+    c.wait_for("Arming")
+    yield c
+    c.close()
+
+
+def frames_go_on(station, client) -> None:
+    """The render thread still renders, the vehicle's loop still runs and the client still receives."""
+    f0, c0, t0 = station.stats["frames"], client.frames, station.vehicle.state().time_s
+    wait_until(lambda: station.stats["frames"] > f0 + 10 and client.frames > c0 + 10
+               and station.vehicle.state().time_s > t0 + 0.2, what="rendering, simulating and sending to go on")
+
+
+def test_a_gui_callback_that_raises_is_shown_and_the_loop_goes_on(station, pilot):
+    def boom(_event):
+        raise RuntimeError("injected <b>failure</b>")
+
+    button = station.server.gui.add_button("Injected fault")
+    button.on_click(station.panels.guard(boom))
+    pilot.click("Injected fault")
+    errors = wait_until(lambda: pilot.notified("Error"), what="the error notification")
+    assert "injected" in errors[-1][1] and "<b>" not in errors[-1][1]  # shown, as inert text
+    frames_go_on(station, pilot)
+    arm(pilot)  # and the panels still work
+    wait_until(lambda: station.vehicle.state().armed, what="arming after the fault")
+
+
+def test_a_render_frame_that_raises_is_shown_and_rendering_goes_on(station, pilot, monkeypatch):
+    real = station.drone_view.update
+    failures = [3]
+
+    def flaky(state, dt):
+        if failures[0] > 0:
+            failures[0] -= 1
+            raise ValueError("injected view failure")
+        return real(state, dt)
+
+    monkeypatch.setattr(station.drone_view, "update", flaky)
+    notes = wait_until(lambda: pilot.notified("View error"), what="the view error notification")
+    assert "injected view failure" in notes[-1][1]
+    wait_until(lambda: failures[0] == 0, what="the three failures")
+    frames_go_on(station, pilot)
+    assert station.stats["render_errors"] == 3
+
+
+@pytest.mark.parametrize("where", ["velocity", "actuator"])
+def test_nan_in_the_simulated_state_disarms_and_says_what(station, pilot, where):
+    import pybullet as p
+
+    arm(pilot)
+    wait_until(lambda: station.vehicle.state().armed, what="armed")
+    station.panels.mission_panel.mission.value = FIGURE8_FA
+    pilot.set_value("Run", "Start")
+    wait_until(lambda: station.missions.running(station.vehicle), what="the mission to start")
+    sim = station.vehicle.sim
+    if where == "velocity":
+        p.resetBaseVelocity(sim.body, (math.nan, 0.0, 0.0), (0.0, 0.0, 0.0), physicsClientId=sim.client)
+    else:
+        sim.actuators.state[2] = math.inf
+    status = wait_until(lambda: pilot.markdown_containing("FAULT"), what="the fault in the status line")
+    assert "disarmed" in status and ("non-finite" in status or "failed" in status)
+    state = station.vehicle.state()
+    assert not state.armed and not station.missions.running(station.vehicle)
+    assert all(math.isfinite(v) for v in (*state.position_m, *state.velocity_m_s, *state.actuators.as_tuple()))
+    frames_go_on(station, pilot)
+    arm(pilot)  # the same drone flies again
+    wait_until(lambda: station.vehicle.state().armed, what="re-arming after the fault")
+
+
+def test_scene_switch_mid_mission_while_recording_and_paused(station, pilot):
+    arm(pilot)
+    wait_until(lambda: station.vehicle.state().armed, what="armed")
+    pilot.set_value("Run", "Start")
+    wait_until(lambda: station.missions.running(station.vehicle), what="the mission to start")
+    pilot.set_value("Record", "Start recording")
+    wait_until(lambda: len(station.recorder) > 20, what="samples recorded")
+    pilot.set_value("Run", "Pause")
+    wait_until(lambda: station.panels.mission_panel.paused, what="paused")
+    old = station.vehicle
+    pilot.set_value("Scene", "gap")
+    wait_until(lambda: station.vehicle is not old and station.scene_name == "gap", timeout_s=60, what="the new scene")
+    new = station.vehicle
+    assert not new.state().armed and not station.missions.running(new) and not new.paused
+    assert not station.panels.mission_panel.paused
+    assert not station.recorder.recording and "vehicle changed" in station.recorder.error
+    log = read_csv(station.recorder.path)  # the file is whole: every row parses
+    assert len(log) == len(station.recorder)
+    wait_until(lambda: "No mission running" in (pilot.markdown_containing("No mission") or ""), what="the panel")
+    frames_go_on(station, pilot)
+
+
+def test_browser_closed_mid_command_leaves_the_drone_holding(station, pilot):
+    arm(pilot)
+    wait_until(lambda: station.vehicle.state().armed, what="armed")
+    pilot.set_value("Run", "Start")  # and the browser closes before the callback has run
+    pilot.close()
+    wait_until(lambda: station.ownership.holder is None, what="control released")
+    time.sleep(0.5)  # whichever came first, the command or the leaving, the other saw it
+    assert not station.missions.running(station.vehicle)
+    state = station.vehicle.state()
+    assert state.armed
+    time.sleep(1.0)
+    assert math.dist(station.vehicle.state().reference_position_m, state.reference_position_m) < 1e-6  # holding
+
+
+def test_link_cut_mid_mission_stops_the_mission(station):
+    from floatgs.link.vehicle import MavlinkVehicle
+    from floatgs.ui.missions import build_mission
+
+    relay = UdpRelay()
+    try:
+        with running_sitl(f"udpout:127.0.0.1:{relay.vehicle_port}") as (sim_vehicle, _server):
+            vehicle = MavlinkVehicle(f"udpin:127.0.0.1:{relay.gcs_port}")
+            station.use_vehicle(vehicle, "MAVLink")
+            wait_until(lambda: vehicle.state().link_ok, what="the link")
+            assert vehicle.arm().accepted
+            traj = build_mission(FIGURE8_FA, station.workspace, vehicle)
+            station.missions.start(vehicle, traj, FIGURE8_FA)
+            wait_until(lambda: sim_vehicle.state().position_m[2] > 0.5, what="flying the mission")
+            relay.cut = True
+            wait_until(lambda: not vehicle.state().link_ok, what="the link to be declared lost")
+            wait_until(lambda: station.missions.streamer is None, what="the mission to stop")
+            relay.cut = False
+            wait_until(lambda: vehicle.state().link_ok, what="the link back")
+            time.sleep(1.0)
+            assert station.missions.streamer is None and sim_vehicle.state().armed  # nothing resumed
+            station.switch_scene("empty")  # back to the simulation: the link closes cleanly
+    finally:
+        relay.close()
+
+
+def test_kill_9_of_the_server_loses_at_most_the_last_second(tmp_path):
+    with serve_subprocess(tmp_path, "--scene", "empty") as (proc, url):
+        client = ViserClient(url)
+        arm(client)
+        client.set_value("Record", "Start recording")
+        wait_until(lambda: (tmp_path / "recordings").exists() and any((tmp_path / "recordings").iterdir()),
+                   what="the recording file")
+        time.sleep(3.0)
+        t_seen = wait_until(lambda: status_time_s(client), what="the status line's time")
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+        client.close()
+    (path,) = (tmp_path / "recordings").iterdir()
+    lines = path.read_text().splitlines()
+    assert lines[0].split(",") == list(CSV_COLUMNS) and lines[0].startswith("time_s,x_m,y_m,z_m")
+    log = read_csv(path)
+    t = log.rows[:, 0]
+    assert len(log) > 50 and (t[1:] > t[:-1]).all()
+    assert t[-1] >= t_seen - 1.0, f"last row at {t[-1]:.2f} s, the server showed {t_seen:.2f} s before the kill"
+    assert log.rows[-1, CSV_COLUMNS.index("armed")] == 1.0
+
+
+def test_ctrl_c_during_a_recording_leaves_a_whole_file(tmp_path):
+    with serve_subprocess(tmp_path, "--scene", "empty") as (proc, url):
+        client = ViserClient(url)
+        client.set_value("Record", "Start recording")
+        time.sleep(2.0)
+        t_seen = wait_until(lambda: status_time_s(client), what="the status line's time")
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=30) in (0, 130)
+        client.close()
+    (path,) = (tmp_path / "recordings").iterdir()
+    text = path.read_text()
+    assert text.endswith("\n")
+    log = read_csv(path)
+    assert log.rows[-1, 0] >= t_seen - 0.3  # everything up to the stop was written out

@@ -1,0 +1,65 @@
+"""Helpers for tests that drive the ground station without a browser: a `floatgs serve` subprocess,
+a websocket pilot, polling."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import re
+import subprocess
+import sys
+import time
+from collections.abc import Callable, Iterator
+from pathlib import Path
+from typing import Any
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def wait_until(pred: Callable[[], Any], timeout_s: float = 30.0, what: str = "condition") -> Any:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = pred()
+        if value:
+            return value
+        time.sleep(0.05)
+    raise AssertionError(f"timed out after {timeout_s:.0f} s waiting for {what}")
+
+
+@contextlib.contextmanager
+def serve_subprocess(cwd: Path, *args: str) -> Iterator[tuple[subprocess.Popen, str]]:
+    """`floatgs serve` on a free port in its own process (cwd `cwd`); yields (process, URL)."""
+    from floatgs.ui.browser import free_port
+
+    env = dict(os.environ, PYTHONPATH=str(REPO), PYTHONUNBUFFERED="1")
+    proc = subprocess.Popen([sys.executable, "-m", "floatgs.cli", "serve", "--port", str(free_port()), *args],
+                            cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        url = None
+        deadline = time.monotonic() + 120.0
+        while url is None and time.monotonic() < deadline:
+            line = proc.stdout.readline()
+            if not line and proc.poll() is not None:
+                raise AssertionError(f"floatgs serve exited with {proc.returncode}")
+            m = re.search(r"ground station: (\S+)", line)
+            url = m.group(1) if m else None
+        assert url, "floatgs serve printed no URL"
+        yield proc, url
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait(timeout=30)
+        proc.stdout.close()
+
+
+def status_time_s(client: Any) -> float | None:
+    """The simulated time the status line shows ('t = 12.3 s'), or None."""
+    text = client.markdown_containing("t = ")
+    m = re.search(r"t = (-?[0-9.]+) s", text or "")
+    return float(m.group(1)) if m else None
+
+
+def arm(client: Any) -> None:
+    """Press Arm and confirm in the modal, as the user does."""
+    client.set_value("Arming", "Arm")
+    client.click("Confirm arm")
