@@ -150,9 +150,8 @@ class Panels:
         with self.command_lock:  # after any command of this client that is running
             if self.station.ownership.client_left(client.client_id):
                 # The holder left (maybe mid-command): hold the last safe setpoint and free the control.
-                vehicle = self.station.vehicle
-                if self.station.missions.running(vehicle):
-                    self.station.missions.stop(vehicle)
+                # Stopped even if it does not look running yet: its start may still be queued in the loop.
+                self.station.missions.stop(self.station.vehicle)
                 self.refresh_control_labels()
 
     def refresh_control_labels(self) -> None:
