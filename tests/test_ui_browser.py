@@ -32,8 +32,8 @@ def wait_until(predicate, timeout_s: float = 10.0, what: str = "condition") -> N
 
 
 @pytest.fixture(scope="module")
-def station():
-    st = GroundStation(port=free_port(), scene="empty")
+def station(tmp_path_factory):
+    st = GroundStation(port=free_port(), scene="empty", recordings_dir=str(tmp_path_factory.mktemp("recordings")))
     st.start()
     yield st
     st.stop()
