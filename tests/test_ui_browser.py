@@ -33,8 +33,9 @@ def wait_until(predicate, timeout_s: float = 10.0, what: str = "condition") -> N
 
 
 @pytest.fixture(scope="module")
-def station():
-    st = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene="empty")
+def station(tmp_path_factory):
+    st = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene="empty",
+                       recordings_dir=str(tmp_path_factory.mktemp("recordings")))
     st.start()
     yield st
     st.stop()
