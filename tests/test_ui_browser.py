@@ -74,7 +74,7 @@ def test_page_shows_all_panels(page, station):
                  "You have control"):
         assert page.get_by_text(text).filter(visible=True).count() >= 1, text
     page.wait_for_function("() => Object.keys(window.__viserTestpoints?.uplots ?? {}).length === 4")
-    assert "RTF" in page.get_by_text("mode FA").first.inner_text()
+    assert "mode" in page.get_by_text("RTF").first.inner_text()
 
 
 def test_setpoint_refused_while_disarmed(page, station):

@@ -9,7 +9,6 @@ import pytest
 
 from floatgs.airframe.wake import (
     SPREAD_RATE,
-    G,
     Jet,
     centerline_speed,
     float_jet,
@@ -21,6 +20,7 @@ from floatgs.airframe.wake import (
     sphere_drag_accel,
     tilted_quad_jets,
 )
+from floatgs.constants import GRAVITY_M_S2 as G
 from floatgs.experiments.scene_curtain import comparison_jets, curtain_flux, station_position
 from floatgs.scene import load_scene
 from floatgs.sim.scenes.watering import spout_flow_m3_s, spout_head_m
