@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from floatgs.airframe.power import PowerParams
 from floatgs.config import ConfigError, load_section, merge, read_toml, require_non_negative, require_positive
 
 DEFAULT_AIRFRAME_FILE = Path(__file__).with_name("float_drone.toml")
@@ -141,6 +142,7 @@ class AirframeParams:
     surfaces: SurfaceParams
     sensors: SensorParams
     control: ControlGains
+    power: PowerParams
     source: str = "<memory>"
 
     @property
@@ -175,3 +177,30 @@ def load_airframe(path: str | Path | None = None, overrides: dict[str, Any] | No
     if overrides:
         data = merge(data, overrides)
     return airframe_from_dict(data, str(path))
+
+
+def load_gains_file(path: str | Path) -> dict[str, Any]:
+    """A gains file: a TOML with one [control] table holding any of the airframe's control keys
+    (what `floatgs tune` prints). Returns that table; a bad key or value is a ConfigError naming it."""
+    source = str(path)
+    data = read_toml(path)
+    for key in data:
+        if key != "control":
+            raise ConfigError(source, key, "unknown table (a gains file holds only a [control] table)")
+    table = data.get("control")
+    if not isinstance(table, dict):
+        raise ConfigError(source, "control", "missing [control] table")
+    airframe_from_dict(merge(read_toml(DEFAULT_AIRFRAME_FILE), {"control": table}), source)
+    return table
+
+
+def flight_airframes(gains: dict[str, Any] | None = None, mismatch: bool = False, plant_mass_scale: float = 1.0,
+                     plant_kcs_scale: float = 1.0) -> tuple[AirframeParams, AirframeParams]:
+    """The controller's model (the airframe file with `gains` over its [control] table) and the plant:
+    the model, with Kcs and mass scaled (`mismatch`: Kcs −10 %, mass +5 %, times the given scales)."""
+    model = load_airframe(overrides={"control": gains} if gains else None)
+    kcs = (0.9 if mismatch else 1.0) * plant_kcs_scale
+    mass = (1.05 if mismatch else 1.0) * plant_mass_scale
+    require_positive(plant_mass_scale=plant_mass_scale, plant_kcs_scale=plant_kcs_scale)
+    plant = model if (kcs, mass) == (1.0, 1.0) else model.with_mismatch(kcs_scale=kcs, mass_scale=mass)
+    return model, plant

@@ -15,6 +15,9 @@ from floatgs.experiments.tracking import TrackingLog, rmse, run_tracking_experim
 class AttitudeConfig:
     seed: int = 0
     mismatch: bool = False
+    gains: dict[str, Any] | None = None  # over the airframe's [control] table (a --gains file's)
+    plant_mass_scale: float = 1.0  # the plant's mass and Kcs times these (the controller is not told)
+    plant_kcs_scale: float = 1.0
     amplitude_deg: float = 20.0
     omega_rad_s: float = 1.5
     cycles: int = 2
@@ -39,5 +42,4 @@ def run_attitude(config: AttitudeConfig = AttitudeConfig()) -> dict[str, Any]:
 
     traj = AttitudeSine(amplitude_rad=math.radians(config.amplitude_deg), omega_rad_s=config.omega_rad_s,
                         cycles=config.cycles)
-    return run_tracking_experiment("attitude", traj, config.seed, config.mismatch, config.progress,
-                                   config.out_dir, attitude_metrics, plot_attitude)
+    return run_tracking_experiment("attitude", traj, config, attitude_metrics, plot_attitude)

@@ -1,4 +1,4 @@
-"""`floatgs experiment figure8|attitude`."""
+"""`floatgs experiment figure8|attitude|compactness`."""
 
 from __future__ import annotations
 
@@ -6,28 +6,36 @@ import argparse
 
 
 def register(sub: argparse._SubParsersAction) -> None:
-    p = sub.add_parser("experiment", help="run one of the paper's tracking experiments headless")
-    p.add_argument("name", choices=("figure8", "attitude"))
+    p = sub.add_parser("experiment", help="run one of the paper's experiments headless")
+    p.add_argument("name", choices=("figure8", "attitude", "compactness"))
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--mismatch", action="store_true",
                    help="plant differs from the controller's model: Kcs -10 %%, mass +5 %%")
+    p.add_argument("--gains", metavar="FILE",
+                   help="controller gains over the airframe's: a TOML [control] table (what `floatgs tune` prints)")
     p.add_argument("--out", metavar="DIR", help="write the run as CSV and a PNG figure here")
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
+    from floatgs.airframe.params import load_gains_file
     from floatgs.cli import print_result
 
+    gains = load_gains_file(args.gains) if args.gains else None
     if args.name == "figure8":
         from floatgs.experiments.figure8 import Figure8Config, run_figure8
 
-        result = run_figure8(Figure8Config(seed=args.seed, mismatch=args.mismatch, out_dir=args.out,
+        result = run_figure8(Figure8Config(seed=args.seed, mismatch=args.mismatch, gains=gains, out_dir=args.out,
                                            progress=True))
-    else:
+    elif args.name == "attitude":
         from floatgs.experiments.attitude import AttitudeConfig, run_attitude
 
-        result = run_attitude(AttitudeConfig(seed=args.seed, mismatch=args.mismatch, out_dir=args.out,
+        result = run_attitude(AttitudeConfig(seed=args.seed, mismatch=args.mismatch, gains=gains, out_dir=args.out,
                                              progress=True))
+    else:
+        from floatgs.experiments.compactness import CompactnessConfig, run_compactness
+
+        result = run_compactness(CompactnessConfig(out_dir=args.out))
     print_result(result, args.json)
     return 0

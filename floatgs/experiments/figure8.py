@@ -16,6 +16,9 @@ from floatgs.experiments.tracking import TrackingLog, rmse, run_tracking_experim
 class Figure8Config:
     seed: int = 0
     mismatch: bool = False
+    gains: dict[str, Any] | None = None  # over the airframe's [control] table (a --gains file's)
+    plant_mass_scale: float = 1.0  # the plant's mass and Kcs times these (the controller is not told)
+    plant_kcs_scale: float = 1.0
     fa_laps: int = 1
     ua_laps: int = 2
     out_dir: str | None = None  # write CSV and PNG here
@@ -34,7 +37,17 @@ def figure8_metrics(log: TrackingLog) -> dict[str, float]:
         "max_error_m": float(np.max(np.linalg.norm(err, axis=1))),
         "max_speed_ref_m_s": float(np.max(np.linalg.norm(log.v_ref, axis=1))),
         "saturated_fraction": float(np.mean(log.saturated)),
+        **mode_power(log, fa, "fa"), **mode_power(log, ua, "ua"),
     }
+
+
+def mode_power(log: TrackingLog, rows: np.ndarray, mode: str) -> dict[str, float]:
+    """Mean power and energy over the rows flown in one mode (FA or UA; the blend between is neither)."""
+    if log.power_w is None or not rows.any():
+        return {}
+    dt = float(np.median(np.diff(log.t))) if len(log.t) > 1 else 0.0
+    return {f"mean_power_{mode}_w": float(np.mean(log.power_w[rows])),
+            f"energy_{mode}_wh": float(np.sum(log.power_w[rows]) * dt / 3600.0)}
 
 
 def run_figure8(config: Figure8Config = Figure8Config()) -> dict[str, Any]:
@@ -42,5 +55,4 @@ def run_figure8(config: Figure8Config = Figure8Config()) -> dict[str, Any]:
     from floatgs.experiments.plots import plot_figure8
 
     traj = bimodal_figure8(fa_laps=config.fa_laps, ua_laps=config.ua_laps)
-    return run_tracking_experiment("figure8", traj, config.seed, config.mismatch, config.progress,
-                                   config.out_dir, figure8_metrics, plot_figure8)
+    return run_tracking_experiment("figure8", traj, config, figure8_metrics, plot_figure8)

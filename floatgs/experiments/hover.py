@@ -8,8 +8,9 @@ from typing import Any
 
 import numpy as np
 
+from floatgs.airframe.params import flight_airframes
 from floatgs.control.trajectories import Hold
-from floatgs.experiments.tracking import fly
+from floatgs.experiments.tracking import fly, power_metrics
 from floatgs.sim.simulation import SimConfig, Simulation
 from floatgs.vehicle import FlightMode
 
@@ -23,15 +24,20 @@ class TiltedHoverConfig:
     settle_s: float = 4.0
     seed: int = 0
     mismatch: bool = False
+    gains: dict[str, Any] | None = None  # over the airframe's [control] table
+    plant_mass_scale: float = 1.0
+    plant_kcs_scale: float = 1.0
 
 
 def run_tilted_hover(config: TiltedHoverConfig = TiltedHoverConfig()) -> dict[str, Any]:
     """Start level at 1 m, command the attitude, and measure after `settle_s`."""
     rpy = tuple(math.radians(a) for a in (config.roll_deg, config.pitch_deg, config.yaw_deg))
     hold = Hold((0.0, 0.0, 1.0), rpy, mode=FlightMode.FULLY_ACTUATED)
-    with Simulation(config=SimConfig(seed=config.seed, mismatch=config.mismatch, ground=False),
-                    start_position=(0.0, 0.0, 1.0)) as sim:
+    model, plant = flight_airframes(config.gains, config.mismatch, config.plant_mass_scale, config.plant_kcs_scale)
+    with Simulation(model, config=SimConfig(seed=config.seed, mismatch=config.mismatch, ground=False),
+                    start_position=(0.0, 0.0, 1.0), plant=plant) as sim:
         log = fly(sim, hold, duration_s=config.seconds)
+    log.power_w, power = power_metrics(log.t, log.u, plant)
     late = log.t >= config.settle_s
     err = np.linalg.norm(log.pos_error[late], axis=1)
     att = log.attitude_error_deg[late]
@@ -44,4 +50,5 @@ def run_tilted_hover(config: TiltedHoverConfig = TiltedHoverConfig()) -> dict[st
         "height_error_max_m": float(np.abs(log.pos_error[late, 2]).max()),
         "saturated_fraction": float(log.saturated[late].mean()),
         "finite": bool(np.isfinite(log.p).all() and np.isfinite(log.u).all()),
+        **power,
     }

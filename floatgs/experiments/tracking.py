@@ -12,10 +12,12 @@ from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 
+from floatgs.airframe.params import AirframeParams, flight_airframes
+from floatgs.airframe.power import energy_j, flight_power_w, flight_soc
 from floatgs.sim.simulation import SimConfig, Simulation
 
 
@@ -75,6 +77,7 @@ class TrackingLog(PoseLog):
     u_cmd: np.ndarray  # actuator commands (the allocation's output)
     ua_weight: np.ndarray
     saturated: np.ndarray
+    power_w: np.ndarray | None = None  # electrical power per row, once `power_metrics` computed it
 
     @property
     def attitude_error_deg(self) -> np.ndarray:
@@ -174,21 +177,48 @@ def _fly_into(buf: bytearray, n: int, sim: Simulation, sample: Any, t0: float,
             progress.update(t - t0)
 
 
-def run_tracking_experiment(name: str, trajectory: Any, seed: int, mismatch: bool, progress: bool,
-                            out_dir: str | None, metrics: Callable[[TrackingLog], dict[str, float]],
+class TrackingConfig(Protocol):
+    """What every tracking experiment's config holds (frozen dataclasses: Figure8Config, AttitudeConfig)."""
+
+    seed: int
+    mismatch: bool
+    gains: dict[str, Any] | None
+    plant_mass_scale: float
+    plant_kcs_scale: float
+    out_dir: str | None
+    progress: bool
+
+
+def power_metrics(t_s: np.ndarray, u: np.ndarray, plant: AirframeParams) -> tuple[np.ndarray, dict[str, float]]:
+    """Electrical power per sample of a flight (rotors, servos, avionics) and its mean, energy and the
+    battery's state of charge at the end (from a full pack)."""
+    r = plant.rotors
+    power = flight_power_w(t_s, u, r.radius_m, r.air_density_kg_m3, plant.power)
+    soc = flight_soc(t_s, power, plant.power)
+    return power, {"mean_power_w": float(np.mean(power)) if len(power) else math.nan,
+                   "energy_wh": energy_j(t_s, power) / 3600.0,
+                   "battery_soc_end": float(soc[-1]) if len(soc) else 1.0}
+
+
+def run_tracking_experiment(name: str, trajectory: Any, config: TrackingConfig,
+                            metrics: Callable[[TrackingLog], dict[str, float]],
                             plot: Callable[[TrackingLog, dict[str, Any], Path], Path]) -> dict[str, Any]:
-    """Fly `trajectory` in free space from its start, compute `metrics`, and with `out_dir` write
-    `<name>.csv` and `<name>.png` (by `plot`). Returns the metrics with sim_s, wall_s and paths."""
+    """Fly `trajectory` in free space from its start, compute `metrics` (and the power figures), and
+    with `out_dir` write `<name>.csv` and `<name>.png` (by `plot`). Returns the metrics with sim_s,
+    wall_s and paths."""
     wall0 = time.perf_counter()
     start = trajectory.sample(0.0)
-    with Simulation(config=SimConfig(seed=seed, mismatch=mismatch, ground=False),
-                    start_position=start.position, start_rpy=start.rpy) as sim:
-        log = fly(sim, trajectory, progress=Progress(trajectory.duration_s, progress, label=name))
+    model, plant = flight_airframes(config.gains, config.mismatch, config.plant_mass_scale, config.plant_kcs_scale)
+    with Simulation(model, config=SimConfig(seed=config.seed, mismatch=config.mismatch, ground=False),
+                    start_position=start.position, start_rpy=start.rpy, plant=plant) as sim:
+        log = fly(sim, trajectory, progress=Progress(trajectory.duration_s, config.progress, label=name))
+    log.power_w, power = power_metrics(log.t, log.u, plant)
     result: dict[str, Any] = metrics(log)
-    result.update(sim_s=float(trajectory.duration_s), wall_s=time.perf_counter() - wall0, seed=seed,
-                  mismatch=mismatch)
-    if out_dir:
-        out = Path(out_dir)
+    result.update(power)
+    result.update(sim_s=float(trajectory.duration_s), wall_s=time.perf_counter() - wall0, seed=config.seed,
+                  mismatch=config.mismatch)
+    if config.out_dir:
+        out = Path(config.out_dir)
         out.mkdir(parents=True, exist_ok=True)
         result["csv"] = str(log.write_csv(out / f"{name}.csv"))
         result["png"] = str(plot(log, result, out / f"{name}.png"))

@@ -1,0 +1,165 @@
+"""Electrical power of the FLOAT drone and the battery it drains: pure functions (numpy or float in).
+
+Rotors (momentum theory): an ideal rotor of disc area A = π r² making thrust T needs the induced
+power P_ideal = √(T³ / (2 ρ A)) (the paper's P(F)). A real rotor needs P_ideal / M, M the figure of
+merit; the motor and ESC deliver it at an efficiency η. The lower rotor of a coaxial pair works in the
+upper rotor's slipstream: the pair needs κ_int times the power of two isolated rotors making the same
+thrusts (κ_int ≈ 1.28 for equal thrusts with the lower rotor in the fully contracted wake; Leishman,
+"Principles of Helicopter Aerodynamics", coaxial rotor momentum analysis). So
+
+    P_rotors = κ_int (T₁^{3/2} + T₂^{3/2}) / (M η √(2 ρ A)).
+
+Servos: P_servo = Σᵢ (P_idle + k_rate |θ̇ᵢ|) — the holding draw plus a draw proportional to how fast
+each vane is driven (the hinge moments are small; the motor's losses dominate).
+
+Battery: open-circuit voltage linear in the state of charge s, V_oc = n (v_empty + (v_full − v_empty) s);
+a load P through the internal resistance R draws I with P = (V_oc − I R) I, so
+I = (V_oc − √(V_oc² − 4 R P)) / (2 R), and ṡ = −I / Q.
+
+Hovering efficiency and compactness (the paper's §III-A): n rotors of radius r lifting m,
+η_h(n) = m / (n P(mg/n)) = r √(2 π n ρ) / (g √(m g)); the circumscribed circle of n rotors is
+R = r (n = 1) or r (1 + sin(π/n)) / sin(π/n) (n ≥ 2), so at a given η_h its area is
+S_c(n) = η_h² m g³ / (2 ρ) · (1 + sin(π/n))² / (n sin²(π/n)) (n ≥ 2; the first factor alone for n = 1).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from floatgs.config import require_non_negative, require_positive
+
+G = 9.81
+
+
+@dataclass(frozen=True)
+class PowerParams:
+    """Propulsion efficiencies, servo draw and the battery (the airframe TOML's [power] table)."""
+
+    figure_of_merit: float
+    coaxial_factor: float
+    drive_efficiency: float
+    servo_idle_w: float
+    servo_w_per_rad_s: float
+    avionics_w: float
+    cells: int
+    capacity_mah: float
+    cell_full_v: float
+    cell_empty_v: float
+    internal_resistance_ohm: float
+
+    def validate(self) -> None:
+        for name in ("figure_of_merit", "drive_efficiency"):
+            v = getattr(self, name)
+            if not 0.0 < v <= 1.0:
+                raise ValueError(f"{name}: must be in (0, 1], got {v}")
+        if self.coaxial_factor < 1.0:
+            raise ValueError(f"coaxial_factor: must be at least 1 (interference costs), got {self.coaxial_factor}")
+        require_non_negative(servo_idle_w=self.servo_idle_w, servo_w_per_rad_s=self.servo_w_per_rad_s,
+                             avionics_w=self.avionics_w, internal_resistance_ohm=self.internal_resistance_ohm)
+        require_positive(capacity_mah=self.capacity_mah)
+        if self.cells < 1:
+            raise ValueError(f"cells: must be at least 1, got {self.cells}")
+        if not 0.0 < self.cell_empty_v < self.cell_full_v:
+            raise ValueError("cell_empty_v: must be positive and below cell_full_v")
+
+
+def ideal_rotor_power_w(thrust_n, radius_m: float, air_density_kg_m3: float):
+    """Induced power of an ideal rotor: P = √(T³ / (2 ρ π r²)) (negative thrust counts as none)."""
+    t = np.maximum(thrust_n, 0.0)
+    return np.sqrt(t**3 / (2.0 * air_density_kg_m3 * math.pi * radius_m**2))
+
+
+def rotor_power_w(thrust_n, radius_m: float, air_density_kg_m3: float, figure_of_merit: float,
+                  drive_efficiency: float, induced_factor: float = 1.0):
+    """Electrical power of one rotor: κ T^{3/2} / (M η √(2 ρ π r²))."""
+    return induced_factor * ideal_rotor_power_w(thrust_n, radius_m, air_density_kg_m3) / (
+        figure_of_merit * drive_efficiency)
+
+
+def coaxial_power_w(f1_n, f2_n, radius_m: float, air_density_kg_m3: float, p: PowerParams):
+    """Electrical power of the coaxial pair: κ_int (T₁^{3/2} + T₂^{3/2}) / (M η √(2 ρ A))."""
+    return (rotor_power_w(f1_n, radius_m, air_density_kg_m3, p.figure_of_merit, p.drive_efficiency, p.coaxial_factor)
+            + rotor_power_w(f2_n, radius_m, air_density_kg_m3, p.figure_of_merit, p.drive_efficiency,
+                            p.coaxial_factor))
+
+
+def servo_power_w(servo_rates_rad_s, p: PowerParams):
+    """Σᵢ (P_idle + k_rate |θ̇ᵢ|) over the last axis (the four vane servos)."""
+    rates = np.abs(np.asarray(servo_rates_rad_s, dtype=float))
+    return rates.shape[-1] * p.servo_idle_w + p.servo_w_per_rad_s * np.sum(rates, axis=-1)
+
+
+def flight_power_w(t_s: np.ndarray, u: np.ndarray, radius_m: float, air_density_kg_m3: float,
+                   p: PowerParams) -> np.ndarray:
+    """Electrical power per sample of a flight log: rotors + servos + avionics.
+
+    `u` is (N, 6): f1, f2 (N), θ1, θ2, δ1, δ2 (rad); the servo rates are its finite differences in time."""
+    rates = np.gradient(u[:, 2:6], t_s, axis=0) if len(t_s) > 1 else np.zeros((len(t_s), 4))
+    return (coaxial_power_w(u[:, 0], u[:, 1], radius_m, air_density_kg_m3, p) + servo_power_w(rates, p)
+            + p.avionics_w)
+
+
+def energy_j(t_s: np.ndarray, power_w: np.ndarray) -> float:
+    """∫ P dt by the trapezoidal rule."""
+    if len(t_s) < 2:
+        return 0.0
+    return float(np.sum(0.5 * (power_w[1:] + power_w[:-1]) * np.diff(t_s)))
+
+
+def open_circuit_v(soc, p: PowerParams):
+    """V_oc = n (v_empty + (v_full − v_empty) s), s the state of charge in [0, 1]."""
+    return p.cells * (p.cell_empty_v + (p.cell_full_v - p.cell_empty_v) * np.clip(soc, 0.0, 1.0))
+
+
+def battery_current_a(power_w, v_oc, internal_resistance_ohm: float):
+    """Current drawing `power_w` at the terminals: P = (V_oc − I R) I, I = (V_oc − √(V_oc² − 4RP)) / 2R.
+
+    A load beyond the pack's maximum power V_oc² / 4R draws the current of that maximum, V_oc / 2R."""
+    power = np.maximum(power_w, 0.0)
+    if internal_resistance_ohm == 0.0:
+        return power / v_oc
+    disc = np.maximum(v_oc * v_oc - 4.0 * internal_resistance_ohm * power, 0.0)
+    return (v_oc - np.sqrt(disc)) / (2.0 * internal_resistance_ohm)
+
+
+def discharge(soc: float, power_w: float, dt_s: float, p: PowerParams) -> tuple[float, float, float]:
+    """One step of the pack under a load: (new state of charge, terminal voltage V, current I)."""
+    v_oc = float(open_circuit_v(soc, p))
+    current = float(battery_current_a(power_w, v_oc, p.internal_resistance_ohm))
+    soc_next = max(0.0, soc - current * dt_s / (3.6 * p.capacity_mah))
+    return soc_next, v_oc - current * p.internal_resistance_ohm, current
+
+
+def flight_soc(t_s: np.ndarray, power_w: np.ndarray, p: PowerParams, soc0: float = 1.0) -> np.ndarray:
+    """State of charge along a flight log (a full pack at the start by default)."""
+    soc = np.empty(len(t_s))
+    s = soc0
+    dt = np.diff(t_s, prepend=t_s[0] if len(t_s) else 0.0)
+    for i in range(len(t_s)):
+        s, _, _ = discharge(s, float(power_w[i]), float(dt[i]), p)
+        soc[i] = s
+    return soc
+
+
+def hover_efficiency_kg_w(mass_kg: float, radius_m: float, n_rotors: int, air_density_kg_m3: float) -> float:
+    """η_h(n) = m / (n P(mg/n)) = r √(2 π n ρ) / (g √(m g)), in kg of lift per W of ideal power."""
+    return radius_m * math.sqrt(2.0 * math.pi * n_rotors * air_density_kg_m3) / (G * math.sqrt(mass_kg * G))
+
+
+def circumscribed_radius_ratio(n_rotors: int) -> float:
+    """R / r for n rotors of radius r touching in a ring: 1 (n = 1), (1 + sin(π/n)) / sin(π/n) (n ≥ 2)."""
+    if n_rotors < 1:
+        raise ValueError(f"n_rotors: must be at least 1, got {n_rotors}")
+    if n_rotors == 1:
+        return 1.0
+    s = math.sin(math.pi / n_rotors)
+    return (1.0 + s) / s
+
+
+def circumscribed_area_m2(eta_h_kg_w: float, mass_kg: float, n_rotors: int, air_density_kg_m3: float) -> float:
+    """S_c(n) = η_h² m g³ / (2 ρ) · (1 + sin(π/n))² / (n sin²(π/n)) (n ≥ 2), η_h² m g³ / (2 ρ) for n = 1."""
+    base = eta_h_kg_w**2 * mass_kg * G**3 / (2.0 * air_density_kg_m3)
+    return base * circumscribed_radius_ratio(n_rotors) ** 2 / n_rotors
