@@ -15,6 +15,7 @@ COMMAND_MODULES = (
     "floatgs.ui.commands",
     "floatgs.link.commands",
     "floatgs.experiments.scene_commands",
+    "floatgs.sweep.commands",
 )
 
 

@@ -84,6 +84,11 @@ def _convert(value: Any, hint: Any, source: str, key: str) -> Any:
     raise TypeError(f"unsupported parameter type {hint!r} for {key}")
 
 
+def convert_value(value: Any, hint: Any, source: str, key: str) -> Any:
+    """One value checked and converted to a type hint as `load_section` does for a field."""
+    return _convert(value, hint, source, key)
+
+
 def load_section(cls: type[T], table: dict[str, Any], source: str, prefix: str = "") -> T:
     """Build dataclass `cls` from `table`; every field without a default must be present."""
     hints = typing.get_type_hints(cls)
@@ -100,7 +105,7 @@ def load_section(cls: type[T], table: dict[str, Any], source: str, prefix: str =
                 raise ConfigError(source, key, "missing key")
             continue
         kwargs[name] = _convert(table[name], hints[name], source, key)
-    obj = cls(**kwargs)
+    obj = construct(cls, kwargs, source, prefix)
     check = getattr(obj, "validate", None)
     if check is not None:
         try:
@@ -112,6 +117,17 @@ def load_section(cls: type[T], table: dict[str, Any], source: str, prefix: str =
             sub, _, problem = str(exc).partition(": ")
             raise ConfigError(source, _join(prefix, sub), problem or str(exc)) from exc
     return obj
+
+
+def construct(cls: type[T], kwargs: dict[str, Any], source: str, prefix: str = "") -> T:
+    """`cls(**kwargs)`; a ValueError its __post_init__ raises ("key: problem") becomes a ConfigError."""
+    try:
+        return cls(**kwargs)
+    except ConfigError:
+        raise
+    except ValueError as exc:
+        sub, _, problem = str(exc).partition(": ")
+        raise ConfigError(source, _join(prefix, sub), problem or str(exc)) from exc
 
 
 def require_positive(**values: float) -> None:
