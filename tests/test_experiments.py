@@ -20,6 +20,10 @@ def test_figure8_beats_the_paper_five_times(mismatch):
     assert r["max_tilt_fa_deg"] <= 0.5  # paper: < 2°
     assert r["rmse_fa_m"] <= 0.02 and r["rmse_ua_m"] <= 0.02
     assert r["max_speed_ref_m_s"] == pytest.approx(3.0, abs=0.01)
+    # power: FA and UA laps each drain the pack; the blends between count in neither
+    assert 150.0 < r["mean_power_fa_w"] < 600.0 and 150.0 < r["mean_power_ua_w"] < 600.0
+    assert 0.0 < r["energy_fa_wh"] + r["energy_ua_wh"] < r["energy_wh"]
+    assert r["energy_wh"] == pytest.approx(r["mean_power_w"] * r["sim_s"] / 3600.0, rel=0.01)
 
 
 @pytest.mark.parametrize("mismatch", [False, True])

@@ -37,7 +37,7 @@ class Backend(Protocol):
 
 
 def _failed_row(flight: Any, exc: BaseException) -> Row:
-    return {"flight": flight.index, **flight.params, "status": "failed",
+    return {"flight": flight.index, **flight.labels, **flight.params, "status": "failed",
             "reason": f"worker lost: {type(exc).__name__}: {exc}", "wall_s": 0.0}
 
 

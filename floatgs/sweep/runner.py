@@ -9,7 +9,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from floatgs.sweep.backends import BackendOptions, make_backend
+from floatgs.sweep.backends import Backend, BackendOptions, make_backend
 from floatgs.sweep.results import RowStore, sensitivity, summarize
 from floatgs.sweep.spec import Flight, SweepSpec
 
@@ -57,18 +57,15 @@ def open_rows(spec: SweepSpec, out: Path) -> RowStore:
     return RowStore(out / "rows.csv")
 
 
-def fly_flights(flights: list[Flight], store: RowStore, backend: str, options: BackendOptions,
-                progress: bool = True, total: int | None = None) -> None:
-    """Fly those of `flights` not yet in `store`, appending each row as it ends."""
+def fly_flights(flights: list[Flight], store: RowStore, backend: Backend, progress: bool = True) -> None:
+    """Fly those of `flights` not yet in `store` on `backend`, appending each row as it ends."""
     done = store.done
     todo = [f for f in flights if f.index not in done]
-    bar = ProgressBar(total if total is not None else len(flights), len(flights) - len(todo), progress)
+    bar = ProgressBar(len(flights), len(flights) - len(todo), progress)
     if todo:
-        runner = make_backend(backend, options)
         try:
-            runner.run(todo, lambda row: (store.append(row), bar.update(row)))
+            backend.run(todo, lambda row: (store.append(row), bar.update(row)))
         finally:
-            runner.close()
             bar.close()
 
 
@@ -82,7 +79,11 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path | None = None, backend: str =
     store = open_rows(spec, out)
     flights = list(spec.flights[:limit] if limit is not None else spec.flights)
     wall0 = time.perf_counter()
-    fly_flights(flights, store, backend, options, progress)
+    runner = make_backend(backend, options)
+    try:
+        fly_flights(flights, store, runner, progress)
+    finally:
+        runner.close()
     wanted = {f.index for f in flights}
     rows = sorted((r for r in store.rows if r["flight"] in wanted), key=lambda r: r["flight"])
     summary = summarize(rows, spec.parameter_names, spec.summary.maximize, spec.paper)

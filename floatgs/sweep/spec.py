@@ -119,6 +119,7 @@ class Flight:
     fixed: dict[str, Any]
     params: dict[str, Any]  # what varies, as the rows show it (seed first)
     timeout_s: float
+    labels: dict[str, Any] = field(default_factory=dict)  # row columns that are not config fields
 
 
 @dataclass(frozen=True)

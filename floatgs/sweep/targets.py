@@ -146,7 +146,7 @@ def _alarm(signum: int, frame: Any) -> None:
 def run_flight(flight: Any) -> dict[str, Any]:
     """Fly one sweep flight and return its row: index, parameters, status (ok | diverged | failed |
     timeout), reason, wall time and every numeric metric. Never raises for the flight's own faults."""
-    row: dict[str, Any] = {"flight": flight.index, **flight.params}
+    row: dict[str, Any] = {"flight": flight.index, **flight.labels, **flight.params}
     t0 = time.perf_counter()
     timed = threading.current_thread() is threading.main_thread()
     status, reason, metrics = "ok", "", {}
@@ -166,7 +166,8 @@ def run_flight(flight: Any) -> dict[str, Any]:
         if metrics.get("finite") == 0.0:
             bad.insert(0, "finite")
         if bad:
-            status, reason = "diverged", f"{bad[0]} is {metrics[bad[0]]:g}" if bad[0] != "finite" else "state not finite"
+            status = "diverged"
+            reason = "state not finite" if bad[0] == "finite" else f"{bad[0]} is {metrics[bad[0]]:g}"
     except FlightTimeout:
         status, reason = "timeout", f"ran past {flight.timeout_s:g} s"
     except Exception as exc:  # a flight's fault is its row's, not the sweep's
