@@ -110,6 +110,9 @@ class VehicleState:
     saturated: bool = False  # the last allocation could not meet the demanded wrench
     saturation: str = ""  # which limits bound ("servo", "thrust", "lateral", "torque")
     battery_v: float = float("nan")
+    battery_soc: float = float("nan")  # state of charge, 0..1
+    power_w: float = float("nan")  # electrical power drawn (rotors, servos, avionics)
+    energy_wh: float = float("nan")  # drawn since the start
     real_time_factor: float = float("nan")
     link_ok: bool = True
     status_text: str = ""

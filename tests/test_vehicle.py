@@ -24,6 +24,20 @@ def test_is_a_vehicle_and_starts_disarmed_on_the_ground(vehicle):
     vehicle.run_for(0.5)
     s = vehicle.state()
     assert not s.armed and s.position_m[2] == pytest.approx(GROUND_CLEARANCE_M, abs=0.005)
+    assert s.power_w == pytest.approx(5.0)  # disarmed: the avionics only
+    assert s.energy_wh == pytest.approx(5.0 * 0.5 / 3600.0, rel=0.03)
+
+
+def test_state_carries_power_and_the_battery_draining(vehicle):
+    vehicle.arm()
+    vehicle.set_setpoint(Setpoint((0.0, 0.0, 1.0)))
+    vehicle.run_for(3.0)
+    s = vehicle.state()
+    assert 250.0 < s.power_w < 330.0  # hover: ≈ 278 W rotors + 5 W avionics + servos
+    assert 0.99 < s.battery_soc < 1.0 and 15.0 < s.battery_v < 16.8  # 4S, sagging under ≈ 18 A
+    vehicle.run_for(3.0)
+    later = vehicle.state()
+    assert later.battery_soc < s.battery_soc and later.energy_wh > s.energy_wh + 0.2
 
 
 def test_arm_take_off_fly_to_a_tilted_setpoint_and_switch_modes(vehicle):

@@ -163,3 +163,31 @@ def circumscribed_area_m2(eta_h_kg_w: float, mass_kg: float, n_rotors: int, air_
     """S_c(n) = η_h² m g³ / (2 ρ) · (1 + sin(π/n))² / (n sin²(π/n)) (n ≥ 2), η_h² m g³ / (2 ρ) for n = 1."""
     base = eta_h_kg_w**2 * mass_kg * G**3 / (2.0 * air_density_kg_m3)
     return base * circumscribed_radius_ratio(n_rotors) ** 2 / n_rotors
+
+
+class PowerMeter:
+    """The pack drained by a live flight: feed it the actuator state every so often.
+
+    Power as `flight_power_w` (servo rates from the change since the last update), the pack by
+    `discharge`; disarmed, only the avionics draw."""
+
+    def __init__(self, p: PowerParams, radius_m: float, air_density_kg_m3: float) -> None:
+        self.p, self.radius_m, self.rho = p, radius_m, air_density_kg_m3
+        self.soc = 1.0
+        self.energy_wh = 0.0
+        self.power_w = p.avionics_w
+        self.voltage_v = float(open_circuit_v(1.0, p))
+        self._servos: tuple[float, ...] | None = None
+
+    def update(self, dt_s: float, u: tuple[float, ...] | list[float], armed: bool) -> None:
+        servos = tuple(u[2:6])
+        if armed and dt_s > 0.0:
+            rates = [(a - b) / dt_s for a, b in zip(servos, self._servos or servos, strict=True)]
+            power = float(coaxial_power_w(u[0], u[1], self.radius_m, self.rho, self.p)
+                          + servo_power_w(rates, self.p)) + self.p.avionics_w
+        else:
+            power = self.p.avionics_w
+        self._servos = servos
+        self.power_w = power
+        self.soc, self.voltage_v, _ = discharge(self.soc, power, dt_s, self.p)
+        self.energy_wh += power * dt_s / 3600.0

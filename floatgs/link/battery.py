@@ -7,17 +7,10 @@ linearly with the charge used, V = n (v_full - (v_full - v_empty) · used/capaci
 
 from __future__ import annotations
 
-import math
-
+from floatgs.airframe.power import rotor_power_w
 from floatgs.link.config import BatteryParams
 
-
-def rotor_power_w(thrust_n: float, rotor_radius_m: float, air_density_kg_m3: float,
-                  figure_of_merit: float, drive_efficiency: float) -> float:
-    """Electrical power of one rotor making `thrust_n`: T^{3/2} / (M η √(2 ρ π r²))."""
-    t = max(0.0, thrust_n)
-    disc = math.pi * rotor_radius_m ** 2
-    return t ** 1.5 / (figure_of_merit * drive_efficiency * math.sqrt(2.0 * air_density_kg_m3 * disc))
+__all__ = ["Battery", "rotor_power_w"]
 
 
 class Battery:
@@ -39,8 +32,8 @@ class Battery:
 
     def step(self, dt_s: float, thrusts_n: tuple[float, ...], armed: bool) -> None:
         p = self.p
-        power = sum(rotor_power_w(t, self.rotor_radius_m, self.air_density, p.figure_of_merit,
-                                  p.drive_efficiency) for t in thrusts_n) if armed else 0.0
+        power = sum(float(rotor_power_w(t, self.rotor_radius_m, self.air_density, p.figure_of_merit,
+                                  p.drive_efficiency)) for t in thrusts_n) if armed else 0.0
         ocv = p.cells * (p.cell_full_v - (p.cell_full_v - p.cell_empty_v) * (1.0 - self.remaining))
         current = power / max(ocv, 1e-3) + p.avionics_current_a
         self.current_a = current

@@ -16,6 +16,7 @@ from collections.abc import Callable
 from typing import Any
 
 from floatgs.airframe.params import AirframeParams, load_airframe
+from floatgs.airframe.power import PowerMeter
 from floatgs.control.so3 import mat_to_quat
 from floatgs.control.trajectories import Reference, SetpointFilter
 from floatgs.scene import SceneSpec, load_scene
@@ -55,6 +56,9 @@ class SimulatedVehicle:
         self._commands: queue.SimpleQueue[tuple[str, Any]] = queue.SimpleQueue()
         self._lock = threading.Lock()
         self._snapshot = VehicleState()
+        plant = self.sim.plant
+        self.power = PowerMeter(plant.power, plant.rotors.radius_m, plant.rotors.air_density_kg_m3)
+        self._metered_s = self.sim.time_s
         self._tick = 0
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
@@ -278,6 +282,9 @@ class SimulatedVehicle:
             ref_pos, ref_q = tuple(st.position), st.quat_wxyz
         alloc = out.allocation if out is not None else None
         mode_blend = sim.controller.modes.b
+        meter = self.power
+        meter.update(max(0.0, sim.time_s - self._metered_s), sim.actuators.state, sim.armed)
+        self._metered_s = sim.time_s
         snap = VehicleState(
             time_s=sim.time_s, position_m=tuple(st.position), velocity_m_s=tuple(st.velocity),
             quaternion_wxyz=st.quat_wxyz, body_rate_rad_s=st.omega_body, actuators=act,
@@ -285,6 +292,7 @@ class SimulatedVehicle:
             body_force_n=tuple(out.body_force) if out is not None else (0.0, 0.0, 0.0),
             mode=sim.controller.modes.mode, mode_blend=mode_blend, armed=sim.armed,
             saturated=bool(alloc and alloc.saturated), saturation=alloc.saturation if alloc else "",
+            battery_v=meter.voltage_v, battery_soc=meter.soc, power_w=meter.power_w, energy_wh=meter.energy_wh,
             real_time_factor=self._rtf, link_ok=True, status_text=self.status_text)
         scene_snap = self.scene_world.snapshot() if self.scene_world is not None else {}
         with self._lock:
