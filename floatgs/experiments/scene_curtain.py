@@ -14,6 +14,7 @@ curtain plane (over the curtain's rectangle) and the cloth's largest displacemen
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from dataclasses import dataclass
@@ -45,6 +46,8 @@ class CurtainConfig:
     station: bool = True  # measure the wake at the station
     station_settle_s: float | None = None  # None: the scene file's values
     station_measure_s: float | None = None
+    station_clearance_m: float | None = None  # None: the scene file's (hull front to the curtain plane)
+    station_force_over_weight: float | None = None  # None: the scene file's (lateral force held there)
     out_dir: str | None = None
     progress: bool = False
 
@@ -157,6 +160,11 @@ def run_station(spec: SceneSpec, vehicle: str, seed: int, settle_s: float, measu
 def run_curtain(config: CurtainConfig = CurtainConfig()) -> dict[str, Any]:
     """The curtain scene for one vehicle: mission metrics (FLOAT) and the station's airflow figures."""
     spec = load_scene(config.scene)
+    station = {k: v for k, v in (("station_clearance_m", config.station_clearance_m),
+                                  ("station_force_over_weight", config.station_force_over_weight)) if v is not None}
+    if station:
+        spec = dataclasses.replace(spec, params=dataclasses.replace(spec.params, **station))
+        spec.params.validate()
     c = spec.params
     settle = c.station_settle_s if config.station_settle_s is None else config.station_settle_s
     measure = c.station_measure_s if config.station_measure_s is None else config.station_measure_s
