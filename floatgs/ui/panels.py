@@ -19,7 +19,8 @@ import viser
 from floatgs.ui.limits import parse_vector
 from floatgs.ui.mission_panel import MissionPanel
 from floatgs.ui.plots import LivePlots
-from floatgs.vehicle import FlightMode, Setpoint, quat_to_rpy
+from floatgs.ui.text import plain
+from floatgs.vehicle import ControlModes, FlightMode, Setpoint, quat_to_rpy
 
 if TYPE_CHECKING:
     from floatgs.ui.app import GroundStation
@@ -53,6 +54,9 @@ class Panels:
         self.gui = gui
         self.control_labels: dict[int, Any] = {}
         self.setpoint_lock = threading.Lock()
+        # Commands and a client's leaving are serialised: a command that was allowed has finished (and
+        # a leaving holder's mission is then stopped) or it is refused because the holder has left.
+        self.command_lock = threading.RLock()
         gui.main_panel.dock_left()
         gui.main_panel.set_width(390)
 
@@ -110,20 +114,24 @@ class Panels:
             client = event.client
             if client is None:  # a value set by the server itself (slider sync)
                 return
-            if needs_control:
-                verdict = self.station.ownership.check(event.client_id)
-                if not verdict.accepted:
-                    notify(client, "Command refused", verdict.message, "yellow")
-                    if revert is not None:
-                        revert()
-                    return
             try:
-                fn(event)
+                with self.command_lock:
+                    if needs_control:
+                        verdict = self.station.ownership.check(event.client_id)
+                        if not verdict.accepted:
+                            notify(client, "Command refused", verdict.message, "yellow")
+                            if revert is not None:
+                                revert()
+                            return
+                    fn(event)
             except Exception as exc:
                 log.exception("UI callback failed")
-                notify(client, "Error", f"{type(exc).__name__}: {exc}", "red", 8.0)
-                if revert is not None:
-                    revert()
+                try:
+                    notify(client, "Error", plain(f"{type(exc).__name__}: {exc}"), "red", 8.0)
+                    if revert is not None:
+                        revert()
+                except Exception:  # the client left meanwhile: the log has it
+                    log.exception("telling the client about the failure failed")
         return callback
 
     def client_connected(self, client: Any) -> None:
@@ -139,12 +147,12 @@ class Panels:
 
     def client_disconnected(self, client: Any) -> None:
         self.control_labels.pop(client.client_id, None)
-        if self.station.ownership.client_left(client.client_id):
-            # The holder left (maybe mid-command): hold the last safe setpoint and free the control.
-            vehicle = self.station.vehicle
-            if self.station.missions.running(vehicle):
-                self.station.missions.stop(vehicle)
-            self.refresh_control_labels()
+        with self.command_lock:  # after any command of this client that is running
+            if self.station.ownership.client_left(client.client_id):
+                # The holder left (maybe mid-command): hold the last safe setpoint and free the control.
+                # Stopped even if it does not look running yet: its start may still be queued in the loop.
+                self.station.missions.stop(self.station.vehicle)
+                self.refresh_control_labels()
 
     def refresh_control_labels(self) -> None:
         holder = self.station.ownership.holder
@@ -228,7 +236,11 @@ class Panels:
 
     def _on_mode(self, event: Any) -> None:
         mode = FlightMode.UNDERACTUATED if self.mode.value == UA_LABEL else FlightMode.FULLY_ACTUATED
-        result = self.station.vehicle.set_mode(mode)
+        vehicle = self.station.vehicle
+        if not (isinstance(vehicle, ControlModes) and vehicle.state().float_component):
+            notify(event.client, "Mode", "FA / UA needs a FLOAT controller; none reports on this link.", "red", 5)
+            return
+        result = vehicle.set_control_mode(mode)
         self.show_mode(mode)
         notify(event.client, "Mode", f"{self.mode.value}: {result.message}", "blue" if result.accepted else "red", 3)
 
@@ -331,9 +343,11 @@ class Panels:
         health = "link OK" if state.link_ok else "**link LOST**"
         if state.saturated:
             health += f", saturated ({state.saturation})"
-        mode = "UA" if state.mode == FlightMode.UNDERACTUATED else "FA"
-        if 0.0 < state.mode_blend < 1.0:
-            mode += f" (blending {state.mode_blend:.0%})"
+        mode = plain(state.autopilot_mode) or "–"
+        if state.float_component:
+            mode += " · " + ("UA" if state.mode == FlightMode.UNDERACTUATED else "FA")
+            if 0.0 < state.mode_blend < 1.0:
+                mode += f" (blending {state.mode_blend:.0%})"
         text = (f"**{st.source}** · scene **{st.scene_name}** · mode **{mode}** · "
                 f"{'**ARMED**' if state.armed else 'disarmed'} · RTF {rtf} · {health} · RMSE {rmse}  \n"
                 f"t = {state.time_s:.1f} s · {state.status_text}")
