@@ -30,7 +30,7 @@ def session_path(directory: str | Path, prefix: str = "floatgs") -> Path:
 class TlogWriter:
     """Appends timestamped packets; safe to call from several threads."""
 
-    FLUSH_EVERY_S = 1.0
+    FLUSH_EVERY_S = 0.5  # at most the last half second of packets is lost if the process is killed
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
@@ -47,7 +47,7 @@ class TlogWriter:
             self._fh.write(_USEC.pack(usec) + bytes(packet))
             self.records += 1
             now = time.monotonic()
-            if now - self._last_flush > self.FLUSH_EVERY_S:
+            if now - self._last_flush >= self.FLUSH_EVERY_S:
                 self._fh.flush()
                 self._last_flush = now
 
