@@ -197,3 +197,30 @@ def test_ctrl_c_during_a_recording_leaves_a_whole_file(tmp_path):
     assert text.endswith("\n")
     log = read_csv(path)
     assert log.rows[-1, 0] >= t_seen - 0.3  # everything up to the stop was written out
+
+
+def test_kill_9_of_the_sitl_loses_at_most_the_last_second_of_its_tlog(tmp_path):
+    import subprocess
+    import sys
+
+    from link_support import free_udp_port
+    from pymavlink import mavutil
+    from ui_support import REPO
+
+    tlog = tmp_path / "sitl.tlog"
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    proc = subprocess.Popen([sys.executable, "-m", "floatgs.cli", "sitl", "--connect",
+                             f"udpout:127.0.0.1:{free_udp_port()}", "--tlog", str(tlog)],
+                            cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        wait_until(lambda: tlog.exists() and tlog.stat().st_size > 2000, timeout_s=60, what="the tlog")
+        time.sleep(2.0)
+    finally:
+        killed_at = time.time()
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+    log = mavutil.mavlink_connection(str(tlog), robust_parsing=False)
+    last, n = None, 0
+    while (msg := log.recv_match()) is not None:
+        last, n = msg._timestamp, n + 1
+    assert n > 20 and last >= killed_at - 1.0, f"last packet {killed_at - last:.2f} s before the kill"
