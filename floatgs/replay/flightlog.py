@@ -8,9 +8,11 @@ log has one row: the last one at or before it.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
+
+from floatgs.vehicle import VehicleState
 
 
 @dataclass
@@ -19,8 +21,9 @@ class FlightLog:
     kind: str  # "recording" or "tlog"
     rows: np.ndarray  # shape (n, len(CSV_COLUMNS)), see floatgs.replay.csvlog
     status: list[str]  # per row: what the vehicle said (mode name, STATUSTEXT); may repeat
-    has_actuators: bool = True  # False for a PX4 / ArduPilot log: no FLOAT vanes and rotors
+    float_component: bool = True  # False for a PX4 / ArduPilot log: no FLOAT vanes, rotors or FA / UA mode
     note: str = ""  # what the log lacks, told to the user
+    autopilot_modes: list[str] | None = None  # per row, the autopilot's mode name (a tlog)
     timeline_s: np.ndarray = field(init=False)
 
     def __post_init__(self) -> None:
@@ -28,6 +31,8 @@ class FlightLog:
             raise ValueError(f"{self.source}: no samples to replay")
         if len(self.status) != len(self.rows):
             raise ValueError(f"{self.source}: {len(self.status)} status texts for {len(self.rows)} rows")
+        if self.autopilot_modes is not None and len(self.autopilot_modes) != len(self.rows):
+            raise ValueError(f"{self.source}: {len(self.autopilot_modes)} modes for {len(self.rows)} rows")
         dt = np.diff(self.rows[:, 0])
         self.timeline_s = np.concatenate(([0.0], np.cumsum(np.where(dt > 0.0, dt, 0.0))))
 
@@ -37,6 +42,14 @@ class FlightLog:
     @property
     def duration_s(self) -> float:
         return float(self.timeline_s[-1])
+
+    def state_at_index(self, i: int) -> VehicleState:
+        """The snapshot of row `i`, its time on the timeline."""
+        from floatgs.replay.csvlog import state_from_row
+
+        s = state_from_row(self.rows[i], self.status[i])
+        return replace(s, time_s=float(self.timeline_s[i]), float_component=self.float_component,
+                       autopilot_mode=self.autopilot_modes[i] if self.autopilot_modes is not None else "")
 
     def index_at(self, t_s: float) -> int:
         """The row shown at replay time `t_s` (clamped to the log)."""

@@ -1,32 +1,77 @@
-"""`floatgs serve`: the web UI flying the simulated drone, paced to real time."""
+"""`floatgs serve`: the web UI flying the simulated drone, paced to real time; `floatgs replay FILE`: the
+same UI playing a flown log back."""
 
 from __future__ import annotations
 
 import argparse
 import time
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from floatgs.ui.app import GroundStation
+
+
+def _server_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--host", default="127.0.0.1",
+                   help="address to bind (default 127.0.0.1: only this machine can arm the drone)")
+    p.add_argument("--port", type=int, default=8080, help="TCP port (default 8080)")
+    p.add_argument("--recordings", default="recordings",
+                   help="directory the Record button writes its CSV files to (default recordings)")
 
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("serve", help="web UI: fly the simulated drone (or a MAVLink one) from the browser")
-    p.add_argument("--host", default="127.0.0.1",
-                   help="address to bind (default 127.0.0.1: only this machine can arm the drone)")
-    p.add_argument("--port", type=int, default=8080, help="TCP port (default 8080)")
+    _server_args(p)
     p.add_argument("--scene", default=None, help="scene to start in (default: gap, or an empty world)")
-    p.add_argument("--recordings", default="recordings",
-                   help="directory the Record button writes its CSV files to (default recordings)")
     p.set_defaults(func=run)
+    r = sub.add_parser("replay", help="web UI playing a flown log back (a .tlog or a recording .csv)")
+    r.add_argument("file", help="a .tlog (ground station, floatgs sitl, QGroundControl) or a recording .csv")
+    _server_args(r)
+    r.add_argument("--scene", default=None,
+                   help="scene to draw (default: the recording's, from its file name; else an empty world)")
+    r.add_argument("--speed", type=float, default=1.0, help="playback speed (default 1)")
+    r.set_defaults(func=run_replay)
 
 
-def run(args: argparse.Namespace) -> int:
-    from floatgs.ui.app import GroundStation, available_scenes
+def _checked(args: argparse.Namespace) -> None:
+    from floatgs.ui.app import available_scenes
 
     if not 0 < args.port < 65536:
         raise ValueError(f"--port: must be 1-65535, got {args.port}")
     if args.scene is not None and args.scene not in available_scenes():
         raise ValueError(f"--scene: unknown scene {args.scene!r}; known: {', '.join(available_scenes())}")
+
+
+def run(args: argparse.Namespace) -> int:
+    from floatgs.ui.app import GroundStation
+
+    _checked(args)
     station = GroundStation(host=args.host, port=args.port, scene=args.scene, recordings_dir=args.recordings)
+    return _serve(station, f"scene {station.scene_name}")
+
+
+def run_replay(args: argparse.Namespace) -> int:
+    from floatgs.replay.source import read_log
+    from floatgs.ui.app import EMPTY_SCENE, GroundStation
+    from floatgs.ui.replay import open_replay
+
+    _checked(args)
+    read_log(args.file)  # a bad file fails here, naming it, before a server starts
+    if not 0.0 < args.speed <= 100.0:
+        raise ValueError(f"--speed: must be in (0, 100], got {args.speed}")
+    station = GroundStation(host=args.host, port=args.port, scene=EMPTY_SCENE, recordings_dir=args.recordings)
+    try:
+        replay = open_replay(station, args.file, scene=args.scene, speed=args.speed)
+    except BaseException:
+        station.stop()
+        raise
+    replay.play()
+    return _serve(station, f"replaying {replay.log.source}, {replay.log.duration_s:.1f} s")
+
+
+def _serve(station: GroundStation, what: str) -> int:
     station.start()
-    print(f"floatgs ground station: {station.url}  (scene {station.scene_name}; Ctrl-C to stop)", flush=True)
+    print(f"floatgs ground station: {station.url}  ({what}; Ctrl-C to stop)", flush=True)
     try:
         while True:
             time.sleep(1.0)

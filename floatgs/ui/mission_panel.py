@@ -63,7 +63,8 @@ class MissionPanel:
             traj = build_mission(name, st.workspace, vehicle, st.scene_spec)
             result = st.missions.start(vehicle, traj, name)
             st.reset_rmse()
-            self.notify(client, "Mission", f"{name}: {result.message} ({traj.duration_s:.0f} s)", "green")
+            self.notify(client, "Mission", f"{name}: {result.message} ({traj.duration_s:.0f} s)",
+                        "green" if result.accepted else "red")
         elif which == "Stop":
             st.missions.stop(vehicle)
             self.panels.sync_sliders_to_vehicle(hold=False)

@@ -14,6 +14,7 @@ from collections.abc import Callable
 from typing import Any
 
 from floatgs.control.trajectories import AttitudeSine, Figure8, bimodal_figure8, lemniscate_amplitude
+from floatgs.replay.source import REFUSED, LogPlayback
 from floatgs.ui.limits import Workspace
 from floatgs.vehicle import CommandResult, ControlModes, FlightMode, Setpoint
 
@@ -151,6 +152,8 @@ class MissionControl:
         return hasattr(vehicle, "start_mission")
 
     def start(self, vehicle: Any, trajectory: Any, name: str) -> CommandResult:
+        if isinstance(vehicle, LogPlayback):
+            return CommandResult(False, REFUSED)
         if switches_control_mode(trajectory) and not (isinstance(vehicle, ControlModes)
                                                       and vehicle.state().float_component):
             return CommandResult(False, f"{name} switches FA / UA, which needs a FLOAT controller on the "

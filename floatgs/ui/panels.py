@@ -19,6 +19,7 @@ import viser
 from floatgs.ui.limits import parse_vector
 from floatgs.ui.mission_panel import MissionPanel
 from floatgs.ui.plots import LivePlots
+from floatgs.ui.replay import ReplayPanel
 from floatgs.ui.text import plain
 from floatgs.vehicle import ControlModes, FlightMode, Setpoint, quat_to_rpy
 
@@ -91,6 +92,7 @@ class Panels:
             self.goto = gui.add_text("Go to x, y, z (m)", "0, 0, 1", hint="Type a position and press Go")
             self.setpoint_buttons = gui.add_button_group("Setpoint", ("Go", "Hold here"))
         self.mission_panel = MissionPanel(self)
+        self.replay_panel = ReplayPanel(self)
         self.plot_panel = gui.add_panel()
         with self.plot_panel.add_tab("Live plots", viser.Icon.CHART_LINE):
             self.plots = LivePlots(gui, station.params)
@@ -360,3 +362,4 @@ class Panels:
         if st.source != "Simulation" and hasattr(st.vehicle, "link_status"):
             self.link.content = link_status_text(st.vehicle.link_status())
         self.mission_panel.refresh(state)
+        self.replay_panel.refresh(state)

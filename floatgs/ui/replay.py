@@ -1,0 +1,183 @@
+"""The "Replay" folder: open a flown log (a recording CSV or a .tlog, from the server's recordings /
+tlogs directories or uploaded from this computer) and play it back in the 3-D view, the vanes and
+rotors, the trails and the plots, with play / pause, speed and a timeline to scrub.
+
+The log becomes the station's vehicle (`floatgs.replay.source.ReplayVehicle`, source "Replay"): the
+render loop draws it like any vehicle, and every command the panels send it is refused. Opening one
+is refused while an armed vehicle is being flown (it would replace it).
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from floatgs.replay.source import SPEEDS, LogPlayback, ReplayVehicle, read_log
+from floatgs.ui.text import plain
+
+if TYPE_CHECKING:
+    from floatgs.ui.app import GroundStation
+    from floatgs.ui.panels import Panels
+
+REPLAY = "Replay"
+LOGS_LISTED = 30
+NO_LOGS = "(no logs yet)"
+TLOG_DIR = "tlogs"  # where the MAVLink sessions' tlogs go (floatgs.ui.panels)
+
+
+def scene_of(path: Path, known: list[str]) -> str | None:
+    """The scene a recording was made in, from its name `floatgs_SCENE_...csv`; None if unknown."""
+    parts = path.stem.split("_")
+    return parts[1] if len(parts) > 2 and parts[0] == "floatgs" and parts[1] in known else None
+
+
+def open_replay(station: GroundStation, path: str | Path, scene: str | None = None,
+                display_name: str | None = None, speed: float = 1.0) -> ReplayVehicle:
+    """Make the log at `path` the station's vehicle (paused at its start, at `speed`), draw its scene
+    and show the playback widgets."""
+    from floatgs.ui.app import available_scenes
+
+    log = read_log(path)
+    if display_name:
+        log.source = display_name
+    vehicle = station.vehicle
+    if vehicle is not None and not isinstance(vehicle, LogPlayback) and vehicle.state().armed:
+        raise ValueError("the vehicle is armed: land and disarm it before opening a log (the replay replaces it)")
+    names = available_scenes()
+    scene = scene or scene_of(Path(display_name or path), names) or station.scene_name
+    if scene not in names:
+        raise ValueError(f"scene: unknown scene {scene!r}; known: {', '.join(names)}")
+    replay = ReplayVehicle(log)
+    station.use_vehicle(replay, REPLAY)
+    station.switch_scene(scene)  # with the source "Replay" this only draws the scene
+    station.panels.replay_panel.shown(replay, speed)
+    return replay
+
+
+class ReplayPanel:
+    def __init__(self, panels: Panels) -> None:
+        from floatgs.ui.panels import notify
+
+        self.panels, self.station, self.notify = panels, panels.station, notify
+        gui = panels.gui
+        guard = panels.guard
+        with gui.add_folder(REPLAY, order=2.5, expand_by_default=False):
+            self.logs = gui.add_dropdown("Log", self._log_names() or (NO_LOGS,),
+                                         hint="Recordings and MAVLink tlogs on the server, newest first")
+            self.open = gui.add_button_group("Open log", ("Open", "Refresh list"))
+            self.upload = gui.add_upload_button("Open a log from this computer", hint="a .tlog or a recording .csv")
+            self.info = gui.add_markdown("Replays a flight: nothing is sent to any vehicle.")
+            self.playback = gui.add_button_group("Playback", ("Play", "Pause", "Close replay"), visible=False)
+            self.speed = gui.add_dropdown("Speed", tuple(f"{s:g}×" for s in SPEEDS), initial_value="1×",
+                                          visible=False)
+            self.timeline = gui.add_slider("Timeline (s)", 0.0, 1.0, 0.1, 0.0, visible=False)
+        self.open.on_click(guard(self._on_open))
+        self.upload.on_upload(guard(self._on_upload))
+        self.playback.on_click(guard(self._on_playback))
+        self.speed.on_update(guard(self._on_speed))
+        self.timeline.on_update(guard(self._on_scrub))
+        self._shown_log: Any = None
+
+    # -- the server's logs ---------------------------------------------------------------------------
+    def _log_files(self) -> list[Path]:
+        files: list[Path] = []
+        for directory, pattern in ((self.station.recorder.directory, "*.csv"), (Path(TLOG_DIR), "*.tlog")):
+            if directory.is_dir():
+                files.extend(p for p in directory.glob(pattern) if p.is_file())
+        files.sort(key=lambda p: p.stat().st_mtime, reverse=True)
+        return files[:LOGS_LISTED]
+
+    def _log_names(self) -> tuple[str, ...]:
+        return tuple(str(p) for p in self._log_files())
+
+    # -- callbacks -----------------------------------------------------------------------------------
+    def _on_open(self, event: Any) -> None:
+        if self.open.value == "Refresh list":
+            self.logs.options = self._log_names() or (NO_LOGS,)
+            return
+        if self.logs.value == NO_LOGS:
+            self.notify(event.client, "Replay", "No logs on the server yet: record a run or fly over MAVLink.",
+                        "yellow")
+            return
+        if self.logs.value not in self._log_names():
+            raise ValueError(f"{self.logs.value}: not one of the server's logs (press Refresh list)")
+        self._opened(event.client, open_replay(self.station, self.logs.value))
+
+    def _opened(self, client: Any, replay: ReplayVehicle) -> None:
+        self.notify(client, "Replay", f"{plain(replay.log.source)}: press Play, or scrub the timeline.", "green")
+
+    def _on_upload(self, event: Any) -> None:
+        up = self.upload.value
+        suffix = Path(up.name).suffix.lower()
+        if suffix not in (".csv", ".tlog"):
+            raise ValueError(f"{up.name}: cannot replay a {suffix or 'suffix-less'} file (a .tlog or a recording .csv)")
+        with tempfile.TemporaryDirectory() as d:
+            path = Path(d) / f"upload{suffix}"
+            path.write_bytes(up.content)
+            replay = open_replay(self.station, path, display_name=Path(up.name).name)
+        self._opened(event.client, replay)
+
+    def shown(self, replay: ReplayVehicle, speed: float = 1.0) -> None:
+        """Show the playback widgets for `replay` (at `speed`)."""
+        log = replay.log
+        replay.set_speed(speed)
+        self.timeline.max = max(log.duration_s, 0.1)
+        self.timeline.value = 0.0
+        label = f"{speed:g}×"
+        self.speed.options = tuple(dict.fromkeys((*self.speed.options, label)))
+        self.speed.value = label
+        for w in (self.playback, self.speed, self.timeline):
+            w.visible = True
+        note = f"  \n{plain(log.note)}" if log.note else ""
+        self.info.content = (f"Replaying **{plain(log.source)}** ({log.kind}, {len(log)} samples, "
+                             f"{log.duration_s:.1f} s). Nothing is sent to any vehicle.{note}")
+        self._shown_log = log
+
+    def _replay(self) -> ReplayVehicle:
+        vehicle = self.station.vehicle
+        if not isinstance(vehicle, ReplayVehicle):
+            raise ValueError("no log is open: open one first")
+        return vehicle
+
+    def _on_playback(self, event: Any) -> None:
+        which = self.playback.value
+        if which == "Close replay":
+            self.close()
+            self.notify(event.client, "Replay closed", "Back to the simulated drone.", "blue")
+            return
+        replay = self._replay()
+        replay.play() if which == "Play" else replay.pause()
+        self.panels.mission_panel.paused = which == "Pause"
+
+    def _on_speed(self, _event: Any) -> None:
+        self._replay().set_speed(float(self.speed.value.rstrip("×")))
+
+    def _on_scrub(self, _event: Any) -> None:
+        replay = self._replay()
+        replay.seek(self.timeline.value)
+        st = self.station
+        st.history.clear()  # the plots and trails start again from the new instant
+        st.scene_view.clear_dynamic()
+        st.reset_rmse()
+
+    def close(self) -> None:
+        """Back to the simulated drone in the same scene."""
+        st = self.station
+        if st.source == REPLAY:
+            st.source = "Simulation"
+            st.switch_scene(st.scene_name)
+
+    # -- render thread -------------------------------------------------------------------------------
+    def refresh(self, state: Any) -> None:
+        vehicle = self.station.vehicle
+        replaying = isinstance(vehicle, ReplayVehicle)
+        if not replaying and self._shown_log is not None:
+            self._shown_log = None
+            for w in (self.playback, self.speed, self.timeline):
+                w.visible = False
+            self.info.content = "Replays a flight: nothing is sent to any vehicle."
+        if replaying:
+            t = round(vehicle.time_s, 1)
+            if vehicle.playing and abs(self.timeline.value - t) >= 0.1:
+                self.timeline.value = t
