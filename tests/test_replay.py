@@ -32,15 +32,15 @@ SCRUB_FRACTIONS = (0.0, 0.13, 0.5, 0.77, 0.999)
 
 
 def logged_positions(tlog) -> tuple[np.ndarray, np.ndarray]:
-    """(t from the first record, ENU position) of every LOCAL_POSITION_NED of system 1, read with
-    pymavlink alone."""
+    """(t from the first of them, ENU position) of every LOCAL_POSITION_NED of system 1, read with
+    pymavlink alone (a replay's timeline starts at its first sample)."""
     from pymavlink import mavutil
 
     log = mavutil.mavlink_connection(str(tlog))
     t, pos, t0 = [], [], None
     while (msg := log.recv_match()) is not None:
-        t0 = msg._timestamp if t0 is None else t0
         if msg.get_type() == "LOCAL_POSITION_NED" and msg.get_srcSystem() == 1:
+            t0 = msg._timestamp if t0 is None else t0
             t.append(msg._timestamp - t0)
             pos.append((msg.y, msg.x, -msg.z))  # NED → ENU
     return np.array(t), np.array(pos)
