@@ -62,7 +62,8 @@ class MissionPanel:
             traj = build_mission(name, st.workspace, st.scene_spec)
             result = st.missions.start(caps, traj, name)
             st.reset_rmse()
-            notify(client, "Mission", f"{name}: {result.message} ({traj.duration_s:.0f} s)", "green")
+            notify(client, "Mission", f"{name}: {result.message} ({traj.duration_s:.0f} s)",
+                   "green" if result.accepted else "red")
         elif which == "Stop":
             st.missions.stop(caps)
             self.panels.sync_sliders_to_vehicle(hold=False)

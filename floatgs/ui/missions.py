@@ -14,6 +14,7 @@ from collections.abc import Callable
 
 from floatgs.control.trajectories import AttitudeSine, Figure8, bimodal_figure8, lemniscate_amplitude
 from floatgs.control.waypoints import WaypointPath
+from floatgs.replay.source import REFUSED, LogPlayback
 from floatgs.scene import SceneSpec, obstacle_near_path
 from floatgs.ui.limits import Workspace
 from floatgs.vehicle import Capabilities, CommandResult, ControlModes, FlightMode, Setpoint, Trajectory, Vehicle
@@ -146,6 +147,8 @@ class MissionControl:
 
     def start(self, caps: Capabilities, trajectory: Trajectory, name: str) -> CommandResult:
         vehicle = caps.vehicle
+        if isinstance(vehicle, LogPlayback):
+            return CommandResult(False, REFUSED)
         if switches_control_mode(trajectory) and not (isinstance(vehicle, ControlModes)
                                                       and vehicle.state().float_component):
             return CommandResult(False, f"{name} switches FA / UA, which needs a FLOAT controller on the "
