@@ -23,6 +23,7 @@ from floatgs.replay.csvlog import read_csv
 from floatgs.replay.source import ReplayVehicle, read_log
 from floatgs.ui.app import GroundStation
 from floatgs.ui.browser import free_port
+from floatgs.ui.commands import vehicle_sources
 from floatgs.ui.recording import Recorder
 from floatgs.ui.replay import open_replay
 from floatgs.ui.wsclient import ViserClient
@@ -71,7 +72,8 @@ def sitl_tlog(tmp_path_factory):
 
 @pytest.fixture
 def station(tmp_path):
-    st = GroundStation(port=free_port(), scene="empty", recordings_dir=str(tmp_path / "recordings"))
+    st = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene="empty",
+                       recordings_dir=str(tmp_path / "recordings"))
     st.start()
     yield st
     st.stop()

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from floatgs.control.trajectories import AttitudeSine
-from floatgs.experiments.tracking import FlightLog, rmse, run_tracking_experiment
+from floatgs.experiments.tracking import TrackingLog, rmse, run_tracking_experiment
 
 
 @dataclass(frozen=True)
@@ -25,7 +25,7 @@ class AttitudeConfig:
     progress: bool = False
 
 
-def attitude_metrics(log: FlightLog) -> dict[str, float]:
+def attitude_metrics(log: TrackingLog) -> dict[str, float]:
     att = log.attitude_error_deg
     return {
         "att_rmse_deg": rmse(att),

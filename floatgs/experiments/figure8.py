@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 
 from floatgs.control.trajectories import bimodal_figure8
-from floatgs.experiments.tracking import FlightLog, rmse, run_tracking_experiment
+from floatgs.experiments.tracking import TrackingLog, rmse, run_tracking_experiment
 
 
 @dataclass(frozen=True)
@@ -25,7 +25,7 @@ class Figure8Config:
     progress: bool = False
 
 
-def figure8_metrics(log: FlightLog) -> dict[str, float]:
+def figure8_metrics(log: TrackingLog) -> dict[str, float]:
     err = log.pos_error
     fa = log.ua_weight <= 0.0
     ua = log.ua_weight >= 1.0
@@ -41,7 +41,7 @@ def figure8_metrics(log: FlightLog) -> dict[str, float]:
     }
 
 
-def mode_power(log: FlightLog, rows: np.ndarray, mode: str) -> dict[str, float]:
+def mode_power(log: TrackingLog, rows: np.ndarray, mode: str) -> dict[str, float]:
     """Mean power and energy over the rows flown in one mode (FA or UA; the blend between is neither)."""
     if log.power_w is None or not rows.any():
         return {}

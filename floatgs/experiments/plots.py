@@ -11,12 +11,12 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from floatgs.experiments.tracking import FlightLog  # noqa: E402
+from floatgs.experiments.tracking import TrackingLog  # noqa: E402
 
 FA_COLOR, UA_COLOR = "#1f77b4", "#d62728"
 
 
-def _shade_modes(ax, log: FlightLog) -> None:
+def _shade_modes(ax, log: TrackingLog) -> None:
     ua = log.ua_weight > 0.5
     edges = np.flatnonzero(np.diff(ua.astype(int)))
     bounds = [0, *list(edges + 1), len(ua)]
@@ -25,7 +25,7 @@ def _shade_modes(ax, log: FlightLog) -> None:
             ax.axvspan(log.t[a], log.t[b - 1], color=UA_COLOR, alpha=0.08, lw=0)
 
 
-def plot_figure8(log: FlightLog, metrics: dict[str, Any], path: str | Path) -> Path:
+def plot_figure8(log: TrackingLog, metrics: dict[str, Any], path: str | Path) -> Path:
     fig, axes = plt.subplots(2, 2, figsize=(12, 8))
     ax = axes[0, 0]
     ua = log.ua_weight > 0.5
@@ -75,7 +75,7 @@ def plot_figure8(log: FlightLog, metrics: dict[str, Any], path: str | Path) -> P
     return path
 
 
-def plot_attitude(log: FlightLog, metrics: dict[str, Any], path: str | Path) -> Path:
+def plot_attitude(log: TrackingLog, metrics: dict[str, Any], path: str | Path) -> Path:
     fig, axes = plt.subplots(3, 1, figsize=(12, 9), sharex=True)
     rpy, rpy_ref = log.rpy_deg(log.R), log.rpy_deg(log.R_ref)
     ax = axes[0]

@@ -15,7 +15,7 @@ from typing import Any
 import numpy as np
 
 from floatgs.control.waypoints import WaypointPath
-from floatgs.experiments.tracking import FlightLog, Progress, fly, rmse
+from floatgs.experiments.tracking import Progress, TrackingLog, fly, rmse
 from floatgs.scene import SceneSpec, load_scene
 from floatgs.sim.scenes.gap import GapWorld
 from floatgs.sim.simulation import SimConfig, Simulation
@@ -30,7 +30,7 @@ class GapConfig:
     progress: bool = False
 
 
-def gap_traversed(spec: SceneSpec, log: FlightLog) -> bool:
+def gap_traversed(spec: SceneSpec, log: TrackingLog) -> bool:
     """CoM beyond the wall's far face by the margin, near the slot's line, and not tumbled."""
     g, crit = spec.params, spec.criteria
     end = log.p[-1]

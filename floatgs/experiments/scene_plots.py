@@ -18,7 +18,7 @@ from scipy.spatial import ConvexHull  # noqa: E402
 
 from floatgs.airframe.params import load_airframe  # noqa: E402
 from floatgs.control.so3 import rpy_to_mat  # noqa: E402
-from floatgs.experiments.tracking import FlightLog  # noqa: E402
+from floatgs.experiments.tracking import TrackingLog  # noqa: E402
 from floatgs.scene import Box, Cylinder, SceneSpec  # noqa: E402
 from floatgs.sim.drone_body import hull_vertices  # noqa: E402
 
@@ -46,7 +46,7 @@ def draw_geometry(ax, geometry, axes: tuple[int, int]) -> None:
                                        fc=g.color_rgb, ec="k", lw=0.4, alpha=0.8))
 
 
-def path_views(fig, slots, spec: SceneSpec, log: FlightLog, extra_geometry=(), bounds=None) -> None:
+def path_views(fig, slots, spec: SceneSpec, log: TrackingLog, extra_geometry=(), bounds=None) -> None:
     """Top (x-y) and side (x-z) views of reference and flown path over the scene (default bounds: the workspace)."""
     geometry = tuple(spec.geometry) + tuple(extra_geometry)
     for ax, axes, title in ((fig.add_subplot(slots[0]), (0, 1), "top view"),
@@ -75,7 +75,7 @@ def _save(fig, path: str | Path) -> Path:
     return path
 
 
-def plot_gap(spec: SceneSpec, log: FlightLog, metrics: dict[str, Any], path: str | Path) -> Path:
+def plot_gap(spec: SceneSpec, log: TrackingLog, metrics: dict[str, Any], path: str | Path) -> Path:
     g = spec.params
     fig = plt.figure(figsize=(13, 8))
     gs = fig.add_gridspec(2, 2)
@@ -178,7 +178,7 @@ def plot_curtain_compare(rows: dict[str, dict[str, Any]], path: str | Path) -> P
     return _save(fig, path)
 
 
-def plot_watering(spec: SceneSpec, log: FlightLog, world: Any, drops: np.ndarray | None, metrics: dict[str, Any],
+def plot_watering(spec: SceneSpec, log: TrackingLog, world: Any, drops: np.ndarray | None, metrics: dict[str, Any],
                   path: str | Path) -> Path:
     w = spec.params
     fig = plt.figure(figsize=(13, 8))

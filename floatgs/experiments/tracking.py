@@ -45,7 +45,7 @@ class Progress:
 
 
 @dataclass
-class FlightLog:
+class TrackingLog:
     """One row per control tick, all in SI; R and R_ref are row-major 3×3 (body → world).
 
     `t` counts from the start of the flight. While disarmed R_ref, omega_cmd and u_cmd are NaN.
@@ -122,7 +122,7 @@ def gc_paused() -> Iterator[None]:
             gc.enable()
 
 
-# Column groups of the log: one flat row of doubles per control tick (`FlightLog`'s array fields).
+# Column groups of the log: one flat row of doubles per control tick (`TrackingLog`'s array fields).
 _COLUMNS = (("t", 1), ("p", 3), ("R", 9), ("omega", 3), ("p_ref", 3), ("v_ref", 3), ("a_ref", 3),
             ("R_ref", 9), ("omega_cmd", 3), ("u_cmd", 6), ("u", 6), ("ua_weight", 1), ("saturated", 1),
             ("extra", 1))
@@ -136,7 +136,7 @@ class World(Protocol):
 
 
 def fly(sim: Simulation, trajectory: Any, duration_s: float | None = None, progress: Progress | None = None,
-        world: World | None = None, sample_extra: Callable[[], float] | None = None) -> FlightLog:
+        world: World | None = None, sample_extra: Callable[[], float] | None = None) -> TrackingLog:
     """Fly `trajectory` from the simulation's present time for its duration (or `duration_s`) and log
     every tick; with a `world`, call `world.update(sim, trajectory, t)` after each tick, and log what
     `sample_extra()` returns in the `extra` column.
@@ -152,7 +152,7 @@ def fly(sim: Simulation, trajectory: Any, duration_s: float | None = None, progr
     if progress is not None:
         progress.update(duration)
         progress.close()
-    return FlightLog(**rows.columns(), wall_s=time.perf_counter() - wall0, cpu_s=time.thread_time() - cpu0)
+    return TrackingLog(**rows.columns(), wall_s=time.perf_counter() - wall0, cpu_s=time.thread_time() - cpu0)
 
 
 def _fly_into(rows: PackedRows, sim: Simulation, trajectory: Any, world: World | None,
@@ -205,8 +205,8 @@ def power_metrics(t_s: np.ndarray, u: np.ndarray, plant: AirframeParams) -> tupl
 
 
 def run_tracking_experiment(name: str, trajectory: Any, config: TrackingConfig,
-                            metrics: Callable[[FlightLog], dict[str, float]],
-                            plot: Callable[[FlightLog, dict[str, Any], Path], Path]) -> dict[str, Any]:
+                            metrics: Callable[[TrackingLog], dict[str, float]],
+                            plot: Callable[[TrackingLog, dict[str, Any], Path], Path]) -> dict[str, Any]:
     """Fly `trajectory` in free space from its start, compute `metrics` (and the power figures), and
     with `out_dir` write `<name>.csv` and `<name>.png` (by `plot`). Returns the metrics with sim_s,
     wall_s and paths."""

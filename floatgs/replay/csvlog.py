@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from floatgs.replay.flightlog import FlightLog
-from floatgs.vehicle import Actuators, FlightMode, VehicleState
+from floatgs.vehicle import FlightMode, VehicleState
 
 CSV_COLUMNS = (
     "time_s", "x_m", "y_m", "z_m", "vx_m_s", "vy_m_s", "vz_m_s", "qw", "qx", "qy", "qz",
@@ -48,18 +48,6 @@ def numeric_row(s: VehicleState) -> np.ndarray:
     f = list(state_fields(s))
     f[MODE_COLUMN] = 1.0 if s.mode is FlightMode.UNDERACTUATED else 0.0
     return np.array(f, dtype=float)
-
-
-def state_from_row(row: np.ndarray, status: str = "") -> VehicleState:
-    """The snapshot a numeric row holds (inverse of `numeric_row`)."""
-    r = [float(v) for v in row]
-    return VehicleState(
-        time_s=r[0], position_m=tuple(r[1:4]), velocity_m_s=tuple(r[4:7]), quaternion_wxyz=tuple(r[7:11]),
-        body_rate_rad_s=tuple(r[11:14]), reference_position_m=tuple(r[14:17]),
-        reference_quaternion_wxyz=tuple(r[17:21]), actuators=Actuators(*r[21:27]),
-        actuator_commands=Actuators(*r[27:33]), body_force_n=tuple(r[33:36]),
-        mode=FlightMode.UNDERACTUATED if r[36] >= 0.5 else FlightMode.FULLY_ACTUATED, mode_blend=r[37],
-        armed=r[38] >= 0.5, saturated=r[39] >= 0.5, link_ok=True, status_text=status)
 
 
 def read_csv(path: str | Path) -> FlightLog:

@@ -12,7 +12,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from floatgs.vehicle import VehicleState
+from floatgs.vehicle import Actuators, FlightMode, VehicleState
 
 
 @dataclass
@@ -45,8 +45,6 @@ class FlightLog:
 
     def state_at_index(self, i: int) -> VehicleState:
         """The snapshot of row `i`, its time on the timeline."""
-        from floatgs.replay.csvlog import state_from_row
-
         s = state_from_row(self.rows[i], self.status[i])
         return replace(s, time_s=float(self.timeline_s[i]), float_component=self.float_component,
                        autopilot_mode=self.autopilot_modes[i] if self.autopilot_modes is not None else "")
@@ -55,3 +53,15 @@ class FlightLog:
         """The row shown at replay time `t_s` (clamped to the log)."""
         i = int(np.searchsorted(self.timeline_s, t_s, side="right")) - 1
         return min(max(i, 0), len(self.rows) - 1)
+
+
+def state_from_row(row: np.ndarray, status: str = "") -> VehicleState:
+    """The snapshot a numeric row holds (inverse of `numeric_row`)."""
+    r = [float(v) for v in row]
+    return VehicleState(
+        time_s=r[0], position_m=tuple(r[1:4]), velocity_m_s=tuple(r[4:7]), quaternion_wxyz=tuple(r[7:11]),
+        body_rate_rad_s=tuple(r[11:14]), reference_position_m=tuple(r[14:17]),
+        reference_quaternion_wxyz=tuple(r[17:21]), actuators=Actuators(*r[21:27]),
+        actuator_commands=Actuators(*r[27:33]), body_force_n=tuple(r[33:36]),
+        mode=FlightMode.UNDERACTUATED if r[36] >= 0.5 else FlightMode.FULLY_ACTUATED, mode_blend=r[37],
+        armed=r[38] >= 0.5, saturated=r[39] >= 0.5, link_ok=True, status_text=status)
