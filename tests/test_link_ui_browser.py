@@ -42,15 +42,16 @@ def test_ui_connects_to_sitl_arms_and_flies_it(tmp_path, monkeypatch, request):
                 page = open_page(browser, station.url, width=1280, height=800)
                 assert wait_until(lambda: station.ownership.holder is not None, 10)
                 panels = station.panels
+                mine = panels.fields.of(station.ownership.holder)  # this browser's own text fields
 
                 # Vehicle panel: MAVLink source, connection string, Connect
                 page.get_by_role("combobox").first.click()
                 page.get_by_role("option", name="MAVLink").click()
-                box = _input_of(page, panels.url)
+                box = _input_of(page, mine.connection)
                 url = f"udpin:127.0.0.1:{port}"
                 box.fill(url)
                 box.press("Enter")
-                assert wait_until(lambda: panels.url.value == url, 5), panels.url.value
+                assert wait_until(lambda: mine.connection.value == url, 5), mine.connection.value
                 page.get_by_role("button", name="Connect", exact=True).click()
                 assert wait_until(lambda: station.source == "MAVLink" and hasattr(station.vehicle, "link_status")
                                   and station.vehicle.link_status()["connected"], 10)
@@ -61,10 +62,10 @@ def test_ui_connects_to_sitl_arms_and_flies_it(tmp_path, monkeypatch, request):
                 page.get_by_role("button", name="Arm", exact=True).click()
                 page.get_by_role("button", name="Confirm arm").click()
                 assert wait_until(lambda: sim.state().armed and station.vehicle.state().armed, 10)
-                goto = _input_of(page, panels.goto)
+                goto = _input_of(page, mine.goto)
                 goto.fill("0.2, -0.1, 0.8")
                 goto.press("Enter")
-                assert wait_until(lambda: panels.goto.value == "0.2, -0.1, 0.8", 5)
+                assert wait_until(lambda: mine.goto.value == "0.2, -0.1, 0.8", 5)
                 page.get_by_role("button", name="Go", exact=True).click()
                 assert wait_until(lambda: abs(sim.state().position_m[2] - 0.8) < 0.04
                                   and abs(sim.state().position_m[0] - 0.2) < 0.04, 12), sim.state().position_m
@@ -93,7 +94,7 @@ def test_ui_connects_to_sitl_arms_and_flies_it(tmp_path, monkeypatch, request):
                 page.get_by_text("Link: connected").first.wait_for(timeout=10000)
                 goto.fill("0, 0, 1.0")
                 goto.press("Enter")
-                assert wait_until(lambda: panels.goto.value == "0, 0, 1.0", 5)
+                assert wait_until(lambda: mine.goto.value == "0, 0, 1.0", 5)
                 page.get_by_role("button", name="Go", exact=True).click()
                 assert wait_until(lambda: not server.failsafe.active and abs(sim.state().position_m[2] - 1.0) < 0.05,
                                   12), sim.state().position_m

@@ -137,7 +137,7 @@ def test_infeasible_tilt_is_clamped_and_user_told(page, station):
 
 def test_bad_typed_input_is_refused_or_clamped(page, station):
     box = page.locator("input.mantine-TextInput-input").filter(visible=True).last  # "Go to x, y, z"
-    assert box.input_value() == station.panels.goto.value
+    assert box.input_value() == station.panels.fields.of(station.ownership.holder).goto.value
     before = station.panels.last_setpoint
     box.fill("nan, 0, 1")
     page.get_by_role("button", name="Go", exact=True).click()
@@ -194,8 +194,14 @@ def test_second_page_cannot_command(page, station, browser):
         other.keyboard.press("ArrowRight")
         time.sleep(0.5)
         assert station.panels.last_setpoint.position_m[2] == z_before
-        # Taking control moves it: now the first page is the one refused.
+        # Asking for control asks the holder, who may keep it ...
         other.get_by_role("button", name="Take control").click()
+        page.get_by_role("button", name="Keep control").click()
+        other.get_by_text("keeps control").first.wait_for(timeout=5000)
+        assert station.ownership.holder == min(station.ownership.clients)
+        # ... or give it: now the first page is the one refused.
+        other.get_by_role("button", name="Take control").click()
+        page.get_by_role("button", name="Give control").click()
         other.get_by_text("You have control.").first.wait_for(timeout=5000)
         page.get_by_text("Watching").first.wait_for(timeout=5000)
         page.get_by_role("button", name="Underactuated", exact=True).click()
@@ -245,7 +251,8 @@ def test_an_exception_in_a_callback_becomes_a_notification(page, station):
     url_box = page.locator("input.mantine-TextInput-input").filter(visible=True).first
     url_box.fill("no-such-scheme:::")
     url_box.press("Enter")
-    wait_until(lambda: station.panels.url.value == "no-such-scheme:::", 5.0, "the typed connection string")
+    mine = station.panels.fields.of(station.ownership.holder)  # each browser has its own connection field
+    wait_until(lambda: mine.connection.value == "no-such-scheme:::", 5.0, "the typed connection string")
     t0 = station.vehicle.state().time_s
     page.get_by_role("button", name="Connect", exact=True).click()
     page.get_by_text("ValueError").first.wait_for(timeout=10000)

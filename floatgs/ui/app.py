@@ -9,7 +9,9 @@ which imports it lazily.
 
 from __future__ import annotations
 
+import contextlib
 import inspect
+import io
 import logging
 import math
 import threading
@@ -22,10 +24,12 @@ from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.ui.drone_view import DroneView
 from floatgs.ui.history import TelemetryHistory
 from floatgs.ui.limits import GROUND_CLEARANCE_M, TiltLimiter, Workspace
+from floatgs.ui.message_filter import MessageFilter
 from floatgs.ui.missions import MissionControl
 from floatgs.ui.ownership import ControlOwnership
 from floatgs.ui.recording import Recorder
 from floatgs.ui.scene_view import SceneView
+from floatgs.ui.security import Access, HandshakeGate, Role, drop_share_handlers, gated_server
 
 log = logging.getLogger("floatgs.ui")
 
@@ -82,10 +86,15 @@ def scene_workspace(spec: Any | None) -> Workspace:
 
 
 class GroundStation:
-    """One viser server flying one vehicle at a time; several browsers may watch."""
+    """One viser server flying one vehicle at a time; several browsers may watch.
+
+    Every connection needs a token (`url`: the pilot link, `watch_url`: the watch-only one); see
+    `floatgs.ui.security` (who may connect) and `floatgs.ui.message_filter` (what they may change).
+    """
 
     def __init__(self, host: str = "127.0.0.1", port: int = 8080, scene: str | None = None,
-                 params: AirframeParams | None = None) -> None:
+                 params: AirframeParams | None = None, access: Access | None = None) -> None:
+        self.access = access or Access.create()
         self.params = params or load_airframe()
         self.tilt = TiltLimiter(self.params)
         self.ownership = ControlOwnership()
@@ -106,7 +115,14 @@ class GroundStation:
         self.slider_probe: Any = None  # f(arrival, position) called before a slider setpoint is sent (bench)
         self.show_trails = True
 
-        self.server = viser.ViserServer(host=host, port=port, label="floatgs — FLOAT ground station", verbose=False)
+        self.gate = HandshakeGate(self.access, host)
+        # viser prints its own box with the token-less address: the caller prints `url` instead.
+        with gated_server(self.gate), contextlib.redirect_stdout(io.StringIO()):
+            self.server = viser.ViserServer(host=host, port=port, label="floatgs — FLOAT ground station",
+                                            verbose=False)
+        drop_share_handlers(self.server._websock_server)
+        self.filter = MessageFilter(self.server, self.gate, self.ownership)
+        self.filter.install()
         self.host, self.port = host, self.server.get_port()
         self.server.gui.configure_theme(control_width="large", show_logo=False, show_share_button=False,
                                         brand_color=(25, 113, 194))
@@ -130,8 +146,19 @@ class GroundStation:
         self.ambient.visible = not high_quality
 
     @property
+    def base_url(self) -> str:
+        host = "127.0.0.1" if self.host in ("", "0.0.0.0", "::") else self.host
+        return f"http://[{host}]:{self.port}" if ":" in host else f"http://{host}:{self.port}"
+
+    @property
     def url(self) -> str:
-        return f"http://{self.host}:{self.port}"
+        """The pilot's link (it carries the token): may take control and fly."""
+        return self.access.url(self.base_url, Role.PILOT)
+
+    @property
+    def watch_url(self) -> str:
+        """The watch-only link: sees everything, commands nothing."""
+        return self.access.url(self.base_url, Role.WATCH)
 
     # -- vehicles --------------------------------------------------------------------------------
     def switch_scene(self, scene: str) -> None:

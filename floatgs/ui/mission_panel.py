@@ -7,6 +7,7 @@ import time
 from typing import TYPE_CHECKING, Any
 
 from floatgs.ui.missions import MISSIONS, SCENE_MISSION, build_mission
+from floatgs.ui.text import plain
 
 if TYPE_CHECKING:
     from floatgs.ui.panels import Panels
@@ -45,10 +46,11 @@ class MissionPanel:
                                                  "WebGL (no GPU) renders several times slower with them.")
         self.buttons.on_click(guard(self._on_mission_button))
         self.scene.on_update(guard(self._on_scene, revert=self._revert_scene))
-        self.record.on_click(guard(self._on_record, needs_control=False))
-        self.trails.on_update(guard(self._on_view, needs_control=False))
-        self.wake.on_update(guard(self._on_view, needs_control=False))
-        self.shadows.on_update(guard(self._on_shadows, needs_control=False))
+        # Recording and the view options change what every browser sees: the pilot's alone.
+        self.record.on_click(guard(self._on_record))
+        self.trails.on_update(guard(self._on_view))
+        self.wake.on_update(guard(self._on_view))
+        self.shadows.on_update(guard(self._on_shadows))
         self.paused = False
 
     def _on_mission_button(self, event: Any) -> None:
@@ -133,7 +135,7 @@ class MissionPanel:
         spec = st.scene_spec
         lo, hi = st.workspace.min_m, st.workspace.max_m
         title = getattr(spec, "title", "") if spec is not None else "Empty world with a floor"
-        self.scene_info.content = (f"{title}  \nWorkspace x {lo[0]:.1f}…{hi[0]:.1f}, y {lo[1]:.1f}…{hi[1]:.1f}, "
+        self.scene_info.content = (f"{plain(title)}  \nWorkspace x {lo[0]:.1f}…{hi[0]:.1f}, y {lo[1]:.1f}…{hi[1]:.1f}, "
                                    f"z {lo[2]:.2f}…{hi[2]:.1f} m")
         self.mission.options = MISSIONS if spec is not None else tuple(m for m in MISSIONS if m != SCENE_MISSION)
 
@@ -141,7 +143,8 @@ class MissionPanel:
         st = self.station
         vehicle = st.vehicle
         if st.missions.running(vehicle):
-            text = f"Running: **{getattr(vehicle, 'mission_name', self.mission.value)}** — {state.status_text}"
+            name = getattr(vehicle, "mission_name", self.mission.value)
+            text = f"Running: **{plain(name)}** — {plain(state.status_text)}"
         else:
             text = "No mission running."
         if self.paused:

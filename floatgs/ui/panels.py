@@ -16,9 +16,13 @@ from typing import TYPE_CHECKING, Any
 
 import viser
 
+from floatgs.ui.client_fields import ClientFields
+from floatgs.ui.handover import HandoverUI
 from floatgs.ui.limits import parse_vector
 from floatgs.ui.mission_panel import MissionPanel
 from floatgs.ui.plots import LivePlots
+from floatgs.ui.security import Role
+from floatgs.ui.text import inert, plain
 from floatgs.vehicle import FlightMode, Setpoint, quat_to_rpy
 
 if TYPE_CHECKING:
@@ -31,8 +35,9 @@ UA_HINT = "Underactuated: roll and pitch follow from the thrust direction, so th
 
 
 def notify(client: Any, title: str, body: str, color: str = "blue", seconds: float = 5.0) -> None:
+    """A notification to one browser; its text is shown as text (`inert`), never as HTML."""
     if client is not None:
-        client.add_notification(title, body, auto_close_seconds=seconds, color=color)
+        client.add_notification(inert(title, 200), inert(body), auto_close_seconds=seconds, color=color)
 
 
 def link_status_text(status: dict) -> str:
@@ -41,7 +46,7 @@ def link_status_text(status: dict) -> str:
     ok = "connected" if status.get("connected") else "not connected"
     return (f"Link: **{ok}**, heartbeat {status.get('heartbeat_age_s', float('nan')):.1f} s ago, "
             f"loss {status.get('packet_loss_pct', float('nan')):.0f} %, "
-            f"{status.get('autopilot', '') or 'no autopilot'} {status.get('message', '')}")
+            f"{plain(status.get('autopilot', '') or 'no autopilot')} {plain(status.get('message', ''))}")
 
 
 class Panels:
@@ -60,12 +65,9 @@ class Panels:
         self.control_folder = gui.add_folder("Control", order=1)
         with self.control_folder:
             self.take_control = gui.add_button("Take control", icon=viser.Icon.HAND_STOP, order=1.1)
-        with gui.add_folder("Vehicle", order=2):
+        vehicle_folder = gui.add_folder("Vehicle", order=2)
+        with vehicle_folder:  # the connection and signing-key fields are per client (ClientFields)
             self.source = gui.add_dropdown("Source", ("Simulation", "MAVLink"), initial_value="Simulation")
-            self.url = gui.add_text("Connection", "udpin:127.0.0.1:14550", visible=False,
-                                    hint="pymavlink connection string of the drone (or of `floatgs sitl`)")
-            self.passphrase = gui.add_text("Signing key", "", visible=False,
-                                           hint="MAVLink 2 signing passphrase; empty: unsigned")
             self.connect = gui.add_button_group("Link", ("Connect", "Disconnect"), visible=False)
             self.link = gui.add_markdown("", visible=False)
             self.arm = gui.add_button_group("Arming", ("Arm", "Disarm"))
@@ -73,7 +75,8 @@ class Panels:
             self.mode = gui.add_button_group("Flight mode", (FA_LABEL, UA_LABEL),
                                              hint="Switchable in flight; the switch is blended over ~1 s.")
             self.mode_hint = gui.add_markdown("", visible=False)
-        with gui.add_folder("Setpoint", order=4):
+        setpoint_folder = gui.add_folder("Setpoint", order=4)
+        with setpoint_folder:
             lo, hi = station.workspace.min_m, station.workspace.max_m
             self.pos = [gui.add_slider(f"{a} (m)", lo[i], hi[i], 0.01, min(max(0.0, lo[i]), hi[i]))
                         for i, a in enumerate("xyz")]
@@ -84,8 +87,9 @@ class Panels:
             self.tilt_note = gui.add_markdown(
                 f"Tilt the servos can hold: {lim:.1f}° in roll or pitch, {diag:.1f}° along a diagonal "
                 "(from the airframe's allocation, 20 % reserve). Beyond that the value is clamped.")
-            self.goto = gui.add_text("Go to x, y, z (m)", "0, 0, 1", hint="Type a position and press Go")
             self.setpoint_buttons = gui.add_button_group("Setpoint", ("Go", "Hold here"))
+        self.fields = ClientFields(vehicle_folder, self.source.order + 0.3,
+                                   setpoint_folder, self.setpoint_buttons.order - 0.5)
         self.mission_panel = MissionPanel(self)
         self.plot_panel = gui.add_panel()
         with self.plot_panel.add_tab("Live plots", viser.Icon.CHART_LINE):
@@ -93,7 +97,9 @@ class Panels:
         self.plot_panel.dock_right()
         self.plot_panel.set_width(470)
 
-        self.take_control.on_click(self.guard(self._on_take_control, needs_control=False))
+        self.handover = HandoverUI(self)
+        station.filter.open_to_pilots(self.take_control)
+        self.take_control.on_click(self.guard(self.handover.on_take_control, needs_control=False))
         self.source.on_update(self.guard(self._on_source))
         self.connect.on_click(self.guard(self._on_connect))
         self.arm.on_click(self.guard(self._on_arm))
@@ -127,7 +133,9 @@ class Panels:
         return callback
 
     def client_connected(self, client: Any) -> None:
-        got = self.station.ownership.client_joined(client.client_id)
+        pilot = self.station.filter.role(client.client_id) is Role.PILOT
+        got = self.station.ownership.client_joined(client.client_id, may_fly=pilot)
+        self.fields.add(client)
         self._add_control_label(client)
         if got:
             notify(client, "You have control", "You can arm and fly. Other browsers will watch.", "green")
@@ -139,6 +147,8 @@ class Panels:
 
     def client_disconnected(self, client: Any) -> None:
         self.control_labels.pop(client.client_id, None)
+        self.fields.remove(client.client_id)
+        self.handover.client_left(client.client_id)
         if self.station.ownership.client_left(client.client_id):
             # The holder left (maybe mid-command): hold the last safe setpoint and free the control.
             vehicle = self.station.vehicle
@@ -147,10 +157,13 @@ class Panels:
             self.refresh_control_labels()
 
     def refresh_control_labels(self) -> None:
-        holder = self.station.ownership.holder
+        own = self.station.ownership
+        holder = own.holder
         for cid, label in list(self.control_labels.items()):
             if holder == cid:
                 text = "**You have control.** Your commands fly the vehicle."
+            elif not own.may_fly(cid):
+                text = "**Watch-only link**: you see everything; it cannot command the vehicle."
             elif holder is None:
                 text = "Nobody has control. Press **Take control** to fly."
             else:
@@ -161,19 +174,10 @@ class Panels:
                 self.control_labels.pop(cid, None)
 
     # -- callbacks -------------------------------------------------------------------------------
-    def _on_take_control(self, event: Any) -> None:
-        previous = self.station.ownership.take(event.client_id)
-        notify(event.client, "You have control", "Your commands now fly the vehicle.", "green")
-        if previous is not None:
-            for client in self.station.server.get_clients().values():
-                if client.client_id == previous:
-                    notify(client, "Control taken", f"Client #{event.client_id} took control; you are watching.",
-                           "yellow")
-        self.refresh_control_labels()
-
     def _on_source(self, event: Any) -> None:
         mav = self.source.value == "MAVLink"
-        for w in (self.url, self.passphrase, self.connect, self.link):
+        self.fields.show_link(mav)
+        for w in (self.connect, self.link):
             w.visible = mav
         if not mav and self.station.source != "Simulation":
             self._disconnect(event.client)
@@ -187,14 +191,19 @@ class Panels:
         except ImportError:
             notify(event.client, "MAVLink unavailable", "floatgs.link.vehicle is not installed yet.", "red")
             return
-        handle = event.client.add_notification("Connecting", self.url.value, loading=True, with_close_button=False)
+        fields = self.fields.of(event.client_id)
+        url = fields.connection.value.strip()
+        handle = event.client.add_notification("Connecting", inert(url), loading=True, with_close_button=False)
         try:
-            vehicle = MavlinkVehicle(self.url.value.strip(), signing_passphrase=self.passphrase.value or None,
+            vehicle = MavlinkVehicle(url, signing_passphrase=fields.passphrase.value or None,
                                      tlog_dir="tlogs")  # each MAVLink session recorded as tlogs/floatgs-*.tlog
         finally:
             handle.remove()
+        if not self.station.ownership.check(event.client_id).accepted:  # left or lost control meanwhile
+            vehicle.close()
+            return
         self.station.use_vehicle(vehicle, "MAVLink")
-        notify(event.client, "Connected", f"Flying the MAVLink vehicle at {self.url.value}", "green")
+        notify(event.client, "Connected", f"Flying the MAVLink vehicle at {url}", "green")
 
     def _disconnect(self, client: Any) -> None:
         if self.station.source == "Simulation":
@@ -218,6 +227,10 @@ class Panels:
             modal.close()
             vehicle = self.station.vehicle
             result = vehicle.arm() if arming else vehicle.disarm()
+            if arming and result.accepted and not self.station.ownership.check(ev.client_id).accepted:
+                vehicle.disarm()  # whoever asked left (or lost control) while the arm was under way
+                log.warning("arm by client %s cancelled: it no longer holds control", ev.client_id)
+                return
             if arming and result.accepted:
                 self.sync_sliders_to_vehicle(hold=True)
             notify(ev.client, "Armed" if arming else "Disarmed", result.message,
@@ -253,7 +266,7 @@ class Panels:
             self.sync_sliders_to_vehicle(hold=True)
             notify(event.client, "Holding", "Holding the current position and yaw.", "blue", 3)
             return
-        xyz = parse_vector(self.goto.value, 3, "Go to")
+        xyz = parse_vector(self.fields.of(event.client_id).goto.value, 3, "Go to")
         self.command_setpoint(event.client, xyz, tuple(s.value for s in self.att), None)
 
     def command_setpoint(self, client: Any, position_m: tuple, rpy_deg: tuple, arrival: float | None) -> None:
@@ -325,6 +338,7 @@ class Panels:
     def refresh(self, state: Any) -> None:
         """Status line, mode widgets, link status (called by the render thread at a few Hz)."""
         st = self.station
+        self.handover.tick()
         self.show_mode(state.mode)
         rtf = "–" if not math.isfinite(state.real_time_factor) else f"{state.real_time_factor:.2f}"
         rmse = "–" if not math.isfinite(st.rmse_m) else f"{1000 * st.rmse_m:.1f} mm"
@@ -336,7 +350,7 @@ class Panels:
             mode += f" (blending {state.mode_blend:.0%})"
         text = (f"**{st.source}** · scene **{st.scene_name}** · mode **{mode}** · "
                 f"{'**ARMED**' if state.armed else 'disarmed'} · RTF {rtf} · {health} · RMSE {rmse}  \n"
-                f"t = {state.time_s:.1f} s · {state.status_text}")
+                f"t = {state.time_s:.1f} s · {plain(state.status_text)}")
         if text != self.status.content:
             self.status.content = text
         if st.missions.running(st.vehicle) and state.armed:  # the sliders follow the mission's reference

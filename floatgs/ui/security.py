@@ -1,0 +1,253 @@
+"""Who may connect to the ground station: access tokens, the `Origin` and `Host` checks, framing.
+
+The model is Jupyter's: `floatgs serve` makes a random token and prints the URL that carries it
+(`http://127.0.0.1:8080/<token>/`; the token is the first path segment because viser's page opens
+its websocket at the page's path with the query string cut off, so each tab carries its own token
+without cookies; `/?token=<token>` redirects there). Every HTTP request and every websocket handshake must carry a
+token, loopback included — any web page the operator visits can reach 127.0.0.1. The pilot token may
+take control; the watch token (derived from it, so fixing one fixes both) only watches. The
+websocket also checks `Origin` against the `Host` it was served from (a page of another origin is
+refused even if it learnt the token), `Host` must name this machine when bound to loopback (DNS
+rebinding), and every response forbids framing (`frame-ancestors 'none'`, `X-Frame-Options: DENY`).
+
+viser has no hook for any of this, and its files are never patched: `gated_server` hands viser a
+wrapped `websockets.asyncio.server.serve` for the moment it starts its server, so the checks are in
+place before the first byte is served, and `drop_share_handlers` removes viser's share-tunnel
+handlers (a `ShareUrlRequest` from any socket would publish the UI through a public tunnel).
+"""
+
+from __future__ import annotations
+
+import base64
+import dataclasses
+import hashlib
+import hmac
+import http
+import logging
+import secrets
+import threading
+import weakref
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from enum import Enum
+from pathlib import Path
+from typing import Any
+from urllib.parse import parse_qs, urlsplit
+
+log = logging.getLogger("floatgs.ui")
+
+MIN_TOKEN_CHARS = 16
+# The browser only ever sends camera poses and widget values: a small frame limit keeps a hostile
+# socket from making the server buffer viser's default 50 MB per message.
+MAX_MESSAGE_BYTES = 256 * 1024
+LOOPBACK_HOSTS = frozenset({"127.0.0.1", "localhost", "::1"})
+SECURITY_HEADERS = {
+    "Content-Security-Policy": "frame-ancestors 'none'",
+    "X-Frame-Options": "DENY",
+    "X-Content-Type-Options": "nosniff",
+    "Referrer-Policy": "no-referrer",  # the URL carries the token
+    "Cache-Control": "no-store",
+}
+REFUSED_PAGE = (
+    "<!doctype html><html><head><meta charset='utf-8'><title>floatgs: token needed</title></head>"
+    "<body style='font-family:sans-serif;max-width:40em;margin:4em auto'>"
+    "<h1>This ground station needs its access token</h1>"
+    "<p>Open the address that <code>floatgs serve</code> printed when it started: the token is part "
+    "of it (<code>http://127.0.0.1:8080/&lt;token&gt;/</code>). The pilot link can fly the drone; the "
+    "watch-only link can only watch.</p>"
+    "</body></html>"
+)
+
+
+class Role(Enum):
+    PILOT = "pilot"  # may take control and fly
+    WATCH = "watch"  # sees everything, commands nothing
+
+
+def is_loopback(host: str) -> bool:
+    return host.strip("[]").lower() in LOOPBACK_HOSTS or host.startswith("127.")
+
+
+def watch_token_for(pilot_token: str) -> str:
+    """The watch-only token of `pilot_token`: a keyed hash, so it reveals nothing about the pilot token."""
+    digest = hmac.new(pilot_token.encode(), b"floatgs watch-only", hashlib.sha256).digest()
+    return base64.urlsafe_b64encode(digest[:24]).decode().rstrip("=")
+
+
+def check_token(token: str, source: str) -> str:
+    """`token` if it is long enough and URL-safe; else a ValueError naming `source`."""
+    token = token.strip()
+    if len(token) < MIN_TOKEN_CHARS:
+        raise ValueError(f"{source}: a token needs at least {MIN_TOKEN_CHARS} characters, got {len(token)}")
+    if not all(c.isalnum() or c in "-_." for c in token):
+        raise ValueError(f"{source}: a token may only hold letters, digits, '-', '_' and '.'")
+    return token
+
+
+def token_from_file(path: Path) -> str:
+    """The token in `path` (its first line); a new random one is written there (mode 0600) if the
+    file does not exist yet, so the next start prints the same URL."""
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        token = secrets.token_urlsafe(24)
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.touch(mode=0o600)
+            path.write_text(token + "\n")
+        except OSError as exc:
+            raise ValueError(f"--token-file: cannot write {path}: {exc.strerror}") from None
+        return token
+    except OSError as exc:
+        raise ValueError(f"--token-file: cannot read {path}: {exc.strerror}") from None
+    words = text.split()
+    return check_token(words[0] if words else "", f"--token-file {path}")
+
+
+@dataclass(frozen=True)
+class Access:
+    """The tokens of one ground station; `auth=False` lets anyone on the network fly (never default)."""
+
+    pilot_token: str
+    auth: bool = True
+
+    @classmethod
+    def create(cls, token: str | None = None, auth: bool = True) -> Access:
+        return cls(check_token(token, "--token") if token is not None else secrets.token_urlsafe(24), auth)
+
+    @property
+    def watch_token(self) -> str:
+        return watch_token_for(self.pilot_token)
+
+    def role_of(self, token: str | None) -> Role | None:
+        """The role `token` grants, or None (refused). Compared in constant time."""
+        if not self.auth:
+            return Role.PILOT
+        if token is None:
+            return None
+        given = token.encode()
+        if hmac.compare_digest(given, self.pilot_token.encode()):
+            return Role.PILOT
+        if hmac.compare_digest(given, self.watch_token.encode()):
+            return Role.WATCH
+        return None
+
+    def url(self, base: str, role: Role = Role.PILOT) -> str:
+        if not self.auth:
+            return f"{base}/"
+        return f"{base}/{self.pilot_token if role is Role.PILOT else self.watch_token}/"
+
+
+def split_token(path: str) -> tuple[str | None, str, str | None]:
+    """(token in the first path segment, the rest of the path, token in the query) of a request path."""
+    parts = urlsplit(path)
+    segments = [s for s in parts.path.split("/") if s]
+    query = parse_qs(parts.query).get("token", [None])[0]
+    if not segments:
+        return None, "/", query
+    return segments[0], "/" + "/".join(segments[1:]), query
+
+
+class HandshakeGate:
+    """The checks every HTTP request and websocket handshake passes (websockets' `process_request` /
+    `process_response` hooks), and the role each accepted websocket was given."""
+
+    def __init__(self, access: Access, bind_host: str) -> None:
+        self.access = access
+        self.bind_loopback = is_loopback(bind_host)
+        self._roles: weakref.WeakKeyDictionary[Any, Role] = weakref.WeakKeyDictionary()
+        self.refusals = 0
+        self.installed = False
+
+    def verdict(self, request: Any) -> tuple[Role | None, str]:
+        """(role, "") for an accepted request, (None, why) for a refused one (the token is the
+        first path segment; see `split_token`)."""
+        headers = request.headers
+        host = headers.get("Host", "")
+        hostname = urlsplit(f"//{host}").hostname or ""
+        if self.bind_loopback and not is_loopback(hostname):
+            return None, f"Host {host!r} is not this machine"
+        if headers.get("Upgrade", "").lower() == "websocket":
+            origin = headers.get("Origin")
+            if origin is not None and urlsplit(origin).netloc.lower() != host.lower():
+                return None, f"Origin {origin!r} is not {host!r}"
+        token, _, _ = split_token(request.path)
+        role = self.access.role_of(token)
+        if role is None:
+            return None, "no token" if token is None else "wrong token"
+        return role, ""
+
+    def process_request(self, inner: Callable | None) -> Callable:
+        from websockets.datastructures import Headers
+        from websockets.http11 import Response
+
+        def hook(connection: Any, request: Any) -> Any:
+            role, why = self.verdict(request)
+            _, rest, query_token = split_token(request.path)
+            page = request.headers.get("Upgrade", "").lower() != "websocket"
+            if role is None and page and query_token is not None and self.access.role_of(query_token) is not None:
+                return Response(http.HTTPStatus.FOUND, "Found",  # /?token=… (Jupyter's form) → /<token>/
+                                Headers({"Location": f"/{query_token}/", "Content-Length": "0"}), b"")
+            if role is None:
+                self.refusals += 1
+                log.warning("refused %s %s: %s", request.headers.get("Origin") or "a request",
+                            request.path.partition("?")[0], why)
+                body = REFUSED_PAGE.encode()
+                return Response(http.HTTPStatus.FORBIDDEN, "Forbidden",
+                                Headers({"Content-Type": "text/html; charset=utf-8",
+                                         "Content-Length": str(len(body))}), body)
+            self._roles[connection] = role
+            if not self.access.auth:
+                rest = urlsplit(request.path).path
+            # viser serves files by path: it sees the path without the token
+            return inner(connection, dataclasses.replace(request, path=rest)) if inner is not None else None
+        return hook
+
+    def process_response(self, inner: Callable | None) -> Callable:
+        def hook(connection: Any, request: Any, response: Any) -> Any:
+            if inner is not None:
+                response = inner(connection, request, response) or response
+            for name, value in SECURITY_HEADERS.items():
+                response.headers[name] = value
+            return response
+        return hook
+
+    def role(self, connection: Any) -> Role | None:
+        return self._roles.get(connection)
+
+
+_SERVE_LOCK = threading.Lock()
+
+
+@contextmanager
+def gated_server(gate: HandshakeGate) -> Iterator[None]:
+    """While this context is open, websockets servers are started through `gate` (viser starts its
+    server, and calls `serve`, inside `ViserServer.__init__`). One gated start at a time."""
+    import websockets.asyncio.server as ws_server
+
+    with _SERVE_LOCK:
+        original = ws_server.serve
+
+        def serve(handler: Any, *args: Any, process_request: Any = None, process_response: Any = None,
+                  **kwargs: Any) -> Any:
+            kwargs["max_size"] = MAX_MESSAGE_BYTES
+            gate.installed = True
+            return original(handler, *args, process_request=gate.process_request(process_request),
+                            process_response=gate.process_response(process_response), **kwargs)
+
+        ws_server.serve = serve
+        try:
+            yield
+        finally:
+            ws_server.serve = original
+    if not gate.installed:
+        raise RuntimeError("the access checks could not be hooked into viser's server; refusing to serve")
+
+
+def drop_share_handlers(websock_server: Any) -> None:
+    """Unregister viser's share-tunnel handlers (`ShareUrlRequest`, `ShareUrlDisconnect`)."""
+    from viser import _messages
+
+    for cls in (_messages.ShareUrlRequest, _messages.ShareUrlDisconnect):
+        websock_server._incoming_handlers.pop(cls, None)

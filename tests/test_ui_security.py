@@ -1,0 +1,197 @@
+"""Attacks on the web UI from this machine's loopback, with a raw websocket client speaking viser's
+protocol: who may connect (token, Origin, Host, framing, share tunnel) and what a client may change
+(only `value`, in range, only with control; free-text fields and secrets per client)."""
+
+from __future__ import annotations
+
+import time
+import urllib.error
+import urllib.request
+
+import pytest
+import websockets.exceptions
+from viser import _messages
+from viser_client import RawClient, connect
+
+from floatgs.ui.app import GroundStation
+from floatgs.ui.browser import free_port
+from floatgs.ui.security import Access, Role
+
+
+def wait_until(predicate, timeout_s: float = 10.0) -> bool:
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end:
+        if predicate():
+            return True
+        time.sleep(0.02)
+    return bool(predicate())
+
+
+@pytest.fixture(scope="module")
+def station():
+    st = GroundStation(port=free_port(), scene="empty")
+    st.start()
+    yield st
+    st.stop()
+
+
+@pytest.fixture
+def pilot(station):
+    """A raw client on the pilot link that holds control."""
+    client = RawClient(station, station.url)
+    station.ownership.take(client.client_id)
+    yield client
+    client.close()
+    wait_until(lambda: client.client_id not in station.ownership.clients)
+
+
+def http_get(url: str, **headers: str):
+    try:
+        with urllib.request.urlopen(urllib.request.Request(url, headers=headers), timeout=10) as r:
+            return r.status, r.headers, r.read()
+    except urllib.error.HTTPError as exc:
+        return exc.code, exc.headers, exc.read()
+
+
+# -- who may connect ---------------------------------------------------------------------------------
+def test_the_page_needs_the_token_and_refuses_framing(station):
+    token = station.access.pilot_token
+    assert station.url == f"{station.base_url}/{token}/" and station.watch_url != station.url
+    status, headers, body = http_get(station.base_url + "/")
+    assert status == 403 and b"needs its access token" in body and b"<script" not in body
+    assert headers["X-Frame-Options"] == "DENY"
+    for wrong in ("/" + "x" * 32 + "/", "/?token=" + "x" * 32, "/index.html", f"/x/{token}/"):
+        assert http_get(station.base_url + wrong)[0] == 403, wrong
+    assert http_get(f"{station.base_url}/?token={token}")[0] == 200  # Jupyter's form redirects to /<token>/
+    for url in (station.url, station.watch_url):
+        status, headers, body = http_get(url)
+        assert status == 200 and b"<script" in body
+        assert headers["X-Frame-Options"] == "DENY"
+        assert "frame-ancestors 'none'" in headers["Content-Security-Policy"]
+
+
+def test_websocket_without_token_or_with_a_wrong_one_is_refused(station):
+    for url in (station.base_url + "/", station.base_url + "/" + "y" * 32, station.url.rstrip("/") + "x",
+                f"{station.base_url}/?token={station.access.pilot_token}"):
+        with pytest.raises(websockets.exceptions.InvalidStatus) as info:
+            connect(url)
+        assert info.value.response.status_code == 403
+
+
+def test_websocket_from_a_foreign_origin_is_refused_even_with_the_token(station):
+    for origin in ("http://evil.example", "null", f"http://localhost:{station.port + 1}"):
+        with pytest.raises(websockets.exceptions.InvalidStatus) as info:
+            connect(station.url, origin=origin)
+        assert info.value.response.status_code == 403, origin
+    assert not station.vehicle.state().armed
+
+
+def test_a_host_that_is_not_this_machine_is_refused(station):
+    """DNS rebinding: a page of evil.example resolved to 127.0.0.1 sends Host: evil.example."""
+    assert http_get(station.url, Host=f"evil.example:{station.port}")[0] == 403
+    with pytest.raises(websockets.exceptions.InvalidStatus):
+        connect(station.url, origin=f"http://evil.example:{station.port}", Host=f"evil.example:{station.port}")
+
+
+def test_tokens_can_be_fixed_and_are_checked():
+    access = Access.create("a-fixed-token-of-enough-length")
+    assert access.role_of("a-fixed-token-of-enough-length") is Role.PILOT
+    assert access.role_of(access.watch_token) is Role.WATCH
+    assert access.role_of("a-fixed-token-of-enough-lengtH") is None and access.role_of(None) is None
+    assert Access.create("a-fixed-token-of-enough-length").watch_token == access.watch_token
+    with pytest.raises(ValueError, match="--token: a token needs at least 16"):
+        Access.create("short")
+    with pytest.raises(ValueError, match="may only hold"):
+        Access.create("<script>alert(1)</script>")
+    assert Access.create(auth=False).role_of(None) is Role.PILOT
+
+
+def test_share_tunnel_requests_go_nowhere(station, pilot):
+    ws = station.server._websock_server
+    assert _messages.ShareUrlRequest not in ws._incoming_handlers
+    pilot.send({"type": "ShareUrlRequest"})
+    assert wait_until(lambda: any(d[1] == "ShareUrlRequest" for d in station.filter.dropped), 5)
+    time.sleep(0.3)
+    assert station.server._share_tunnel is None
+
+
+# -- what a client may change --------------------------------------------------------------------------
+def test_a_watch_only_link_commands_nothing(station, pilot):
+    watcher = RawClient(station, station.watch_url)
+    try:
+        panels = station.panels
+        assert not station.ownership.may_fly(watcher.client_id)
+        watcher.update(panels.take_control, value=True)
+        watcher.update(panels.arm, value="Arm")
+        watcher.update(panels.mission_panel.mission, value=panels.mission_panel.mission.options[-1])
+        assert wait_until(lambda: sum(d[0] == watcher.client_id for d in station.filter.dropped) >= 3, 5)
+        assert station.ownership.holder == pilot.client_id
+        assert panels.mission_panel.mission.value == panels.mission_panel.mission.options[0]
+        assert not station.vehicle.state().armed
+    finally:
+        watcher.close()
+
+
+def test_a_watcher_cannot_rewrite_shared_widgets_before_viser_applies_them(station, pilot):
+    other = RawClient(station, station.url)  # a pilot link, but not holding control
+    try:
+        mission = station.panels.mission_panel.mission
+        before = mission.value
+        other.update(mission, value=mission.options[-1])
+        assert wait_until(lambda: any(d[0] == other.client_id for d in station.filter.dropped), 5)
+        time.sleep(0.2)
+        assert mission.value == before  # never applied, so never broadcast
+    finally:
+        other.close()
+
+
+@pytest.mark.parametrize("updates", [
+    {"removed": True}, {"update_cb": []}, {"value": "Arm", "disabled": True}, {"visible": False},
+])
+def test_only_value_may_change_even_for_the_holder(station, pilot, updates):
+    arm = station.panels.arm
+    n = len(station.filter.dropped)
+    pilot.update(arm, **updates)
+    assert wait_until(lambda: len(station.filter.dropped) > n, 5)
+    assert "only 'value' may change" in station.filter.dropped[-1][2]
+    assert not arm._impl.removed and arm._impl.update_cb and arm.visible and not arm.disabled
+    assert not station.vehicle.state().armed
+
+
+@pytest.mark.parametrize("widget, value", [
+    ("z", 1e6), ("z", float("nan")), ("z", "1"), ("z", True),
+    ("scene", "/etc/passwd"), ("scene", "/dev/zero"), ("arm", "Launch"), ("trails", "yes"),
+])
+def test_out_of_range_or_mistyped_values_are_dropped(station, pilot, widget, value):
+    panels = station.panels
+    handle = {"z": panels.pos[2], "scene": panels.mission_panel.scene, "arm": panels.arm,
+              "trails": panels.mission_panel.trails}[widget]
+    before = handle.value
+    n = len(station.filter.dropped)
+    pilot.update(handle, value=value)
+    assert wait_until(lambda: len(station.filter.dropped) > n, 5)
+    assert station.filter.dropped[-1][0] == pilot.client_id
+    assert handle.value == before and station.scene_name == "empty"
+
+
+def test_free_text_fields_are_per_client_and_the_signing_key_never_leaves(station, pilot):
+    watcher = RawClient(station, station.url)
+    try:
+        secret = "correct-horse-battery-staple-" + "9" * 8
+        mine = station.panels.fields.of(pilot.client_id)
+        pilot.update(station.panels.source, value="MAVLink")  # shows the connection and signing-key fields
+        assert wait_until(lambda: mine.passphrase.visible, 5)
+        pilot.update(mine.passphrase, value=secret)
+        pilot.update(mine.goto, value="1, 2, 3")
+        assert wait_until(lambda: mine.passphrase.value == secret and mine.goto.value == "1, 2, 3", 5)
+        theirs = station.panels.fields.of(watcher.client_id)
+        assert theirs.passphrase.value == "" and theirs.goto.value != "1, 2, 3"
+        # the watcher writes into the pilot's fields: its client-scoped handlers do not know them
+        watcher.update(mine.goto, value="9, 9, 9")
+        watcher.update(mine.connection, value="udpout:evil.example:14550")
+        time.sleep(0.5)
+        assert mine.goto.value == "1, 2, 3" and mine.connection.value.startswith("udpin:127.0.0.1")
+        assert secret.encode() not in watcher.received_text()
+    finally:
+        watcher.close()
+        pilot.update(station.panels.source, value="Simulation")
