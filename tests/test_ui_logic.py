@@ -388,3 +388,34 @@ def test_floor_covers_the_workspace_and_a_margin_on_whole_metres():
     assert (view.grid.width, view.grid.height) == (4.0, 4.0)
     SceneView.fit_floor(view, None)
     assert (view.grid.width, view.grid.height) == (FLOOR_M, FLOOR_M)
+
+
+def test_watch_only_clients_never_get_control():
+    own = ControlOwnership()
+    assert own.client_joined(1, may_fly=False) is False and own.holder is None
+    assert own.request(1).value == "refused"
+    assert "watch-only" in own.check(1).message
+    assert own.client_joined(2) is True
+
+
+def test_asking_for_control_asks_the_holder_who_may_refuse_or_let_it_time_out():
+    from floatgs.ui.ownership import Handover
+
+    now = [0.0]
+    own = ControlOwnership(handover_timeout_s=10.0, clock=lambda: now[0])
+    own.client_joined(1)
+    own.client_joined(2)
+    own.client_joined(3)
+    assert own.request(2) is Handover.ASKED and own.holder == 1
+    assert own.request(3) is Handover.PENDING  # one request at a time
+    assert own.answer(2, True) is None  # only the holder answers
+    assert own.answer(1, False).requester == 2 and own.holder == 1  # refused
+    assert own.request(2) is Handover.ASKED
+    now[0] = 9.9
+    assert own.expire() is None and own.holder == 1
+    now[0] = 10.0
+    assert own.expire().requester == 2 and own.holder == 2  # nobody answered: it passes
+    assert own.request(1) is Handover.ASKED and own.answer(2, True).requester == 1 and own.holder == 1
+    own.request(3)
+    own.client_left(3)  # a requester that leaves takes its request with it
+    assert own.request_pending is None

@@ -195,3 +195,96 @@ def test_free_text_fields_are_per_client_and_the_signing_key_never_leaves(statio
     finally:
         watcher.close()
         pilot.update(station.panels.source, value="Simulation")
+
+
+def _client_button(station, client_id: int, label: str):
+    client = station.server.get_clients()[client_id]
+    found = [h for h in list(client.gui._gui_input_handle_from_uuid.values()) if h.label == label]
+    return found[-1] if found else None
+
+
+def test_take_control_asks_the_pilot_and_passes_when_nobody_answers(station, pilot):
+    other = RawClient(station, station.url)
+    try:
+        station.ownership.handover_timeout_s = 1.0
+        other.update(station.panels.take_control, value=True)
+        assert wait_until(lambda: _client_button(station, pilot.client_id, "Keep control") is not None, 5)
+        assert station.ownership.holder == pilot.client_id  # asked, not taken
+        assert wait_until(lambda: station.ownership.holder == other.client_id, 10)  # the pilot never answered
+        # and back: this time the holder refuses
+        pilot.update(station.panels.take_control, value=True)
+        assert wait_until(lambda: (b := _client_button(station, other.client_id, "Keep control")) is not None
+                          and not b._impl.removed, 5)
+        other.update(_client_button(station, other.client_id, "Keep control"), value=True)
+        assert wait_until(lambda: station.ownership.request_pending is None, 5)
+        time.sleep(1.5)
+        assert station.ownership.holder == other.client_id
+    finally:
+        station.ownership.handover_timeout_s = 15.0
+        other.close()
+
+
+def test_an_arm_whose_client_leaves_mid_command_is_cancelled(station, pilot, monkeypatch):
+    vehicle = station.vehicle
+    real_arm = vehicle.arm
+
+    def slow_arm():
+        time.sleep(1.0)  # a MAVLink arm waits for the vehicle's answer
+        return real_arm()
+
+    monkeypatch.setattr(vehicle, "arm", slow_arm)
+    pilot.update(station.panels.arm, value="Arm")
+    assert wait_until(lambda: _client_button(station, pilot.client_id, "Confirm arm") is not None, 5)
+    pilot.update(_client_button(station, pilot.client_id, "Confirm arm"), value=True)
+    time.sleep(0.3)
+    pilot.close()  # the browser closes while the arm is under way
+    time.sleep(2.0)
+    assert not vehicle.state().armed and station.ownership.holder is None
+
+
+# -- the command line ----------------------------------------------------------------------------------
+def test_run_server_prints_the_tokenised_links_and_warns_off_loopback(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    port = free_port()
+    token_file = tmp_path / "token"
+    proc = subprocess.Popen([sys.executable, "run_server.py", "--port", str(port), "--scene", "empty",
+                             "--token-file", str(token_file)], stdout=subprocess.PIPE, text=True,
+                            cwd=os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    try:
+        lines = []
+        while not any("watch-only link" in line for line in lines):
+            line = proc.stdout.readline()
+            assert line, "run_server.py exited early"
+            lines.append(line)
+        token = token_file.read_text().strip()
+        assert oct(token_file.stat().st_mode & 0o777) == "0o600"
+        pilot_url = next(line.split()[-1] for line in lines if "pilot link" in line)
+        assert pilot_url == f"http://127.0.0.1:{port}/{token}/"
+        assert http_get(pilot_url)[0] == 200 and http_get(f"http://127.0.0.1:{port}/")[0] == 403
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)
+
+
+def test_serve_warns_beyond_loopback_and_without_auth():
+    from floatgs.cli import build_parser
+    from floatgs.ui.commands import access_from, warnings_for
+
+    args = build_parser().parse_args(["serve"])
+    assert warnings_for(args) == [] and access_from(args).auth
+    args = build_parser().parse_args(["serve", "--host", "0.0.0.0", "--no-auth"])
+    text = " ".join(warnings_for(args))
+    assert "reachable from other machines" in text and "NO ACCESS TOKEN" in text and "network" in text
+    assert not access_from(args).auth
+    args = build_parser().parse_args(["serve", "--token", "a-fixed-token-of-enough-length"])
+    assert access_from(args).pilot_token == "a-fixed-token-of-enough-length"
+
+
+def test_a_short_token_on_the_command_line_is_an_error_naming_it(capsys):
+    from floatgs.cli import main
+
+    assert main(["serve", "--token", "abc"]) == 2
+    assert "--token: a token needs at least 16 characters" in capsys.readouterr().err
