@@ -16,6 +16,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="address to bind (default 127.0.0.1: only this machine can reach the UI)")
     p.add_argument("--port", type=int, default=8080, help="TCP port (default 8080)")
     p.add_argument("--scene", default=None, help="scene to start in (default: gap, or an empty world)")
+    p.add_argument("--recordings", default="recordings",
+                   help="directory the Record button writes its CSV files to (default recordings)")
     auth = p.add_mutually_exclusive_group()
     auth.add_argument("--token", default=None,
                       help="the access token (default: a new random one each start, printed in the URL)")
@@ -56,7 +58,8 @@ def run(args: argparse.Namespace) -> int:
     access = access_from(args)
     for warning in warnings_for(args):
         print(f"floatgs: WARNING: {warning}", file=sys.stderr, flush=True)
-    station = GroundStation(host=args.host, port=args.port, scene=args.scene, access=access)
+    station = GroundStation(host=args.host, port=args.port, scene=args.scene, access=access,
+                            recordings_dir=args.recordings)
     station.start()
     print(f"floatgs ground station (scene {station.scene_name}; Ctrl-C to stop)\n"
           f"  pilot link (can fly):  {station.url}\n"
