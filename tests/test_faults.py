@@ -51,7 +51,9 @@ def test_a_gui_callback_that_raises_is_shown_and_the_loop_goes_on(station, pilot
     button.on_click(station.panels.guard(boom))
     pilot.click("Injected fault")
     errors = wait_until(lambda: pilot.notified("Error"), what="the error notification")
-    assert "injected" in errors[-1][1] and "<b>" not in errors[-1][1]  # shown, as inert text
+    # Shown as it is: viser's client renders a notification as text, never as HTML (the browser test
+    # tests/test_ui_hostile_text.py checks that markup in one makes no element).
+    assert errors[-1][1] == "RuntimeError: injected <b>failure</b>"
     frames_go_on(station, pilot)
     arm(pilot)  # and the panels still work
     wait_until(lambda: station.vehicle.state().armed, what="arming after the fault")

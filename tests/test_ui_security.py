@@ -9,13 +9,16 @@ import urllib.error
 import urllib.request
 
 import pytest
+import viser
 import websockets.exceptions
+import websockets.sync.client
+from ui_support import joined_client, send_update
 from viser import _messages
-from viser_client import RawClient, connect
 
 from floatgs.ui.app import GroundStation
 from floatgs.ui.browser import free_port
 from floatgs.ui.security import Access, Role
+from floatgs.ui.wsclient import ViserClient
 
 
 def wait_until(predicate, timeout_s: float = 10.0) -> bool:
@@ -25,6 +28,30 @@ def wait_until(predicate, timeout_s: float = 10.0) -> bool:
             return True
         time.sleep(0.02)
     return bool(predicate())
+
+
+class Client:
+    """A websocket client the station counts: `update` sends any GUI update, hostile or not."""
+
+    def __init__(self, station, url: str) -> None:
+        self.ws, self.client_id = joined_client(station, url)
+
+    def update(self, handle, **updates) -> None:
+        send_update(self.ws, handle, **updates)
+
+    def send(self, message: dict) -> None:
+        self.ws.send(message)
+
+    def close(self) -> None:
+        self.ws.close()
+
+
+def connect(url: str, origin: str | None = None, **headers: str):
+    """A bare websocket handshake to the page at `url` (raises InvalidStatus when refused)."""
+    extra = dict(headers, **({"Origin": origin} if origin else {}))
+    ws = websockets.sync.client.connect(url.replace("http://", "ws://", 1), open_timeout=10,
+                                        subprotocols=[f"viser-v{viser.__version__}"], additional_headers=extra)
+    ws.close()
 
 
 @pytest.fixture(scope="module")
@@ -38,7 +65,7 @@ def station():
 @pytest.fixture
 def pilot(station):
     """A raw client on the pilot link that holds control."""
-    client = RawClient(station, station.url)
+    client = Client(station, station.url)
     station.ownership.take(client.client_id)
     yield client
     client.close()
@@ -72,10 +99,12 @@ def test_the_page_needs_the_token_and_refuses_framing(station):
 
 def test_websocket_without_token_or_with_a_wrong_one_is_refused(station):
     for url in (station.base_url + "/", station.base_url + "/" + "y" * 32, station.url.rstrip("/") + "x",
-                f"{station.base_url}/?token={station.access.pilot_token}"):
+                f"{station.base_url}/?token=" + "y" * 32):
         with pytest.raises(websockets.exceptions.InvalidStatus) as info:
             connect(url)
         assert info.value.response.status_code == 403
+    connect(station.url, origin=station.base_url)  # the page's own origin passes
+    ViserClient(station.base_url + "/", token=station.access.pilot_token).close()  # so does ?token= from a program
 
 
 def test_websocket_from_a_foreign_origin_is_refused_even_with_the_token(station):
@@ -117,7 +146,7 @@ def test_share_tunnel_requests_go_nowhere(station, pilot):
 
 # -- what a client may change --------------------------------------------------------------------------
 def test_a_watch_only_link_commands_nothing(station, pilot):
-    watcher = RawClient(station, station.watch_url)
+    watcher = Client(station, station.watch_url)
     try:
         panels = station.panels
         assert not station.ownership.may_fly(watcher.client_id)
@@ -133,7 +162,7 @@ def test_a_watch_only_link_commands_nothing(station, pilot):
 
 
 def test_a_watcher_cannot_rewrite_shared_widgets_before_viser_applies_them(station, pilot):
-    other = RawClient(station, station.url)  # a pilot link, but not holding control
+    other = Client(station, station.url)  # a pilot link, but not holding control
     try:
         mission = station.panels.mission_panel.mission
         before = mission.value
@@ -175,7 +204,7 @@ def test_out_of_range_or_mistyped_values_are_dropped(station, pilot, widget, val
 
 
 def test_free_text_fields_are_per_client_and_the_signing_key_never_leaves(station, pilot):
-    watcher = RawClient(station, station.url)
+    watcher = Client(station, station.url)
     try:
         secret = "correct-horse-battery-staple-" + "9" * 8
         mine = station.panels.fields.of(pilot.client_id)
@@ -191,7 +220,9 @@ def test_free_text_fields_are_per_client_and_the_signing_key_never_leaves(statio
         watcher.update(mine.connection, value="udpout:evil.example:14550")
         time.sleep(0.5)
         assert mine.goto.value == "1, 2, 3" and mine.connection.value.startswith("udpin:127.0.0.1")
-        assert secret.encode() not in watcher.received_text()
+        widgets = list(watcher.ws.widgets.values())  # the watcher's mirror of the whole GUI it was sent
+        assert widgets and not any(secret in str(w.value) + str(w.props) for w in widgets)
+        assert not any(w.value == "1, 2, 3" for w in widgets)
     finally:
         watcher.close()
         pilot.update(station.panels.source, value="Simulation")
@@ -204,7 +235,7 @@ def _client_button(station, client_id: int, label: str):
 
 
 def test_take_control_asks_the_pilot_and_passes_when_nobody_answers(station, pilot):
-    other = RawClient(station, station.url)
+    other = Client(station, station.url)
     try:
         station.ownership.handover_timeout_s = 1.0
         other.update(station.panels.take_control, value=True)
@@ -261,7 +292,7 @@ def test_run_server_prints_the_tokenised_links_and_warns_off_loopback(tmp_path):
             lines.append(line)
         token = token_file.read_text().strip()
         assert oct(token_file.stat().st_mode & 0o777) == "0o600"
-        pilot_url = next(line.split()[-1] for line in lines if "pilot link" in line)
+        pilot_url = next(line.split()[3] for line in lines if "ground station:" in line)
         assert pilot_url == f"http://127.0.0.1:{port}/{token}/"
         assert http_get(pilot_url)[0] == 200 and http_get(f"http://127.0.0.1:{port}/")[0] == 403
     finally:

@@ -63,3 +63,24 @@ def arm(client: Any) -> None:
     """Press Arm and confirm in the modal, as the user does."""
     client.set_value("Arming", "Arm")
     client.click("Confirm arm")
+
+
+def joined_client(station: Any, url: str, timeout_s: float = 30.0) -> tuple[Any, int]:
+    """A `ViserClient` on `url` once the station counts it (ownership registered); (client, its id)."""
+    from floatgs.ui.wsclient import ViserClient
+
+    before = set(station.server.get_clients())
+    client = ViserClient(url)
+
+    def new_id() -> tuple[int] | None:
+        new = set(station.server.get_clients()) - before
+        return (min(new),) if new else None
+
+    cid = wait_until(new_id, timeout_s, "the client to join")[0]
+    wait_until(lambda: cid in station.ownership.clients, timeout_s, "the UI to register the client")
+    return client, cid
+
+
+def send_update(client: Any, handle: Any, **updates: Any) -> None:
+    """A raw GUI update of the server-side widget `handle`, as a (possibly hostile) browser sends it."""
+    client.send({"type": "GuiUpdateMessage", "uuid": handle._impl.uuid, "updates": updates})

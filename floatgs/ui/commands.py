@@ -61,9 +61,8 @@ def run(args: argparse.Namespace) -> int:
     station = GroundStation(host=args.host, port=args.port, scene=args.scene, access=access,
                             recordings_dir=args.recordings)
     station.start()
-    print(f"floatgs ground station (scene {station.scene_name}; Ctrl-C to stop)\n"
-          f"  pilot link (can fly):  {station.url}\n"
-          f"  watch-only link:       {station.watch_url}", flush=True)
+    print(f"floatgs ground station: {station.url}  (the pilot link; scene {station.scene_name}; Ctrl-C to stop)\n"
+          f"  watch-only link:      {station.watch_url}", flush=True)
     try:
         while True:
             time.sleep(1.0)

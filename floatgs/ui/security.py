@@ -172,10 +172,12 @@ class HandshakeGate:
             origin = headers.get("Origin")
             if origin is not None and urlsplit(origin).netloc.lower() != host.lower():
                 return None, f"Origin {origin!r} is not {host!r}"
-        token, _, _ = split_token(request.path)
+        token, _, query_token = split_token(request.path)
         role = self.access.role_of(token)
+        if role is None and headers.get("Upgrade", "").lower() == "websocket":
+            role = self.access.role_of(query_token)  # a program's websocket may pass ?token= instead
         if role is None:
-            return None, "no token" if token is None else "wrong token"
+            return None, "no token" if token is None and query_token is None else "wrong token"
         return role, ""
 
     def process_request(self, inner: Callable | None) -> Callable:
