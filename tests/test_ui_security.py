@@ -228,6 +228,33 @@ def test_free_text_fields_are_per_client_and_the_signing_key_never_leaves(statio
         pilot.update(station.panels.source, value="Simulation")
 
 
+def test_uploads_only_to_an_upload_button_from_the_holder_and_bounded(station, pilot):
+    upload = station.panels.replay_panel.upload
+    watcher = Client(station, station.url)
+    try:
+        def start(client, size: int, parts: int, target=upload, transfer: str = "t1") -> None:
+            client.send({"type": "FileTransferStartUpload", "source_component_uuid": target._impl.uuid,
+                         "transfer_uuid": transfer, "filename": "../../etc/x.tlog", "mime_type": "",
+                         "part_count": parts,
+                         "size_bytes": size})
+
+        n = len(station.filter.dropped)
+        start(pilot, 2**40, 2**21)  # 1 TiB
+        start(pilot, 10, 5)  # parts that do not add up
+        start(pilot, 10, 1, target=station.panels.arm)
+        start(watcher, 10, 1, transfer="t2")  # no control
+        pilot.send({"type": "FileTransferPart", "source_component_uuid": upload._impl.uuid, "transfer_uuid": "t9",
+                    "part_index": 0, "content": b"x" * 10})  # never started
+        assert wait_until(lambda: len(station.filter.dropped) >= n + 5, 5)
+        whys = [d[2] for d in station.filter.dropped[n:]]
+        assert any("at most 256 MiB" in w for w in whys) and any("do not make" in w for w in whys)
+        assert any("upload button only" in w for w in whys) and any("holds control" in w for w in whys)
+        assert any("did not start" in w for w in whys)
+        assert not station.server.gui._current_file_upload_states
+    finally:
+        watcher.close()
+
+
 def _client_button(station, client_id: int, label: str):
     client = station.server.get_clients()[client_id]
     found = [h for h in list(client.gui._gui_input_handle_from_uuid.values()) if h.label == label]

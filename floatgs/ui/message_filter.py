@@ -4,12 +4,15 @@ viser applies a client's GUI update to the shared widget and broadcasts it to ev
 before any of our callbacks run, and it sets whatever attribute the update names. So the filter sits
 in front of viser's handlers (an instance-level wrap of `_handle_incoming_message` on the server and
 on each client connection; viser's files are untouched) and drops, before anything is applied:
-- every message type the UI does not use (share tunnel, uploads, scene clicks, renders…);
+- every message type the UI does not use (share tunnel, scene clicks, renders…);
 - every update that changes anything but `value`, or a value outside the widget's options or range,
   of the wrong type, or for a widget that is hidden or disabled;
 - every update of a shared widget from a client that does not hold control (a watch-only client
   never does), except the widgets open to every pilot (Take control). Client-scoped widgets can
-  only be reached by their own client and pass the same value checks.
+  only be reached by their own client and pass the same value checks;
+- an upload that does not go to a visible, enabled upload button, is larger than
+  `MAX_UPLOAD_BYTES`, comes from a client without control, or (for its parts) was not started by
+  the same client.
 A refused client gets the true value back (its widget snaps back) and, at most every few seconds, a
 notification saying why.
 """
@@ -32,8 +35,10 @@ from floatgs.ui.text import inert
 log = logging.getLogger("floatgs.ui")
 
 MAX_TEXT_CHARS = 500
+MAX_UPLOAD_BYTES = 256 * 1024 * 1024
+UPLOAD_PART_BYTES = 512 * 1024  # viser's client sends uploads in parts of this size
 NOTIFY_EVERY_S = 2.0
-SERVER_MESSAGES = (_messages.GuiUpdateMessage,)
+SERVER_MESSAGES = (_messages.GuiUpdateMessage, _messages.FileTransferStartUpload, _messages.FileTransferPart)
 CLIENT_MESSAGES = (_messages.GuiUpdateMessage, _messages.ViewerCameraMessage)
 WATCH_ONLY = "This is a watch-only link: it cannot command the vehicle."
 
@@ -68,6 +73,20 @@ def value_problem(impl: Any, updates: dict) -> str | None:
     return f"{type(props).__name__} widgets take no input here"
 
 
+def upload_problem(handle: Any, message: Any) -> str | None:
+    """Why an upload (`FileTransferStartUpload`) to the widget `handle` must be dropped, or None."""
+    if handle is None or not isinstance(handle._impl.props, _messages.GuiUploadButtonProps):
+        return "uploads go to an upload button only"
+    if not handle._impl.props.visible or handle._impl.props.disabled:
+        return "the upload button is hidden or disabled"
+    size, parts = message.size_bytes, message.part_count
+    if not 0 <= size <= MAX_UPLOAD_BYTES:
+        return f"an upload may hold at most {MAX_UPLOAD_BYTES // 2**20} MiB"
+    if parts != -(-size // UPLOAD_PART_BYTES):
+        return f"{parts} parts do not make {size} bytes"
+    return None
+
+
 class MessageFilter:
     """Installed on one `viser.ViserServer` right after it starts (before any client can send)."""
 
@@ -78,6 +97,7 @@ class MessageFilter:
         self.open_uuids: set[str] = set()  # shared widgets any pilot may use without control
         self._roles: dict[int, Role] = {}
         self._last_notice: dict[int, float] = {}
+        self._uploads: dict[str, int] = {}  # transfer uuid -> the client that started it
         self._lock = threading.Lock()
         self.dropped: list[tuple[int, str, str]] = []  # (client id, message type, why), newest last
 
@@ -111,6 +131,8 @@ class MessageFilter:
         with self._lock:
             self._roles.pop(conn.client_id, None)
             self._last_notice.pop(conn.client_id, None)
+            for transfer in [t for t, c in self._uploads.items() if c == conn.client_id]:
+                del self._uploads[transfer]
 
     def _wrap(self, inner: Callable, conn: Any) -> Callable:
         async def handle(client_id: int, message: Any) -> None:
@@ -130,6 +152,19 @@ class MessageFilter:
             return "unknown client"
         if not isinstance(message, CLIENT_MESSAGES if conn is not None else SERVER_MESSAGES):
             return f"{type(message).__name__} is not accepted"
+        if isinstance(message, _messages.FileTransferPart):
+            with self._lock:
+                owner = self._uploads.get(message.transfer_uuid)
+            return None if owner == client_id else "a part of an upload this client did not start"
+        if isinstance(message, _messages.FileTransferStartUpload):
+            handle = self._handle(client_id, message.source_component_uuid, conn)
+            why = upload_problem(handle, message)
+            if why is None:
+                why = self._control_problem(client_id, role, message.source_component_uuid)
+            if why is None:
+                with self._lock:
+                    self._uploads[message.transfer_uuid] = client_id
+            return why
         if not isinstance(message, _messages.GuiUpdateMessage):
             return None
         handle = self._handle(client_id, message.uuid, conn)
@@ -138,9 +173,13 @@ class MessageFilter:
         why = value_problem(handle._impl, message.updates)
         if why is not None or conn is not None:
             return why
+        return self._control_problem(client_id, role, message.uuid)
+
+    def _control_problem(self, client_id: int, role: Role, uuid: str) -> str | None:
+        """Why `client_id` may not use the shared widget `uuid` now, or None."""
         if role is Role.WATCH:
             return WATCH_ONLY
-        if message.uuid in self.open_uuids:
+        if uuid in self.open_uuids:
             return None
         verdict = self.ownership.check(client_id)
         return None if verdict.accepted else verdict.message

@@ -21,6 +21,7 @@ from floatgs.ui.handover import HandoverUI
 from floatgs.ui.limits import parse_vector
 from floatgs.ui.mission_panel import MissionPanel
 from floatgs.ui.plots import LivePlots
+from floatgs.ui.replay import ReplayPanel
 from floatgs.ui.security import Role
 from floatgs.ui.text import inert, plain
 from floatgs.vehicle import ControlModes, FlightMode, Setpoint, quat_to_rpy
@@ -94,6 +95,7 @@ class Panels:
         self.fields = ClientFields(vehicle_folder, self.source.order + 0.3,
                                    setpoint_folder, self.setpoint_buttons.order - 0.5)
         self.mission_panel = MissionPanel(self)
+        self.replay_panel = ReplayPanel(self)
         self.plot_panel = gui.add_panel()
         with self.plot_panel.add_tab("Live plots", viser.Icon.CHART_LINE):
             self.plots = LivePlots(gui, station.params)
@@ -376,3 +378,4 @@ class Panels:
         if st.source != "Simulation" and hasattr(st.vehicle, "link_status"):
             self.link.content = link_status_text(st.vehicle.link_status())
         self.mission_panel.refresh(state)
+        self.replay_panel.refresh(state)

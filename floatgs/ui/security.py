@@ -38,9 +38,9 @@ from urllib.parse import parse_qs, urlsplit
 log = logging.getLogger("floatgs.ui")
 
 MIN_TOKEN_CHARS = 16
-# The browser only ever sends camera poses and widget values: a small frame limit keeps a hostile
-# socket from making the server buffer viser's default 50 MB per message.
-MAX_MESSAGE_BYTES = 256 * 1024
+# The browser only sends camera poses, widget values and upload parts (512 KiB each): a small frame
+# limit keeps a hostile socket from making the server buffer viser's default 50 MB per message.
+MAX_MESSAGE_BYTES = 1024 * 1024
 LOOPBACK_HOSTS = frozenset({"127.0.0.1", "localhost", "::1"})
 SECURITY_HEADERS = {
     "Content-Security-Policy": "frame-ancestors 'none'",
