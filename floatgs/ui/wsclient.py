@@ -11,6 +11,8 @@ browser's), and the GUI is mirrored: widgets by label, markdown contents, notifi
 from __future__ import annotations
 
 import collections
+import html
+import re
 import threading
 import time
 from dataclasses import dataclass, field
@@ -144,7 +146,10 @@ class ViserClient:
             return [str(w.props.get("_markdown", "")) for w in self.widgets.values() if w.kind == "Markdown"]
 
     def markdown_containing(self, text: str) -> str | None:
-        return next((m for m in self.markdowns() if text in m), None)
+        """The first markdown whose text, as the browser shows it (backslash escapes and HTML entities
+        of `floatgs.ui.text.plain` resolved), contains `text`; returned as shown."""
+        shown = (html.unescape(re.sub(r"\\(.)", r"\1", m)) for m in self.markdowns())
+        return next((m for m in shown if text in m), None)
 
     def notified(self, title: str) -> list[tuple[str, str, str]]:
         with self._lock:
