@@ -51,16 +51,22 @@ class Setpoint:
     """A position + attitude setpoint in the world frame.
 
     In underactuated mode roll and pitch are ignored (the attitude follows from the thrust direction);
-    yaw is always used.
+    yaw is always used. A trajectory's velocity and acceleration, when given, are feed-forward for a
+    vehicle that takes them (an autopilot's position controller).
     """
 
     position_m: tuple[float, float, float]
     attitude_rpy_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    velocity_m_s: tuple[float, float, float] | None = None
+    acceleration_m_s2: tuple[float, float, float] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "position_m", _finite_tuple("position_m", self.position_m, 3))
         object.__setattr__(self, "attitude_rpy_rad",
                            _finite_tuple("attitude_rpy_rad", self.attitude_rpy_rad, 3))
+        for name in ("velocity_m_s", "acceleration_m_s2"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, _finite_tuple(name, getattr(self, name), 3))
 
 
 def checked_setpoint(setpoint: object) -> Setpoint:
@@ -68,8 +74,8 @@ def checked_setpoint(setpoint: object) -> Setpoint:
     constructor's check), else ValueError naming the field."""
     if not isinstance(setpoint, Setpoint):
         raise ValueError(f"setpoint: expected a Setpoint, got {type(setpoint).__name__}")
-    for name in ("position_m", "attitude_rpy_rad"):
-        for i, v in enumerate(getattr(setpoint, name)):
+    for name in ("position_m", "attitude_rpy_rad", "velocity_m_s", "acceleration_m_s2"):
+        for i, v in enumerate(getattr(setpoint, name) or ()):
             if not math.isfinite(v):
                 raise ValueError(f"{name}[{i}]: value must be finite, got {v}")
     return setpoint
@@ -110,6 +116,7 @@ class VehicleState:
     saturated: bool = False  # the last allocation could not meet the demanded wrench
     saturation: str = ""  # which limits bound ("servo", "thrust", "lateral", "torque")
     battery_v: float = float("nan")
+    battery_pct: float = float("nan")  # charge left, 0..100 %
     real_time_factor: float = float("nan")
     link_ok: bool = True
     status_text: str = ""
@@ -212,7 +219,7 @@ class FlightActions(Protocol):
     """Take off, land, return and kill, however the vehicle's autopilot spells them."""
 
     def takeoff(self, height_m: float) -> CommandResult:
-        """Climb to `height_m` above the floor where it is (armed first) and hold there."""
+        """Climb to `height_m` above the point where it was armed (armed first) and hold there."""
 
     def land(self) -> CommandResult:
         """Descend where it is; the vehicle disarms once landed."""

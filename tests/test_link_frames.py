@@ -88,7 +88,7 @@ def test_custom_mode_encoding():
     assert protocol.mode_name(protocol.encode_custom_mode("ua", 1)) == "ua/failsafe-hold"
     assert protocol.decode_custom_mode(2) is None  # ArduCopter's ALT_HOLD is not a FLOAT mode ...
     assert protocol.decode_custom_mode(2, strict=False) == (FlightMode.UNDERACTUATED, 0)  # ... unless typed bare
-    for bad in (0x460003, 0x470001, 0x460301, -1, 2 ** 24 + 1, 1.5, math.nan):
+    for bad in (0x460003, 0x470001, 0x460601, -1, 2 ** 24 + 1, 1.5, math.nan):
         assert protocol.decode_custom_mode(bad) is None
     assert protocol.is_float_heartbeat(0, 3, fa) and not protocol.is_float_heartbeat(12, 3, fa)
     with pytest.raises(ValueError, match="guidance"):

@@ -95,7 +95,11 @@ def test_commands_setpoints_and_telemetry_rates():
                       "ATTITUDE", "POSITION_TARGET_LOCAL_NED", "ATTITUDE_TARGET", "NAMED_VALUE_FLOAT",
                       "NAMED_VALUE_INT"):
             assert mtype in stamps, mtype
-        assert _command(ep, protocol.MAV_CMD_COMPONENT_ARM_DISARM, 0.0) == mav.MAV_RESULT_ACCEPTED
+        # in the air a plain disarm is refused, with the reason; the forced one (21196) stops the motors
+        assert _command(ep, protocol.MAV_CMD_COMPONENT_ARM_DISARM, 0.0) == mav.MAV_RESULT_DENIED
+        assert sim.state().armed
+        assert _command(ep, protocol.MAV_CMD_COMPONENT_ARM_DISARM, 0.0, 21196.0) == mav.MAV_RESULT_ACCEPTED
+        assert wait_until(lambda: not sim.state().armed, 1)
 
 
 def test_cli_sitl_and_connect_with_tlog(tmp_path):

@@ -33,7 +33,7 @@ def test_takeoff_refused_while_disarmed_then_takeoff_hold_and_land(vehicle):
     vehicle.run_for(5.0)
     st = vehicle.state()
     assert st.armed and st.position_m[2] == pytest.approx(GROUND_CLEARANCE_M + 1.0, abs=0.02)
-    assert st.autopilot_mode == "HOLD"
+    assert st.autopilot_mode == "SETPOINT"  # holding the take-off point until the next setpoint
     assert vehicle.land().accepted
     vehicle.run_for(1.0)
     assert vehicle.state().autopilot_mode == "LAND"

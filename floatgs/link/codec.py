@@ -6,8 +6,10 @@ decode too). Every message received and sent goes to the session's .tlog when on
 
 from __future__ import annotations
 
+import logging
 import os
 import re
+import socket
 import threading
 import time
 from typing import Any
@@ -16,9 +18,10 @@ os.environ["MAVLINK20"] = "1"  # before pymavlink picks its wire protocol
 
 from pymavlink import mavutil  # noqa: E402
 
-from floatgs.link.signing import apply_signing  # noqa: E402
+from floatgs.link.signing import SigningStore, apply_signing  # noqa: E402
 from floatgs.link.tlog import TlogWriter  # noqa: E402
 
+log = logging.getLogger("floatgs.link")
 DIALECT = "ardupilotmega"
 mavutil.set_dialect(DIALECT)
 
@@ -82,28 +85,65 @@ class Endpoint:
     """One open MAVLink connection: thread-safe `send`, `receive` for the one I/O thread, .tlog, signing."""
 
     def __init__(self, url: str, source_system: int, source_component: int,
-                 signing_key: bytes | None = None, tlog_path: str | None = None) -> None:
+                 signing_key: bytes | None = None, tlog_path: str | None = None, *,
+                 one_peer: bool = False, signing_state: str | None = None) -> None:
+        """`one_peer`: a UDP port talks to one peer only — `lock_peer` names it (a udpin port) or it is
+        the destination (udpout); datagrams from anyone else are parsed, counted as `stray` and dropped,
+        and nothing is sent to them. `signing_state`: a file that keeps the signing timestamps across
+        restarts (floatgs.link.signing)."""
         self.url = url
         self.conn = open_connection(url, source_system, source_component)
         self.mav = self.conn.mav
         self._send_lock = threading.Lock()
-        self.tlog = TlogWriter(tlog_path) if tlog_path else None
+        self.tlog: TlogWriter | None = None
+        self.tlog_error = ""
+        if tlog_path:
+            try:
+                self.tlog = TlogWriter(tlog_path)
+            except OSError as exc:
+                self.tlog_error = f"tlog disabled: cannot open {tlog_path}: {exc.strerror or exc}"
+                log.warning(self.tlog_error)
         self.signed = signing_key is not None
+        self.signing_store: SigningStore | None = None
         if signing_key is not None:
             apply_signing(self.conn, signing_key)
+            if signing_state:
+                self.signing_store = SigningStore(signing_state, self.conn)
         self.bad_packets = 0  # BAD_DATA, and datagrams ending in a partial packet
         self.received = 0
         self.datagrams = 0
         self._udp = isinstance(self.conn, mavutil.mavudp)
         self._tcp_client = isinstance(self.conn, mavutil.mavtcp)
         self._readable = False
+        self.one_peer = one_peer and self._udp
+        self.peer: tuple[str, int] | None = None
+        self.stray = 0  # messages from a sender that is not our peer (dropped)
+        if self.one_peer and not self.conn.udp_server:
+            host, port = self.conn.destination_addr
+            self.peer = (socket.gethostbyname(host), int(port))
 
-    def send(self, msg: Any) -> None:
-        """Pack and send one message (any thread)."""
+    def send(self, msg: Any, component_id: int | None = None) -> None:
+        """Pack and send one message (any thread), as `component_id` when given (a second component
+        of this system)."""
         with self._send_lock:
-            self.mav.send(msg)
+            if component_id is None:
+                self.mav.send(msg)
+            else:
+                own, self.mav.srcComponent = self.mav.srcComponent, component_id
+                try:
+                    self.mav.send(msg)
+                finally:
+                    self.mav.srcComponent = own
             if self.tlog is not None:
                 self.tlog.write(msg.get_msgbuf())
+
+    def lock_peer(self, addr: tuple[str, int] | None) -> None:
+        """A one-peer udpin port: talk to `addr` only from now on (None: nobody until the next lock)."""
+        if not (self.one_peer and self.conn.udp_server):
+            return
+        self.peer = addr
+        self.conn.clients = {addr} if addr is not None else set()
+        self.conn.clients_last_alive = {addr: time.time()} if addr is not None else {}
 
     def wait(self, timeout_s: float) -> None:
         """Block until data may be readable or `timeout_s` passed."""
@@ -118,9 +158,10 @@ class Endpoint:
         out: list[Any] = []
         if self._udp:
             for _ in range(1000):
-                data = self._recv_datagram()
-                if data is None:
+                got = self._recv_datagram()
+                if got is None:
                     break
+                data, addr = got
                 self.datagrams += 1
                 try:
                     msgs = self.mav.parse_buffer(data) or []
@@ -132,6 +173,10 @@ class Endpoint:
                     self.bad_packets += 1
                     self._reset_parser()
                 for msg in msgs:
+                    if self.one_peer and self.peer is not None and addr != self.peer:
+                        self.stray += 1
+                        continue
+                    msg._floatgs_peer = addr
                     self._accept(msg, out)
             return out
         before = self.mav.total_bytes_received
@@ -144,19 +189,20 @@ class Endpoint:
             raise ConnectionResetError(f"{self.url}: the peer closed the connection")  # readable, yet EOF
         return out
 
-    def _recv_datagram(self) -> bytes | None:
-        """One datagram (possibly empty), or None when none is waiting; keeps mavudp's peer bookkeeping."""
+    def _recv_datagram(self) -> tuple[bytes, tuple[str, int]] | None:
+        """One datagram (possibly empty) and its sender, or None when none is waiting; keeps mavudp's
+        peer bookkeeping (a one-peer port learns its peer from `lock_peer` only)."""
         c = self.conn
         try:
             data, addr = c.port.recvfrom(65535)
         except (BlockingIOError, InterruptedError, ConnectionRefusedError):
             return None
-        if c.udp_server:
+        if c.udp_server and not self.one_peer:
             c.clients.add(addr)
             c.clients_last_alive[addr] = time.time()
         elif c.broadcast:
             c.last_address = addr
-        return data
+        return data, addr
 
     def _accept(self, msg: Any, out: list[Any]) -> None:
         if msg.get_type() == "BAD_DATA":
@@ -185,6 +231,8 @@ class Endpoint:
             return None
 
     def close(self) -> None:
+        if self.signing_store is not None:
+            self.signing_store.save()
         try:
             self.conn.close()
         except Exception:  # noqa: BLE001 - closing a dead port must not raise

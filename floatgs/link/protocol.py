@@ -6,7 +6,7 @@ HEARTBEAT.custom_mode of a FLOAT (autopilot MAV_AUTOPILOT_GENERIC, type MAV_TYPE
 
     custom_mode = MARKER << 16 | guidance << 8 | control
     control  = 1 fully-actuated (FA), 2 underactuated (UA)
-    guidance = 0 external setpoints, 1 failsafe hold, 2 failsafe land
+    guidance = 0 external setpoints, 1 failsafe hold, 2 failsafe land, 3 hold, 4 land, 5 return (commanded)
     MARKER   = 0x46 ('F'): keeps the values clear of ArduCopter's mode numbers (0–30) that generic ground
                stations apply to a coaxial vehicle, and below 2^24 so a float32 COMMAND_LONG param is exact.
 """
@@ -20,8 +20,9 @@ from floatgs.vehicle import FlightMode
 MARKER = 0x46
 CONTROL_CODES = {FlightMode.FULLY_ACTUATED: 1, FlightMode.UNDERACTUATED: 2}
 CONTROL_MODES = {v: k for k, v in CONTROL_CODES.items()}
-GUIDANCE_NAMES = {0: "setpoint", 1: "failsafe-hold", 2: "failsafe-land"}
+GUIDANCE_NAMES = {0: "setpoint", 1: "failsafe-hold", 2: "failsafe-land", 3: "hold", 4: "land", 5: "return"}
 GUIDANCE_SETPOINT, GUIDANCE_HOLD, GUIDANCE_LAND = 0, 1, 2
+GUIDANCE_CMD_HOLD, GUIDANCE_CMD_LAND, GUIDANCE_CMD_RETURN = 3, 4, 5
 
 # MAVLink numbers used here (common.xml), so this module stays free of the pymavlink import.
 MAV_TYPE_COAXIAL = 3
@@ -34,6 +35,14 @@ MAV_MODE_FLAG_GUIDED_ENABLED = 8
 MAV_MODE_FLAG_SAFETY_ARMED = 128
 MAV_CMD_DO_SET_MODE = 176
 MAV_CMD_COMPONENT_ARM_DISARM = 400
+MAV_CMD_NAV_TAKEOFF = 22
+MAV_CMD_SET_MESSAGE_INTERVAL = 511
+MAV_TYPE_ONBOARD_CONTROLLER = 18
+MAV_COMP_ID_AUTOPILOT1 = 1
+MAV_COMP_ID_ONBOARD_COMPUTER = 191
+# The FLOAT onboard computer's own command (MAV_CMD_USER_1): param1 = control code (1 FA, 2 UA). Sent to
+# the FLOAT component only; it reports the new code in its heartbeat's custom_mode.
+MAV_CMD_FLOAT_SET_CONTROL_MODE = 31010
 
 # SET_POSITION_TARGET_LOCAL_NED.type_mask bits are *ignore* flags.
 POS_IGNORE_X, POS_IGNORE_Y, POS_IGNORE_Z = 1, 2, 4
@@ -43,6 +52,7 @@ POS_FORCE = 512
 POS_IGNORE_YAW = 1024
 POS_IGNORE_YAW_RATE = 2048
 POSITION_TYPE_MASK = POS_IGNORE_VEL | POS_IGNORE_ACC | POS_IGNORE_YAW_RATE  # position + yaw: 2552
+TRAJECTORY_TYPE_MASK = POS_IGNORE_YAW_RATE  # position + velocity + acceleration + yaw: 2048
 
 # SET_ATTITUDE_TARGET.type_mask bits are ignore flags too.
 ATT_IGNORE_RATES = 1 | 2 | 4

@@ -9,6 +9,11 @@ the signature and that each stream's 48-bit timestamp increases).
 from __future__ import annotations
 
 import hashlib
+import json
+import math
+import os
+import time
+from pathlib import Path
 from typing import Any
 
 
@@ -24,3 +29,51 @@ def apply_signing(conn: Any, key: bytes, link_id: int = 0) -> None:
     if len(key) != 32:
         raise ValueError(f"signing key: expected 32 bytes, got {len(key)}")
     conn.setup_signing(key, sign_outgoing=True, allow_unsigned_callback=None, link_id=link_id)
+
+
+class SigningStore:
+    """The signing timestamps of one endpoint kept in a file across restarts, as the MAVLink signing
+    spec asks: our own timestamp restarts at max(clock, stored) and each incoming stream's last
+    accepted timestamp is restored, so a packet captured before a restart is still a replay after it.
+
+    File: JSON {"timestamp": T, "streams": [[link_id, system, component, T], ...]}, written atomically
+    (mode 0600) by `save` — call it after anything that must not be replayable (a command) and now and
+    then (`maybe_save`)."""
+
+    SAVE_EVERY_S = 10.0
+
+    def __init__(self, path: str | Path, conn: Any) -> None:
+        self.path = Path(path)
+        self.signing = conn.mav.signing
+        self._last_save = -math.inf
+        self.error = ""
+        try:
+            data = json.loads(self.path.read_text())
+            stored = int(data.get("timestamp", 0))
+            streams = {(int(a), int(b), int(c)): int(t) for a, b, c, t in data.get("streams", [])}
+        except FileNotFoundError:
+            return
+        except (OSError, ValueError, TypeError) as exc:
+            raise ValueError(f"signing state {self.path}: unreadable ({exc}); remove it to start afresh") from exc
+        self.signing.timestamp = max(self.signing.timestamp, stored + 1)
+        for key, ts in streams.items():
+            self.signing.stream_timestamps[key] = max(ts, self.signing.stream_timestamps.get(key, 0))
+
+    def save(self) -> None:
+        streams = [[*key, ts] for key, ts in sorted(self.signing.stream_timestamps.items())]
+        text = json.dumps({"timestamp": int(self.signing.timestamp), "streams": streams})
+        tmp = self.path.with_name(self.path.name + ".tmp")
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
+            with os.fdopen(fd, "w") as fh:
+                fh.write(text)
+            os.replace(tmp, self.path)
+            self.error = ""
+        except OSError as exc:
+            self.error = f"signing state {self.path}: cannot save ({exc.strerror or exc})"
+        self._last_save = time.monotonic()
+
+    def maybe_save(self) -> None:
+        if time.monotonic() - self._last_save >= self.SAVE_EVERY_S:
+            self.save()

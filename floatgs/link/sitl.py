@@ -1,31 +1,40 @@
-"""`SitlServer`: a `SimulatedVehicle` behind a MAVLink endpoint, speaking docs/mavlink.md.
+"""`SitlServer`: a `SimulatedVehicle` behind a MAVLink endpoint, answering as FLOAT, PX4 or ArduPilot.
 
-It only uses the vehicle's public interface (state, arm, disarm, set_control_mode, set_setpoint), the way
-firmware would drive its controller. One thread: send the telemetry that is due, wait for input
-until the next message is due, decode and act on what arrived, run the link-loss failsafe.
-A malformed or unexpected packet is counted and dropped, never acted on.
+It only uses the vehicle's public capabilities, the way firmware would drive its controller; what
+is autopilot-specific (heartbeat, modes, arming and takeoff rules, its parameters) is the persona's
+(floatgs.link.personas). Two threads: the link thread sends the telemetry that is due, waits for
+input until the next message is due, decodes and acts on what arrived; the failsafe thread runs the
+link-loss failsafe and the crash check on its own clock, so neither depends on the link's I/O (a
+link thread that dies is a lost link). A malformed or unexpected packet is counted and dropped.
 """
 
 from __future__ import annotations
 
+import collections
+import logging
 import math
 import threading
 import time
 from collections.abc import Callable
 from typing import Any
 
+from floatgs.control.tilt import TiltLimiter
 from floatgs.link import frames, protocol
 from floatgs.link import sitl_telemetry as tm
 from floatgs.link.battery import Battery
 from floatgs.link.codec import Endpoint, mavlink
 from floatgs.link.config import SitlConfig, load_sitl_config
 from floatgs.link.failsafe import Failsafe
+from floatgs.link.param_server import ParamServer
+from floatgs.link.personas import persona_class
 from floatgs.link.signing import key_from_passphrase
-from floatgs.vehicle import FlightMode, Setpoint, VehicleState, quat_to_rpy
+from floatgs.parameters import ParamSpec, ParamTable
+from floatgs.vehicle import Setpoint, VehicleState, quat_to_rpy
 
-GROUND_CLEARANCE_M = 0.146
-_CONTROLLERS = {protocol.MAV_TYPE_GCS, 18}  # heartbeats that keep the link alive: GCS, onboard controller
+log = logging.getLogger("floatgs.link")
+_CONTROLLERS = {protocol.MAV_TYPE_GCS, protocol.MAV_TYPE_ONBOARD_CONTROLLER}  # heartbeats that keep the link up
 _POS_LIMIT_M = 1000.0
+CRASH_TILT_RAD = math.radians(70.0)  # armed and tilted past this: crashed or flipped → motors off
 
 
 class SitlServer:
@@ -33,27 +42,31 @@ class SitlServer:
 
     def __init__(self, vehicle: Any, url: str = "udpout:127.0.0.1:14550", signing_passphrase: str | None = None,
                  config: SitlConfig | None = None, failsafe_land_s: float | None = None,
-                 system_id: int = 1, component_id: int = 1, tlog_path: str | None = None) -> None:
+                 system_id: int = 1, tlog_path: str | None = None, *, autopilot: str = "float",
+                 signing_state: str | None = None, extra_parameters: list[ParamSpec] | None = None) -> None:
         self.vehicle = vehicle
         self.config = config or load_sitl_config()
         fs = self.config.failsafe
         self.failsafe = Failsafe(fs.link_timeout_s, fs.land_after_s if failsafe_land_s is None else failsafe_land_s)
-        self.system_id, self.component_id = system_id, component_id
-        key = key_from_passphrase(signing_passphrase) if signing_passphrase else None
-        self.endpoint = Endpoint(url, system_id, component_id, key, tlog_path)
+        self.system_id = system_id
+        key = key_from_passphrase(signing_passphrase) if signing_passphrase is not None else None
         self.mav = mavlink()
-        params = getattr(getattr(vehicle, "sim", None), "params", None)
-        if params is None:
-            from floatgs.airframe.params import load_airframe
-
-            params = load_airframe()
+        self.persona = persona_class(autopilot)(self)
+        self.component_id = self.persona.fc_component
+        self.endpoint = Endpoint(url, system_id, self.component_id, key, tlog_path, signing_state=signing_state)
+        params = vehicle.sim.controller.params
+        self.tilt = TiltLimiter(params)
         self.thrust_max_n = params.rotors.thrust_max_n
         self.servo_limit_rad = math.radians(params.surfaces.servo_limit_deg)
         self.battery = Battery(self.config.battery, params.rotors.radius_m, params.rotors.air_density_kg_m3)
         self.last_gcs_heartbeat_s = -math.inf
+        self.last_setpoint_s = -math.inf
+        self._setpoint_times: collections.deque[float] = collections.deque(maxlen=64)
         self.gcs_heartbeats = 0
         self.setpoints_received = 0
         self.setpoints_ignored = 0
+        self.attitude_clamped = 0
+        self.crashes = 0
         self.commands: list[tuple[int, int]] = []  # (command, MAV_RESULT) in order
         self.setpoint_listeners: list[Callable[[Setpoint, float], None]] = []  # f(setpoint, perf_counter time)
         self._sp_pos: tuple[float, float, float] | None = None
@@ -62,39 +75,74 @@ class SitlServer:
         self._sp_rpy_s = -math.inf
         self._last_text = ""
         self._hb_soon: float | None = None
+        self._lock = threading.RLock()  # the link and failsafe threads act on the vehicle one at a time
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
-        r = self.config.telemetry
-        self._streams: list[list[Any]] = [  # [period_s, next_due_s, send(state)]
-            [1.0 / r.heartbeat_hz, 0.0, lambda st: tm.heartbeat(self.mav, st, self.failsafe.state)],
-            [1.0 / r.attitude_quaternion_hz, 0.0, lambda st: tm.attitude_quaternion(self.mav, st)],
-            [1.0 / r.attitude_hz, 0.0, lambda st: tm.attitude(self.mav, st)],
-            [1.0 / r.local_position_ned_hz, 0.0, lambda st: tm.local_position_ned(self.mav, st)],
-            [1.0 / r.position_target_local_ned_hz, 0.0, lambda st: tm.position_target_local_ned(self.mav, st)],
-            [1.0 / r.attitude_target_hz, 0.0, lambda st: tm.attitude_target(self.mav, st)],
-            [1.0 / r.actuator_output_status_hz, 0.0, lambda st: tm.actuator_output_status(self.mav, st)],
+        self._fs_thread: threading.Thread | None = None
+        self.link_error = ""
+        self._pending_status: tuple[str, str] | None = None
+        self._build_parameters(extra_parameters or [])
+        self._build_streams()
+
+    def _build_parameters(self, extra: list[ParamSpec]) -> None:
+        fs = self.failsafe
+
+        def set_link(v: float) -> None:
+            fs.link_timeout_s = v
+
+        def set_land(v: float) -> None:
+            fs.land_after_s = v
+
+        failsafe = [ParamSpec("FLT_FS_LINK_S", lambda: fs.link_timeout_s, set_link, 0.5, 60.0,
+                              "no ground-station heartbeat this long: hold position, s"),
+                    ParamSpec("FLT_FS_LAND_S", lambda: fs.land_after_s, set_land, 0.0, 600.0,
+                              "holding this long without the link: land, s")]
+        float_table = ParamTable(_vehicle_specs(self.vehicle))
+        fc_table = ParamTable([*self.persona.parameters(), *failsafe, *extra])
+        bytewise = self.persona.autopilot.bytewise_params
+        fc, fl = self.persona.fc_component, self.persona.float_component
+        if fc == fl:
+            fc_table.extend(_vehicle_specs(self.vehicle))
+            self.params = {fc: ParamServer(fc_table, self.mav, self._sender(fc), bytewise, self.say)}
+        else:
+            self.params = {fc: ParamServer(fc_table, self.mav, self._sender(fc), bytewise, self.say),
+                           fl: ParamServer(float_table, self.mav, self._sender(fl), False, self.say)}
+
+    def _build_streams(self) -> None:
+        r, fc, fl = self.config.telemetry, self.persona.fc_component, self.persona.float_component
+        mav = self.mav
+        self._streams: list[list[Any]] = [  # [period_s, next_due_s, send(state), component, message id]
+            [1.0 / r.heartbeat_hz, 0.0, None, None, 0],
+            [1.0 / r.attitude_quaternion_hz, 0.0, lambda st: tm.attitude_quaternion(mav, st), fc, 31],
+            [1.0 / r.attitude_hz, 0.0, lambda st: tm.attitude(mav, st), fc, 30],
+            [1.0 / r.local_position_ned_hz, 0.0, lambda st: tm.local_position_ned(mav, st), fc, 32],
+            [1.0 / r.position_target_local_ned_hz, 0.0, lambda st: tm.position_target_local_ned(mav, st), fc, 85],
+            [1.0 / r.attitude_target_hz, 0.0, lambda st: tm.attitude_target(mav, st), fl, 83],
+            [1.0 / r.actuator_output_status_hz, 0.0, lambda st: tm.actuator_output_status(mav, st), fl, 375],
             [1.0 / r.servo_output_raw_hz, 0.0,
-             lambda st: tm.servo_output_raw(self.mav, st, self.thrust_max_n, self.servo_limit_rad)],
-            [1.0 / r.named_values_hz, 0.0, lambda st: tm.mode_blend(self.mav, st)],
-            [1.0 / r.named_values_hz, 0.0, lambda st: tm.saturation(self.mav, st)],
-            [1.0 / r.battery_status_hz, 0.0, lambda st: tm.battery_status(self.mav, self.battery)],
-            [1.0 / r.sys_status_hz, 0.0, lambda st: tm.sys_status(self.mav, self.battery,
-                                                                    self.endpoint.packet_loss_pct(),
-                                                                    self.endpoint.bad_packets)],
+             lambda st: tm.servo_output_raw(mav, st, self.thrust_max_n, self.servo_limit_rad), fl, 36],
+            [1.0 / r.named_values_hz, 0.0, lambda st: tm.mode_blend(mav, st), fl, 251],
+            [1.0 / r.named_values_hz, 0.0, lambda st: tm.saturation(mav, st), fl, 252],
+            [1.0 / r.battery_status_hz, 0.0, lambda st: tm.battery_status(mav, self.battery), fc, 147],
+            [1.0 / r.sys_status_hz, 0.0, lambda st: tm.sys_status(mav, self.battery, self.endpoint.packet_loss_pct(),
+                                                                    self.endpoint.bad_packets), fc, 1],
         ]
 
     # -- lifecycle -----------------------------------------------------------------------------------
     def start(self) -> None:
         if self._thread is None:
             self._stop.clear()
-            self._thread = threading.Thread(target=self.run, name="sitl-link", daemon=True)
+            self._thread = threading.Thread(target=self._run_guarded, name="sitl-link", daemon=True)
+            self._fs_thread = threading.Thread(target=self._failsafe_loop, name="sitl-failsafe", daemon=True)
             self._thread.start()
+            self._fs_thread.start()
 
     def stop(self) -> None:
         self._stop.set()
-        if self._thread is not None:
-            self._thread.join(timeout=3.0)
-            self._thread = None
+        for t in (self._thread, self._fs_thread):
+            if t is not None:
+                t.join(timeout=3.0)
+        self._thread = self._fs_thread = None
 
     def close(self) -> None:
         self.stop()
@@ -102,18 +150,27 @@ class SitlServer:
 
     @property
     def gcs_connected(self) -> bool:
-        return self.failsafe.link_ok(time.monotonic(), self.last_gcs_heartbeat_s)
+        return self.link_alive and self.failsafe.link_ok(time.monotonic(), self.last_gcs_heartbeat_s)
+
+    @property
+    def link_alive(self) -> bool:
+        return self._thread is not None and self._thread.is_alive()
+
+    def _run_guarded(self) -> None:
+        try:
+            self.run()
+        except BaseException as exc:  # noqa: BLE001 - the failsafe thread sees a dead link as a lost one
+            self.link_error = f"{type(exc).__name__}: {exc}"
+            log.exception("SITL link thread died")
 
     def run(self) -> None:
-        """The server loop (returns when stopped)."""
-        last = time.monotonic()
+        """The link loop (returns when stopped)."""
         while not self._stop.is_set():
             now = time.monotonic()
             st = self.vehicle.state()
-            self.battery.step(now - last, (st.actuators.f1_n, st.actuators.f2_n), st.armed)
-            last = now
-            self._failsafe_step(now, st)
             self._send_due(now, st)
+            for server in self.params.values():
+                server.pump()
             next_due = min(s[1] for s in self._streams)
             if self._hb_soon is not None:
                 next_due = min(next_due, self._hb_soon)
@@ -124,56 +181,90 @@ class SitlServer:
                 messages = []
             for msg in messages:
                 try:
-                    self._handle(msg, time.monotonic())
+                    with self._lock:
+                        self._handle(msg, time.monotonic())
                 except Exception:  # noqa: BLE001 - a message we cannot act on is dropped, never fatal
                     self.endpoint.bad_packets += 1
+            if self.endpoint.signing_store is not None:
+                self.endpoint.signing_store.maybe_save()
 
     # -- output --------------------------------------------------------------------------------------
-    def _send(self, msg: Any) -> None:
-        self.endpoint.send(msg)
+    def _sender(self, component: int) -> Callable[[Any], None]:
+        return lambda msg: self.endpoint.send(msg, component)
+
+    def say(self, text: str, severity: int | None = None) -> None:
+        """STATUSTEXT from the flight controller (any thread)."""
+        sev = self.mav.MAV_SEVERITY_INFO if severity is None else severity
+        self.endpoint.send(tm.statustext(self.mav, text, sev), self.persona.fc_component)
 
     def _send_due(self, now: float, st: VehicleState) -> None:
         if self._hb_soon is not None and now >= self._hb_soon:
             self._hb_soon = None
             self._streams[0][1] = now  # heartbeat now, then 1 Hz again
         for stream in self._streams:
-            period, due, make = stream
+            period, due, make, component, _ = stream
             if now >= due:  # keep the rate through scheduling jitter; after a long stall, restart the grid
                 stream[1] = due + period if now - due < 3.0 * period else now + period
-                self._send(make(st))
+                if make is None:
+                    for comp, hb in self.persona.heartbeats(st):
+                        self.endpoint.send(hb, comp)
+                else:
+                    self.endpoint.send(make(st), component)
         if st.status_text and st.status_text != self._last_text:
             self._last_text = st.status_text
-            severity = self.mav.MAV_SEVERITY_CRITICAL if "failsafe" in st.status_text.lower() \
-                else self.mav.MAV_SEVERITY_INFO
-            self._send(tm.statustext(self.mav, st.status_text, severity))
+            critical = any(w in st.status_text.lower() for w in ("failsafe", "crash"))
+            self.say(st.status_text, self.mav.MAV_SEVERITY_CRITICAL if critical else None)
 
-    def _status(self, text: str) -> None:
-        if hasattr(self.vehicle, "status_text"):
-            self.vehicle.status_text = text  # shown in the vehicle's next snapshot and sent as STATUSTEXT
+    def _status(self, text: str, after_mode: str | None = None) -> None:
+        """Shown in the vehicle's next snapshot and sent as STATUSTEXT; with `after_mode`, once the
+        vehicle has entered that guidance mode (which sets a text of its own)."""
+        if after_mode is None:
+            self.vehicle.status_text = text
+        else:
+            self._pending_status = (text, after_mode)
 
-    # -- failsafe ------------------------------------------------------------------------------------
+    def _heartbeat_soon(self, delay_s: float = 0.03) -> None:
+        if self.persona.immediate_heartbeat:
+            self._hb_soon = time.monotonic() + delay_s
+
+    # -- failsafe and crash check (own thread) -------------------------------------------------------
+    def _failsafe_loop(self) -> None:
+        while not self._stop.wait(0.02):
+            try:
+                with self._lock:
+                    self._failsafe_step(time.monotonic(), self.vehicle.state())
+            except Exception:  # noqa: BLE001 - the failsafe must keep running
+                log.exception("SITL failsafe step failed")
+
     def _failsafe_step(self, now: float, st: VehicleState) -> None:
-        event = self.failsafe.update(now, self.last_gcs_heartbeat_s, st.armed)
-        x, y, z = st.position_m
-        yaw = st.rpy_rad[2]
+        if self._pending_status is not None and st.autopilot_mode == self._pending_status[1]:
+            self.vehicle.status_text, self._pending_status = self._pending_status[0], None
+        if st.armed and _tilt_rad(st.quaternion_wxyz) > CRASH_TILT_RAD:
+            self.vehicle.kill()
+            self.crashes += 1
+            self._status("crash: flipped over, motors off")
+            return
+        last = self.last_gcs_heartbeat_s if self.link_alive else -math.inf
+        event = self.failsafe.update(now, last, st.armed)
         if event == "hold":
-            self.vehicle.set_setpoint(Setpoint((x, y, z), (0.0, 0.0, yaw)))
-            self._status("failsafe: link lost, holding position")
-            self._hb_soon = now
+            self.vehicle.set_autopilot_mode("HOLD")
+            self._status("failsafe: link lost, holding position", "HOLD")
+            self._heartbeat_soon(0.0)
         elif event == "land":
-            self.vehicle.set_setpoint(Setpoint((x, y, GROUND_CLEARANCE_M - 0.05), (0.0, 0.0, yaw)))
-            self._status("failsafe: landing")
-            self._hb_soon = now
-        elif self.failsafe.state == protocol.GUIDANCE_LAND and st.armed:
-            fs = self.config.failsafe
-            if z < GROUND_CLEARANCE_M + fs.landed_height_m and math.hypot(*st.velocity_m_s) < fs.landed_speed_m_s:
-                self.vehicle.disarm()
-                self._status("failsafe: landed, disarmed")
-                self._hb_soon = now + 0.05
+            self.vehicle.land()
+            self._status("failsafe: landing", "LAND")
+            self._heartbeat_soon(0.0)
+        self.persona.tick(now, st)
 
     # -- input ---------------------------------------------------------------------------------------
-    def _for_us(self, msg: Any) -> bool:
-        return msg.target_system in (0, self.system_id) and msg.target_component in (0, self.component_id)
+    def _addressed(self, msg: Any) -> int | None:
+        """Which of our components a message is for (None: not for us); broadcast goes to the FC."""
+        if msg.target_system not in (0, self.system_id):
+            return None
+        comp = msg.target_component
+        if comp in (0, self.persona.fc_component):
+            return self.persona.fc_component
+        return comp if comp == self.persona.float_component else None
 
     def _handle(self, msg: Any, now: float) -> None:
         mtype = msg.get_type()
@@ -183,56 +274,63 @@ class SitlServer:
             if msg.type in _CONTROLLERS:
                 self.last_gcs_heartbeat_s = now
                 self.gcs_heartbeats += 1
-        elif mtype in ("COMMAND_LONG", "COMMAND_INT"):
-            if self._for_us(msg):
+            return
+        if mtype in ("COMMAND_LONG", "COMMAND_INT", "SET_POSITION_TARGET_LOCAL_NED", "SET_ATTITUDE_TARGET",
+                     "PARAM_REQUEST_LIST", "PARAM_REQUEST_READ", "PARAM_SET"):
+            comp = self._addressed(msg)
+            if comp is None:
+                return
+            if mtype.startswith("COMMAND"):
                 self.last_gcs_heartbeat_s = now  # a command proves the link as well as a heartbeat
-                self._command(msg)
-        elif mtype == "SET_MODE":
-            if msg.target_system == self.system_id:
-                self._set_mode(float(msg.base_mode), float(msg.custom_mode))
-        elif mtype == "SET_POSITION_TARGET_LOCAL_NED":
-            if self._for_us(msg):
+                self._command(msg, comp)
+            elif mtype == "SET_POSITION_TARGET_LOCAL_NED" and comp == self.persona.fc_component:
                 self._position_target(msg, now)
-        elif mtype == "SET_ATTITUDE_TARGET":
-            if self._for_us(msg):
+            elif mtype == "SET_ATTITUDE_TARGET" and comp == self.persona.float_component:
                 self._attitude_target(msg, now)
+            elif mtype.startswith("PARAM") and comp in self.params:
+                self.params[comp].handle(msg)
+        elif mtype == "SET_MODE" and msg.target_system == self.system_id:
+            self._run_command(protocol.MAV_CMD_DO_SET_MODE, float(msg.base_mode), float(msg.custom_mode))
 
-    def _command(self, msg: Any) -> None:
+    def _run_command(self, command: int, *params: float) -> int:
+        p = list(params) + [0.0] * (7 - len(params))
+        fake = self.mav.MAVLink_command_long_message(self.system_id, self.component_id, command, 0, *p)
+        return self.persona.command(fake, self.vehicle.state())
+
+    def _command(self, msg: Any, comp: int) -> None:
         mav = self.mav
         cmd = msg.command
-        if cmd == protocol.MAV_CMD_COMPONENT_ARM_DISARM:
-            result = self._arm_disarm(msg.param1)
-        elif cmd == protocol.MAV_CMD_DO_SET_MODE:
-            result = self._set_mode(msg.param1, msg.param2)
+        st = self.vehicle.state()
+        if cmd == protocol.MAV_CMD_SET_MESSAGE_INTERVAL and comp == self.persona.fc_component:
+            result = self._message_interval(msg.param1, msg.param2)
+        elif comp == self.persona.fc_component:
+            result = self.persona.command(msg, st)
         else:
-            result = mav.MAV_RESULT_UNSUPPORTED
+            result = self.persona.float_command(msg)
+        if result == mav.MAV_RESULT_ACCEPTED and cmd != protocol.MAV_CMD_SET_MESSAGE_INTERVAL:
+            self._heartbeat_soon()
         self.commands.append((cmd, result))
         del self.commands[:-100]
-        self._send(mav.MAVLink_command_ack_message(cmd, result, 0, 0, msg.get_srcSystem(), msg.get_srcComponent()))
+        self.endpoint.send(mav.MAVLink_command_ack_message(cmd, result, 0, 0, msg.get_srcSystem(),
+                                                           msg.get_srcComponent()), comp)
+        if self.endpoint.signing_store is not None:
+            self.endpoint.signing_store.save()  # a command seen is never accepted again, restart or not
 
-    def _arm_disarm(self, param1: float) -> int:
-        mav = self.mav
-        if param1 == 1.0:
-            self.vehicle.arm()
-            self.failsafe.resume()
-        elif param1 == 0.0:
-            self.vehicle.disarm()
-        else:
-            return mav.MAV_RESULT_DENIED
-        self._hb_soon = time.monotonic() + 0.03
-        return mav.MAV_RESULT_ACCEPTED
+    def _message_interval(self, msg_id: float, interval_us: float) -> int:
+        streams = [s for s in self._streams if s[4] == int(msg_id) and s[2] is not None]
+        if not streams or not math.isfinite(interval_us):
+            return self.mav.MAV_RESULT_DENIED
+        for s in streams:
+            if interval_us > 0:
+                s[0] = max(0.002, interval_us * 1e-6)
+            elif interval_us < 0:
+                s[0] = math.inf  # -1: stop sending it
+        return self.mav.MAV_RESULT_ACCEPTED
 
-    def _set_mode(self, base_mode: float, custom_mode: float) -> int:
-        mav = self.mav
-        if not math.isfinite(base_mode) or not int(base_mode) & protocol.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
-            return mav.MAV_RESULT_DENIED
-        decoded = protocol.decode_custom_mode(custom_mode, strict=False)
-        if decoded is None:
-            return mav.MAV_RESULT_DENIED
-        mode: FlightMode = decoded[0]
-        self.vehicle.set_control_mode(mode)
-        self._hb_soon = time.monotonic() + 0.03
-        return mav.MAV_RESULT_ACCEPTED
+    def setpoint_rate_hz(self, window_s: float) -> float:
+        """Setpoints per second over the last `window_s` (PX4 enters OFFBOARD only on a live stream)."""
+        now = time.monotonic()
+        return sum(1 for t in self._setpoint_times if now - t <= window_s) / window_s
 
     def _position_target(self, msg: Any, now: float) -> None:
         mask = msg.type_mask
@@ -241,6 +339,8 @@ class SitlServer:
                 or not all(math.isfinite(v) and abs(v) < _POS_LIMIT_M for v in values)):
             self.setpoints_ignored += 1
             return
+        self._setpoint_times.append(now)
+        self.last_setpoint_s = now
         self._sp_pos = frames.ned_to_enu((msg.x, msg.y, msg.z))
         self._sp_yaw = None if mask & protocol.POS_IGNORE_YAW else frames.yaw_ned_to_enu(msg.yaw)
         self._apply_setpoint(now)
@@ -251,13 +351,17 @@ class SitlServer:
         if msg.type_mask & protocol.ATT_IGNORE_ATTITUDE or not 0.9 < norm < 1.1:
             self.setpoints_ignored += 1
             return
-        self._sp_rpy = quat_to_rpy(frames.quat_ned_frd_to_enu_flu(q))
+        roll, pitch, yaw = quat_to_rpy(frames.quat_ned_frd_to_enu_flu(q))
+        roll, pitch, clamped = self.tilt.clamp(roll, pitch)  # never more tilt than the servos can hold
+        self.attitude_clamped += clamped
+        self._sp_rpy = (roll, pitch, yaw)
         self._sp_rpy_s = now
-        self._apply_setpoint(now)
+        if self.persona.fc_component == self.persona.float_component:
+            self._apply_setpoint(now)
 
     def _apply_setpoint(self, now: float) -> None:
         st = self.vehicle.state()
-        if not st.armed:
+        if not st.armed or not self.persona.accepts_setpoints():
             self.setpoints_ignored += 1
             return
         if self.failsafe.active:
@@ -266,15 +370,39 @@ class SitlServer:
                 return
             self.failsafe.resume()
             self._status("failsafe cleared: following setpoints")
-            self._hb_soon = now
+            self._heartbeat_soon(0.0)
         pos = self._sp_pos if self._sp_pos is not None else st.position_m
+        yaw = self._sp_yaw if self._sp_yaw is not None else st.rpy_rad[2]
         if self._sp_rpy is not None and now - self._sp_rpy_s < 1.0:
-            rpy = self._sp_rpy
+            rpy = (self._sp_rpy[0], self._sp_rpy[1], yaw)
         else:
-            rpy = (0.0, 0.0, self._sp_yaw if self._sp_yaw is not None else st.rpy_rad[2])
+            rpy = (0.0, 0.0, yaw)
         sp = Setpoint(pos, rpy)
         self.vehicle.set_setpoint(sp)
         self.setpoints_received += 1
         t = time.perf_counter()
         for listener in self.setpoint_listeners:
             listener(sp, t)
+
+
+def _tilt_rad(q: tuple[float, float, float, float]) -> float:
+    """Angle between body z and world z: cos = 1 − 2(x² + y²)."""
+    w, x, y, z = q
+    return math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (x * x + y * y))))
+
+
+def _vehicle_specs(vehicle: Any) -> list[ParamSpec]:
+    """The simulated FLOAT's own parameters, served over MAVLink: a value set is reported at once (the
+    vehicle applies it at its next tick)."""
+    pending: dict[str, float] = {}
+    specs = []
+    for p in vehicle.fetch_parameters().parameters:
+        def get(name: str = p.name) -> float:
+            return pending.get(name, vehicle.get_parameter(name).parameter.value)
+
+        def put(value: float, name: str = p.name) -> None:
+            if vehicle.set_parameter(name, value).accepted:
+                pending[name] = value
+
+        specs.append(ParamSpec(p.name, get, put, p.min_value, p.max_value, p.description, p.integer))
+    return specs

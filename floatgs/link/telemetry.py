@@ -1,9 +1,11 @@
 """Ground-station decoding: MAVLink telemetry of one vehicle → `VehicleState`.
 
-Generic first (HEARTBEAT, ATTITUDE[_QUATERNION], LOCAL_POSITION_NED, BATTERY_STATUS, SYS_STATUS,
-STATUSTEXT decode the same from PX4, ArduPilot or a FLOAT); the FLOAT-specific parts (custom_mode,
-actuator layout) only when the heartbeat says the vehicle speaks docs/mavlink.md. Touched by one
-thread (the link's I/O loop); `vehicle_state()` returns an immutable snapshot.
+Two components of one system are tracked apart: the flight controller (the component whose heartbeat
+names an autopilot: PX4, ArduPilot, or a FLOAT SITL) and a FLOAT onboard computer (the FLOAT marker in
+its heartbeat's custom_mode). Generic telemetry (ATTITUDE[_QUATERNION], LOCAL_POSITION_NED,
+BATTERY_STATUS, SYS_STATUS, STATUSTEXT) is read from the flight controller; the FLOAT parts (FA / UA,
+mode blend, saturation, actuator layout) only from the FLOAT component. Touched by one thread (the
+link's I/O loop); `vehicle_state()` returns an immutable snapshot.
 """
 
 from __future__ import annotations
@@ -11,13 +13,50 @@ from __future__ import annotations
 import collections
 import math
 import time
+from dataclasses import dataclass
 from typing import Any
 
-from floatgs.link import frames, protocol
+from floatgs.link import autopilots, frames, protocol
 from floatgs.vehicle import Actuators, FlightMode, VehicleState
 
 _NOT_A_VEHICLE = {protocol.MAV_TYPE_GCS, 18, 26, 27}  # GCS, ONBOARD_CONTROLLER, GIMBAL, ADSB
+MAV_TYPE_ONBOARD_CONTROLLER = 18
 _UINT16_MAX = 65535
+_MAX_COMPONENTS = 64  # heartbeat sources remembered (a flood of fake ids cannot grow memory)
+_SENSOR_NAMES = {1: "gyro", 2: "accelerometer", 4: "magnetometer", 8: "barometer", 32: "GPS",
+                 1 << 15: "motor outputs", 1 << 16: "RC receiver", 1 << 21: "AHRS", 1 << 25: "battery",
+                 1 << 28: "pre-arm check"}
+
+
+@dataclass
+class Component:
+    """What one heartbeat source says about itself."""
+
+    system_id: int
+    component_id: int
+    autopilot: int
+    mav_type: int
+    custom_mode: int
+    last_heartbeat_s: float
+
+    @property
+    def is_flight_controller(self) -> bool:
+        return self.mav_type not in _NOT_A_VEHICLE and self.autopilot != protocol.MAV_AUTOPILOT_INVALID
+
+    @property
+    def is_float(self) -> bool:
+        """A FLOAT controller: our SITL's single component, or a FLOAT onboard computer."""
+        if protocol.decode_custom_mode(self.custom_mode) is None:
+            return False
+        return (protocol.is_float_heartbeat(self.autopilot, self.mav_type, self.custom_mode)
+                or (self.mav_type == MAV_TYPE_ONBOARD_CONTROLLER and self.autopilot == protocol.MAV_AUTOPILOT_INVALID))
+
+    def describe(self) -> dict:
+        return {"system_id": self.system_id, "component_id": self.component_id,
+                "autopilot": enum_name("MAV_AUTOPILOT", self.autopilot, "MAV_AUTOPILOT_"),
+                "type": enum_name("MAV_TYPE", self.mav_type, "MAV_TYPE_"),
+                "role": "flight controller" if self.is_flight_controller else
+                ("FLOAT onboard computer" if self.is_float else "other")}
 
 
 def enum_name(enum: str, value: int, prefix: str) -> str:
@@ -65,12 +104,26 @@ class RateMeter:
 
 
 class TelemetryDecoder:
-    """Folds one vehicle's messages into its state; locks onto the first vehicle heartbeat."""
+    """Folds one vehicle's messages into its state.
 
-    def __init__(self, thrust_max_n: float = 12.0, servo_limit_rad: float = math.radians(25.0)) -> None:
+    Locks onto the first flight controller heartbeat (of `system_id` when given: the user's pick when
+    several vehicles speak) and onto a FLOAT component of the same system; everything else is counted
+    and ignored.
+    """
+
+    def __init__(self, thrust_max_n: float = 12.0, servo_limit_rad: float = math.radians(25.0),
+                 system_id: int | None = None) -> None:
         self.thrust_max_n = thrust_max_n
         self.servo_limit_rad = servo_limit_rad
-        self.target: tuple[int, int] | None = None
+        self.wanted_system = system_id
+        self.target: tuple[int, int] | None = None  # the flight controller
+        self.float_target: tuple[int, int] | None = None  # the FLOAT controller (== target for our own SITL)
+        self.components: dict[tuple[int, int], Component] = {}
+        self.float_custom_mode = 0
+        self.last_float_heartbeat_s = -math.inf
+        self.sensors_present = self.sensors_enabled = self.sensors_health = 0
+        self.battery_pct = math.nan
+        self.status_history: collections.deque[tuple[float, int, str]] = collections.deque(maxlen=100)
         self.autopilot = -1
         self.mav_type = -1
         self.base_mode = 0
@@ -102,11 +155,13 @@ class TelemetryDecoder:
         self._handlers = {
             "HEARTBEAT": self._heartbeat, "ATTITUDE_QUATERNION": self._attitude_quaternion,
             "ATTITUDE": self._attitude, "LOCAL_POSITION_NED": self._local_position,
-            "SERVO_OUTPUT_RAW": self._servo_output_raw, "ACTUATOR_OUTPUT_STATUS": self._actuator_output,
             "BATTERY_STATUS": self._battery_status, "SYS_STATUS": self._sys_status,
             "STATUSTEXT": self._statustext, "POSITION_TARGET_LOCAL_NED": self._position_target,
-            "ATTITUDE_TARGET": self._attitude_target, "NAMED_VALUE_FLOAT": self._named_value,
-            "NAMED_VALUE_INT": self._named_value,
+            "ATTITUDE_TARGET": self._attitude_target,
+        }
+        self._float_handlers = {
+            "SERVO_OUTPUT_RAW": self._servo_output_raw, "ACTUATOR_OUTPUT_STATUS": self._actuator_output,
+            "NAMED_VALUE_FLOAT": self._named_value, "NAMED_VALUE_INT": self._named_value,
         }
 
     # -- input ---------------------------------------------------------------------------------------
@@ -115,27 +170,54 @@ class TelemetryDecoder:
         now_s = time.monotonic() if now_s is None else now_s
         src = (msg.get_srcSystem(), msg.get_srcComponent())
         mtype = msg.get_type()
-        if self.target is None:
-            if mtype != "HEARTBEAT" or not self._looks_like_vehicle(msg):
-                self.ignored += 1
-                return False
-            self.target = src
-        if src != self.target:
+        if mtype == "HEARTBEAT":
+            self._note_component(src, msg, now_s)
+        from_fc, from_float = src == self.target, src == self.float_target
+        if not (from_fc or from_float):
             self.ignored += 1
             return False
         self.rates.add(mtype, now_s)
-        handler = self._handlers.get(mtype)
+        handler = self._handlers.get(mtype) if from_fc else None
+        if from_float and mtype in self._float_handlers:
+            handler = self._float_handlers[mtype]
         if handler is not None:
             try:
                 handler(msg, now_s)
             except (ValueError, TypeError, ArithmeticError):  # a value we cannot use (zero quaternion, ...)
                 self.decode_errors += 1
-        return True
+        return from_fc
 
-    @staticmethod
-    def _looks_like_vehicle(msg: Any) -> bool:
-        return msg.type not in _NOT_A_VEHICLE and msg.autopilot != protocol.MAV_AUTOPILOT_INVALID
+    def _note_component(self, src: tuple[int, int], msg: Any, now_s: float) -> None:
+        comp = self.components.get(src)
+        if comp is None:
+            if len(self.components) >= _MAX_COMPONENTS:
+                return
+            comp = self.components[src] = Component(src[0], src[1], msg.autopilot, msg.type, msg.custom_mode, now_s)
+        comp.autopilot, comp.mav_type, comp.custom_mode, comp.last_heartbeat_s = \
+            msg.autopilot, msg.type, msg.custom_mode, now_s
+        if self.wanted_system is not None and src[0] != self.wanted_system:
+            return
+        if self.target is None and comp.is_flight_controller:
+            self.target = src
+        if self.target is not None and src[0] == self.target[0] and comp.is_float:
+            if self.float_target is None or self.float_target == src:
+                self.float_target = src
+                self.float_custom_mode = msg.custom_mode
+                self.last_float_heartbeat_s = now_s
 
+    def systems(self) -> dict[int, str]:
+        """Vehicles heard (system id → autopilot name), for the user to pick one when several speak."""
+        out: dict[int, str] = {}
+        for comp in self.components.values():
+            if comp.is_flight_controller:
+                out.setdefault(comp.system_id, enum_name("MAV_AUTOPILOT", comp.autopilot, "MAV_AUTOPILOT_"))
+        return out
+
+    def component_list(self) -> list[dict]:
+        """The locked vehicle's components (flight controller, FLOAT onboard computer, others)."""
+        if self.target is None:
+            return []
+        return [c.describe() for key, c in sorted(self.components.items()) if key[0] == self.target[0]]
     def _heartbeat(self, msg: Any, now_s: float) -> None:
         self.autopilot, self.mav_type = msg.autopilot, msg.type
         self.base_mode, self.custom_mode, self.system_status = msg.base_mode, msg.custom_mode, msg.system_status
@@ -181,16 +263,12 @@ class TelemetryDecoder:
                 pass
 
     def _servo_output_raw(self, msg: Any, now_s: float) -> None:
-        if not self.is_float:
-            return
         f, a = self.thrust_max_n, self.servo_limit_rad
         self._cmd = Actuators(protocol.pwm_to_thrust(msg.servo1_raw, f), protocol.pwm_to_thrust(msg.servo2_raw, f),
                               protocol.pwm_to_angle(msg.servo3_raw, a), protocol.pwm_to_angle(msg.servo4_raw, a),
                               protocol.pwm_to_angle(msg.servo5_raw, a), protocol.pwm_to_angle(msg.servo6_raw, a))
 
     def _actuator_output(self, msg: Any, now_s: float) -> None:
-        if not self.is_float:
-            return
         u = [v if math.isfinite(v) else 0.0 for v in msg.actuator[:12]]
         if msg.active & 0x3F == 0x3F:
             self._act = Actuators(*u[:6])
@@ -198,8 +276,6 @@ class TelemetryDecoder:
             self._cmd = Actuators(*u[6:12])
 
     def _named_value(self, msg: Any, now_s: float) -> None:
-        if not self.is_float:
-            return
         name = msg.name if isinstance(msg.name, str) else bytes(msg.name).decode("ascii", "replace")
         name = name.rstrip("\x00")
         if name == protocol.NAME_MODE_BLEND:
@@ -212,15 +288,29 @@ class TelemetryDecoder:
         cells = [v for v in msg.voltages if v != _UINT16_MAX]
         if cells:
             self._battery_v = sum(cells) * 1e-3
+        if 0 <= msg.battery_remaining <= 100:
+            self.battery_pct = float(msg.battery_remaining)
 
     def _sys_status(self, msg: Any, now_s: float) -> None:
         if msg.voltage_battery not in (0, _UINT16_MAX) and math.isnan(self._battery_v):
             self._battery_v = msg.voltage_battery * 1e-3
+        if 0 <= msg.battery_remaining <= 100:
+            self.battery_pct = float(msg.battery_remaining)
+        self.sensors_present = msg.onboard_control_sensors_present
+        self.sensors_enabled = msg.onboard_control_sensors_enabled
+        self.sensors_health = msg.onboard_control_sensors_health
+
+    def unhealthy_sensors(self) -> list[str]:
+        """SYS_STATUS: the sensors present and enabled that report a fault."""
+        bad = self.sensors_present & self.sensors_enabled & ~self.sensors_health
+        return [name for bit, name in _SENSOR_NAMES.items() if bad & bit] + \
+            ([f"sensor bits {bad & ~sum(_SENSOR_NAMES):#x}"] if bad & ~sum(_SENSOR_NAMES) else [])
 
     def _statustext(self, msg: Any, now_s: float) -> None:
         text = msg.text if isinstance(msg.text, str) else bytes(msg.text).decode("utf-8", "replace")
         self._status = text.rstrip("\x00")
         self.status_log.append(self._status)
+        self.status_history.append((now_s, int(msg.severity), self._status))
 
     # -- output --------------------------------------------------------------------------------------
     @property
@@ -228,8 +318,25 @@ class TelemetryDecoder:
         return bool(self.base_mode & protocol.MAV_MODE_FLAG_SAFETY_ARMED)
 
     @property
+    def float_component(self) -> bool:
+        return self.float_target is not None
+
+    @property
+    def autopilot_kind(self) -> autopilots.Autopilot | None:
+        """The flight controller's autopilot as the registry knows it (None: unknown or not yet heard)."""
+        return autopilots.detect(self.autopilot, self.mav_type, self.custom_mode) if self.heartbeats else None
+
+    def autopilot_mode(self) -> str:
+        """The flight controller's mode by name ('' before its first heartbeat)."""
+        kind = self.autopilot_kind
+        if kind is None:
+            return self.mode_string()
+        return kind.modes.name_of(self.custom_mode)
+
+    @property
     def flight_mode(self) -> FlightMode:
-        decoded = protocol.decode_custom_mode(self.custom_mode) if self.is_float else None
+        """FA / UA as the FLOAT component reports it (FA when there is none: then it means nothing)."""
+        decoded = protocol.decode_custom_mode(self.float_custom_mode) if self.float_component else None
         return decoded[0] if decoded else FlightMode.FULLY_ACTUATED
 
     @property
@@ -271,4 +378,5 @@ class TelemetryDecoder:
             mode=mode, mode_blend=blend, armed=self.armed, saturated=self._saturation_bits != 0,
             saturation=protocol.decode_saturation(self._saturation_bits),
             battery_v=self._battery_v, link_ok=link_ok, status_text=status_override or self._status,
-            autopilot_mode=self.mode_string(), float_component=self.is_float)
+            autopilot_mode=self.autopilot_mode(), float_component=self.float_component,
+            battery_pct=self.battery_pct)

@@ -1,56 +1,71 @@
-"""The ground station's view of a real (or SITL) drone: `MavlinkVehicle` implements `Vehicle`.
+"""The ground station's view of a real (or SITL) drone: `MavlinkVehicle` implements `Vehicle` (and,
+through `FlightCommands`, `AutopilotModes`, `ControlModes`, `FlightActions` and `Parameters`).
 
 One I/O thread owns the connection: it reads and decodes telemetry, sends HEARTBEAT at 1 Hz,
-streams the position + attitude setpoint at a fixed rate while the vehicle is armed and this ground
-station is in control, declares the link lost after `link_timeout_s` without a vehicle heartbeat
-(streaming stops, control is dropped) and reopens the port by itself (TCP, serial). Commands (arm,
-disarm, mode) run in the caller's thread: COMMAND_LONG, then wait for the matching COMMAND_ACK,
-with a timeout and retries; they may block for a few seconds.
+streams the setpoint at a fixed rate while the vehicle is armed and this ground station is in
+control, declares the link lost after `link_timeout_s` without a vehicle heartbeat (streaming
+stops, control is dropped) and reopens the port by itself (TCP, serial). A udpin port talks to the
+one vehicle it locked onto and ignores every other sender. If the thread ever dies, the link reads
+as lost. Commands run in the caller's thread: COMMAND_LONG to one component, then wait for that
+component's COMMAND_ACK, with a timeout and retries; they may block for a few seconds.
 """
 
 from __future__ import annotations
 
+import logging
 import math
 import threading
 import time
+from dataclasses import replace
 from typing import Any
 
 from floatgs.link import frames, protocol
 from floatgs.link.codec import Endpoint, mavlink, parse_url
+from floatgs.link.params_client import ParamClient
 from floatgs.link.signing import key_from_passphrase
 from floatgs.link.telemetry import TelemetryDecoder
-from floatgs.link.tlog import session_path
-from floatgs.vehicle import CommandResult, FlightMode, Setpoint, VehicleState, checked_setpoint
+from floatgs.link.tlog import open_session
+from floatgs.link.vehicle_actions import FlightCommands
+from floatgs.vehicle import CommandResult, Setpoint, VehicleState, checked_setpoint, rpy_to_quat
 
 GCS_SYSTEM_ID = 255
 GCS_COMPONENT_ID = 190  # MAV_COMP_ID_MISSIONPLANNER
+log = logging.getLogger("floatgs.link")
+# Stream rates asked of the flight controller once it is found (SET_MESSAGE_INTERVAL): message id → Hz.
+STREAM_RATES_HZ = {31: 50.0, 32: 50.0, 1: 2.0, 147: 2.0}  # ATTITUDE_QUATERNION, LOCAL_POSITION_NED, SYS_STATUS,
+#                                                          BATTERY_STATUS
 
 
 class _AckWait:
-    def __init__(self, command: int) -> None:
-        self.command = command
+    def __init__(self, command: int, component: tuple[int, int]) -> None:
+        self.command, self.component = command, component
         self.event = threading.Event()
         self.result: int | None = None
 
 
-class MavlinkVehicle:
+class MavlinkVehicle(FlightCommands):
     """A drone behind a MAVLink connection string (udpin:, udpout:, tcp:, serial device[,baud])."""
 
     def __init__(self, url: str, signing_passphrase: str | None = None, tlog_dir: str | None = None, *,
                  setpoint_rate_hz: float = 20.0, link_timeout_s: float = 2.0, command_timeout_s: float = 1.0,
-                 command_retries: int = 3, system_id: int = GCS_SYSTEM_ID) -> None:
+                 command_retries: int = 3, system_id: int = GCS_SYSTEM_ID, vehicle_system_id: int | None = None,
+                 signing_state: str | None = None, mode_confirm_s: float = 3.0) -> None:
         parse_url(url)  # a bad string fails here, naming it
         if not setpoint_rate_hz > 0:
             raise ValueError(f"setpoint_rate_hz: must be positive, got {setpoint_rate_hz}")
         self.url = url
-        self._key = key_from_passphrase(signing_passphrase) if signing_passphrase else None
-        self.tlog_path = str(session_path(tlog_dir)) if tlog_dir else None
+        self._key = key_from_passphrase(signing_passphrase) if signing_passphrase is not None else None
+        self.signing_state = signing_state
+        self.tlog_path, self.tlog_warning = open_session(tlog_dir)
         self.setpoint_period_s = 1.0 / setpoint_rate_hz
         self.link_timeout_s = link_timeout_s
         self.command_timeout_s = command_timeout_s
         self.command_retries = command_retries
+        self.mode_confirm_s = mode_confirm_s
         self.system_id = system_id
-        self.decoder = TelemetryDecoder()
+        self.decoder = TelemetryDecoder(system_id=vehicle_system_id)
+        self.params = ParamClient(self._send, lambda: self.decoder.target, self._bytewise,
+                                  timeout_s=command_timeout_s, retries=command_retries)
         self._endpoint: Endpoint | None = None
         self._lock = threading.Lock()  # guards the fields shared with callers below
         self._cmd_lock = threading.Lock()  # one command in flight at a time
@@ -60,59 +75,76 @@ class MavlinkVehicle:
                                         "vehicle_detected": False, "autopilot": "", "message": "connecting"}
         self._setpoint: Setpoint | None = None
         self._in_control = False
+        self._stream_since = math.inf  # when the current setpoint stream started (monotonic)
         self._connected = False
         self._message = "connecting"
+        self._dead = ""  # why the I/O thread died, if it did
         self._loss_marks: list[tuple[float, int, int]] = []
+        self.home_m: tuple[float, float, float] | None = None
         self.setpoints_sent = 0
         self.link_losses = 0
         self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="mavlink-gcs", daemon=True)
+        self._thread = threading.Thread(target=self._run_guarded, name="mavlink-gcs", daemon=True)
         self._thread.start()
 
     # -- Vehicle interface ---------------------------------------------------------------------------
     def state(self) -> VehicleState:
         with self._lock:
-            return self._state
+            state = self._state
+        if self._io_dead():
+            return replace(state, link_ok=False, status_text=self._dead_message())
+        return state
 
     def link_status(self) -> dict[str, Any]:
         with self._lock:
             status = dict(self._status)
             status["message"], status["connected"] = self._message, self._connected
         status["heartbeat_age_s"] = time.monotonic() - self.decoder.last_heartbeat_s
+        if self._io_dead():
+            status["connected"], status["message"] = False, self._dead_message()
         return status
 
+    def _io_dead(self) -> bool:
+        return not self._thread.is_alive() and not self._stop.is_set()
+
+    def _dead_message(self) -> str:
+        return f"link lost: the link thread stopped ({self._dead or 'unknown reason'})"
+
     def arm(self) -> CommandResult:
-        result = self._command(protocol.MAV_CMD_COMPONENT_ARM_DISARM, (1.0,), "arm",
-                               lambda: self.state().armed)
+        result = self._command(protocol.MAV_CMD_COMPONENT_ARM_DISARM, (1.0,), "arm", lambda: self.state().armed)
         if result.accepted:
             with self._lock:  # hold where it is until the user commands a setpoint
                 self._setpoint, self._in_control = None, False
+            st = self.state()
+            self.home_m = st.position_m
         return result
 
     def disarm(self) -> CommandResult:
-        result = self._command(protocol.MAV_CMD_COMPONENT_ARM_DISARM, (0.0,), "disarm",
+        return self._disarm(0.0, "disarm")
+
+    def _disarm(self, force: float, label: str) -> CommandResult:
+        result = self._command(protocol.MAV_CMD_COMPONENT_ARM_DISARM, (0.0, force), label,
                                lambda: not self.state().armed)
         if result.accepted:
-            with self._lock:
-                self._setpoint, self._in_control = None, False
+            self._stop_stream()
         return result
-
-    def set_control_mode(self, mode: FlightMode | str) -> CommandResult:
-        m = FlightMode.parse(mode)
-        custom = protocol.encode_custom_mode(m)
-        return self._command(protocol.MAV_CMD_DO_SET_MODE,
-                             (float(protocol.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED), float(custom)), f"mode {m.value}",
-                             lambda: (not self.decoder.is_float) or self.state().mode is m)
 
     def set_setpoint(self, setpoint: Setpoint) -> CommandResult:
         checked_setpoint(setpoint)
         with self._lock:
-            if not self._connected:
+            if not self._connected or self._io_dead():
                 return CommandResult(False, "link lost: setpoint not sent")
             if not self.decoder.armed:
                 return CommandResult(False, "disarmed: setpoints stream only while armed")
+            if not self._in_control:
+                self._stream_since = time.monotonic()
             self._setpoint, self._in_control = setpoint, True
         self._send_setpoint(setpoint)  # now, for latency; the I/O loop repeats it at the stream rate
+        kind = self.decoder.autopilot_kind
+        mode = self.decoder.autopilot_mode()
+        if kind is not None and mode != kind.setpoint_mode:
+            return CommandResult(True, f"setpoint streaming; the vehicle follows it in {kind.setpoint_mode} "
+                                       f"(now {mode})")
         return CommandResult(True, "setpoint")
 
     def close(self) -> None:
@@ -128,22 +160,51 @@ class MavlinkVehicle:
     def __exit__(self, *exc: Any) -> None:
         self.close()
 
+    # -- several vehicles on one link ----------------------------------------------------------------
+    def vehicles_seen(self) -> dict[int, str]:
+        """System id → autopilot of every vehicle heard (to pick one when several speak)."""
+        return self.decoder.systems()
+
+    def select_vehicle(self, system_id: int) -> CommandResult:
+        """Follow vehicle `system_id` from now on (its next heartbeat locks it)."""
+        if system_id not in self.vehicles_seen():
+            return CommandResult(False, f"vehicle {system_id}: not heard on this link")
+        with self._lock:
+            self._setpoint, self._in_control = None, False
+            self.decoder.wanted_system = system_id
+            self.decoder.target = self.decoder.float_target = None
+        if self._endpoint is not None:
+            self._endpoint.lock_peer(None)
+        return CommandResult(True, f"following vehicle {system_id}")
+
     # -- commands ------------------------------------------------------------------------------------
-    def _command(self, command: int, params: tuple[float, ...], label: str, done: Any) -> CommandResult:
+    def _bytewise(self) -> bool:
+        kind = self.decoder.autopilot_kind
+        return bool(kind and kind.bytewise_params)
+
+    def _send(self, msg: Any) -> None:
+        ep = self._endpoint
+        if ep is not None:
+            ep.send(msg)
+
+    def _command(self, command: int, params: tuple[float, ...], label: str, done: Any,
+                 component: tuple[int, int] | None = None) -> CommandResult:
+        """COMMAND_LONG to `component` (default: the flight controller), its COMMAND_ACK, then `done()`."""
         with self._cmd_lock:
             ep = self._endpoint
-            if ep is None or self.decoder.target is None:
+            target = component or self.decoder.target
+            if ep is None or target is None:
                 return CommandResult(False, f"{label}: no vehicle detected")
-            if not self._connected:
+            if not self._connected or self._io_dead():
                 return CommandResult(False, f"{label}: link lost")
             p = list(params) + [0.0] * (7 - len(params))
-            wait = _AckWait(command)
+            texts_before = len(self.decoder.status_history)
+            wait = _AckWait(command, target)
             self._ack = wait
             try:
                 result = None
                 for attempt in range(max(1, self.command_retries)):
-                    sysid, compid = self.decoder.target
-                    ep.send(mavlink().MAVLink_command_long_message(sysid, compid, command, attempt, *p))
+                    ep.send(mavlink().MAVLink_command_long_message(target[0], target[1], command, attempt, *p))
                     deadline = time.monotonic() + self.command_timeout_s
                     while time.monotonic() < deadline:
                         if wait.event.wait(max(0.0, deadline - time.monotonic())):
@@ -162,36 +223,70 @@ class MavlinkVehicle:
             if result != mavlink().MAV_RESULT_ACCEPTED:
                 name = mavlink().enums["MAV_RESULT"][result].name if result in mavlink().enums["MAV_RESULT"] \
                     else str(result)
-                return CommandResult(False, f"{label}: {name.removeprefix('MAV_RESULT_')}")
+                return CommandResult(False, f"{label}: {name.removeprefix('MAV_RESULT_')}"
+                                     + self._reason_since(texts_before))
             deadline = time.monotonic() + 1.5  # the vehicle reports the change in its next heartbeat
             while not done() and time.monotonic() < deadline:
                 time.sleep(0.01)
             return CommandResult(True, f"{label}: accepted" + ("" if done() else " (not yet reported)"))
 
+    def _reason_since(self, count_before: int) -> str:
+        """The vehicle's own words for a refusal: STATUSTEXT that arrived with (or just after) the ACK."""
+        deadline = time.monotonic() + 0.3
+        while len(self.decoder.status_history) <= count_before and time.monotonic() < deadline:
+            time.sleep(0.02)
+        texts = list(self.decoder.status_history)[count_before:]
+        return f" — vehicle says: {texts[-1][2]}" if texts else ""
+
+    def _stream(self, setpoint: Setpoint) -> None:
+        """Start (or retarget) the setpoint stream, whatever the autopilot's mode."""
+        with self._lock:
+            if not self._in_control:
+                self._stream_since = time.monotonic()
+            self._setpoint, self._in_control = setpoint, True
+        self._send_setpoint(setpoint)
+
+    def _stop_stream(self) -> None:
+        with self._lock:
+            self._setpoint, self._in_control = None, False
+
     def _send_setpoint(self, sp: Setpoint) -> None:
-        ep, target = self._endpoint, self.decoder.target
+        """One SET_POSITION_TARGET_LOCAL_NED (position, velocity, acceleration, yaw) to the flight
+        controller; the FA attitude as SET_ATTITUDE_TARGET to the FLOAT component only, in FA only."""
+        d = self.decoder
+        ep, target, float_target = self._endpoint, d.target, d.float_target
         if ep is None or target is None:
             return
         mav = mavlink()
         t_ms = int(time.monotonic() * 1000) & 0xFFFFFFFF
-        n, e, d = frames.enu_to_ned(sp.position_m)
+        n, e, dn = frames.enu_to_ned(sp.position_m)
+        vel = frames.enu_to_ned(sp.velocity_m_s) if sp.velocity_m_s is not None else (0.0, 0.0, 0.0)
+        acc = frames.enu_to_ned(sp.acceleration_m_s2) if sp.acceleration_m_s2 is not None else (0.0, 0.0, 0.0)
+        mask = protocol.TRAJECTORY_TYPE_MASK
+        if sp.velocity_m_s is None:
+            mask |= protocol.POS_IGNORE_VEL
+        if sp.acceleration_m_s2 is None:
+            mask |= protocol.POS_IGNORE_ACC
         yaw = frames.yaw_enu_to_ned(sp.attitude_rpy_rad[2])
-        from floatgs.vehicle import rpy_to_quat
-
-        q = frames.quat_enu_flu_to_ned_frd(rpy_to_quat(*sp.attitude_rpy_rad))
         ep.send(mav.MAVLink_set_position_target_local_ned_message(
-            t_ms, target[0], target[1], protocol.MAV_FRAME_LOCAL_NED, protocol.POSITION_TYPE_MASK,
-            n, e, d, 0, 0, 0, 0, 0, 0, yaw, 0))
-        ep.send(mav.MAVLink_set_attitude_target_message(t_ms, target[0], target[1], protocol.ATTITUDE_TYPE_MASK,
-                                                        q, 0, 0, 0, 0))
+            t_ms, target[0], target[1], protocol.MAV_FRAME_LOCAL_NED, mask, n, e, dn, *vel, *acc, yaw, 0))
+        if float_target is not None and d.flight_mode.value == "fa":
+            q = frames.quat_enu_flu_to_ned_frd(rpy_to_quat(*sp.attitude_rpy_rad))
+            ep.send(mav.MAVLink_set_attitude_target_message(t_ms, float_target[0], float_target[1],
+                                                            protocol.ATTITUDE_TYPE_MASK, q, 0, 0, 0, 0))
         self.setpoints_sent += 1
 
     # -- the I/O loop --------------------------------------------------------------------------------
     def _open(self) -> bool:
         try:
-            self._endpoint = Endpoint(self.url, self.system_id, GCS_COMPONENT_ID, self._key, self.tlog_path)
+            self._endpoint = Endpoint(self.url, self.system_id, GCS_COMPONENT_ID, self._key, self.tlog_path,
+                                      one_peer=True, signing_state=self.signing_state)
+            if self._endpoint.tlog_error:
+                self.tlog_warning, self.tlog_path = self._endpoint.tlog_error, None
             if self.decoder.target is None:
                 self._set_message(f"opened {self.url}; waiting for a vehicle heartbeat")
+            elif self._endpoint is not None:
+                self._endpoint.lock_peer(None)
             return True
         except (OSError, ValueError) as exc:
             lost = "link lost; " if self.link_losses and not self._connected else ""
@@ -203,7 +298,18 @@ class MavlinkVehicle:
             self._endpoint.close()
             self._endpoint = None
         if not self._connected:
-            self.decoder.target = None  # lock onto whichever vehicle answers on the new connection
+            self.decoder.target = self.decoder.float_target = None  # lock onto whoever answers anew
+
+    def _run_guarded(self) -> None:
+        try:
+            self._run()
+        except BaseException as exc:  # noqa: BLE001 - whatever killed it, the link now reads as lost
+            self._dead = f"{type(exc).__name__}: {exc}"
+            log.exception("MAVLink I/O thread died")
+            with self._lock:
+                self._connected, self._in_control = False, False
+                self._message = self._dead_message()
+                self._state = replace(self._state, link_ok=False, status_text=self._message)
 
     def _run(self) -> None:
         next_hb = next_sp = next_status = 0.0
@@ -221,15 +327,17 @@ class MavlinkVehicle:
             try:
                 ep.wait(max(0.0, min(next_hb, next_sp, next_status) - now))
                 for msg in ep.receive():
-                    if self._handle(msg):
+                    if self._handle(msg, ep):
                         next_status = 0.0  # a heartbeat: publish arming / mode changes at once
                         if self.decoder.heartbeats == 1:
-                            next_hb = 0.0  # introduce ourselves at once (a udpin port learns its peer now)
+                            next_hb = 0.0  # introduce ourselves at once
                 now = time.monotonic()
                 if now >= next_hb:
                     next_hb = now + 1.0
                     ep.send(mavlink().MAVLink_heartbeat_message(
                         protocol.MAV_TYPE_GCS, protocol.MAV_AUTOPILOT_INVALID, 0, 0, mavlink().MAV_STATE_ACTIVE, 3))
+                    if ep.signing_store is not None:
+                        ep.signing_store.maybe_save()
                 self._watch_link(now)
                 if now >= next_sp:
                     next_sp = now + self.setpoint_period_s
@@ -249,17 +357,32 @@ class MavlinkVehicle:
                 self._stop.wait(1.0)
         self._publish(time.monotonic())
 
-    def _handle(self, msg: Any) -> bool:
-        """Decode one message; True if it was the vehicle's heartbeat."""
-        if not self.decoder.handle(msg):
-            return False
+    def _handle(self, msg: Any, ep: Endpoint) -> bool:
+        """Decode one message; True if it was the flight controller's heartbeat."""
+        d = self.decoder
+        had_target = d.target
+        src = (msg.get_srcSystem(), msg.get_srcComponent())
+        from_fc = d.handle(msg)
+        if had_target is None and d.target is not None:  # just found the vehicle: talk to it alone
+            ep.lock_peer(getattr(msg, "_floatgs_peer", None))
+            self._request_streams(ep)
+        elif had_target is not None and d.target == src and ep.one_peer and ep.peer is None:
+            ep.lock_peer(getattr(msg, "_floatgs_peer", None))  # re-found after the port was reopened
         mtype = msg.get_type()
-        if mtype == "COMMAND_ACK":
+        if mtype == "COMMAND_ACK" and (from_fc or src == d.float_target):
             wait = self._ack
-            if wait is not None and msg.command == wait.command:
+            if wait is not None and msg.command == wait.command and src == wait.component:
                 wait.result = msg.result
                 wait.event.set()
-        return mtype == "HEARTBEAT"
+        elif mtype == "PARAM_VALUE" and from_fc:
+            self.params.on_param_value(msg)
+        return from_fc and mtype == "HEARTBEAT"
+
+    def _request_streams(self, ep: Endpoint) -> None:
+        target = self.decoder.target
+        for msg_id, hz in STREAM_RATES_HZ.items():
+            ep.send(mavlink().MAVLink_command_long_message(target[0], target[1], protocol.MAV_CMD_SET_MESSAGE_INTERVAL,
+                                                           0, float(msg_id), 1e6 / hz, 0, 0, 0, 0, 0))
 
     def _watch_link(self, now: float) -> None:
         age = now - self.decoder.last_heartbeat_s
@@ -273,6 +396,8 @@ class MavlinkVehicle:
             with self._lock:
                 self._connected, self._in_control = False, False
             self.link_losses += 1
+            if self._endpoint is not None:
+                self._endpoint.lock_peer(None)  # the vehicle may come back from another port
             self._set_message(f"link lost: no heartbeat for {age:.1f} s; setpoints stopped, reconnecting")
 
     def _set_message(self, text: str) -> None:
@@ -297,7 +422,13 @@ class MavlinkVehicle:
             connected, message = self._connected, self._message
         override = "" if connected or d.target is None else "link lost"
         state = d.vehicle_state(link_ok=connected, status_override=override)
+        ep = self._endpoint
+        tlog_error = (ep.tlog.error if ep is not None and ep.tlog is not None else "") or self.tlog_warning
         status = {"connected": connected, "heartbeat_age_s": now - d.last_heartbeat_s, "packet_loss_pct": loss,
-                  "vehicle_detected": d.target is not None, "autopilot": d.autopilot_name(), "message": message}
+                  "vehicle_detected": d.target is not None, "autopilot": d.autopilot_name(), "message": message,
+                  "autopilot_mode": d.autopilot_mode(), "float_component": d.float_component,
+                  "components": d.component_list(), "vehicles": d.systems(),
+                  "unhealthy_sensors": d.unhealthy_sensors(), "tlog_warning": tlog_error,
+                  "stray_messages": ep.stray if ep is not None else 0}
         with self._lock:
             self._state, self._status = state, status

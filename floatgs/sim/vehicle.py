@@ -21,6 +21,7 @@ from typing import Any
 from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.control.so3 import mat_to_quat
 from floatgs.control.trajectories import Reference, SetpointFilter
+from floatgs.parameters import ParamSpec
 from floatgs.scene import SceneSpec, load_scene
 from floatgs.sim.simulation import SimConfig, Simulation
 from floatgs.sim.vehicle_params import controller_parameters
@@ -87,6 +88,8 @@ class SimulatedVehicle:
         self.home_m = tuple(start_position)
         self._arm_requested = armed
         self.parameters = controller_parameters(self.sim.controller)
+        self.parameters.extend([ParamSpec("FLT_SPEED_MAX", lambda: self.filter.vmax, self._set_speed, 0.1, 5.0,
+                                          "fastest the setpoint filter moves the reference, m/s")])
         self.listeners: list[Callable[[SimulatedVehicle], None]] = []  # called in the loop after each tick
         self.scene: SceneSpec | None = spec
         self.scene_world: Any = None
@@ -228,7 +231,7 @@ class SimulatedVehicle:
                 sim.armed = True
                 self.filter.reset(tuple(st.position), (0.0, 0.0, self.state().rpy_rad[2]))
                 self.home_m = tuple(st.position)
-                self.guidance = HOLD
+                self.guidance = SETPOINT  # holding where it is until a setpoint comes
                 self.status_text = "armed"
         elif kind == "disarm":
             sim.armed = False
@@ -246,8 +249,8 @@ class SimulatedVehicle:
                 return
             st = sim.true_state()
             self.mission = None
-            self.guidance = HOLD
-            self.filter.set_target((st.position[0], st.position[1], GROUND_CLEARANCE_M + arg),
+            self.guidance = SETPOINT
+            self.filter.set_target((st.position[0], st.position[1], self.home_m[2] + arg),
                                    (0.0, 0.0, self.state().rpy_rad[2]))
             self.status_text = f"taking off to {arg:g} m"
         elif kind == "setpoint":
@@ -313,6 +316,9 @@ class SimulatedVehicle:
             self.sim.armed = False
             self._arm_requested = False
             self.status_text = "landed, disarmed"
+
+    def _set_speed(self, value: float) -> None:
+        self.filter.vmax = float(value)
 
     def _hold_here(self) -> None:
         st = self.sim.true_state()

@@ -1,0 +1,71 @@
+"""The vehicle's side of the MAVLink parameter protocol, over a `ParamTable`.
+
+PARAM_REQUEST_LIST: every parameter as PARAM_VALUE with its index and the count, sent in bursts
+from the link loop (`pump`). PARAM_REQUEST_READ: one, by name or index. PARAM_SET: validated
+against the parameter's bounds; the answer is always the PARAM_VALUE of the value now held (the new
+one, or the one kept, with a STATUSTEXT saying why). Unknown names get no answer, as the protocol says.
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+from collections.abc import Callable
+from typing import Any
+
+from floatgs.link.param_codec import decode_value, encode_value, param_id
+from floatgs.parameters import ParamTable
+
+BURST = 100  # PARAM_VALUE messages per pump
+
+
+class ParamServer:
+    def __init__(self, table: ParamTable, mav: Any, send: Callable[[Any], None], bytewise: bool,
+                 say: Callable[[str], None]) -> None:
+        self.table, self.mav, self._send, self.bytewise, self._say = table, mav, send, bytewise, say
+        self._queue: collections.deque[int] = collections.deque()
+        self.sets_refused = 0
+
+    def handle(self, msg: Any) -> bool:
+        """Act on a parameter message addressed to us; True if it was one."""
+        mtype = msg.get_type()
+        if mtype == "PARAM_REQUEST_LIST":
+            self._queue = collections.deque(range(len(self.table)))
+        elif mtype == "PARAM_REQUEST_READ":
+            name = param_id(msg)
+            names = self.table.names()
+            if name in self.table:
+                self._value(names.index(name))
+            elif not name and 0 <= msg.param_index < len(names):
+                self._value(msg.param_index)
+        elif mtype == "PARAM_SET":
+            self._set(msg)
+        else:
+            return False
+        return True
+
+    def pump(self) -> None:
+        """Send the next burst of a list request (called every loop)."""
+        for _ in range(min(BURST, len(self._queue))):
+            self._value(self._queue.popleft())
+
+    def _value(self, index: int) -> None:
+        name = self.table.names()[index]
+        p = self.table.get(name)
+        wire, ptype = encode_value(p.value, p.integer, self.bytewise)
+        self._send(self.mav.MAVLink_param_value_message(name.encode(), wire, ptype, len(self.table), index))
+
+    def _set(self, msg: Any) -> None:
+        name = param_id(msg)
+        if name not in self.table:
+            return
+        value = decode_value(msg.param_value, msg.param_type, self.bytewise)
+        spec = self.table.spec(name)
+        if spec.integer and math.isfinite(value):
+            value = float(round(value))
+        try:
+            self.table.set(name, value)
+        except ValueError as exc:
+            self.sets_refused += 1
+            self._say(f"param {exc}"[:50])
+        self._value(self.table.index(name))

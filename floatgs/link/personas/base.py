@@ -1,0 +1,183 @@
+"""What every autopilot persona shares: the flight controller and FLOAT components, arming and the
+in-air disarm rule, mode changes through one table, and the FLOAT onboard computer's FA / UA command.
+
+A persona drives the simulated FLOAT through its public capabilities only (arm, disarm, kill,
+set_control_mode, set_autopilot_mode with the FLOAT's own SETPOINT / HOLD / LAND / RETURN, takeoff,
+set_setpoint), the way firmware would drive its controller.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any, ClassVar
+
+from floatgs.link import protocol
+from floatgs.link.autopilots import FORCE_DISARM_MAGIC, Autopilot
+from floatgs.parameters import ParamSpec
+from floatgs.vehicle import FlightMode, VehicleState
+
+if TYPE_CHECKING:
+    from floatgs.link.sitl import SitlServer
+
+GROUND_CLEARANCE_M = 0.146
+AIRBORNE_HEIGHT_M = 0.05  # CoM this far above standing height, or
+AIRBORNE_SPEED_M_S = 0.3  # faster than this: in the air (a disarm must be forced)
+
+
+def airborne(st: VehicleState) -> bool:
+    speed = sum(v * v for v in st.velocity_m_s) ** 0.5
+    return st.position_m[2] > GROUND_CLEARANCE_M + AIRBORNE_HEIGHT_M or speed > AIRBORNE_SPEED_M_S
+
+
+class Persona:
+    """How the SITL answers as one autopilot (subclasses fill in the autopilot's own rules)."""
+
+    autopilot: ClassVar[Autopilot]
+    initial_mode: ClassVar[str]
+    fc_component: ClassVar[int] = protocol.MAV_COMP_ID_AUTOPILOT1
+    float_component: ClassVar[int] = protocol.MAV_COMP_ID_ONBOARD_COMPUTER
+    immediate_heartbeat: ClassVar[bool] = False  # a heartbeat at once after a change (our FLOAT does; PX4 and
+    #                                              ArduPilot keep their 1 Hz)
+    guidance: ClassVar[dict[str, str]]  # autopilot mode → the simulated FLOAT's guidance mode
+
+    def __init__(self, server: SitlServer) -> None:
+        self.server = server
+        self.vehicle = server.vehicle
+        self.mav = server.mav
+        self.mode = self.initial_mode
+
+    # -- identity ------------------------------------------------------------------------------------
+    def reported_mode(self) -> str:
+        """The mode the heartbeat names (a failsafe shows as the autopilot's hold or land mode)."""
+        fs = self.server.failsafe
+        if fs.state == protocol.GUIDANCE_HOLD:
+            return self.autopilot.hold_mode
+        if fs.state == protocol.GUIDANCE_LAND:
+            return self.autopilot.land_mode
+        return self.mode
+
+    def custom_mode(self, st: VehicleState) -> int:
+        return self.autopilot.modes.modes[self.reported_mode()]
+
+    def base_mode(self, st: VehicleState) -> int:
+        base = protocol.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+        return base | protocol.MAV_MODE_FLAG_SAFETY_ARMED if st.armed else base
+
+    def system_status(self, st: VehicleState) -> int:
+        if self.server.failsafe.active:
+            return self.mav.MAV_STATE_CRITICAL
+        return self.mav.MAV_STATE_ACTIVE if st.armed else self.mav.MAV_STATE_STANDBY
+
+    def heartbeats(self, st: VehicleState) -> list[tuple[int, Any]]:
+        """(component id, HEARTBEAT) of each component this vehicle has."""
+        fc = self.mav.MAVLink_heartbeat_message(protocol.MAV_TYPE_COAXIAL, self.autopilot.autopilot_id,
+                                                self.base_mode(st), self.custom_mode(st), self.system_status(st), 3)
+        onboard = self.mav.MAVLink_heartbeat_message(
+            protocol.MAV_TYPE_ONBOARD_CONTROLLER, protocol.MAV_AUTOPILOT_INVALID, 0,
+            protocol.encode_custom_mode(st.mode), self.mav.MAV_STATE_ACTIVE, 3)
+        return [(self.fc_component, fc), (self.float_component, onboard)]
+
+    # -- commands to the flight controller -------------------------------------------------------------
+    def command(self, msg: Any, st: VehicleState) -> int:
+        """MAV_RESULT of a COMMAND_LONG / COMMAND_INT addressed to the flight controller."""
+        cmd = msg.command
+        if cmd == protocol.MAV_CMD_COMPONENT_ARM_DISARM:
+            return self.arm_disarm(msg.param1, msg.param2, st)
+        if cmd == protocol.MAV_CMD_DO_SET_MODE:
+            name = self.mode_from_command(msg.param1, msg.param2, msg.param3)
+            if name is None:
+                return self.mav.MAV_RESULT_DENIED
+            return self.enter(name, st)
+        if cmd == protocol.MAV_CMD_NAV_TAKEOFF:
+            return self.takeoff(msg, st)
+        return self.mav.MAV_RESULT_UNSUPPORTED
+
+    def arm_disarm(self, param1: float, param2: float, st: VehicleState) -> int:
+        mav = self.mav
+        if param1 == 1.0:
+            if st.armed:
+                return mav.MAV_RESULT_ACCEPTED
+            why = self.arming_denied(st)
+            if why:
+                self.server.say(why, mav.MAV_SEVERITY_CRITICAL)
+                return mav.MAV_RESULT_DENIED
+            self.vehicle.arm()
+            self.server.failsafe.resume()
+            self.on_armed()
+            return mav.MAV_RESULT_ACCEPTED
+        if param1 == 0.0:
+            forced = param2 == FORCE_DISARM_MAGIC
+            if st.armed and airborne(st) and not forced:
+                self.server.say("Disarming denied: not landed (force it to kill the motors)",
+                                mav.MAV_SEVERITY_CRITICAL)
+                return mav.MAV_RESULT_DENIED
+            if forced:
+                self.vehicle.kill()
+                self.server.say("Motors killed: forced disarm", mav.MAV_SEVERITY_CRITICAL)
+            else:
+                self.vehicle.disarm()
+            return mav.MAV_RESULT_ACCEPTED
+        return mav.MAV_RESULT_DENIED
+
+    def arming_denied(self, st: VehicleState) -> str:
+        """Why arming is refused now ('' when it is allowed)."""
+        return ""
+
+    def on_armed(self) -> None:
+        """Arming puts the simulated FLOAT in the guidance of the current mode."""
+        self._drive(self.mode)
+
+    def mode_from_command(self, p1: float, p2: float, p3: float) -> str | None:
+        """The mode a DO_SET_MODE asks for, read as this autopilot reads it (None: not one of its modes)."""
+        if not int(p1) & protocol.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+            return None
+        return self._mode_named(int(p2))
+
+    def _mode_named(self, custom: int) -> str | None:
+        table = self.autopilot.modes
+        ident = table.identity(custom)
+        for name, value in table.modes.items():
+            if value == ident and name in table.selectable:
+                return name
+        return None
+
+    def enter(self, name: str, st: VehicleState) -> int:
+        """Switch to mode `name` (already one of ours); MAV_RESULT."""
+        self.mode = name
+        if self.server.failsafe.active and st.armed:
+            self.server.failsafe.resume()
+        self._drive(name)
+        return self.mav.MAV_RESULT_ACCEPTED
+
+    def _drive(self, name: str) -> None:
+        if self.vehicle.state().armed or self._arming():
+            self.vehicle.set_autopilot_mode(self.guidance[name])
+
+    def _arming(self) -> bool:
+        return getattr(self.vehicle, "_arm_requested", False)
+
+    def takeoff(self, msg: Any, st: VehicleState) -> int:
+        return self.mav.MAV_RESULT_UNSUPPORTED
+
+    def accepts_setpoints(self) -> bool:
+        return self.mode == self.autopilot.setpoint_mode and not self.server.failsafe.active
+
+    def tick(self, now: float, st: VehicleState) -> None:
+        """Called every loop: the autopilot's own time-outs."""
+
+    def parameters(self) -> list[ParamSpec]:
+        """The autopilot's own parameters (served by the flight controller)."""
+        return []
+
+    # -- the FLOAT onboard computer ------------------------------------------------------------------
+    def float_command(self, msg: Any) -> int:
+        """MAV_RESULT of a command addressed to the FLOAT component."""
+        if msg.command != protocol.MAV_CMD_FLOAT_SET_CONTROL_MODE:
+            return self.mav.MAV_RESULT_UNSUPPORTED
+        mode = protocol.CONTROL_MODES.get(int(msg.param1)) if msg.param1 in (1.0, 2.0) else None
+        if mode is None:
+            return self.mav.MAV_RESULT_DENIED
+        self.vehicle.set_control_mode(mode)
+        return self.mav.MAV_RESULT_ACCEPTED
+
+    def control_mode(self, mode: FlightMode) -> None:
+        self.vehicle.set_control_mode(mode)

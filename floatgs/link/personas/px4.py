@@ -1,0 +1,101 @@
+"""The PX4 persona, after PX4's documentation (flight modes, Offboard mode, commander parameters).
+
+- Heartbeat: autopilot MAV_AUTOPILOT_PX4, custom_mode = sub_mode << 24 | main_mode << 16; it stays
+  at 1 Hz (no extra heartbeat after a change). A FLOAT onboard computer is a second component (191).
+- DO_SET_MODE: param2 is the main mode, param3 the AUTO sub mode; a number that is not a PX4 mode
+  is denied. OFFBOARD is entered only while a setpoint stream is running (more than 2 Hz over the
+  last second, else TEMPORARILY_REJECTED) and follows SET_POSITION_TARGET_LOCAL_NED; without a
+  setpoint for COM_OF_LOSS_T it falls back to the mode COM_OBL_RC_ACT names.
+- MAV_CMD_NAV_TAKEOFF: AUTO.TAKEOFF to MIS_TAKEOFF_ALT, then AUTO.LOITER.
+- A disarm in the air is denied unless forced (param2 = 21196).
+- Integer parameters travel bytewise.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+from floatgs.link import autopilots, protocol
+from floatgs.link.personas.base import Persona, airborne
+from floatgs.parameters import ParamSpec
+from floatgs.vehicle import VehicleState
+
+HOLD, SETPOINT, LAND, RETURN = "HOLD", "SETPOINT", "LAND", "RETURN"
+OBL_ACTIONS = {0: "POSCTL", 1: "ALTCTL", 2: "MANUAL", 3: "AUTO.RTL", 4: "AUTO.LAND", 5: "AUTO.LOITER"}
+STREAM_MIN_HZ = 2.0
+
+
+class Px4Persona(Persona):
+    autopilot = autopilots.PX4
+    initial_mode = "POSCTL"
+    # Without sticks (no RC in the SITL) the manual modes hold position, as POSCTL does with centred sticks.
+    guidance = {"MANUAL": HOLD, "STABILIZED": HOLD, "ALTCTL": HOLD, "POSCTL": HOLD, "AUTO.LOITER": HOLD,
+                "OFFBOARD": SETPOINT, "AUTO.TAKEOFF": SETPOINT, "AUTO.RTL": RETURN, "AUTO.LAND": LAND}
+
+    def __init__(self, server: Any) -> None:
+        super().__init__(server)
+        self.offboard_loss_s = 1.0  # COM_OF_LOSS_T
+        self.offboard_loss_action = 0  # COM_OBL_RC_ACT
+        self.takeoff_alt_m = 1.0  # MIS_TAKEOFF_ALT
+        self._takeoff_z: float | None = None
+
+    def mode_from_command(self, p1: float, p2: float, p3: float) -> str | None:
+        if not (math.isfinite(p2) and math.isfinite(p3)) or not int(p1) & protocol.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+            return None
+        main, sub = int(p2), int(p3)
+        if not (0 <= main <= 255 and 0 <= sub <= 255):
+            return None
+        return self._mode_named(sub << 24 | main << 16)
+
+    def enter(self, name: str, st: VehicleState) -> int:
+        if name == "OFFBOARD" and self.server.setpoint_rate_hz(1.0) <= STREAM_MIN_HZ:
+            self.server.say("Switching to OFFBOARD is not available: no setpoint stream",
+                            self.mav.MAV_SEVERITY_CRITICAL)
+            return self.mav.MAV_RESULT_TEMPORARILY_REJECTED
+        if name == "AUTO.TAKEOFF":
+            return self._takeoff(st)
+        return super().enter(name, st)
+
+    def takeoff(self, msg: Any, st: VehicleState) -> int:
+        return self._takeoff(st)
+
+    def _takeoff(self, st: VehicleState) -> int:
+        if not st.armed:
+            self.server.say("Takeoff denied: disarmed", self.mav.MAV_SEVERITY_CRITICAL)
+            return self.mav.MAV_RESULT_DENIED
+        self.mode = "AUTO.TAKEOFF"
+        r = self.vehicle.takeoff(self.takeoff_alt_m)
+        self._takeoff_z = st.position_m[2] + self.takeoff_alt_m if r.accepted else None
+        return self.mav.MAV_RESULT_ACCEPTED if r.accepted else self.mav.MAV_RESULT_FAILED
+
+    def tick(self, now: float, st: VehicleState) -> None:
+        if self.mode == "OFFBOARD" and st.armed and now - self.server.last_setpoint_s > self.offboard_loss_s:
+            fallback = OBL_ACTIONS.get(self.offboard_loss_action, "POSCTL")
+            self.server.say(f"Offboard lost: no setpoint for {self.offboard_loss_s:g} s, switching to {fallback}",
+                            self.mav.MAV_SEVERITY_WARNING)
+            super().enter(fallback, st)
+        if self.mode == "AUTO.TAKEOFF" and self._takeoff_z is not None and st.position_m[2] > self._takeoff_z - 0.05:
+            self._takeoff_z = None
+            super().enter("AUTO.LOITER", st)
+        if not st.armed and not airborne(st) and self.mode in ("AUTO.LAND", "AUTO.RTL"):
+            pass  # PX4 stays in the mode it landed in
+
+    def parameters(self) -> list[ParamSpec]:
+        def set_loss(v: float) -> None:
+            self.offboard_loss_s = v
+
+        def set_action(v: float) -> None:
+            self.offboard_loss_action = int(v)
+
+        def set_alt(v: float) -> None:
+            self.takeoff_alt_m = v
+
+        return [
+            ParamSpec("COM_OF_LOSS_T", lambda: self.offboard_loss_s, set_loss, 0.0, 60.0,
+                      "offboard lost after this long without a setpoint, s"),
+            ParamSpec("COM_OBL_RC_ACT", lambda: self.offboard_loss_action, set_action, 0, 5,
+                      "mode after offboard loss: 0 POSCTL, 1 ALTCTL, 2 MANUAL, 3 RTL, 4 LAND, 5 LOITER", integer=True),
+            ParamSpec("MIS_TAKEOFF_ALT", lambda: self.takeoff_alt_m, set_alt, 0.1, 10.0,
+                      "AUTO.TAKEOFF climbs this high above the arming point, m"),
+        ]

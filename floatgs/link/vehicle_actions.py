@@ -1,0 +1,169 @@
+"""What `MavlinkVehicle` does beyond the `Vehicle` core: autopilot modes by name (confirmed from the
+heartbeat), the FLOAT FA / UA command to the FLOAT component, take off / land / return / kill the way
+the vehicle's autopilot expects (floatgs.link.autopilots), and its parameters."""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import TYPE_CHECKING, Any
+
+from floatgs.link import protocol
+from floatgs.link.autopilots import FORCE_DISARM_MAGIC
+from floatgs.vehicle import CommandResult, FlightMode, ParamList, ParamResult, Setpoint
+
+if TYPE_CHECKING:
+    from floatgs.link.params_client import ParamClient
+    from floatgs.link.telemetry import TelemetryDecoder
+
+TAKEOFF_MAX_M = 10.0
+
+
+class FlightCommands:
+    """Mixed into `MavlinkVehicle` (which provides `decoder`, `params`, `_command`, `_stream`, ...)."""
+
+    decoder: TelemetryDecoder
+    params: ParamClient
+    mode_confirm_s: float
+    home_m: tuple[float, float, float] | None
+    _stream_since: float
+
+    # -- AutopilotModes --------------------------------------------------------------------------------
+    def available_modes(self) -> tuple[str, ...]:
+        kind = self.decoder.autopilot_kind
+        return kind.modes.names() if kind is not None else ()
+
+    def set_autopilot_mode(self, name: str) -> CommandResult:
+        """DO_SET_MODE encoded for this autopilot, to the flight controller; accepted once the
+        heartbeat reports the mode (a refusal, or a mode that never shows up, is reported as such)."""
+        kind = self.decoder.autopilot_kind
+        if kind is None:
+            return CommandResult(False, f"mode {name!r}: unknown autopilot {self.decoder.autopilot_name()!r}; "
+                                        "its modes cannot be encoded")
+        try:
+            mode = kind.modes.lookup(name)
+        except ValueError as exc:
+            return CommandResult(False, str(exc))
+        p1, p2, p3 = kind.modes.command_params(mode, self.decoder.custom_mode)
+        result = self._command(protocol.MAV_CMD_DO_SET_MODE, (p1, p2, p3), f"mode {mode}",
+                               lambda: self.decoder.autopilot_mode() == mode)
+        if not result.accepted:
+            return result
+        return self._confirm(lambda: self.decoder.autopilot_mode() == mode, f"mode {mode}",
+                             lambda: f"accepted, but the vehicle still reports {self.decoder.autopilot_mode()}")
+
+    def _confirm(self, done: Any, label: str, failure: Any) -> CommandResult:
+        deadline = time.monotonic() + self.mode_confirm_s
+        while not done() and time.monotonic() < deadline:
+            time.sleep(0.01)
+        if done():
+            return CommandResult(True, f"{label}: confirmed by the vehicle")
+        return CommandResult(False, f"{label}: {failure()} after {self.mode_confirm_s:g} s")
+
+    # -- ControlModes (the FLOAT component) -----------------------------------------------------------
+    def set_control_mode(self, mode: FlightMode | str) -> CommandResult:
+        m = FlightMode.parse(mode)
+        target = self.decoder.float_target
+        if target is None:
+            return CommandResult(False, f"{m.value.upper()}: no FLOAT controller on this link (FA / UA is a "
+                                        "command to the FLOAT onboard computer, not an autopilot mode)")
+        code = protocol.CONTROL_CODES[m]
+        result = self._command(protocol.MAV_CMD_FLOAT_SET_CONTROL_MODE, (float(code),), m.value.upper(),
+                               lambda: self.decoder.flight_mode is m, component=target)
+        if not result.accepted:
+            return result
+        return self._confirm(lambda: self.decoder.flight_mode is m, m.value.upper(),
+                             lambda: f"accepted, but the FLOAT controller still reports "
+                                     f"{self.decoder.flight_mode.value.upper()}")
+
+    # -- FlightActions ---------------------------------------------------------------------------------
+    def takeoff(self, height_m: float) -> CommandResult:
+        """Climb `height_m` above the point where it was armed, the way its autopilot takes off."""
+        h = float(height_m)
+        if not (math.isfinite(h) and 0.1 <= h <= TAKEOFF_MAX_M):
+            return CommandResult(False, f"takeoff: height_m must be in [0.1, {TAKEOFF_MAX_M:g}] m, got {height_m}")
+        kind = self.decoder.autopilot_kind
+        if kind is None:
+            return CommandResult(False, "takeoff: no known autopilot on this link")
+        st = self.state()
+        if not st.armed:
+            return CommandResult(False, "takeoff: disarmed; arm first")
+        home = self.home_m or st.position_m
+        target = Setpoint((st.position_m[0], st.position_m[1], home[2] + h), (0.0, 0.0, st.rpy_rad[2]))
+        if kind.takeoff_command:  # ArduCopter: GUIDED, NAV_TAKEOFF, then position targets hold it there
+            if self.decoder.autopilot_mode() != kind.setpoint_mode:
+                r = self.set_autopilot_mode(kind.setpoint_mode)
+                if not r.accepted:
+                    return CommandResult(False, f"takeoff: {r.message}")
+            r = self._command(protocol.MAV_CMD_NAV_TAKEOFF, (0, 0, 0, math.nan, 0, 0, h), "takeoff", lambda: True)
+            if not r.accepted:
+                return r
+            self._stream(target)
+            return CommandResult(True, f"taking off to {h:g} m in {kind.setpoint_mode}")
+        self._stream(target)  # PX4 / FLOAT: the stream first, then the mode that follows it
+        return self.follow_setpoints(f"taking off to {h:g} m")
+
+    def follow_setpoints(self, label: str = "setpoints") -> CommandResult:
+        """Hand the vehicle to the setpoint stream (PX4 OFFBOARD after the stream has run, ArduCopter
+        GUIDED, FLOAT SETPOINT). The stream must already run (`set_setpoint`)."""
+        kind = self.decoder.autopilot_kind
+        if kind is None:
+            return CommandResult(False, f"{label}: no known autopilot on this link")
+        if self.decoder.autopilot_mode() == kind.setpoint_mode:
+            return CommandResult(True, f"{label} in {kind.setpoint_mode}")
+        wait = self._stream_since + kind.stream_before_s - time.monotonic()
+        if wait > 0:
+            time.sleep(wait)
+        r = self.set_autopilot_mode(kind.setpoint_mode)
+        return CommandResult(r.accepted, f"{label}: {r.message}")
+
+    def land(self) -> CommandResult:
+        return self._leave_stream(self._kind_attr("land_mode"))
+
+    def return_home(self) -> CommandResult:
+        return self._leave_stream(self._kind_attr("return_mode"))
+
+    def _kind_attr(self, attr: str) -> str | None:
+        kind = self.decoder.autopilot_kind
+        return getattr(kind, attr) if kind is not None else None
+
+    def _leave_stream(self, mode: str | None) -> CommandResult:
+        if mode is None:
+            return CommandResult(False, "no known autopilot on this link")
+        if not self.state().armed:
+            return CommandResult(False, f"{mode}: disarmed")
+        r = self.set_autopilot_mode(mode)
+        if r.accepted:
+            self._stop_stream()
+        return r
+
+    def kill(self) -> CommandResult:
+        """Force disarm (param2 = 21196): the motors stop in the air too."""
+        return self._disarm(FORCE_DISARM_MAGIC, "kill")
+
+    # -- Parameters ------------------------------------------------------------------------------------
+    def fetch_parameters(self) -> ParamList:
+        return self.params.fetch()
+
+    def get_parameter(self, name: str) -> ParamResult:
+        try:
+            return self.params.get(name)
+        except ValueError as exc:
+            return ParamResult(False, str(exc))
+
+    def set_parameter(self, name: str, value: float) -> ParamResult:
+        try:
+            return self.params.set(name, value)
+        except ValueError as exc:
+            return ParamResult(False, str(exc))
+
+    # provided by MavlinkVehicle
+    def state(self) -> Any: ...
+
+    def _command(self, *args: Any, **kwargs: Any) -> CommandResult: ...
+
+    def _stream(self, setpoint: Setpoint) -> None: ...
+
+    def _stop_stream(self) -> None: ...
+
+    def _disarm(self, force: float, label: str) -> CommandResult: ...
