@@ -48,6 +48,8 @@ class UdpRelay:
         self.gcs_port = free_udp_port()
         self.cut = False
         self.drop_every = 0  # > 0: drop every n-th datagram (each direction counted together)
+        self.from_gcs: list[bytes] = []  # every datagram the ground station sent (with record = True)
+        self.record = False
         self._count = 0
         self._vehicle_addr: tuple[str, int] | None = None
         self._stop = threading.Event()
@@ -71,14 +73,29 @@ class UdpRelay:
                     self._vehicle_addr = addr
                     if not self.cut:
                         self.b.sendto(data, ("127.0.0.1", self.gcs_port))
-                elif not self.cut and self._vehicle_addr is not None:
-                    self.a.sendto(data, self._vehicle_addr)
+                else:
+                    if self.record:
+                        self.from_gcs.append(data)
+                    if not self.cut and self._vehicle_addr is not None:
+                        self.a.sendto(data, self._vehicle_addr)
 
     def close(self) -> None:
         self._stop.set()
         self._thread.join(timeout=2.0)
         self.a.close()
         self.b.close()
+
+
+def decode_datagrams(datagrams: list[bytes]) -> list[Any]:
+    """The MAVLink messages in recorded datagrams (each parsed on its own)."""
+    from floatgs.link.codec import mavlink
+
+    out = []
+    for data in datagrams:
+        parser = mavlink().MAVLink(None)
+        parser.robust_parsing = True
+        out += [m for m in (parser.parse_buffer(data) or []) if m.get_type() != "BAD_DATA"]
+    return out
 
 
 @contextlib.contextmanager

@@ -91,7 +91,7 @@ def test_fuzz_vehicle_endpoint_while_hovering():
         assert server.commands == commands
         assert server.setpoints_received >= setpoints  # only the ground station's own stream
         assert gcs.link_status()["connected"]
-        assert gcs.disarm().accepted  # still answering
+        assert gcs.kill().accepted  # still answering (in the air only a forced disarm stops it)
 
 
 def test_fuzz_ground_station_endpoint():

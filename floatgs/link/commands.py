@@ -17,8 +17,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--connect", default="udpout:127.0.0.1:14550",
                    help="where to serve (default udpout:127.0.0.1:14550, a ground station listening on 14550)")
     p.add_argument("--scene", default=None, help="scene to fly in: gap, curtain or watering (default: an empty floor)")
+    p.add_argument("--autopilot", default="float", choices=sorted(_personas()),
+                   help="answer as this autopilot: float (our own contract), px4 or ardupilot (default float)")
     p.add_argument("--signing-passphrase", default=None, help="MAVLink 2 signing: accept only packets signed "
                    "with SHA-256(passphrase)")
+    p.add_argument("--signing-state", default=None, help="file keeping the signing timestamps across restarts "
+                   "(default with signing: ~/.local/state/floatgs/sitl-signing-SYSID.json)")
     p.add_argument("--failsafe-land-s", type=float, default=None,
                    help="after losing the link: hold this long, then land (default from sitl.toml: 5 s)")
     p.add_argument("--seconds", type=float, default=None, help="stop after this long (default: run until Ctrl-C)")
@@ -31,10 +35,32 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.add_argument("url", help="udpin:0.0.0.0:14550, udpout:HOST:PORT, tcp:HOST:PORT, /dev/ttyUSB0,57600 ...")
     c.add_argument("--seconds", type=float, default=5.0, help="listen this long (default 5)")
     c.add_argument("--signing-passphrase", default=None, help="sign with SHA-256(passphrase), accept only signed")
+    c.add_argument("--vehicle", type=int, default=None, help="system id of the vehicle to follow when several speak")
     c.add_argument("--tlog-dir", default="tlogs", help="record the session as DIR/floatgs-*.tlog (default tlogs)")
     c.add_argument("--no-tlog", action="store_true", help="do not record a .tlog")
     c.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     c.set_defaults(func=run_connect)
+
+    from floatgs.link import fly_commands
+
+    fly_commands.register(sub)
+
+
+def _personas() -> list[str]:
+    from floatgs.link.personas import PERSONAS
+
+    return list(PERSONAS)
+
+
+def default_signing_state(system_id: int) -> str:
+    from pathlib import Path
+
+    return str(Path.home() / ".local" / "state" / "floatgs" / f"sitl-signing-{system_id}.json")
+
+
+def check_passphrase(passphrase: str | None) -> None:
+    if passphrase is not None and not passphrase:
+        raise ValueError("--signing-passphrase: empty; give a passphrase, or leave the option out to run unsigned")
 
 
 def _vehicle_kwargs(scene: str | None) -> dict[str, Any]:
@@ -60,14 +86,19 @@ def run_sitl(args: argparse.Namespace) -> int:
         raise ValueError(f"--seconds: must be positive, got {args.seconds}")
     if not 1 <= args.system_id <= 254:
         raise ValueError(f"--system-id: must be 1..254, got {args.system_id}")
+    check_passphrase(args.signing_passphrase)
+    state = args.signing_state or (default_signing_state(args.system_id) if args.signing_passphrase else None)
     vehicle = SimulatedVehicle(**_vehicle_kwargs(args.scene))
     server = SitlServer(vehicle, args.connect, args.signing_passphrase, failsafe_land_s=args.failsafe_land_s,
-                        system_id=args.system_id, tlog_path=args.tlog)
+                        system_id=args.system_id, tlog_path=args.tlog, autopilot=args.autopilot,
+                        signing_state=state)
+    if server.endpoint.tlog_error:
+        print(f"floatgs sitl: warning: {server.endpoint.tlog_error}", file=sys.stderr, flush=True)
     stop = threading.Event()
     previous = signal.signal(signal.SIGTERM, lambda *_: stop.set())
     vehicle.start()
     server.start()
-    print(f"floatgs sitl: FLOAT vehicle, system {args.system_id}, on {args.connect}"
+    print(f"floatgs sitl: FLOAT vehicle as {args.autopilot}, system {args.system_id}, on {args.connect}"
           f"{' (signed)' if args.signing_passphrase else ''}; Ctrl-C to stop", file=sys.stderr, flush=True)
     t0 = time.monotonic()
     try:
@@ -85,17 +116,21 @@ def run_sitl(args: argparse.Namespace) -> int:
                   "mode": st.mode.value, "position_m": [round(v, 3) for v in st.position_m],
                   "gcs_heartbeats": server.gcs_heartbeats, "commands": len(server.commands),
                   "setpoints_received": server.setpoints_received, "setpoints_ignored": server.setpoints_ignored,
-                  "bad_packets": server.endpoint.bad_packets, "failsafes": server.failsafe.triggered}, args.json)
+                  "bad_packets": server.endpoint.bad_packets, "failsafes": server.failsafe.triggered,
+                  "autopilot": args.autopilot, "autopilot_mode": server.persona.reported_mode(),
+                  "crashes": server.crashes}, args.json)
     return 0
 
 
 def connect_report(url: str, seconds: float, signing_passphrase: str | None = None,
-                   tlog_dir: str | None = None) -> dict[str, Any]:
+                   tlog_dir: str | None = None, vehicle_system_id: int | None = None) -> dict[str, Any]:
     """Listen to whatever is at `url` for `seconds` and describe it."""
     from floatgs.link.vehicle import MavlinkVehicle
 
     t0 = time.monotonic()
-    with MavlinkVehicle(url, signing_passphrase, tlog_dir) as v:
+    with MavlinkVehicle(url, signing_passphrase, tlog_dir, vehicle_system_id=vehicle_system_id) as v:
+        if v.tlog_warning:
+            print(f"floatgs connect: warning: {v.tlog_warning}", file=sys.stderr, flush=True)
         time.sleep(seconds)
         d = v.decoder
         now = time.monotonic()
@@ -118,7 +153,13 @@ def connect_report(url: str, seconds: float, signing_passphrase: str | None = No
             "velocity_enu_m_s": [round(x, 3) for x in st.velocity_m_s] if d.have_position else None,
             "attitude_rpy_deg": [round(math.degrees(a), 2) for a in st.rpy_rad] if d.have_attitude else None,
             "battery_v": round(st.battery_v, 2) if math.isfinite(st.battery_v) else None,
-            "status_text": list(d.status_log)[-5:], "tlog": v.tlog_path,
+            "status_text": list(d.status_log)[-5:], "tlog": v.tlog_path, "tlog_warning": status["tlog_warning"],
+            "autopilot_mode": d.autopilot_mode(), "available_modes": list(v.available_modes()),
+            "components": d.component_list(), "float_component": d.float_component,
+            "float_component_id": d.float_target[1] if d.float_target else None,
+            "vehicles": {str(k): a for k, a in d.systems().items()},
+            "battery_pct": st.battery_pct if math.isfinite(st.battery_pct) else None,
+            "unhealthy_sensors": d.unhealthy_sensors(),
         }
     return report
 
@@ -130,6 +171,8 @@ def run_connect(args: argparse.Namespace) -> int:
     parse_url(args.url)
     if not (math.isfinite(args.seconds) and args.seconds > 0):
         raise ValueError(f"--seconds: must be positive, got {args.seconds}")
-    report = connect_report(args.url, args.seconds, args.signing_passphrase, None if args.no_tlog else args.tlog_dir)
+    check_passphrase(args.signing_passphrase)
+    report = connect_report(args.url, args.seconds, args.signing_passphrase, None if args.no_tlog else args.tlog_dir,
+                            args.vehicle)
     print_result(report, args.json)
     return 0 if report["vehicle_detected"] else 1

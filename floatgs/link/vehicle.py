@@ -246,9 +246,12 @@ class MavlinkVehicle(FlightCommands):
             self._setpoint, self._in_control = setpoint, True
         self._send_setpoint(setpoint)
 
-    def _stop_stream(self) -> None:
+    def _stop_stream(self) -> Setpoint | None:
+        """Stop streaming; the setpoint that was streamed, if any."""
         with self._lock:
+            previous = self._setpoint if self._in_control else None
             self._setpoint, self._in_control = None, False
+        return previous
 
     def _send_setpoint(self, sp: Setpoint) -> None:
         """One SET_POSITION_TARGET_LOCAL_NED (position, velocity, acceleration, yaw) to the flight

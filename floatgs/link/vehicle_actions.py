@@ -132,9 +132,10 @@ class FlightCommands:
             return CommandResult(False, "no known autopilot on this link")
         if not self.state().armed:
             return CommandResult(False, f"{mode}: disarmed")
+        previous = self._stop_stream()  # first: a setpoint arriving meanwhile would take it back
         r = self.set_autopilot_mode(mode)
-        if r.accepted:
-            self._stop_stream()
+        if not r.accepted and previous is not None:
+            self._stream(previous)
         return r
 
     def kill(self) -> CommandResult:
@@ -164,6 +165,6 @@ class FlightCommands:
 
     def _stream(self, setpoint: Setpoint) -> None: ...
 
-    def _stop_stream(self) -> None: ...
+    def _stop_stream(self) -> Setpoint | None: ...
 
     def _disarm(self, force: float, label: str) -> CommandResult: ...

@@ -132,7 +132,7 @@ class SetpointStreamer:
                 if ref.mode is not None and ref.mode != mode:
                     mode = ref.mode
                     self.vehicle.set_control_mode(mode)
-                self.vehicle.set_setpoint(Setpoint(ref.position, ref.rpy))
+                self.vehicle.set_setpoint(Setpoint(ref.position, ref.rpy, tuple(ref.velocity), tuple(ref.acceleration)))
                 t += self.period
             next_tick += self.period
             time.sleep(max(0.0, next_tick - time.perf_counter()))

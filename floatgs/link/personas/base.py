@@ -107,7 +107,7 @@ class Persona:
         if param1 == 0.0:
             forced = param2 == FORCE_DISARM_MAGIC
             if st.armed and airborne(st) and not forced:
-                self.server.say("Disarming denied: not landed (force it to kill the motors)",
+                self.server.say("Disarming denied: not landed; kill forces it",
                                 mav.MAV_SEVERITY_CRITICAL)
                 return mav.MAV_RESULT_DENIED
             if forced:

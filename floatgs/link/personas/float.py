@@ -38,6 +38,9 @@ class FloatPersona(Persona):
     def heartbeats(self, st: VehicleState) -> list[tuple[int, Any]]:
         return super().heartbeats(st)[:1]
 
+    def on_armed(self) -> None:
+        self.mode = modes.FLOAT_SETPOINT  # armed, it holds where it is until a setpoint comes
+
     def tick(self, now: float, st: VehicleState) -> None:
         # the FLOAT's own guidance moves on by itself (RETURN → LAND, a setpoint → SETPOINT): report it
         if st.armed and st.autopilot_mode in _GUIDANCE_CODE and not self.server.failsafe.active:

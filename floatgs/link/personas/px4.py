@@ -17,7 +17,7 @@ import math
 from typing import Any
 
 from floatgs.link import autopilots, protocol
-from floatgs.link.personas.base import Persona, airborne
+from floatgs.link.personas.base import Persona
 from floatgs.parameters import ParamSpec
 from floatgs.vehicle import VehicleState
 
@@ -39,6 +39,11 @@ class Px4Persona(Persona):
         self.offboard_loss_action = 0  # COM_OBL_RC_ACT
         self.takeoff_alt_m = 1.0  # MIS_TAKEOFF_ALT
         self._takeoff_z: float | None = None
+
+    def arming_denied(self, st: VehicleState) -> str:
+        if self.mode in ("AUTO.LAND", "AUTO.RTL"):
+            return f"Arming denied: not in {self.mode}, select a position or hold mode first"
+        return ""
 
     def mode_from_command(self, p1: float, p2: float, p3: float) -> str | None:
         if not (math.isfinite(p2) and math.isfinite(p3)) or not int(p1) & protocol.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
@@ -78,8 +83,6 @@ class Px4Persona(Persona):
         if self.mode == "AUTO.TAKEOFF" and self._takeoff_z is not None and st.position_m[2] > self._takeoff_z - 0.05:
             self._takeoff_z = None
             super().enter("AUTO.LOITER", st)
-        if not st.armed and not airborne(st) and self.mode in ("AUTO.LAND", "AUTO.RTL"):
-            pass  # PX4 stays in the mode it landed in
 
     def parameters(self) -> list[ParamSpec]:
         def set_loss(v: float) -> None:
