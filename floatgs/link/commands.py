@@ -158,7 +158,7 @@ def connect_report(url: str, seconds: float, signing_passphrase: str | None = No
             "components": d.component_list(), "float_component": d.float_component,
             "float_component_id": d.float_target[1] if d.float_target else None,
             "vehicles": {str(k): a for k, a in d.systems().items()},
-            "battery_pct": st.battery_pct if math.isfinite(st.battery_pct) else None,
+            "battery_pct": d.battery_pct if math.isfinite(d.battery_pct) else None,
             "unhealthy_sensors": d.unhealthy_sensors(),
         }
     return report

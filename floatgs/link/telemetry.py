@@ -379,4 +379,4 @@ class TelemetryDecoder:
             saturation=protocol.decode_saturation(self._saturation_bits),
             battery_v=self._battery_v, link_ok=link_ok, status_text=status_override or self._status,
             autopilot_mode=self.autopilot_mode(), float_component=self.float_component,
-            battery_pct=self.battery_pct)
+            battery_soc=self.battery_pct / 100.0)
