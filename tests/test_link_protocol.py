@@ -109,6 +109,8 @@ def test_cli_sitl_and_connect_with_tlog(tmp_path):
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     start = load_scene("gap").start_position_m
     try:
+        assert "Ctrl-C to stop" in sitl.stderr.readline() + sitl.stderr.readline()  # built and serving (slow
+        #                                                                          on a loaded machine)
         out = subprocess.run([sys.executable, "-m", "floatgs.cli", "connect", f"udpin:127.0.0.1:{port}",
                               "--seconds", "3", "--json", "--tlog-dir", str(tmp_path)],
                              capture_output=True, text=True, timeout=60)
