@@ -134,8 +134,8 @@ def test_the_ui_timeline_scrubs_and_play_advances(sitl_tlog, station):
         pilot.wait_for("Arming")
         open_replay(station, tlog)
         replay = station.vehicle
-        wait_until(lambda: (pilot.find("Timeline (s)") or None) and pilot.find("Timeline (s)").props.get("visible"),
-                   what="the timeline")
+        wait_until(lambda: (pilot.find("Replay", "Folder") or None) and pilot.find("Replay", "Folder").props["visible"],
+                   what="the playback folder")
         t = round(0.6 * replay.log.duration_s, 1)
         pilot.set_value("Timeline (s)", t)
         wait_until(lambda: abs(replay.time_s - t) < 1e-9, what="the scrub")

@@ -62,16 +62,19 @@ class ReplayPanel:
         self.panels, self.station, self.notify = panels, panels.station, notify
         gui = panels.gui
         guard = panels.guard
-        with gui.add_folder(REPLAY, order=2.5, expand_by_default=False):
+        # While a log plays, its controls come first (under the status line); opening one is a folder below.
+        self.folder = gui.add_folder("Replay", order=0.5, visible=False)
+        with self.folder:
+            self.info = gui.add_markdown("")
+            self.playback = gui.add_button_group("Playback", ("Play", "Pause", "Close replay"))
+            self.speed = gui.add_dropdown("Speed", tuple(f"{s:g}×" for s in SPEEDS), initial_value="1×")
+            self.timeline = gui.add_slider("Timeline (s)", 0.0, 1.0, 0.1, 0.0)
+        with gui.add_folder("Open log", order=2.5, expand_by_default=False):
             self.logs = gui.add_dropdown("Log", self._log_names() or (NO_LOGS,),
                                          hint="Recordings and MAVLink tlogs on the server, newest first")
-            self.open = gui.add_button_group("Open log", ("Open", "Refresh list"))
+            self.open = gui.add_button_group("Server's logs", ("Open", "Refresh list"))
             self.upload = gui.add_upload_button("Open a log from this computer", hint="a .tlog or a recording .csv")
-            self.info = gui.add_markdown("Replays a flight: nothing is sent to any vehicle.")
-            self.playback = gui.add_button_group("Playback", ("Play", "Pause", "Close replay"), visible=False)
-            self.speed = gui.add_dropdown("Speed", tuple(f"{s:g}×" for s in SPEEDS), initial_value="1×",
-                                          visible=False)
-            self.timeline = gui.add_slider("Timeline (s)", 0.0, 1.0, 0.1, 0.0, visible=False)
+            gui.add_markdown("Replays a flight in the view and the plots: nothing is sent to any vehicle.")
         self.open.on_click(guard(self._on_open))
         self.upload.on_upload(guard(self._on_upload))
         self.playback.on_click(guard(self._on_playback))
@@ -127,8 +130,7 @@ class ReplayPanel:
         label = f"{speed:g}×"
         self.speed.options = tuple(dict.fromkeys((*self.speed.options, label)))
         self.speed.value = label
-        for w in (self.playback, self.speed, self.timeline):
-            w.visible = True
+        self.folder.visible = True
         note = f"  \n{plain(log.note)}" if log.note else ""
         self.info.content = (f"Replaying **{plain(log.source)}** ({log.kind}, {len(log)} samples, "
                              f"{log.duration_s:.1f} s). Nothing is sent to any vehicle.{note}")
@@ -174,9 +176,7 @@ class ReplayPanel:
         replaying = isinstance(vehicle, ReplayVehicle)
         if not replaying and self._shown_log is not None:
             self._shown_log = None
-            for w in (self.playback, self.speed, self.timeline):
-                w.visible = False
-            self.info.content = "Replays a flight: nothing is sent to any vehicle."
+            self.folder.visible = False
         if replaying:
             t = round(vehicle.time_s, 1)
             if vehicle.playing and abs(self.timeline.value - t) >= 0.1:
