@@ -104,7 +104,10 @@ PROVIDERS: list[tuple[str | None, str]] = [
     (None, "floatgs.experiments.scene_bench:scene_bench"),
     ("link", "floatgs.link.bench:link_bench"),
     ("ui", "floatgs.ui.bench:ui_bench"),
+    ("soak", "floatgs.ui.soak:soak_bench"),
 ]
+# Options a provider takes as keyword arguments (from the command line), by flag.
+PROVIDER_OPTIONS: dict[str, tuple[str, ...]] = {"soak": ("minutes", "viewers")}
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -112,6 +115,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     p.add_argument("--ui", action="store_true", help="also benchmark the web UI in a headless browser")
     p.add_argument("--link", action="store_true", help="also benchmark the MAVLink link")
+    p.add_argument("--soak", action="store_true",
+                   help="also soak the web UI: a pilot flying missions in a loop with --viewers watchers")
+    p.add_argument("--minutes", type=float, default=30.0, help="--soak: how long (default 30)")
+    p.add_argument("--viewers", type=int, default=5, help="--soak: watching websocket clients (default 5)")
     p.add_argument("--only", choices=("core", "flags"), help="'flags': only the providers of the given flags")
     p.set_defaults(func=run)
 
@@ -126,6 +133,7 @@ def run(args: argparse.Namespace) -> int:
         if flag is not None and not getattr(args, flag, False):
             continue
         module, _, func = provider.partition(":")
-        result.update(getattr(importlib.import_module(module), func)())
+        options = {name: getattr(args, name) for name in PROVIDER_OPTIONS.get(flag or "", ())}
+        result.update(getattr(importlib.import_module(module), func)(**options))
     print_result(result, args.json)
     return 0

@@ -1,0 +1,262 @@
+"""`floatgs bench --soak [--minutes M] [--viewers K]`: hours without drift.
+
+`floatgs serve` runs in its own process (so its memory and CPU are its own), paced to real time. One
+pilot — a websocket client pressing the same widgets a browser would (`floatgs.ui.wsclient`) — flies
+missions in a loop: per cycle a scene (empty, gap, curtain, watering in turn), arm, a mission (the
+bi-modal figure-8 in the empty world, the scene's own mission elsewhere), a control-mode switch
+mid-mission, recording on for the mission and off after it. K watchers connect after a baseline
+decode every frame the server sends (no browser: its rendering cost on a small host would hide the
+server's); each minute they are away for 15 s (the baseline) and connect anew for 45 s, so the
+server's cost with and without them is compared over the same mix of pilot activity, and joining
+and leaving is soaked too.
+
+Figures:
+- `soak_rtf_median`, `soak_rtf_min`: simulated / wall time over 10 s wall windows, the simulated time
+  read from the status line the pilot receives ("t = … s", 0.1 s resolution: ±1 % per window);
+  a window in which the scene changed (the clock restarts) counts only its unbroken part.
+- `soak_rss_growth_mb`: the server's resident memory at the end minus after the first pilot cycle
+  (every scene, mission and recording has been through once); `soak_rss_start_mb`, `_end_mb`, `_max_mb`.
+- `soak_ws_frames_hz`: websocket frames per second a watcher received (median over every watcher
+  session; `_min` the lowest).
+- `server_cpu_per_viewer`: (the server's CPU with the watchers − without them) / K, in cores, from the
+  server process's CPU time; `server_cpu_cores_*` are the totals.
+- `soak_host_load`: the host's 1-minute load average at the start and the end (the host is shared).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import statistics
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import Any
+
+from floatgs.ui.wsclient import ViserClient
+
+WINDOW_S = 10.0
+SAMPLE_S = 0.5
+SCENES = ("empty", "gap", "curtain", "watering")
+BIMODAL = "Figure-8, bi-modal (FA → UA → FA)"
+SCENE_MISSION = "Scene mission"
+MISSION_MAX_S = 90.0
+CYCLE_S = 60.0  # watchers away for the first quarter of each minute (the baseline), connected the rest
+
+
+def _proc_cpu_s(pid: int) -> float:
+    """User + system CPU seconds of process `pid` (all its threads)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _proc_rss_mb(pid: int) -> float:
+    m = re.search(r"VmRSS:\s+(\d+) kB", Path(f"/proc/{pid}/status").read_text())
+    return int(m.group(1)) / 1024.0 if m else float("nan")
+
+
+def status_time_s(client: ViserClient) -> float | None:
+    m = re.search(r"t = (-?[0-9.]+) s", client.markdown_containing("t = ") or "")
+    return float(m.group(1)) if m else None
+
+
+def rtf_windows(samples: list[tuple[float, float]], window_s: float = WINDOW_S) -> list[float]:
+    """Real-time factors over consecutive `window_s` wall windows of (wall, simulated) samples; a step
+    back or a jump of the simulated clock (a new vehicle) is left out with its wall time."""
+    out: list[float] = []
+    sim = wall = 0.0
+    start = samples[0][0] if samples else 0.0
+    for (w0, s0), (w1, s1) in zip(samples, samples[1:], strict=False):
+        dw, ds = w1 - w0, s1 - s0
+        if 0.0 <= ds <= 3.0 * dw + 0.2:
+            sim, wall = sim + ds, wall + dw
+        if w1 - start >= window_s:
+            if wall >= 0.5 * window_s:
+                out.append(sim / wall)
+            sim = wall = 0.0
+            start = w1
+    return out
+
+
+class Pilot(threading.Thread):
+    """Flies missions in a loop through the UI until `stop` is set; counts what it did."""
+
+    def __init__(self, client: ViserClient, stop: threading.Event) -> None:
+        super().__init__(name="soak-pilot", daemon=True)
+        self.client, self.stop_event = client, stop
+        self.cycles = 0
+        self.actions: dict[str, int] = {}
+        self.errors: list[str] = []
+        self.first_cycle_time: float | None = None  # monotonic time the first cycle through every scene ended
+
+    def _do(self, what: str, fn: Any, *args: Any) -> None:
+        try:
+            fn(*args)
+            self.actions[what] = self.actions.get(what, 0) + 1
+        except Exception as exc:  # noted, and the loop goes on: the soak measures the server
+            self.errors.append(f"{what}: {type(exc).__name__}: {exc}")
+            del self.errors[:-20]
+
+    def _status(self) -> str:
+        return self.client.markdown_containing("t = ") or ""
+
+    def _wait(self, pred: Any, timeout_s: float) -> bool:
+        t_end = time.monotonic() + timeout_s
+        while time.monotonic() < t_end and not self.stop_event.is_set():
+            if pred():
+                return True
+            time.sleep(0.2)
+        return False
+
+    def run(self) -> None:
+        c = self.client
+        while not self.stop_event.is_set():
+            scene = SCENES[self.cycles % len(SCENES)]
+            if f"scene **{scene}**" not in self._status():
+                self._do("scene switch", c.set_value, "Scene", scene, "Dropdown")
+                self._wait(lambda s=scene: f"scene **{s}**" in self._status(), 60.0)
+            self._do("arm", c.set_value, "Arming", "Arm")
+            self._do("confirm arm", c.click, "Confirm arm")
+            self._wait(lambda: "**ARMED**" in self._status(), 10.0)
+            self._do("mission select", c.set_value, "Mission", BIMODAL if scene == "empty" else SCENE_MISSION)
+            time.sleep(0.3)
+            self._do("record on", c.set_value, "Record", "Start recording")
+            self._do("mission start", c.set_value, "Run", "Start")
+            self._wait(lambda: "Running" in (c.markdown_containing("Running") or ""), 10.0)
+            t_mission = time.monotonic()
+            switched = False
+            while not self.stop_event.is_set() and time.monotonic() - t_mission < MISSION_MAX_S:
+                if not c.markdown_containing("Running"):
+                    break
+                if not switched and time.monotonic() - t_mission > 8.0 and scene != "empty":
+                    self._do("mode switch", c.set_value, "Flight mode", "Underactuated")
+                    time.sleep(3.0)
+                    self._do("mode switch", c.set_value, "Flight mode", "Fully-actuated")
+                    switched = True
+                time.sleep(0.5)
+            self._do("record off", c.set_value, "Record", "Stop")
+            self.cycles += 1
+            if self.cycles == len(SCENES):
+                self.first_cycle_time = time.monotonic()
+
+
+def soak_bench(minutes: float = 30.0, viewers: int = 5) -> dict[str, Any]:
+    from floatgs.ui.browser import free_port
+
+    if not minutes > 0:
+        raise ValueError(f"--minutes: must be positive, got {minutes}")
+    if not 0 <= viewers <= 50:
+        raise ValueError(f"--viewers: must be 0..50, got {viewers}")
+    total_s = 60.0 * minutes
+    period_s = min(CYCLE_S, total_s / 4.0)
+    load0 = os.getloadavg()[0]
+    with tempfile.TemporaryDirectory(prefix="floatgs-soak-") as tmp:
+        proc = subprocess.Popen([sys.executable, "-m", "floatgs.cli", "serve", "--port", str(free_port()),
+                                 "--scene", "empty", "--recordings", str(Path(tmp) / "recordings")],
+                                cwd=tmp, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+        clients: list[ViserClient] = []
+        stop = threading.Event()
+        samples: list[tuple[float, float]] = []
+        rss: list[tuple[float, float]] = []
+        phases: list[tuple[bool, float, float]] = []  # (watchers connected, wall s, server CPU s)
+        frames_hz: list[float] = []
+        watcher_errors: list[str] = []
+        try:
+            url = _served_url(proc)
+            pilot_client = ViserClient(url)
+            clients.append(pilot_client)
+            pilot_client.wait_for("Arming")
+            pilot = Pilot(pilot_client, stop)
+            t0 = time.monotonic()
+            pilot.start()
+
+            def sample_until(t_end: float) -> None:
+                while time.monotonic() < t_end:
+                    now = time.monotonic()
+                    t = status_time_s(pilot_client)
+                    if t is not None:
+                        samples.append((now, t))
+                    rss.append((now, _proc_rss_mb(proc.pid)))
+                    time.sleep(min(SAMPLE_S, max(0.0, t_end - now)))
+
+            k = 0
+            while time.monotonic() < t0 + total_s:
+                # Each period: watchers away for a quarter (the baseline), then connected.
+                for connected, length in ((False, 0.25 * period_s), (True, 0.75 * period_s)):
+                    t_end = min(t0 + (k + (0.25 if not connected else 1.0)) * period_s, t0 + total_s)
+                    if time.monotonic() >= t_end:
+                        continue
+                    cpu0, wall0 = _proc_cpu_s(proc.pid), time.monotonic()
+                    watchers = [ViserClient(url) for _ in range(viewers)] if connected else []
+                    f0 = [w.frames for w in watchers]
+                    sample_until(t_end)
+                    wall1 = time.monotonic()
+                    frames_hz += [(w.frames - f) / (wall1 - wall0) for w, f in zip(watchers, f0, strict=True)]
+                    watcher_errors += [w.error for w in watchers if w.closed.is_set()]
+                    for w in watchers:
+                        w.close()
+                    phases.append((connected, time.monotonic() - wall0, _proc_cpu_s(proc.pid) - cpu0))
+                k += 1
+        finally:
+            stop.set()
+            for c in clients:
+                c.close()
+            proc.terminate()
+            try:
+                proc.wait(timeout=30)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait(timeout=10)
+            if proc.stdout is not None:
+                proc.stdout.close()
+    rss_warm = next((r for t, r in rss if t >= _first_cycle_time(pilot, t0, rss)), rss[0][1])
+    on = [(w, c) for connected, w, c in phases if connected]
+    off = [(w, c) for connected, w, c in phases if not connected]
+    base_cores = sum(c for _, c in off) / sum(w for w, _ in off) if off else float("nan")
+    view_cores = sum(c for _, c in on) / sum(w for w, _ in on) if on else float("nan")
+    rtfs = rtf_windows(samples)
+    return {
+        "soak_minutes": minutes, "soak_viewers": viewers,
+        "soak_rtf_median": statistics.median(rtfs) if rtfs else float("nan"),
+        "soak_rtf_min": min(rtfs) if rtfs else float("nan"),
+        "soak_rtf_windows": len(rtfs),
+        "soak_rss_start_mb": rss_warm, "soak_rss_end_mb": rss[-1][1], "soak_rss_max_mb": max(r for _, r in rss),
+        "soak_rss_growth_mb": rss[-1][1] - rss_warm,
+        "soak_ws_frames_hz": statistics.median(frames_hz) if frames_hz else float("nan"),
+        "soak_ws_frames_hz_min": min(frames_hz) if frames_hz else float("nan"),
+        "server_cpu_cores_baseline": base_cores, "server_cpu_cores_viewers": view_cores,
+        "server_cpu_per_viewer": (view_cores - base_cores) / viewers if viewers else float("nan"),
+        "soak_watcher_sessions": len(frames_hz),
+        "soak_pilot_cycles": pilot.cycles, "soak_pilot_actions": dict(pilot.actions),
+        "soak_pilot_errors": pilot.errors[-5:], "soak_watcher_errors": watcher_errors[-5:],
+        "soak_host_load": f"{load0:.2f} → {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores",
+    }
+
+
+def _first_cycle_time(pilot: Pilot, t0: float, rss: list[tuple[float, float]]) -> float:
+    """When the first pilot cycle (every scene once) ended; without one, a fifth into the run."""
+    if pilot.first_cycle_time is not None:
+        return pilot.first_cycle_time
+    return t0 + 0.2 * (rss[-1][0] - t0)
+
+
+def _served_url(proc: subprocess.Popen) -> str:
+    t_end = time.monotonic() + 120.0
+    while time.monotonic() < t_end:
+        line = proc.stdout.readline() if proc.stdout is not None else ""
+        if not line and proc.poll() is not None:
+            raise RuntimeError(f"floatgs serve exited with {proc.returncode}")
+        m = re.search(r"ground station: (\S+)", line)
+        if m:
+            threading.Thread(target=_drain, args=(proc,), daemon=True).start()
+            return m.group(1)
+    raise RuntimeError("floatgs serve printed no URL within 120 s")
+
+
+def _drain(proc: subprocess.Popen) -> None:
+    """Read the server's output so its pipe never fills (and blocks it)."""
+    for _ in proc.stdout or ():
+        pass
