@@ -185,8 +185,8 @@ def soak_bench(minutes: float = 30.0, viewers: int = 5) -> dict[str, Any]:
             k = 0
             while time.monotonic() < t0 + total_s:
                 # Each period: watchers away for a quarter (the baseline), then connected.
-                for connected, length in ((False, 0.25 * period_s), (True, 0.75 * period_s)):
-                    t_end = min(t0 + (k + (0.25 if not connected else 1.0)) * period_s, t0 + total_s)
+                for connected, ends_at in ((False, 0.25), (True, 1.0)):
+                    t_end = min(t0 + (k + ends_at) * period_s, t0 + total_s)
                     if time.monotonic() >= t_end:
                         continue
                     cpu0, wall0 = _proc_cpu_s(proc.pid), time.monotonic()
