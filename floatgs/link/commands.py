@@ -10,6 +10,8 @@ import threading
 import time
 from typing import Any
 
+from floatgs.link.signing import check_passphrase
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("sitl", help="run the simulated drone as a MAVLink vehicle (docs/mavlink.md)")
@@ -55,11 +57,6 @@ def default_signing_state(system_id: int) -> str:
     from pathlib import Path
 
     return str(Path.home() / ".local" / "state" / "floatgs" / f"sitl-signing-{system_id}.json")
-
-
-def check_passphrase(passphrase: str | None) -> None:
-    if passphrase is not None and not passphrase:
-        raise ValueError("--signing-passphrase: empty; give a passphrase, or leave the option out to run unsigned")
 
 
 def run_sitl(args: argparse.Namespace) -> int:

@@ -47,7 +47,7 @@ def _parse_goto(text: str) -> tuple[float, float, float]:
 
 def _connect(args: argparse.Namespace) -> Any:
     from floatgs.link.codec import parse_url
-    from floatgs.link.commands import check_passphrase
+    from floatgs.link.signing import check_passphrase
     from floatgs.link.vehicle import MavlinkVehicle
 
     parse_url(args.url)

@@ -77,3 +77,9 @@ class SigningStore:
     def maybe_save(self) -> None:
         if time.monotonic() - self._last_save >= self.SAVE_EVERY_S:
             self.save()
+
+
+def check_passphrase(passphrase: str | None) -> None:
+    """ValueError for an empty --signing-passphrase (None: unsigned, allowed)."""
+    if passphrase is not None and not passphrase:
+        raise ValueError("--signing-passphrase: empty; give a passphrase, or leave the option out to run unsigned")
