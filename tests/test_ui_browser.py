@@ -92,7 +92,7 @@ def test_arm_needs_the_confirmation(page, station):
     assert not station.vehicle.state().armed  # the first click only asks
     confirm.click()
     wait_until(lambda: station.vehicle.state().armed, what="armed")
-    assert page.get_by_role("button", name="Confirm arm").count() == 0
+    page.get_by_role("button", name="Confirm arm").wait_for(state="detached", timeout=5000)  # the modal closes
 
 
 def test_position_slider_flies_the_drone_there(page, station):
