@@ -1,0 +1,85 @@
+"""Untrusted text is text, in a real browser: a hostile MAVLink vehicle (a bare pymavlink sender)
+puts HTML into STATUSTEXT, and a typed connection string carries HTML into an error. Nothing runs,
+no element is made, no button hides; the text is shown as typed."""
+
+from __future__ import annotations
+
+import os
+import shutil
+import threading
+
+import pytest
+
+pytest.importorskip("playwright.sync_api", reason="the browser tests need the Python playwright package")
+if shutil.which("chromium") is None and not os.path.exists("/usr/bin/chromium"):
+    pytest.skip("the browser tests need Debian's chromium (.ci/run installs it)", allow_module_level=True)
+
+from link_support import free_udp_port, raw_client, wait_until  # noqa: E402
+
+from floatgs.link.codec import mavlink  # noqa: E402
+from floatgs.link.vehicle import MavlinkVehicle  # noqa: E402
+from floatgs.ui.app import GroundStation  # noqa: E402
+from floatgs.ui.browser import chromium, free_port, open_page  # noqa: E402
+
+HOSTILE = (
+    '<iframe srcdoc="<script>top.pwned=1</script>">',  # 44 bytes: ran in the station's origin
+    "<style>button{display:none}</style>",  # hid Arm, Mode and Take control
+    "<img src=x onerror=top.pwned=2>**bold**[a](b)",
+)
+PROBE = """() => ({
+    pwned: window.pwned ?? null,
+    iframes: document.querySelectorAll('iframe').length,
+    imgs: [...document.querySelectorAll('img')].filter(i => i.getAttribute('src') === 'x').length,
+    styles: [...document.querySelectorAll('style')].filter(s => s.textContent.includes('button{display:none}')).length,
+})"""
+
+
+def _hostile_vehicle(port: int, stop: threading.Event) -> None:
+    mav = mavlink()
+    with raw_client(f"udpout:127.0.0.1:{port}", system_id=1) as ep:
+        i = 0
+        while not stop.is_set():
+            ep.send(mav.MAVLink_heartbeat_message(2, 12, 1, 6 << 16, 4, 3))  # a PX4 quadrotor, disarmed
+            ep.send(mav.MAVLink_statustext_message(2, HOSTILE[i % len(HOSTILE)].encode()))
+            i += 1
+            stop.wait(0.4)
+
+
+def test_html_from_the_vehicle_and_the_user_stays_text(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # tlogs
+    port = free_udp_port()
+    stop = threading.Event()
+    sender = threading.Thread(target=_hostile_vehicle, args=(port, stop), daemon=True)
+    station = GroundStation(port=free_port(), scene="empty")
+    station.start()
+    try:
+        sender.start()
+        station.use_vehicle(MavlinkVehicle(f"udpin:127.0.0.1:{port}", tlog_dir=None), "MAVLink")
+        assert wait_until(lambda: station.vehicle.link_status()["connected"], 10)
+        with chromium() as browser:
+            page = open_page(browser, station.url, width=1280, height=800)
+            for text in HOSTILE:  # each is shown, literally, in the status line
+                page.get_by_text(text).first.wait_for(timeout=15000)
+            assert page.evaluate(PROBE) == {"pwned": None, "iframes": 0, "imgs": 0, "styles": 0}
+            for name in ("Take control", "Arm", "Fully-actuated"):
+                assert page.get_by_role("button", name=name, exact=True).first.is_visible(), name
+            page.screenshot(path=str(tmp_path / "hostile_statustext.png"))
+            if os.environ.get("FLOATGS_SHOTS"):
+                page.screenshot(path=os.path.join(os.environ["FLOATGS_SHOTS"], "hostile_statustext.png"))
+
+            # HTML typed as a connection string comes back in the error notification as text
+            page.get_by_role("combobox").first.click()
+            page.get_by_role("option", name="MAVLink").click()
+            mine = station.panels.fields.of(station.ownership.holder)
+            box = page.locator("input.mantine-TextInput-input").filter(visible=True).first
+            assert wait_until(lambda: box.input_value() == mine.connection.value, 5)
+            typed = "<img src=x onerror=top.pwned=3>"
+            box.fill(typed)
+            box.press("Enter")
+            assert wait_until(lambda: mine.connection.value == typed, 5)
+            page.get_by_role("button", name="Connect", exact=True).click()
+            page.get_by_text(typed).first.wait_for(timeout=10000)  # in the error, as typed
+            assert page.evaluate(PROBE) == {"pwned": None, "iframes": 0, "imgs": 0, "styles": 0}
+    finally:
+        stop.set()
+        station.stop()
