@@ -1,0 +1,143 @@
+"""Sensors as the hardware has them (seeded, noise drawn ahead in blocks).
+
+`HardwareMocap`: the pose of the body a true latency ago that the estimator is not told exactly
+(drawn per seed around the profile's), each sample late by a further U(0, jitter), ~1 % dropped,
+rare outliers (a marker swap: a jump of tens of centimetres and degrees).
+`HardwareImu`: gyro with turn-on bias, random walk, rotor-synchronous vibration at each rotor's speed,
+white noise and the IMU filter's delay; accelerometer with bias, vibration and noise.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections import deque
+from collections.abc import Callable, Iterator
+
+import numpy as np
+
+from floatgs.airframe.params import SensorParams
+from floatgs.airframe.realism import Imu, Mocap
+from floatgs.control.so3 import Quat, Vec3, quat_mul, quat_normalize
+from floatgs.sim.sensors import normal_rows
+
+
+def uniform_rows(rng: np.random.Generator, width: int, block: int = 4096) -> Callable[[], list[float]]:
+    """Like `normal_rows`, uniform on [0, 1)."""
+    def blocks() -> Iterator[list[list[float]]]:
+        while True:
+            yield rng.random((block, width)).tolist()
+
+    return itertools.chain.from_iterable(blocks()).__next__
+
+
+def _unit(rng: np.random.Generator) -> Vec3:
+    v = rng.standard_normal(3)
+    v /= np.linalg.norm(v)
+    return float(v[0]), float(v[1]), float(v[2])
+
+
+class HardwareMocap:
+    """`sample(position, quat)` as `MotionCapture`: feed the true pose each control tick, get the
+    measurement that arrives now (or None)."""
+
+    def __init__(self, params: SensorParams, mocap: Mocap, control_dt_s: float, rng: np.random.Generator) -> None:
+        self.dt = control_dt_s
+        self.latency_s = mocap.latency_s + mocap.latency_spread_s * (2.0 * float(rng.random()) - 1.0)
+        self.jitter_s = mocap.jitter_s
+        self.every = max(1, int(round(1.0 / (params.mocap_rate_hz * control_dt_s))))
+        self.pos_sigma = params.mocap_position_noise_m
+        self.att_sigma = math.radians(params.mocap_attitude_noise_deg)
+        self.p_drop, self.p_out = mocap.dropout_probability, mocap.outlier_probability
+        self.out_pos, self.out_att = mocap.outlier_position_m, math.radians(mocap.outlier_attitude_deg)
+        self.noise = normal_rows(rng, 12)
+        self.uniform = uniform_rows(rng, 3)
+        longest = int(math.ceil((self.latency_s + self.jitter_s) / control_dt_s)) + 2
+        self.buffer: deque[tuple[Vec3, Quat]] = deque(maxlen=longest)
+        self.tick = 0
+
+    def sample(self, position: Vec3, quat: Quat) -> tuple[Vec3, Quat] | None:
+        self.buffer.append((position, quat))
+        self.tick += 1
+        if self.tick % self.every:
+            return None
+        u_drop, u_jit, u_out = self.uniform()
+        if u_drop < self.p_drop:
+            return None
+        k = int(round((self.latency_s + u_jit * self.jitter_s) / self.dt))
+        buf = self.buffer
+        if k >= len(buf):
+            return None
+        (px, py, pz), q = buf[-1 - k]
+        n = self.noise()
+        s, a = self.pos_sigma, self.att_sigma
+        px, py, pz = px + n[0] * s, py + n[1] * s, pz + n[2] * s
+        hx, hy, hz = 0.5 * n[3] * a, 0.5 * n[4] * a, 0.5 * n[5] * a
+        if u_out < self.p_out:
+            # a jump of out_pos along a random direction and a rotation of out_att about a random axis
+            d = math.sqrt(n[6] * n[6] + n[7] * n[7] + n[8] * n[8]) or 1.0
+            e = math.sqrt(n[9] * n[9] + n[10] * n[10] + n[11] * n[11]) or 1.0
+            px, py, pz = px + self.out_pos * n[6] / d, py + self.out_pos * n[7] / d, pz + self.out_pos * n[8] / d
+            h = 0.5 * self.out_att
+            hx, hy, hz = hx + h * n[9] / e, hy + h * n[10] / e, hz + h * n[11] / e
+        return (px, py, pz), quat_normalize(quat_mul(q, (1.0, hx, hy, hz)))
+
+    def reset(self) -> None:
+        self.buffer.clear()
+        self.tick = 0
+
+
+class HardwareImu:
+    """`sample(omega_body)` as `Gyro`, and `accelerometer(specific_force_body)`; `rotor_speeds`
+    returns the two rotors' speeds (rad/s), which set the vibration's frequencies."""
+
+    def __init__(self, params: SensorParams, imu: Imu, control_dt_s: float, rng: np.random.Generator,
+                 rotor_speeds: Callable[[], list[float]]) -> None:
+        self.dt = control_dt_s
+        self.sigma = params.gyro_noise_rad_s
+        self.bias = [float(b) for b in rng.standard_normal(3) * imu.gyro_bias_sigma_rad_s]
+        self.walk = imu.gyro_random_walk_rad_s2_sqrt_hz * math.sqrt(control_dt_s)
+        self.vib = imu.vibration_rad_s
+        self.dirs = (_unit(rng), _unit(rng))
+        self.phase = [float(x) for x in rng.random(2) * 2.0 * math.pi]
+        self.acc_sigma = imu.accel_noise_m_s2
+        self.acc_bias = [float(b) for b in rng.standard_normal(3) * imu.accel_bias_sigma_m_s2]
+        self.acc_vib = imu.accel_vibration_m_s2
+        self.acc_dirs = (_unit(rng), _unit(rng))
+        self.rotor_speeds = rotor_speeds
+        self.noise = normal_rows(rng, 9)
+        self.delay = int(round(imu.filter_delay_s / control_dt_s))
+        self.queue: deque[Vec3] = deque()
+        self._n: list[float] = [0.0] * 9
+        self._sin = (0.0, 0.0)
+
+    def sample(self, omega_body: Vec3) -> Vec3:
+        n = self._n = self.noise()
+        w = self.rotor_speeds()
+        ph, dt = self.phase, self.dt
+        ph[0] = (ph[0] + w[0] * dt) % (2.0 * math.pi)
+        ph[1] = (ph[1] + w[1] * dt) % (2.0 * math.pi)
+        s1, s2 = math.sin(ph[0]), math.sin(ph[1])
+        self._sin = (s1, s2)
+        b, rw, s, v = self.bias, self.walk, self.sigma, self.vib
+        (ax, ay, az), (bx, by, bz) = self.dirs
+        b[0] += rw * n[6]
+        b[1] += rw * n[7]
+        b[2] += rw * n[8]
+        g = (omega_body[0] + b[0] + v * (ax * s1 + bx * s2) + s * n[0],
+             omega_body[1] + b[1] + v * (ay * s1 + by * s2) + s * n[1],
+             omega_body[2] + b[2] + v * (az * s1 + bz * s2) + s * n[2])
+        if not self.delay:
+            return g
+        q = self.queue
+        q.append(g)
+        return q.popleft() if len(q) > self.delay else q[0]
+
+    def accelerometer(self, specific_force_body: Vec3) -> Vec3:
+        """Specific force (body) as measured this tick (call after `sample`, which draws the noise)."""
+        n, (s1, s2), b, s, v = self._n, self._sin, self.acc_bias, self.acc_sigma, self.acc_vib
+        (ax, ay, az), (bx, by, bz) = self.acc_dirs
+        f = specific_force_body
+        return (f[0] + b[0] + v * (ax * s1 + bx * s2) + s * n[3],
+                f[1] + b[1] + v * (ay * s1 + by * s2) + s * n[4],
+                f[2] + b[2] + v * (az * s1 + bz * s2) + s * n[5])

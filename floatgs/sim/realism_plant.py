@@ -1,0 +1,248 @@
+"""The hardware plant: the realism profile's enabled effects installed around the PyBullet body.
+
+`INSTALLERS` is the one registry: effect name → the function that puts that effect's table into a
+`HardwareBuild` (what the plant, the controller's model, the actuators, the aerodynamics and the
+sensors become). `HardwarePlant` then runs the result: once per control tick it computes what is held
+over the substeps (wind, airspeed drag, H-forces, vane incidences, thrust scales from the battery and
+the floor), and each physics step the hardware wrench of the actuators' state.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from floatgs.airframe.air import dryden_coefficients
+from floatgs.airframe.battery_model import cell_voltage, rotor_power, terminal_voltage, thrust_scale
+from floatgs.airframe.hw_actuators import HardwareActuators, MotorSpec, ServoSpec
+from floatgs.airframe.hw_wrench import HardwareWrenchConstants
+from floatgs.airframe.params import AirframeParams
+from floatgs.airframe.realism import Battery, GroundEffect, Imu, Mocap, ParameterDraws, RealismProfile, Turbulence
+from floatgs.airframe.rotor_effects import ground_effect_ratio
+from floatgs.control.position import GRAVITY
+from floatgs.sim.sensors import normal_rows
+
+S2 = math.sqrt(0.5)
+
+
+def draw_plant(params: AirframeParams, draws: ParameterDraws, rng: np.random.Generator) -> AirframeParams:
+    """The plant's parameters drawn around the model's: x (1 + σ n), n ~ N(0, 1) clipped to ±clip."""
+    def f(sigma: float) -> float:
+        n = float(rng.standard_normal())
+        c = draws.clip_sigmas
+        return 1.0 + sigma * (c if n > c else -c if n < -c else n)
+
+    b, r, s = params.body, params.rotors, params.surfaces
+    inertia = tuple(j * f(draws.inertia_sigma) for j in b.inertia_kg_m2)
+    return dataclasses.replace(
+        params,
+        body=dataclasses.replace(b, mass_kg=b.mass_kg * f(draws.mass_sigma), inertia_kg_m2=inertia,
+                                 drag_coefficient_n_s2_m2=b.drag_coefficient_n_s2_m2 * f(draws.drag_sigma)),
+        rotors=dataclasses.replace(r, km_over_kf_m=r.km_over_kf_m * f(draws.km_kf_sigma)),
+        surfaces=dataclasses.replace(s, kcs_per_rad=s.kcs_per_rad * f(draws.kcs_sigma),
+                                     l1_m=s.l1_m * f(draws.arm_sigma), l2_m=s.l2_m * f(draws.arm_sigma)),
+    )
+
+
+@dataclass
+class HardwareBuild:
+    """What the installers fill in; the defaults are the model's behaviour."""
+
+    profile: RealismProfile
+    model: AirframeParams  # what the flight controller is told
+    plant: AirframeParams  # what the body is
+    rng: np.random.Generator
+    physics_dt_s: float
+    motors: MotorSpec = field(default_factory=MotorSpec)
+    servos: ServoSpec = field(default_factory=ServoSpec)
+    rotor_drag_n_s_m: float = 0.0
+    crossflow_ratio: float = 0.0  # 0: no crossflow
+    stall: tuple[float, float, float] | None = None
+    stator_recovery: float = 0.0
+    lower_thrust_loss: float = 0.0
+    lower_torque_ratio: float = 1.0
+    rotor_inertia_kg_m2: float = 0.0
+    battery: Battery | None = None
+    imu: Imu | None = None
+    mocap: Mocap | None = None
+    turbulence: Turbulence | None = None
+    ground_effect: GroundEffect | None = None
+
+
+def _parameter_draws(sec: ParameterDraws, b: HardwareBuild) -> None:
+    b.plant = draw_plant(b.plant, sec, b.rng)
+
+
+def _vane_stall(sec, b: HardwareBuild) -> None:
+    b.stall = (math.radians(sec.stall_angle_deg), sec.post_stall_ratio, math.radians(sec.transition_deg))
+    usable = sec.stall_angle_deg - sec.allocator_margin_deg
+    s = b.model.surfaces
+    if usable < s.servo_limit_deg:  # the allocator never asks for lift past the stall
+        b.model = dataclasses.replace(b.model, surfaces=dataclasses.replace(s, servo_limit_deg=usable))
+
+
+def _servos(sec, b: HardwareBuild) -> None:
+    offsets = tuple(float(x) for x in b.rng.standard_normal(4) * math.radians(sec.zero_offset_sigma_deg))
+    phase = int(b.rng.integers(0, 1 << 16))
+    b.servos = ServoSpec(math.radians(sec.backlash_deg), math.radians(sec.deadband_deg), offsets,
+                         sec.frame_period_s, phase)
+
+
+def _motors(sec, b: HardwareBuild) -> None:
+    b.motors = MotorSpec(True, sec.thrust_coefficient_n_s2, sec.time_constant_s)
+
+
+def _coaxial(sec, b: HardwareBuild) -> None:
+    b.lower_thrust_loss, b.lower_torque_ratio = sec.lower_thrust_loss, sec.lower_torque_ratio
+
+
+def _mocap(sec: Mocap, b: HardwareBuild) -> None:
+    b.mocap = sec
+    s = b.model.sensors
+    b.model = dataclasses.replace(b.model, sensors=dataclasses.replace(
+        s, mocap_latency_s=sec.estimator_latency_s, mocap_position_noise_m=sec.estimator_noise_m))
+
+
+def _set(attr: str, value: Callable[[object], object]) -> Callable[[object, HardwareBuild], None]:
+    def install(sec: object, b: HardwareBuild) -> None:
+        setattr(b, attr, value(sec))
+    return install
+
+
+# The registry: every effect of the profile and how it enters the plant (parameter draws first: the
+# effects after it see the drawn plant). A test checks it names exactly the profile's effects.
+INSTALLERS: dict[str, Callable[[object, HardwareBuild], None]] = {
+    "parameter_draws": _parameter_draws,
+    "rotor_drag": _set("rotor_drag_n_s_m", lambda s: s.coefficient_n_s_m),
+    "vane_crossflow": _set("crossflow_ratio", lambda s: s.wake_speed_ratio),
+    "vane_stall": _vane_stall,
+    "swirl": _set("stator_recovery", lambda s: s.stator_recovery),
+    "coaxial": _coaxial,
+    "rotor_inertia": _set("rotor_inertia_kg_m2", lambda s: s.inertia_kg_m2),
+    "motors": _motors,
+    "battery": _set("battery", lambda s: s),
+    "servos": _servos,
+    "imu": _set("imu", lambda s: s),
+    "mocap": _mocap,
+    "turbulence": _set("turbulence", lambda s: s),
+    "ground_effect": _set("ground_effect", lambda s: s),
+}
+
+
+def build_hardware(profile: RealismProfile, model: AirframeParams, plant: AirframeParams, seed: int,
+                   physics_dt_s: float) -> HardwareBuild:
+    """Run the installers of the enabled effects, in registry order, on a seeded stream of their own
+    (the ideal plant's sensor noise stream is untouched)."""
+    rng = np.random.default_rng([seed, 0x5EA1])
+    b = HardwareBuild(profile, model, plant, rng, physics_dt_s,
+                      motors=MotorSpec(False, profile.motors.thrust_coefficient_n_s2))
+    effects = profile.effects()
+    for name, install in INSTALLERS.items():
+        if effects[name].enabled:
+            install(effects[name], b)
+    return b
+
+
+class HardwarePlant:
+    """The aerodynamics around the body, evaluated once per control tick and held over its substeps."""
+
+    def __init__(self, build: HardwareBuild, control_dt_s: float, ground: bool) -> None:
+        plant = build.plant
+        r, s = plant.rotors, plant.surfaces
+        self.build = build
+        self.dt = control_dt_s
+        self.actuators = HardwareActuators(plant, build.physics_dt_s, build.motors, build.servos)
+        self.consts = HardwareWrenchConstants(s.kcs_per_rad, s.l1_m, s.l2_m, r.km_over_kf_m, s.flat_plate,
+                                              build.stall, build.stator_recovery, build.lower_thrust_loss,
+                                              build.lower_torque_ratio)
+        self.drag = plant.body.drag_coefficient_n_s2_m2
+        self.hover_f = 0.5 * plant.body.mass_kg * GRAVITY
+        hubs = build.profile.hubs
+        self.z_upper, self.z_lower = hubs.upper_z_m, hubs.lower_z_m
+        self.radius = r.radius_m
+        self.wake_k = math.sqrt(2.0 / (r.air_density_kg_m3 * r.disk_area_m2))
+        self.ground = build.ground_effect if ground else None
+        self.turb = build.turbulence
+        self.turb_noise = normal_rows(build.rng, 3) if self.turb is not None else None
+        self.wind = [0.0, 0.0, 0.0]
+        bat = build.battery
+        self.charge = bat.start_charge if bat is not None else 1.0
+        self.voltage_v = self.open_circuit_v() if bat is not None else math.nan
+        self.power_w = 0.0
+        # held over the substeps: extra body force and torque, thrust scales, incidence shifts
+        self.force = (0.0, 0.0, 0.0)
+        self.torque = (0.0, 0.0, 0.0)
+        self.scales = (1.0, 1.0)
+        self.incidence = (0.0, 0.0, 0.0, 0.0)
+
+    def open_circuit_v(self) -> float:
+        bat = self.build.battery
+        return bat.cells * cell_voltage(self.charge, bat.charge_points, bat.cell_voltage_points_v)
+
+    def tick(self, v: tuple[float, float, float], R: tuple[float, ...], omega: tuple[float, float, float],
+             z_m: float) -> None:
+        """Compute the held quantities from the true state at the start of a control tick."""
+        w = self.wind
+        t = self.turb
+        if t is not None:
+            speed = math.sqrt((v[0] - w[0]) ** 2 + (v[1] - w[1]) ** 2 + (v[2] - w[2]) ** 2)
+            a, b = dryden_coefficients(t.sigma_m_s, t.length_scale_m, max(speed, t.min_airspeed_m_s), self.dt)
+            n = self.turb_noise()
+            w[0], w[1], w[2] = a * w[0] + b * n[0], a * w[1] + b * n[1], a * w[2] + b * n[2]
+        ax, ay, az = v[0] - w[0], v[1] - w[1], v[2] - w[2]  # airspeed, world
+        bx = R[0] * ax + R[3] * ay + R[6] * az  # body
+        by = R[1] * ax + R[4] * ay + R[7] * az
+        bz = R[2] * ax + R[5] * ay + R[8] * az
+        c = -self.drag * math.sqrt(ax * ax + ay * ay + az * az)
+        fx, fy, fz = c * bx, c * by, c * bz
+        tx = ty = 0.0
+        # thrust scales: battery voltage, then each rotor's ground effect
+        s1 = s2 = 1.0
+        bat = self.build.battery
+        if bat is not None:
+            s1 = s2 = thrust_scale(self.voltage_v, bat.reference_voltage_v)
+        ge = self.ground
+        if ge is not None:
+            s1 *= ground_effect_ratio(z_m + R[8] * self.z_upper, self.radius, ge.min_height_over_radius)
+            s2 *= ground_effect_ratio(z_m + R[8] * self.z_lower, self.radius, ge.min_height_over_radius)
+        self.scales = (s1, s2)
+        u = self.actuators.state
+        f1, f2 = s1 * u[0], s2 * u[1] * (1.0 - self.consts.lower_thrust_loss)
+        wx, wy = omega[0], omega[1]
+        k = self.build.rotor_drag_n_s_m
+        if k > 0.0:
+            for z, f in ((self.z_upper, f1), (self.z_lower, f2)):
+                g = -k * f / self.hover_f
+                hx, hy = g * (bx + wy * z), g * (by - wx * z)
+                fx += hx
+                fy += hy
+                tx -= z * hy
+                ty += z * hx
+        ratio = self.build.crossflow_ratio
+        if ratio > 0.0:
+            c1 = self.consts
+            v1 = ratio * self.wake_k * math.sqrt(max(f1, 0.0))
+            v2 = ratio * self.wake_k * math.sqrt(max(f1 + f2, 0.0))
+            # air relative to each vane, body xy: −(v_air,body + ω × r), r = (0, 0, z)
+            ux1, uy1 = -(bx + wy * c1.l1), -(by - wx * c1.l1)
+            ux2, uy2 = -(bx - wy * c1.l2), -(by + wx * c1.l2)
+            self.incidence = (math.atan2(S2 * (uy1 - ux1), v1) if v1 > 0 else 0.0,
+                              math.atan2(S2 * (uy2 - ux2), v2) if v2 > 0 else 0.0,
+                              math.atan2(S2 * (ux1 + uy1), v1) if v1 > 0 else 0.0,
+                              math.atan2(S2 * (ux2 + uy2), v2) if v2 > 0 else 0.0)
+        self.force = (fx, fy, fz)
+        self.torque = (tx, ty, 0.0)
+        if bat is not None:
+            r = self.build.plant.rotors
+            area = r.disk_area_m2
+            p = (rotor_power(f1, r.air_density_kg_m3, area, bat.figure_of_merit, bat.drive_efficiency)
+                 + rotor_power(f2 / (1.0 - self.consts.lower_thrust_loss), r.air_density_kg_m3, area,
+                               bat.figure_of_merit, bat.drive_efficiency) * self.consts.lower_torque_ratio)
+            self.power_w = p
+            self.voltage_v = terminal_voltage(self.open_circuit_v(), p, bat.internal_resistance_ohm)
+            current = p / self.voltage_v
+            self.charge -= current * self.dt / (3.6 * bat.capacity_mah)

@@ -1,0 +1,207 @@
+"""Each realism effect against a hand calculation, and the profile's loading and validation."""
+
+import math
+
+import numpy as np
+import pytest
+
+from floatgs.airframe.air import dryden_coefficients, dryden_step
+from floatgs.airframe.battery_model import cell_voltage, rotor_power, terminal_voltage, thrust_scale
+from floatgs.airframe.hw_actuators import HardwareActuators, MotorSpec, ServoSpec
+from floatgs.airframe.hw_wrench import HardwareWrenchConstants, hardware_wrench
+from floatgs.airframe.params import load_airframe
+from floatgs.airframe.realism import load_realism
+from floatgs.airframe.rotor_effects import (
+    coaxial_lower_thrust,
+    crossflow_incidence,
+    ground_effect_ratio,
+    h_force,
+    rotor_inertia_yaw_torque,
+    rotor_yaw_torque,
+    stalled_lift,
+    wake_speed,
+)
+from floatgs.airframe.servo_effects import backlash, deadband, frame_ticks
+from floatgs.airframe.wrench import body_wrench
+from floatgs.config import ConfigError
+from floatgs.sim.hw_sensors import HardwareMocap
+from floatgs.sim.realism_plant import INSTALLERS, build_hardware, draw_plant
+
+P = load_airframe()
+HW = load_realism("hardware")
+
+
+def test_h_force_is_proportional_to_thrust_and_lateral_speed():
+    assert h_force(0.12, 4.67, 4.67, 1.0, 0.0) == pytest.approx((-0.12, 0.0))
+    assert h_force(0.12, 9.34, 4.67, 0.0, -2.0) == pytest.approx((0.0, 0.48))  # twice the thrust, 2 m/s
+    # the profile's two rotors at hover: 0.24 N per m/s, inside the 0.15–0.35 of a 1 kg coaxial
+    assert 2 * HW.rotor_drag.coefficient_n_s_m == pytest.approx(0.24)
+
+
+def test_crossflow_incidence_from_momentum_theory():
+    v = wake_speed(4.67, 1.225, P.rotors.disk_area_m2, 1.0)
+    assert v == pytest.approx(math.sqrt(2 * 4.67 / (1.225 * 0.018241)), rel=1e-3)  # ≈ 20.2 m/s
+    assert math.degrees(crossflow_incidence(1.5, 16.0)) == pytest.approx(math.degrees(math.atan(1.5 / 16)))
+    assert math.degrees(crossflow_incidence(-3.0, 20.0)) == pytest.approx(-8.53, abs=0.01)
+    assert crossflow_incidence(1.0, 0.0) == 0.0
+
+
+def test_stall_curve_peaks_at_the_stall_angle_and_falls_to_post_stall():
+    q, sa, w = 4.67, math.radians(21.0), math.radians(6.0)
+    peak = q * math.sin(2 * sa) / 2
+    assert stalled_lift(q, math.radians(10.0), sa, 0.6, w, True) == pytest.approx(q * math.sin(math.radians(20)) / 2)
+    assert stalled_lift(q, sa, sa, 0.6, w, True) == pytest.approx(peak)
+    assert stalled_lift(q, sa + w / 2, sa, 0.6, w, True) == pytest.approx(0.8 * peak)  # S(½) = ½
+    assert stalled_lift(q, sa + w, sa, 0.6, w, True) == pytest.approx(0.6 * peak)
+    assert stalled_lift(q, math.radians(40), sa, 0.6, w, True) == pytest.approx(0.6 * peak)
+    assert stalled_lift(q, -sa - w, sa, 0.6, w, True) == pytest.approx(-0.6 * peak)
+    assert stalled_lift(2.0, 0.1, sa, 0.6, w, False) == pytest.approx(0.2)  # linear model below stall
+    angles = np.radians(np.linspace(0, 40, 400))
+    lift = [stalled_lift(q, a, sa, 0.6, w, True) for a in angles]
+    assert max(lift) == pytest.approx(peak, rel=1e-4)
+
+
+def test_swirl_coaxial_and_rotor_inertia_yaw():
+    # hover-like: f1 = f2 = 4.67 N, kM/kF = 0.012 m, η = 0.25, κ = 1.16
+    assert rotor_yaw_torque(4.67, 4.67, 0.012, 0.25, 1.16) == pytest.approx(0.012 * 4.67 * (0.75 - 1.16))
+    assert rotor_yaw_torque(4.67, 4.67, 0.012, 0.0, 1.0) == 0.0  # the model
+    assert coaxial_lower_thrust(5.0, 0.1) == pytest.approx(4.5)
+    assert rotor_inertia_yaw_torque(2.5e-5, 4000.0, 0.0) == pytest.approx(0.1)
+
+
+def test_ground_effect_ratio():
+    r = 0.0762
+    assert ground_effect_ratio(r, r, 0.5) == pytest.approx(16 / 15)  # z = R: 1/(1 − 1/16)
+    assert ground_effect_ratio(2 * r, r, 0.5) == pytest.approx(64 / 63)
+    assert ground_effect_ratio(0.0, r, 0.5) == pytest.approx(4 / 3)  # clipped at z = R/2
+    assert ground_effect_ratio(1.0, r, 0.5) == pytest.approx(1.0, abs=5e-4)
+
+
+def test_dryden_variance_and_correlation():
+    sigma, L, V, dt = 0.15, 2.0, 1.0, 0.002
+    a, b = dryden_coefficients(sigma, L, V, dt)
+    assert a == pytest.approx(math.exp(-V * dt / L))
+    rng = np.random.default_rng(1)
+    n = rng.standard_normal(400_000)
+    w, out = 0.0, np.empty(len(n))
+    for i, x in enumerate(n):
+        w = dryden_step(w, a, b, x)
+        out[i] = w
+    out = out[5000:]
+    assert np.var(out) == pytest.approx(sigma**2, rel=0.1)
+    lag = int(L / V / dt)  # one correlation time: e⁻¹
+    rho = np.corrcoef(out[:-lag], out[lag:])[0, 1]
+    assert rho == pytest.approx(math.exp(-1), abs=0.07)
+
+
+def test_battery_discharge_curve_and_sag():
+    pts, volts = HW.battery.charge_points, HW.battery.cell_voltage_points_v
+    assert cell_voltage(0.25, pts, volts) == pytest.approx((3.68 + 3.73) / 2)
+    assert cell_voltage(1.0, pts, volts) == 4.2 and cell_voltage(-0.1, pts, volts) == 3.3
+    # 16 V open circuit, 160 W, 0.06 Ω: V² − 16 V + 9.6 = 0
+    assert terminal_voltage(16.0, 160.0, 0.06) == pytest.approx((16 + math.sqrt(256 - 38.4)) / 2)
+    assert thrust_scale(14.4, 16.4) == pytest.approx(0.771, abs=1e-3)  # the "−20 %" of a sagging 4S pack
+    # momentum theory at hover: 4.67^1.5 / (0.55 · 0.8 · √(2 ρ A)) ≈ 108 W a rotor
+    assert rotor_power(4.67, 1.225, P.rotors.disk_area_m2, 0.55, 0.8) == pytest.approx(108.5, abs=1.0)
+
+
+def test_backlash_deadband_and_frames():
+    y = 0.0
+    for x in (0.0, 0.4, 0.5):  # play 1: nothing moves until the drive is half the play away
+        y = backlash(y, x, 1.0)
+    assert y == 0.0
+    assert backlash(0.0, 1.2, 1.0) == pytest.approx(0.7)
+    assert backlash(0.7, 0.5, 1.0) == pytest.approx(0.7)  # reversing by less than the play: no motion
+    assert deadband(1.0, 1.1, 0.2) == 1.0 and deadband(1.0, 1.3, 0.2) == 1.3
+    assert frame_ticks(0.005, 0.001) == 5 and frame_ticks(0.0001, 0.001) == 1
+
+
+def test_hardware_actuators_speed_lag_and_frame_hold():
+    dt = 0.001
+    act = HardwareActuators(P, dt, MotorSpec(True, 3.2e-6, 0.03), ServoSpec(frame_period_s=0.005))
+    act.reset((4.67, 4.67, 0.0, 0.0, 0.0, 0.0))
+    act.set_command((6.0, 4.67, 0.1, 0.0, 0.0, 0.0))
+    x = act.step()
+    # one step of Ω̇ = (Ω_cmd − Ω)/τ from hover
+    w0, wc = math.sqrt(4.67 / 3.2e-6), math.sqrt(6.0 / 3.2e-6)
+    w1 = w0 + (wc - w0) * (1 - math.exp(-dt / 0.03))
+    assert x[0] == pytest.approx(3.2e-6 * w1 * w1)
+    assert act.omega_dot[0] == pytest.approx((w1 - w0) / dt)
+    assert x[2] == 0.0  # the servo has not had its frame yet
+    for _ in range(4):
+        x = act.step()
+    assert x[2] > 0.0
+    for _ in range(2000):
+        x = act.step()
+    assert x[0] == pytest.approx(6.0) and x[2] == pytest.approx(0.1)
+
+
+def test_hardware_wrench_reduces_to_the_model():
+    s, r = P.surfaces, P.rotors
+    neutral = HardwareWrenchConstants(s.kcs_per_rad, s.l1_m, s.l2_m, r.km_over_kf_m, True, None, 0.0, 0.0, 1.0)
+    u = (4.9, 4.4, 0.1, -0.05, 0.2, 0.03)
+    got = hardware_wrench(*u, 1.0, 1.0, (0.0, 0.0, 0.0, 0.0), 0.0, neutral)
+    want = body_wrench(*u, s.kcs_per_rad, s.l1_m, s.l2_m, r.km_over_kf_m, True)
+    assert got == want
+    # an incidence shift is a servo angle change; a thrust scale scales the thrust
+    shifted = hardware_wrench(*u[:2], 0.1 + 0.02, *u[3:], 1.0, 1.0, (0.0,) * 4, 0.0, neutral)
+    assert hardware_wrench(*u, 1.0, 1.0, (0.02, 0.0, 0.0, 0.0), 0.0, neutral) == shifted
+
+
+def test_profile_loads_switches_and_names_bad_keys(tmp_path):
+    assert HW.name == "hardware" and not HW.is_ideal
+    ideal = load_realism("ideal")
+    assert ideal.is_ideal and ideal.name == "ideal"
+    assert set(HW.effects()) == set(INSTALLERS)  # the registry covers every effect, and only those
+    assert "servos" not in HW.with_effects(servos=False).enabled_effects()
+    with pytest.raises(ValueError, match="bogus: unknown effect"):
+        HW.with_effects(bogus=False)
+    with pytest.raises(ConfigError, match=r"vane_stall\.stall_angle_deg"):
+        load_realism(overrides={"vane_stall": {"stall_angle_deg": 60.0}})
+    with pytest.raises(ConfigError, match=r"mocap\.jiter_s: unknown key"):
+        load_realism(overrides={"mocap": {"jiter_s": 0.001}})
+    with pytest.raises(ValueError, match="realism: expected one of ideal, hardware"):
+        load_realism("rough")
+
+
+def test_parameter_draws_are_seeded_and_clipped():
+    draws = HW.parameter_draws
+    a = draw_plant(P, draws, np.random.default_rng(3))
+    b = draw_plant(P, draws, np.random.default_rng(3))
+    c = draw_plant(P, draws, np.random.default_rng(4))
+    assert a == b and a != c
+    for _ in range(50):
+        d = draw_plant(P, draws, np.random.default_rng(_))
+        assert abs(d.mass_kg / P.mass_kg - 1) <= draws.clip_sigmas * draws.mass_sigma + 1e-12
+        assert abs(d.surfaces.kcs_per_rad / P.surfaces.kcs_per_rad - 1) <= draws.clip_sigmas * draws.kcs_sigma + 1e-12
+
+
+def test_stall_limit_reaches_the_allocator_and_latency_belief_the_estimator():
+    build = build_hardware(HW, P, P, seed=0, physics_dt_s=0.001)
+    assert build.model.surfaces.servo_limit_deg == pytest.approx(20.0)  # stall 21° − 1° margin
+    assert build.model.sensors.mocap_latency_s == HW.mocap.estimator_latency_s
+    assert build.plant.mass_kg != P.mass_kg  # drawn
+    again = build_hardware(HW, P, P, seed=0, physics_dt_s=0.001)
+    assert again.plant == build.plant and again.servos == build.servos
+
+
+def test_mocap_latency_dropouts_and_outliers():
+    mocap = HW.mocap
+    m = HardwareMocap(P.sensors, mocap, 0.002, np.random.default_rng(0))
+    assert abs(m.latency_s - mocap.latency_s) <= mocap.latency_spread_s
+    q = (1.0, 0.0, 0.0, 0.0)
+    got, jumps = [], 0
+    for i in range(50_000):
+        meas = m.sample((i * 1.0, 0.0, 0.0), q)  # position = tick index: the delay is readable
+        if meas is not None:
+            d = (i - meas[0][0]) * 0.002
+            if abs(meas[0][1]) > 0.1 or abs(meas[0][2]) > 0.1:
+                jumps += 1
+            else:
+                got.append(d)
+    samples = 50_000 // m.every
+    assert 1 - (len(got) + jumps) / samples == pytest.approx(mocap.dropout_probability, abs=0.004)
+    assert jumps / samples == pytest.approx(mocap.outlier_probability, abs=0.0015)
+    d = np.array(got)
+    assert d.min() >= m.latency_s - 0.0011 and d.max() <= m.latency_s + mocap.jitter_s + 0.0011
+    assert d.mean() == pytest.approx(m.latency_s + mocap.jitter_s / 2, abs=0.0012)
