@@ -205,3 +205,42 @@ def test_mocap_latency_dropouts_and_outliers():
     d = np.array(got)
     assert d.min() >= m.latency_s - 0.0011 and d.max() <= m.latency_s + mocap.jitter_s + 0.0011
     assert d.mean() == pytest.approx(m.latency_s + mocap.jitter_s / 2, abs=0.0012)
+
+
+def _plant_with(**on):
+    from floatgs.sim.realism_plant import HardwarePlant
+
+    prof = HW.all_off().with_effects(**on)
+    plant = HardwarePlant(build_hardware(prof, P, P, seed=0, physics_dt_s=0.001), 0.002, ground=True)
+    f = 0.5 * P.mass_kg * 9.81
+    plant.actuators.reset((f, f, 0.0, 0.0, 0.0, 0.0))
+    return plant
+
+
+def _held_wrench(plant, v=(0.0, 0.0, 0.0), z=1.0):
+    level = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+    plant.tick(v, level, (0.0, 0.0, 0.0), z)
+    u = plant.actuators.state
+    (fx, fy, fz), tau = hardware_wrench(*u, *plant.scales, plant.incidence, 0.0, plant.consts)
+    return (fx + plant.force[0], fy + plant.force[1], fz + plant.force[2]), tau
+
+
+def test_plant_h_force_and_crossflow_oppose_the_motion():
+    drag0 = -P.body.drag_coefficient_n_s2_m2 * 1.0  # body drag at 1 m/s
+    (fx, fy, _), _ = _held_wrench(_plant_with(rotor_drag=True), v=(1.0, 0.0, 0.0))
+    assert fx == pytest.approx(drag0 - 2 * HW.rotor_drag.coefficient_n_s_m) and fy == pytest.approx(0.0, abs=1e-12)
+    (fx, fy, _), _ = _held_wrench(_plant_with(vane_crossflow=True), v=(0.0, 1.5, 0.0))
+    assert fy < drag0 * 1.5 ** 2 - 0.05  # the four vanes push against the motion, ≈ 0.3 N here
+    assert fx == pytest.approx(0.0, abs=1e-9)
+
+
+def test_plant_ground_effect_and_battery_scale_the_thrust():
+    (_, _, fz_high), _ = _held_wrench(_plant_with(ground_effect=True), z=2.0)
+    (_, _, fz_low), _ = _held_wrench(_plant_with(ground_effect=True), z=0.0762 - 0.010)  # lower hub at z = R, upper at 0.1862 m
+    assert fz_low / fz_high == pytest.approx((16 / 15 + 1.0 / (1 - (0.0762 / (4 * 0.1862)) ** 2)) / 2, rel=2e-3)
+    plant = _plant_with(battery=True)
+    (_, _, fz), _ = _held_wrench(plant)
+    ocv = 4 * cell_voltage(HW.battery.start_charge, HW.battery.charge_points, HW.battery.cell_voltage_points_v)
+    assert fz == pytest.approx(P.mass_kg * 9.81 * (ocv / HW.battery.reference_voltage_v) ** 2, rel=1e-9)
+    _held_wrench(plant)  # the second tick sees the sag of the first's load
+    assert plant.voltage_v < ocv - 0.5 and plant.scales[0] < (ocv / 16.0) ** 2

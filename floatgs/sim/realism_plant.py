@@ -13,20 +13,27 @@ import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
+import pybullet as p
 
 from floatgs.airframe.air import dryden_coefficients
 from floatgs.airframe.battery_model import cell_voltage, rotor_power, terminal_voltage, thrust_scale
 from floatgs.airframe.hw_actuators import HardwareActuators, MotorSpec, ServoSpec
-from floatgs.airframe.hw_wrench import HardwareWrenchConstants
+from floatgs.airframe.hw_wrench import HardwareWrenchConstants, hardware_wrench
 from floatgs.airframe.params import AirframeParams
 from floatgs.airframe.realism import Battery, GroundEffect, Imu, Mocap, ParameterDraws, RealismProfile, Turbulence
 from floatgs.airframe.rotor_effects import ground_effect_ratio
 from floatgs.control.position import GRAVITY
 from floatgs.sim.sensors import normal_rows
 
+if TYPE_CHECKING:
+    from floatgs.sim.simulation import Simulation, TrueState
+
 S2 = math.sqrt(0.5)
+ZERO3 = (0.0, 0.0, 0.0)
+LINK = p.LINK_FRAME
 
 
 def draw_plant(params: AirframeParams, draws: ParameterDraws, rng: np.random.Generator) -> AirframeParams:
@@ -246,3 +253,22 @@ class HardwarePlant:
             self.voltage_v = terminal_voltage(self.open_circuit_v(), p, bat.internal_resistance_ohm)
             current = p / self.voltage_v
             self.charge -= current * self.dt / (3.6 * bat.capacity_mah)
+
+    def advance(self, sim: Simulation, st: TrueState) -> None:
+        """The control tick's physics substeps: the held aerodynamics plus each step's hardware wrench
+        (the actuators' state, the rotors' inertia on yaw), then the scene's hooks."""
+        self.tick(st.velocity, st.R, st.omega_body, st.position[2])
+        act, consts, cid, body = self.actuators, self.consts, sim.client, sim.body
+        (gx, gy, gz), (hx, hy, hz) = self.force, self.torque
+        s1, s2 = self.scales
+        inc, jr, wd = self.incidence, self.build.rotor_inertia_kg_m2, act.omega_dot
+        hooks = sim.physics_hooks
+        for _ in range(sim.substeps):
+            u = act.step()
+            (fx, fy, fz), (tx, ty, tz) = hardware_wrench(u[0], u[1], u[2], u[3], u[4], u[5], s1, s2, inc,
+                                                         jr * (wd[0] - wd[1]), consts)
+            p.applyExternalForce(body, -1, (fx + gx, fy + gy, fz + gz), ZERO3, LINK, cid)
+            p.applyExternalTorque(body, -1, (tx + hx, ty + hy, tz + hz), LINK, cid)
+            p.stepSimulation(cid)
+            for hook in hooks:
+                hook(sim)

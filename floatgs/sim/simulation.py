@@ -19,13 +19,17 @@ import pybullet as p
 
 from floatgs.airframe.actuators import ActuatorModel
 from floatgs.airframe.params import AirframeParams, load_airframe
+from floatgs.airframe.realism import RealismProfile
 from floatgs.airframe.wrench import body_wrench
 from floatgs.control.controller import ControlOutput, FlightController
 from floatgs.control.estimator import StateEstimator
-from floatgs.control.so3 import Quat, Vec3
+from floatgs.control.position import GRAVITY
+from floatgs.control.so3 import Quat, Vec3, quat_to_mat
 from floatgs.control.trajectories import Reference
 from floatgs.records import record_maker
 from floatgs.sim.drone_body import create_drone_body
+from floatgs.sim.hw_sensors import HardwareImu, HardwareMocap
+from floatgs.sim.realism_plant import HardwarePlant, build_hardware
 from floatgs.sim.sensors import Gyro, MotionCapture
 from floatgs.vehicle import FlightMode, rpy_to_quat
 
@@ -43,6 +47,7 @@ class SimConfig:
     seed: int = 0
     mismatch: bool = False  # plant Kcs −10 %, mass +5 %: a model error the controller does not know
     ground: bool = True
+    realism: RealismProfile | None = None  # None or an all-off profile: the ideal plant (the model exactly)
 
     def __post_init__(self) -> None:
         for key in ("physics_rate_hz", "control_rate_hz"):
@@ -75,6 +80,13 @@ class Simulation:
         self.config = config
         self.physics_dt = 1.0 / config.physics_rate_hz
         self.control_dt = 1.0 / config.control_rate_hz
+        self.hardware: HardwarePlant | None = None
+        truth = self.model.sensors  # what the sensors are; the estimator is told self.model.sensors
+        build = None
+        if config.realism is not None and not config.realism.is_ideal:
+            build = build_hardware(config.realism, self.model, self.plant, config.seed, self.physics_dt)
+            self.model, self.plant = build.model, build.plant
+            self.hardware = HardwarePlant(build, self.control_dt, config.ground)
         self.substeps = int(round(config.physics_rate_hz / config.control_rate_hz))
         self.client = client if client is not None else p.connect(p.DIRECT)
         self._owns_client = client is None
@@ -91,11 +103,20 @@ class Simulation:
         self.body = create_drone_body(self.client, self.plant, start_position, (x, y, z, w))
         rng = np.random.default_rng(config.seed)
         self.sensors_on = self.model.sensors.enabled
-        self.mocap = MotionCapture(self.model.sensors, self.control_dt, rng)
-        self.gyro = Gyro(self.model.sensors, rng)
+        self.mocap = MotionCapture(truth, self.control_dt, rng)
+        self.gyro = Gyro(truth, rng)
+        self.imu: HardwareImu | None = None
         self.estimator = StateEstimator(self.model, self.control_dt)
         self.controller = FlightController(self.model, self.control_dt, mode)
         self.actuators = ActuatorModel(self.plant, self.physics_dt)
+        if build is not None and self.hardware is not None:
+            self.actuators = self.hardware.actuators
+            if build.mocap is not None:
+                self.mocap = HardwareMocap(truth, build.mocap, self.control_dt, build.rng)
+            if build.imu is not None:
+                self.gyro = self.imu = HardwareImu(truth, build.imu, self.control_dt, build.rng,
+                                                   lambda act=self.actuators: act.omega)
+        self._prev_velocity: Vec3 = ZERO3
         s, r = self.plant.surfaces, self.plant.rotors
         self._wrench_consts = (s.kcs_per_rad, s.l1_m, s.l2_m, r.km_over_kf_m, s.flat_plate)
         self._drag = self.plant.body.drag_coefficient_n_s2_m2
@@ -129,6 +150,7 @@ class Simulation:
         self.estimator.reset(position, (w, x, y, z))
         self.mocap.reset()
         self.actuators.reset(self.controller.hover_trim() if airborne else None)
+        self._prev_velocity = ZERO3
 
     def set_plant_mass(self, mass_kg: float) -> None:
         """Change the body's mass (a payload poured out); the controller is not told.
@@ -155,13 +177,17 @@ class Simulation:
         if self.armed:
             out = self.controller.update(pos, vel, q, gyro, ref)
             if self.sensors_on:
-                self.estimator.record_input(out.accel_world)
+                self.estimator.record_input(out.accel_world if self.imu is None else self._imu_accel(st, q))
             self.actuators.set_command(out.allocation.u)
         else:
             if self.sensors_on:
-                self.estimator.record_input((0.0, 0.0, 0.0))
+                self.estimator.record_input(ZERO3 if self.imu is None else self._imu_accel(st, q))
             self.actuators.set_command((0.0,) * 6)
         self.last_output = out
+        if self.hardware is not None:
+            self.hardware.advance(self, st)
+            self.time_s += self.control_dt
+            return out
         t2 = time.perf_counter() if prof is not None else 0.0
         # body drag, held over the substeps, in the body frame: −c|v|v
         v = st.velocity
@@ -198,6 +224,18 @@ class Simulation:
             prof["bookkeeping"] = prof.get("bookkeeping", 0.0) + (t3 - t2) - t_aero - t_bullet
             prof["steps"] = prof.get("steps", 0.0) + self.substeps
         return out
+
+    def _imu_accel(self, st: TrueState, q: Quat) -> Vec3:
+        """The accelerometer's specific force, rotated to the world by the estimated attitude, plus g:
+        the acceleration the estimator integrates (instead of the commanded one)."""
+        v, pv, R, k = st.velocity, self._prev_velocity, st.R, 1.0 / self.control_dt
+        self._prev_velocity = v
+        ax, ay, az = (v[0] - pv[0]) * k, (v[1] - pv[1]) * k, (v[2] - pv[2]) * k + GRAVITY
+        f = self.imu.accelerometer((R[0] * ax + R[3] * ay + R[6] * az, R[1] * ax + R[4] * ay + R[7] * az,
+                                    R[2] * ax + R[5] * ay + R[8] * az))
+        E = quat_to_mat(*q)
+        return (E[0] * f[0] + E[1] * f[1] + E[2] * f[2], E[3] * f[0] + E[4] * f[1] + E[5] * f[2],
+                E[6] * f[0] + E[7] * f[1] + E[8] * f[2] - GRAVITY)
 
     def close(self) -> None:
         if self._owns_client and self.client is not None:
