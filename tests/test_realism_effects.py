@@ -236,7 +236,7 @@ def test_plant_h_force_and_crossflow_oppose_the_motion():
 
 def test_plant_ground_effect_and_battery_scale_the_thrust():
     (_, _, fz_high), _ = _held_wrench(_plant_with(ground_effect=True), z=2.0)
-    (_, _, fz_low), _ = _held_wrench(_plant_with(ground_effect=True), z=0.0762 - 0.010)  # lower hub at z = R, upper at 0.1862 m
+    (_, _, fz_low), _ = _held_wrench(_plant_with(ground_effect=True), z=0.0762 - 0.010)  # hubs at R, 0.1862 m
     assert fz_low / fz_high == pytest.approx((16 / 15 + 1.0 / (1 - (0.0762 / (4 * 0.1862)) ** 2)) / 2, rel=2e-3)
     plant = _plant_with(battery=True)
     (_, _, fz), _ = _held_wrench(plant)
