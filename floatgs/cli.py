@@ -18,6 +18,18 @@ COMMAND_MODULES = (
 )
 
 
+def add_realism_argument(parser: argparse.ArgumentParser, controller: bool = False) -> None:
+    """`--realism ideal|hardware|FILE.toml` (and with `controller`, `--controller full|paper`) on a
+    subcommand that flies the simulated drone."""
+    parser.add_argument("--realism", default="ideal", metavar="ideal|hardware|FILE.toml",
+                        help="plant realism: 'ideal' (the model exactly, default), 'hardware' (rotor drag, vane "
+                             "stall, servo backlash, IMU, mocap latency, turbulence, parameter draws, ...) "
+                             "or a profile TOML like floatgs/airframe/realism.toml")
+    if controller:
+        parser.add_argument("--controller", choices=("full", "paper"), default="full",
+                            help="flight controller: ours ('full', default) or the paper's laws ('paper')")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="floatgs", description="FLOAT drone simulator and ground station")
     sub = parser.add_subparsers(dest="command", required=True)

@@ -133,6 +133,29 @@ class ControlGains:
 
 
 @dataclass(frozen=True)
+class PaperGains:
+    """Gains of the paper's controller (`floatgs.control.paper`): PD position, P(I)D rates."""
+
+    position_kp: Vec3
+    position_kv: Vec3
+    attitude_kr: Vec3
+    rate_kp: Vec3
+    rate_ki: Vec3
+    rate_kd: Vec3
+    gyro_cutoff_hz: Vec3
+
+    def validate(self) -> None:
+        for key in ("position_kp", "position_kv", "attitude_kr", "rate_kp", "gyro_cutoff_hz"):
+            for i, v in enumerate(getattr(self, key)):
+                if not v > 0:
+                    raise ValueError(f"{key}[{i}]: must be positive, got {v}")
+        for key in ("rate_ki", "rate_kd"):
+            for i, v in enumerate(getattr(self, key)):
+                if v < 0:
+                    raise ValueError(f"{key}[{i}]: must not be negative, got {v}")
+
+
+@dataclass(frozen=True)
 class AirframeParams:
     """Everything that describes one FLOAT airframe and its flight controller."""
 
@@ -141,6 +164,7 @@ class AirframeParams:
     surfaces: SurfaceParams
     sensors: SensorParams
     control: ControlGains
+    paper_control: PaperGains
     source: str = "<memory>"
 
     @property

@@ -20,6 +20,8 @@ class AttitudeConfig:
     cycles: int = 2
     out_dir: str | None = None
     progress: bool = False
+    realism: str = "ideal"  # "ideal", "hardware" or a realism TOML
+    controller: str = "full"  # "full" or "paper"
 
 
 def attitude_metrics(log: TrackingLog) -> dict[str, float]:
@@ -40,4 +42,4 @@ def run_attitude(config: AttitudeConfig = AttitudeConfig()) -> dict[str, Any]:
     traj = AttitudeSine(amplitude_rad=math.radians(config.amplitude_deg), omega_rad_s=config.omega_rad_s,
                         cycles=config.cycles)
     return run_tracking_experiment("attitude", traj, config.seed, config.mismatch, config.progress,
-                                   config.out_dir, attitude_metrics, plot_attitude)
+                                   config.out_dir, attitude_metrics, plot_attitude, config.realism, config.controller)

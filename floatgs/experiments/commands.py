@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import argparse
 
+from floatgs.cli import add_realism_argument
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("experiment", help="run one of the paper's tracking experiments headless")
@@ -13,6 +15,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="plant differs from the controller's model: Kcs -10 %%, mass +5 %%")
     p.add_argument("--out", metavar="DIR", help="write the run as CSV and a PNG figure here")
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
+    add_realism_argument(p, controller=True)
     p.set_defaults(func=run)
 
 
@@ -23,11 +26,11 @@ def run(args: argparse.Namespace) -> int:
         from floatgs.experiments.figure8 import Figure8Config, run_figure8
 
         result = run_figure8(Figure8Config(seed=args.seed, mismatch=args.mismatch, out_dir=args.out,
-                                           progress=True))
+                                           progress=True, realism=args.realism, controller=args.controller))
     else:
         from floatgs.experiments.attitude import AttitudeConfig, run_attitude
 
         result = run_attitude(AttitudeConfig(seed=args.seed, mismatch=args.mismatch, out_dir=args.out,
-                                             progress=True))
+                                             progress=True, realism=args.realism, controller=args.controller))
     print_result(result, args.json)
     return 0

@@ -20,6 +20,8 @@ class Figure8Config:
     ua_laps: int = 2
     out_dir: str | None = None  # write CSV and PNG here
     progress: bool = False
+    realism: str = "ideal"  # "ideal", "hardware" or a realism TOML
+    controller: str = "full"  # "full" or "paper"
 
 
 def figure8_metrics(log: TrackingLog) -> dict[str, float]:
@@ -43,4 +45,4 @@ def run_figure8(config: Figure8Config = Figure8Config()) -> dict[str, Any]:
 
     traj = bimodal_figure8(fa_laps=config.fa_laps, ua_laps=config.ua_laps)
     return run_tracking_experiment("figure8", traj, config.seed, config.mismatch, config.progress,
-                                   config.out_dir, figure8_metrics, plot_figure8)
+                                   config.out_dir, figure8_metrics, plot_figure8, config.realism, config.controller)

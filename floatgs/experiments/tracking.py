@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from floatgs.airframe.realism import load_realism
 from floatgs.sim.simulation import SimConfig, Simulation
 
 
@@ -176,17 +177,22 @@ def _fly_into(buf: bytearray, n: int, sim: Simulation, sample: Any, t0: float,
 
 def run_tracking_experiment(name: str, trajectory: Any, seed: int, mismatch: bool, progress: bool,
                             out_dir: str | None, metrics: Callable[[TrackingLog], dict[str, float]],
-                            plot: Callable[[TrackingLog, dict[str, Any], Path], Path]) -> dict[str, Any]:
+                            plot: Callable[[TrackingLog, dict[str, Any], Path], Path],
+                            realism: str = "ideal", controller: str = "full") -> dict[str, Any]:
     """Fly `trajectory` in free space from its start, compute `metrics`, and with `out_dir` write
-    `<name>.csv` and `<name>.png` (by `plot`). Returns the metrics with sim_s, wall_s and paths."""
+    `<name>.csv` and `<name>.png` (by `plot`). Returns the metrics with sim_s, wall_s and paths.
+    `realism` names the plant's realism profile ("ideal", "hardware" or a TOML path), `controller`
+    the flight controller ("full" or "paper")."""
     wall0 = time.perf_counter()
     start = trajectory.sample(0.0)
-    with Simulation(config=SimConfig(seed=seed, mismatch=mismatch, ground=False),
-                    start_position=start.position, start_rpy=start.rpy) as sim:
+    config = SimConfig(seed=seed, mismatch=mismatch, ground=False, realism=load_realism(realism),
+                       controller=controller)
+    with Simulation(config=config, start_position=start.position, start_rpy=start.rpy) as sim:
         log = fly(sim, trajectory, progress=Progress(trajectory.duration_s, progress, label=name))
     result: dict[str, Any] = metrics(log)
     result.update(sim_s=float(trajectory.duration_s), wall_s=time.perf_counter() - wall0, seed=seed,
-                  mismatch=mismatch)
+                  mismatch=mismatch, realism=realism, controller=controller,
+                  finite=bool(np.isfinite(log.p).all() and np.isfinite(log.u).all()))
     if out_dir:
         out = Path(out_dir)
         out.mkdir(parents=True, exist_ok=True)

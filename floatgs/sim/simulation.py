@@ -21,9 +21,10 @@ from floatgs.airframe.actuators import ActuatorModel
 from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.airframe.realism import RealismProfile
 from floatgs.airframe.wrench import body_wrench
-from floatgs.control.controller import ControlOutput, FlightController
+from floatgs.control.controller import ControlOutput
 from floatgs.control.estimator import StateEstimator
 from floatgs.control.position import GRAVITY
+from floatgs.control.registry import CONTROLLERS
 from floatgs.control.so3 import Quat, Vec3, quat_to_mat
 from floatgs.control.trajectories import Reference
 from floatgs.records import record_maker
@@ -48,12 +49,15 @@ class SimConfig:
     mismatch: bool = False  # plant Kcs −10 %, mass +5 %: a model error the controller does not know
     ground: bool = True
     realism: RealismProfile | None = None  # None or an all-off profile: the ideal plant (the model exactly)
+    controller: str = "full"  # a name in floatgs.control.registry.CONTROLLERS
 
     def __post_init__(self) -> None:
         for key in ("physics_rate_hz", "control_rate_hz"):
             v = getattr(self, key)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{key}: must be a positive number, got {v}")
+        if self.controller not in CONTROLLERS:
+            raise ValueError(f"controller: expected one of {', '.join(CONTROLLERS)}, got {self.controller!r}")
         ratio = self.physics_rate_hz / self.control_rate_hz
         if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
             raise ValueError("control_rate_hz: must divide physics_rate_hz")
@@ -107,7 +111,7 @@ class Simulation:
         self.gyro = Gyro(truth, rng)
         self.imu: HardwareImu | None = None
         self.estimator = StateEstimator(self.model, self.control_dt)
-        self.controller = FlightController(self.model, self.control_dt, mode)
+        self.controller = CONTROLLERS[config.controller](self.model, self.control_dt, mode)
         self.actuators = ActuatorModel(self.plant, self.physics_dt)
         if build is not None and self.hardware is not None:
             self.actuators = self.hardware.actuators

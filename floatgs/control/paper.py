@@ -1,0 +1,84 @@
+"""The paper's flight controller as published (FLOAT paper §IV), beside our `FlightController`.
+
+Position: cascaded PD with the reference's acceleration as its only feed-forward,
+    p̈_d = p̈_r + K_v(ṗ_r + K_p(p_r − p) − ṗ),  F = m(p̈_d − g);
+FA: T_d = Rᵀ F, attitude reference the user's; UA: T_z = F·z_B, T_x = T_y = 0, attitude from flatness
+(z_B along F, yaw from the reference; no body-rate feed-forward).
+Attitude: ω_d = −K_R R_e (the paper prints +K_R: positive feedback), ω_e = ω_d − ω,
+    τ_d = K_Pω ω_e + K_Iω ∫ω_e + K_Dω ω̇_e
+(the calibrated gains set K_Iω = 0: no integrals). No position integral, no drag, rate, angular
+acceleration or gyroscopic feed-forward, no force look-ahead. The allocation is the same
+saturation-aware mixer (the paper's closed form where feasible), the mode blend the same.
+"""
+
+from __future__ import annotations
+
+import math
+
+from floatgs.airframe.params import AirframeParams
+from floatgs.control.attitude import attitude_error
+from floatgs.control.controller import ControlOutput, FlightController, _new_output
+from floatgs.control.flatness import flat_attitude
+from floatgs.control.position import GRAVITY, body_force, position_force
+from floatgs.control.so3 import Quat, Vec3, mat_to_quat, quat_slerp, quat_to_mat, rpy_to_mat
+from floatgs.control.trajectories import Reference
+from floatgs.vehicle import FlightMode
+
+ZERO3 = (0.0, 0.0, 0.0)
+
+
+class PaperController(FlightController):
+    """Same contract as `FlightController` (update, reset, hover_trim, modes); the paper's laws with
+    the gains of the airframe's `[paper_control]` table."""
+
+    def __init__(self, params: AirframeParams, control_dt_s: float,
+                 mode: FlightMode = FlightMode.FULLY_ACTUATED) -> None:
+        super().__init__(params, control_dt_s, mode)
+        g = params.paper_control
+        self.kp, self.kv = g.position_kp, g.position_kv
+        self.kr, self.kpw, self.kiw, self.kdw = g.attitude_kr, g.rate_kp, g.rate_ki, g.rate_kd
+        self.gyro_alpha = tuple(1.0 - math.exp(-2.0 * math.pi * hz * control_dt_s) for hz in g.gyro_cutoff_hz)
+
+    def reset(self) -> None:
+        super().reset()
+        self._prev_we: Vec3 | None = None
+
+    def update(self, p: Vec3, v: Vec3, q: Quat, omega: Vec3, ref: Reference) -> ControlOutput:
+        dt = self.dt
+        f, (kx, ky, kz) = self._omega_f, self.gyro_alpha
+        f[0] += kx * (omega[0] - f[0])
+        f[1] += ky * (omega[1] - f[1])
+        f[2] += kz * (omega[2] - f[2])
+        omega = (f[0], f[1], f[2])
+        R = quat_to_mat(*q)
+        if ref.mode is not None and ref.mode is not self.modes.mode:
+            self.modes.request(ref.mode)
+        w_ua = self.modes.step(dt)
+        force = position_force(p, v, ref.position, ref.velocity, ref.acceleration, ZERO3, self.kp, self.kv,
+                               ZERO3, 0.0, self.mass)
+        if ref.rpy != self._fa_rpy:
+            self._fa_rpy, self._fa_R = ref.rpy, rpy_to_mat(*ref.rpy)
+        R_r = self._fa_R
+        if w_ua > 0.0:
+            R_ua = flat_attitude(force, ZERO3, ZERO3, ref.rpy[2])[0]
+            R_r = R_ua if w_ua >= 1.0 else quat_to_mat(*quat_slerp(mat_to_quat(R_r), mat_to_quat(R_ua), w_ua))
+        thrust = body_force(force, R, omega, 0.0, 1.0 - w_ua)
+        e = attitude_error(R, R_r)
+        kr, kpw, kiw, kdw = self.kr, self.kpw, self.kiw, self.kdw
+        we = (-kr[0] * e[0] - omega[0], -kr[1] * e[1] - omega[1], -kr[2] * e[2] - omega[2])
+        ri = self.rate_int
+        last = self._last_alloc
+        if last is None or "torque" not in last.saturation:
+            for i in range(3):
+                ri[i] += we[i] * dt
+        prev = self._prev_we or we
+        self._prev_we = we
+        tau = tuple(kpw[i] * we[i] + kiw[i] * ri[i] + kdw[i] * (we[i] - prev[i]) / dt for i in range(3))
+        alloc = self.allocator.allocate(thrust[0], thrust[1], thrust[2], tau[0], tau[1], tau[2])
+        self._last_alloc = alloc
+        k = alloc.lateral_scale / self.mass
+        bx, by, bz = thrust[0] * k, thrust[1] * k, thrust[2] / self.mass
+        acc_cmd = (R[0] * bx + R[1] * by + R[2] * bz, R[3] * bx + R[4] * by + R[5] * bz,
+                   R[6] * bx + R[7] * by + R[8] * bz - GRAVITY)
+        wd = (we[0] + omega[0], we[1] + omega[1], we[2] + omega[2])
+        return _new_output((alloc, thrust, tau, R_r, acc_cmd, w_ua, wd))
