@@ -116,6 +116,8 @@ class ControlGains:
     force_lookahead_s: float
     mode_blend_s: float
     estimator_accel_noise_m_s2: float
+    estimator_gate_m: float
+    estimator_gate_deg: float
 
     def validate(self) -> None:
         for key in ("position_kp", "position_kv", "attitude_kr", "rate_kp"):
@@ -126,7 +128,8 @@ class ControlGains:
             for i, v in enumerate(getattr(self, key)):
                 if v < 0:
                     raise ValueError(f"{key}[{i}]: must not be negative, got {v}")
-        require_positive(mode_blend_s=self.mode_blend_s, estimator_accel_noise_m_s2=self.estimator_accel_noise_m_s2)
+        require_positive(mode_blend_s=self.mode_blend_s, estimator_accel_noise_m_s2=self.estimator_accel_noise_m_s2,
+                         estimator_gate_m=self.estimator_gate_m, estimator_gate_deg=self.estimator_gate_deg)
         for i, v in enumerate(self.gyro_cutoff_hz):
             if not v > 0:
                 raise ValueError(f"gyro_cutoff_hz[{i}]: must be positive, got {v}")

@@ -10,6 +10,7 @@ now with the last d seconds of gyro.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 
 import numpy as np
@@ -42,6 +43,7 @@ class StateEstimator:
 
     ATTITUDE_GAIN = 0.1  # fraction of the mocap attitude residual applied per sample
     BIAS_NOISE = 0.5  # m/s²/√s, random walk of the acceleration bias
+    RELOCK_SAMPLES = 25  # after this many rejected samples in a row the next one is taken (a real jump)
 
     def __init__(self, params: AirframeParams, control_dt_s: float) -> None:
         s = params.sensors
@@ -50,6 +52,11 @@ class StateEstimator:
         self.mocap_every = max(1, int(round(1.0 / (s.mocap_rate_hz * control_dt_s))))
         self.gains = kalman_gains(self.mocap_every * control_dt_s, params.control.estimator_accel_noise_m_s2,
                                   self.BIAS_NOISE, s.mocap_position_noise_m)
+        # innovation gate: a sample this far from the prediction is an outlier (a marker swap), not news
+        self.gate_m = params.control.estimator_gate_m
+        self.gate_sin_half = math.sin(0.5 * math.radians(params.control.estimator_gate_deg))
+        self.rejected = 0  # samples rejected in a row
+        self.rejected_total = 0
         self.reset((0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0))
 
     def reset(self, position: Vec3, quat: Quat) -> None:
@@ -69,6 +76,7 @@ class StateEstimator:
         self.s2 = [0.0, 0.0, 0.0]
         self._ticks = 0
         self._gyro: Vec3 = (0.0, 0.0, 0.0)
+        self.rejected = 0
 
     @property
     def q(self) -> Quat:
@@ -95,7 +103,7 @@ class StateEstimator:
         a = az + b[2]
         p[2] += v[2] * dt + a * hdt
         v[2] += a * dt
-        if mocap is not None:
+        if mocap is not None and self._gated(mocap):
             pm, qm = mocap
             kp, kv, kb = self.gains
             r = pm[0] - p[0]
@@ -126,6 +134,24 @@ class StateEstimator:
                  p[2] + kdt * v[2] + dt2 * s2[2] + hb * b[2]),
                 (v[0] + dt * s1[0] + kdt * b[0], v[1] + dt * s1[1] + kdt * b[1], v[2] + dt * s1[2] + kdt * b[2]),
                 quat_mul(self.correction, self.gyro_chain))
+
+    def _gated(self, mocap: tuple[Vec3, Quat]) -> bool:
+        """Whether a sample passes the innovation gate (position residual ≤ gate_m, attitude residual
+        ≤ gate_deg); after RELOCK_SAMPLES rejections in a row it passes anyway."""
+        (mx, my, mz), qm = mocap
+        p = self.p
+        dx, dy, dz = mx - p[0], my - p[1], mz - p[2]
+        ok = dx * dx + dy * dy + dz * dz <= self.gate_m * self.gate_m
+        if ok:
+            w, x, y, z = quat_mul(self.correction, self._delayed_chain())
+            rw, rx, ry, rz = quat_mul(qm, (w, -x, -y, -z))
+            ok = rx * rx + ry * ry + rz * rz <= self.gate_sin_half * self.gate_sin_half
+        if ok or self.rejected >= self.RELOCK_SAMPLES:
+            self.rejected = 0
+            return True
+        self.rejected += 1
+        self.rejected_total += 1
+        return False
 
     def record_input(self, accel_world: Vec3) -> None:
         """Store this tick's commanded acceleration (world) and gyro, and slide the latency window."""
