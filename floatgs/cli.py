@@ -21,8 +21,9 @@ COMMAND_MODULES = (
 def add_realism_argument(parser: argparse.ArgumentParser, controller: bool = False) -> None:
     """`--realism ideal|hardware|FILE.toml` (and with `controller`, `--controller full|paper`) on a
     subcommand that flies the simulated drone."""
-    parser.add_argument("--realism", default="ideal", metavar="ideal|hardware|FILE.toml",
-                        help="plant realism: 'ideal' (the model exactly, default), 'hardware' (rotor drag, vane "
+    parser.add_argument("--realism", default=None, metavar="ideal|hardware|FILE.toml",
+                        help="plant realism: 'ideal' (the model exactly; the default but for sim-to-paper), "
+                             "'hardware' (rotor drag, vane "
                              "stall, servo backlash, IMU, mocap latency, turbulence, parameter draws, ...) "
                              "or a profile TOML like floatgs/airframe/realism.toml")
     if controller:

@@ -9,28 +9,44 @@ from floatgs.cli import add_realism_argument
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("experiment", help="run one of the paper's tracking experiments headless")
-    p.add_argument("name", choices=("figure8", "attitude"))
+    p.add_argument("name", choices=("figure8", "attitude", "sim-to-paper"),
+                   help="sim-to-paper: both controllers over --seeds seeds on --realism (default there: "
+                        "hardware) beside the paper's figures, as a markdown table")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--mismatch", action="store_true",
                    help="plant differs from the controller's model: Kcs -10 %%, mass +5 %%")
     p.add_argument("--out", metavar="DIR", help="write the run as CSV and a PNG figure here")
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     add_realism_argument(p, controller=True)
+    p.add_argument("--seeds", type=int, default=10, help="sim-to-paper: seeds per controller (default 10)")
+    p.add_argument("--ablation", action="store_true",
+                   help="sim-to-paper: also fly the paper controller with each effect switched off in turn")
     p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:
     from floatgs.cli import print_result
 
+    if args.name == "sim-to-paper":
+        from floatgs.experiments.sim_to_paper import markdown, sim_to_paper
+
+        table = sim_to_paper(seeds=args.seeds, realism=args.realism or "hardware", ablation=args.ablation)
+        if not args.json:
+            print(markdown(table))
+        else:
+            print_result(table, True)
+        return 0
     if args.name == "figure8":
         from floatgs.experiments.figure8 import Figure8Config, run_figure8
 
         result = run_figure8(Figure8Config(seed=args.seed, mismatch=args.mismatch, out_dir=args.out,
-                                           progress=True, realism=args.realism, controller=args.controller))
+                                           progress=True, realism=args.realism or "ideal",
+                                             controller=args.controller))
     else:
         from floatgs.experiments.attitude import AttitudeConfig, run_attitude
 
         result = run_attitude(AttitudeConfig(seed=args.seed, mismatch=args.mismatch, out_dir=args.out,
-                                             progress=True, realism=args.realism, controller=args.controller))
+                                             progress=True, realism=args.realism or "ideal",
+                                             controller=args.controller))
     print_result(result, args.json)
     return 0
