@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from floatgs.airframe.air import dryden_coefficients, dryden_step
-from floatgs.airframe.battery_model import cell_voltage, rotor_power, terminal_voltage, thrust_scale
+from floatgs.airframe.battery_model import cell_voltage, thrust_scale
 from floatgs.airframe.hw_actuators import HardwareActuators, MotorSpec, ServoSpec
 from floatgs.airframe.hw_wrench import HardwareWrenchConstants, hardware_wrench
 from floatgs.airframe.params import load_airframe
@@ -98,11 +98,7 @@ def test_battery_discharge_curve_and_sag():
     pts, volts = HW.battery.charge_points, HW.battery.cell_voltage_points_v
     assert cell_voltage(0.25, pts, volts) == pytest.approx((3.68 + 3.73) / 2)
     assert cell_voltage(1.0, pts, volts) == 4.2 and cell_voltage(-0.1, pts, volts) == 3.3
-    # 16 V open circuit, 160 W, 0.06 Ω: V² − 16 V + 9.6 = 0
-    assert terminal_voltage(16.0, 160.0, 0.06) == pytest.approx((16 + math.sqrt(256 - 38.4)) / 2)
     assert thrust_scale(14.4, 16.4) == pytest.approx(0.771, abs=1e-3)  # the "−20 %" of a sagging 4S pack
-    # momentum theory at hover: 4.67^1.5 / (0.55 · 0.8 · √(2 ρ A)) ≈ 108 W a rotor
-    assert rotor_power(4.67, 1.225, P.rotors.disk_area_m2, 0.55, 0.8) == pytest.approx(108.5, abs=1.0)
 
 
 def test_backlash_deadband_and_frames():
@@ -240,7 +236,16 @@ def test_plant_ground_effect_and_battery_scale_the_thrust():
     assert fz_low / fz_high == pytest.approx((16 / 15 + 1.0 / (1 - (0.0762 / (4 * 0.1862)) ** 2)) / 2, rel=2e-3)
     plant = _plant_with(battery=True)
     (_, _, fz), _ = _held_wrench(plant)
-    ocv = 4 * cell_voltage(HW.battery.start_charge, HW.battery.charge_points, HW.battery.cell_voltage_points_v)
+    bat = HW.battery
+    ocv = P.power.cells * cell_voltage(bat.start_charge, bat.charge_points, bat.cell_voltage_points_v)
     assert fz == pytest.approx(P.mass_kg * 9.81 * (ocv / HW.battery.reference_voltage_v) ** 2, rel=1e-9)
-    _held_wrench(plant)  # the second tick sees the sag of the first's load
-    assert plant.voltage_v < ocv - 0.5 and plant.scales[0] < (ocv / 16.0) ** 2
+    for _ in range(plant.battery_every):  # the pack is advanced every update_period_s
+        _held_wrench(plant)
+    # sag under the hover load: P = (V_oc − I R) I with the airframe's pack resistance
+    pw = P.power
+    load = plant.power_w
+    current = (ocv - math.sqrt(ocv * ocv - 4 * pw.internal_resistance_ohm * load)) / (2 * pw.internal_resistance_ohm)
+    assert 150.0 < load < 350.0
+    assert plant.voltage_v == pytest.approx(ocv - current * pw.internal_resistance_ohm, abs=0.01)
+    (_, _, fz2), _ = _held_wrench(plant)
+    assert fz2 == pytest.approx(fz * (plant.voltage_v / ocv) ** 2, rel=1e-6)

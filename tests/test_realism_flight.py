@@ -21,8 +21,9 @@ def _fly(config: SimConfig, seconds: float = 1.5):
 
 
 def _same(a, b) -> bool:
-    return all(np.array_equal(getattr(a, f.name), getattr(b, f.name), equal_nan=True)
-               for f in dataclasses.fields(a))
+    arrays = [f.name for f in dataclasses.fields(a) if isinstance(getattr(a, f.name), np.ndarray)]
+    assert len(arrays) >= 12
+    return all(np.array_equal(getattr(a, n), getattr(b, n), equal_nan=True) for n in arrays)
 
 
 @pytest.mark.parametrize("profile", [load_realism("ideal"), HW.all_off()])

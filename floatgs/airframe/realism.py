@@ -116,26 +116,15 @@ class Motors:
 @dataclass(frozen=True)
 class Battery:
     enabled: bool
-    cells: int
-    capacity_mah: float
-    internal_resistance_ohm: float
     reference_voltage_v: float
     start_charge: float
-    figure_of_merit: float
-    drive_efficiency: float
+    update_period_s: float
     charge_points: tuple[float, ...]
     cell_voltage_points_v: tuple[float, ...]
 
     def validate(self) -> None:
-        if not 1 <= self.cells <= 12:
-            raise ValueError(f"cells: expected 1..12, got {self.cells}")
-        require_positive(capacity_mah=self.capacity_mah, reference_voltage_v=self.reference_voltage_v)
-        require_non_negative(internal_resistance_ohm=self.internal_resistance_ohm)
+        require_positive(reference_voltage_v=self.reference_voltage_v, update_period_s=self.update_period_s)
         _fraction("start_charge", self.start_charge, upper_inclusive=True)
-        for name in ("figure_of_merit", "drive_efficiency"):
-            v = getattr(self, name)
-            if not 0.0 < v <= 1.0:
-                raise ValueError(f"{name}: must be in (0, 1], got {v}")
         pts, volts = self.charge_points, self.cell_voltage_points_v
         if len(pts) < 2 or len(pts) != len(volts):
             raise ValueError("cell_voltage_points_v: needs one voltage per charge point (two or more)")

@@ -19,10 +19,11 @@ import numpy as np
 import pybullet as p
 
 from floatgs.airframe.air import dryden_coefficients
-from floatgs.airframe.battery_model import cell_voltage, rotor_power, terminal_voltage, thrust_scale
+from floatgs.airframe.battery_model import cell_voltage, thrust_scale
 from floatgs.airframe.hw_actuators import HardwareActuators, MotorSpec, ServoSpec
 from floatgs.airframe.hw_wrench import HardwareWrenchConstants, hardware_wrench
 from floatgs.airframe.params import AirframeParams
+from floatgs.airframe.power import battery_current_a, coaxial_power_w
 from floatgs.airframe.realism import Battery, GroundEffect, Imu, Mocap, ParameterDraws, RealismProfile, Turbulence
 from floatgs.airframe.rotor_effects import ground_effect_ratio
 from floatgs.control.position import GRAVITY
@@ -180,6 +181,8 @@ class HardwarePlant:
         self.charge = bat.start_charge if bat is not None else 1.0
         self.voltage_v = self.open_circuit_v() if bat is not None else math.nan
         self.power_w = 0.0
+        self.battery_every = max(1, int(round(bat.update_period_s / control_dt_s))) if bat is not None else 0
+        self._ticks = 0
         # held over the substeps: extra body force and torque, thrust scales, incidence shifts
         self.force = (0.0, 0.0, 0.0)
         self.torque = (0.0, 0.0, 0.0)
@@ -188,7 +191,19 @@ class HardwarePlant:
 
     def open_circuit_v(self) -> float:
         bat = self.build.battery
-        return bat.cells * cell_voltage(self.charge, bat.charge_points, bat.cell_voltage_points_v)
+        return self.build.plant.power.cells * cell_voltage(self.charge, bat.charge_points, bat.cell_voltage_points_v)
+
+    def _discharge(self, f1_n: float, f2_n: float, dt_s: float) -> None:
+        """Advance the pack over `dt_s` under the rotors' load (the airframe's power model): the
+        terminal voltage V = V_oc − I R that sets the next ticks' thrust scale."""
+        plant = self.build.plant
+        pw, r = plant.power, plant.rotors
+        load = float(coaxial_power_w(f1_n, f2_n, r.radius_m, r.air_density_kg_m3, pw)) + pw.avionics_w
+        ocv = self.open_circuit_v()
+        current = float(battery_current_a(load, ocv, pw.internal_resistance_ohm))
+        self.power_w = load
+        self.voltage_v = ocv - current * pw.internal_resistance_ohm
+        self.charge -= current * dt_s / (3.6 * pw.capacity_mah)
 
     def tick(self, v: tuple[float, float, float], R: tuple[float, ...], omega: tuple[float, float, float],
              z_m: float) -> None:
@@ -244,15 +259,10 @@ class HardwarePlant:
         self.force = (fx, fy, fz)
         self.torque = (tx, ty, 0.0)
         if bat is not None:
-            r = self.build.plant.rotors
-            area = r.disk_area_m2
-            p = (rotor_power(f1, r.air_density_kg_m3, area, bat.figure_of_merit, bat.drive_efficiency)
-                 + rotor_power(f2 / (1.0 - self.consts.lower_thrust_loss), r.air_density_kg_m3, area,
-                               bat.figure_of_merit, bat.drive_efficiency) * self.consts.lower_torque_ratio)
-            self.power_w = p
-            self.voltage_v = terminal_voltage(self.open_circuit_v(), p, bat.internal_resistance_ohm)
-            current = p / self.voltage_v
-            self.charge -= current * self.dt / (3.6 * bat.capacity_mah)
+            self._ticks += 1
+            if self._ticks >= self.battery_every:
+                self._ticks = 0
+                self._discharge(f1, f2 / (1.0 - self.consts.lower_thrust_loss), self.battery_every * self.dt)
 
     def advance(self, sim: Simulation, st: TrueState) -> None:
         """The control tick's physics substeps: the held aerodynamics plus each step's hardware wrench
