@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 import pybullet as p
 
+from floatgs.airframe.realism import load_realism
 from floatgs.airframe.wake import G, hexarotor_jets, plane_flux, tilted_quad_jets
 from floatgs.control.trajectories import Hold
 from floatgs.control.waypoints import WaypointPath
@@ -42,6 +43,7 @@ class CurtainConfig:
     scene: str = "curtain"
     vehicle: str = "float"
     seed: int = 0
+    realism: str = "ideal"  # the plant's realism profile: "ideal", "hardware" or a TOML
     mission: bool = True  # fly the hook/pull/push mission (FLOAT only)
     station: bool = True  # measure the wake at the station
     station_settle_s: float | None = None  # None: the scene file's values
@@ -83,9 +85,9 @@ def curtain_flux(spec: SceneSpec, jets: list, rho: float):
                       rho)
 
 
-def run_mission(spec: SceneSpec, seed: int, progress: bool) -> dict[str, Any]:
+def run_mission(spec: SceneSpec, sim_config: SimConfig, progress: bool) -> dict[str, Any]:
     traj = WaypointPath(spec.waypoints)
-    with Simulation(config=SimConfig(seed=seed), start_position=spec.start_position_m) as sim:
+    with Simulation(config=sim_config, start_position=spec.start_position_m) as sim:
         world = CurtainWorld(sim, spec)
         frames: dict[str, np.ndarray] = {"rest": world.positions.copy()}
         t_pull = traj.event_time("engage") + spec.waypoints[2].move_s
@@ -109,10 +111,10 @@ def run_mission(spec: SceneSpec, seed: int, progress: bool) -> dict[str, Any]:
             "_log": log, "_frames": frames, "_faces": world.faces}
 
 
-def run_station(spec: SceneSpec, vehicle: str, seed: int, settle_s: float, measure_s: float,
+def run_station(spec: SceneSpec, vehicle: str, sim_config: SimConfig, settle_s: float, measure_s: float,
                 progress: bool) -> dict[str, Any]:
     c = spec.params
-    with Simulation(config=SimConfig(seed=seed), start_position=(0.0, 0.0, 1.0)) as sim:
+    with Simulation(config=sim_config, start_position=(0.0, 0.0, 1.0)) as sim:
         pos = station_position(spec, sim.plant.body.mass_kg, sim.plant.body.hull_depth_m)
         sim.reset(pos)
         world = CurtainWorld(sim, spec)
@@ -169,16 +171,18 @@ def run_curtain(config: CurtainConfig = CurtainConfig()) -> dict[str, Any]:
     settle = c.station_settle_s if config.station_settle_s is None else config.station_settle_s
     measure = c.station_measure_s if config.station_measure_s is None else config.station_measure_s
     wall0 = time.perf_counter()
-    result: dict[str, Any] = {"scene": "curtain", "vehicle": config.vehicle, "seed": config.seed}
+    result: dict[str, Any] = {"scene": "curtain", "vehicle": config.vehicle, "seed": config.seed,
+                              "realism": config.realism}
+    sim_config = SimConfig(seed=config.seed, realism=load_realism(config.realism))
     sim_s = 0.0
     mission: dict[str, Any] = {}
     if config.mission and config.vehicle == "float":
-        mission = run_mission(spec, config.seed, config.progress)
+        mission = run_mission(spec, sim_config, config.progress)
         sim_s += mission["mission_sim_s"]
         result.update({k: v for k, v in mission.items() if not k.startswith("_")})
     station: dict[str, Any] = {}
     if config.station:
-        station = run_station(spec, config.vehicle, config.seed, settle, measure, config.progress)
+        station = run_station(spec, config.vehicle, sim_config, settle, measure, config.progress)
         sim_s += settle + measure
         result.update({k: v for k, v in station.items() if not k.startswith("_")})
     result["sim_s"] = sim_s
@@ -197,9 +201,10 @@ def run_curtain(config: CurtainConfig = CurtainConfig()) -> dict[str, Any]:
 
 def compare_curtain(seed: int = 0, out_dir: str | None = None, progress: bool = False,
                     scene: str = "curtain", mission: bool = True, station_settle_s: float | None = None,
-                    station_measure_s: float | None = None) -> dict[str, Any]:
+                    station_measure_s: float | None = None, realism: str = "ideal") -> dict[str, Any]:
     """FLOAT (mission + station), the tilted quadrotor and the hexarotor (station): table and ratios."""
-    rows = {v: run_curtain(CurtainConfig(scene=scene, vehicle=v, seed=seed, mission=mission, progress=progress,
+    rows = {v: run_curtain(CurtainConfig(scene=scene, vehicle=v, seed=seed, realism=realism, mission=mission,
+                                         progress=progress,
                                          out_dir=out_dir, station_settle_s=station_settle_s,
                                          station_measure_s=station_measure_s))
             for v in VEHICLES}

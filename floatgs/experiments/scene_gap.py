@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from floatgs.airframe.realism import load_realism
 from floatgs.control.waypoints import WaypointPath
 from floatgs.experiments.scene_run import SceneLog, fly_scene
 from floatgs.experiments.tracking import Progress, rmse
@@ -27,6 +28,7 @@ class GapConfig:
     scene: str = "gap"  # name or path of the scene file
     mode: str = "fa"
     seed: int = 0
+    realism: str = "ideal"  # the plant's realism profile: "ideal", "hardware" or a TOML
     out_dir: str | None = None
     progress: bool = False
 
@@ -46,7 +48,8 @@ def run_gap(config: GapConfig = GapConfig()) -> dict[str, Any]:
     spec = load_scene(config.scene)
     traj = WaypointPath(spec.waypoints, mode=config.mode)
     wall0 = time.perf_counter()
-    with Simulation(config=SimConfig(seed=config.seed), start_position=spec.start_position_m) as sim:
+    sim_config = SimConfig(seed=config.seed, realism=load_realism(config.realism))
+    with Simulation(config=sim_config, start_position=spec.start_position_m) as sim:
         world = GapWorld(sim, spec)
         log = fly_scene(sim, world, traj, progress=Progress(traj.duration_s, config.progress, label="gap"))
     wall = time.perf_counter() - wall0
@@ -54,7 +57,7 @@ def run_gap(config: GapConfig = GapConfig()) -> dict[str, Any]:
     a = math.radians(spec.params.slot_angle_deg)
     roll = np.degrees(np.arctan2(log.R[:, 7], log.R[:, 8]))
     result: dict[str, Any] = {
-        "scene": "gap", "mode": config.mode, "seed": config.seed,
+        "scene": "gap", "mode": config.mode, "seed": config.seed, "realism": config.realism,
         "traversed": gap_traversed(spec, log),
         "penetrations": int(world.penetrations),
         "contact_ticks": int(world.contact_ticks),

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from floatgs.airframe.params import load_airframe
+from floatgs.airframe.realism import load_realism
 from floatgs.control.waypoints import WaypointPath
 from floatgs.experiments.scene_run import fly_scene
 from floatgs.experiments.tracking import Progress, rmse
@@ -28,6 +29,7 @@ class WateringConfig:
     scene: str = "watering"
     mode: str = "fa"
     seed: int = 0
+    realism: str = "ideal"  # the plant's realism profile: "ideal", "hardware" or a TOML
     wake: bool = True  # wake drag on the drops
     out_dir: str | None = None
     progress: bool = False
@@ -38,7 +40,8 @@ def run_watering(config: WateringConfig = WateringConfig()) -> dict[str, Any]:
     traj = WaypointPath(spec.waypoints, mode=config.mode)
     params = scene_airframe(spec, load_airframe())
     wall0 = time.perf_counter()
-    with Simulation(params, SimConfig(seed=config.seed), start_position=spec.start_position_m) as sim:
+    sim_config = SimConfig(seed=config.seed, realism=load_realism(config.realism))
+    with Simulation(params, sim_config, start_position=spec.start_position_m) as sim:
         world = WateringWorld(sim, spec, wake=config.wake)
         start_mass = sim.plant.body.mass_kg
         shots: list[np.ndarray] = []  # the drops in flight every 0.5 s while pouring
@@ -57,7 +60,7 @@ def run_watering(config: WateringConfig = WateringConfig()) -> dict[str, Any]:
     pouring = log.extra > 0.0
     crit = spec.criteria
     result: dict[str, Any] = {
-        "scene": "watering", "mode": config.mode, "seed": config.seed,
+        "scene": "watering", "mode": config.mode, "seed": config.seed, "realism": config.realism,
         "poured_kg": float(world.poured_kg),
         "landed_kg": float(world.landed_kg),
         "in_pot_fraction": float(world.in_pot_fraction),
