@@ -18,6 +18,7 @@ import numpy as np
 
 from floatgs.airframe.params import AirframeParams, flight_airframes
 from floatgs.airframe.power import energy_j, flight_power_w, flight_soc
+from floatgs.airframe.realism import load_realism
 from floatgs.sim.simulation import SimConfig, Simulation
 
 
@@ -187,6 +188,8 @@ class TrackingConfig(Protocol):
     plant_kcs_scale: float
     out_dir: str | None
     progress: bool
+    realism: str  # "ideal", "hardware" or a realism TOML
+    controller: str  # "full" or "paper"
 
 
 def power_metrics(t_s: np.ndarray, u: np.ndarray, plant: AirframeParams) -> tuple[np.ndarray, dict[str, float]]:
@@ -205,18 +208,22 @@ def run_tracking_experiment(name: str, trajectory: Any, config: TrackingConfig,
                             plot: Callable[[TrackingLog, dict[str, Any], Path], Path]) -> dict[str, Any]:
     """Fly `trajectory` in free space from its start, compute `metrics` (and the power figures), and
     with `out_dir` write `<name>.csv` and `<name>.png` (by `plot`). Returns the metrics with sim_s,
-    wall_s and paths."""
+    wall_s and paths. The config's `realism` names the plant's realism profile, `controller` the flight
+    controller."""
     wall0 = time.perf_counter()
     start = trajectory.sample(0.0)
     model, plant = flight_airframes(config.gains, config.mismatch, config.plant_mass_scale, config.plant_kcs_scale)
-    with Simulation(model, config=SimConfig(seed=config.seed, mismatch=config.mismatch, ground=False),
-                    start_position=start.position, start_rpy=start.rpy, plant=plant) as sim:
+    sim_config = SimConfig(seed=config.seed, mismatch=config.mismatch, ground=False,
+                           realism=load_realism(config.realism), controller=config.controller)
+    with Simulation(model, config=sim_config, start_position=start.position, start_rpy=start.rpy,
+                    plant=plant) as sim:
         log = fly(sim, trajectory, progress=Progress(trajectory.duration_s, config.progress, label=name))
     log.power_w, power = power_metrics(log.t, log.u, plant)
     result: dict[str, Any] = metrics(log)
     result.update(power)
     result.update(sim_s=float(trajectory.duration_s), wall_s=time.perf_counter() - wall0, seed=config.seed,
-                  mismatch=config.mismatch)
+                  mismatch=config.mismatch, realism=config.realism, controller=config.controller,
+                  finite=bool(np.isfinite(log.p).all() and np.isfinite(log.u).all()))
     if config.out_dir:
         out = Path(config.out_dir)
         out.mkdir(parents=True, exist_ok=True)
