@@ -117,6 +117,8 @@ class ControlGains:
     force_lookahead_s: float
     mode_blend_s: float
     estimator_accel_noise_m_s2: float
+    estimator_gate_m: float
+    estimator_gate_deg: float
 
     def validate(self) -> None:
         for key in ("position_kp", "position_kv", "attitude_kr", "rate_kp"):
@@ -127,10 +129,34 @@ class ControlGains:
             for i, v in enumerate(getattr(self, key)):
                 if v < 0:
                     raise ValueError(f"{key}[{i}]: must not be negative, got {v}")
-        require_positive(mode_blend_s=self.mode_blend_s, estimator_accel_noise_m_s2=self.estimator_accel_noise_m_s2)
+        require_positive(mode_blend_s=self.mode_blend_s, estimator_accel_noise_m_s2=self.estimator_accel_noise_m_s2,
+                         estimator_gate_m=self.estimator_gate_m, estimator_gate_deg=self.estimator_gate_deg)
         for i, v in enumerate(self.gyro_cutoff_hz):
             if not v > 0:
                 raise ValueError(f"gyro_cutoff_hz[{i}]: must be positive, got {v}")
+
+
+@dataclass(frozen=True)
+class PaperGains:
+    """Gains of the paper's controller (`floatgs.control.paper`): PD position, P(I)D rates."""
+
+    position_kp: Vec3
+    position_kv: Vec3
+    attitude_kr: Vec3
+    rate_kp: Vec3
+    rate_ki: Vec3
+    rate_kd: Vec3
+    gyro_cutoff_hz: Vec3
+
+    def validate(self) -> None:
+        for key in ("position_kp", "position_kv", "attitude_kr", "rate_kp", "gyro_cutoff_hz"):
+            for i, v in enumerate(getattr(self, key)):
+                if not v > 0:
+                    raise ValueError(f"{key}[{i}]: must be positive, got {v}")
+        for key in ("rate_ki", "rate_kd"):
+            for i, v in enumerate(getattr(self, key)):
+                if v < 0:
+                    raise ValueError(f"{key}[{i}]: must not be negative, got {v}")
 
 
 @dataclass(frozen=True)
@@ -142,6 +168,7 @@ class AirframeParams:
     surfaces: SurfaceParams
     sensors: SensorParams
     control: ControlGains
+    paper_control: PaperGains
     power: PowerParams
     source: str = "<memory>"
 

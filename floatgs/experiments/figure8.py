@@ -23,6 +23,8 @@ class Figure8Config:
     ua_laps: int = 2
     out_dir: str | None = None  # write CSV and PNG here
     progress: bool = False
+    realism: str = "ideal"  # "ideal", "hardware" or a realism TOML
+    controller: str = "full"  # "full" or "paper"
 
 
 def figure8_metrics(log: TrackingLog) -> dict[str, float]:
