@@ -80,7 +80,7 @@ class SitlServer:
         self._thread: threading.Thread | None = None
         self._fs_thread: threading.Thread | None = None
         self.link_error = ""
-        self._pending_status: tuple[str, str] | None = None
+        self._pending_status: tuple[str, Callable[[VehicleState], bool]] | None = None
         self._build_parameters(extra_parameters or [])
         self._build_streams()
 
@@ -215,13 +215,13 @@ class SitlServer:
             critical = any(w in st.status_text.lower() for w in ("failsafe", "crash"))
             self.say(st.status_text, self.mav.MAV_SEVERITY_CRITICAL if critical else None)
 
-    def _status(self, text: str, after_mode: str | None = None) -> None:
-        """Shown in the vehicle's next snapshot and sent as STATUSTEXT; with `after_mode`, once the
-        vehicle has entered that guidance mode (which sets a text of its own)."""
-        if after_mode is None:
+    def _status(self, text: str, once: Callable[[VehicleState], bool] | None = None) -> None:
+        """Shown in the vehicle's next snapshot and sent as STATUSTEXT; with `once`, when the vehicle's
+        state satisfies it (the command it follows sets a text of its own first)."""
+        if once is None:
             self.vehicle.status_text = text
         else:
-            self._pending_status = (text, after_mode)
+            self._pending_status = (text, once)
 
     def _heartbeat_soon(self, delay_s: float = 0.03) -> None:
         if self.persona.immediate_heartbeat:
@@ -237,22 +237,22 @@ class SitlServer:
                 log.exception("SITL failsafe step failed")
 
     def _failsafe_step(self, now: float, st: VehicleState) -> None:
-        if self._pending_status is not None and st.autopilot_mode == self._pending_status[1]:
+        if self._pending_status is not None and self._pending_status[1](st):
             self.vehicle.status_text, self._pending_status = self._pending_status[0], None
         if st.armed and _tilt_rad(st.quaternion_wxyz) > CRASH_TILT_RAD:
             self.vehicle.kill()
             self.crashes += 1
-            self._status("crash: flipped over, motors off")
+            self._status("crash: flipped over, motors off", lambda s: not s.armed)
             return
         last = self.last_gcs_heartbeat_s if self.link_alive else -math.inf
         event = self.failsafe.update(now, last, st.armed)
         if event == "hold":
             self.vehicle.set_autopilot_mode("HOLD")
-            self._status("failsafe: link lost, holding position", "HOLD")
+            self._status("failsafe: link lost, holding position", lambda s: s.autopilot_mode == "HOLD")
             self._heartbeat_soon(0.0)
         elif event == "land":
             self.vehicle.land()
-            self._status("failsafe: landing", "LAND")
+            self._status("failsafe: landing", lambda s: s.autopilot_mode == "LAND")
             self._heartbeat_soon(0.0)
         self.persona.tick(now, st)
 

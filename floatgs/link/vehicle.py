@@ -79,6 +79,7 @@ class MavlinkVehicle(FlightCommands):
         self._connected = False
         self._message = "connecting"
         self._dead = ""  # why the I/O thread died, if it did
+        self._published_s: float | None = None  # when the I/O thread last published a state
         self._loss_marks: list[tuple[float, int, int]] = []
         self.home_m: tuple[float, float, float] | None = None
         self.setpoints_sent = 0
@@ -90,10 +91,16 @@ class MavlinkVehicle(FlightCommands):
     # -- Vehicle interface ---------------------------------------------------------------------------
     def state(self) -> VehicleState:
         with self._lock:
-            state = self._state
+            state, message = self._state, self._message
         if self._io_dead():
             return replace(state, link_ok=False, status_text=self._dead_message())
+        if self._stale():
+            return replace(state, link_ok=False, status_text=f"link lost: {message}")
         return state
+
+    def _stale(self) -> bool:
+        """The I/O thread has not published for longer than the link timeout (stuck or failing)."""
+        return self._published_s is not None and time.monotonic() - self._published_s > self.link_timeout_s
 
     def link_status(self) -> dict[str, Any]:
         with self._lock:
@@ -102,6 +109,8 @@ class MavlinkVehicle(FlightCommands):
         status["heartbeat_age_s"] = time.monotonic() - self.decoder.last_heartbeat_s
         if self._io_dead():
             status["connected"], status["message"] = False, self._dead_message()
+        elif self._stale():
+            status["connected"] = False
         return status
 
     def _io_dead(self) -> bool:
@@ -132,7 +141,7 @@ class MavlinkVehicle(FlightCommands):
     def set_setpoint(self, setpoint: Setpoint) -> CommandResult:
         checked_setpoint(setpoint)
         with self._lock:
-            if not self._connected or self._io_dead():
+            if not self._connected or self._io_dead() or self._stale():
                 return CommandResult(False, "link lost: setpoint not sent")
             if not self.decoder.armed:
                 return CommandResult(False, "disarmed: setpoints stream only while armed")
@@ -195,7 +204,7 @@ class MavlinkVehicle(FlightCommands):
             target = component or self.decoder.target
             if ep is None or target is None:
                 return CommandResult(False, f"{label}: no vehicle detected")
-            if not self._connected or self._io_dead():
+            if not self._connected or self._io_dead() or self._stale():
                 return CommandResult(False, f"{label}: link lost")
             p = list(params) + [0.0] * (7 - len(params))
             texts_before = len(self.decoder.status_history)
@@ -358,7 +367,6 @@ class MavlinkVehicle(FlightCommands):
                 self._set_message(f"link error: {exc}; reopening")
                 self._reopen()
                 self._stop.wait(1.0)
-        self._publish(time.monotonic())
 
     def _handle(self, msg: Any, ep: Endpoint) -> bool:
         """Decode one message; True if it was the flight controller's heartbeat."""
@@ -435,3 +443,4 @@ class MavlinkVehicle(FlightCommands):
                   "stray_messages": ep.stray if ep is not None else 0}
         with self._lock:
             self._state, self._status = state, status
+            self._published_s = time.monotonic()
