@@ -1,4 +1,5 @@
-"""`floatgs bench --link`: ground-station decoding throughput and setpoint latency over loopback UDP."""
+"""`floatgs bench --link`: ground-station decoding throughput, setpoint latency, fetching 1 000
+parameters and confirming a mode change, over loopback UDP."""
 
 from __future__ import annotations
 
@@ -127,8 +128,79 @@ def setpoint_latency_ms(samples: int = 200) -> tuple[float, float]:
     return statistics.median(latencies), latencies[int(0.95 * (len(latencies) - 1))]
 
 
+def _free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _connected_pair(autopilot: str) -> tuple[Any, Any, Any]:
+    from floatgs.link.sitl import SitlServer
+    from floatgs.link.vehicle import MavlinkVehicle
+    from floatgs.sim.vehicle import SimulatedVehicle
+
+    port = _free_port()
+    vehicle = SimulatedVehicle()
+    server = SitlServer(vehicle, f"udpin:127.0.0.1:{port}", autopilot=autopilot)
+    vehicle.start()
+    server.start()
+    gcs = MavlinkVehicle(f"udpout:127.0.0.1:{port}")
+    deadline = time.monotonic() + 10
+    while not gcs.link_status()["connected"] and time.monotonic() < deadline:
+        time.sleep(0.02)
+    return vehicle, server, gcs
+
+
+def param_fetch_s(count: int = 1000) -> float:
+    """Seconds for `fetch_parameters` to bring `count` parameters over loopback: the FLOAT SITL's own,
+    padded with numbered BENCH_* entries up to `count` (target ≤ 2 s)."""
+    from floatgs.parameters import ParamSpec
+
+    vehicle, server, gcs = _connected_pair("float")
+    try:
+        table = server.params[server.persona.fc_component].table
+        store = {f"BENCH_{i:04d}": float(i) for i in range(count - len(table))}
+        table.extend(ParamSpec(n, lambda n=n: store[n], lambda v, n=n: store.__setitem__(n, v), -1e6, 1e6,
+                               "benchmark padding") for n in store)
+        t0 = time.perf_counter()
+        listed = gcs.fetch_parameters()
+        elapsed = time.perf_counter() - t0
+        if not listed.complete or len(listed.parameters) != count:
+            raise RuntimeError(f"param bench: {listed.message}")
+        return elapsed
+    finally:
+        gcs.close()
+        server.close()
+        vehicle.close()
+
+
+def mode_confirm_ms(samples: int = 10) -> float:
+    """Median ms from DO_SET_MODE sent to the new mode seen in the PX4 persona's 1 Hz heartbeat (which,
+    like PX4's, is not sent early after a change); target ≤ 1 200 ms."""
+    import random
+
+    rng = random.Random(1)
+    vehicle, server, gcs = _connected_pair("px4")
+    times = []
+    try:
+        for i in range(samples):
+            time.sleep(rng.uniform(0.0, 1.0))  # at a random phase of the heartbeat, as a user's click would be
+            mode = ("AUTO.LOITER", "POSCTL")[i % 2]
+            t0 = time.perf_counter()
+            r = gcs.set_autopilot_mode(mode)
+            if not r.accepted:
+                raise RuntimeError(f"mode bench: {r.message}")
+            times.append(1000.0 * (time.perf_counter() - t0))
+    finally:
+        gcs.close()
+        server.close()
+        vehicle.close()
+    return statistics.median(times)
+
+
 def link_bench() -> dict[str, Any]:
     rates = [decode_rate() for _ in range(RUNS)]
     median_ms, p95_ms = setpoint_latency_ms()
+    fetch = statistics.median(param_fetch_s() for _ in range(RUNS))
     return {"mavlink_decode_msgs_s": statistics.median(rates), "setpoint_latency_ms": median_ms,
-            "setpoint_latency_p95_ms": p95_ms}
+            "setpoint_latency_p95_ms": p95_ms, "param_fetch_s": fetch, "mode_confirm_ms": mode_confirm_ms()}

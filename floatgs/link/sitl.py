@@ -43,7 +43,7 @@ class SitlServer:
     def __init__(self, vehicle: Any, url: str = "udpout:127.0.0.1:14550", signing_passphrase: str | None = None,
                  config: SitlConfig | None = None, failsafe_land_s: float | None = None,
                  system_id: int = 1, tlog_path: str | None = None, *, autopilot: str = "float",
-                 signing_state: str | None = None, extra_parameters: list[ParamSpec] | None = None) -> None:
+                 signing_state: str | None = None) -> None:
         self.vehicle = vehicle
         self.config = config or load_sitl_config()
         fs = self.config.failsafe
@@ -81,10 +81,10 @@ class SitlServer:
         self._fs_thread: threading.Thread | None = None
         self.link_error = ""
         self._pending_status: tuple[str, Callable[[VehicleState], bool]] | None = None
-        self._build_parameters(extra_parameters or [])
+        self._build_parameters()
         self._build_streams()
 
-    def _build_parameters(self, extra: list[ParamSpec]) -> None:
+    def _build_parameters(self) -> None:
         fs = self.failsafe
 
         def set_link(v: float) -> None:
@@ -98,7 +98,7 @@ class SitlServer:
                     ParamSpec("FLT_FS_LAND_S", lambda: fs.land_after_s, set_land, 0.0, 600.0,
                               "holding this long without the link: land, s")]
         float_table = ParamTable(_vehicle_specs(self.vehicle))
-        fc_table = ParamTable([*self.persona.parameters(), *failsafe, *extra])
+        fc_table = ParamTable([*self.persona.parameters(), *failsafe])
         bytewise = self.persona.autopilot.bytewise_params
         fc, fl = self.persona.fc_component, self.persona.float_component
         if fc == fl:
