@@ -23,6 +23,8 @@ class AttitudeConfig:
     cycles: int = 2
     out_dir: str | None = None
     progress: bool = False
+    realism: str = "ideal"  # "ideal", "hardware" or a realism TOML
+    controller: str = "full"  # "full" or "paper"
 
 
 def attitude_metrics(log: TrackingLog) -> dict[str, float]:

@@ -9,7 +9,9 @@ which imports it lazily.
 
 from __future__ import annotations
 
+import contextlib
 import inspect
+import io
 import logging
 import math
 import threading
@@ -22,11 +24,13 @@ from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.ui.drone_view import DroneView
 from floatgs.ui.history import TelemetryHistory
 from floatgs.ui.limits import GROUND_CLEARANCE_M, TiltLimiter, Workspace
+from floatgs.ui.message_filter import MessageFilter
 from floatgs.ui.missions import MissionControl
 from floatgs.ui.ownership import ControlOwnership
 from floatgs.ui.recording import Recorder
 from floatgs.ui.scene_view import SceneView
-from floatgs.ui.text import plain
+from floatgs.ui.security import Access, HandshakeGate, Role, drop_share_handlers, gated_server
+from floatgs.ui.text import inert
 
 log = logging.getLogger("floatgs.ui")
 
@@ -83,10 +87,16 @@ def scene_workspace(spec: Any | None) -> Workspace:
 
 
 class GroundStation:
-    """One viser server flying one vehicle at a time; several browsers may watch."""
+    """One viser server flying one vehicle at a time; several browsers may watch.
+
+    Every connection needs a token (`url`: the pilot link, `watch_url`: the watch-only one); see
+    `floatgs.ui.security` (who may connect) and `floatgs.ui.message_filter` (what they may change).
+    """
 
     def __init__(self, host: str = "127.0.0.1", port: int = 8080, scene: str | None = None,
-                 params: AirframeParams | None = None, recordings_dir: str = "recordings") -> None:
+                 params: AirframeParams | None = None, recordings_dir: str = "recordings",
+                 access: Access | None = None) -> None:
+        self.access = access or Access.create()
         self.params = params or load_airframe()
         self.tilt = TiltLimiter(self.params)
         self.ownership = ControlOwnership()
@@ -108,7 +118,14 @@ class GroundStation:
         self.slider_probe: Any = None  # f(arrival, position) called before a slider setpoint is sent (bench)
         self.show_trails = True
 
-        self.server = viser.ViserServer(host=host, port=port, label="floatgs — FLOAT ground station", verbose=False)
+        self.gate = HandshakeGate(self.access, host)
+        # viser prints its own box with the token-less address: the caller prints `url` instead.
+        with gated_server(self.gate), contextlib.redirect_stdout(io.StringIO()):
+            self.server = viser.ViserServer(host=host, port=port, label="floatgs — FLOAT ground station",
+                                            verbose=False)
+        drop_share_handlers(self.server._websock_server)
+        self.filter = MessageFilter(self.server, self.gate, self.ownership)
+        self.filter.install()
         self.host, self.port = host, self.server.get_port()
         self.server.gui.configure_theme(control_width="large", show_logo=False, show_share_button=False,
                                         brand_color=(25, 113, 194))
@@ -132,8 +149,19 @@ class GroundStation:
         self.ambient.visible = not high_quality
 
     @property
+    def base_url(self) -> str:
+        host = "127.0.0.1" if self.host in ("", "0.0.0.0", "::") else self.host
+        return f"http://[{host}]:{self.port}" if ":" in host else f"http://{host}:{self.port}"
+
+    @property
     def url(self) -> str:
-        return f"http://{self.host}:{self.port}"
+        """The pilot's link (it carries the token): may take control and fly."""
+        return self.access.url(self.base_url, Role.PILOT)
+
+    @property
+    def watch_url(self) -> str:
+        """The watch-only link: sees everything, commands nothing."""
+        return self.access.url(self.base_url, Role.WATCH)
 
     # -- vehicles --------------------------------------------------------------------------------
     def switch_scene(self, scene: str) -> None:
@@ -245,10 +273,11 @@ class GroundStation:
                 t_next = time.perf_counter()
 
     def notify_all(self, title: str, body: str, color: str = "red") -> None:
-        """A notification to every browser (from the render thread: a client may be leaving)."""
+        """A notification to every browser (from the render thread: a client may be leaving); its text
+        is shown as text (`inert`)."""
         for client in list(self.server.get_clients().values()):
             try:
-                client.add_notification(title, body, auto_close_seconds=8.0, color=color)
+                client.add_notification(inert(title, 200), inert(body), auto_close_seconds=8.0, color=color)
             except Exception:  # noqa: S110 - that client is gone; the others are told
                 pass
 
@@ -259,8 +288,7 @@ class GroundStation:
         now = time.monotonic()
         if now - self._last_error_notice >= 5.0:
             self._last_error_notice = now
-            self.notify_all("View error", plain(f"the 3-D view or the panels failed to update: "
-                                                f"{type(exc).__name__}: {exc}"))
+            self.notify_all("View error", f"the 3-D view or the panels failed to update: {type(exc).__name__}: {exc}")
 
     def _watch_link(self, state: Any) -> None:
         """A mission streamed over a link that is lost stops: when the link comes back the vehicle
