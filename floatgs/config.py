@@ -27,14 +27,27 @@ class ConfigError(ValueError):
         super().__init__(f"{source}: {key}: {problem}")
 
 
+MAX_TOML_BYTES = 1024 * 1024  # a parameter file is a few kB; /dev/zero or a log file is not one
+
+
 def read_toml(path: str | Path) -> dict[str, Any]:
-    """Parse a TOML file; a syntax error becomes a ConfigError naming the file."""
+    """Parse a TOML file; a missing, unreadable, special (a device, a FIFO) or oversized file, or a
+    syntax error, becomes a ConfigError naming the file."""
     path = Path(path)
     try:
+        if not path.is_file():
+            problem = "file not found" if not path.exists() else "not a regular file"
+            raise ConfigError(str(path), "<file>", problem)
         with path.open("rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError as exc:
-        raise ConfigError(str(path), "<file>", "file not found") from exc
+            data = fh.read(MAX_TOML_BYTES + 1)
+    except OSError as exc:
+        raise ConfigError(str(path), "<file>", exc.strerror or str(exc)) from None
+    if len(data) > MAX_TOML_BYTES:
+        raise ConfigError(str(path), "<file>", f"larger than {MAX_TOML_BYTES // 1024} kB: not a parameter file")
+    try:
+        return tomllib.loads(data.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise ConfigError(str(path), "<syntax>", f"not UTF-8 text ({exc.reason})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(str(path), "<syntax>", str(exc)) from exc
 
@@ -142,6 +155,17 @@ def require_non_negative(**values: float) -> None:
     for key, v in values.items():
         if v < 0.0:
             raise ValueError(f"{key}: must not be negative, got {v}")
+
+
+def require_within(lo: float, hi: float, **values: float | tuple[float, ...]) -> None:
+    """For a dataclass's validate(): ValueError("key: must be within lo…hi, got v") for the first value
+    (or element of a tuple value, named key[i]) outside [lo, hi]. The bounds keep a simulation finite."""
+    for key, v in values.items():
+        items = list(enumerate(v)) if isinstance(v, tuple) else [(None, v)]
+        for i, x in items:
+            if not lo <= x <= hi:
+                name = key if i is None else f"{key}[{i}]"
+                raise ValueError(f"{name}: must be within {lo:g}…{hi:g}, got {x:g}")
 
 
 def merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:

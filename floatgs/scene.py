@@ -15,11 +15,17 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from floatgs.config import ConfigError, load_section, read_toml, require_positive
+from floatgs.config import ConfigError, load_section, read_toml, require_positive, require_within
 
 SCENES_DIR = Path(__file__).resolve().parent.parent / "scenes"
 
 Vec3 = tuple[float, float, float]
+# Bounds that keep a scene's simulation finite and its meshes small (far beyond the packaged scenes).
+WORLD_LIMIT_M = 100.0  # every coordinate within ±this
+MAX_SIZE_M = 100.0
+MAX_DURATION_S = 3600.0
+MAX_SPEED_M_S = 5.0  # a waypoint reached faster than this on average is not a flight
+MAX_CLOTH_NODES = 100  # per side: the cloth's cost grows with nodes_y × nodes_z
 MODES = ("fa", "ua")
 
 
@@ -56,6 +62,9 @@ class _BoxEntry:
             if not v > 0:
                 raise ValueError(f"size_m[{i}]: must be positive, got {v}")
         _check_color(self.color_rgb)
+        require_within(-WORLD_LIMIT_M, WORLD_LIMIT_M, center_m=self.center_m)
+        require_within(0.0, MAX_SIZE_M, size_m=self.size_m)
+        require_within(-360.0, 360.0, rpy_deg=self.rpy_deg)
 
 
 @dataclass(frozen=True)
@@ -69,6 +78,8 @@ class _CylinderEntry:
     def validate(self) -> None:
         require_positive(radius_m=self.radius_m, height_m=self.height_m)
         _check_color(self.color_rgb)
+        require_within(-WORLD_LIMIT_M, WORLD_LIMIT_M, center_m=self.center_m)
+        require_within(0.0, MAX_SIZE_M, radius_m=self.radius_m, height_m=self.height_m)
 
 
 # --- mission --------------------------------------------------------------------------------------
@@ -95,6 +106,10 @@ class Waypoint:
             raise ValueError(f"mode: must be one of {', '.join(MODES)}, got {self.mode!r}")
         if self.action not in ("", "engage", "release", "pour", "stop_pour"):
             raise ValueError(f"action: unknown action {self.action!r}")
+        require_within(-WORLD_LIMIT_M, WORLD_LIMIT_M, position_m=self.position_m)
+        require_within(-90.0, 90.0, rpy_deg=self.rpy_deg[:2])
+        require_within(-360.0, 360.0, **{"rpy_deg[2]": self.rpy_deg[2]})
+        require_within(0.0, MAX_DURATION_S, move_s=self.move_s, hold_s=self.hold_s)
 
     @property
     def rpy_rad(self) -> Vec3:
@@ -126,6 +141,10 @@ class GapParams:
             raise ValueError("slot_width_m: the slot must fit inside the wall")
         if abs(self.slot_angle_deg) >= 80.0:
             raise ValueError(f"slot_angle_deg: must be within ±80°, got {self.slot_angle_deg}")
+        require_within(-WORLD_LIMIT_M, WORLD_LIMIT_M, wall_x_m=self.wall_x_m, slot_center_m=self.slot_center_m)
+        require_within(0.0, MAX_SIZE_M, wall_thickness_m=self.wall_thickness_m, wall_width_m=self.wall_width_m,
+                       wall_height_m=self.wall_height_m)
+        _check_color(self.color_rgb)
 
 
 @dataclass(frozen=True)
@@ -174,6 +193,21 @@ class CurtainParams:
             raise ValueError("hooks_body_m: at least one hook")
         if not 0.0 <= self.station_force_over_weight < 0.5:
             raise ValueError("station_force_over_weight: must be in [0, 0.5)")
+        require_within(20, MAX_CLOTH_NODES, nodes_y=self.nodes_y, nodes_z=self.nodes_z)
+        require_within(-WORLD_LIMIT_M, WORLD_LIMIT_M, plane_x_m=self.plane_x_m, center_y_m=self.center_y_m,
+                       rail_z_m=self.rail_z_m, station_z_m=self.station_z_m)
+        require_within(0.0, 10.0, width_m=self.width_m, height_m=self.height_m, mass_kg=self.mass_kg,
+                       drag_cd=self.drag_cd, station_clearance_m=self.station_clearance_m,
+                       hook_engage_m=self.hook_engage_m, quad_arm_m=self.quad_arm_m, hex_arm_m=self.hex_arm_m)
+        require_within(1.0, 2000.0, cloth_rate_hz=self.cloth_rate_hz)
+        require_within(0.0, 600.0, station_settle_s=self.station_settle_s, station_measure_s=self.station_measure_s)
+        require_within(-90.0, 90.0, hex_cant_deg=self.hex_cant_deg)
+        if len(self.hooks_body_m) > 16:
+            raise ValueError(f"hooks_body_m: at most 16 hooks, got {len(self.hooks_body_m)}")
+        for i, hook in enumerate(self.hooks_body_m):
+            require_within(-1.0, 1.0, **{f"hooks_body_m[{i}]": hook})
+        _check_color(self.rail_color_rgb)
+        _check_color(self.cloth_color_rgb)
 
 
 @dataclass(frozen=True)
@@ -207,6 +241,14 @@ class WateringParams:
                   drop_diameter_m=self.drop_diameter_m, drops_per_s=self.drops_per_s,
                   particle_rate_hz=self.particle_rate_hz,
                   pot_radius_m=self.pot_radius_m, pot_height_m=self.pot_height_m)
+        require_within(0.0, 10.0, can_mass_kg=self.can_mass_kg, water_kg=self.water_kg)
+        require_within(0.0, 1.0, can_radius_m=self.can_radius_m, spout_height_m=self.spout_height_m,
+                       spout_diameter_m=self.spout_diameter_m, discharge_coefficient=self.discharge_coefficient)
+        require_within(0.0, 0.05, drop_diameter_m=self.drop_diameter_m)
+        require_within(0.0, 2000.0, drops_per_s=self.drops_per_s, particle_rate_hz=self.particle_rate_hz)
+        require_within(-1.0, 1.0, can_center_body_m=self.can_center_body_m, spout_body_m=self.spout_body_m)
+        require_within(-WORLD_LIMIT_M, WORLD_LIMIT_M, pot_center_m=self.pot_center_m)
+        require_within(0.0, MAX_SIZE_M, pot_radius_m=self.pot_radius_m, pot_height_m=self.pot_height_m)
 
 
 @dataclass(frozen=True)
@@ -234,9 +276,13 @@ class _Header:
     def validate(self) -> None:
         if self.kind not in KINDS:
             raise ValueError(f"kind: must be one of {', '.join(KINDS)}, got {self.kind!r}")
+        require_within(-WORLD_LIMIT_M, WORLD_LIMIT_M, workspace_min_m=self.workspace_min_m,
+                       workspace_max_m=self.workspace_max_m, start_position_m=self.start_position_m)
         for i in range(3):
             if self.workspace_min_m[i] >= self.workspace_max_m[i]:
                 raise ValueError(f"workspace_min_m[{i}]: must be below workspace_max_m[{i}]")
+            if not self.workspace_min_m[i] <= self.start_position_m[i] <= self.workspace_max_m[i]:
+                raise ValueError(f"start_position_m[{i}]: must be inside the workspace")
 
 
 @dataclass(frozen=True)
@@ -305,6 +351,7 @@ def load_scene(name_or_path: str | Path) -> SceneSpec:
     criteria = load_section(ccls, _table(table, "criteria", src), src, "criteria")
     waypoints = tuple(load_section(Waypoint, w, src, f"waypoint[{i}]")
                       for i, w in enumerate(_array(table, "waypoint", src, required=True)))
+    check_waypoints(waypoints, header, src)
     geometry: list[Box | Cylinder] = []
     for i, b in enumerate(_array(table, "box", src)):
         e = load_section(_BoxEntry, b, src, f"box[{i}]")
@@ -321,6 +368,30 @@ def load_scene(name_or_path: str | Path) -> SceneSpec:
         geometry.append(curtain_rail_box(params))
     return SceneSpec(header.name, header.title, src, header.start_position_m, header.workspace_min_m,
                      header.workspace_max_m, tuple(geometry), header.kind, params, criteria, waypoints)
+
+
+def check_waypoints(waypoints: tuple[Waypoint, ...], header: Any, src: str) -> None:
+    """Every waypoint inside the workspace; after the first, each needs time to get there (move_s > 0,
+    at most `MAX_SPEED_M_S` on average); the mission lasts at most `MAX_DURATION_S`."""
+    lo, hi = header.workspace_min_m, header.workspace_max_m
+    prev = waypoints[0].position_m if waypoints else None
+    total = 0.0
+    for i, w in enumerate(waypoints):
+        for k in range(3):
+            if not lo[k] <= w.position_m[k] <= hi[k]:
+                raise ConfigError(src, f"waypoint[{i}].position_m[{k}]",
+                                  f"{w.position_m[k]:g} is outside the workspace {lo[k]:g}…{hi[k]:g}")
+        if i > 0 and not w.move_s > 0:
+            raise ConfigError(src, f"waypoint[{i}].move_s", "must be positive after the first waypoint "
+                              "(a waypoint cannot be reached in no time)")
+        dist = math.dist(prev, w.position_m) if prev is not None else 0.0
+        if w.move_s > 0 and dist / w.move_s > MAX_SPEED_M_S:
+            raise ConfigError(src, f"waypoint[{i}].move_s", f"{dist:.2f} m in {w.move_s:g} s is faster than "
+                              f"{MAX_SPEED_M_S:g} m/s")
+        total += w.move_s + w.hold_s
+        prev = w.position_m
+    if not 0.0 < total <= MAX_DURATION_S:
+        raise ConfigError(src, "waypoint", f"the mission lasts {total:g} s; it must last 0…{MAX_DURATION_S:g} s")
 
 
 def gap_wall_boxes(g: GapParams) -> list[Box]:

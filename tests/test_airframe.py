@@ -130,3 +130,22 @@ def test_actuators_lag_rate_limit_and_saturate():
         x = act.step()
     assert x[0] == pytest.approx(P.rotors.thrust_max_n, rel=1e-6)
     assert x[2] == pytest.approx(S.servo_limit_rad, rel=1e-6)
+
+
+@pytest.mark.parametrize("override, key", [
+    ({"body": {"mass_kg": 1e-6}}, "body.mass_kg"),  # was a NaN wrench that killed the loop
+    ({"body": {"inertia_kg_m2": [1e-9, 7.5e-3, 7.0e-3]}}, "body.inertia_kg_m2[0]"),
+    ({"body": {"mass_kg": 3.0, "inertia_kg_m2": [0.03, 0.03, 0.03]}}, "rotors.thrust_max_n"),  # cannot hover
+    ({"rotors": {"thrust_min_n": 5.0}}, "rotors.thrust_min_n"),  # idle thrust lifts it
+    ({"rotors": {"motor_time_constant_s": 1e-9}}, "rotors.motor_time_constant_s"),
+    ({"surfaces": {"kcs_per_rad": 1e6}}, "surfaces.kcs_per_rad"),
+    ({"sensors": {"mocap_rate_hz": 1e9}}, "sensors.mocap_rate_hz"),
+    ({"control": {"rate_kp": [1e9, 0.27, 0.15]}}, "control.rate_kp[0]"),
+])
+def test_airframe_values_have_bounds_that_keep_the_simulation_finite(override, key):
+    from floatgs.airframe.params import load_airframe
+    from floatgs.config import ConfigError
+
+    with pytest.raises(ConfigError) as exc:
+        load_airframe(overrides=override)
+    assert exc.value.key == key, str(exc.value)

@@ -119,3 +119,42 @@ def test_waypoint_events():
     assert not path.active(t_on - 0.01, "engage", "release")
     assert path.active(0.5 * (t_on + t_off), "engage", "release")
     assert not path.active(t_off + 0.01, "engage", "release")
+
+
+@pytest.mark.parametrize("name, old, new, key", [
+    ("curtain", "nodes_y = 20", "nodes_y = 10000", "curtain.nodes_y"),  # a 10⁴ × 20 cloth hangs the loop
+    ("curtain", "position_m = [0.345, 0.0, 1.0]", "position_m = [1e6, 0.0, 1.0]", "waypoint[1].position_m[0]"),
+    ("curtain", "position_m = [0.345, 0.0, 1.0]", "position_m = [0.9, 0.0, 1.0]", "waypoint[1].position_m[0]"),
+    ("curtain", "move_s = 3.0", "move_s = 0.0", "waypoint[1].move_s"),  # reached in no time: was an IndexError
+    ("curtain", "move_s = 3.0", "move_s = 0.01", "waypoint[1].move_s"),  # 30 m/s
+    ("curtain", "move_s = 3.0", "move_s = 1e9", "waypoint[1].move_s"),
+    ("curtain", "cloth_rate_hz = 250.0", "cloth_rate_hz = 1e7", "curtain.cloth_rate_hz"),
+    ("gap", "start_position_m = [-1.2, 0.0, 1.1]", "start_position_m = [-9.0, 0.0, 1.1]", "scene.start_position_m[0]"),
+    ("gap", "workspace_max_m = [1.6, 1.0, 2.0]", "workspace_max_m = [1.6, 1.0, 2e6]", "scene.workspace_max_m[2]"),
+    ("watering", "drops_per_s = 400.0", "drops_per_s = 1e9", "watering.drops_per_s"),
+])
+def test_scene_values_have_bounds_that_keep_the_simulation_finite(tmp_path, name, old, new, key):
+    path = _write_modified(tmp_path, name, old, new)
+    with pytest.raises(ConfigError) as exc:
+        load_scene(path)
+    assert exc.value.key == key, str(exc.value)
+
+
+def test_a_scene_path_that_is_not_a_parameter_file_is_an_error_naming_it(tmp_path):
+    big = tmp_path / "big.toml"
+    big.write_text("# " + "x" * 2_000_000)
+    binary = tmp_path / "binary.toml"
+    binary.write_bytes(b"\xff\xfe\x00garbage")
+    for path, problem in (("/dev/zero", "not a regular file"), (tmp_path, "not a regular file"),
+                          (big, "larger than"), (binary, "not UTF-8")):
+        with pytest.raises(ConfigError, match=problem):
+            load_scene(path)
+
+
+def test_the_scene_command_reports_bad_values_without_a_traceback(tmp_path, capsys):
+    from floatgs.cli import main
+
+    path = _write_modified(tmp_path, "curtain", "move_s = 3.0", "move_s = 0.0")
+    assert main(["scene", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "waypoint[1].move_s: must be positive" in err and "Traceback" not in err

@@ -346,3 +346,10 @@ def test_a_short_token_on_the_command_line_is_an_error_naming_it(capsys):
 
     assert main(["serve", "--token", "abc"]) == 2
     assert "--token: a token needs at least 16 characters" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("name", ["/etc/passwd", "/dev/zero", "../scenes/gap.toml", "gap.toml"])
+def test_the_station_loads_scenes_by_name_only(station, name):
+    with pytest.raises(ValueError, match="scene: unknown scene"):
+        station.switch_scene(name)
+    assert station.scene_name == "empty"

@@ -9,12 +9,23 @@ from pathlib import Path
 from typing import Any
 
 from floatgs.airframe.power import PowerParams
-from floatgs.config import ConfigError, load_section, merge, read_toml, require_non_negative, require_positive
+from floatgs.config import (
+    ConfigError,
+    load_section,
+    merge,
+    read_toml,
+    require_non_negative,
+    require_positive,
+    require_within,
+)
 
 DEFAULT_AIRFRAME_FILE = Path(__file__).with_name("float_drone.toml")
 
 Vec3 = tuple[float, float, float]
-
+G_M_S2 = 9.81
+# Bounds on top of the signs: far beyond any FLOAT-like airframe, tight enough that the simulation
+# stays finite (a 1 mg drone on 0.3 N idle thrust accelerates at 3e5 m/s² and the loop's state turns NaN).
+MAX_GAIN = 1e4
 
 
 @dataclass(frozen=True)
@@ -34,6 +45,12 @@ class BodyParams:
             if not j > 0:
                 raise ValueError(f"inertia_kg_m2[{i}]: must be positive, got {j}")
         require_non_negative(drag_coefficient_n_s2_m2=self.drag_coefficient_n_s2_m2)
+        require_within(0.05, 50.0, mass_kg=self.mass_kg)
+        require_within(0.02, 3.0, hull_width_m=self.hull_width_m, hull_depth_m=self.hull_depth_m,
+                       hull_diameter_m=self.hull_diameter_m, hull_height_m=self.hull_height_m)
+        require_within(0.0, 10.0, drag_coefficient_n_s2_m2=self.drag_coefficient_n_s2_m2)
+        # radius of gyration sqrt(J/m) between 2 cm and 1 m
+        require_within(4e-4 * self.mass_kg, 1.0 * self.mass_kg, inertia_kg_m2=tuple(self.inertia_kg_m2))
 
 
 @dataclass(frozen=True)
@@ -52,6 +69,12 @@ class RotorParams:
                   air_density_kg_m3=self.air_density_kg_m3)
         if self.thrust_min_n >= self.thrust_max_n:
             raise ValueError("thrust_min_n: must be below thrust_max_n")
+        require_within(0.01, 1.0, radius_m=self.radius_m)
+        require_within(1e-4, 0.5, km_over_kf_m=self.km_over_kf_m)
+        require_within(0.1, 1000.0, thrust_max_n=self.thrust_max_n)
+        require_within(1e-3, 1.0, motor_time_constant_s=self.motor_time_constant_s)
+        require_within(-2.0, 2.0, jet_exit_z_m=self.jet_exit_z_m)
+        require_within(0.05, 3.0, air_density_kg_m3=self.air_density_kg_m3)
 
     @property
     def disk_area_m2(self) -> float:
@@ -76,6 +99,10 @@ class SurfaceParams:
             raise ValueError(f"lift_model: expected 'flat_plate' or 'linear', got {self.lift_model!r}")
         if self.servo_limit_deg >= 45.0:
             raise ValueError("servo_limit_deg: must be below 45 (flat-plate lift peaks there)")
+        require_within(0.01, 10.0, kcs_per_rad=self.kcs_per_rad)
+        require_within(1e-3, 2.0, l1_m=self.l1_m, l2_m=self.l2_m)
+        require_within(1.0, 1e4, servo_rate_limit_deg_s=self.servo_rate_limit_deg_s)
+        require_within(1e-3, 1.0, servo_time_constant_s=self.servo_time_constant_s)
 
     @property
     def servo_limit_rad(self) -> float:
@@ -100,6 +127,11 @@ class SensorParams:
         require_non_negative(mocap_latency_s=self.mocap_latency_s, mocap_position_noise_m=self.mocap_position_noise_m,
                              mocap_attitude_noise_deg=self.mocap_attitude_noise_deg,
                              gyro_noise_rad_s=self.gyro_noise_rad_s)
+        require_within(1.0, 1e4, mocap_rate_hz=self.mocap_rate_hz)
+        require_within(0.0, 1.0, mocap_latency_s=self.mocap_latency_s)
+        require_within(0.0, 0.5, mocap_position_noise_m=self.mocap_position_noise_m)
+        require_within(0.0, 30.0, mocap_attitude_noise_deg=self.mocap_attitude_noise_deg)
+        require_within(0.0, 10.0, gyro_noise_rad_s=self.gyro_noise_rad_s)
 
 
 @dataclass(frozen=True)
@@ -134,6 +166,14 @@ class ControlGains:
         for i, v in enumerate(self.gyro_cutoff_hz):
             if not v > 0:
                 raise ValueError(f"gyro_cutoff_hz[{i}]: must be positive, got {v}")
+        require_within(0.0, MAX_GAIN, **{k: getattr(self, k) for k in (
+            "position_kp", "position_kv", "position_ki", "attitude_kr", "rate_kp", "rate_ki", "rate_kd",
+            "gyro_cutoff_hz", "estimator_accel_noise_m_s2")})
+        require_within(0.0, 100.0, position_integral_limit_m_s=self.position_integral_limit_m_s,
+                       rate_integral_limit_nm=self.rate_integral_limit_nm, estimator_gate_m=self.estimator_gate_m)
+        require_within(0.0, 180.0, estimator_gate_deg=self.estimator_gate_deg)
+        require_within(0.0, 1.0, force_lookahead_s=self.force_lookahead_s)
+        require_within(0.0, 60.0, mode_blend_s=self.mode_blend_s)
 
 
 @dataclass(frozen=True)
@@ -157,6 +197,8 @@ class PaperGains:
             for i, v in enumerate(getattr(self, key)):
                 if v < 0:
                     raise ValueError(f"{key}[{i}]: must not be negative, got {v}")
+        require_within(0.0, MAX_GAIN, **{k: getattr(self, k) for k in (
+            "position_kp", "position_kv", "attitude_kr", "rate_kp", "rate_ki", "rate_kd", "gyro_cutoff_hz")})
 
 
 @dataclass(frozen=True)
@@ -171,6 +213,16 @@ class AirframeParams:
     paper_control: PaperGains
     power: PowerParams
     source: str = "<memory>"
+
+    def validate(self) -> None:
+        """The two rotors must lift the weight with a margin, and their idle thrust must not."""
+        weight_n = self.body.mass_kg * G_M_S2
+        if 2.0 * self.rotors.thrust_max_n < 1.1 * weight_n:
+            raise ValueError(f"rotors.thrust_max_n: two rotors give {2 * self.rotors.thrust_max_n:g} N, less than "
+                             f"1.1 × the weight ({weight_n:.3g} N): the drone cannot hover")
+        if 2.0 * self.rotors.thrust_min_n >= weight_n:
+            raise ValueError(f"rotors.thrust_min_n: the idle thrust of both rotors ({2 * self.rotors.thrust_min_n:g} "
+                             f"N) lifts the weight ({weight_n:.3g} N): the armed drone could not stay down")
 
     @property
     def mass_kg(self) -> float:
@@ -229,5 +281,6 @@ def flight_airframes(gains: dict[str, Any] | None = None, mismatch: bool = False
     kcs = (0.9 if mismatch else 1.0) * plant_kcs_scale
     mass = (1.05 if mismatch else 1.0) * plant_mass_scale
     require_positive(plant_mass_scale=plant_mass_scale, plant_kcs_scale=plant_kcs_scale)
+    require_within(0.2, 5.0, plant_mass_scale=plant_mass_scale, plant_kcs_scale=plant_kcs_scale)
     plant = model if (kcs, mass) == (1.0, 1.0) else model.with_mismatch(kcs_scale=kcs, mass_scale=mass)
     return model, plant

@@ -165,7 +165,11 @@ class GroundStation:
 
     # -- vehicles --------------------------------------------------------------------------------
     def switch_scene(self, scene: str) -> None:
-        """Draw `scene`; with the simulation as source, fly a new SimulatedVehicle in it."""
+        """Draw `scene` (a name from `available_scenes()`, never a path); with the simulation as source,
+        fly a new SimulatedVehicle in it."""
+        known = available_scenes()
+        if scene not in known:
+            raise ValueError(f"scene: unknown scene {inert(scene, 80)!r}; known: {', '.join(known)}")
         if self.source == "Simulation":
             vehicle, spec = make_simulated_vehicle(scene)
             self.use_vehicle(vehicle, "Simulation")
