@@ -104,6 +104,7 @@ PROVIDERS: list[tuple[str | None, str]] = [
     (None, "floatgs.experiments.scene_bench:scene_bench"),
     ("link", "floatgs.link.bench:link_bench"),
     ("ui", "floatgs.ui.bench:ui_bench"),
+    ("sweep", "floatgs.sweep.bench:sweep_bench"),
 ]
 
 
@@ -112,6 +113,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     p.add_argument("--ui", action="store_true", help="also benchmark the web UI in a headless browser")
     p.add_argument("--link", action="store_true", help="also benchmark the MAVLink link")
+    p.add_argument("--sweep", action="store_true", help="also benchmark sweeps (pool and Ray, 1 and 2 workers)")
     p.add_argument("--only", choices=("core", "flags"), help="'flags': only the providers of the given flags")
     p.set_defaults(func=run)
 

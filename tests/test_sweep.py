@@ -227,7 +227,8 @@ def test_pool_and_ray_give_identical_rows_for_the_same_seeds(tmp_path):
 
     def rows(name):
         stored = RowStore(tmp_path / name / "rows.csv").rows
-        return sorted(({k: v for k, v in r.items() if k != "wall_s"} for r in stored), key=lambda r: r["flight"])
+        timing = ("wall_s", "cpu_s")
+        return sorted(({k: v for k, v in r.items() if k not in timing} for r in stored), key=lambda r: r["flight"])
 
     pool, on_ray = rows("pool"), rows("ray")
     assert len(pool) == 2 and all(r["status"] == "ok" for r in pool)

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-STATUS_COLUMNS = ("flight", "status", "reason", "wall_s")
+STATUS_COLUMNS = ("flight", "trial", "status", "reason", "wall_s", "cpu_s")
 
 
 def _encode(v: Any) -> str:

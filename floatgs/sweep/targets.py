@@ -147,7 +147,7 @@ def run_flight(flight: Any) -> dict[str, Any]:
     """Fly one sweep flight and return its row: index, parameters, status (ok | diverged | failed |
     timeout), reason, wall time and every numeric metric. Never raises for the flight's own faults."""
     row: dict[str, Any] = {"flight": flight.index, **flight.labels, **flight.params}
-    t0 = time.perf_counter()
+    t0, cpu0 = time.perf_counter(), time.thread_time()
     timed = threading.current_thread() is threading.main_thread()
     status, reason, metrics = "ok", "", {}
     try:
@@ -161,7 +161,7 @@ def run_flight(flight: Any) -> dict[str, Any]:
             if timed:
                 signal.setitimer(signal.ITIMER_REAL, 0.0)
                 signal.signal(signal.SIGALRM, previous)
-        metrics = _metrics(result, set(row) | set(flight.fixed) | {"wall_s"})
+        metrics = _metrics(result, set(row) | set(flight.fixed) | {"wall_s", "cpu_s"})
         bad = [k for k, v in metrics.items() if not math.isfinite(v)]
         if metrics.get("finite") == 0.0:
             bad.insert(0, "finite")
@@ -174,6 +174,6 @@ def run_flight(flight: Any) -> dict[str, Any]:
         status = "failed"
         where = traceback.extract_tb(exc.__traceback__)[-1]
         reason = f"{type(exc).__name__}: {exc} ({where.filename.rsplit('/', 1)[-1]}:{where.lineno})"
-    row.update(status=status, reason=reason, wall_s=time.perf_counter() - t0)
+    row.update(status=status, reason=reason, wall_s=time.perf_counter() - t0, cpu_s=time.thread_time() - cpu0)
     row.update(metrics)
     return row
