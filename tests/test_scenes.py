@@ -23,6 +23,8 @@ def test_gap_fa_crosses_without_touching():
     assert 0.02 < r["min_clearance_m"] < 0.036
     assert r["roll_at_wall_deg"] == pytest.approx(20.0, abs=1.0)
     assert r["passed"]
+    assert 250.0 < r["mean_power_w"] < 400.0  # hover ≈ 283 W, a little more in the manoeuvres
+    assert r["energy_wh"] == pytest.approx(r["mean_power_w"] * r["sim_s"] / 3600.0, rel=0.01)
 
 
 def test_gap_ua_cannot_pass_level():
@@ -41,6 +43,7 @@ def test_watering_pours_into_the_pot_while_holding_position():
     assert r["pos_err_rmse_m"] <= spec.criteria.max_pos_err_rmse_m
     assert r["landed_kg"] == pytest.approx(r["poured_kg"], rel=1e-6)  # all landed by the end
     assert r["passed"]
+    assert r["mean_power_w"] > 283.0 and 0.0 < r["battery_soc_end"] < 1.0  # the can's water is weight
 
 
 def test_curtain_mission_hooks_and_pulls():
@@ -51,6 +54,7 @@ def test_curtain_mission_hooks_and_pulls():
     assert r["in_workspace"]
     assert r["max_tilt_deg"] < 10.0
     assert r["passed"]
+    assert 250.0 < r["mean_power_w"] < 400.0 and r["energy_wh"] > 0.0
 
 
 def test_curtain_wake_ordering_float_quad_hex(tmp_path):

@@ -105,7 +105,7 @@ def run_mission(spec: SceneSpec, seed: int, progress: bool) -> dict[str, Any]:
             "pull_m": float(world.pull_m), "in_workspace": inside,
             "max_tilt_deg": float(np.max(log.tilt_deg)),
             "mission_sim_s": float(traj.duration_s), "mission_flight_wall_s": log.wall_s,
-            "mission_flight_cpu_s": log.cpu_s,
+            "mission_flight_cpu_s": log.cpu_s, **log.power,
             "_log": log, "_frames": frames, "_faces": world.faces}
 
 
@@ -154,6 +154,7 @@ def run_station(spec: SceneSpec, vehicle: str, seed: int, settle_s: float, measu
             "wake_deflection_m": float(np.mean(arr[:, 2])),
             "station_pos_err_max_m": float(np.max(np.linalg.norm(log.pos_error[late], axis=1))),
             "station_force_over_weight": c.station_force_over_weight,
+            **({"station_mean_power_w": log.power["mean_power_w"]} if vehicle == "float" else {}),
             "_station_cloth": final, "_jets": jets_end, "_station_log": log}
 
 

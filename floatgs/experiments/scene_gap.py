@@ -65,7 +65,7 @@ def run_gap(config: GapConfig = GapConfig()) -> dict[str, Any]:
         "pos_err_rmse_m": rmse(log.pos_error),
         "pos_err_max_m": float(np.max(np.linalg.norm(log.pos_error, axis=1))),
         "sim_s": float(traj.duration_s), "wall_s": wall, "flight_wall_s": log.wall_s,
-        "flight_cpu_s": log.cpu_s,
+        "flight_cpu_s": log.cpu_s, **log.power,
     }
     ok = result["traversed"] and result["penetrations"] <= spec.criteria.max_penetrations
     result["passed"] = bool(ok) if config.mode == "fa" else bool(

@@ -69,7 +69,7 @@ def run_watering(config: WateringConfig = WateringConfig()) -> dict[str, Any]:
         "mass_end_kg": float(world.dry_mass_kg + world.water_kg),
         "drops_in_flight_end": int(len(world.pos)),
         "sim_s": float(traj.duration_s), "wall_s": wall, "flight_wall_s": log.wall_s,
-        "flight_cpu_s": log.cpu_s,
+        "flight_cpu_s": log.cpu_s, **log.power,
     }
     result["passed"] = bool(result["in_pot_fraction"] >= crit.min_in_pot_fraction
                             and result["pos_err_rmse_m"] <= crit.max_pos_err_rmse_m and result["poured_kg"] > 0)
