@@ -65,13 +65,13 @@ def config_class(path: str) -> type:
     return next(iter(hints.values()))
 
 
-def _control_table() -> dict[str, Any]:
+def control_table() -> dict[str, Any]:
     from floatgs.airframe.params import DEFAULT_AIRFRAME_FILE
 
     return dict(read_toml(DEFAULT_AIRFRAME_FILE)["control"])
 
 
-def _set_gain(table: dict[str, Any], name: str, value: Any, source: str) -> None:
+def set_gain(table: dict[str, Any], name: str, value: Any, source: str) -> None:
     m = _GAIN.match(name)
     if m is None:
         raise ConfigError(source, name, "expected gains.KEY or gains.KEY[i,j]")
@@ -107,10 +107,10 @@ def build_config(path: str, fixed: dict[str, Any], params: dict[str, Any], sourc
         if name.startswith("gains.") or name == "gains":
             if "gains" not in fields:
                 raise ConfigError(source, name, f"{cls.__name__} takes no controller gains")
-            gains = gains if gains is not None else _control_table()
+            gains = gains if gains is not None else control_table()
             items = value.items() if name == "gains" and isinstance(value, dict) else [(name, value)]
             for sub, v in items:
-                _set_gain(gains, sub if sub.startswith("gains.") else f"gains.{sub}", v, source)
+                set_gain(gains, sub if sub.startswith("gains.") else f"gains.{sub}", v, source)
             continue
         if name in RESERVED:
             raise ConfigError(source, name, "set by the sweep, not per flight")

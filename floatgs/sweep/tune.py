@@ -22,6 +22,8 @@ flying is flown again with the same parameters, only its missing flights re-run.
 from __future__ import annotations
 
 import dataclasses
+import hashlib
+import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -33,7 +35,7 @@ from floatgs.config import ConfigError, load_section, read_toml
 from floatgs.sweep.backends import BackendOptions, make_backend
 from floatgs.sweep.runner import fly_flights, open_rows
 from floatgs.sweep.spec import Distribution, Flight, SweepSpec, sweep_from_dict
-from floatgs.sweep.targets import _control_table, _set_gain, build_config
+from floatgs.sweep.targets import build_config, control_table, set_gain
 
 
 @dataclass(frozen=True)
@@ -87,9 +89,6 @@ def load_tune(path: str | Path) -> TuneSpec:
 
 
 def hash_options(options: TuneOptions, space: dict[str, Distribution]) -> str:
-    import hashlib
-    import json
-
     blob = json.dumps([vars(options), {k: vars(d) for k, d in space.items()}], sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:12]
 
@@ -111,11 +110,11 @@ def trial_value(rows: list[dict[str, Any]], options: TuneOptions) -> float | Non
 
 def gains_toml(params: dict[str, Any]) -> str:
     """The tuned gains as a [control] table with full vectors (what --gains FILE accepts)."""
-    table = _control_table()
+    table = control_table()
     touched = []
     for name, v in params.items():
         if name.startswith("gains."):
-            _set_gain(table, name, float(v), "<tune>")
+            set_gain(table, name, float(v), "<tune>")
             key = name[6:].split("[")[0]
             if key not in touched:
                 touched.append(key)
