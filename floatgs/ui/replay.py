@@ -108,7 +108,7 @@ class ReplayPanel:
         self._opened(event.client, open_replay(self.station, self.logs.value))
 
     def _opened(self, client: Any, replay: ReplayVehicle) -> None:
-        self.notify(client, "Replay", f"{plain(replay.log.source)}: press Play, or scrub the timeline.", "green")
+        self.notify(client, "Replay", f"{replay.log.source}: press Play, or scrub the timeline.", "green")
 
     def _on_upload(self, event: Any) -> None:
         up = self.upload.value
