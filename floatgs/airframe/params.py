@@ -206,26 +206,35 @@ def load_airframe(path: str | Path | None = None, overrides: dict[str, Any] | No
     return airframe_from_dict(data, str(path))
 
 
-def load_gains_file(path: str | Path) -> dict[str, Any]:
-    """A gains file: a TOML with one [control] table holding any of the airframe's control keys
-    (what `floatgs tune` prints). Returns that table; a bad key or value is a ConfigError naming it."""
+GAIN_TABLES = ("control", "paper_control")  # the controllers' gain tables of the airframe file
+
+
+def load_gains_file(path: str | Path) -> dict[str, dict[str, Any]]:
+    """A gains file: a TOML with a [control] and/or a [paper_control] table, each holding any of the
+    airframe file's keys of that table (what `floatgs tune` prints). Returns the tables; a bad table,
+    key or value is a ConfigError naming it."""
     source = str(path)
     data = read_toml(path)
-    for key in data:
-        if key != "control":
-            raise ConfigError(source, key, "unknown table (a gains file holds only a [control] table)")
-    table = data.get("control")
-    if not isinstance(table, dict):
-        raise ConfigError(source, "control", "missing [control] table")
-    airframe_from_dict(merge(read_toml(DEFAULT_AIRFRAME_FILE), {"control": table}), source)
-    return table
+    for key, table in data.items():
+        if key not in GAIN_TABLES:
+            raise ConfigError(source, key, f"unknown table (a gains file holds {' and/or '.join(GAIN_TABLES)})")
+        if not isinstance(table, dict):
+            raise ConfigError(source, key, "expected a table")
+    if not data:
+        raise ConfigError(source, "control", f"no gains (expected a {' or '.join(GAIN_TABLES)} table)")
+    airframe_from_dict(merge(read_toml(DEFAULT_AIRFRAME_FILE), data), source)
+    return data
 
 
-def flight_airframes(gains: dict[str, Any] | None = None, mismatch: bool = False, plant_mass_scale: float = 1.0,
+def flight_airframes(gains: dict[str, dict[str, Any]] | None = None, mismatch: bool = False,
+                     plant_mass_scale: float = 1.0,
                      plant_kcs_scale: float = 1.0) -> tuple[AirframeParams, AirframeParams]:
-    """The controller's model (the airframe file with `gains` over its [control] table) and the plant:
-    the model, with Kcs and mass scaled (`mismatch`: Kcs −10 %, mass +5 %, times the given scales)."""
-    model = load_airframe(overrides={"control": gains} if gains else None)
+    """The controller's model (the airframe file with `gains` — tables as a gains file's — over its
+    [control] / [paper_control] tables) and the plant: the model, with Kcs and mass scaled
+    (`mismatch`: Kcs −10 %, mass +5 %, times the given scales)."""
+    if gains and set(gains) - set(GAIN_TABLES):
+        raise ValueError(f"gains: unknown table {sorted(set(gains) - set(GAIN_TABLES))[0]!r}")
+    model = load_airframe(overrides=gains or None)
     kcs = (0.9 if mismatch else 1.0) * plant_kcs_scale
     mass = (1.05 if mismatch else 1.0) * plant_mass_scale
     require_positive(plant_mass_scale=plant_mass_scale, plant_kcs_scale=plant_kcs_scale)

@@ -15,7 +15,7 @@ from floatgs.experiments.tracking import TrackingLog, rmse, run_tracking_experim
 class AttitudeConfig:
     seed: int = 0
     mismatch: bool = False
-    gains: dict[str, Any] | None = None  # over the airframe's [control] table (a --gains file's)
+    gains: dict[str, Any] | None = None  # a --gains file's [control] / [paper_control] tables
     plant_mass_scale: float = 1.0  # the plant's mass and Kcs times these (the controller is not told)
     plant_kcs_scale: float = 1.0
     amplitude_deg: float = 20.0

@@ -16,7 +16,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--mismatch", action="store_true",
                    help="plant differs from the controller's model: Kcs -10 %%, mass +5 %%")
     p.add_argument("--gains", metavar="FILE",
-                   help="controller gains over the airframe's: a TOML [control] table (what `floatgs tune` prints)")
+                   help="controller gains over the airframe's: TOML [control] / [paper_control] tables "
+                        "(as `floatgs tune` prints)")
     p.add_argument("--out", metavar="DIR", help="write the run as CSV and a PNG figure here")
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     add_realism_argument(p, controller=True)

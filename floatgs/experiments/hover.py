@@ -24,7 +24,7 @@ class TiltedHoverConfig:
     settle_s: float = 4.0
     seed: int = 0
     mismatch: bool = False
-    gains: dict[str, Any] | None = None  # over the airframe's [control] table
+    gains: dict[str, Any] | None = None  # a --gains file's [control] / [paper_control] tables
     plant_mass_scale: float = 1.0
     plant_kcs_scale: float = 1.0
 

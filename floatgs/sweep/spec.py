@@ -28,8 +28,9 @@
     [summary]
     maximize = ["pull_m"]        # metrics where higher is better (their worst seed is their lowest)
 
-A parameter name is a field of the target's config ("plant_mass_scale", "mode", …) or
-`gains.KEY[i,j]`: components of one of the controller's [control] gains (all three without an index).
+A parameter name is a field of the target's config ("plant_mass_scale", "mode", …) or a controller
+gain, `control.KEY[i,j]` or `paper_control.KEY[i,j]`: components of a gain of the airframe file's
+[control] or [paper_control] table (all of them without an index).
 """
 
 from __future__ import annotations

@@ -10,7 +10,6 @@ from __future__ import annotations
 import dataclasses
 import importlib
 import math
-import re
 import signal
 import threading
 import time
@@ -19,7 +18,8 @@ import typing
 from collections.abc import Callable
 from typing import Any
 
-from floatgs.config import ConfigError, construct, convert_value, load_section, read_toml
+from floatgs.config import ConfigError, construct, convert_value
+from floatgs.sweep.gains import apply_gain, check_gains, is_gain
 
 TARGETS: dict[str, str] = {
     "experiment.figure8": "floatgs.experiments.figure8:run_figure8",
@@ -30,7 +30,6 @@ TARGETS: dict[str, str] = {
     "scene.watering": "floatgs.experiments.scene_watering:run_watering",
 }
 RESERVED = ("out_dir", "progress")  # the sweep's, not a flight's: no artefacts, no per-flight bars
-_GAIN = re.compile(r"^gains\.(\w+)(?:\[(\d+(?:\s*,\s*\d+)*)\])?$")
 
 
 class FlightTimeout(Exception):
@@ -65,52 +64,20 @@ def config_class(path: str) -> type:
     return next(iter(hints.values()))
 
 
-def control_table() -> dict[str, Any]:
-    from floatgs.airframe.params import DEFAULT_AIRFRAME_FILE
-
-    return dict(read_toml(DEFAULT_AIRFRAME_FILE)["control"])
-
-
-def set_gain(table: dict[str, Any], name: str, value: Any, source: str) -> None:
-    m = _GAIN.match(name)
-    if m is None:
-        raise ConfigError(source, name, "expected gains.KEY or gains.KEY[i,j]")
-    key, idx = m.group(1), m.group(2)
-    if key not in table:
-        raise ConfigError(source, name, f"unknown gain (expected one of: {', '.join(sorted(table))})")
-    current = table[key]
-    if not isinstance(current, list):
-        if idx is not None:
-            raise ConfigError(source, name, f"{key} is a scalar: no index")
-        table[key] = value
-        return
-    if idx is None:
-        table[key] = list(value) if isinstance(value, list) else [value] * len(current)
-        return
-    new = list(current)
-    for i in (int(j) for j in idx.split(",")):
-        if i >= len(new):
-            raise ConfigError(source, name, f"index {i} out of range (0..{len(new) - 1})")
-        new[i] = value
-    table[key] = new
-
-
 def build_config(path: str, fixed: dict[str, Any], params: dict[str, Any], source: str = "<sweep>") -> Any:
-    """The target's config with `fixed` and `params` set: each name a config field, or gains.KEY[i]
-    over the airframe's [control] table. A bad name or value is a ConfigError naming it."""
+    """The target's config with `fixed` and `params` set: each name a config field, or a controller gain
+    (`control.KEY[i]`, `paper_control.KEY[i]`: floatgs.sweep.gains). A bad name or value is a
+    ConfigError naming it."""
     cls = config_class(path)
     hints = typing.get_type_hints(cls)
     fields = {f.name for f in dataclasses.fields(cls)}
     kwargs: dict[str, Any] = {}
-    gains: dict[str, Any] | None = None
+    gains: dict[str, dict[str, Any]] = {}
     for name, value in {**fixed, **params}.items():
-        if name.startswith("gains.") or name == "gains":
+        if is_gain(name):
             if "gains" not in fields:
                 raise ConfigError(source, name, f"{cls.__name__} takes no controller gains")
-            gains = gains if gains is not None else control_table()
-            items = value.items() if name == "gains" and isinstance(value, dict) else [(name, value)]
-            for sub, v in items:
-                set_gain(gains, sub if sub.startswith("gains.") else f"gains.{sub}", v, source)
+            apply_gain(gains, name, value, source)
             continue
         if name in RESERVED:
             raise ConfigError(source, name, "set by the sweep, not per flight")
@@ -118,10 +85,8 @@ def build_config(path: str, fixed: dict[str, Any], params: dict[str, Any], sourc
             raise ConfigError(source, name, f"not a field of {cls.__name__} (fields: "
                                             f"{', '.join(sorted(fields - set(RESERVED)))})")
         kwargs[name] = convert_value(value, hints[name], source, name)
-    if gains is not None:
-        from floatgs.airframe.params import ControlGains
-
-        load_section(ControlGains, gains, source, "gains")
+    if gains:
+        check_gains(gains, source)
         kwargs["gains"] = gains
     return construct(cls, kwargs, source)
 

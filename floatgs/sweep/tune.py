@@ -8,8 +8,9 @@ A tune file is a sweep file (what each trial flies: the seeds, draws, fixed fiel
     direction = "minimize"     # or "maximize"
     worst_weight = 1.0         # trial value = mean + worst_weight × worst over its flights
     sampler_seed = 0
+    target = 0.102             # optional: calibrate, the objective is then |metric − target|
 
-    [tune.space."gains.rate_kp[0,1]"]   # searched parameters: uniform or log-uniform within bounds
+    [tune.space."control.rate_kp[0,1]"]   # searched parameters: uniform or log-uniform within bounds
     dist = "log-uniform"
     low = 0.1
     high = 1.0
@@ -33,9 +34,10 @@ import numpy as np
 
 from floatgs.config import ConfigError, load_section, read_toml
 from floatgs.sweep.backends import BackendOptions, make_backend
+from floatgs.sweep.gains import gains_toml
 from floatgs.sweep.runner import fly_flights, open_rows
 from floatgs.sweep.spec import Distribution, Flight, SweepSpec, sweep_from_dict
-from floatgs.sweep.targets import build_config, control_table, set_gain
+from floatgs.sweep.targets import build_config
 
 
 @dataclass(frozen=True)
@@ -45,6 +47,7 @@ class TuneOptions:
     direction: str = "minimize"
     worst_weight: float = 1.0
     sampler_seed: int = 0
+    target: float | None = None  # calibrate: drive the objective to this value (|metric − target|)
 
     def validate(self) -> None:
         if self.trials < 1:
@@ -53,6 +56,8 @@ class TuneOptions:
             raise ValueError(f"direction: expected 'minimize' or 'maximize', got {self.direction!r}")
         if self.worst_weight < 0.0:
             raise ValueError(f"worst_weight: must not be negative, got {self.worst_weight}")
+        if self.target is not None and self.direction != "minimize":
+            raise ValueError("target: a calibration minimizes the distance to it (direction = \"minimize\")")
 
 
 @dataclass(frozen=True)
@@ -104,27 +109,10 @@ def trial_value(rows: list[dict[str, Any]], options: TuneOptions) -> float | Non
     if not rows or any(r["status"] != "ok" or options.objective not in r for r in rows):
         return None
     v = np.array([float(r[options.objective]) for r in rows])
+    if options.target is not None:
+        v = np.abs(v - options.target)
     worst = v.max() if options.direction == "minimize" else v.min()
     return float(v.mean() + options.worst_weight * worst)
-
-
-def gains_toml(params: dict[str, Any]) -> str:
-    """The tuned gains as a [control] table with full vectors (what --gains FILE accepts)."""
-    table = control_table()
-    touched = []
-    for name, v in params.items():
-        if name.startswith("gains."):
-            set_gain(table, name, float(v), "<tune>")
-            key = name[6:].split("[")[0]
-            if key not in touched:
-                touched.append(key)
-    if not touched:
-        return ""
-    lines = ["[control]"]
-    for key in touched:
-        v = table[key]
-        lines.append(f"{key} = [{', '.join(f'{x:.6g}' for x in v)}]" if isinstance(v, list) else f"{key} = {v:.6g}")
-    return "\n".join(lines) + "\n"
 
 
 def _trials(study: Any, spec: TuneSpec, store: Any, runner: Any, parallel: int, total: int, finished: Any,
