@@ -104,6 +104,7 @@ PROVIDERS: list[tuple[str | None, str]] = [
     (None, "floatgs.experiments.scene_bench:scene_bench"),
     ("link", "floatgs.link.bench:link_bench"),
     ("ui", "floatgs.ui.bench:ui_bench"),
+    ("sweep", "floatgs.sweep.bench:sweep_bench"),
     ("soak", "floatgs.ui.soak:soak_bench"),
 ]
 # Options a provider takes as keyword arguments (from the command line), by flag.
@@ -115,6 +116,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     p.add_argument("--ui", action="store_true", help="also benchmark the web UI in a headless browser")
     p.add_argument("--link", action="store_true", help="also benchmark the MAVLink link")
+    p.add_argument("--sweep", action="store_true", help="also benchmark sweeps (pool and Ray, 1 and 2 workers)")
     p.add_argument("--soak", action="store_true",
                    help="also soak the web UI: a pilot flying missions in a loop with --viewers watchers")
     p.add_argument("--minutes", type=float, default=30.0, help="--soak: how long (default 30)")
