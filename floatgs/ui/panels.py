@@ -360,7 +360,7 @@ class Panels:
         rmse = "–" if not math.isfinite(st.rmse_m) else f"{1000 * st.rmse_m:.1f} mm"
         health = "link OK" if state.link_ok else "**link LOST**"
         if state.saturated:
-            health += f", saturated ({state.saturation})"
+            health += f", saturated ({plain(state.saturation)})"
         mode = plain(state.autopilot_mode) or "–"
         if state.float_component:
             mode += " · " + ("UA" if state.mode == FlightMode.UNDERACTUATED else "FA")
