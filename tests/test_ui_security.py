@@ -353,3 +353,16 @@ def test_the_station_loads_scenes_by_name_only(station, name):
     with pytest.raises(ValueError, match="scene: unknown scene"):
         station.switch_scene(name)
     assert station.scene_name == "empty"
+
+
+def test_no_auth_serves_without_a_token_but_still_checks_origin_and_framing():
+    st = GroundStation(port=free_port(), scene="empty", access=Access.create(auth=False))
+    try:
+        assert st.url == st.base_url + "/"
+        status, headers, _ = http_get(st.url)
+        assert status == 200 and headers["X-Frame-Options"] == "DENY"
+        connect(st.url, origin=st.base_url)
+        with pytest.raises(websockets.exceptions.InvalidStatus):
+            connect(st.url, origin="http://evil.example")
+    finally:
+        st.stop()
