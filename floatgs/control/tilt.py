@@ -14,8 +14,7 @@ import math
 
 from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.airframe.wrench import Allocator
-
-GRAVITY_M_S2 = 9.81
+from floatgs.constants import GRAVITY_M_S2
 
 
 def _finite(name: str, value: float) -> float:

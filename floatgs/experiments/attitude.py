@@ -15,7 +15,7 @@ from floatgs.experiments.tracking import TrackingLog, rmse, run_tracking_experim
 class AttitudeConfig:
     seed: int = 0
     mismatch: bool = False
-    gains: dict[str, Any] | None = None  # over the airframe's [control] table (a --gains file's)
+    gains: dict[str, Any] | None = None  # a --gains file's [control] / [paper_control] tables
     plant_mass_scale: float = 1.0  # the plant's mass and Kcs times these (the controller is not told)
     plant_kcs_scale: float = 1.0
     amplitude_deg: float = 20.0
@@ -23,6 +23,8 @@ class AttitudeConfig:
     cycles: int = 2
     out_dir: str | None = None
     progress: bool = False
+    realism: str = "ideal"  # "ideal", "hardware" or a realism TOML
+    controller: str = "full"  # "full" or "paper"
 
 
 def attitude_metrics(log: TrackingLog) -> dict[str, float]:

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from floatgs.airframe.params import load_airframe
+from floatgs.airframe.realism import load_realism
 from floatgs.control.waypoints import WaypointPath
 from floatgs.experiments.tracking import Progress, fly, rmse
 from floatgs.scene import load_scene
@@ -27,6 +28,7 @@ class WateringConfig:
     scene: str = "watering"
     mode: str = "fa"
     seed: int = 0
+    realism: str = "ideal"  # the plant's realism profile: "ideal", "hardware" or a TOML
     wake: bool = True  # wake drag on the drops
     out_dir: str | None = None
     progress: bool = False
@@ -37,7 +39,8 @@ def run_watering(config: WateringConfig = WateringConfig()) -> dict[str, Any]:
     traj = WaypointPath(spec.waypoints, mode=config.mode)
     params = scene_airframe(spec, load_airframe())
     wall0 = time.perf_counter()
-    with Simulation(params, SimConfig(seed=config.seed), start_position=spec.start_position_m) as sim:
+    sim_config = SimConfig(seed=config.seed, realism=load_realism(config.realism))
+    with Simulation(params, sim_config, start_position=spec.start_position_m) as sim:
         world = WateringWorld(sim, spec, wake=config.wake)
         start_mass = sim.plant.body.mass_kg
         shots: list[np.ndarray] = []  # the drops in flight every 0.5 s while pouring
@@ -56,7 +59,7 @@ def run_watering(config: WateringConfig = WateringConfig()) -> dict[str, Any]:
     pouring = log.extra > 0.0
     crit = spec.criteria
     result: dict[str, Any] = {
-        "scene": "watering", "mode": config.mode, "seed": config.seed,
+        "scene": "watering", "mode": config.mode, "seed": config.seed, "realism": config.realism,
         "poured_kg": float(world.poured_kg),
         "landed_kg": float(world.landed_kg),
         "in_pot_fraction": float(world.in_pot_fraction),
@@ -68,7 +71,7 @@ def run_watering(config: WateringConfig = WateringConfig()) -> dict[str, Any]:
         "mass_end_kg": float(world.dry_mass_kg + world.water_kg),
         "drops_in_flight_end": int(len(world.pos)),
         "sim_s": float(traj.duration_s), "wall_s": wall, "flight_wall_s": log.wall_s,
-        "flight_cpu_s": log.cpu_s,
+        "flight_cpu_s": log.cpu_s, **log.power,
     }
     result["passed"] = bool(result["in_pot_fraction"] >= crit.min_in_pot_fraction
                             and result["pos_err_rmse_m"] <= crit.max_pos_err_rmse_m and result["poured_kg"] > 0)

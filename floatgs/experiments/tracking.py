@@ -9,7 +9,7 @@ import sys
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -17,6 +17,7 @@ import numpy as np
 
 from floatgs.airframe.params import AirframeParams, flight_airframes
 from floatgs.airframe.power import energy_j, flight_power_w, flight_soc
+from floatgs.airframe.realism import load_realism
 from floatgs.records import PackedRows
 from floatgs.sim.simulation import SimConfig, Simulation
 
@@ -65,7 +66,8 @@ class TrackingLog:
     ua_weight: np.ndarray
     saturated: np.ndarray
     extra: np.ndarray  # what the flight's `sample_extra` returned each tick, or zeros
-    power_w: np.ndarray | None = None  # electrical power per row, once `power_metrics` computed it
+    power_w: np.ndarray | None = None  # electrical power per row (rotors, servos, avionics)
+    power: dict[str, float] = field(default_factory=dict)  # mean_power_w, energy_wh, battery_soc_end
     wall_s: float = 0.0  # wall time of the flight itself (no set-up)
     cpu_s: float = 0.0  # CPU time of the flying thread (what a shared machine does not distort)
 
@@ -152,7 +154,9 @@ def fly(sim: Simulation, trajectory: Any, duration_s: float | None = None, progr
     if progress is not None:
         progress.update(duration)
         progress.close()
-    return TrackingLog(**rows.columns(), wall_s=time.perf_counter() - wall0, cpu_s=time.thread_time() - cpu0)
+    log = TrackingLog(**rows.columns(), wall_s=time.perf_counter() - wall0, cpu_s=time.thread_time() - cpu0)
+    log.power_w, log.power = power_metrics(log.t, log.u, sim.plant)
+    return log
 
 
 def _fly_into(rows: PackedRows, sim: Simulation, trajectory: Any, world: World | None,
@@ -191,6 +195,8 @@ class TrackingConfig(Protocol):
     plant_kcs_scale: float
     out_dir: str | None
     progress: bool
+    realism: str  # "ideal", "hardware" or a realism TOML
+    controller: str  # "full" or "paper"
 
 
 def power_metrics(t_s: np.ndarray, u: np.ndarray, plant: AirframeParams) -> tuple[np.ndarray, dict[str, float]]:
@@ -209,18 +215,21 @@ def run_tracking_experiment(name: str, trajectory: Any, config: TrackingConfig,
                             plot: Callable[[TrackingLog, dict[str, Any], Path], Path]) -> dict[str, Any]:
     """Fly `trajectory` in free space from its start, compute `metrics` (and the power figures), and
     with `out_dir` write `<name>.csv` and `<name>.png` (by `plot`). Returns the metrics with sim_s,
-    wall_s and paths."""
+    wall_s and paths. The config's `realism` names the plant's realism profile, `controller` the flight
+    controller."""
     wall0 = time.perf_counter()
     start = trajectory.sample(0.0)
     model, plant = flight_airframes(config.gains, config.mismatch, config.plant_mass_scale, config.plant_kcs_scale)
-    with Simulation(model, config=SimConfig(seed=config.seed, mismatch=config.mismatch, ground=False),
-                    start_position=start.position, start_rpy=start.rpy, plant=plant) as sim:
+    sim_config = SimConfig(seed=config.seed, mismatch=config.mismatch, ground=False,
+                           realism=load_realism(config.realism), controller=config.controller)
+    with Simulation(model, config=sim_config, start_position=start.position, start_rpy=start.rpy,
+                    plant=plant) as sim:
         log = fly(sim, trajectory, progress=Progress(trajectory.duration_s, config.progress, label=name))
-    log.power_w, power = power_metrics(log.t, log.u, plant)
     result: dict[str, Any] = metrics(log)
-    result.update(power)
+    result.update(log.power)
     result.update(sim_s=float(trajectory.duration_s), wall_s=time.perf_counter() - wall0, seed=config.seed,
-                  mismatch=config.mismatch)
+                  mismatch=config.mismatch, realism=config.realism, controller=config.controller,
+                  finite=bool(np.isfinite(log.p).all() and np.isfinite(log.u).all()))
     if config.out_dir:
         out = Path(config.out_dir)
         out.mkdir(parents=True, exist_ok=True)
