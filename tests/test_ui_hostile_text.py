@@ -20,6 +20,7 @@ from floatgs.link.codec import mavlink  # noqa: E402
 from floatgs.link.vehicle import MavlinkVehicle  # noqa: E402
 from floatgs.ui.app import GroundStation  # noqa: E402
 from floatgs.ui.browser import chromium, free_port, open_page  # noqa: E402
+from floatgs.ui.commands import vehicle_sources  # noqa: E402
 
 HOSTILE = (
     '<iframe srcdoc="<script>top.pwned=1</script>">',  # 44 bytes: ran in the station's origin
@@ -50,7 +51,7 @@ def test_html_from_the_vehicle_and_the_user_stays_text(tmp_path, monkeypatch):
     port = free_udp_port()
     stop = threading.Event()
     sender = threading.Thread(target=_hostile_vehicle, args=(port, stop), daemon=True)
-    station = GroundStation(port=free_port(), scene="empty")
+    station = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene="empty")
     station.start()
     try:
         sender.start()

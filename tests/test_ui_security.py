@@ -17,6 +17,7 @@ from viser import _messages
 
 from floatgs.ui.app import GroundStation
 from floatgs.ui.browser import free_port
+from floatgs.ui.commands import vehicle_sources
 from floatgs.ui.security import Access, Role
 from floatgs.ui.wsclient import ViserClient
 
@@ -56,7 +57,7 @@ def connect(url: str, origin: str | None = None, **headers: str):
 
 @pytest.fixture(scope="module")
 def station():
-    st = GroundStation(port=free_port(), scene="empty")
+    st = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene="empty")
     st.start()
     yield st
     st.stop()
@@ -356,7 +357,8 @@ def test_the_station_loads_scenes_by_name_only(station, name):
 
 
 def test_no_auth_serves_without_a_token_but_still_checks_origin_and_framing():
-    st = GroundStation(port=free_port(), scene="empty", access=Access.create(auth=False))
+    st = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene="empty",
+                       access=Access.create(auth=False))
     try:
         assert st.url == st.base_url + "/"
         status, headers, _ = http_get(st.url)

@@ -16,10 +16,11 @@ from __future__ import annotations
 import math
 
 from floatgs.airframe.params import AirframeParams
+from floatgs.constants import GRAVITY_M_S2
 from floatgs.control.attitude import attitude_error
 from floatgs.control.controller import ControlOutput, FlightController, _new_output
 from floatgs.control.flatness import flat_attitude
-from floatgs.control.position import GRAVITY, body_force, position_force
+from floatgs.control.position import body_force, position_force
 from floatgs.control.so3 import Quat, Vec3, mat_to_quat, quat_slerp, quat_to_mat, rpy_to_mat
 from floatgs.control.trajectories import Reference
 from floatgs.vehicle import FlightMode
@@ -79,6 +80,6 @@ class PaperController(FlightController):
         k = alloc.lateral_scale / self.mass
         bx, by, bz = thrust[0] * k, thrust[1] * k, thrust[2] / self.mass
         acc_cmd = (R[0] * bx + R[1] * by + R[2] * bz, R[3] * bx + R[4] * by + R[5] * bz,
-                   R[6] * bx + R[7] * by + R[8] * bz - GRAVITY)
+                   R[6] * bx + R[7] * by + R[8] * bz - GRAVITY_M_S2)
         wd = (we[0] + omega[0], we[1] + omega[1], we[2] + omega[2])
         return _new_output((alloc, thrust, tau, R_r, acc_cmd, w_ua, wd))

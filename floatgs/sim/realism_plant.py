@@ -26,7 +26,7 @@ from floatgs.airframe.params import AirframeParams
 from floatgs.airframe.power import battery_current_a, coaxial_power_w
 from floatgs.airframe.realism import Battery, GroundEffect, Imu, Mocap, ParameterDraws, RealismProfile, Turbulence
 from floatgs.airframe.rotor_effects import ground_effect_ratio
-from floatgs.control.position import GRAVITY
+from floatgs.constants import GRAVITY_M_S2
 from floatgs.sim.sensors import normal_rows
 
 if TYPE_CHECKING:
@@ -168,7 +168,7 @@ class HardwarePlant:
                                               build.stall, build.stator_recovery, build.lower_thrust_loss,
                                               build.lower_torque_ratio)
         self.drag = plant.body.drag_coefficient_n_s2_m2
-        self.hover_f = 0.5 * plant.body.mass_kg * GRAVITY
+        self.hover_f = 0.5 * plant.body.mass_kg * GRAVITY_M_S2
         hubs = build.profile.hubs
         self.z_upper, self.z_lower = hubs.upper_z_m, hubs.lower_z_m
         self.radius = r.radius_m
