@@ -17,12 +17,13 @@ import pytest
 from link_support import free_udp_port, raw_client, running_sitl, wait_until
 
 from floatgs.cli import main
+from floatgs.control.so3 import rpy_to_quat
 from floatgs.link import frames, protocol
 from floatgs.link.codec import mavlink
 from floatgs.link.signing import key_from_passphrase
 from floatgs.link.tlog import TlogWriter
 from floatgs.link.vehicle import MavlinkVehicle
-from floatgs.vehicle import Setpoint, rpy_to_quat
+from floatgs.vehicle import Setpoint
 
 PASS = "correct horse battery staple"
 

@@ -18,7 +18,6 @@ import numpy as np
 
 from floatgs.airframe.params import load_airframe
 from floatgs.airframe.power import (
-    G,
     circumscribed_area_m2,
     circumscribed_radius_ratio,
     coaxial_power_w,
@@ -27,6 +26,7 @@ from floatgs.airframe.power import (
     rotor_power_w,
 )
 from floatgs.airframe.wake import hexarotor_thrusts
+from floatgs.constants import GRAVITY_M_S2
 from floatgs.scene import load_scene
 
 
@@ -45,7 +45,7 @@ def vehicle_figures() -> dict[str, dict[str, float]]:
     af = load_airframe()
     r, rho, m, pw = af.rotors.radius_m, af.rotors.air_density_kg_m3, af.mass_kg, af.power
     c = load_scene("curtain").params
-    hover = m * G
+    hover = m * GRAVITY_M_S2
     quad_f = np.full(4, hover / 4.0)
     hex_f, _ = hexarotor_thrusts(m, (0.0, 0.0, 0.0), c.hex_arm_m, math.radians(c.hex_cant_deg), af.rotors.km_over_kf_m)
 
