@@ -83,3 +83,19 @@ def test_html_from_the_vehicle_and_the_user_stays_text(tmp_path, monkeypatch):
     finally:
         stop.set()
         station.stop()
+
+
+def test_another_page_cannot_frame_the_ui():
+    station = GroundStation(port=free_port(), scene="empty")
+    try:
+        with chromium() as browser:
+            page = browser.new_page()
+            page.set_content(f'<iframe id="ui" src="{station.url}" width="800" height="600"></iframe>')
+            page.wait_for_timeout(8000)  # long enough for the UI to load and connect if it were allowed
+            frame = next(f for f in page.frames if f is not page.main_frame)
+            # Chromium refuses to render a page whose headers forbid framing: an error page, no UI
+            assert frame.url.startswith("chrome-error://"), frame.url
+            assert frame.get_by_text("Take control").count() == 0
+            assert not station.server.get_clients()  # the framed UI never opened its websocket
+    finally:
+        station.stop()
