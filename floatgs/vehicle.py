@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 
 class FlightMode(StrEnum):
@@ -231,6 +231,23 @@ class FlightActions(Protocol):
 
     def kill(self) -> CommandResult:
         """Force disarm now, in the air too: the rotors stop and the drone falls."""
+
+
+@runtime_checkable
+class LinkStatus(Protocol):
+    """A vehicle behind a link: its health as a dict (connected, heartbeat_age_s, packet_loss_pct, autopilot,
+    autopilot_mode, components, vehicles, status_history, message_rates_hz, unhealthy_sensors, battery, ...)."""
+
+    def link_status(self) -> dict[str, Any]: ...
+
+
+@runtime_checkable
+class VehicleChoice(Protocol):
+    """A link on which several vehicles may speak: which were heard, and which one to follow."""
+
+    def vehicles_seen(self) -> dict[int, str]: ...
+
+    def select_vehicle(self, system_id: int) -> CommandResult: ...
 
 
 @runtime_checkable

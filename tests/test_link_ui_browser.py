@@ -29,6 +29,12 @@ def _input_of(page, handle):
     raise AssertionError(f"no text box shows {handle.value!r}")
 
 
+def _row_input(page, handle):
+    """The input in the row labelled for `handle` (viser's text and number inputs carry no id of theirs)."""
+    label = page.locator(f'label[for="{handle._impl.uuid}"]')
+    return page.locator("div.mantine-Flex-root", has=label).locator("input").first
+
+
 def test_ui_connects_to_sitl_arms_and_flies_it(tmp_path, monkeypatch, request):
     monkeypatch.chdir(tmp_path)  # the UI records the MAVLink session to ./tlogs
     relay = UdpRelay()  # the "radio": cut and restored below
@@ -109,5 +115,87 @@ def test_ui_connects_to_sitl_arms_and_flies_it(tmp_path, monkeypatch, request):
                 page.get_by_text("Back to the simulated drone").first.wait_for(timeout=10000)
             tlogs = list((tmp_path / "tlogs").glob("floatgs-*.tlog"))
             assert len(tlogs) == 1 and tlogs[0].stat().st_size > 10_000
+        finally:
+            station.stop()
+
+
+def test_ui_flies_the_px4_persona_by_its_modes(tmp_path, monkeypatch, request):
+    """PX4 over MAVLink in the browser: both components shown, modes by name, OFFBOARD after the stream,
+    a refused disarm with PX4's reason, STATUSTEXT as text, a parameter set through its confirmation."""
+    monkeypatch.chdir(tmp_path)
+    port = free_port()
+    with running_sitl(f"udpout:127.0.0.1:{port}", autopilot="px4") as (sim, server):
+        station = GroundStation(port=free_port(), scene="empty")
+        station.start()
+        try:
+            with chromium() as browser:
+                page = open_page(browser, station.url, width=1280, height=1000)
+                assert wait_until(lambda: station.ownership.holder is not None, 10)
+                panels = station.panels
+                mine = panels.fields.of(station.ownership.holder)
+                page.get_by_role("combobox").first.click()
+                page.get_by_role("option", name="MAVLink").click()
+                box = _input_of(page, mine.connection)
+                box.fill(f"udpin:127.0.0.1:{port}")
+                box.press("Enter")
+                assert wait_until(lambda: mine.connection.value == f"udpin:127.0.0.1:{port}", 5)
+                page.get_by_role("button", name="Connect", exact=True).click()
+                assert wait_until(lambda: station.source == "MAVLink" and station.vehicle.link_status()["connected"]
+                                  and station.vehicle.state().float_component, 10)
+                page.get_by_text("flight controller: PX4").first.wait_for(timeout=10000)
+                page.get_by_text("FLOAT onboard computer (1:191)").first.wait_for(timeout=10000)
+                page.get_by_text("mode POSCTL").first.wait_for(timeout=10000)  # by name, not "FA"
+
+                # a vehicle's text is shown as text, errors first and in bold
+                server.say("PreArm: <img src=x onerror=alert(1)> mag", 3)
+                page.get_by_text("PreArm: <img src=x onerror=alert(1)> mag").first.wait_for(timeout=10000)
+                assert page.locator("img[src=x]").count() == 0
+
+                # arm, stream a setpoint, then OFFBOARD by name from the mode list: it flies there
+                page.get_by_role("button", name="Arm", exact=True).click()
+                page.get_by_role("button", name="Confirm arm").click()
+                assert wait_until(lambda: sim.state().armed and station.vehicle.state().armed, 10)
+                goto = _input_of(page, mine.goto)
+                goto.fill("0.3, 0.2, 0.9")
+                goto.press("Enter")
+                assert wait_until(lambda: mine.goto.value == "0.3, 0.2, 0.9", 5)
+                page.get_by_role("button", name="Go", exact=True).click()
+                page.get_by_text("follows it in OFFBOARD").first.wait_for(timeout=10000)  # streaming, not flying
+                assert sim.state().position_m[2] < 0.2
+                page.locator(f'[id="{panels.link_panel.mode._impl.uuid}"]').click()  # the input carries the id
+                page.get_by_role("option", name="OFFBOARD", exact=True).click()
+                assert wait_until(lambda: panels.link_panel.mode.value == "OFFBOARD", 5)
+                page.get_by_role("button", name="Set mode", exact=True).click()
+                page.get_by_text("confirmed by the vehicle").first.wait_for(timeout=10000)
+                assert wait_until(lambda: math.dist(sim.state().position_m, (0.3, 0.2, 0.9)) < 0.05, 15), \
+                    sim.state().position_m
+                page.get_by_text("mode OFFBOARD").first.wait_for(timeout=10000)
+
+                # a disarm in the air: PX4 refuses and the UI says why
+                page.get_by_role("button", name="Disarm", exact=True).click()
+                page.get_by_role("button", name="Confirm disarm").click()
+                page.get_by_text("not landed").first.wait_for(timeout=10000)
+                assert sim.state().armed
+
+                # parameters: fetch, search, set one through the confirmation; PX4 reports it back
+                page.get_by_text("Parameters", exact=True).first.click()
+                page.get_by_role("button", name="Fetch all").click()
+                page.get_by_text("parameters", exact=False).filter(has_text="parameters").first.wait_for()
+                assert wait_until(lambda: "MIS_TAKEOFF_ALT" in panels.params_panel.params, 10)
+                search = _row_input(page, panels.params_panel.search)
+                search.fill("COM_OF")
+                search.press("Enter")
+                assert wait_until(lambda: panels.params_panel.pick.value == "COM_OF_LOSS_T", 5)
+                value = _row_input(page, panels.params_panel.value)
+                value.fill("2.5")
+                value.press("Enter")
+                assert wait_until(lambda: panels.params_panel.value.value == 2.5, 5)
+                page.get_by_role("button", name="Set…", exact=True).click()
+                page.get_by_role("button", name="Confirm set").click()
+                page.get_by_text("COM_OF_LOSS_T = 2.5 (confirmed)").first.wait_for(timeout=10000)
+                assert server.persona.offboard_loss_s == 2.5
+                page.screenshot(path=str(tmp_path / "px4.png"), full_page=True)
+                assert station.vehicle.kill().accepted  # the Kill button is the pilot panel's; same call
+                assert wait_until(lambda: not sim.state().armed, 5)
         finally:
             station.stop()

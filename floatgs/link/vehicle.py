@@ -440,7 +440,10 @@ class MavlinkVehicle(FlightCommands):
                   "autopilot_mode": d.autopilot_mode(), "float_component": d.float_component,
                   "components": d.component_list(), "vehicles": d.systems(),
                   "unhealthy_sensors": d.unhealthy_sensors(), "tlog_warning": tlog_error,
-                  "stray_messages": ep.stray if ep is not None else 0}
+                  "stray_messages": ep.stray if ep is not None else 0,
+                  "status_history": [(now - t, sev, text) for t, sev, text in reversed(d.status_history)],
+                  "message_rates_hz": d.rates.rates_hz(now), "battery_v": state.battery_v,
+                  "battery_pct": d.battery_pct}
         with self._lock:
             self._state, self._status = state, status
             self._published_s = time.monotonic()

@@ -19,12 +19,14 @@ import viser
 from floatgs.ui.client_fields import ClientFields
 from floatgs.ui.handover import HandoverUI
 from floatgs.ui.limits import parse_vector
+from floatgs.ui.link_panel import LinkPanel
 from floatgs.ui.mission_panel import MissionPanel
+from floatgs.ui.params_panel import ParamsPanel
 from floatgs.ui.plots import LivePlots
 from floatgs.ui.replay import ReplayPanel
 from floatgs.ui.security import Role
 from floatgs.ui.text import inert, plain
-from floatgs.vehicle import ControlModes, FlightMode, Setpoint, quat_to_rpy
+from floatgs.vehicle import ControlModes, FlightMode, LinkStatus, Setpoint, quat_to_rpy
 
 if TYPE_CHECKING:
     from floatgs.ui.app import GroundStation
@@ -32,6 +34,7 @@ if TYPE_CHECKING:
 log = logging.getLogger("floatgs.ui")
 
 FA_LABEL, UA_LABEL = "Fully-actuated", "Underactuated"
+NO_FLOAT_HINT = "FA / UA: no FLOAT controller reports on this link (it is a FLOAT command, not an autopilot mode)."
 UA_HINT = "Underactuated: roll and pitch follow from the thrust direction, so their sliders are off."
 
 
@@ -96,6 +99,8 @@ class Panels:
                                    setpoint_folder, self.setpoint_buttons.order - 0.5)
         self.mission_panel = MissionPanel(self)
         self.replay_panel = ReplayPanel(self)
+        self.link_panel = LinkPanel(self, order=2.5)
+        self.params_panel = ParamsPanel(self, order=7)
         self.plot_panel = gui.add_panel()
         with self.plot_panel.add_tab("Live plots", viser.Icon.CHART_LINE):
             self.plots = LivePlots(gui, station.params)
@@ -313,6 +318,8 @@ class Panels:
         result = st.vehicle.set_setpoint(sp)
         if result is not None and not result.accepted:  # e.g. a MAVLink vehicle whose link is down
             notify(client, "Setpoint not sent", result.message, "red", 3.0)
+        elif result is not None and arrival is None and result.message != "setpoint":  # e.g. PX4 not in OFFBOARD
+            notify(client, "Setpoint", result.message, "blue", 6.0)
         self.last_setpoint = sp
         if messages or arrival is None:  # echoing every slider value back would fight a moving slider
             self.sync_sliders()
@@ -375,7 +382,12 @@ class Panels:
             ref_rpy = quat_to_rpy(state.reference_quaternion_wxyz)
             self.last_setpoint = Setpoint(st.workspace.clamp(state.reference_position_m)[0], ref_rpy)
             self.sync_sliders()
-        if st.source != "Simulation" and hasattr(st.vehicle, "link_status"):
+        if st.source != "Simulation" and isinstance(st.vehicle, LinkStatus):
             self.link.content = link_status_text(st.vehicle.link_status())
+        if self.mode.visible != state.float_component:  # FA / UA only with a FLOAT controller on the vehicle
+            self.mode.visible = state.float_component
+            self.mode_hint.content = "" if state.float_component else NO_FLOAT_HINT
+            self.mode_hint.visible = not state.float_component
+        self.link_panel.refresh(state)
         self.mission_panel.refresh(state)
         self.replay_panel.refresh(state)
