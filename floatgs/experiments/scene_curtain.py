@@ -107,7 +107,7 @@ def run_mission(spec: SceneSpec, sim_config: SimConfig, progress: bool) -> dict[
             "pull_m": float(world.pull_m), "in_workspace": inside,
             "max_tilt_deg": float(np.max(log.tilt_deg)),
             "mission_sim_s": float(traj.duration_s), "mission_flight_wall_s": log.wall_s,
-            "mission_flight_cpu_s": log.cpu_s,
+            "mission_flight_cpu_s": log.cpu_s, **log.power,
             "_log": log, "_frames": frames, "_faces": world.faces}
 
 
@@ -156,6 +156,7 @@ def run_station(spec: SceneSpec, vehicle: str, sim_config: SimConfig, settle_s: 
             "wake_deflection_m": float(np.mean(arr[:, 2])),
             "station_pos_err_max_m": float(np.max(np.linalg.norm(log.pos_error[late], axis=1))),
             "station_force_over_weight": c.station_force_over_weight,
+            **({"station_mean_power_w": log.power["mean_power_w"]} if vehicle == "float" else {}),
             "_station_cloth": final, "_jets": jets_end, "_station_log": log}
 
 
