@@ -196,7 +196,28 @@ def test_stray_udp_sender_gets_nothing_and_is_ignored():
                 stray.wait(0.1)
                 assert stray.receive() == []  # not one heartbeat, setpoint or command went to it
             assert gcs.link_status()["stray_messages"] >= 40
-            assert gcs.decoder.target == (1, 1) and 7 not in gcs.vehicles_seen()
+            assert gcs.decoder.target == (1, 1)  # heard (the user could pick it), never followed
             assert not any("pwned" in text for _, _, text in gcs.decoder.status_history)
     finally:
         relay.close()
+
+
+def test_several_vehicles_on_one_port_the_user_picks_one():
+    from link_support import free_udp_port
+
+    port = free_udp_port()
+    with running_sitl(f"udpout:127.0.0.1:{port}", autopilot="px4") as (sim1, s1), \
+            running_sitl(f"udpout:127.0.0.1:{port}", autopilot="ardupilot", system_id=2) as (sim2, s2), \
+            MavlinkVehicle(f"udpin:127.0.0.1:{port}") as gcs:
+        assert wait_until(lambda: gcs.link_status()["connected"] and len(gcs.vehicles_seen()) == 2, 8), \
+            gcs.vehicles_seen()
+        first = gcs.decoder.target[0]
+        other = 2 if first == 1 else 1
+        assert wait_until(lambda: gcs.link_status()["vehicles"] == gcs.vehicles_seen(), 2)  # what the UI lists
+        assert not gcs.select_vehicle(9).accepted
+        assert gcs.select_vehicle(other).accepted
+        assert wait_until(lambda: gcs.decoder.target == (other, 1) and gcs.link_status()["connected"], 8)
+        names = {1: "PX4", 2: "ARDUPILOTMEGA"}
+        assert gcs.decoder.autopilot_name() == names[other]
+        assert gcs.arm().accepted
+        assert (sim1, sim2)[other - 1].state().armed and not (sim1, sim2)[first - 1].state().armed

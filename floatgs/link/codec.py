@@ -118,6 +118,7 @@ class Endpoint:
         self.one_peer = one_peer and self._udp
         self.peer: tuple[str, int] | None = None
         self.stray = 0  # messages from a sender that is not our peer (dropped)
+        self.stray_vehicles: dict[int, tuple[int, int]] = {}  # system id → (autopilot, type): stray vehicles heard
         if self.one_peer and not self.conn.udp_server:
             host, port = self.conn.destination_addr
             self.peer = (socket.gethostbyname(host), int(port))
@@ -175,6 +176,9 @@ class Endpoint:
                 for msg in msgs:
                     if self.one_peer and self.peer is not None and addr != self.peer:
                         self.stray += 1
+                        if (msg.get_type() == "HEARTBEAT" and msg.autopilot != 8 and msg.type not in (6, 18, 26, 27)
+                                and len(self.stray_vehicles) < 32):  # a flight controller (not GCS, companion, ...)
+                            self.stray_vehicles[msg.get_srcSystem()] = (msg.autopilot, msg.type)
                         continue
                     msg._floatgs_peer = addr
                     self._accept(msg, out)

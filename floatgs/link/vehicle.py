@@ -171,8 +171,15 @@ class MavlinkVehicle(FlightCommands):
 
     # -- several vehicles on one link ----------------------------------------------------------------
     def vehicles_seen(self) -> dict[int, str]:
-        """System id → autopilot of every vehicle heard (to pick one when several speak)."""
-        return self.decoder.systems()
+        """System id → autopilot of every vehicle heard, the one followed and the others on the port
+        (whose packets are otherwise dropped), to pick one when several speak."""
+        from floatgs.link.telemetry import enum_name
+
+        seen = dict(self.decoder.systems())
+        ep = self._endpoint
+        for sysid, (autopilot, _) in (dict(ep.stray_vehicles) if ep is not None else {}).items():
+            seen.setdefault(sysid, enum_name("MAV_AUTOPILOT", autopilot, "MAV_AUTOPILOT_"))
+        return seen
 
     def select_vehicle(self, system_id: int) -> CommandResult:
         """Follow vehicle `system_id` from now on (its next heartbeat locks it)."""
@@ -182,8 +189,10 @@ class MavlinkVehicle(FlightCommands):
             self._setpoint, self._in_control = None, False
             self.decoder.wanted_system = system_id
             self.decoder.target = self.decoder.float_target = None
+            self.decoder.heartbeats = 0
         if self._endpoint is not None:
             self._endpoint.lock_peer(None)
+            self._endpoint.stray_vehicles.clear()
         return CommandResult(True, f"following vehicle {system_id}")
 
     # -- commands ------------------------------------------------------------------------------------
@@ -438,7 +447,7 @@ class MavlinkVehicle(FlightCommands):
         status = {"connected": connected, "heartbeat_age_s": now - d.last_heartbeat_s, "packet_loss_pct": loss,
                   "vehicle_detected": d.target is not None, "autopilot": d.autopilot_name(), "message": message,
                   "autopilot_mode": d.autopilot_mode(), "float_component": d.float_component,
-                  "components": d.component_list(), "vehicles": d.systems(),
+                  "components": d.component_list(), "vehicles": self.vehicles_seen(),
                   "unhealthy_sensors": d.unhealthy_sensors(), "tlog_warning": tlog_error,
                   "stray_messages": ep.stray if ep is not None else 0,
                   "status_history": [(now - t, sev, text) for t, sev, text in reversed(d.status_history)],
