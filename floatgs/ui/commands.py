@@ -24,7 +24,8 @@ def _server_args(p: argparse.ArgumentParser) -> None:
                    help="directory the Record button writes its CSV files to (default recordings)")
     auth = p.add_mutually_exclusive_group()
     auth.add_argument("--token", default=None,
-                      help="the access token (default: a new random one each start, printed in the URL)")
+                      help="the access token (default: a new random one each start, printed in the URL; "
+                           "other users can read it in `ps`: prefer --token-file)")
     auth.add_argument("--token-file", type=Path, default=None,
                       help="read the token from this file (created with a random one, mode 0600, if missing)")
     auth.add_argument("--no-auth", action="store_true",
