@@ -5,7 +5,7 @@ and the MAVLink vehicle (`floatgs.link`). Frames: world is ENU (z up), body is F
 (w, x, y, z), body to world.
 
 Beside `Vehicle`, what only some vehicles can do is a capability protocol of its own (control modes,
-autopilot modes, flight actions, parameters, missions, pause, reset, scene snapshots, link health),
+autopilot modes, flight actions, parameters, missions, pause, reset, scene snapshots, link status),
 runtime-checkable: a user of a vehicle checks `isinstance(vehicle, Capability)` once, when it gets
 the vehicle.
 """
@@ -246,6 +246,23 @@ class FlightActions(Protocol):
 
 
 @runtime_checkable
+class LinkStatus(Protocol):
+    """A vehicle behind a link: its health as a dict (connected, heartbeat_age_s, packet_loss_pct, autopilot,
+    autopilot_mode, components, vehicles, status_history, message_rates_hz, unhealthy_sensors, battery, ...)."""
+
+    def link_status(self) -> dict[str, Any]: ...
+
+
+@runtime_checkable
+class VehicleChoice(Protocol):
+    """A link on which several vehicles may speak: which were heard, and which one to follow."""
+
+    def vehicles_seen(self) -> dict[int, str]: ...
+
+    def select_vehicle(self, system_id: int) -> CommandResult: ...
+
+
+@runtime_checkable
 class Parameters(Protocol):
     """The vehicle's parameters: list, read, and set with confirmation from the vehicle."""
 
@@ -305,14 +322,6 @@ class SceneSnapshots(Protocol):
         (M×3 vertex indices), `water_drops` (K×3); absent keys: not in this scene."""
 
 
-@runtime_checkable
-class LinkHealth(Protocol):
-    """A vehicle behind a link that reports how the link is doing."""
-
-    def link_status(self) -> dict[str, Any]:
-        """connected (bool), heartbeat_age_s, packet_loss_pct, autopilot (str), message (str)."""
-
-
 @dataclass(frozen=True)
 class Capabilities:
     """One vehicle and what it can do beyond `Vehicle`, checked once: each optional field is the
@@ -323,7 +332,7 @@ class Capabilities:
     pause: Pausable | None = None
     reset: Resettable | None = None
     snapshots: SceneSnapshots | None = None
-    link: LinkHealth | None = None
+    link: LinkStatus | None = None
 
     @classmethod
     def of(cls, vehicle: Vehicle) -> Capabilities:
@@ -332,4 +341,4 @@ class Capabilities:
                    pause=vehicle if isinstance(vehicle, Pausable) else None,
                    reset=vehicle if isinstance(vehicle, Resettable) else None,
                    snapshots=vehicle if isinstance(vehicle, SceneSnapshots) else None,
-                   link=vehicle if isinstance(vehicle, LinkHealth) else None)
+                   link=vehicle if isinstance(vehicle, LinkStatus) else None)

@@ -11,7 +11,7 @@ from floatgs.vehicle import (
     AutopilotModes,
     ControlModes,
     FlightActions,
-    LinkHealth,
+    LinkStatus,
     Missions,
     Parameters,
     Pausable,
@@ -33,7 +33,7 @@ def test_the_simulated_float_has_every_capability(vehicle):
     for protocol in (Vehicle, ControlModes, AutopilotModes, FlightActions, Parameters, Missions, Pausable,
                      Resettable, SceneSnapshots):
         assert isinstance(vehicle, protocol), protocol.__name__
-    assert not isinstance(vehicle, LinkHealth)
+    assert not isinstance(vehicle, LinkStatus)
     st = vehicle.state()
     assert st.float_component and st.autopilot_mode in vehicle.available_modes()
 
@@ -126,7 +126,7 @@ def test_parameters_list_get_set_and_the_gain_changes_the_flight(vehicle):
 def test_the_mavlink_vehicle_has_the_link_capabilities_and_not_the_simulation_ones():
     from floatgs.link.vehicle import MavlinkVehicle
 
-    for protocol in (Vehicle, LinkHealth):
+    for protocol in (Vehicle, LinkStatus):
         assert issubclass(MavlinkVehicle, protocol), protocol.__name__
     for protocol in (Missions, Pausable, Resettable, SceneSnapshots):
         assert not issubclass(MavlinkVehicle, protocol), protocol.__name__
