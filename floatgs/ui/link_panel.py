@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, Any
 
+from floatgs.ui.notices import notify
 from floatgs.ui.text import plain
 from floatgs.vehicle import AutopilotModes, LinkStatus, VehicleChoice
 
@@ -100,7 +101,7 @@ class LinkPanel:
         self._shown: dict[str, Any] = {}
 
     def _on_set_mode(self, event: Any) -> None:
-        from floatgs.ui.panels import notify
+
 
         vehicle, name = self.panels.station.vehicle, self.mode.value
         if not isinstance(vehicle, AutopilotModes) or name == NO_MODE:
@@ -110,7 +111,7 @@ class LinkPanel:
         notify(event.client, "Mode", result.message, "green" if result.accepted else "red", 6)
 
     def _on_pick(self, event: Any) -> None:
-        from floatgs.ui.panels import notify
+
 
         vehicle = self.panels.station.vehicle
         text = self.vehicle_pick.value

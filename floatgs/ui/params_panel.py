@@ -9,6 +9,7 @@ import math
 import threading
 from typing import TYPE_CHECKING, Any
 
+from floatgs.ui.notices import notify
 from floatgs.ui.text import plain
 from floatgs.vehicle import Parameter, Parameters
 
@@ -98,7 +99,7 @@ class ParamsPanel:
                 self.info.content = describe(p)
 
     def _on_button(self, event: Any) -> None:
-        from floatgs.ui.panels import notify
+
 
         vehicle, name = self._vehicle(), self.pick.value
         if vehicle is None or name == NONE:
