@@ -15,7 +15,7 @@ if shutil.which("chromium") is None and not os.path.exists("/usr/bin/chromium"):
 from link_support import UdpRelay, running_sitl, wait_until  # noqa: E402
 
 from floatgs.ui.app import GroundStation  # noqa: E402
-from floatgs.ui.browser import chromium, drone_pose, free_port, open_page, slider_thumb  # noqa: E402
+from floatgs.ui.browser import chromium, drone_pose, free_port, labelled, open_page, slider_thumb  # noqa: E402
 from floatgs.ui.commands import vehicle_sources  # noqa: E402
 from floatgs.vehicle import FlightMode  # noqa: E402
 
@@ -52,7 +52,7 @@ def test_ui_connects_to_sitl_arms_and_flies_it(tmp_path, monkeypatch, request):
                 mine = panels.fields.of(station.ownership.holder)  # this browser's own text fields
 
                 # Vehicle panel: MAVLink source, connection string, Connect
-                page.get_by_role("combobox").first.click()
+                labelled(page, "Source").click()
                 page.get_by_role("option", name="MAVLink").click()
                 box = _input_of(page, mine.connection)
                 url = f"udpin:127.0.0.1:{port}"
@@ -134,7 +134,7 @@ def test_ui_flies_the_px4_persona_by_its_modes(tmp_path, monkeypatch, request):
                 assert wait_until(lambda: station.ownership.holder is not None, 10)
                 panels = station.panels
                 mine = panels.fields.of(station.ownership.holder)
-                page.get_by_role("combobox").first.click()
+                labelled(page, "Source").click()
                 page.get_by_role("option", name="MAVLink").click()
                 box = _input_of(page, mine.connection)
                 box.fill(f"udpin:127.0.0.1:{port}")

@@ -18,7 +18,7 @@ if shutil.which("chromium") is None and not __import__("os").path.exists("/usr/b
     pytest.skip("the browser tests need Debian's chromium (.ci/run installs it)", allow_module_level=True)
 
 from floatgs.ui.app import GroundStation  # noqa: E402
-from floatgs.ui.browser import chromium, drone_pose, free_port, open_page, slider_thumb  # noqa: E402
+from floatgs.ui.browser import chromium, drone_pose, free_port, labelled, open_page, slider_thumb  # noqa: E402
 from floatgs.ui.commands import vehicle_sources  # noqa: E402
 from floatgs.vehicle import FlightMode  # noqa: E402
 
@@ -153,7 +153,7 @@ def test_bad_typed_input_is_refused_or_clamped(page, station):
 
 
 def test_mission_starts_and_stops(page, station):
-    page.get_by_role("combobox").nth(1).click()
+    labelled(page, "Mission").click()
     page.get_by_role("option", name="Attitude sine (hover)").click()
     page.get_by_role("button", name="Start", exact=True).click()
     wait_until(lambda: station.missions.running(station.caps) is not None, what="the mission to start")
@@ -245,7 +245,7 @@ def test_pause_resume_and_reset(page, station):
 
 
 def test_an_exception_in_a_callback_becomes_a_notification(page, station):
-    page.get_by_role("combobox").first.click()
+    labelled(page, "Source").click()
     page.get_by_role("option", name="MAVLink").click()
     url_box = page.locator("input.mantine-TextInput-input").filter(visible=True).first
     url_box.fill("no-such-scheme:::")
@@ -257,13 +257,13 @@ def test_an_exception_in_a_callback_becomes_a_notification(page, station):
     page.get_by_text("ValueError").first.wait_for(timeout=10000)
     assert station.source == "Simulation"
     wait_until(lambda: station.vehicle.state().time_s > t0 + 0.5, what="the simulation to keep running")
-    page.get_by_role("combobox").first.click()
+    labelled(page, "Source").click()
     page.get_by_role("option", name="Simulation").click()
 
 
 def test_scene_selector_builds_a_new_simulated_vehicle(page, station):
     old = station.vehicle
-    page.get_by_role("combobox").nth(2).click()
+    labelled(page, "Scene").click()
     page.get_by_role("option", name="gap").click()
     wait_until(lambda: station.scene_name == "gap" and station.vehicle is not old, 30.0, "the gap scene")
     assert station.vehicle.scene is not None and station.vehicle.scene.name == "gap"

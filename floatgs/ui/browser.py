@@ -3,6 +3,7 @@ Playwright (never `playwright install`), WebGL through SwiftShader (software ren
 
 from __future__ import annotations
 
+import re
 import socket
 from contextlib import contextmanager
 from typing import Any
@@ -48,11 +49,15 @@ def open_page(browser: Any, url: str, width: int = 1600, height: int = 1000, tim
     return page
 
 
+def labelled(page: Any, label: str) -> Any:
+    """The GUI element labelled exactly `label`: viser's label names it by its `for` attribute."""
+    uuid = page.locator("label").filter(has_text=re.compile(f"^{re.escape(label)}$")).first.get_attribute("for")
+    return page.locator(f'[id="{uuid}"]')
+
+
 def slider_thumb(page: Any, label: str) -> Any:
-    """The thumb of the GUI slider labelled `label` (its label's `for` names the slider's element);
-    a disabled slider has no thumb (count 0)."""
-    uuid = page.locator("label").filter(has_text=label).first.get_attribute("for")
-    return page.locator(f'[id="{uuid}"]').get_by_role("slider")
+    """The thumb of the GUI slider labelled `label`; a disabled slider has no thumb (count 0)."""
+    return labelled(page, label).get_by_role("slider")
 
 
 def drone_pose(page: Any) -> dict | None:
