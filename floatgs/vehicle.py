@@ -110,6 +110,7 @@ class VehicleState:
     saturated: bool = False  # the last allocation could not meet the demanded wrench
     saturation: str = ""  # which limits bound ("servo", "thrust", "lateral", "torque")
     battery_v: float = float("nan")
+    battery_remaining_pct: float = float("nan")  # charge left as the vehicle reports it (0-100)
     real_time_factor: float = float("nan")
     link_ok: bool = True
     status_text: str = ""

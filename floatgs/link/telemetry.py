@@ -93,6 +93,7 @@ class TelemetryDecoder:
         self._act = Actuators()
         self._cmd = Actuators()
         self._battery_v = math.nan
+        self._battery_pct = math.nan
         self._blend: float | None = None
         self._saturation_bits = 0
         self._status = ""
@@ -212,10 +213,14 @@ class TelemetryDecoder:
         cells = [v for v in msg.voltages if v != _UINT16_MAX]
         if cells:
             self._battery_v = sum(cells) * 1e-3
+        if 0 <= msg.battery_remaining <= 100:  # -1: the autopilot does not estimate it
+            self._battery_pct = float(msg.battery_remaining)
 
     def _sys_status(self, msg: Any, now_s: float) -> None:
         if msg.voltage_battery not in (0, _UINT16_MAX) and math.isnan(self._battery_v):
             self._battery_v = msg.voltage_battery * 1e-3
+        if 0 <= msg.battery_remaining <= 100 and math.isnan(self._battery_pct):
+            self._battery_pct = float(msg.battery_remaining)
 
     def _statustext(self, msg: Any, now_s: float) -> None:
         text = msg.text if isinstance(msg.text, str) else bytes(msg.text).decode("utf-8", "replace")
@@ -270,4 +275,4 @@ class TelemetryDecoder:
             reference_quaternion_wxyz=self._ref_q if self._ref_q is not None else self._q,
             mode=mode, mode_blend=blend, armed=self.armed, saturated=self._saturation_bits != 0,
             saturation=protocol.decode_saturation(self._saturation_bits),
-            battery_v=self._battery_v, link_ok=link_ok, status_text=status_override or self._status)
+            battery_v=self._battery_v, battery_remaining_pct=self._battery_pct, link_ok=link_ok, status_text=status_override or self._status)

@@ -18,6 +18,7 @@ import viser
 
 from floatgs.ui.limits import parse_vector
 from floatgs.ui.mission_panel import MissionPanel
+from floatgs.ui.notifier import NOTIFIER
 from floatgs.ui.plots import LivePlots
 from floatgs.vehicle import FlightMode, Setpoint, quat_to_rpy
 
@@ -31,8 +32,8 @@ UA_HINT = "Underactuated: roll and pitch follow from the thrust direction, so th
 
 
 def notify(client: Any, title: str, body: str, color: str = "blue", seconds: float = 5.0) -> None:
-    if client is not None:
-        client.add_notification(title, body, auto_close_seconds=seconds, color=color)
+    """A toast on `client`; a second one for the same cause (title) updates the first in place."""
+    NOTIFIER.notify(client, title, body, color, seconds)
 
 
 def link_status_text(status: dict) -> str:

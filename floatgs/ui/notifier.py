@@ -1,0 +1,75 @@
+"""One notification per cause and browser, updated in place rather than stacked.
+
+A cause is the notification's title ("Setpoint clamped", "Link lost", ...): while a toast for it is
+still on a client's screen, a new message for the same cause rewrites that toast (body, colour) and
+restarts its clock; once it has closed, the next message opens a new one. Thread-safe (GUI callbacks
+run in viser's thread pool, the render thread raises link alerts).
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass
+from typing import Any
+
+
+@dataclass
+class _Toast:
+    handle: Any
+    closes_at: float  # time.monotonic() after which the browser has closed it (inf: until removed)
+
+
+class Notifier:
+    """Per client id, the toasts on screen by cause."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Lock()
+        self._toasts: dict[tuple[int, str], _Toast] = {}
+
+    def notify(self, client: Any, title: str, body: str, color: str = "blue",
+               seconds: float | None = 5.0) -> Any:
+        """Show `title`: `body` on `client` (None: nobody), replacing the body of a toast with the same
+        title still on screen. `seconds` None keeps it until `dismiss`. Returns the handle."""
+        if client is None:
+            return None
+        key, now = (client.client_id, title), time.monotonic()
+        with self._lock:
+            toast = self._toasts.get(key)
+            if toast is not None and now < toast.closes_at:
+                handle = toast.handle
+                # One update message carries all props (viser sends the full set each time).
+                handle.body, handle.color = body, color
+                handle.auto_close_seconds = seconds
+                handle.loading = False
+            else:
+                handle = client.add_notification(title, body, auto_close_seconds=seconds, color=color)
+            closes_at = now + seconds if seconds is not None else float("inf")
+            self._toasts[key] = _Toast(handle, closes_at)
+            return handle
+
+    def dismiss(self, client: Any, title: str) -> None:
+        """Close `title`'s toast on `client` if it is on screen."""
+        if client is None:
+            return
+        with self._lock:
+            toast = self._toasts.pop((client.client_id, title), None)
+        if toast is not None and time.monotonic() < toast.closes_at:
+            try:
+                toast.handle.remove()
+            except Exception:  # the client may be gone
+                pass
+
+    def forget(self, client_id: int) -> None:
+        """Drop a client that left."""
+        with self._lock:
+            for key in [k for k in self._toasts if k[0] == client_id]:
+                del self._toasts[key]
+
+    def showing(self, client_id: int, title: str) -> bool:
+        with self._lock:
+            toast = self._toasts.get((client_id, title))
+        return toast is not None and time.monotonic() < toast.closes_at
+
+
+NOTIFIER = Notifier()

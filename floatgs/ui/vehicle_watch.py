@@ -1,0 +1,116 @@
+"""Telling the pilot what the vehicle did that they did not ask for, and when its link comes and goes.
+
+`VehicleWatch.observe(state, link, now)` compares each snapshot with the previous one and with what the
+UI asked for (`expect_*`, called by the callbacks that send commands) and returns `Event`s: the first
+heartbeat ("Connected"), a lost or restored link, a disarm / arm / mode change nobody here requested,
+a restart (the vehicle's clock went back). Pure bookkeeping: no viser; the station turns events into
+notifications and the red banner.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from floatgs.ui.state_bar import LinkInfo
+from floatgs.vehicle import FlightMode, VehicleState
+
+EXPECT_S = 5.0  # how long a command's effect counts as requested
+NO_HEARTBEAT_S = 5.0  # after connecting, silence this long is reported
+RESTART_BACK_S = 1.0  # the vehicle clock going back by more than this is a restart
+
+
+@dataclass(frozen=True)
+class Event:
+    """Something to tell every browser: a notification `title` (its cause) and `body`."""
+
+    title: str
+    body: str
+    color: str
+    sticky: bool = False  # stays until the condition ends (the link is back)
+    stops_mission: bool = False
+
+
+class VehicleWatch:
+    """State of one vehicle as last seen; `reset()` when the station switches vehicles."""
+
+    def __init__(self) -> None:
+        self.reset(0.0)
+
+    def reset(self, now: float) -> None:
+        self.last: VehicleState | None = None
+        self.connected_since: float = now
+        self.ever_connected = False
+        self.link_up = False
+        self.silence_reported = False
+        self._expect_armed: tuple[bool, float] | None = None
+        self._expect_mode: tuple[FlightMode, float] | None = None
+        self._expect_restart_until = -math.inf
+
+    # -- what the UI asked for -----------------------------------------------------------------------
+    def expect_armed(self, armed: bool, now: float) -> None:
+        self._expect_armed = (armed, now + EXPECT_S)
+
+    def expect_mode(self, mode: FlightMode, now: float) -> None:
+        self._expect_mode = (mode, now + EXPECT_S)
+
+    def expect_restart(self, now: float) -> None:
+        """A reset was asked for: the clock may go back and the drone disarm."""
+        self._expect_restart_until = now + EXPECT_S
+        self._expect_armed = (False, now + EXPECT_S)
+
+    def _requested_armed(self, armed: bool, now: float) -> bool:
+        e = self._expect_armed
+        return e is not None and e[0] == armed and now <= e[1]
+
+    def _requested_mode(self, mode: FlightMode, now: float) -> bool:
+        e = self._expect_mode
+        return e is not None and e[0] == mode and now <= e[1]
+
+    # -- what it did ---------------------------------------------------------------------------------
+    def observe(self, state: VehicleState, link: LinkInfo | None, now: float) -> list[Event]:
+        events: list[Event] = []
+        if link is not None:
+            events += self._link_events(link, now)
+            if not link.connected:  # nothing below is news while no data arrives
+                return events
+        prev, self.last = self.last, state
+        if prev is None:
+            return events
+        if state.time_s < prev.time_s - RESTART_BACK_S and now > self._expect_restart_until:
+            events.append(Event("Vehicle restarted", f"Its clock went back from {prev.time_s:.1f} s to "
+                                f"{state.time_s:.1f} s: it rebooted or was reset elsewhere; it is "
+                                f"{'ARMED' if state.armed else 'disarmed'}.", "red", stops_mission=True))
+        if prev.armed and not state.armed and not self._requested_armed(False, now):
+            events.append(Event("Disarmed by the vehicle", "The vehicle disarmed without a command from here "
+                                "(failsafe, crash detection, another ground station or its pilot).", "red",
+                                stops_mission=True))
+        elif not prev.armed and state.armed and not self._requested_armed(True, now):
+            events.append(Event("Armed by the vehicle", "The vehicle armed without a command from here.",
+                                "yellow"))
+        if prev.mode != state.mode and not self._requested_mode(state.mode, now):
+            name = "underactuated (UA)" if state.mode == FlightMode.UNDERACTUATED else "fully-actuated (FA)"
+            events.append(Event("Mode changed by the vehicle", f"The vehicle switched to {name} without a "
+                                "command from here.", "yellow"))
+        return events
+
+    def _link_events(self, link: LinkInfo, now: float) -> list[Event]:
+        events: list[Event] = []
+        if link.connected and not self.link_up:
+            first = not self.ever_connected
+            self.ever_connected = self.link_up = True
+            events.append(Event("Connected" if first else "Link restored",
+                                f"Heartbeat received from the vehicle ({link.autopilot or 'autopilot'})."
+                                + ("" if first else " Send a setpoint (or Hold) to take control again."),
+                                "green"))
+        elif not link.connected and self.link_up:
+            self.link_up = False
+            events.append(Event("Link lost", f"No heartbeat for {link.heartbeat_age_s:.1f} s. The plots and the "
+                                "3-D drone show the last data received; the mission was stopped.", "red",
+                                sticky=True, stops_mission=True))
+        elif not self.ever_connected and not self.silence_reported and now - self.connected_since > NO_HEARTBEAT_S:
+            self.silence_reported = True
+            events.append(Event("No heartbeat", f"Nothing heard from the vehicle in {NO_HEARTBEAT_S:.0f} s: not "
+                                "connected. Check the connection string and that the vehicle is running; "
+                                "still listening.", "red", sticky=True))
+        return events
