@@ -24,6 +24,7 @@ from floatgs.ui.history import TelemetryHistory
 from floatgs.ui.limits import GROUND_CLEARANCE_M, TiltLimiter, Workspace
 from floatgs.ui.missions import MissionControl
 from floatgs.ui.ownership import ControlOwnership
+from floatgs.ui.pilot_view import PilotView
 from floatgs.ui.recording import Recorder
 from floatgs.ui.scene_view import SceneView
 
@@ -115,6 +116,7 @@ class GroundStation:
         self.set_lighting(high_quality=False)
         self.scene_view = SceneView(self.server.scene)
         self.drone_view = DroneView(self.server.scene, self.params)
+        self.pilot = PilotView(self)
         from floatgs.ui.panels import Panels  # after the views: the panels reference them
 
         self.panels = Panels(self)
@@ -162,9 +164,7 @@ class GroundStation:
             eye = (target[0] - d, target[1] + 0.25 * d, target[2] + 0.55 * d)
         self.server.initial_camera.position = eye
         self.server.initial_camera.look_at = tuple(target)
-        for client in self.server.get_clients().values():
-            client.camera.position = eye
-            client.camera.look_at = tuple(target)
+        self.pilot.frame_drone()
 
     def use_vehicle(self, vehicle: Any, source: str) -> None:
         """Make `vehicle` current (starting its loop if it has one) and close the previous one."""
@@ -181,6 +181,7 @@ class GroundStation:
         self.history.clear()
         self.reset_rmse()
         self.scene_view.clear_dynamic()
+        self.pilot.vehicle_changed()
 
     def reset_rmse(self) -> None:
         self.rmse_sum_m2, self.rmse_n = 0.0, 0
@@ -242,6 +243,7 @@ class GroundStation:
         snap = vehicle.scene_snapshot() if hasattr(vehicle, "scene_snapshot") else None
         with self.server.atomic():
             self.drone_view.update(state, dt)
+            self.pilot.frame(state)
             self.scene_view.update_reference(state, trail and self.show_trails)
             self.scene_view.update_snapshot(snap)
         self.recorder.add(state)

@@ -6,7 +6,10 @@ from __future__ import annotations
 import time
 from typing import TYPE_CHECKING, Any
 
+from floatgs.ui.confirm import armed_switch_text, ask
+from floatgs.ui.limits import GROUND_CLEARANCE_M
 from floatgs.ui.missions import MISSIONS, SCENE_MISSION, build_mission
+from floatgs.ui.text import plain
 
 if TYPE_CHECKING:
     from floatgs.ui.panels import Panels
@@ -15,7 +18,7 @@ if TYPE_CHECKING:
 class MissionPanel:
     def __init__(self, panels: Panels) -> None:
         from floatgs.ui.app import available_scenes
-        from floatgs.ui.panels import notify
+        from floatgs.ui.notifier import notify
 
         self.panels = panels
         self.station = panels.station
@@ -26,8 +29,9 @@ class MissionPanel:
             self.mission = gui.add_dropdown("Mission", MISSIONS, initial_value=MISSIONS[0])
             self.buttons = gui.add_button_group("Run", ("Start", "Stop", "Pause", "Reset"),
                                                 hint="Start flies to the mission's start point first. "
-                                                     "Pause freezes the simulation; Reset puts the drone back "
-                                                     "at the scene's start, disarmed.")
+                                                     "Pause freezes the simulation (then Resume); Reset puts "
+                                                     "the drone back on the floor at the scene's start, "
+                                                     "disarmed.")
             self.progress = gui.add_markdown("No mission running.")
         with gui.add_folder("Scene", order=6):
             names = available_scenes()
@@ -62,38 +66,61 @@ class MissionPanel:
             traj = build_mission(name, st.workspace, vehicle, st.scene_spec)
             result = st.missions.start(vehicle, traj, name)
             st.reset_rmse()
-            self.notify(client, "Mission", f"{name}: {result.message} ({traj.duration_s:.0f} s)", "green")
+            st.pilot.frame_drone()
+            self.notify(client, "Mission", f"{name}: {result.message} ({traj.duration_s:.0f} s)",
+                        "green" if result.accepted else "red")
         elif which == "Stop":
             st.missions.stop(vehicle)
             self.panels.sync_sliders_to_vehicle(hold=False)
             self.notify(client, "Mission", "Stopped: holding here.", "blue", 3)
-        elif which == "Pause":
-            self.paused = not self.paused
-            result = st.missions.set_paused(vehicle, self.paused)
-            self.notify(client, "Simulation" if st.missions.simulated(vehicle) else "Mission",
-                        result.message + (" — press Pause again to resume" if self.paused else ""), "blue", 4)
+        elif which in ("Pause", "Resume"):
+            self.set_paused(client, which == "Pause")
         elif which == "Reset":
             st.missions.stop(vehicle)
             if self.paused:
-                self.paused = False
-                st.missions.set_paused(vehicle, False)
+                self.set_paused(None, False)
             if not hasattr(vehicle, "reset"):
                 self.notify(client, "Reset", "Only the simulated drone can be reset.", "yellow")
                 return
             spec = st.scene_spec
-            start = tuple(spec.start_position_m) if spec is not None else None
-            vehicle.reset(start)
+            sx, sy = (spec.start_position_m[0], spec.start_position_m[1]) if spec is not None else (0.0, 0.0)
+            st.pilot.watch.expect_restart(time.monotonic())
+            vehicle.reset((sx, sy, GROUND_CLEARANCE_M))  # on the floor: the simulated drone disarms
             st.history.clear()
             st.reset_rmse()
             st.scene_view.clear_dynamic()
             time.sleep(0.05)  # let the loop apply it before the sliders read the pose
             self.panels.sync_sliders_to_vehicle(hold=False)
-            self.notify(client, "Reset", "The drone is back at the start.", "blue", 3)
+            self.notify(client, "Reset", "The drone is back on the floor at the scene's start, disarmed.", "blue", 4)
+
+    def set_paused(self, client: Any, paused: bool) -> None:
+        """Pause or resume; the button then offers the other (Pause ↔ Resume)."""
+        st = self.station
+        result = st.missions.set_paused(st.vehicle, paused)
+        if result.accepted:
+            self.paused = paused
+        self.buttons.options = ("Start", "Stop", "Resume" if self.paused else "Pause", "Reset")
+        what = "Simulation" if st.missions.simulated(st.vehicle) else "Mission"
+        self.notify(client, what, (f"{result.message}: press Resume to go on" if self.paused else result.message)
+                    if result.accepted else result.message, "blue" if result.accepted else "red", 4)
 
     def _on_scene(self, event: Any) -> None:
         name = self.scene.value
         if name == self.station.scene_name:
             return
+        state = self.station.vehicle.state()
+        if state.armed:
+            what = f"Switching to the {name} scene" if self.station.source == "Simulation" else None
+            if what is not None:
+                ask(event.client, "Switch scene while armed?", armed_switch_text(what, state.position_m[2] > 0.2),
+                    "Switch anyway", lambda ev: self._switch_scene(ev, name), on_cancel=self._revert_scene,
+                    guard=self.panels.guard)
+                return
+        self._switch_scene(event, name)
+
+    def _switch_scene(self, event: Any, name: str) -> None:
+        if self.paused:
+            self.set_paused(None, False)
         handle = event.client.add_notification("Loading scene", name, loading=True, with_close_button=False)
         try:
             self.station.switch_scene(name)
@@ -133,6 +160,9 @@ class MissionPanel:
         spec = st.scene_spec
         lo, hi = st.workspace.min_m, st.workspace.max_m
         title = getattr(spec, "title", "") if spec is not None else "Empty world with a floor"
+        if st.source != "Simulation":
+            title = (f"Drawn: {plain(title)}. The MAVLink vehicle does not say which scene it flies in: pick "
+                     "it here to draw it (drawing only; the vehicle is not changed).")
         self.scene_info.content = (f"{title}  \nWorkspace x {lo[0]:.1f}…{hi[0]:.1f}, y {lo[1]:.1f}…{hi[1]:.1f}, "
                                    f"z {lo[2]:.2f}…{hi[2]:.1f} m")
         self.mission.options = MISSIONS if spec is not None else tuple(m for m in MISSIONS if m != SCENE_MISSION)

@@ -145,6 +145,8 @@ class MissionControl:
 
     def __init__(self) -> None:
         self.streamer: SetpointStreamer | None = None
+        self.name = ""  # the mission last started, and its duration (for the progress shown)
+        self.duration_s = math.nan
 
     @staticmethod
     def simulated(vehicle: Any) -> bool:
@@ -156,6 +158,7 @@ class MissionControl:
             return CommandResult(False, f"{name} switches FA / UA, which needs a FLOAT controller on the "
                                  "vehicle; none reports on this link")
         self.stop(vehicle)
+        self.name, self.duration_s = name, float(getattr(trajectory, "duration_s", math.nan))
         if self.simulated(vehicle):
             return vehicle.start_mission(trajectory, name)
         self.streamer = SetpointStreamer(vehicle, trajectory)

@@ -73,3 +73,8 @@ class Notifier:
 
 
 NOTIFIER = Notifier()
+
+
+def notify(client: Any, title: str, body: str, color: str = "blue", seconds: float | None = 5.0) -> None:
+    """A toast on `client` (None: nobody); a second one for the same cause (title) updates the first."""
+    NOTIFIER.notify(client, title, body, color, seconds)

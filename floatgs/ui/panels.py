@@ -11,14 +11,17 @@ from __future__ import annotations
 import logging
 import math
 import threading
+import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import viser
 
+from floatgs.ui.actions_panel import ActionsPanel
+from floatgs.ui.confirm import armed_switch_text, ask
 from floatgs.ui.limits import parse_vector
 from floatgs.ui.mission_panel import MissionPanel
-from floatgs.ui.notifier import NOTIFIER
+from floatgs.ui.notifier import notify
 from floatgs.ui.plots import LivePlots
 from floatgs.ui.text import plain
 from floatgs.vehicle import ControlModes, FlightMode, Setpoint, quat_to_rpy
@@ -29,12 +32,9 @@ if TYPE_CHECKING:
 log = logging.getLogger("floatgs.ui")
 
 FA_LABEL, UA_LABEL = "Fully-actuated", "Underactuated"
+ACTIVE = "✓ "  # marks the active option of a button group (Arm / Disarm, FA / UA)
+MAIN_PANEL_PX, PLOT_PANEL_PX = 340, 400
 UA_HINT = "Underactuated: roll and pitch follow from the thrust direction, so their sliders are off."
-
-
-def notify(client: Any, title: str, body: str, color: str = "blue", seconds: float = 5.0) -> None:
-    """A toast on `client`; a second one for the same cause (title) updates the first in place."""
-    NOTIFIER.notify(client, title, body, color, seconds)
 
 
 def link_status_text(status: dict) -> str:
@@ -56,12 +56,12 @@ class Panels:
         self.control_labels: dict[int, Any] = {}
         self.setpoint_lock = threading.Lock()
         gui.main_panel.dock_left()
-        gui.main_panel.set_width(390)
+        gui.main_panel.set_width(MAIN_PANEL_PX)
 
-        self.status = gui.add_markdown("**floatgs** starting…", order=0)
         self.control_folder = gui.add_folder("Control", order=1)
         with self.control_folder:
             self.take_control = gui.add_button("Take control", icon=viser.Icon.HAND_STOP, order=1.1)
+        self.actions = ActionsPanel(self, order=1.5)
         with gui.add_folder("Vehicle", order=2):
             self.source = gui.add_dropdown("Source", ("Simulation", "MAVLink"), initial_value="Simulation")
             self.url = gui.add_text("Connection", "udpin:127.0.0.1:14550", visible=False,
@@ -70,11 +70,13 @@ class Panels:
                                            hint="MAVLink 2 signing passphrase; empty: unsigned")
             self.connect = gui.add_button_group("Link", ("Connect", "Disconnect"), visible=False)
             self.link = gui.add_markdown("", visible=False)
-            self.arm = gui.add_button_group("Arming", ("Arm", "Disarm"))
+            self.arm = gui.add_button_group("Arming", ("Arm", ACTIVE + "Disarmed"),
+                                            hint="✓ marks the current state. Both ask for confirmation.")
         with gui.add_folder("Mode", order=3):
-            self.mode = gui.add_button_group("Flight mode", (FA_LABEL, UA_LABEL),
+            self.mode = gui.add_button_group("Flight mode", (ACTIVE + FA_LABEL, UA_LABEL),
                                              hint="Switchable in flight; the switch is blended over ~1 s.")
             self.mode_hint = gui.add_markdown("", visible=False)
+            self.mode_hint.content = UA_HINT
         with gui.add_folder("Setpoint", order=4):
             lo, hi = station.workspace.min_m, station.workspace.max_m
             self.pos = [gui.add_slider(f"{a} (m)", lo[i], hi[i], 0.01, min(max(0.0, lo[i]), hi[i]))
@@ -93,7 +95,8 @@ class Panels:
         with self.plot_panel.add_tab("Live plots", viser.Icon.CHART_LINE):
             self.plots = LivePlots(gui, station.params)
         self.plot_panel.dock_right()
-        self.plot_panel.set_width(470)
+        self.plot_panel.set_width(PLOT_PANEL_PX)
+        self.plot_panel.minimize()  # a drawer: the 3-D view gets the window until the pilot opens it
 
         self.take_control.on_click(self.guard(self._on_take_control, needs_control=False))
         self.source.on_update(self.guard(self._on_source))
@@ -131,6 +134,7 @@ class Panels:
     def client_connected(self, client: Any) -> None:
         got = self.station.ownership.client_joined(client.client_id)
         self._add_control_label(client)
+        self.station.pilot.client_connected(client, self.control_folder)
         if got:
             notify(client, "You have control", "You can arm and fly. Other browsers will watch.", "green")
         self.refresh_control_labels()
@@ -141,6 +145,7 @@ class Panels:
 
     def client_disconnected(self, client: Any) -> None:
         self.control_labels.pop(client.client_id, None)
+        self.station.pilot.client_disconnected(client.client_id)
         if self.station.ownership.client_left(client.client_id):
             # The holder left (maybe mid-command): hold the last safe setpoint and free the control.
             vehicle = self.station.vehicle
@@ -184,6 +189,15 @@ class Panels:
         if self.connect.value == "Disconnect":
             self._disconnect(event.client)
             return
+        state = self.station.vehicle.state()
+        if state.armed:
+            ask(event.client, "Connect while armed?",
+                armed_switch_text("Connecting to the MAVLink vehicle", state.position_m[2] > 0.2),
+                "Connect anyway", self._connect, guard=self.guard)
+            return
+        self._connect(event)
+
+    def _connect(self, event: Any) -> None:
         try:
             from floatgs.link.vehicle import MavlinkVehicle
         except ImportError:
@@ -196,18 +210,36 @@ class Panels:
         finally:
             handle.remove()
         self.station.use_vehicle(vehicle, "MAVLink")
-        notify(event.client, "Connected", f"Flying the MAVLink vehicle at {self.url.value}", "green")
+        from floatgs.ui.app import EMPTY_SCENE
+
+        self.station.switch_scene(EMPTY_SCENE)  # its scene is unknown here: draw the floor, not a guess
+        # "Connected" comes with the vehicle's first heartbeat (PilotView), not before.
+        notify(event.client, "Connecting", f"Listening on {plain(self.url.value)}: waiting for the vehicle's "
+               "heartbeat.", "blue", 4.0)
 
     def _disconnect(self, client: Any) -> None:
         if self.station.source == "Simulation":
             return
+        state = self.station.vehicle.state()
+        if state.armed and state.link_ok:
+            ask(client, "Disconnect while armed?", armed_switch_text("Disconnecting", state.position_m[2] > 0.2),
+                "Disconnect anyway", lambda ev: self._do_disconnect(ev.client),
+                on_cancel=lambda: setattr(self.source, "value", "MAVLink"), guard=self.guard)
+            return
+        self._do_disconnect(client)
+
+    def _do_disconnect(self, client: Any) -> None:
         self.station.source = "Simulation"
+        self.source.value = "Simulation"
         self.station.switch_scene(self.station.scene_name)
         notify(client, "Disconnected", "Back to the simulated drone.", "blue")
 
     def _on_arm(self, event: Any) -> None:
-        arming = self.arm.value == "Arm"
         client = event.client
+        if self.arm.value.startswith(ACTIVE):
+            notify(client, "Arming", f"Already {self.arm.value.removeprefix(ACTIVE).lower()}.", "blue", 3)
+            return
+        arming = self.arm.value == "Arm"
         with client.gui.add_modal("Arm the drone?" if arming else "Disarm the drone?") as modal:
             client.gui.add_markdown(
                 "The rotors spin up and the drone holds its current position. Move the **z** slider to take off."
@@ -219,24 +251,48 @@ class Panels:
         def do_confirm(ev: Any) -> None:
             modal.close()
             vehicle = self.station.vehicle
+            self.station.pilot.watch.expect_armed(arming, time.monotonic())
             result = vehicle.arm() if arming else vehicle.disarm()
             if arming and result.accepted:
                 self.sync_sliders_to_vehicle(hold=True)
-            notify(ev.client, "Armed" if arming else "Disarmed", result.message,
-                   "green" if result.accepted else "red")
+            title = ("Armed" if arming else "Disarmed") if result.accepted else \
+                ("Arm refused" if arming else "Disarm refused")
+            notify(ev.client, title, plain(result.message), "green" if result.accepted else "red")
 
         confirm.on_click(self.guard(do_confirm))
         cancel.on_click(lambda _ev: modal.close())
 
     def _on_mode(self, event: Any) -> None:
-        mode = FlightMode.UNDERACTUATED if self.mode.value == UA_LABEL else FlightMode.FULLY_ACTUATED
+        if self.mode.value.startswith(ACTIVE):
+            notify(event.client, "Mode", f"Already {self.mode.value.removeprefix(ACTIVE)}.", "blue", 3)
+            return
+        mode = FlightMode.UNDERACTUATED if self.mode.value.endswith(UA_LABEL) else FlightMode.FULLY_ACTUATED
         vehicle = self.station.vehicle
         if not (isinstance(vehicle, ControlModes) and vehicle.state().float_component):
             notify(event.client, "Mode", "FA / UA needs a FLOAT controller; none reports on this link.", "red", 5)
             return
+        self.station.pilot.watch.expect_mode(mode, time.monotonic())
         result = vehicle.set_control_mode(mode)
         self.show_mode(mode)
+        if mode == FlightMode.FULLY_ACTUATED:  # start level: the roll and pitch kept in the sliders were not flown
+            for s in self.att[:2]:
+                s.value = 0.0
+            if vehicle.state().armed and result.accepted:
+                sp = getattr(self, "last_setpoint", None)
+                if sp is not None and not self.station.missions.running(vehicle):
+                    self.command_setpoint(event.client, sp.position_m,
+                                          (0.0, 0.0, math.degrees(sp.attitude_rpy_rad[2])), None)
         notify(event.client, "Mode", f"{self.mode.value}: {result.message}", "blue" if result.accepted else "red", 3)
+
+    def show_active(self, state: Any) -> None:
+        """Mark the active option of the Arm / Disarm and FA / UA groups (✓)."""
+        arm = (ACTIVE + "Armed", "Disarm") if state.armed else ("Arm", ACTIVE + "Disarmed")
+        if tuple(self.arm.options) != arm:
+            self.arm.options = arm
+        ua = state.mode == FlightMode.UNDERACTUATED
+        mode = (FA_LABEL, ACTIVE + UA_LABEL) if ua else (ACTIVE + FA_LABEL, UA_LABEL)
+        if tuple(self.mode.options) != mode:
+            self.mode.options = mode
 
     def show_mode(self, mode: FlightMode) -> None:
         if mode == self.shown_mode:
@@ -329,24 +385,11 @@ class Panels:
         self.mission_panel.scene_changed()
 
     def refresh(self, state: Any) -> None:
-        """Status line, mode widgets, link status (called by the render thread at a few Hz)."""
+        """State bar, mode widgets, link status (called by the render thread at a few Hz)."""
         st = self.station
         self.show_mode(state.mode)
-        rtf = "–" if not math.isfinite(state.real_time_factor) else f"{state.real_time_factor:.2f}"
-        rmse = "–" if not math.isfinite(st.rmse_m) else f"{1000 * st.rmse_m:.1f} mm"
-        health = "link OK" if state.link_ok else "**link LOST**"
-        if state.saturated:
-            health += f", saturated ({state.saturation})"
-        mode = plain(state.autopilot_mode) or "–"
-        if state.float_component:
-            mode += " · " + ("UA" if state.mode == FlightMode.UNDERACTUATED else "FA")
-            if 0.0 < state.mode_blend < 1.0:
-                mode += f" (blending {state.mode_blend:.0%})"
-        text = (f"**{st.source}** · scene **{st.scene_name}** · mode **{mode}** · "
-                f"{'**ARMED**' if state.armed else 'disarmed'} · RTF {rtf} · {health} · RMSE {rmse}  \n"
-                f"t = {state.time_s:.1f} s · {state.status_text}")
-        if text != self.status.content:
-            self.status.content = text
+        st.pilot.refresh(state)
+        self.show_active(state)
         if st.missions.running(st.vehicle) and state.armed:  # the sliders follow the mission's reference
             ref_rpy = quat_to_rpy(state.reference_quaternion_wxyz)
             self.last_setpoint = Setpoint(st.workspace.clamp(state.reference_position_m)[0], ref_rpy)

@@ -1,5 +1,12 @@
-"""Live uPlot charts: position and attitude (reference dashed), actuators against their limits,
-tracking error. Each update sends the whole window (viser's uPlot takes the full data tuple)."""
+"""Live uPlot charts a pilot reads: position and attitude (reference dashed), rotor thrusts and servo
+angles on separate charts against their limits, tracking error. Each update sends the whole window
+(viser's uPlot takes the full data tuple).
+
+Each chart's value axis spans at least `MIN_SPAN` (hover noise of ±0.05° then looks like noise, not
+like an oscillation); its range is snapped to a grid of half that span so it changes rarely (a new
+range is one more message). Hovering a chart shows the values under the cursor in the legend, which
+names each series. While the link is lost, every title says the data is stale.
+"""
 
 from __future__ import annotations
 
@@ -11,8 +18,14 @@ import viser
 from floatgs.airframe.params import AirframeParams
 from floatgs.ui.history import INDEX, TelemetryHistory
 
-RED, GREEN, BLUE = "#d9480f", "#2b8a3e", "#1971c2"
-PURPLE, ORANGE, GREY = "#862e9c", "#e67700", "#868e96"
+# Axes x, y, z in red, green, blue (as the 3-D view's axes); the actuators in the 3-D view's colours:
+# θ vanes orange-red, δ vanes blue; pair 1 solid, pair 2 dashed; the rotors amber and violet.
+RED, GREEN, BLUE = "#e03131", "#2f9e44", "#1971c2"
+VANE_THETA, VANE_DELTA = "#d6480f", "#1864ab"
+ROTOR_1, ROTOR_2 = "#f59f00", "#7048e8"
+GREY = "#868e96"
+STALE_PREFIX = "STALE (link lost): "
+MIN_SPAN = {"m": 0.2, "deg": 4.0, "mm": 20.0, "err_deg": 2.0}
 
 
 def _series(label: str, color: str, dash: bool = False, scale: str = "y", width: float = 1.0) -> dict:
@@ -25,56 +38,92 @@ def _series(label: str, color: str, dash: bool = False, scale: str = "y", width:
 
 
 def _time_axis() -> dict:
-    return {"scale": "x", "label": "t (s)", "size": 36}
+    return {"scale": "x", "label": "t (s)", "size": 32}
+
+
+def padded_range(values: np.ndarray, min_span: float) -> tuple[float, float]:
+    """[lo, hi] covering `values` and at least `min_span` wide, snapped outward to multiples of
+    min_span / 2 (so small changes of the data keep the same range)."""
+    finite = values[np.isfinite(values)]
+    if finite.size == 0:
+        return (-0.5 * min_span, 0.5 * min_span)
+    lo, hi = float(finite.min()), float(finite.max())
+    if hi - lo < min_span:
+        mid = 0.5 * (lo + hi)
+        lo, hi = mid - 0.5 * min_span, mid + 0.5 * min_span
+    step = 0.5 * min_span
+    return (math.floor(lo / step) * step, math.ceil(hi / step) * step)
 
 
 class LivePlots:
-    """The four charts in the current GUI container; `update(history)` pushes the window."""
+    """The five charts in the current GUI container; `update(history)` pushes the window."""
 
-    def __init__(self, gui: viser.GuiApi, params: AirframeParams, height_px: int = 190) -> None:
-        self.servo_limit_deg = math.degrees(params.surfaces.servo_limit_rad)
+    def __init__(self, gui: viser.GuiApi, params: AirframeParams, height_px: int = 165) -> None:
+        self.servo_limit_deg = lim = math.degrees(params.surfaces.servo_limit_rad)
         self.thrust_max_n = params.rotors.thrust_max_n
         empty = np.zeros(2)
         x_scale = {"time": False, "auto": True}
-        common = {"height": height_px, "legend": {"show": True, "live": False}, "cursor": {"show": False}}
+        common = {"height": height_px, "legend": {"show": True, "live": True},
+                  "cursor": {"show": True, "x": True, "y": False, "points": {"show": False}}}
+        self.titles: dict[str, str] = {}
+        self.ranges: dict[str, tuple[float, float]] = {}
 
-        self.position = gui.add_uplot(
-            (empty,) * 7,
-            ({"label": "t"}, _series("x", RED), _series("y", GREEN), _series("z", BLUE),
-             _series("x ref", RED, True), _series("y ref", GREEN, True), _series("z ref", BLUE, True)),
-            title="Position (m): actual, reference dashed",
-            scales={"x": x_scale, "y": {"auto": True}},
-            axes=(_time_axis(), {"scale": "y", "label": "m", "size": 44}), **common)
-        self.attitude = gui.add_uplot(
-            (empty,) * 7,
-            ({"label": "t"}, _series("roll", RED), _series("pitch", GREEN), _series("yaw", BLUE),
-             _series("roll ref", RED, True), _series("pitch ref", GREEN, True), _series("yaw ref", BLUE, True)),
-            title="Attitude (deg): actual, reference dashed",
-            scales={"x": x_scale, "y": {"auto": True}},
-            axes=(_time_axis(), {"scale": "y", "label": "deg", "size": 44}), **common)
-        lim = self.servo_limit_deg
-        self.actuators = gui.add_uplot(
-            (empty,) * 9,
-            ({"label": "t"}, _series("f1", ORANGE, scale="N"), _series("f2", PURPLE, scale="N"),
-             _series("θ1", RED, scale="deg"), _series("θ2", RED, True, scale="deg"),
-             _series("δ1", BLUE, scale="deg"), _series("δ2", BLUE, True, scale="deg"),
-             _series(f"+{lim:.0f}°", GREY, True, scale="deg"), _series(f"−{lim:.0f}°", GREY, True, scale="deg")),
-            title=f"Actuators: thrust (N, 0–{self.thrust_max_n:.0f}), servos (deg, limit ±{lim:.0f})",
-            scales={"x": x_scale, "N": {"auto": False, "range": (0.0, self.thrust_max_n)},
-                    "deg": {"auto": False, "range": (-lim - 5.0, lim + 5.0)}},
-            axes=(_time_axis(), {"scale": "N", "label": "N", "size": 40},
-                  {"scale": "deg", "label": "deg", "side": 1, "size": 40, "grid": {"show": False}}),
-            **common)
-        self.error = gui.add_uplot(
-            (empty,) * 3,
-            ({"label": "t"}, _series("position error (mm)", RED, scale="mm"),
-             _series("attitude error (deg)", BLUE, scale="deg")),
-            title="Tracking error",
-            scales={"x": x_scale, "mm": {"auto": True}, "deg": {"auto": True}},
-            axes=(_time_axis(), {"scale": "mm", "label": "mm", "size": 44},
-                  {"scale": "deg", "label": "deg", "side": 1, "size": 40, "grid": {"show": False}}),
-            **common)
+        def chart(key: str, title: str, data_n: int, series: tuple, scales: dict, axes: tuple) -> viser.GuiUplotHandle:
+            self.titles[key] = title
+            return gui.add_uplot((empty,) * data_n, ({"label": "t"}, *series), title=title,
+                                 scales={"x": x_scale, **scales}, axes=(_time_axis(), *axes), **common)
+
+        self.position = chart(
+            "position", "Position (m): actual solid, reference dashed", 7,
+            (_series("x", RED, scale="m"), _series("y", GREEN, scale="m"), _series("z", BLUE, scale="m"),
+             _series("x ref", RED, True, "m"), _series("y ref", GREEN, True, "m"), _series("z ref", BLUE, True, "m")),
+            {"m": {"auto": False, "range": (-0.1, 0.1)}}, ({"scale": "m", "label": "m", "size": 44},))
+        self.attitude = chart(
+            "attitude", "Attitude (deg): actual solid, reference dashed", 7,
+            (_series("roll", RED, scale="deg"), _series("pitch", GREEN, scale="deg"),
+             _series("yaw", BLUE, scale="deg"), _series("roll ref", RED, True, "deg"),
+             _series("pitch ref", GREEN, True, "deg"), _series("yaw ref", BLUE, True, "deg")),
+            {"deg": {"auto": False, "range": (-2.0, 2.0)}}, ({"scale": "deg", "label": "deg", "size": 44},))
+        self.thrust = chart(
+            "thrust", f"Rotor thrust (N), limit {self.thrust_max_n:.0f} N", 4,
+            (_series("f1 upper rotor", ROTOR_1, scale="N"), _series("f2 lower rotor", ROTOR_2, scale="N"),
+             _series(f"max {self.thrust_max_n:.0f} N", GREY, True, "N")),
+            {"N": {"auto": False, "range": (0.0, self.thrust_max_n * 1.05)}},
+            ({"scale": "N", "label": "N", "size": 44},))
+        self.servos = chart(
+            "servos", f"Servo angles (deg), limit ±{lim:.0f}°", 7,
+            (_series("θ1 upper vane", VANE_THETA, scale="deg"), _series("θ2 lower vane", VANE_THETA, True, "deg"),
+             _series("δ1 upper vane", VANE_DELTA, scale="deg"), _series("δ2 lower vane", VANE_DELTA, True, "deg"),
+             _series(f"+{lim:.0f}°", GREY, True, "deg"), _series(f"−{lim:.0f}°", GREY, True, "deg")),
+            {"deg": {"auto": False, "range": (-lim - 3.0, lim + 3.0)}}, ({"scale": "deg", "label": "deg", "size": 44},))
+        self.error = chart(
+            "error", "Tracking error: position (mm, left), attitude (deg, right)", 3,
+            (_series("position error (mm)", RED, scale="mm"), _series("attitude error (deg)", BLUE, scale="err_deg")),
+            {"mm": {"auto": False, "range": (0.0, MIN_SPAN["mm"])},
+             "err_deg": {"auto": False, "range": (0.0, MIN_SPAN["err_deg"])}},
+            ({"scale": "mm", "label": "mm", "size": 44},
+             {"scale": "err_deg", "label": "deg", "side": 1, "size": 40, "grid": {"show": False}}))
+        self.charts = {"position": self.position, "attitude": self.attitude, "thrust": self.thrust,
+                       "servos": self.servos, "error": self.error}
+        self.stale = False
         self.updates = 0
+
+    def set_stale(self, stale: bool) -> None:
+        """Mark every chart's title while the data is not live (the link is lost)."""
+        if stale == self.stale:
+            return
+        self.stale = stale
+        for key, handle in self.charts.items():
+            handle.title = (STALE_PREFIX if stale else "") + self.titles[key]
+
+    def _fit(self, key: str, handle: viser.GuiUplotHandle, scale: str, span_key: str, *columns: np.ndarray,
+             floor_zero: bool = False) -> None:
+        lo, hi = padded_range(np.concatenate(columns), MIN_SPAN[span_key])
+        if floor_zero:
+            lo = 0.0
+        if self.ranges.get(key + scale) != (lo, hi):
+            self.ranges[key + scale] = (lo, hi)
+            handle.scales = {**handle.scales, scale: {"auto": False, "range": (lo, hi)}}
 
     def update(self, history: TelemetryHistory) -> bool:
         """Push the current window to the browser. False (nothing sent) with fewer than 2 samples."""
@@ -87,10 +136,18 @@ class LivePlots:
             return tuple(rows[:, INDEX[n]] for n in names)
 
         ones = np.ones_like(t)
-        self.position.data = (t, *cols("x", "y", "z", "x_ref", "y_ref", "z_ref"))
-        self.attitude.data = (t, *cols("roll", "pitch", "yaw", "roll_ref", "pitch_ref", "yaw_ref"))
-        self.actuators.data = (t, *cols("f1", "f2", "theta1", "theta2", "delta1", "delta2"),
-                               self.servo_limit_deg * ones, -self.servo_limit_deg * ones)
-        self.error.data = (t, *cols("pos_err_mm", "att_err_deg"))
+        pos = cols("x", "y", "z", "x_ref", "y_ref", "z_ref")
+        att = cols("roll", "pitch", "yaw", "roll_ref", "pitch_ref", "yaw_ref")
+        err = cols("pos_err_mm", "att_err_deg")
+        self._fit("position", self.position, "m", "m", *pos)
+        self._fit("attitude", self.attitude, "deg", "deg", *att)
+        self._fit("error", self.error, "mm", "mm", err[0], floor_zero=True)
+        self._fit("error", self.error, "err_deg", "err_deg", err[1], floor_zero=True)
+        self.position.data = (t, *pos)
+        self.attitude.data = (t, *att)
+        self.thrust.data = (t, *cols("f1", "f2"), self.thrust_max_n * ones)
+        self.servos.data = (t, *cols("theta1", "theta2", "delta1", "delta2"),
+                            self.servo_limit_deg * ones, -self.servo_limit_deg * ones)
+        self.error.data = (t, *err)
         self.updates += 1
         return True

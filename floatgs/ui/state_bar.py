@@ -24,7 +24,8 @@ from floatgs.vehicle import FlightMode, VehicleState
 
 LEVEL_COLORS = {"ok": "#2b8a3e", "info": "#1971c2", "warn": "#e8590c", "alarm": "#c92a2a", "idle": "#868e96",
                 "stale": "#adb5bd"}
-BAR_WIDTH_PX = 4000  # clamped by the browser to the 3-D view's width
+BAR_WIDTH_PX = 560  # two rows of chips; fits the 3-D view beside the open plot drawer at 1280 px
+BAR_GAP_PX = 4
 BATTERY_WARN_PCT, BATTERY_ALARM_PCT = 30.0, 15.0
 LINK_WARN_AGE_S, LINK_WARN_LOSS_PCT = 1.0, 5.0
 
@@ -186,8 +187,8 @@ def bar_html(items: list[Chip], alerts: tuple[str, ...] = ()) -> str:
 class StateBar:
     """A floating panel per browser across the top of the 3-D view, holding that browser's bar.
 
-    Floated at the view's top-left with a width larger than any screen: the browser clamps it to the
-    3-D view's width (whatever is docked beside it) and sizes its height to the chips.
+    Floated at the view's top-right (viser stacks its notifications at the top-left), its height
+    sized by the browser to the chips.
     """
 
     def __init__(self) -> None:
@@ -199,7 +200,7 @@ class StateBar:
         panel = client.gui.add_panel()
         with panel.add_tab("Vehicle state", viser.Icon.GAUGE):
             handle = client.gui.add_html('<div class="fgs-state-bar">…</div>')
-        panel.float(x=0, y=0, width=BAR_WIDTH_PX)
+        panel.float(x=-BAR_GAP_PX, y=BAR_GAP_PX, width=BAR_WIDTH_PX)
         with self._lock:
             self._bars[client.client_id] = handle
 

@@ -1,0 +1,142 @@
+"""The flight actions: Take off (to a height), Land, Hold and the Emergency stop.
+
+Built on `floatgs.vehicle.FlightActions` (the vehicle spells them for its autopilot). Take off on a
+disarmed drone asks first and arms; the Emergency stop always asks, saying what it does: the rotors
+stop at once and the drone falls. Every callback goes through the panels' `guard` (control
+ownership, errors as notifications).
+"""
+
+from __future__ import annotations
+
+import time
+from typing import TYPE_CHECKING, Any
+
+import viser
+
+from floatgs.ui.notifier import notify
+from floatgs.ui.text import plain
+from floatgs.vehicle import FlightActions
+
+if TYPE_CHECKING:
+    from floatgs.ui.panels import Panels
+
+TAKEOFF_DEFAULT_M = 1.0
+ESTOP_TEXT = ("**Emergency stop** cuts the motors **now**, in the air too: the rotors stop and the drone "
+              "**falls** from where it is. Use it only when falling is better than flying on (it is about to "
+              "hit someone, or is flying away). To come down safely use **Land**.")
+
+
+class ActionsPanel:
+    """The "Flight" folder of the control panel."""
+
+    def __init__(self, panels: Panels, order: float) -> None:
+        self.panels = panels
+        self.station = panels.station
+        gui, guard = panels.gui, panels.guard
+        with gui.add_folder("Flight", order=order):
+            self.height = gui.add_number("Take-off height (m)", TAKEOFF_DEFAULT_M, min=0.2, max=2.0, step=0.1,
+                                         hint="Take off climbs straight up to this height above the floor "
+                                              "and holds there.")
+            self.buttons = gui.add_button_group("Action", ("Take off", "Land", "Hold"),
+                                                hint="Take off: arm (asks first) and climb. Land: descend "
+                                                     "where it is; it disarms on the floor. Hold (Space): "
+                                                     "stop any mission and hold the current position.")
+            self.estop = gui.add_button("Emergency stop", color="red", icon=viser.Icon.ALERT_OCTAGON,
+                                        hint="Motors off now: the drone falls. Asks for confirmation.")
+        self.buttons.on_click(guard(self._on_action))
+        self.estop.on_click(guard(self.ask_emergency_stop))
+
+    def _actions(self) -> FlightActions:
+        vehicle = self.station.vehicle
+        if not isinstance(vehicle, FlightActions):
+            raise ValueError("this vehicle has no take-off, land or kill commands")
+        return vehicle
+
+    def _on_action(self, event: Any) -> None:
+        which = self.buttons.value
+        if which == "Take off":
+            self.ask_takeoff(event)
+        elif which == "Land":
+            self.land(event.client)
+        else:
+            self.hold(event.client)
+
+    def hold(self, client: Any) -> None:
+        self.panels.sync_sliders_to_vehicle(hold=True)
+        notify(client, "Holding", "Mission stopped; holding the current position and yaw.",
+                                  "blue")
+
+    def land(self, client: Any) -> None:
+        vehicle = self._actions()
+        if not self.station.vehicle.state().armed:
+            notify(client, "Land", "Already disarmed.", "yellow")
+            return
+        st = self.station
+        if st.missions.running(st.vehicle):
+            st.missions.stop(st.vehicle)
+        result = vehicle.land()
+        notify(client, "Land" if result.accepted else "Land refused",
+                                  "Descending where it is; it disarms on the floor." if result.accepted
+                                  else plain(result.message), "blue" if result.accepted else "red")
+
+    def ask_takeoff(self, event: Any) -> None:
+        height = float(self.height.value)
+        state = self.station.vehicle.state()
+        self._actions()
+        if state.armed:
+            self._takeoff(event.client, height)
+            return
+        client = event.client
+        with client.gui.add_modal("Take off?") as modal:
+            client.gui.add_markdown(f"The rotors spin up and the drone climbs straight up to **{height:.1f} m** "
+                                    "above the floor, then holds there.")
+            confirm = client.gui.add_button("Confirm take off", color="green")
+            cancel = client.gui.add_button("Cancel")
+
+        def do_confirm(ev: Any) -> None:
+            modal.close()
+            st = self.station
+            st.pilot.watch.expect_armed(True, time.monotonic())
+            result = st.vehicle.arm()
+            if not result.accepted:
+                notify(ev.client, "Arm refused", plain(result.message), "red")
+                return
+            t_end = time.monotonic() + 3.0  # the simulated drone arms at its next tick
+            while not st.vehicle.state().armed and time.monotonic() < t_end:
+                time.sleep(0.02)
+            self._takeoff(ev.client, height)
+
+        confirm.on_click(self.panels.guard(do_confirm))
+        cancel.on_click(lambda _ev: modal.close())
+
+    def _takeoff(self, client: Any, height: float) -> None:
+        st = self.station
+        if st.missions.running(st.vehicle):
+            st.missions.stop(st.vehicle)
+        result = self._actions().takeoff(height)
+        notify(client, "Take off" if result.accepted else "Take off refused",
+                                  plain(result.message), "green" if result.accepted else "red")
+
+    def ask_emergency_stop(self, event: Any) -> None:
+        client = event.client
+        self._actions()
+        with client.gui.add_modal("Emergency stop?") as modal:
+            client.gui.add_markdown(ESTOP_TEXT)
+            confirm = client.gui.add_button("STOP THE MOTORS", color="red", icon=viser.Icon.ALERT_OCTAGON)
+            cancel = client.gui.add_button("Cancel")
+
+        def do_confirm(ev: Any) -> None:
+            modal.close()
+            self.emergency_stop(ev.client)
+
+        confirm.on_click(self.panels.guard(do_confirm))
+        cancel.on_click(lambda _ev: modal.close())
+
+    def emergency_stop(self, client: Any) -> None:
+        st = self.station
+        if st.missions.running(st.vehicle):
+            st.missions.stop(st.vehicle)
+        st.pilot.watch.expect_armed(False, time.monotonic())
+        result = self._actions().kill()
+        notify(client, "Emergency stop", plain(result.message),
+                                  "red" if result.accepted else "yellow")

@@ -1,0 +1,41 @@
+"""Marks in the 3-D view that help a pilot read it: a drop line and ground disc under the drone (its
+height at a glance), and a "link lost" tag on a drone whose data stopped arriving."""
+
+from __future__ import annotations
+
+import math
+
+import viser
+
+from floatgs.vehicle import VehicleState
+
+DISC_RADIUS_M = 0.09
+LINE_RADIUS_M = 0.003
+STALE_TEXT = "LINK LOST: last known position"
+
+
+class HeightMarkers:
+    """A thin vertical line from the drone to the floor and a disc on the floor below it."""
+
+    def __init__(self, scene: viser.SceneApi) -> None:
+        # Opaque and unlit-looking colours: a see-through mark costs a sorted, blended draw.
+        self.disc = scene.add_cylinder("/world/ground_disc", DISC_RADIUS_M, 0.002, (90, 100, 115), radial_segments=24,
+                                       cast_shadow=False, receive_shadow=False)
+        self.line = scene.add_cylinder("/world/drop_line", LINE_RADIUS_M, 1.0, (90, 100, 115), radial_segments=6,
+                                       cast_shadow=False, receive_shadow=False)
+        self.stale = scene.add_label("/drone/stale", STALE_TEXT, position=(0.0, 0.0, 0.3), visible=False)
+        self._stale = False
+
+    def update(self, state: VehicleState) -> None:
+        x, y, z = state.position_m
+        if not all(math.isfinite(v) for v in (x, y, z)):
+            return
+        self.disc.position = (x, y, 0.002)
+        h = max(z, 0.01)
+        self.line.position = (x, y, 0.5 * h)
+        self.line.scale = (1.0, 1.0, h)
+
+    def set_stale(self, stale: bool) -> None:
+        if stale != self._stale:
+            self._stale = stale
+            self.stale.visible = stale

@@ -1,0 +1,161 @@
+"""The pilot's view of one ground station: the state bar, link and vehicle alerts, the camera views
+and the height markers, refreshed from the render thread.
+
+`refresh(state)` (a few times a second) gathers a `StationStatus`, turns what `VehicleWatch` saw into
+one notification per cause for every browser (a lost link also stops the mission and raises the red
+banner; the plots and the 3-D drone are marked stale), and re-renders each browser's state bar.
+`frame(state)` (every rendered frame) moves the drop line and the Follow cameras.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import TYPE_CHECKING, Any
+
+from floatgs.ui.camera import VIEWS, CameraDirector
+from floatgs.ui.markers import HeightMarkers
+from floatgs.ui.notifier import NOTIFIER, notify
+from floatgs.ui.state_bar import LinkInfo, MissionInfo, StateBar, StationStatus, link_lost
+from floatgs.ui.text import plain
+from floatgs.ui.vehicle_watch import VehicleWatch
+from floatgs.vehicle import VehicleState
+
+if TYPE_CHECKING:
+    from floatgs.ui.app import GroundStation
+
+FOLLOW_EVERY = 2  # render frames per Follow camera update (25 Hz at 50 Hz rendering)
+
+
+class PilotView:
+    def __init__(self, station: GroundStation) -> None:
+        self.station = station
+        self.bar = StateBar()
+        self.watch = VehicleWatch()
+        self.camera = CameraDirector(on_user_moved=self._user_moved_camera)
+        self.markers = HeightMarkers(station.server.scene)
+        self.alerts: dict[str, str] = {}  # cause -> banner line, while it lasts
+        self.mission_t0: float | None = None  # vehicle clock when the running mission left its start
+        self._frames = 0
+        self._camera_buttons: dict[int, Any] = {}
+
+    # -- browsers ---------------------------------------------------------------------------------
+    def client_connected(self, client: Any, folder: Any) -> None:
+        self.bar.add_client(client)
+        self.camera.add_client(client, "Follow")
+        with folder:
+            buttons = client.gui.add_button_group(
+                "Camera", VIEWS, order=0.5,
+                hint="Follow: chase the drone. Top / Side: the whole workspace. Free: orbit with the mouse "
+                     "(press Free again to re-frame the drone). Dragging in Follow switches to Free.")
+        self._camera_buttons[client.client_id] = buttons
+        buttons.on_click(lambda ev: self.set_view(ev.client, buttons.value))
+        st = self.station
+        self.camera.set_view(client, "Follow", st.vehicle.state().position_m, st.workspace)
+
+    def client_disconnected(self, client_id: int) -> None:
+        self.bar.remove_client(client_id)
+        self.camera.remove_client(client_id)
+        self._camera_buttons.pop(client_id, None)
+        NOTIFIER.forget(client_id)
+
+    def set_view(self, client: Any, view: str) -> None:
+        if client is None:
+            return
+        st = self.station
+        self.camera.set_view(client, view, st.vehicle.state().position_m, st.workspace)
+
+    def _user_moved_camera(self, client: Any) -> None:
+        notify(client, "Camera", "You moved the view: camera Free (press Follow to chase the drone again).",
+               "blue", 3.0)
+
+    def frame_drone(self) -> None:
+        """Frame the drone in every browser (a mission starts, a scene is loaded)."""
+        st = self.station
+        self.camera.frame_all(st.vehicle.state().position_m, st.workspace)
+
+    def broadcast(self, title: str, body: str, color: str, seconds: float | None = 6.0) -> None:
+        for client in list(self.station.server.get_clients().values()):
+            try:
+                notify(client, title, body, color, seconds)
+            except Exception:  # a client going away
+                pass
+
+    # -- vehicles ---------------------------------------------------------------------------------
+    def vehicle_changed(self) -> None:
+        self.watch.reset(time.monotonic())
+        self.alerts.clear()
+        self.mission_t0 = None
+        self.markers.set_stale(False)
+
+    def link_info(self) -> LinkInfo | None:
+        st = self.station
+        if st.source == "Simulation":
+            return None
+        status = st.vehicle.link_status()
+        return LinkInfo(connected=bool(status.get("connected")),
+                        heartbeat_age_s=float(status.get("heartbeat_age_s", math.inf)),
+                        loss_pct=float(status.get("packet_loss_pct", 0.0)),
+                        ever_connected=self.watch.ever_connected or bool(status.get("connected")),
+                        autopilot=str(status.get("autopilot", "")))
+
+    def vehicle_label(self) -> str:
+        st = self.station
+        if st.source == "Simulation":
+            return f"simulated FLOAT · {st.scene_name}"
+        return getattr(st.vehicle, "url", "MAVLink")
+
+    def mission_info(self, state: VehicleState) -> MissionInfo | None:
+        missions, vehicle = self.station.missions, self.station.vehicle
+        if not missions.running(vehicle):
+            self.mission_t0 = None
+            return None
+        name = missions.name or "mission"
+        flying = missions.streamer is not None or state.status_text.endswith("running")
+        if not flying:
+            return MissionInfo(name, "to start")
+        if self.mission_t0 is None:
+            self.mission_t0 = state.time_s
+        return MissionInfo(name, "running", state.time_s - self.mission_t0, missions.duration_s)
+
+    # -- the render thread ------------------------------------------------------------------------
+    def frame(self, state: VehicleState) -> None:
+        self.markers.update(state)
+        self._frames += 1
+        if self._frames % FOLLOW_EVERY == 0:
+            self.camera.update(state.position_m, state.velocity_m_s, self.station.workspace)
+
+    def refresh(self, state: VehicleState) -> None:
+        st = self.station
+        link = self.link_info()
+        now = time.monotonic()
+        for event in self.watch.observe(state, link, now):
+            if event.stops_mission and st.missions.running(st.vehicle):
+                st.missions.stop(st.vehicle)
+            self.broadcast(event.title, plain(event.body), event.color, None if event.sticky else 8.0)
+            if event.title == "Link restored" or event.title == "Connected":
+                self.alerts.pop("link", None)
+                for client in list(st.server.get_clients().values()):
+                    NOTIFIER.dismiss(client, "Link lost")
+                    NOTIFIER.dismiss(client, "No heartbeat")
+        status = StationStatus(source=st.source, vehicle=self.vehicle_label(), scene=st.scene_name, state=state,
+                               link=link, paused=st.panels.mission_panel.paused, mission=self.mission_info(state),
+                               rmse_m=st.rmse_m)
+        stale = link_lost(status)
+        if stale and link is not None:
+            self.alerts["link"] = (f"LINK LOST: no heartbeat for {link.heartbeat_age_s:.1f} s. The 3-D drone, plots "
+                                   "and values are the last received; missions stopped."
+                                   if link.ever_connected else
+                                   "NOT CONNECTED: no heartbeat from the vehicle yet. Nothing shown is live.")
+        else:
+            self.alerts.pop("link", None)
+        self.markers.set_stale(stale)
+        st.panels.plots.set_stale(stale)
+        status = StationStatus(**{**status.__dict__, "alerts": tuple(self.alerts.values())})
+        ownership = st.ownership
+
+        def control_of(cid: int) -> str:
+            holder = ownership.holder
+            return "yours" if holder == cid else "nobody" if holder is None else "watching"
+
+        self.bar.refresh(status, control_of)
