@@ -66,16 +66,20 @@ def slider(page, station, name: str):
 
 
 def test_page_shows_all_panels(page, station):
-    for name in ("Take control", "Arm", "Disarm", "Fully-actuated", "Underactuated", "Go", "Hold here",
-                 "Start", "Stop", "Pause", "Reset", "Start recording", "Download CSV"):
+    for name in ("Take control", "Arm", "✓ Disarmed", "✓ Fully-actuated", "Underactuated", "Go", "Hold here",
+                 "Start", "Stop", "Pause", "Reset", "Start recording", "Download CSV", "Take off", "Land", "Hold",
+                 "Emergency stop", "Follow", "Top", "Side", "Free"):
         assert page.get_by_role("button", name=name, exact=True).count() >= 1, name
     assert page.get_by_role("slider").count() >= 6  # x, y, z, roll, pitch, yaw
     assert page.get_by_role("combobox").count() >= 3  # source, mission, scene
     for text in ("Vehicle", "Mode", "Setpoint", "Missions", "Scene", "Recording", "Live plots",
                  "You have control"):
         assert page.get_by_text(text).filter(visible=True).count() >= 1, text
-    page.wait_for_function("() => Object.keys(window.__viserTestpoints?.uplots ?? {}).length === 4")
-    assert "RTF" in page.get_by_text("mode FA").first.inner_text()
+    # The state bar: one chip per fact, this browser's control among them.
+    bar = page.locator(".fgs-state-bar")
+    bar.first.wait_for(timeout=5000)
+    wait_until(lambda: "RTF" in bar.first.inner_text() and "YOURS" in bar.first.inner_text(), 5.0, "the state bar")
+    assert "disarmed" in bar.first.inner_text() and "FA" in bar.first.inner_text()
 
 
 def test_setpoint_refused_while_disarmed(page, station):
@@ -228,15 +232,27 @@ def test_record_and_download_csv(page, station):
 
 def test_pause_resume_and_reset(page, station):
     page.get_by_role("button", name="Pause", exact=True).click()
-    page.get_by_text("press Pause again to resume").first.wait_for(timeout=5000)
+    page.get_by_text("press Resume to go on").first.wait_for(timeout=5000)
+    page.get_by_role("button", name="Resume", exact=True).wait_for(timeout=5000)  # Pause became Resume
+    assert page.get_by_role("button", name="Pause", exact=True).count() == 0
+    page.locator(".fgs-state-bar", has_text="PAUSED").first.wait_for(timeout=5000)
     t0 = station.vehicle.state().time_s
     time.sleep(0.5)
     assert station.vehicle.state().time_s == t0  # the simulation is frozen
-    page.get_by_role("button", name="Pause", exact=True).click()
+    page.get_by_role("button", name="Resume", exact=True).click()
     wait_until(lambda: station.vehicle.state().time_s > t0 + 0.2, what="the simulation to run again")
+    page.get_by_role("button", name="Pause", exact=True).wait_for(timeout=5000)
+    assert station.vehicle.state().armed and station.vehicle.state().position_m[2] > 0.3  # flying before Reset
     page.get_by_role("button", name="Reset", exact=True).click()
+    # Reset does what its hint says: on the floor at the start, disarmed (and it stays so).
     wait_until(lambda: not station.vehicle.state().armed and station.vehicle.state().position_m[2] < 0.2,
                what="reset to the start, disarmed")
+    time.sleep(1.0)
+    assert not station.vehicle.state().armed and station.vehicle.state().position_m[2] < 0.2
+    page.get_by_text("on the floor at the scene's start, disarmed").first.wait_for(timeout=5000)
+    page.get_by_role("button", name="Arm", exact=True).click()  # the next tests fly again
+    page.get_by_role("button", name="Confirm arm").click()
+    wait_until(lambda: station.vehicle.state().armed, what="armed again")
 
 
 def test_an_exception_in_a_callback_becomes_a_notification(page, station):
@@ -248,6 +264,8 @@ def test_an_exception_in_a_callback_becomes_a_notification(page, station):
     wait_until(lambda: station.panels.url.value == "no-such-scheme:::", 5.0, "the typed connection string")
     t0 = station.vehicle.state().time_s
     page.get_by_role("button", name="Connect", exact=True).click()
+    if station.vehicle.state().armed:  # leaving an armed drone asks first
+        page.get_by_role("button", name="Connect anyway").click()
     page.get_by_text("ValueError").first.wait_for(timeout=10000)
     assert station.source == "Simulation"
     wait_until(lambda: station.vehicle.state().time_s > t0 + 0.5, what="the simulation to keep running")
@@ -259,6 +277,11 @@ def test_scene_selector_builds_a_new_simulated_vehicle(page, station):
     old = station.vehicle
     page.get_by_role("combobox").nth(2).click()
     page.get_by_role("option", name="gap").click()
+    assert station.vehicle.state().armed
+    page.get_by_text("Switch scene while armed?").first.wait_for(timeout=5000)  # asks first
+    time.sleep(0.3)
+    assert station.vehicle is old and station.scene_name != "gap"
+    page.get_by_role("button", name="Switch anyway").click()
     wait_until(lambda: station.scene_name == "gap" and station.vehicle is not old, 30.0, "the gap scene")
     assert station.vehicle.scene is not None and station.vehicle.scene.name == "gap"
     page.get_by_text("Inclined gap").first.wait_for(timeout=5000)
