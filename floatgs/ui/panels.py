@@ -23,6 +23,7 @@ from floatgs.ui.limits import parse_vector
 from floatgs.ui.mission_panel import MissionPanel
 from floatgs.ui.notifier import notify
 from floatgs.ui.plots import LivePlots
+from floatgs.ui.replay import ReplayPanel
 from floatgs.ui.text import plain
 from floatgs.vehicle import ControlModes, FlightMode, Setpoint, quat_to_rpy
 
@@ -55,6 +56,9 @@ class Panels:
         self.gui = gui
         self.control_labels: dict[int, Any] = {}
         self.setpoint_lock = threading.Lock()
+        # Commands and a client's leaving are serialised: a command that was allowed has finished (and
+        # a leaving holder's mission is then stopped) or it is refused because the holder has left.
+        self.command_lock = threading.RLock()
         gui.main_panel.dock_left()
         gui.main_panel.set_width(MAIN_PANEL_PX)
 
@@ -91,6 +95,7 @@ class Panels:
             self.goto = gui.add_text("Go to x, y, z (m)", "0, 0, 1", hint="Type a position and press Go")
             self.setpoint_buttons = gui.add_button_group("Setpoint", ("Go", "Hold here"))
         self.mission_panel = MissionPanel(self)
+        self.replay_panel = ReplayPanel(self)
         self.plot_panel = gui.add_panel()
         with self.plot_panel.add_tab("Live plots", viser.Icon.CHART_LINE):
             self.plots = LivePlots(gui, station.params)
@@ -115,20 +120,24 @@ class Panels:
             client = event.client
             if client is None:  # a value set by the server itself (slider sync)
                 return
-            if needs_control:
-                verdict = self.station.ownership.check(event.client_id)
-                if not verdict.accepted:
-                    notify(client, "Command refused", verdict.message, "yellow")
-                    if revert is not None:
-                        revert()
-                    return
             try:
-                fn(event)
+                with self.command_lock:
+                    if needs_control:
+                        verdict = self.station.ownership.check(event.client_id)
+                        if not verdict.accepted:
+                            notify(client, "Command refused", verdict.message, "yellow")
+                            if revert is not None:
+                                revert()
+                            return
+                    fn(event)
             except Exception as exc:
                 log.exception("UI callback failed")
-                notify(client, "Error", f"{type(exc).__name__}: {exc}", "red", 8.0)
-                if revert is not None:
-                    revert()
+                try:
+                    notify(client, "Error", plain(f"{type(exc).__name__}: {exc}"), "red", 8.0)
+                    if revert is not None:
+                        revert()
+                except Exception:  # the client left meanwhile: the log has it
+                    log.exception("telling the client about the failure failed")
         return callback
 
     def client_connected(self, client: Any) -> None:
@@ -146,12 +155,12 @@ class Panels:
     def client_disconnected(self, client: Any) -> None:
         self.control_labels.pop(client.client_id, None)
         self.station.pilot.client_disconnected(client.client_id)
-        if self.station.ownership.client_left(client.client_id):
-            # The holder left (maybe mid-command): hold the last safe setpoint and free the control.
-            vehicle = self.station.vehicle
-            if self.station.missions.running(vehicle):
-                self.station.missions.stop(vehicle)
-            self.refresh_control_labels()
+        with self.command_lock:  # after any command of this client that is running
+            if self.station.ownership.client_left(client.client_id):
+                # The holder left (maybe mid-command): hold the last safe setpoint and free the control.
+                # Stopped even if it does not look running yet: its start may still be queued in the loop.
+                self.station.missions.stop(self.station.vehicle)
+                self.refresh_control_labels()
 
     def refresh_control_labels(self) -> None:
         holder = self.station.ownership.holder
@@ -397,3 +406,4 @@ class Panels:
         if st.source != "Simulation" and hasattr(st.vehicle, "link_status"):
             self.link.content = link_status_text(st.vehicle.link_status())
         self.mission_panel.refresh(state)
+        self.replay_panel.refresh(state)
