@@ -110,6 +110,7 @@ def test_scene_switch_mid_mission_while_recording_and_paused(station, pilot):
     wait_until(lambda: station.panels.mission_panel.paused, what="paused")
     old = station.vehicle
     pilot.set_value("Scene", "gap")
+    pilot.click("Switch anyway")  # the drone is armed: the switch asks first
     wait_until(lambda: station.vehicle is not old and station.scene_name == "gap", timeout_s=60, what="the new scene")
     new = station.vehicle
     assert not new.state().armed and not station.missions.running(new) and not new.paused

@@ -72,7 +72,7 @@ def test_ui_connects_to_sitl_arms_and_flies_it(tmp_path, monkeypatch, request):
                                   and abs(p["position"][2] - 0.8) < 0.06, 5)  # the browser draws it there
 
                 # fully-actuated: the roll slider tilts the hull in place
-                page.get_by_role("button", name="Fully-actuated", exact=True).click()
+                page.get_by_role("button", name="Fully-actuated").click()  # "✓ Fully-actuated" when active
                 roll = page.locator(f'[id="{panels.att[0]._impl.uuid}"]').get_by_role("slider")
                 roll.focus()
                 for _ in range(12):  # +6° in 0.5° steps
@@ -104,6 +104,7 @@ def test_ui_connects_to_sitl_arms_and_flies_it(tmp_path, monkeypatch, request):
                 assert wait_until(lambda: station.vehicle.state().mode is FlightMode.UNDERACTUATED, 5)
 
                 page.get_by_role("button", name="Disconnect", exact=True).click()
+                page.get_by_role("button", name="Disconnect anyway").click()  # it is armed: asks first
                 assert wait_until(lambda: station.source == "Simulation", 10)
                 page.get_by_text("Back to the simulated drone").first.wait_for(timeout=10000)
             tlogs = list((tmp_path / "tlogs").glob("floatgs-*.tlog"))

@@ -260,6 +260,6 @@ def test_floatgs_replay_command(tmp_path):
         url = line.split("ground station: ")[1].split()[0]
         client = ViserClient(url)
         stack.callback(client.close)
-        status = wait_until(lambda: client.markdown_containing("replay: playing"), what="the replay playing")
+        status = wait_until(lambda: client.markdown_containing("playing"), what="the replay playing")
         assert "RTF 2.00" in status
         assert math.isfinite(float(status.split("t = ")[1].split(" s")[0]))

@@ -62,6 +62,7 @@ class Panels:
         gui.main_panel.dock_left()
         gui.main_panel.set_width(MAIN_PANEL_PX)
 
+        self.status = gui.add_markdown("starting…", order=0)
         self.control_folder = gui.add_folder("Control", order=1)
         with self.control_folder:
             self.take_control = gui.add_button("Take control", icon=viser.Icon.HAND_STOP, order=1.1)
@@ -399,6 +400,15 @@ class Panels:
         self.show_mode(state.mode)
         st.pilot.refresh(state)
         self.show_active(state)
+        # The vehicle's own words under the bar's chips: its clock and status text.
+        rtf = "–" if not math.isfinite(state.real_time_factor) else f"{state.real_time_factor:.2f}"
+        mode = plain(state.autopilot_mode) or "–"
+        if state.float_component:
+            mode += " · " + ("UA" if state.mode == FlightMode.UNDERACTUATED else "FA")
+        text = (f"**{st.source}** · mode **{mode}** · t = {state.time_s:.1f} s · "
+                f"{'**ARMED**' if state.armed else 'disarmed'} · RTF {rtf} · {plain(state.status_text)}")
+        if text != self.status.content:
+            self.status.content = text
         if st.missions.running(st.vehicle) and state.armed:  # the sliders follow the mission's reference
             ref_rpy = quat_to_rpy(state.reference_quaternion_wxyz)
             self.last_setpoint = Setpoint(st.workspace.clamp(state.reference_position_m)[0], ref_rpy)

@@ -90,7 +90,7 @@ class PilotView:
 
     def link_info(self) -> LinkInfo | None:
         st = self.station
-        if st.source == "Simulation":
+        if st.source != "MAVLink":  # the simulation runs in here; a replay is a file
             return None
         status = st.vehicle.link_status()
         return LinkInfo(connected=bool(status.get("connected")),
@@ -103,7 +103,9 @@ class PilotView:
         st = self.station
         if st.source == "Simulation":
             return f"simulated FLOAT · {st.scene_name}"
-        return getattr(st.vehicle, "url", "MAVLink")
+        if st.source == "MAVLink":
+            return getattr(st.vehicle, "url", "MAVLink")
+        return "recorded log"
 
     def mission_info(self, state: VehicleState) -> MissionInfo | None:
         missions, vehicle = self.station.missions, self.station.vehicle

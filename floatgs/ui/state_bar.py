@@ -94,7 +94,10 @@ def chips(status: StationStatus, control: str) -> list[Chip]:
 
     out = [Chip("vehicle", status.source, status.vehicle, "info",
                 f"Vehicle source {status.source}; scene drawn: {status.scene}.")]
-    if link is None:
+    if link is None and status.source != "Simulation":
+        out.append(Chip("link", "link", "none: a log", "info", "A recorded flight played back: nothing here is "
+                        "live and no command is sent."))
+    elif link is None:
         out.append(Chip("link", "link", "in-process", "ok", "The simulation runs inside the ground station: "
                         "no radio link to lose."))
     elif not link.ever_connected:
@@ -111,10 +114,15 @@ def chips(status: StationStatus, control: str) -> list[Chip]:
                         f"Heartbeat age and packet loss over the last 5 s ({link.autopilot or 'autopilot'})."))
     out.append(Chip("armed", "motors", "ARMED" if st.armed else "disarmed", vlevel("alarm" if st.armed else "idle"),
                     "ARMED: the rotors spin and the drone flies its setpoint. Disarmed: rotors stopped."))
-    mode = "UA" if st.mode == FlightMode.UNDERACTUATED else "FA"
-    blending = 0.0 < st.mode_blend < 1.0
-    mtext = f"{mode} · blend {st.mode_blend:.0%}" if blending else mode
+    blending = st.float_component and 0.0 < st.mode_blend < 1.0
+    parts = [st.autopilot_mode] if st.autopilot_mode else []
+    if st.float_component:  # FA / UA means something only with a FLOAT controller on board
+        parts.append("UA" if st.mode == FlightMode.UNDERACTUATED else "FA")
+        if blending:
+            parts.append(f"blend {st.mode_blend:.0%}")
+    mtext = " · ".join(parts) or "–"
     out.append(Chip("mode", "mode", mtext, vlevel("warn" if blending else "info"),
+                    "The autopilot's flight mode (HOLD, OFFBOARD, LAND, ...) and the FLOAT controller's. "
                     "FA fully-actuated: position and attitude held independently (the servos make the "
                     "lateral force). UA underactuated: thrust along the body axis, tilt follows the path. "
                     "A switch blends over about a second."))

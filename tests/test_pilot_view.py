@@ -1,0 +1,155 @@
+"""The pilot's view without a browser: state-bar chips, what the vehicle watch announces, camera views,
+one toast per cause, plot ranges."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from floatgs.ui.camera import FOLLOW_DISTANCE_M, VIEWS, turn_toward, view_pose
+from floatgs.ui.limits import Workspace
+from floatgs.ui.notifier import Notifier
+from floatgs.ui.plots import padded_range
+from floatgs.ui.state_bar import LinkInfo, MissionInfo, StationStatus, bar_html, chips
+from floatgs.ui.vehicle_watch import NO_HEARTBEAT_S, VehicleWatch
+from floatgs.vehicle import FlightMode, VehicleState
+
+
+def _chips(**kw) -> dict:
+    control = kw.pop("control", "yours")
+    status = StationStatus(**{"source": "Simulation", "vehicle": "simulated FLOAT · gap", "scene": "gap",
+                              "state": VehicleState(), **kw})
+    return {c.key: c for c in chips(status, control)}
+
+
+def test_state_bar_names_every_fact_with_its_colour():
+    c = _chips(state=VehicleState(armed=True, mode=FlightMode.UNDERACTUATED, mode_blend=0.4, saturated=True,
+                                  float_component=True, autopilot_mode="OFFBOARD",
+                                  saturation="servo", battery_v=11.1, battery_remaining_pct=12.0,
+                                  real_time_factor=1.0),
+               mission=MissionInfo("Figure-8", "running", 10.0, 40.0), rmse_m=0.0123)
+    assert set(c) >= {"vehicle", "link", "armed", "mode", "run", "control", "battery", "saturation", "mission",
+                      "rmse"}
+    assert (c["armed"].text, c["armed"].level) == ("ARMED", "alarm")
+    assert c["mode"].text == "OFFBOARD · UA · blend 40%" and c["mode"].level == "warn"
+    assert _chips(state=VehicleState(autopilot_mode="POSCTL"))["mode"].text == "POSCTL"  # no FLOAT on board
+    assert c["saturation"].text == "SATURATED · servo" and c["saturation"].level == "warn"
+    assert c["battery"].text == "11.1 V · 12 %" and c["battery"].level == "alarm"
+    assert "25%" in c["mission"].text and "10 s / 30 s left" in c["mission"].text
+    assert c["rmse"].text == "12 mm" and "reference" in c["rmse"].tip
+    assert c["run"].text == "RTF 1.00" and "real-time factor" in c["run"].tip
+    assert (c["control"].text, c["control"].level) == ("YOURS", "ok")
+    assert _chips(control="watching")["control"].text == "watching"
+    assert _chips(paused=True)["run"].text == "PAUSED"
+    assert _chips()["battery"].text == "not reported"
+
+
+def test_state_bar_greys_vehicle_data_when_the_link_is_lost():
+    lost = LinkInfo(connected=False, heartbeat_age_s=3.2, loss_pct=0.0, ever_connected=True)
+    c = _chips(source="MAVLink", state=VehicleState(armed=True), link=lost)
+    assert c["link"].level == "alarm" and "LOST" in c["link"].text and "3.2 s" in c["link"].text
+    assert c["armed"].level == "stale" and c["mode"].level == "stale" and c["rmse"].level == "stale"
+    never = LinkInfo(connected=False, heartbeat_age_s=math.inf, loss_pct=0.0, ever_connected=False)
+    c = _chips(source="MAVLink", link=never)
+    assert c["link"].text == "no heartbeat yet" and "inf" not in c["link"].text
+    ok = LinkInfo(connected=True, heartbeat_age_s=0.3, loss_pct=1.0, ever_connected=True, autopilot="PX4")
+    c = _chips(source="MAVLink", link=ok)
+    assert c["link"].level == "ok" and "0.3 s" in c["link"].text and c["armed"].level == "idle"
+
+
+def test_state_bar_html_escapes_what_comes_from_outside():
+    items = chips(StationStatus("MAVLink", "<img src=x onerror=alert(1)>", "empty", VehicleState()), "nobody")
+    out = bar_html(items, ("LINK LOST <b>",))
+    assert "<img" not in out and "&lt;img" in out and "LINK LOST &lt;b&gt;" in out
+
+
+def test_watch_says_connected_only_after_a_heartbeat_and_reports_silence():
+    w = VehicleWatch()
+    silent = LinkInfo(False, math.inf, 0.0, False)
+    assert w.observe(VehicleState(link_ok=False), silent, 1.0) == []
+    events = w.observe(VehicleState(link_ok=False), silent, NO_HEARTBEAT_S + 0.5)
+    assert [e.title for e in events] == ["No heartbeat"]
+    assert w.observe(VehicleState(link_ok=False), silent, NO_HEARTBEAT_S + 1.0) == []  # said once
+    events = w.observe(VehicleState(), LinkInfo(True, 0.1, 0.0, True), NO_HEARTBEAT_S + 2)
+    assert [e.title for e in events] == ["Connected"]
+    events = w.observe(VehicleState(), LinkInfo(False, 2.5, 0.0, True), 20.0)
+    assert [e.title for e in events] == ["Link lost"] and events[0].stops_mission and events[0].sticky
+    events = w.observe(VehicleState(), LinkInfo(True, 0.1, 0.0, True), 25.0)
+    assert [e.title for e in events] == ["Link restored"]
+
+
+def test_watch_announces_what_nobody_here_asked_for():
+    w = VehicleWatch()
+    w.observe(VehicleState(time_s=10.0, armed=True), None, 0.0)
+    events = w.observe(VehicleState(time_s=10.5, armed=False), None, 1.0)
+    assert [e.title for e in events] == ["Disarmed by the vehicle"] and events[0].stops_mission
+    w.expect_armed(True, 2.0)
+    assert w.observe(VehicleState(time_s=11.0, armed=True), None, 2.5) == []  # asked for
+    events = w.observe(VehicleState(time_s=11.5, armed=True, mode=FlightMode.UNDERACTUATED), None, 3.0)
+    assert [e.title for e in events] == ["Mode changed by the vehicle"]
+    w.expect_mode(FlightMode.FULLY_ACTUATED, 3.0)
+    assert w.observe(VehicleState(time_s=12.0, armed=True), None, 3.5) == []
+    events = w.observe(VehicleState(time_s=0.2, armed=False), None, 20.0)  # a reboot: clock back, disarmed
+    assert [e.title for e in events] == ["Vehicle restarted", "Disarmed by the vehicle"]
+    w.observe(VehicleState(time_s=5.0, armed=True), None, 21.0)
+    w.expect_restart(30.0)  # a Reset from here is not news
+    assert [e.title for e in w.observe(VehicleState(time_s=0.1), None, 30.5)] == []
+
+
+def test_camera_views_frame_the_drone_or_the_workspace():
+    ws = Workspace((-1.6, -1.0, 0.146), (1.6, 1.0, 2.0))
+    drone = (-1.2, 0.0, 1.0)
+    eye, target = view_pose("Follow", drone, ws, (1.0, 0.0))
+    assert target == drone and math.hypot(eye[0] - drone[0], eye[1] - drone[1]) == pytest.approx(FOLLOW_DISTANCE_M)
+    assert eye[0] < drone[0] and eye[2] > drone[2]  # behind (chasing +x) and above
+    eye, target = view_pose("Top", drone, ws)
+    assert eye[2] > 3.0 and abs(eye[0] - target[0]) < 1e-9 and abs(eye[1] - target[1]) < 0.2
+    eye, target = view_pose("Side", drone, ws)
+    assert eye[1] < ws.min_m[1] and target[0] == pytest.approx(0.0)
+    for view in VIEWS:
+        view_pose(view, drone, ws)
+    with pytest.raises(ValueError, match="unknown 'Orbit'"):
+        view_pose("Orbit", drone, ws)
+
+
+def test_chase_direction_turns_toward_the_motion_and_holds_when_still():
+    d = (1.0, 0.0)
+    assert turn_toward(d, (0.0, 0.01, 0.0)) == d
+    for _ in range(100):
+        d = turn_toward(d, (0.0, 1.0, 0.0))
+    assert d[1] > 0.99 and math.hypot(*d) == pytest.approx(1.0)
+
+
+class _Client:
+    def __init__(self) -> None:
+        self.client_id = 7
+        self.shown: list = []
+
+    def add_notification(self, title, body, auto_close_seconds=None, color=None):
+        handle = type("H", (), {})()
+        handle.title, handle.body, handle.color = title, body, color
+        self.shown.append(handle)
+        return handle
+
+
+def test_one_toast_per_cause_updated_in_place():
+    n, client = Notifier(), _Client()
+    for i in range(8):
+        n.notify(client, "Setpoint clamped", f"tilt {i}", "yellow", 5.0)
+    n.notify(client, "Mode", "UA", "blue", 5.0)
+    assert [h.title for h in client.shown] == ["Setpoint clamped", "Mode"]
+    assert client.shown[0].body == "tilt 7"
+    n.dismiss(client, "Setpoint clamped")
+    n.notify(client, "Setpoint clamped", "again", "yellow", 5.0)
+    assert len(client.shown) == 3
+
+
+def test_plot_ranges_have_a_minimum_span_and_change_rarely():
+    lo, hi = padded_range(np.array([0.01, -0.02, 0.03]), 4.0)
+    assert hi - lo >= 4.0 and lo <= -0.02 and hi >= 0.03
+    assert padded_range(np.array([0.02, 0.0]), 4.0) == (lo, hi)  # noise does not move it
+    lo, hi = padded_range(np.array([-10.0, 25.0]), 4.0)
+    assert lo <= -10.0 and hi >= 25.0 and hi - lo < 40.0
+    assert padded_range(np.array([np.nan]), 2.0) == (-1.0, 1.0)
