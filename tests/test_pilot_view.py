@@ -129,7 +129,8 @@ class _Client:
 
     def add_notification(self, title, body, auto_close_seconds=None, color=None):
         handle = type("H", (), {})()
-        handle.title, handle.body, handle.color = title, body, color
+        handle.title, handle.body, handle.color, handle.removed = title, body, color, False
+        handle.remove = lambda: setattr(handle, "removed", True)
         self.shown.append(handle)
         return handle
 
@@ -139,11 +140,15 @@ def test_one_toast_per_cause_updated_in_place():
     for i in range(8):
         n.notify(client, "Setpoint clamped", f"tilt {i}", "yellow", 5.0)
     n.notify(client, "Mode", "UA", "blue", 5.0)
-    assert [h.title for h in client.shown] == ["Setpoint clamped", "Mode"]
-    assert client.shown[0].body == "tilt 7"
+    on_screen = [h for h in client.shown if not h.removed]
+    assert [h.title for h in on_screen] == ["Setpoint clamped", "Mode"]
+    assert on_screen[0].body == "tilt 7"
     n.dismiss(client, "Setpoint clamped")
-    n.notify(client, "Setpoint clamped", "again", "yellow", 5.0)
-    assert len(client.shown) == 3
+    assert [h.title for h in client.shown if not h.removed] == ["Mode"]
+    n.notify(client, "Link lost", "no heartbeat", "red", None)
+    n.notify(client, "Link lost", "no heartbeat", "red", None)  # the same sticky message: not shown again
+    assert [h.title for h in client.shown if not h.removed] == ["Mode", "Link lost"]
+    assert sum(h.title == "Link lost" for h in client.shown) == 1
 
 
 def test_plot_ranges_have_a_minimum_span_and_change_rarely():

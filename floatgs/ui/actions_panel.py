@@ -13,9 +13,10 @@ from typing import TYPE_CHECKING, Any
 
 import viser
 
+from floatgs.ui.limits import GROUND_CLEARANCE_M
 from floatgs.ui.notifier import notify
 from floatgs.ui.text import plain
-from floatgs.vehicle import FlightActions
+from floatgs.vehicle import FlightActions, Setpoint
 
 if TYPE_CHECKING:
     from floatgs.ui.panels import Panels
@@ -114,6 +115,10 @@ class ActionsPanel:
         if st.missions.running(st.vehicle):
             st.missions.stop(st.vehicle)
         result = self._actions().takeoff(height)
+        if result.accepted:  # the sliders show where it is going: moving one flies from there
+            state = st.vehicle.state()
+            x, y, _ = state.position_m
+            self.panels.set_sliders(Setpoint((x, y, GROUND_CLEARANCE_M + height), (0.0, 0.0, state.rpy_rad[2])))
         notify(client, "Take off" if result.accepted else "Take off refused",
                                   plain(result.message), "green" if result.accepted else "red")
 

@@ -25,15 +25,18 @@ class HeightMarkers:
                                        cast_shadow=False, receive_shadow=False)
         self.stale = scene.add_label("/drone/stale", STALE_TEXT, position=(0.0, 0.0, 0.3), visible=False)
         self._stale = False
+        self._height = 1.0
 
     def update(self, state: VehicleState) -> None:
         x, y, z = state.position_m
         if not all(math.isfinite(v) for v in (x, y, z)):
             return
         self.disc.position = (x, y, 0.002)
-        h = max(z, 0.01)
+        h = max(round(z, 2), 0.01)  # cm steps: a new height is one more message
+        if h != self._height:
+            self._height = h
+            self.line.height = h
         self.line.position = (x, y, 0.5 * h)
-        self.line.scale = (1.0, 1.0, h)
 
     def set_stale(self, stale: bool) -> None:
         if stale != self._stale:

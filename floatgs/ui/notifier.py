@@ -1,9 +1,9 @@
-"""One notification per cause and browser, updated in place rather than stacked.
+"""One notification per cause and browser, replaced in place rather than stacked.
 
 A cause is the notification's title ("Setpoint clamped", "Link lost", ...): while a toast for it is
-still on a client's screen, a new message for the same cause rewrites that toast (body, colour) and
-restarts its clock; once it has closed, the next message opens a new one. Thread-safe (GUI callbacks
-run in viser's thread pool, the render thread raises link alerts).
+still on a client's screen, a new message for the same cause takes its place (the old one is removed
+as the new one opens, with a fresh clock); a sticky message repeated unchanged is not shown again.
+Thread-safe (GUI callbacks run in viser's thread pool, the render thread raises link alerts).
 """
 
 from __future__ import annotations
@@ -18,6 +18,8 @@ from typing import Any
 class _Toast:
     handle: Any
     closes_at: float  # time.monotonic() after which the browser has closed it (inf: until removed)
+    body: str = ""
+    color: str = ""
 
 
 class Notifier:
@@ -29,23 +31,25 @@ class Notifier:
 
     def notify(self, client: Any, title: str, body: str, color: str = "blue",
                seconds: float | None = 5.0) -> Any:
-        """Show `title`: `body` on `client` (None: nobody), replacing the body of a toast with the same
-        title still on screen. `seconds` None keeps it until `dismiss`. Returns the handle."""
+        """Show `title`: `body` on `client` (None: nobody), replacing a toast with the same title still
+        on screen. `seconds` None keeps it until `dismiss`. Returns the handle."""
         if client is None:
             return None
         key, now = (client.client_id, title), time.monotonic()
         with self._lock:
             toast = self._toasts.get(key)
             if toast is not None and now < toast.closes_at:
-                handle = toast.handle
-                # One update message carries all props (viser sends the full set each time).
-                handle.body, handle.color = body, color
-                handle.auto_close_seconds = seconds
-                handle.loading = False
-            else:
-                handle = client.add_notification(title, body, auto_close_seconds=seconds, color=color)
+                if (toast.body, toast.color) == (body, color) and toast.closes_at - now > 1.0:
+                    return toast.handle  # the same message still on screen: nothing new to show
+                # Replaced, not updated: viser's in-place update closes a Mantine toast in this
+                # version. Removed first, so the stack never holds two for one cause.
+                try:
+                    toast.handle.remove()
+                except Exception:  # the client is going away
+                    pass
+            handle = client.add_notification(title, body, auto_close_seconds=seconds, color=color)
             closes_at = now + seconds if seconds is not None else float("inf")
-            self._toasts[key] = _Toast(handle, closes_at)
+            self._toasts[key] = _Toast(handle, closes_at, body, color)
             return handle
 
     def dismiss(self, client: Any, title: str) -> None:

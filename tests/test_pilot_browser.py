@@ -1,0 +1,152 @@
+"""The pilot's view in a real (headless) browser: flight actions, one toast per cause, the follow
+camera, UA → FA level. One ground station (empty world) for the module; the tests run in order."""
+
+from __future__ import annotations
+
+import math
+import shutil
+import time
+
+import numpy as np
+import pytest
+
+pytest.importorskip("playwright.sync_api", reason="the browser tests need the Python playwright package")
+if shutil.which("chromium") is None and not __import__("os").path.exists("/usr/bin/chromium"):
+    pytest.skip("the browser tests need Debian's chromium (.ci/run installs it)", allow_module_level=True)
+
+from floatgs.ui.app import GroundStation  # noqa: E402
+from floatgs.ui.browser import chromium, free_port, open_page  # noqa: E402
+from floatgs.ui.missions import FIGURE8_FA  # noqa: E402
+from floatgs.vehicle import FlightMode  # noqa: E402
+
+
+def wait_until(predicate, timeout_s: float = 10.0, what: str = "condition") -> None:
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end:
+        if predicate():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
+
+
+@pytest.fixture(scope="module")
+def station():
+    st = GroundStation(port=free_port(), scene="empty")
+    st.start()
+    yield st
+    st.stop()
+
+
+@pytest.fixture(scope="module")
+def page(station):
+    with chromium() as browser:
+        p = open_page(browser, station.url, width=1280, height=800)
+        wait_until(lambda: station.ownership.holder is not None, what="control")
+        yield p
+        p.close()
+
+
+def _slider(page, handle):
+    return page.locator(f'[id="{handle._impl.uuid}"]').get_by_role("slider")
+
+
+def test_take_off_asks_arms_and_climbs_then_land_disarms(page, station):
+    box = page.get_by_label("Take-off height (m)")
+    box.fill("0.8")
+    box.press("Enter")
+    wait_until(lambda: station.panels.actions.height.value == pytest.approx(0.8), 5.0, "the height typed")
+    page.get_by_role("button", name="Take off", exact=True).click()
+    page.get_by_role("button", name="Confirm take off").wait_for(timeout=5000)
+    time.sleep(0.3)
+    assert not station.vehicle.state().armed  # it asks first
+    page.get_by_role("button", name="Confirm take off").click()
+    # 0.8 m above the floor where it stood: the CoM 0.146 m higher
+    wait_until(lambda: abs(station.vehicle.state().position_m[2] - 0.946) < 0.03, 20.0, "the drone at 0.8 m")
+    assert station.panels.last_setpoint.position_m[2] == pytest.approx(0.946)  # the sliders show where it goes
+    page.locator(".fgs-state-bar", has_text="ARMED").first.wait_for(timeout=5000)
+    page.get_by_role("button", name="Land", exact=True).click()
+    wait_until(lambda: not station.vehicle.state().armed, 30.0, "landed and disarmed")
+    assert station.vehicle.state().position_m[2] < 0.2
+
+
+def test_emergency_stop_says_what_it_does_and_disarms_after_confirmation(page, station):
+    page.get_by_role("button", name="Take off", exact=True).click()
+    page.get_by_role("button", name="Confirm take off").click()
+    wait_until(lambda: station.vehicle.state().position_m[2] > 0.6, 20.0, "flying")
+    page.get_by_role("button", name="Emergency stop").click()
+    page.get_by_text("the drone falls").first.wait_for(timeout=5000)  # a clear statement of what it does
+    time.sleep(0.3)
+    assert station.vehicle.state().armed  # only asked so far
+    page.get_by_role("button", name="STOP THE MOTORS").click()
+    wait_until(lambda: not station.vehicle.state().armed, 5.0, "disarmed")
+    wait_until(lambda: station.vehicle.state().position_m[2] < 0.25, 10.0, "on the floor")
+
+
+def test_one_toast_per_cause(page, station):
+    page.get_by_role("button", name="Take off", exact=True).click()
+    page.get_by_role("button", name="Confirm take off").click()
+    wait_until(lambda: station.vehicle.state().position_m[2] > 0.6, 20.0, "flying")
+    roll = _slider(page, station.panels.att[0])
+    for _ in range(4):  # drag past the tilt limit again and again
+        roll.focus()
+        page.keyboard.press("End")
+        time.sleep(0.15)
+        page.keyboard.press("Home")
+        time.sleep(0.15)
+    page.get_by_text("Setpoint clamped").first.wait_for(timeout=5000)
+    time.sleep(0.5)
+    toasts = page.locator(".mantine-Notification-root", has_text="Setpoint clamped")
+    assert toasts.count() == 1
+
+
+def test_ua_to_fa_starts_level(page, station):
+    roll = _slider(page, station.panels.att[0])
+    roll.focus()
+    page.keyboard.press("End")  # rolled as far as the servos hold
+    wait_until(lambda: math.degrees(station.vehicle.state().rpy_rad[0]) > 10.0, 10.0, "rolled")
+    page.get_by_role("button", name="Underactuated", exact=True).click()
+    wait_until(lambda: station.vehicle.state().mode == FlightMode.UNDERACTUATED, 10.0, "UA")
+    page.get_by_role("button", name="Fully-actuated", exact=True).click()
+    wait_until(lambda: station.vehicle.state().mode == FlightMode.FULLY_ACTUATED, 10.0, "FA")
+    time.sleep(2.0)
+    assert station.panels.att[0].value == 0.0
+    assert abs(math.degrees(station.vehicle.state().rpy_rad[0])) < 2.0  # level, not the roll kept in the slider
+
+
+def _in_centre_third(camera, point) -> bool:
+    """Project `point` with the browser's reported camera; True if it falls in the middle third."""
+    pos, look, up = (np.asarray(v, float) for v in (camera.position, camera.look_at, camera.up_direction))
+    fwd = look - pos
+    fwd /= np.linalg.norm(fwd)
+    right = np.cross(fwd, up)
+    right /= np.linalg.norm(right)
+    true_up = np.cross(right, fwd)
+    d = np.asarray(point, float) - pos
+    depth = d @ fwd
+    if depth <= 0:
+        return False
+    half_h = math.tan(0.5 * camera.fov)
+    half_w = half_h * camera.aspect
+    u, v = (d @ right) / depth / half_w, (d @ true_up) / depth / half_h  # -1..1 across the view
+    return abs(u) < 1 / 3 and abs(v) < 1 / 3
+
+
+def test_follow_camera_keeps_the_drone_in_the_centre_third_during_a_figure8(page, station):
+    page.get_by_role("button", name="Follow", exact=True).click()
+    page.get_by_role("combobox").nth(1).click()
+    page.get_by_role("option", name=FIGURE8_FA).click()
+    page.get_by_role("button", name="Start", exact=True).click()
+    wait_until(lambda: station.missions.running(station.vehicle), 10.0, "the mission")
+    client = next(iter(station.server.get_clients().values()))
+    inside, samples = 0, 0
+    t_end = time.monotonic() + 15.0
+    while time.monotonic() < t_end:
+        time.sleep(0.25)
+        camera = client.camera  # as the browser last reported it
+        if time.time() - camera.update_timestamp > 1.0:
+            continue
+        samples += 1
+        inside += _in_centre_third(camera, station.vehicle.state().position_m)
+    assert samples > 20
+    assert inside / samples > 0.9, f"{inside} of {samples} samples in the centre third"
+    page.get_by_role("button", name="Stop", exact=True).first.click()
