@@ -27,14 +27,27 @@ class ConfigError(ValueError):
         super().__init__(f"{source}: {key}: {problem}")
 
 
+MAX_TOML_BYTES = 1024 * 1024  # a parameter file is a few kB; /dev/zero or a log file is not one
+
+
 def read_toml(path: str | Path) -> dict[str, Any]:
-    """Parse a TOML file; a syntax error becomes a ConfigError naming the file."""
+    """Parse a TOML file; a missing, unreadable, special (a device, a FIFO) or oversized file, or a
+    syntax error, becomes a ConfigError naming the file."""
     path = Path(path)
     try:
+        if not path.is_file():
+            problem = "file not found" if not path.exists() else "not a regular file"
+            raise ConfigError(str(path), "<file>", problem)
         with path.open("rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError as exc:
-        raise ConfigError(str(path), "<file>", "file not found") from exc
+            data = fh.read(MAX_TOML_BYTES + 1)
+    except OSError as exc:
+        raise ConfigError(str(path), "<file>", exc.strerror or str(exc)) from None
+    if len(data) > MAX_TOML_BYTES:
+        raise ConfigError(str(path), "<file>", f"larger than {MAX_TOML_BYTES // 1024} kB: not a parameter file")
+    try:
+        return tomllib.loads(data.decode("utf-8"))
+    except UnicodeDecodeError as exc:
+        raise ConfigError(str(path), "<syntax>", f"not UTF-8 text ({exc.reason})") from None
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(str(path), "<syntax>", str(exc)) from exc
 
@@ -84,6 +97,11 @@ def _convert(value: Any, hint: Any, source: str, key: str) -> Any:
     raise TypeError(f"unsupported parameter type {hint!r} for {key}")
 
 
+def convert_value(value: Any, hint: Any, source: str, key: str) -> Any:
+    """One value checked and converted to a type hint as `load_section` does for a field."""
+    return _convert(value, hint, source, key)
+
+
 def load_section(cls: type[T], table: dict[str, Any], source: str, prefix: str = "") -> T:
     """Build dataclass `cls` from `table`; every field without a default must be present."""
     hints = typing.get_type_hints(cls)
@@ -100,7 +118,7 @@ def load_section(cls: type[T], table: dict[str, Any], source: str, prefix: str =
                 raise ConfigError(source, key, "missing key")
             continue
         kwargs[name] = _convert(table[name], hints[name], source, key)
-    obj = cls(**kwargs)
+    obj = construct(cls, kwargs, source, prefix)
     check = getattr(obj, "validate", None)
     if check is not None:
         try:
@@ -112,6 +130,17 @@ def load_section(cls: type[T], table: dict[str, Any], source: str, prefix: str =
             sub, _, problem = str(exc).partition(": ")
             raise ConfigError(source, _join(prefix, sub), problem or str(exc)) from exc
     return obj
+
+
+def construct(cls: type[T], kwargs: dict[str, Any], source: str, prefix: str = "") -> T:
+    """`cls(**kwargs)`; a ValueError its __post_init__ raises ("key: problem") becomes a ConfigError."""
+    try:
+        return cls(**kwargs)
+    except ConfigError:
+        raise
+    except ValueError as exc:
+        sub, _, problem = str(exc).partition(": ")
+        raise ConfigError(source, _join(prefix, sub), problem or str(exc)) from exc
 
 
 def require_positive(**values: float) -> None:
@@ -126,6 +155,17 @@ def require_non_negative(**values: float) -> None:
     for key, v in values.items():
         if v < 0.0:
             raise ValueError(f"{key}: must not be negative, got {v}")
+
+
+def require_within(lo: float, hi: float, **values: float | tuple[float, ...]) -> None:
+    """For a dataclass's validate(): ValueError("key: must be within lo…hi, got v") for the first value
+    (or element of a tuple value, named key[i]) outside [lo, hi]. The bounds keep a simulation finite."""
+    for key, v in values.items():
+        items = list(enumerate(v)) if isinstance(v, tuple) else [(None, v)]
+        for i, x in items:
+            if not lo <= x <= hi:
+                name = key if i is None else f"{key}[{i}]"
+                raise ValueError(f"{name}: must be within {lo:g}…{hi:g}, got {x:g}")
 
 
 def merge(base: dict[str, Any], override: dict[str, Any]) -> dict[str, Any]:

@@ -27,7 +27,7 @@ def _chips(**kw) -> dict:
 def test_state_bar_names_every_fact_with_its_colour():
     c = _chips(state=VehicleState(armed=True, mode=FlightMode.UNDERACTUATED, mode_blend=0.4, saturated=True,
                                   float_component=True, autopilot_mode="OFFBOARD",
-                                  saturation="servo", battery_v=11.1, battery_remaining_pct=12.0,
+                                  saturation="servo", battery_v=11.1, battery_soc=0.12,
                                   real_time_factor=1.0),
                mission=MissionInfo("Figure-8", "running", 10.0, 40.0), rmse_m=0.0123)
     assert set(c) >= {"vehicle", "link", "armed", "mode", "run", "control", "battery", "saturation", "mission",

@@ -15,11 +15,16 @@ from floatgs.experiments.tracking import TrackingLog, rmse, run_tracking_experim
 class AttitudeConfig:
     seed: int = 0
     mismatch: bool = False
+    gains: dict[str, Any] | None = None  # a --gains file's [control] / [paper_control] tables
+    plant_mass_scale: float = 1.0  # the plant's mass and Kcs times these (the controller is not told)
+    plant_kcs_scale: float = 1.0
     amplitude_deg: float = 20.0
     omega_rad_s: float = 1.5
     cycles: int = 2
     out_dir: str | None = None
     progress: bool = False
+    realism: str = "ideal"  # "ideal", "hardware" or a realism TOML
+    controller: str = "full"  # "full" or "paper"
 
 
 def attitude_metrics(log: TrackingLog) -> dict[str, float]:
@@ -39,5 +44,4 @@ def run_attitude(config: AttitudeConfig = AttitudeConfig()) -> dict[str, Any]:
 
     traj = AttitudeSine(amplitude_rad=math.radians(config.amplitude_deg), omega_rad_s=config.omega_rad_s,
                         cycles=config.cycles)
-    return run_tracking_experiment("attitude", traj, config.seed, config.mismatch, config.progress,
-                                   config.out_dir, attitude_metrics, plot_attitude)
+    return run_tracking_experiment("attitude", traj, config, attitude_metrics, plot_attitude)

@@ -21,8 +21,10 @@ from typing import Any
 import numpy as np
 
 from floatgs.airframe.params import AirframeParams, load_airframe
+from floatgs.airframe.power import PowerMeter
 from floatgs.control.so3 import mat_to_quat
 from floatgs.control.trajectories import Reference, SetpointFilter
+from floatgs.parameters import ParamSpec
 from floatgs.scene import SceneSpec, load_scene
 from floatgs.sim.simulation import SimConfig, Simulation
 from floatgs.sim.vehicle_params import controller_parameters
@@ -99,6 +101,9 @@ class SimulatedVehicle:
         self._commands: queue.SimpleQueue[tuple[str, Any]] = queue.SimpleQueue()
         self._lock = threading.Lock()
         self._snapshot = VehicleState()
+        plant = self.sim.plant
+        self.power = PowerMeter(plant.power, plant.rotors.radius_m, plant.rotors.air_density_kg_m3)
+        self._metered_s = self.sim.time_s
         self._tick = 0
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
@@ -109,6 +114,8 @@ class SimulatedVehicle:
         self.home_m = tuple(start_position)
         self._arm_requested = armed
         self.parameters = controller_parameters(self.sim.controller)
+        self.parameters.extend([ParamSpec("FLT_SPEED_MAX", lambda: self.filter.vmax, self._set_speed, 0.1, 5.0,
+                                          "fastest the setpoint filter moves the reference, m/s")])
         self.listeners: list[Callable[[SimulatedVehicle], None]] = []  # called in the loop after each tick
         self.scene: SceneSpec | None = spec
         self.scene_world: Any = None
@@ -252,7 +259,7 @@ class SimulatedVehicle:
                 sim.armed = True
                 self.filter.reset(tuple(st.position), (0.0, 0.0, self.state().rpy_rad[2]))
                 self.home_m = tuple(st.position)
-                self.guidance = HOLD
+                self.guidance = SETPOINT  # holding where it is until a setpoint comes
                 self.status_text = "armed"
         elif kind == "disarm":
             sim.armed = False
@@ -270,8 +277,8 @@ class SimulatedVehicle:
                 return
             st = sim.true_state()
             self.mission = None
-            self.guidance = HOLD
-            self.filter.set_target((st.position[0], st.position[1], GROUND_CLEARANCE_M + arg),
+            self.guidance = SETPOINT
+            self.filter.set_target((st.position[0], st.position[1], self.home_m[2] + arg),
                                    (0.0, 0.0, self.state().rpy_rad[2]))
             self.status_text = f"taking off to {arg:g} m"
         elif kind == "setpoint":
@@ -356,6 +363,9 @@ class SimulatedVehicle:
             self.sim.armed = False
             self._arm_requested = False
             self.status_text = "landed, disarmed"
+
+    def _set_speed(self, value: float) -> None:
+        self.filter.vmax = float(value)
 
     def _hold_here(self) -> None:
         st = self.sim.true_state()
@@ -466,6 +476,9 @@ class SimulatedVehicle:
             ref_pos, ref_q = tuple(st.position), st.quat_wxyz
         alloc = out.allocation if out is not None else None
         mode_blend = sim.controller.modes.b
+        meter = self.power
+        meter.update(max(0.0, sim.time_s - self._metered_s), sim.actuators.state, sim.armed)
+        self._metered_s = sim.time_s
         snap = VehicleState(
             time_s=sim.time_s, position_m=tuple(st.position), velocity_m_s=tuple(st.velocity),
             quaternion_wxyz=st.quat_wxyz, body_rate_rad_s=st.omega_body, actuators=act,
@@ -473,6 +486,7 @@ class SimulatedVehicle:
             body_force_n=tuple(out.body_force) if out is not None else (0.0, 0.0, 0.0),
             mode=sim.controller.modes.mode, mode_blend=mode_blend, armed=sim.armed,
             saturated=bool(alloc and alloc.saturated), saturation=alloc.saturation if alloc else "",
+            battery_v=meter.voltage_v, battery_soc=meter.soc, power_w=meter.power_w, energy_wh=meter.energy_wh,
             real_time_factor=self._rtf, link_ok=True, status_text=self.status_text,
             autopilot_mode=self.guidance, float_component=True)
         scene_snap = self.scene_world.snapshot() if self.scene_world is not None else {}

@@ -15,7 +15,6 @@ import viser
 
 from floatgs.ui.limits import GROUND_CLEARANCE_M
 from floatgs.ui.notifier import notify
-from floatgs.ui.text import plain
 from floatgs.vehicle import FlightActions, Setpoint
 
 if TYPE_CHECKING:
@@ -78,7 +77,7 @@ class ActionsPanel:
         result = vehicle.land()
         notify(client, "Land" if result.accepted else "Land refused",
                                   "Descending where it is; it disarms on the floor." if result.accepted
-                                  else plain(result.message), "blue" if result.accepted else "red")
+                                  else result.message, "blue" if result.accepted else "red")
 
     def ask_takeoff(self, event: Any) -> None:
         height = float(self.height.value)
@@ -100,7 +99,7 @@ class ActionsPanel:
             st.pilot.watch.expect_armed(True, time.monotonic())
             result = st.vehicle.arm()
             if not result.accepted:
-                notify(ev.client, "Arm refused", plain(result.message), "red")
+                notify(ev.client, "Arm refused", result.message, "red")
                 return
             t_end = time.monotonic() + 3.0  # the simulated drone arms at its next tick
             while not st.vehicle.state().armed and time.monotonic() < t_end:
@@ -120,7 +119,7 @@ class ActionsPanel:
             x, y, _ = state.position_m
             self.panels.set_sliders(Setpoint((x, y, GROUND_CLEARANCE_M + height), (0.0, 0.0, state.rpy_rad[2])))
         notify(client, "Take off" if result.accepted else "Take off refused",
-                                  plain(result.message), "green" if result.accepted else "red")
+                                  result.message, "green" if result.accepted else "red")
 
     def ask_emergency_stop(self, event: Any) -> None:
         client = event.client
@@ -143,5 +142,5 @@ class ActionsPanel:
             st.missions.stop(st.vehicle)
         st.pilot.watch.expect_armed(False, time.monotonic())
         result = self._actions().kill()
-        notify(client, "Emergency stop", plain(result.message),
+        notify(client, "Emergency stop", result.message,
                                   "red" if result.accepted else "yellow")

@@ -13,6 +13,8 @@ import time
 from dataclasses import dataclass
 from typing import Any
 
+from floatgs.ui.text import inert
+
 
 @dataclass
 class _Toast:
@@ -35,6 +37,7 @@ class Notifier:
         on screen. `seconds` None keeps it until `dismiss`. Returns the handle."""
         if client is None:
             return None
+        title, body = inert(title, 200), inert(body)  # shown as text by viser: bounded, no control chars
         key, now = (client.client_id, title), time.monotonic()
         with self._lock:
             toast = self._toasts.get(key)

@@ -17,7 +17,6 @@ from floatgs.ui.camera import VIEWS, CameraDirector
 from floatgs.ui.markers import HeightMarkers
 from floatgs.ui.notifier import NOTIFIER, notify
 from floatgs.ui.state_bar import LinkInfo, MissionInfo, StateBar, StationStatus, link_lost
-from floatgs.ui.text import plain
 from floatgs.ui.vehicle_watch import VehicleWatch
 from floatgs.vehicle import VehicleState
 
@@ -134,7 +133,7 @@ class PilotView:
         for event in self.watch.observe(state, link, now):
             if event.stops_mission and st.missions.running(st.vehicle):
                 st.missions.stop(st.vehicle)
-            self.broadcast(event.title, plain(event.body), event.color, None if event.sticky else 8.0)
+            self.broadcast(event.title, event.body, event.color, None if event.sticky else 8.0)
             if event.title == "Link restored" or event.title == "Connected":
                 self.alerts.pop("link", None)
                 for client in list(st.server.get_clients().values()):

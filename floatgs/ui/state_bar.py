@@ -140,7 +140,7 @@ def chips(status: StationStatus, control: str) -> list[Chip]:
                     {"yours": "ok", "watching": "idle", "nobody": "warn"}[control],
                     "Only one browser commands the vehicle; the others watch. Take control in the Control "
                     "section."))
-    v, pct = st.battery_v, st.battery_remaining_pct
+    v, pct = st.battery_v, 100.0 * st.battery_soc
     if math.isfinite(v) or math.isfinite(pct):
         btext = " · ".join(t for t in (f"{v:.1f} V" if math.isfinite(v) else "",
                                        f"{pct:.0f} %" if math.isfinite(pct) else "– %") if t)
