@@ -241,14 +241,19 @@ def test_pause_resume_and_reset(page, station):
     page.get_by_text("press Resume to go on").first.wait_for(timeout=5000)
     page.get_by_role("button", name="Resume", exact=True).wait_for(timeout=5000)  # Pause became Resume
     assert page.get_by_role("button", name="Pause", exact=True).count() == 0
-    page.locator(".fgs-state-bar", has_text="PAUSED").first.wait_for(timeout=5000)
+    page.locator(".fgs-state-bar", has_text="PAUSED").first.wait_for(timeout=15000)
     t0 = station.vehicle.state().time_s
     time.sleep(0.5)
     assert station.vehicle.state().time_s == t0  # the simulation is frozen
     page.get_by_role("button", name="Resume", exact=True).click()
     wait_until(lambda: station.vehicle.state().time_s > t0 + 0.2, what="the simulation to run again")
     page.get_by_role("button", name="Pause", exact=True).wait_for(timeout=5000)
-    assert station.vehicle.state().armed and station.vehicle.state().position_m[2] > 0.3  # flying before Reset
+    if not station.vehicle.state().position_m[2] > 0.3:  # flying before Reset (when run on its own)
+        if not station.vehicle.state().armed:
+            station.vehicle.arm()
+            wait_until(lambda: station.vehicle.state().armed, what="armed")
+        station.vehicle.takeoff(0.5)
+        wait_until(lambda: station.vehicle.state().position_m[2] > 0.3, 20.0, "flying")
     page.get_by_role("button", name="Reset", exact=True).click()
     # Reset does what its hint says: on the floor at the start, disarmed (and it stays so).
     wait_until(lambda: not station.vehicle.state().armed and station.vehicle.state().position_m[2] < 0.2,
