@@ -61,7 +61,8 @@ def test_html_from_the_vehicle_and_the_user_stays_text(tmp_path, monkeypatch):
             for text in HOSTILE:  # each is shown, literally, in the status line
                 page.get_by_text(text).first.wait_for(timeout=15000)
             assert page.evaluate(PROBE) == {"pwned": None, "iframes": 0, "imgs": 0, "styles": 0}
-            for name in ("Take control", "Arm", "Fully-actuated"):
+            # (a plain PX4 has no FLOAT component, so FA / UA is not offered: its mode button is "Set mode")
+            for name in ("Take control", "Arm", "Set mode"):
                 assert page.get_by_role("button", name=name, exact=True).first.is_visible(), name
             page.screenshot(path=str(tmp_path / "hostile_statustext.png"))
             if os.environ.get("FLOATGS_SHOTS"):
@@ -82,4 +83,20 @@ def test_html_from_the_vehicle_and_the_user_stays_text(tmp_path, monkeypatch):
             assert page.evaluate(PROBE) == {"pwned": None, "iframes": 0, "imgs": 0, "styles": 0}
     finally:
         stop.set()
+        station.stop()
+
+
+def test_another_page_cannot_frame_the_ui():
+    station = GroundStation(port=free_port(), scene="empty")
+    try:
+        with chromium() as browser:
+            page = browser.new_page()
+            page.set_content(f'<iframe id="ui" src="{station.url}" width="800" height="600"></iframe>')
+            page.wait_for_timeout(8000)  # long enough for the UI to load and connect if it were allowed
+            frame = next(f for f in page.frames if f is not page.main_frame)
+            # Chromium refuses to render a page whose headers forbid framing: an error page, no UI
+            assert frame.url.startswith("chrome-error://"), frame.url
+            assert frame.get_by_text("Take control").count() == 0
+            assert not station.server.get_clients()  # the framed UI never opened its websocket
+    finally:
         station.stop()

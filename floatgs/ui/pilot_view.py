@@ -18,7 +18,7 @@ from floatgs.ui.markers import HeightMarkers
 from floatgs.ui.notifier import NOTIFIER, notify
 from floatgs.ui.state_bar import LinkInfo, MissionInfo, StateBar, StationStatus, link_lost
 from floatgs.ui.vehicle_watch import VehicleWatch
-from floatgs.vehicle import VehicleState
+from floatgs.vehicle import LinkStatus, VehicleState
 
 if TYPE_CHECKING:
     from floatgs.ui.app import GroundStation
@@ -89,7 +89,7 @@ class PilotView:
 
     def link_info(self) -> LinkInfo | None:
         st = self.station
-        if st.source != "MAVLink":  # the simulation runs in here; a replay is a file
+        if not isinstance(st.vehicle, LinkStatus):  # the simulation runs in here; a replay is a file
             return None
         status = st.vehicle.link_status()
         return LinkInfo(connected=bool(status.get("connected")),
