@@ -50,6 +50,16 @@ def _slider(page, handle):
     return page.locator(f'[id="{handle._impl.uuid}"]').get_by_role("slider")
 
 
+def _airborne(page, station) -> None:
+    """Take off from the Flight folder unless it is flying (each test can run on its own)."""
+    if station.vehicle.state().armed and station.vehicle.state().position_m[2] > 0.6:
+        return
+    page.get_by_role("button", name="Take off", exact=True).click()
+    if not station.vehicle.state().armed:
+        page.get_by_role("button", name="Confirm take off").click()
+    wait_until(lambda: station.vehicle.state().position_m[2] > 0.6, 20.0, "flying")
+
+
 def test_take_off_asks_arms_and_climbs_then_land_disarms(page, station):
     box = page.get_by_label("Take-off height (m)")
     box.fill("0.8")
@@ -70,9 +80,7 @@ def test_take_off_asks_arms_and_climbs_then_land_disarms(page, station):
 
 
 def test_emergency_stop_says_what_it_does_and_disarms_after_confirmation(page, station):
-    page.get_by_role("button", name="Take off", exact=True).click()
-    page.get_by_role("button", name="Confirm take off").click()
-    wait_until(lambda: station.vehicle.state().position_m[2] > 0.6, 20.0, "flying")
+    _airborne(page, station)
     page.get_by_role("button", name="Emergency stop").click()
     page.get_by_text("the drone falls").first.wait_for(timeout=5000)  # a clear statement of what it does
     time.sleep(0.3)
@@ -83,9 +91,7 @@ def test_emergency_stop_says_what_it_does_and_disarms_after_confirmation(page, s
 
 
 def test_one_toast_per_cause(page, station):
-    page.get_by_role("button", name="Take off", exact=True).click()
-    page.get_by_role("button", name="Confirm take off").click()
-    wait_until(lambda: station.vehicle.state().position_m[2] > 0.6, 20.0, "flying")
+    _airborne(page, station)
     roll = _slider(page, station.panels.att[0])
     for _ in range(4):  # drag past the tilt limit again and again
         roll.focus()
@@ -100,6 +106,7 @@ def test_one_toast_per_cause(page, station):
 
 
 def test_ua_to_fa_starts_level(page, station):
+    _airborne(page, station)
     roll = _slider(page, station.panels.att[0])
     roll.focus()
     page.keyboard.press("End")  # rolled as far as the servos hold
@@ -132,9 +139,9 @@ def _in_centre_third(camera, point) -> bool:
 
 
 def test_follow_camera_keeps_the_drone_in_the_centre_third_during_a_figure8(page, station):
+    _airborne(page, station)
     page.get_by_role("button", name="Follow", exact=True).click()
-    page.get_by_role("combobox").nth(1).click()
-    page.get_by_role("option", name=FIGURE8_FA).click()
+    station.panels.mission_panel.mission.value = FIGURE8_FA  # the mission picked (the dropdown is shared)
     page.get_by_role("button", name="Start", exact=True).click()
     wait_until(lambda: station.missions.running(station.vehicle), 10.0, "the mission")
     client = next(iter(station.server.get_clients().values()))
