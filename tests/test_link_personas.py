@@ -88,6 +88,11 @@ def test_fly_each_autopilot_by_its_contract(autopilot):
             assert gcs.get_parameter(param).parameter.value == pytest.approx(value)
             r = gcs.set_parameter(param, 1e9)
             assert not r.accepted and r.parameter.value == pytest.approx(value), r.message
+            # the FLOAT controller's gains too (on the FLOAT component when it is one of its own)
+            assert {"FLT_POS_KP_Z", "FLT_RATE_KP_R"} <= names
+            r = gcs.set_parameter("FLT_POS_KP_Z", 2.5)
+            assert r.accepted, r.message
+            assert wait_until(lambda: sim.get_parameter("FLT_POS_KP_Z").parameter.value == pytest.approx(2.5), 1)
 
             # arm, take off, fly to a point and hold it within 10 cm, land (it disarms itself)
             assert gcs.arm().accepted and wait_until(lambda: gcs.state().armed, 3)

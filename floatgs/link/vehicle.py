@@ -66,6 +66,8 @@ class MavlinkVehicle(FlightCommands):
         self.decoder = TelemetryDecoder(system_id=vehicle_system_id)
         self.params = ParamClient(self._send, lambda: self.decoder.target, self._bytewise,
                                   timeout_s=command_timeout_s, retries=command_retries)
+        self.float_params = ParamClient(self._send, self._separate_float_component, lambda: False,
+                                        timeout_s=command_timeout_s, retries=command_retries)
         self._endpoint: Endpoint | None = None
         self._lock = threading.Lock()  # guards the fields shared with callers below
         self._cmd_lock = threading.Lock()  # one command in flight at a time
@@ -196,6 +198,11 @@ class MavlinkVehicle(FlightCommands):
         return CommandResult(True, f"following vehicle {system_id}")
 
     # -- commands ------------------------------------------------------------------------------------
+    def _separate_float_component(self) -> tuple[int, int] | None:
+        """The FLOAT component when it is not the flight controller itself (it then has parameters of its own)."""
+        d = self.decoder
+        return d.float_target if d.float_target != d.target else None
+
     def _bytewise(self) -> bool:
         kind = self.decoder.autopilot_kind
         return bool(kind and kind.bytewise_params)
@@ -396,6 +403,8 @@ class MavlinkVehicle(FlightCommands):
                 wait.event.set()
         elif mtype == "PARAM_VALUE" and from_fc:
             self.params.on_param_value(msg)
+        elif mtype == "PARAM_VALUE" and src == self._separate_float_component():
+            self.float_params.on_param_value(msg)
         return from_fc and mtype == "HEARTBEAT"
 
     def _request_streams(self, ep: Endpoint) -> None:

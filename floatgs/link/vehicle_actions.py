@@ -24,6 +24,7 @@ class FlightCommands:
 
     decoder: TelemetryDecoder
     params: ParamClient
+    float_params: ParamClient
     mode_confirm_s: float
     home_m: tuple[float, float, float] | None
     _stream_since: float
@@ -144,17 +145,30 @@ class FlightCommands:
 
     # -- Parameters ------------------------------------------------------------------------------------
     def fetch_parameters(self) -> ParamList:
-        return self.params.fetch()
+        """The flight controller's parameters and, when it is a component of its own, the FLOAT
+        computer's (the controller gains)."""
+        fc = self.params.fetch()
+        if self._separate_float_component() is None:
+            return fc
+        fl = self.float_params.fetch()
+        message = f"{fc.message}; FLOAT component: {fl.message}"
+        return ParamList(fc.complete and fl.complete, message, fc.parameters + fl.parameters)
+
+    def _client(self, name: str) -> ParamClient:
+        """Which component holds `name`: the FLOAT computer if it reported it, else the flight controller."""
+        if self._separate_float_component() is not None and str(name).strip() in self.float_params.values:
+            return self.float_params
+        return self.params
 
     def get_parameter(self, name: str) -> ParamResult:
         try:
-            return self.params.get(name)
+            return self._client(name).get(name)
         except ValueError as exc:
             return ParamResult(False, str(exc))
 
     def set_parameter(self, name: str, value: float) -> ParamResult:
         try:
-            return self.params.set(name, value)
+            return self._client(name).set(name, value)
         except ValueError as exc:
             return ParamResult(False, str(exc))
 
@@ -168,3 +182,5 @@ class FlightCommands:
     def _stop_stream(self) -> Setpoint | None: ...
 
     def _disarm(self, force: float, label: str) -> CommandResult: ...
+
+    def _separate_float_component(self) -> tuple[int, int] | None: ...
