@@ -88,7 +88,7 @@ def test_html_from_the_vehicle_and_the_user_stays_text(tmp_path, monkeypatch):
 
 
 def test_another_page_cannot_frame_the_ui():
-    station = GroundStation(port=free_port(), scene="empty")
+    station = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene="empty")
     try:
         with chromium() as browser:
             page = browser.new_page()

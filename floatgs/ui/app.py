@@ -31,6 +31,7 @@ from floatgs.ui.message_filter import MessageFilter
 from floatgs.ui.missions import MissionControl
 from floatgs.ui.ownership import ControlOwnership
 from floatgs.ui.panels import Panels
+from floatgs.ui.pilot_view import PilotView
 from floatgs.ui.recording import Recorder
 from floatgs.ui.scene_view import SceneView
 from floatgs.ui.security import Access, HandshakeGate, Role, drop_share_handlers, gated_server
@@ -97,10 +98,12 @@ class GroundStation:
         self.recorder = Recorder(recordings_dir)
         self.history = TelemetryHistory(window_s=10.0, capacity=int(12 * PLOT_HZ))
         self.source = "Simulation"
+        self.address = ""
         self.scene_names = available_scenes()
         self.scene_name = scene if scene is not None else default_scene()
         self.scene_spec = scene_spec(self.scene_name)
-        self.workspace = scene_workspace(self.scene_spec, standing_height_m(self.params))
+        self.standing_height_m = standing_height_m(self.params)  # the CoM's height on the floor
+        self.workspace = scene_workspace(self.scene_spec, self.standing_height_m)
         self.caps = Capabilities.of(sources.simulated(self.scene_spec))
         self._vehicle_lock = threading.RLock()
         self._stop = threading.Event()
@@ -129,6 +132,7 @@ class GroundStation:
         self.set_lighting(high_quality=False)
         self.scene_view = SceneView(self.server.scene)
         self.drone_view = DroneView(self.server.scene, self.params)
+        self.pilot = PilotView(self)
         self.panels = Panels(self)
         self.server.on_client_connect(self.panels.client_connected)
         self.server.on_client_disconnect(self.panels.client_disconnected)
@@ -172,7 +176,7 @@ class GroundStation:
         if self.source == "Simulation":
             self.use_vehicle(self.sources.simulated(spec), "Simulation")
         self.scene_name, self.scene_spec = scene, spec
-        self.workspace = scene_workspace(spec, standing_height_m(self.params))
+        self.workspace = scene_workspace(spec, self.standing_height_m)
         self._show_scene()
 
     def _show_scene(self) -> None:
@@ -194,15 +198,14 @@ class GroundStation:
             eye = (target[0] - d, target[1] + 0.25 * d, target[2] + 0.55 * d)
         self.server.initial_camera.position = eye
         self.server.initial_camera.look_at = tuple(target)
-        for client in self.server.get_clients().values():
-            client.camera.position = eye
-            client.camera.look_at = tuple(target)
+        self.pilot.frame_drone()
 
-    def use_vehicle(self, vehicle: Vehicle, source: str) -> None:
-        """Make the (running) `vehicle` current, its capabilities checked once, and close the previous one."""
+    def use_vehicle(self, vehicle: Vehicle, source: str, address: str = "") -> None:
+        """Make the (running) `vehicle` current, its capabilities checked once, and close the previous
+        one; `address`: where it is (a MAVLink connection string), for the views."""
         caps = Capabilities.of(vehicle)
         with self._vehicle_lock:
-            old, self.caps, self.source = self.caps, caps, source
+            old, self.caps, self.source, self.address = self.caps, caps, source, address
         if self.missions.streamer:
             self.missions.stop(old)
         try:
@@ -215,6 +218,7 @@ class GroundStation:
         self.history.clear()
         self.reset_rmse()
         self.scene_view.clear_dynamic()
+        self.pilot.vehicle_changed()
 
     def reset_rmse(self) -> None:
         self.rmse_sum_m2, self.rmse_n = 0.0, 0
@@ -304,6 +308,7 @@ class GroundStation:
         snap = caps.snapshots.scene_snapshot() if caps.snapshots is not None else None
         with self.server.atomic():
             self.drone_view.update(state, dt)
+            self.pilot.frame(state)
             self.scene_view.update_reference(state, trail and self.show_trails)
             self.scene_view.update_snapshot(snap)
         self.recorder.add(state)

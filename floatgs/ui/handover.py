@@ -10,7 +10,7 @@ from __future__ import annotations
 import threading
 from typing import TYPE_CHECKING, Any
 
-from floatgs.ui.notices import notify
+from floatgs.ui.notifier import notify
 from floatgs.ui.ownership import Handover, Request
 
 if TYPE_CHECKING:

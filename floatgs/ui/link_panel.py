@@ -11,7 +11,7 @@ from __future__ import annotations
 import math
 from typing import TYPE_CHECKING, Any
 
-from floatgs.ui.notices import notify
+from floatgs.ui.notifier import notify
 from floatgs.ui.text import plain
 from floatgs.vehicle import AutopilotModes, LinkStatus, VehicleChoice
 

@@ -144,6 +144,8 @@ class MissionControl:
 
     def __init__(self) -> None:
         self.streamer: SetpointStreamer | None = None
+        self.name = ""  # the mission last started, and its duration (for the progress shown)
+        self.duration_s = math.nan
 
     def start(self, caps: Capabilities, trajectory: Trajectory, name: str) -> CommandResult:
         vehicle = caps.vehicle
@@ -154,6 +156,7 @@ class MissionControl:
             return CommandResult(False, f"{name} switches FA / UA, which needs a FLOAT controller on the "
                                  "vehicle; none reports on this link")
         self.stop(caps)
+        self.name, self.duration_s = name, trajectory.duration_s
         if caps.missions is not None:
             return caps.missions.start_mission(trajectory, name)
         self.streamer = SetpointStreamer(vehicle, trajectory, name=name)

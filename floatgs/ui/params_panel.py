@@ -9,7 +9,7 @@ import math
 import threading
 from typing import TYPE_CHECKING, Any
 
-from floatgs.ui.notices import notify
+from floatgs.ui.notifier import notify
 from floatgs.ui.text import plain
 from floatgs.vehicle import Parameter, Parameters
 

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from floatgs.replay.source import SPEEDS, LogPlayback, ReplayVehicle, read_log
-from floatgs.ui.notices import notify
+from floatgs.ui.notifier import notify
 from floatgs.ui.text import plain
 
 if TYPE_CHECKING:
