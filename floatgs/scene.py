@@ -27,6 +27,7 @@ MAX_DURATION_S = 3600.0
 MAX_SPEED_M_S = 5.0  # a waypoint reached faster than this on average is not a flight
 MAX_CLOTH_NODES = 100  # per side: the cloth's cost grows with nodes_y × nodes_z
 MODES = ("fa", "ua")
+EMPTY_SCENE = "empty"  # the name of the world with a floor only (no scene file)
 
 
 # --- drawable geometry -----------------------------------------------------------------------------

@@ -23,7 +23,7 @@ import viser
 from floatgs.airframe.geometry import standing_height_m
 from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.control.tilt import TiltLimiter
-from floatgs.scene import SceneSpec, list_scenes, load_scene
+from floatgs.scene import EMPTY_SCENE, SceneSpec, list_scenes, load_scene
 from floatgs.ui.drone_view import DroneView
 from floatgs.ui.history import TelemetryHistory
 from floatgs.ui.limits import Workspace
@@ -44,7 +44,6 @@ RENDER_HZ = 50.0
 PLOT_HZ = 20.0
 STATUS_HZ = 4.0
 TRAIL_HZ = 10.0
-EMPTY_SCENE = "empty"
 
 
 @dataclass(frozen=True)

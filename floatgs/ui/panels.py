@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING, Any
 import viser
 
 from floatgs.control.so3 import quat_to_rpy
+from floatgs.scene import EMPTY_SCENE
 from floatgs.ui.actions_panel import ActionsPanel
 from floatgs.ui.client_fields import ClientFields
 from floatgs.ui.confirm import armed_switch_text, ask
@@ -231,8 +232,6 @@ class Panels:
             vehicle.close()
             return
         self.station.use_vehicle(vehicle, "MAVLink", url)
-        from floatgs.ui.app import EMPTY_SCENE
-
         self.station.switch_scene(EMPTY_SCENE)  # its scene is unknown here: draw the floor, not a guess
         # "Connected" comes with the vehicle's first heartbeat (PilotView), not before.
         notify(event.client, "Connecting", f"Listening on {url}: waiting for the vehicle's heartbeat.", "blue", 4.0)
