@@ -71,9 +71,10 @@ def test_take_off_asks_arms_and_climbs_then_land_disarms(page, station):
     time.sleep(0.3)
     assert not station.vehicle.state().armed  # it asks first
     page.get_by_role("button", name="Confirm take off").click()
-    # 0.8 m above the floor where it stood: the CoM 0.146 m higher
-    wait_until(lambda: abs(station.vehicle.state().position_m[2] - 0.946) < 0.03, 20.0, "the drone at 0.8 m")
-    assert station.panels.last_setpoint.position_m[2] == pytest.approx(0.946)  # the sliders show where it goes
+    # 0.8 m above the floor where it stood: the CoM its standing height higher
+    target = station.standing_height_m + 0.8
+    wait_until(lambda: abs(station.vehicle.state().position_m[2] - target) < 0.03, 20.0, "the drone at 0.8 m")
+    assert station.panels.last_setpoint.position_m[2] == pytest.approx(target)  # the sliders show where it goes
     page.locator(".fgs-state-bar", has_text="ARMED").first.wait_for(timeout=5000)
     page.get_by_role("button", name="Land", exact=True).click()
     wait_until(lambda: not station.vehicle.state().armed, 30.0, "landed and disarmed")
