@@ -47,7 +47,7 @@ def test_crossflow_incidence_from_momentum_theory():
 
 
 def test_stall_curve_peaks_at_the_stall_angle_and_falls_to_post_stall():
-    q, sa, w = 4.67, math.radians(21.0), math.radians(6.0)
+    q, sa, w = 4.67, math.radians(21.0), math.radians(6.0)  # a stall angle of its own
     peak = q * math.sin(2 * sa) / 2
     assert stalled_lift(q, math.radians(10.0), sa, 0.6, w, True) == pytest.approx(q * math.sin(math.radians(20)) / 2)
     assert stalled_lift(q, sa, sa, 0.6, w, True) == pytest.approx(peak)
@@ -174,7 +174,7 @@ def test_parameter_draws_are_seeded_and_clipped():
 
 def test_stall_limit_reaches_the_allocator_and_latency_belief_the_estimator():
     build = build_hardware(HW, P, P, seed=0, physics_dt_s=0.001)
-    assert build.model.surfaces.servo_limit_deg == pytest.approx(20.0)  # stall 21° − 1° margin
+    assert build.model.surfaces.servo_limit_deg == pytest.approx(21.0)  # stall 24° − 3° margin
     assert build.model.sensors.mocap_latency_s == HW.mocap.estimator_latency_s
     assert build.plant.mass_kg != P.mass_kg  # drawn
     again = build_hardware(HW, P, P, seed=0, physics_dt_s=0.001)

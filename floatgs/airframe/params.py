@@ -119,6 +119,9 @@ class ControlGains:
     estimator_accel_noise_m_s2: float
     estimator_gate_m: float
     estimator_gate_deg: float
+    rotor_drag_n_s_m: float
+    vane_crossflow_ratio: float
+    rotor_hub_z_m: tuple[float, float]
 
     def validate(self) -> None:
         for key in ("position_kp", "position_kv", "attitude_kr", "rate_kp"):
@@ -131,6 +134,7 @@ class ControlGains:
                     raise ValueError(f"{key}[{i}]: must not be negative, got {v}")
         require_positive(mode_blend_s=self.mode_blend_s, estimator_accel_noise_m_s2=self.estimator_accel_noise_m_s2,
                          estimator_gate_m=self.estimator_gate_m, estimator_gate_deg=self.estimator_gate_deg)
+        require_non_negative(rotor_drag_n_s_m=self.rotor_drag_n_s_m, vane_crossflow_ratio=self.vane_crossflow_ratio)
         for i, v in enumerate(self.gyro_cutoff_hz):
             if not v > 0:
                 raise ValueError(f"gyro_cutoff_hz[{i}]: must be positive, got {v}")

@@ -42,6 +42,32 @@ def crossflow_incidence(u_normal_m_s: float, wake_speed_m_s: float) -> float:
     return math.atan2(u_normal_m_s, wake_speed_m_s) if wake_speed_m_s > 0.0 else 0.0
 
 
+def vane_incidences(bx: float, by: float, wx: float, wy: float, v1_m_s: float, v2_m_s: float, l1_m: float,
+                    l2_m: float) -> tuple[float, float, float, float]:
+    """The four vanes' incidence shifts (θ1, θ2, δ1, δ2) for the body's airspeed (bx, by) and rates
+    (wx, wy) in the body frame: Δα = atan(u_n / V) with the air relative to a vane at height z,
+    u = −(v + ω × (0, 0, z)), projected on the vane's lift direction; upper vanes (z = l1) in the
+    upper jet V1, lower vanes (z = −l2) in the combined jet V2."""
+    ux1, uy1 = -(bx + wy * l1_m), -(by - wx * l1_m)
+    ux2, uy2 = -(bx - wy * l2_m), -(by + wx * l2_m)
+    return (crossflow_incidence(S2 * (uy1 - ux1), v1_m_s), crossflow_incidence(S2 * (uy2 - ux2), v2_m_s),
+            crossflow_incidence(S2 * (ux1 + uy1), v1_m_s), crossflow_incidence(S2 * (ux2 + uy2), v2_m_s))
+
+
+def hub_h_forces(coefficient_n_s_m: float, hover_thrust_n: float, bx: float, by: float, wx: float, wy: float,
+                 hubs: tuple[tuple[float, float], ...]) -> tuple[float, float, float, float]:
+    """Sum of the rotors' H-forces (`h_force`, at each hub's lateral airspeed v + ω × (0, 0, z)) and
+    their moment about the CoM: (F_x, F_y, τ_x, τ_y) in the body frame; `hubs` are (z, thrust) pairs."""
+    fx = fy = tx = ty = 0.0
+    for z, f in hubs:
+        hx, hy = h_force(coefficient_n_s_m, f, hover_thrust_n, bx + wy * z, by - wx * z)
+        fx += hx
+        fy += hy
+        tx -= z * hy
+        ty += z * hx
+    return fx, fy, tx, ty
+
+
 def stalled_lift(q: float, angle_rad: float, stall_rad: float, post_stall_ratio: float,
                  transition_rad: float, flat_plate: bool) -> float:
     """Lift of a vane in a jet q = Kcs f with stall (N):

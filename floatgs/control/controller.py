@@ -11,6 +11,7 @@ import math
 from typing import NamedTuple
 
 from floatgs.airframe.params import AirframeParams
+from floatgs.airframe.rotor_effects import hub_h_forces, vane_incidences
 from floatgs.airframe.wrench import Allocation, Allocator
 from floatgs.control.attitude import rate_command, rate_torque
 from floatgs.control.flatness import flat_attitude
@@ -67,6 +68,13 @@ class FlightController:
         self._use_kd = any(self.kdw)
         self.gyro_alpha = tuple(1.0 - math.exp(-2.0 * math.pi * hz * control_dt_s) for hz in g.gyro_cutoff_hz)
         self.allocator = Allocator(params)
+        # what the controller models of the rotors' H-force and the vanes' crossflow (0: nothing)
+        self.rotor_drag = g.rotor_drag_n_s_m
+        self.crossflow_ratio = g.vane_crossflow_ratio
+        self.hub_z = g.rotor_hub_z_m
+        r = params.rotors
+        self.wake_k = math.sqrt(2.0 / (r.air_density_kg_m3 * r.disk_area_m2))
+        self.hover_f = 0.5 * self.mass * GRAVITY
         self.modes = ModeManager(mode, g.mode_blend_s)
         self.reset()
 
@@ -82,6 +90,33 @@ class FlightController:
     def hover_trim(self) -> tuple[float, ...]:
         """Actuator values that hold a level hover."""
         return self.allocator.allocate(0.0, 0.0, self.mass * GRAVITY, 0.0, 0.0, 0.0).u
+
+    def _body_velocity(self, R: Mat3, v: Vec3) -> Vec3:
+        return (R[0] * v[0] + R[3] * v[1] + R[6] * v[2], R[1] * v[0] + R[4] * v[1] + R[7] * v[2],
+                R[2] * v[0] + R[5] * v[1] + R[8] * v[2])
+
+    def _cancel_h_force(self, force: Vec3, R: Mat3, v: Vec3, omega: Vec3) -> tuple[Vec3, Vec3]:
+        """The world force plus what cancels the rotors' predicted H-forces (`hub_h_forces` at the
+        estimated airspeed, still air assumed, the last allocation's thrusts), and their moment."""
+        u = self._last_alloc.u if self._last_alloc is not None else (self.hover_f, self.hover_f)
+        bx, by, _ = self._body_velocity(R, v)
+        hx, hy, tx, ty = hub_h_forces(self.rotor_drag, self.hover_f, bx, by, omega[0], omega[1],
+                                      ((self.hub_z[0], u[0]), (self.hub_z[1], u[1])))
+        return ((force[0] - R[0] * hx - R[1] * hy, force[1] - R[3] * hx - R[4] * hy, force[2] - R[6] * hx - R[7] * hy),
+                (tx, ty, 0.0))
+
+    def _cancel_crossflow(self, alloc: Allocation, R: Mat3, v: Vec3, omega: Vec3) -> Allocation:
+        """Each vane's command less its predicted crossflow incidence (`vane_incidences`), so the
+        vane meets the jet at the angle the allocation wanted."""
+        f1, f2, a, b, c, d = alloc.u
+        bx, by, _ = self._body_velocity(R, v)
+        k = self.crossflow_ratio * self.wake_k
+        i1, i2, i3, i4 = vane_incidences(bx, by, omega[0], omega[1], k * math.sqrt(max(f1, 0.0)),
+                                         k * math.sqrt(max(f1 + f2, 0.0)), self.allocator.l1, self.allocator.l2)
+        lim = self.allocator.limit_rad
+        u = (f1, f2, max(-lim, min(lim, a - i1)), max(-lim, min(lim, b - i2)), max(-lim, min(lim, c - i3)),
+             max(-lim, min(lim, d - i4)))
+        return alloc._replace(u=u)
 
     def update(self, p: Vec3, v: Vec3, q: Quat, omega: Vec3, ref: Reference) -> ControlOutput:
         dt = self.dt
@@ -111,6 +146,8 @@ class FlightController:
             pi[2] = lim if z > lim else -lim if z < -lim else z
         force = position_force(p, v, pr, ref.velocity, ref.acceleration, pi, self.kp, self.kv, self.ki,
                                self.drag_per_kg, self.mass)
+        if self.rotor_drag > 0.0:
+            force, h_torque = self._cancel_h_force(force, R, v, omega)
 
         # -- attitude reference: the user's (FA) or from flatness (UA), blended while switching
         if w_ua < 1.0:
@@ -154,6 +191,8 @@ class FlightController:
             tau = tuple(tau[i] - self.kdw[i] * (omega[i] - prev[i]) / dt for i in range(3))
             self._prev_omega = omega
 
+        if self.rotor_drag > 0.0:
+            tau = (tau[0] - h_torque[0], tau[1] - h_torque[1], tau[2])
         alloc = self.allocator.allocate(thrust[0], thrust[1], thrust[2], tau[0], tau[1], tau[2])
         if alloc.lateral_scale < 1.0 and R[8] > 0.3:
             # The servos cannot give all the lateral force: keep the height, let the position drift.
@@ -162,6 +201,8 @@ class FlightController:
             tz = (force[2] - R[6] * k * thrust[0] - R[7] * k * thrust[1]) / R[8]
             thrust = (thrust[0], thrust[1], tz)
             alloc = self.allocator.allocate(thrust[0], thrust[1], tz, tau[0], tau[1], tau[2])
+        if self.crossflow_ratio > 0.0:
+            alloc = self._cancel_crossflow(alloc, R, v, omega)
         self._last_alloc = alloc
         # acceleration this command asks for, in the world (estimator input): R (k Tx, k Ty, Tz) / m
         k = alloc.lateral_scale / self.mass

@@ -25,7 +25,7 @@ from floatgs.airframe.hw_wrench import HardwareWrenchConstants, hardware_wrench
 from floatgs.airframe.params import AirframeParams
 from floatgs.airframe.power import battery_current_a, coaxial_power_w
 from floatgs.airframe.realism import Battery, GroundEffect, Imu, Mocap, ParameterDraws, RealismProfile, Turbulence
-from floatgs.airframe.rotor_effects import ground_effect_ratio
+from floatgs.airframe.rotor_effects import ground_effect_ratio, hub_h_forces, vane_incidences
 from floatgs.control.position import GRAVITY
 from floatgs.sim.sensors import normal_rows
 
@@ -63,7 +63,7 @@ class HardwareBuild:
     profile: RealismProfile
     model: AirframeParams  # what the flight controller is told
     plant: AirframeParams  # what the body is
-    rng: np.random.Generator
+    seed: int
     physics_dt_s: float
     motors: MotorSpec = field(default_factory=MotorSpec)
     servos: ServoSpec = field(default_factory=ServoSpec)
@@ -80,9 +80,13 @@ class HardwareBuild:
     turbulence: Turbulence | None = None
     ground_effect: GroundEffect | None = None
 
+    def rng(self, effect: str) -> np.random.Generator:
+        """The effect's own seeded stream: switching one effect off leaves every other's draws alone."""
+        return np.random.default_rng([self.seed, 0x5EA1, list(INSTALLERS).index(effect)])
+
 
 def _parameter_draws(sec: ParameterDraws, b: HardwareBuild) -> None:
-    b.plant = draw_plant(b.plant, sec, b.rng)
+    b.plant = draw_plant(b.plant, sec, b.rng("parameter_draws"))
 
 
 def _vane_stall(sec, b: HardwareBuild) -> None:
@@ -94,14 +98,32 @@ def _vane_stall(sec, b: HardwareBuild) -> None:
 
 
 def _servos(sec, b: HardwareBuild) -> None:
-    offsets = tuple(float(x) for x in b.rng.standard_normal(4) * math.radians(sec.zero_offset_sigma_deg))
-    phase = int(b.rng.integers(0, 1 << 16))
+    rng = b.rng("servos")
+    offsets = tuple(float(x) for x in rng.standard_normal(4) * math.radians(sec.zero_offset_sigma_deg))
+    phase = int(rng.integers(0, 1 << 16))
     b.servos = ServoSpec(math.radians(sec.backlash_deg), math.radians(sec.deadband_deg), offsets,
                          sec.frame_period_s, phase)
 
 
 def _motors(sec, b: HardwareBuild) -> None:
     b.motors = MotorSpec(True, sec.thrust_coefficient_n_s2, sec.time_constant_s)
+
+
+def _tell_controller(b: HardwareBuild, **gains: object) -> None:
+    """The flight controller models this effect with its nominal constants (identified on the
+    airframe; the drawn plant differs)."""
+    b.model = dataclasses.replace(b.model, control=dataclasses.replace(b.model.control, **gains))
+
+
+def _rotor_drag(sec, b: HardwareBuild) -> None:
+    b.rotor_drag_n_s_m = sec.coefficient_n_s_m
+    hubs = b.profile.hubs
+    _tell_controller(b, rotor_drag_n_s_m=sec.coefficient_n_s_m, rotor_hub_z_m=(hubs.upper_z_m, hubs.lower_z_m))
+
+
+def _vane_crossflow(sec, b: HardwareBuild) -> None:
+    b.crossflow_ratio = sec.wake_speed_ratio
+    _tell_controller(b, vane_crossflow_ratio=sec.wake_speed_ratio)
 
 
 def _coaxial(sec, b: HardwareBuild) -> None:
@@ -125,8 +147,8 @@ def _set(attr: str, value: Callable[[object], object]) -> Callable[[object, Hard
 # effects after it see the drawn plant). A test checks it names exactly the profile's effects.
 INSTALLERS: dict[str, Callable[[object, HardwareBuild], None]] = {
     "parameter_draws": _parameter_draws,
-    "rotor_drag": _set("rotor_drag_n_s_m", lambda s: s.coefficient_n_s_m),
-    "vane_crossflow": _set("crossflow_ratio", lambda s: s.wake_speed_ratio),
+    "rotor_drag": _rotor_drag,
+    "vane_crossflow": _vane_crossflow,
     "vane_stall": _vane_stall,
     "swirl": _set("stator_recovery", lambda s: s.stator_recovery),
     "coaxial": _coaxial,
@@ -143,10 +165,9 @@ INSTALLERS: dict[str, Callable[[object, HardwareBuild], None]] = {
 
 def build_hardware(profile: RealismProfile, model: AirframeParams, plant: AirframeParams, seed: int,
                    physics_dt_s: float) -> HardwareBuild:
-    """Run the installers of the enabled effects, in registry order, on a seeded stream of their own
-    (the ideal plant's sensor noise stream is untouched)."""
-    rng = np.random.default_rng([seed, 0x5EA1])
-    b = HardwareBuild(profile, model, plant, rng, physics_dt_s,
+    """Run the installers of the enabled effects, in registry order, each on a seeded stream of its
+    own (the ideal plant's sensor noise stream is untouched)."""
+    b = HardwareBuild(profile, model, plant, seed, physics_dt_s,
                       motors=MotorSpec(False, profile.motors.thrust_coefficient_n_s2))
     effects = profile.effects()
     for name, install in INSTALLERS.items():
@@ -175,7 +196,7 @@ class HardwarePlant:
         self.wake_k = math.sqrt(2.0 / (r.air_density_kg_m3 * r.disk_area_m2))
         self.ground = build.ground_effect if ground else None
         self.turb = build.turbulence
-        self.turb_noise = normal_rows(build.rng, 3) if self.turb is not None else None
+        self.turb_noise = normal_rows(build.rng("turbulence"), 3) if self.turb is not None else None
         self.wind = [0.0, 0.0, 0.0]
         bat = build.battery
         self.charge = bat.start_charge if bat is not None else 1.0
@@ -237,25 +258,15 @@ class HardwarePlant:
         wx, wy = omega[0], omega[1]
         k = self.build.rotor_drag_n_s_m
         if k > 0.0:
-            for z, f in ((self.z_upper, f1), (self.z_lower, f2)):
-                g = -k * f / self.hover_f
-                hx, hy = g * (bx + wy * z), g * (by - wx * z)
-                fx += hx
-                fy += hy
-                tx -= z * hy
-                ty += z * hx
+            hx, hy, tx, ty = hub_h_forces(k, self.hover_f, bx, by, wx, wy, ((self.z_upper, f1), (self.z_lower, f2)))
+            fx += hx
+            fy += hy
         ratio = self.build.crossflow_ratio
         if ratio > 0.0:
             c1 = self.consts
             v1 = ratio * self.wake_k * math.sqrt(max(f1, 0.0))
             v2 = ratio * self.wake_k * math.sqrt(max(f1 + f2, 0.0))
-            # air relative to each vane, body xy: −(v_air,body + ω × r), r = (0, 0, z)
-            ux1, uy1 = -(bx + wy * c1.l1), -(by - wx * c1.l1)
-            ux2, uy2 = -(bx - wy * c1.l2), -(by + wx * c1.l2)
-            self.incidence = (math.atan2(S2 * (uy1 - ux1), v1) if v1 > 0 else 0.0,
-                              math.atan2(S2 * (uy2 - ux2), v2) if v2 > 0 else 0.0,
-                              math.atan2(S2 * (ux1 + uy1), v1) if v1 > 0 else 0.0,
-                              math.atan2(S2 * (ux2 + uy2), v2) if v2 > 0 else 0.0)
+            self.incidence = vane_incidences(bx, by, wx, wy, v1, v2, c1.l1, c1.l2)
         self.force = (fx, fy, fz)
         self.torque = (tx, ty, 0.0)
         if bat is not None:

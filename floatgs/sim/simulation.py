@@ -116,9 +116,9 @@ class Simulation:
         if build is not None and self.hardware is not None:
             self.actuators = self.hardware.actuators
             if build.mocap is not None:
-                self.mocap = HardwareMocap(truth, build.mocap, self.control_dt, build.rng)
+                self.mocap = HardwareMocap(truth, build.mocap, self.control_dt, build.rng("mocap"))
             if build.imu is not None:
-                self.gyro = self.imu = HardwareImu(truth, build.imu, self.control_dt, build.rng,
+                self.gyro = self.imu = HardwareImu(truth, build.imu, self.control_dt, build.rng("imu"),
                                                    lambda act=self.actuators: act.omega)
         self._prev_velocity: Vec3 = ZERO3
         s, r = self.plant.surfaces, self.plant.rotors
