@@ -21,7 +21,7 @@ from floatgs.airframe.realism import load_realism
 from floatgs.control.trajectories import AttitudeSine, bimodal_figure8
 from floatgs.experiments.attitude import attitude_metrics
 from floatgs.experiments.figure8 import figure8_metrics
-from floatgs.experiments.tracking import TrackingLog, fly, rmse
+from floatgs.experiments.tracking import TrackingLog, fly, rmse, settle
 from floatgs.sim.simulation import SimConfig, Simulation
 
 # (metric, label, unit scale, paper value, band the paper controller is calibrated to)
@@ -72,6 +72,7 @@ def fly_one(f: Flight) -> dict[str, Any]:
     start = traj.sample(0.0)
     config = SimConfig(seed=f.seed, ground=False, realism=profile, controller=f.controller)
     with Simulation(config=config, start_position=start.position, start_rpy=start.rpy) as sim:
+        settle(sim, start)
         log = fly(sim, traj, duration_s=f.seconds)
     if f.experiment == "figure8":
         out = figure8_metrics(log)

@@ -19,6 +19,7 @@ import numpy as np
 from floatgs.airframe.params import AirframeParams, flight_airframes
 from floatgs.airframe.power import energy_j, flight_power_w, flight_soc
 from floatgs.airframe.realism import load_realism
+from floatgs.control.trajectories import Hold
 from floatgs.sim.simulation import SimConfig, Simulation
 
 
@@ -178,6 +179,17 @@ def _fly_into(buf: bytearray, n: int, sim: Simulation, sample: Any, t0: float,
             progress.update(t - t0)
 
 
+SETTLE_S = 3.0  # a flight on a realism profile starts from this long a hover at the first reference
+
+
+def settle(sim: Simulation, start: Any) -> None:
+    """On a non-ideal plant, hover at the reference's start for SETTLE_S before the flight (unlogged):
+    a hardware run begins from a settled hover, not from the model's trim, which the servos' zero
+    offsets and the drawn plant do not hold. The ideal plant starts trimmed and flies at once."""
+    if sim.hardware is not None:
+        fly(sim, Hold(start.position, start.rpy, mode=start.mode), duration_s=SETTLE_S)
+
+
 class TrackingConfig(Protocol):
     """What every tracking experiment's config holds (frozen dataclasses: Figure8Config, AttitudeConfig)."""
 
@@ -217,6 +229,7 @@ def run_tracking_experiment(name: str, trajectory: Any, config: TrackingConfig,
                            realism=load_realism(config.realism), controller=config.controller)
     with Simulation(model, config=sim_config, start_position=start.position, start_rpy=start.rpy,
                     plant=plant) as sim:
+        settle(sim, start)
         log = fly(sim, trajectory, progress=Progress(trajectory.duration_s, config.progress, label=name))
     log.power_w, power = power_metrics(log.t, log.u, plant)
     result: dict[str, Any] = metrics(log)
