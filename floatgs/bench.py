@@ -14,6 +14,8 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+from floatgs.cli import add_realism_argument
+
 RUNS = 5  # median of five: one slow run (a busy host) does not move it
 
 
@@ -39,8 +41,9 @@ class _Timer:
         self.wall_s, self.cpu_s = time.perf_counter() - self.wall0, time.thread_time() - self.cpu0
 
 
-def core_bench() -> dict[str, Any]:
-    """Hover and figure-8 real-time factors, and where one physics step's time goes."""
+def core_bench(realism: str | None = None) -> dict[str, Any]:
+    """Hover and figure-8 real-time factors, and where one physics step's time goes; `figure8_hw_rtf`
+    flies the figure-8 on the realism profile `realism` (None: "hardware", every effect on)."""
     from floatgs.control.trajectories import Hold, bimodal_figure8
     from floatgs.experiments.tracking import fly
     from floatgs.sim.simulation import SimConfig, Simulation
@@ -85,8 +88,19 @@ def core_bench() -> dict[str, Any]:
         finally:
             p.disconnect(cid)
 
+    from floatgs.airframe.realism import load_realism
+
+    hw = load_realism(realism or "hardware")
+
+    def figure8_hw() -> tuple[float, float, float]:
+        with Simulation(config=SimConfig(ground=False, realism=hw), start_position=traj.sample(0.0).position) as sim:
+            with _Timer() as tm:
+                fly(sim, traj)
+        return traj.duration_s, tm.wall_s, tm.cpu_s
+
     out: dict[str, Any] = {}
-    for name, run in (("hover", hover), ("figure8", figure8), ("bare_pybullet", bare_pybullet)):
+    for name, run in (("hover", hover), ("figure8", figure8), ("figure8_hw", figure8_hw),
+                      ("bare_pybullet", bare_pybullet)):
         out[f"{name}_rtf"], out[f"{name}_cpu_rtf"] = _median_rtf(run)
     # the same machine's ceiling in the same run: robust to how busy the host is
     out["figure8_over_bare_pybullet"] = out["figure8_rtf"] / out["bare_pybullet_rtf"]
@@ -108,7 +122,7 @@ PROVIDERS: list[tuple[str | None, str]] = [
     ("soak", "floatgs.ui.soak:soak_bench"),
 ]
 # Options a provider takes as keyword arguments (from the command line), by flag.
-PROVIDER_OPTIONS: dict[str, tuple[str, ...]] = {"soak": ("minutes", "viewers")}
+PROVIDER_OPTIONS: dict[str, tuple[str, ...]] = {"": ("realism",), "soak": ("minutes", "viewers")}
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -121,6 +135,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="also soak the web UI: a pilot flying missions in a loop with --viewers watchers")
     p.add_argument("--minutes", type=float, default=30.0, help="--soak: how long (default 30)")
     p.add_argument("--viewers", type=int, default=5, help="--soak: watching websocket clients (default 5)")
+    add_realism_argument(p)
     p.add_argument("--only", choices=("core", "flags"), help="'flags': only the providers of the given flags")
     p.set_defaults(func=run)
 

@@ -8,6 +8,7 @@ import pytest
 
 from floatgs.airframe.realism import load_realism
 from floatgs.control.trajectories import bimodal_figure8
+from floatgs.experiments.sim_to_paper import Flight, fly_one
 from floatgs.experiments.tracking import fly
 from floatgs.sim.simulation import SimConfig, Simulation
 
@@ -39,3 +40,45 @@ def test_hardware_profile_is_seeded_and_reproducible():
     assert _same(a, b)
     assert not np.array_equal(a.p, c.p)
     assert not _same(a, _fly(SimConfig(ground=False, seed=2)))
+
+
+@pytest.mark.parametrize("extra_latency_s,jitter_s,dropouts", [(0.0, 0.0, 0.01), (0.020, 0.005, 0.05)])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_full_controller_survives_unknown_latency_jitter_and_dropouts(extra_latency_s, jitter_s, dropouts, seed):
+    # FA lap, the switch, and part of the first UA lap: the fast part of the figure-8
+    mocap = dataclasses.replace(HW.mocap, latency_s=HW.mocap.estimator_latency_s + extra_latency_s,
+                                latency_spread_s=0.0, jitter_s=jitter_s, dropout_probability=dropouts)
+    config = SimConfig(ground=False, seed=seed, realism=dataclasses.replace(HW, mocap=mocap))
+    log = _fly(config, seconds=30.0)
+    err = np.linalg.norm(log.pos_error, axis=1)
+    assert np.isfinite(log.p).all() and np.isfinite(log.u).all()
+    assert err.max() < 0.12
+    assert float(np.sqrt(np.mean(err**2))) < (0.02 if extra_latency_s == 0.0 else 0.06)
+
+
+def test_paper_controller_reproduces_the_papers_figures():
+    # the paper's controller with its calibrated gains on the hardware profile (two seeds, full runs)
+    f8 = [fly_one(Flight("figure8", "paper", seed)) for seed in (0, 1)]
+    rmse = np.mean([r["rmse_m"] for r in f8])
+    assert 0.102 * 0.7 <= rmse <= 0.102 * 1.3  # paper: 10.2 cm
+    assert max(r["max_tilt_fa_deg"] for r in f8) < 2.0  # paper: < 2°
+    att = fly_one(Flight("attitude", "paper", 0))
+    assert 1.8 * 0.7 <= att["att_rmse_deg"] <= 1.8 * 1.3  # paper: 1.8°
+    # its error is a lag: mostly in phase with the velocity, as a PD loop without feed-forward has
+    assert np.mean([r["split_velocity_share"] for r in f8]) > 0.5
+
+
+def test_full_controller_beats_the_paper_on_the_hardware_profile():
+    f8 = [fly_one(Flight("figure8", "full", seed)) for seed in (2, 3)]
+    assert all(r["finite"] for r in f8)
+    assert np.mean([r["rmse_m"] for r in f8]) <= 0.02
+    assert np.mean([r["max_tilt_fa_deg"] for r in f8]) <= 0.5
+    att = fly_one(Flight("attitude", "full", 2, seconds=24.0))  # the half with the held peaks
+    assert att["att_rmse_deg"] <= 0.5
+
+
+def test_gap_passes_on_the_hardware_profile():
+    from floatgs.experiments.scene_gap import GapConfig, run_gap
+
+    r = run_gap(GapConfig(realism="hardware", seed=1))
+    assert r["passed"] and r["traversed"] and r["penetrations"] == 0

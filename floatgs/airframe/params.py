@@ -151,6 +151,8 @@ class ControlGains:
     estimator_accel_noise_m_s2: float
     estimator_gate_m: float
     estimator_gate_deg: float
+    estimator_attitude_gain: float
+    estimator_gyro_bias_gain: float
     rotor_drag_n_s_m: float
     vane_crossflow_ratio: float
     rotor_hub_z_m: tuple[float, float]
@@ -166,7 +168,10 @@ class ControlGains:
                     raise ValueError(f"{key}[{i}]: must not be negative, got {v}")
         require_positive(mode_blend_s=self.mode_blend_s, estimator_accel_noise_m_s2=self.estimator_accel_noise_m_s2,
                          estimator_gate_m=self.estimator_gate_m, estimator_gate_deg=self.estimator_gate_deg)
-        require_non_negative(rotor_drag_n_s_m=self.rotor_drag_n_s_m, vane_crossflow_ratio=self.vane_crossflow_ratio)
+        require_non_negative(rotor_drag_n_s_m=self.rotor_drag_n_s_m, vane_crossflow_ratio=self.vane_crossflow_ratio,
+                             estimator_gyro_bias_gain=self.estimator_gyro_bias_gain)
+        if not 0.0 < self.estimator_attitude_gain <= 1.0:
+            raise ValueError(f"estimator_attitude_gain: must be in (0, 1], got {self.estimator_attitude_gain}")
         for i, v in enumerate(self.gyro_cutoff_hz):
             if not v > 0:
                 raise ValueError(f"gyro_cutoff_hz[{i}]: must be positive, got {v}")

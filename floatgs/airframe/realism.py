@@ -157,6 +157,8 @@ class Imu:
     accel_bias_sigma_m_s2: float
     accel_vibration_m_s2: float
     filter_delay_s: float
+    estimator_gyro_bias_gain: float
+    estimator_accel_noise_m_s2: float
 
     def validate(self) -> None:
         require_non_negative(**{f.name: getattr(self, f.name) for f in dataclasses.fields(self)
@@ -175,6 +177,7 @@ class Mocap:
     outlier_position_m: float
     outlier_attitude_deg: float
     estimator_noise_m: float
+    estimator_attitude_gain: float
 
     def validate(self) -> None:
         require_non_negative(latency_s=self.latency_s, latency_spread_s=self.latency_spread_s,
@@ -182,6 +185,8 @@ class Mocap:
                              outlier_position_m=self.outlier_position_m,
                              outlier_attitude_deg=self.outlier_attitude_deg)
         require_positive(estimator_noise_m=self.estimator_noise_m)
+        if not 0.0 < self.estimator_attitude_gain <= 1.0:
+            raise ValueError(f"estimator_attitude_gain: must be in (0, 1], got {self.estimator_attitude_gain}")
         if self.latency_spread_s > self.latency_s:
             raise ValueError("latency_spread_s: must not exceed latency_s (latency cannot be negative)")
         _fraction("dropout_probability", self.dropout_probability)

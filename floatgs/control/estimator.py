@@ -17,7 +17,7 @@ import numpy as np
 import scipy.linalg
 
 from floatgs.airframe.params import AirframeParams
-from floatgs.control.so3 import Quat, Vec3, quat_mul, quat_normalize
+from floatgs.control.so3 import Quat, Vec3, quat_mul, quat_normalize, quat_to_mat
 
 
 def kalman_gains(period_s: float, accel_noise: float, bias_noise: float, pos_noise: float) -> Vec3:
@@ -41,7 +41,6 @@ class StateEstimator:
     correcting the delayed attitude in the body frame and carrying it across the window).
     """
 
-    ATTITUDE_GAIN = 0.1  # fraction of the mocap attitude residual applied per sample
     BIAS_NOISE = 0.5  # m/s²/√s, random walk of the acceleration bias
     RELOCK_SAMPLES = 25  # after this many rejected samples in a row the next one is taken (a real jump)
 
@@ -52,6 +51,10 @@ class StateEstimator:
         self.mocap_every = max(1, int(round(1.0 / (s.mocap_rate_hz * control_dt_s))))
         self.gains = kalman_gains(self.mocap_every * control_dt_s, params.control.estimator_accel_noise_m_s2,
                                   self.BIAS_NOISE, s.mocap_position_noise_m)
+        # complementary filter: the fraction of a mocap attitude residual applied per sample, and the
+        # gyro-bias integrator's gain (rad/s of bias per rad of residual per sample; 0: no bias estimate)
+        self.attitude_gain = params.control.estimator_attitude_gain
+        self.gyro_bias_gain = params.control.estimator_gyro_bias_gain
         # innovation gate: a sample this far from the prediction is an outlier (a marker swap), not news
         self.gate_m = params.control.estimator_gate_m
         self.gate_sin_half = math.sin(0.5 * math.radians(params.control.estimator_gate_deg))
@@ -76,6 +79,7 @@ class StateEstimator:
         self.s2 = [0.0, 0.0, 0.0]
         self._ticks = 0
         self._gyro: Vec3 = (0.0, 0.0, 0.0)
+        self.gyro_bias = [0.0, 0.0, 0.0]
         self.rejected = 0
 
     @property
@@ -123,12 +127,24 @@ class StateEstimator:
             # residual in the world frame, r = qm ⊗ q⁻¹; its vector part is sin(angle/2) along the axis,
             # the half rotation vector to third order in the milliradian residuals of a mocap sample
             rw, rx, ry, rz = quat_mul(qm, (w, -x, -y, -z))
-            k = self.ATTITUDE_GAIN if rw >= 0.0 else -self.ATTITUDE_GAIN  # the short way round
+            k = self.attitude_gain if rw >= 0.0 else -self.attitude_gain  # the short way round
             self.correction = quat_normalize(quat_mul((1.0, k * rx, k * ry, k * rz), c))
+            if self.gyro_bias_gain:
+                # Mahony's integral term: a residual that persists is a gyro bias; in the body frame,
+                # b ← b − k_b Rᵀ (2 r) (the estimate runs ahead of the mocap where the gyro reads high)
+                kb2 = 2.0 * self.gyro_bias_gain * (1.0 if rw >= 0.0 else -1.0)
+                m = quat_to_mat(w, x, y, z)
+                gb = self.gyro_bias
+                gb[0] -= kb2 * (m[0] * rx + m[3] * ry + m[6] * rz)
+                gb[1] -= kb2 * (m[1] * rx + m[4] * ry + m[7] * rz)
+                gb[2] -= kb2 * (m[2] * rx + m[5] * ry + m[8] * rz)
         kdt = self.latency_ticks * dt
         dt2 = dt * dt
         hb = 0.5 * kdt * kdt
         s1, s2 = self.s1, self.s2
+        if self.gyro_bias_gain:
+            gb = self.gyro_bias
+            gyro = (gyro[0] - gb[0], gyro[1] - gb[1], gyro[2] - gb[2])
         self._gyro = gyro
         return ((p[0] + kdt * v[0] + dt2 * s2[0] + hb * b[0], p[1] + kdt * v[1] + dt2 * s2[1] + hb * b[1],
                  p[2] + kdt * v[2] + dt2 * s2[2] + hb * b[2]),

@@ -16,16 +16,18 @@ from typing import Any
 RUNS = 3
 
 
-def scene_bench() -> dict[str, Any]:
+def scene_bench(realism: str | None = None) -> dict[str, Any]:
+    """The scenes' figures, on the realism profile `realism` (None: ideal)."""
     from floatgs.experiments.scene_curtain import CurtainConfig, run_curtain
     from floatgs.experiments.scene_gap import GapConfig, run_gap
     from floatgs.experiments.scene_watering import WateringConfig, run_watering
 
+    r = realism or "ideal"
     cases = {
-        "gap": (lambda: run_gap(GapConfig()), "sim_s", "flight_wall_s", "flight_cpu_s"),
-        "curtain": (lambda: run_curtain(CurtainConfig(station=False)), "mission_sim_s", "mission_flight_wall_s",
-                    "mission_flight_cpu_s"),
-        "watering": (lambda: run_watering(WateringConfig()), "sim_s", "flight_wall_s", "flight_cpu_s"),
+        "gap": (lambda: run_gap(GapConfig(realism=r)), "sim_s", "flight_wall_s", "flight_cpu_s"),
+        "curtain": (lambda: run_curtain(CurtainConfig(station=False, realism=r)), "mission_sim_s",
+                    "mission_flight_wall_s", "mission_flight_cpu_s"),
+        "watering": (lambda: run_watering(WateringConfig(realism=r)), "sim_s", "flight_wall_s", "flight_cpu_s"),
     }
     out: dict[str, Any] = {}
     for name, (run, sim_key, wall_key, cpu_key) in cases.items():

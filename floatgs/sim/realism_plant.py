@@ -135,6 +135,13 @@ def _mocap(sec: Mocap, b: HardwareBuild) -> None:
     s = b.model.sensors
     b.model = dataclasses.replace(b.model, sensors=dataclasses.replace(
         s, mocap_latency_s=sec.estimator_latency_s, mocap_position_noise_m=sec.estimator_noise_m))
+    _tell_controller(b, estimator_attitude_gain=sec.estimator_attitude_gain)
+
+
+def _imu(sec: Imu, b: HardwareBuild) -> None:
+    b.imu = sec
+    _tell_controller(b, estimator_gyro_bias_gain=sec.estimator_gyro_bias_gain,
+                     estimator_accel_noise_m_s2=sec.estimator_accel_noise_m_s2)
 
 
 def _set(attr: str, value: Callable[[object], object]) -> Callable[[object, HardwareBuild], None]:
@@ -156,7 +163,7 @@ INSTALLERS: dict[str, Callable[[object, HardwareBuild], None]] = {
     "motors": _motors,
     "battery": _set("battery", lambda s: s),
     "servos": _servos,
-    "imu": _set("imu", lambda s: s),
+    "imu": _imu,
     "mocap": _mocap,
     "turbulence": _set("turbulence", lambda s: s),
     "ground_effect": _set("ground_effect", lambda s: s),
