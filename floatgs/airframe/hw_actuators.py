@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 
 from floatgs.airframe.params import AirframeParams
-from floatgs.airframe.servo_effects import backlash, deadband, frame_ticks
+from floatgs.airframe.servo_effects import deadband, frame_ticks
 
 
 @dataclass(frozen=True)
@@ -78,30 +78,48 @@ class HardwareActuators:
                         lim if d > lim else -lim if d < -lim else d]
 
     def step(self) -> list[float]:
+        """Advance one physics step; returns the actuator state (the live list). Unrolled: it runs
+        twice a control tick (the loops and the per-servo calls of `backlash`/`deadband` cost more
+        than the arithmetic)."""
         x, cmd, al, dt = self.state, self.command, self.motor_alpha, self.dt_s
         w, wd, kf = self.omega, self.omega_dot, self.kf
         if self.speed_lag:
-            for i in (0, 1):
-                d = (math.sqrt(cmd[i] / kf) - w[i]) * al
-                w[i] += d
-                wd[i] = d / dt
-                x[i] = kf * w[i] * w[i]
+            d = (math.sqrt(cmd[0] / kf) - w[0]) * al
+            w[0] += d
+            wd[0] = d / dt
+            x[0] = kf * w[0] * w[0]
+            d = (math.sqrt(cmd[1] / kf) - w[1]) * al
+            w[1] += d
+            wd[1] = d / dt
+            x[1] = kf * w[1] * w[1]
         else:
-            for i in (0, 1):
-                x[i] += (cmd[i] - x[i]) * al
-                new = math.sqrt(x[i] / kf) if x[i] > 0.0 else 0.0
-                wd[i] = (new - w[i]) / dt
-                w[i] = new
+            x[0] += (cmd[0] - x[0]) * al
+            x[1] += (cmd[1] - x[1]) * al
+            n0 = math.sqrt(x[0] / kf) if x[0] > 0.0 else 0.0
+            n1 = math.sqrt(x[1] / kf) if x[1] > 0.0 else 0.0
+            wd[0], wd[1] = (n0 - w[0]) / dt, (n1 - w[1]) / dt
+            w[0], w[1] = n0, n1
+        tgt, sh = self.target, self.shaft
         self.ticks += 1
-        tgt, sh, off = self.target, self.shaft, self.offsets
-        if self.ticks >= self.frame:
+        if self.ticks >= self.frame:  # a PWM frame: the commands (plus zero offsets) through the deadband
             self.ticks = 0
-            band = self.band
-            for i in range(4):
+            off, band = self.offsets, self.band
+            for i in (0, 1, 2, 3):
                 tgt[i] = deadband(tgt[i], cmd[i + 2] + off[i], band)
-        g, mx, play = self.servo_gain, self.servo_step_max, self.play
-        for i in range(4):
-            d = (tgt[i] - sh[i]) * g
-            sh[i] += mx if d > mx else -mx if d < -mx else d
-            x[i + 2] = backlash(x[i + 2], sh[i], play) if play > 0.0 else sh[i]
+        g, mx, h = self.servo_gain, self.servo_step_max, 0.5 * self.play
+        d0, d1, d2, d3 = (tgt[0] - sh[0]) * g, (tgt[1] - sh[1]) * g, (tgt[2] - sh[2]) * g, (tgt[3] - sh[3]) * g
+        s0 = sh[0] + (mx if d0 > mx else -mx if d0 < -mx else d0)
+        s1 = sh[1] + (mx if d1 > mx else -mx if d1 < -mx else d1)
+        s2 = sh[2] + (mx if d2 > mx else -mx if d2 < -mx else d2)
+        s3 = sh[3] + (mx if d3 > mx else -mx if d3 < -mx else d3)
+        sh[0], sh[1], sh[2], sh[3] = s0, s1, s2, s3
+        # backlash: the vane follows the shaft only across the play (see `backlash`)
+        v = x[2]
+        x[2] = s0 - h if v < s0 - h else s0 + h if v > s0 + h else v
+        v = x[3]
+        x[3] = s1 - h if v < s1 - h else s1 + h if v > s1 + h else v
+        v = x[4]
+        x[4] = s2 - h if v < s2 - h else s2 + h if v > s2 + h else v
+        v = x[5]
+        x[5] = s3 - h if v < s3 - h else s3 + h if v > s3 + h else v
         return x

@@ -39,14 +39,15 @@ def hardware_wrench(f1: float, f2: float, th1: float, th2: float, de1: float, de
     q2 = c.kcs * (f1e + f2e)
     a1, a2, a3, a4 = th1 + incidence[0], th2 + incidence[1], de1 + incidence[2], de2 + incidence[3]
     st = c.stall
-    if st is not None:
+    if st is not None and not (-st[0] <= a1 <= st[0] and -st[0] <= a2 <= st[0] and -st[0] <= a3 <= st[0]
+                               and -st[0] <= a4 <= st[0]):
         sa, ratio, width = st
         flat = c.flat_plate
         a = stalled_lift(q1, a1, sa, ratio, width, flat)
         b = stalled_lift(q2, a2, sa, ratio, width, flat)
         cc = stalled_lift(q1, a3, sa, ratio, width, flat)
         d = stalled_lift(q2, a4, sa, ratio, width, flat)
-    elif c.flat_plate:
+    elif c.flat_plate:  # below the stall the lift is the model's
         a = q1 * math.sin(2.0 * a1) * 0.5
         b = q2 * math.sin(2.0 * a2) * 0.5
         cc = q1 * math.sin(2.0 * a3) * 0.5

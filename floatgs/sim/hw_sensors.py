@@ -115,18 +115,21 @@ class HardwareImu:
         n = self._n = self.noise()
         w = self.rotor_speeds()
         ph, dt = self.phase, self.dt
-        ph[0] = (ph[0] + w[0] * dt) % (2.0 * math.pi)
-        ph[1] = (ph[1] + w[1] * dt) % (2.0 * math.pi)
-        s1, s2 = math.sin(ph[0]), math.sin(ph[1])
+        p0, p1 = ph[0] + w[0] * dt, ph[1] + w[1] * dt
+        if p0 > 6.283185307179586:
+            p0 -= 6.283185307179586
+        if p1 > 6.283185307179586:
+            p1 -= 6.283185307179586
+        ph[0], ph[1] = p0, p1
+        s1, s2 = math.sin(p0), math.sin(p1)
         self._sin = (s1, s2)
         b, rw, s, v = self.bias, self.walk, self.sigma, self.vib
         (ax, ay, az), (bx, by, bz) = self.dirs
-        b[0] += rw * n[6]
-        b[1] += rw * n[7]
-        b[2] += rw * n[8]
-        g = (omega_body[0] + b[0] + v * (ax * s1 + bx * s2) + s * n[0],
-             omega_body[1] + b[1] + v * (ay * s1 + by * s2) + s * n[1],
-             omega_body[2] + b[2] + v * (az * s1 + bz * s2) + s * n[2])
+        b0, b1, b2 = b[0] + rw * n[6], b[1] + rw * n[7], b[2] + rw * n[8]
+        b[0], b[1], b[2] = b0, b1, b2
+        g = (omega_body[0] + b0 + v * (ax * s1 + bx * s2) + s * n[0],
+             omega_body[1] + b1 + v * (ay * s1 + by * s2) + s * n[1],
+             omega_body[2] + b2 + v * (az * s1 + bz * s2) + s * n[2])
         if not self.delay:
             return g
         q = self.queue

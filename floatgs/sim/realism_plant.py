@@ -205,6 +205,8 @@ class HardwarePlant:
         self.turb = build.turbulence
         self.turb_noise = normal_rows(build.rng("turbulence"), 3) if self.turb is not None else None
         self.wind = [0.0, 0.0, 0.0]
+        self._turb_ticks = 0
+        self._turb_ab = (1.0, 0.0)
         bat = build.battery
         self.charge = bat.start_charge if bat is not None else 1.0
         self.voltage_v = self.open_circuit_v() if bat is not None else math.nan
@@ -239,8 +241,13 @@ class HardwarePlant:
         w = self.wind
         t = self.turb
         if t is not None:
-            speed = math.sqrt((v[0] - w[0]) ** 2 + (v[1] - w[1]) ** 2 + (v[2] - w[2]) ** 2)
-            a, b = dryden_coefficients(t.sigma_m_s, t.length_scale_m, max(speed, t.min_airspeed_m_s), self.dt)
+            self._turb_ticks -= 1
+            if self._turb_ticks <= 0:  # the filter's time scale L/V follows the airspeed every 20 ms
+                self._turb_ticks = 10
+                speed = math.sqrt((v[0] - w[0]) ** 2 + (v[1] - w[1]) ** 2 + (v[2] - w[2]) ** 2)
+                self._turb_ab = dryden_coefficients(t.sigma_m_s, t.length_scale_m,
+                                                    max(speed, t.min_airspeed_m_s), self.dt)
+            a, b = self._turb_ab
             n = self.turb_noise()
             w[0], w[1], w[2] = a * w[0] + b * n[0], a * w[1] + b * n[1], a * w[2] + b * n[2]
         ax, ay, az = v[0] - w[0], v[1] - w[1], v[2] - w[2]  # airspeed, world
