@@ -11,6 +11,8 @@ import threading
 import time
 from typing import Any
 
+from floatgs.cli import add_realism_argument
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("sitl", help="run the simulated drone as a MAVLink vehicle (docs/mavlink.md)")
@@ -29,6 +31,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--system-id", type=int, default=1, help="MAVLink system id (default 1)")
     p.add_argument("--tlog", default=None, help="record the vehicle side of the link to this .tlog file")
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line on exit")
+    add_realism_argument(p)
     p.set_defaults(func=run_sitl)
 
     c = sub.add_parser("connect", help="headless ground station: connect and report what talks")
@@ -88,7 +91,11 @@ def run_sitl(args: argparse.Namespace) -> int:
         raise ValueError(f"--system-id: must be 1..254, got {args.system_id}")
     check_passphrase(args.signing_passphrase)
     state = args.signing_state or (default_signing_state(args.system_id) if args.signing_passphrase else None)
-    vehicle = SimulatedVehicle(**_vehicle_kwargs(args.scene))
+    from floatgs.airframe.realism import load_realism
+    from floatgs.sim.simulation import SimConfig
+
+    config = SimConfig(realism=load_realism(args.realism or "ideal"))
+    vehicle = SimulatedVehicle(config=config, **_vehicle_kwargs(args.scene))
     server = SitlServer(vehicle, args.connect, args.signing_passphrase, failsafe_land_s=args.failsafe_land_s,
                         system_id=args.system_id, tlog_path=args.tlog, autopilot=args.autopilot,
                         signing_state=state)

@@ -61,10 +61,14 @@ def default_scene() -> str:
     return "gap" if "gap" in names else names[0]
 
 
-def make_simulated_vehicle(scene: str | None) -> tuple[Any, Any]:
-    """A started-later SimulatedVehicle in `scene` (None / "empty": a floor only) and its SceneSpec."""
+def make_simulated_vehicle(scene: str | None, realism: str = "ideal") -> tuple[Any, Any]:
+    """A started-later SimulatedVehicle in `scene` (None / "empty": a floor only) and its SceneSpec,
+    its plant on the realism profile `realism` ("ideal", "hardware" or a TOML)."""
+    from floatgs.airframe.realism import load_realism
+    from floatgs.sim.simulation import SimConfig
     from floatgs.sim.vehicle import SimulatedVehicle
 
+    config = SimConfig(realism=load_realism(realism))
     spec = None
     if scene and scene != EMPTY_SCENE:
         mod = scene_module()
@@ -73,8 +77,8 @@ def make_simulated_vehicle(scene: str | None) -> tuple[Any, Any]:
         spec = mod.load_scene(scene)
         if "scene" not in inspect.signature(SimulatedVehicle).parameters:
             raise ValueError(f"scene: the simulated vehicle cannot build scenes yet; use '{EMPTY_SCENE}'")
-        return SimulatedVehicle(scene=spec), spec
-    return SimulatedVehicle(), None
+        return SimulatedVehicle(config=config, scene=spec), spec
+    return SimulatedVehicle(config=config), None
 
 
 def scene_workspace(spec: Any | None) -> Workspace:
@@ -95,8 +99,9 @@ class GroundStation:
 
     def __init__(self, host: str = "127.0.0.1", port: int = 8080, scene: str | None = None,
                  params: AirframeParams | None = None, recordings_dir: str = "recordings",
-                 access: Access | None = None) -> None:
+                 access: Access | None = None, realism: str = "ideal") -> None:
         self.access = access or Access.create()
+        self.realism = realism  # the simulated plant's realism profile
         self.params = params or load_airframe()
         self.tilt = TiltLimiter(self.params)
         self.ownership = ControlOwnership()
@@ -171,7 +176,7 @@ class GroundStation:
         if scene not in known:
             raise ValueError(f"scene: unknown scene {inert(scene, 80)!r}; known: {', '.join(known)}")
         if self.source == "Simulation":
-            vehicle, spec = make_simulated_vehicle(scene)
+            vehicle, spec = make_simulated_vehicle(scene, self.realism)
             self.use_vehicle(vehicle, "Simulation")
         else:
             mod = scene_module()

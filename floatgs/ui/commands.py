@@ -10,6 +10,7 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from floatgs.cli import add_realism_argument
 from floatgs.ui.security import Access, is_loopback, token_from_file
 
 if TYPE_CHECKING:
@@ -35,6 +36,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("serve", help="web UI: fly the simulated drone (or a MAVLink one) from the browser")
     _server_args(p)
     p.add_argument("--scene", default=None, help="scene to start in (default: gap, or an empty world)")
+    add_realism_argument(p)
     p.set_defaults(func=run)
     r = sub.add_parser("replay", help="web UI playing a flown log back (a .tlog or a recording .csv)")
     r.add_argument("file", help="a .tlog (ground station, floatgs sitl, QGroundControl) or a recording .csv")
@@ -84,7 +86,7 @@ def run(args: argparse.Namespace) -> int:
 
     access = _checked(args)
     station = GroundStation(host=args.host, port=args.port, scene=args.scene, recordings_dir=args.recordings,
-                            access=access)
+                            access=access, realism=args.realism or "ideal")
     return _serve(station, f"scene {station.scene_name}")
 
 
