@@ -79,7 +79,10 @@ class RayBackend:
     """Ray tasks, one CPU each: a local cluster (`auto`, loopback only) or a running one (an address)."""
 
     def __init__(self, options: BackendOptions) -> None:
-        import ray
+        try:
+            import ray
+        except ImportError as exc:
+            raise ValueError("--ray: Ray is not installed (pip install -e \".[sweep]\")") from exc
 
         self.ray = ray
         self.workers = options.worker_count

@@ -143,8 +143,11 @@ def run_tune(spec: TuneSpec, out_dir: str | Path | None = None, backend: str = "
              options: BackendOptions = BackendOptions(), trials: int | None = None,
              progress: bool = True) -> dict[str, Any]:
     """Run (or resume) the study until it holds `trials` finished trials; returns the best and its gains."""
-    import optuna
-    from optuna.trial import TrialState
+    try:
+        import optuna
+        from optuna.trial import TrialState
+    except ImportError as exc:
+        raise ValueError("tune: Optuna is not installed (pip install -e \".[sweep]\")") from exc
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     o = spec.options
