@@ -79,7 +79,9 @@ def sweep_bench() -> dict[str, Any]:
     out["dispatch_overhead_ms"] = 1000.0 * statistics.median(dispatch)
     cpu = {k: sum(r["cpu_s"] for r in v) / len(v) for k, v in rows.items()}
     out["sweep_flights_per_min_cpu"] = 60.0 / cpu["pool_1"]  # one worker, on the flights' own CPU time
-    out["sweep_cpu_per_flight_2_over_1"] = cpu["pool_2"] / cpu["pool_1"]  # > 1: two workers slow each other
-    out["ray_cpu_per_flight_over_pool"] = cpu["ray_2"] / cpu["pool_2"]
+    # on the flights' CPU time: < 1 if two workers slow each other's flights (caches, memory), whatever
+    # else the host runs; and Ray's flights against the pool's
+    out["sweep_scaling_cpu"] = cpu["pool_1"] / cpu["pool_2"]
+    out["ray_overhead_cpu"] = cpu["ray_2"] / cpu["pool_2"]
     out["host_load_1min_end"] = os.getloadavg()[0]
     return out
