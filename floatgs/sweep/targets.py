@@ -117,6 +117,7 @@ def run_flight(flight: Any) -> dict[str, Any]:
     status, reason, metrics = "ok", "", {}
     try:
         config = build_config(flight.fly, flight.fixed, flight.params)
+        echoed = {f.name for f in dataclasses.fields(config)}  # a result repeating its config is no metric
         if timed:
             previous = signal.signal(signal.SIGALRM, _alarm)
             signal.setitimer(signal.ITIMER_REAL, flight.timeout_s)
@@ -126,7 +127,7 @@ def run_flight(flight: Any) -> dict[str, Any]:
             if timed:
                 signal.setitimer(signal.ITIMER_REAL, 0.0)
                 signal.signal(signal.SIGALRM, previous)
-        metrics = _metrics(result, set(row) | set(flight.fixed) | {"wall_s", "cpu_s"})
+        metrics = _metrics(result, set(row) | echoed | {"wall_s", "cpu_s"})
         bad = [k for k, v in metrics.items() if not math.isfinite(v)]
         if metrics.get("finite") == 0.0:
             bad.insert(0, "finite")
