@@ -319,3 +319,16 @@ def test_trial_value_is_mean_plus_weighted_worst_or_distance_to_a_target():
     assert trial_value(rows, TuneOptions(objective="rmse_m", target=0.12)) == pytest.approx(0.13)
     assert trial_value(rows, TuneOptions(objective="pull_m", direction="maximize", worst_weight=1.0)) is None
     assert trial_value([*rows, {"flight": 2, "status": "diverged"}], TuneOptions(objective="rmse_m")) is None
+
+
+def test_summary_by_group_of_a_grid_parameter(tmp_path):
+    from floatgs.sweep.results import summarize_groups
+
+    rows = [{"flight": i, "seed": 0, "v": v, "status": "ok", "err": e}
+            for i, (v, e) in enumerate([("a", 1.0), ("b", 10.0), ("a", 3.0), ("b", 30.0)])]
+    g = summarize_groups(rows, ["seed", "v"], ("v",))
+    assert list(g) == ["v=a", "v=b"]
+    assert g["v=a"]["metrics"]["err"]["median"] == 2.0 and g["v=b"]["metrics"]["err"]["mean"] == 20.0
+    with pytest.raises(ConfigError) as err:
+        load_sweep(toy_spec(tmp_path, "[grid]\nx = [0.0, 1.0]\n[summary]\ngroup_by = ['y']"))
+    assert err.value.key == "summary.group_by[0]"

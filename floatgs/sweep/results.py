@@ -145,6 +145,17 @@ def summarize(rows: list[dict[str, Any]], parameters: list[str], maximize: tuple
     return {"flights": len(rows), **{f"flights_{k}": v for k, v in sorted(counts.items())}, "metrics": metrics}
 
 
+def summarize_groups(rows: list[dict[str, Any]], parameters: list[str], group_by: tuple[str, ...],
+                     maximize: tuple[str, ...] = (), paper: dict[str, float] | None = None) -> dict[str, Any]:
+    """`summarize` over the rows of each combination of the `group_by` parameters' values
+    (labelled "name=value, …"), in the order the values first appear."""
+    groups: dict[str, list[dict[str, Any]]] = {}
+    for r in rows:
+        label = ", ".join(f"{g}={r.get(g)}" for g in group_by)
+        groups.setdefault(label, []).append(r)
+    return {label: summarize(rs, parameters, maximize, paper) for label, rs in groups.items()}
+
+
 def sensitivity(rows: list[dict[str, Any]], parameters: list[str]) -> dict[str, dict[str, float]]:
     """Spearman rank correlation of each varied numeric parameter (not the seed) with each metric,
     over the finished flights; a parameter or metric that does not vary has none."""
@@ -178,6 +189,14 @@ def summary_text(summary: dict[str, Any], sens: dict[str, dict[str, float]]) -> 
         paper = f"{m['paper']:.4g}" if "paper" in m else ""
         lines.append(f"{name:28s} {m['mean']:11.4g} {m['median']:11.4g} {m['p5']:11.4g} {m['p95']:11.4g} "
                      f"{m['worst']:11.4g}  {m['worst_seed']!s:>4}   {paper}")
+    groups = summary.get("groups") or {}
+    if groups:
+        names = list(summary["metrics"])
+        lines.append("median by " + ", ".join(k.split("=")[0] for k in next(iter(groups)).split(", ")) + ":")
+        lines.append(f"{'metric':28s} " + " ".join(f"{k.split('=', 1)[1][:11]:>11s}" for k in groups))
+        for name in names:
+            cells = [g["metrics"].get(name, {}).get("median") for g in groups.values()]
+            lines.append(f"{name:28s} " + " ".join(f"{c:11.4g}" if c is not None else f"{'':11s}" for c in cells))
     if sens:
         lines.append("rank correlation (Spearman) of parameter with metric:")
         for p, table in sens.items():

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from floatgs.sweep.backends import Backend, BackendOptions, make_backend
-from floatgs.sweep.results import RowStore, sensitivity, summarize
+from floatgs.sweep.results import RowStore, sensitivity, summarize, summarize_groups
 from floatgs.sweep.spec import Flight, SweepSpec
 
 
@@ -87,6 +87,9 @@ def run_sweep(spec: SweepSpec, out_dir: str | Path | None = None, backend: str =
     wanted = {f.index for f in flights}
     rows = sorted((r for r in store.rows if r["flight"] in wanted), key=lambda r: r["flight"])
     summary = summarize(rows, spec.parameter_names, spec.summary.maximize, spec.paper)
+    if spec.summary.group_by:
+        summary["groups"] = summarize_groups(rows, spec.parameter_names, spec.summary.group_by,
+                                             spec.summary.maximize, spec.paper)
     sens = sensitivity(rows, spec.parameter_names)
     result: dict[str, Any] = {"sweep": spec.header.name, **summary, "sensitivity": sens,
                               "wall_s": time.perf_counter() - wall0, "rows": str(store.path)}

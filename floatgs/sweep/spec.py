@@ -27,6 +27,7 @@
 
     [summary]
     maximize = ["pull_m"]        # metrics where higher is better (their worst seed is their lowest)
+    group_by = ["vehicle"]       # [grid] parameters whose values are also summarised apart
 
 A parameter name is a field of the target's config ("plant_mass_scale", "mode", …) or a controller
 gain, `control.KEY[i,j]` or `paper_control.KEY[i,j]`: components of a gain of the airframe file's
@@ -109,6 +110,7 @@ class Distribution:
 @dataclass(frozen=True)
 class SummaryOptions:
     maximize: tuple[str, ...] = ()
+    group_by: tuple[str, ...] = ()  # also summarise each value of these parameters apart
 
 
 @dataclass(frozen=True)
@@ -181,6 +183,9 @@ def sweep_from_dict(data: dict[str, Any], source: str, extra_sections: tuple[str
             if name in seen:
                 raise ConfigError(source, f"{table}.{name}", f"already set in [{seen[name]}]")
             seen[name] = table
+    for i, name in enumerate(summary.group_by):
+        if name not in grid:
+            raise ConfigError(source, f"summary.group_by[{i}]", f"{name!r} is not a [grid] parameter")
     spec = SweepSpec(header, fixed, grid, random, paper, summary, source)
     flights = tuple(make_flights(spec, fly))
     for f in flights:
