@@ -66,6 +66,8 @@ class MavlinkVehicle(FlightCommands):
         self.decoder = TelemetryDecoder(system_id=vehicle_system_id)
         self.params = ParamClient(self._send, lambda: self.decoder.target, self._bytewise,
                                   timeout_s=command_timeout_s, retries=command_retries)
+        self.float_params = ParamClient(self._send, self._separate_float_component, lambda: False,
+                                        timeout_s=command_timeout_s, retries=command_retries)
         self._endpoint: Endpoint | None = None
         self._lock = threading.Lock()  # guards the fields shared with callers below
         self._cmd_lock = threading.Lock()  # one command in flight at a time
@@ -171,8 +173,15 @@ class MavlinkVehicle(FlightCommands):
 
     # -- several vehicles on one link ----------------------------------------------------------------
     def vehicles_seen(self) -> dict[int, str]:
-        """System id → autopilot of every vehicle heard (to pick one when several speak)."""
-        return self.decoder.systems()
+        """System id → autopilot of every vehicle heard, the one followed and the others on the port
+        (whose packets are otherwise dropped), to pick one when several speak."""
+        from floatgs.link.telemetry import enum_name
+
+        seen = dict(self.decoder.systems())
+        ep = self._endpoint
+        for sysid, (autopilot, _) in (dict(ep.stray_vehicles) if ep is not None else {}).items():
+            seen.setdefault(sysid, enum_name("MAV_AUTOPILOT", autopilot, "MAV_AUTOPILOT_"))
+        return seen
 
     def select_vehicle(self, system_id: int) -> CommandResult:
         """Follow vehicle `system_id` from now on (its next heartbeat locks it)."""
@@ -182,11 +191,18 @@ class MavlinkVehicle(FlightCommands):
             self._setpoint, self._in_control = None, False
             self.decoder.wanted_system = system_id
             self.decoder.target = self.decoder.float_target = None
+            self.decoder.heartbeats = 0
         if self._endpoint is not None:
             self._endpoint.lock_peer(None)
+            self._endpoint.stray_vehicles.clear()
         return CommandResult(True, f"following vehicle {system_id}")
 
     # -- commands ------------------------------------------------------------------------------------
+    def _separate_float_component(self) -> tuple[int, int] | None:
+        """The FLOAT component when it is not the flight controller itself (it then has parameters of its own)."""
+        d = self.decoder
+        return d.float_target if d.float_target != d.target else None
+
     def _bytewise(self) -> bool:
         kind = self.decoder.autopilot_kind
         return bool(kind and kind.bytewise_params)
@@ -387,6 +403,8 @@ class MavlinkVehicle(FlightCommands):
                 wait.event.set()
         elif mtype == "PARAM_VALUE" and from_fc:
             self.params.on_param_value(msg)
+        elif mtype == "PARAM_VALUE" and src == self._separate_float_component():
+            self.float_params.on_param_value(msg)
         return from_fc and mtype == "HEARTBEAT"
 
     def _request_streams(self, ep: Endpoint) -> None:
@@ -438,9 +456,12 @@ class MavlinkVehicle(FlightCommands):
         status = {"connected": connected, "heartbeat_age_s": now - d.last_heartbeat_s, "packet_loss_pct": loss,
                   "vehicle_detected": d.target is not None, "autopilot": d.autopilot_name(), "message": message,
                   "autopilot_mode": d.autopilot_mode(), "float_component": d.float_component,
-                  "components": d.component_list(), "vehicles": d.systems(),
+                  "components": d.component_list(), "vehicles": self.vehicles_seen(),
                   "unhealthy_sensors": d.unhealthy_sensors(), "tlog_warning": tlog_error,
-                  "stray_messages": ep.stray if ep is not None else 0}
+                  "stray_messages": ep.stray if ep is not None else 0,
+                  "status_history": [(now - t, sev, text) for t, sev, text in reversed(d.status_history)],
+                  "message_rates_hz": d.rates.rates_hz(now), "battery_v": state.battery_v,
+                  "battery_pct": d.battery_pct}
         with self._lock:
             self._state, self._status = state, status
             self._published_s = time.monotonic()
