@@ -64,6 +64,7 @@ def run_tune_command(args: argparse.Namespace) -> int:
         print_result(result, True)
     else:
         print(f"best objective {result['best_value']:.6g} (trial {result['best_trial']} of {result['trials']})")
+        print("best parameters: " + ", ".join(f"{k} = {v:.6g}" for k, v in result["best_params"].items()))
         print(result["gains_toml"], end="")
         print(f"figure: {result['png']}")
     return 0

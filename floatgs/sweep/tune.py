@@ -26,6 +26,7 @@ import dataclasses
 import hashlib
 import json
 import math
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -133,6 +134,10 @@ def _trials(study: Any, spec: TuneSpec, store: Any, runner: Any, parallel: int, 
                 study.tell(number, state=TrialState.FAIL)
             else:
                 study.tell(number, value)
+        if progress:
+            complete = [t.value for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))]
+            best = (min if spec.options.direction == "minimize" else max)(complete) if complete else float("nan")
+            sys.stderr.write(f"trials {finished()}/{total} finished, best objective {best:.6g}\n")
 
 
 def _suggest(trial: Any, space: dict[str, Distribution]) -> dict[str, float]:
