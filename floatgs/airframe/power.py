@@ -29,9 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from floatgs.airframe.wake import G
 from floatgs.config import require_non_negative, require_positive
-
-G = 9.81
 
 
 @dataclass(frozen=True)

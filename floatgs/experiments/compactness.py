@@ -18,7 +18,6 @@ import numpy as np
 
 from floatgs.airframe.params import load_airframe
 from floatgs.airframe.power import (
-    G,
     circumscribed_area_m2,
     circumscribed_radius_ratio,
     coaxial_power_w,
@@ -26,7 +25,7 @@ from floatgs.airframe.power import (
     ideal_rotor_power_w,
     rotor_power_w,
 )
-from floatgs.airframe.wake import hexarotor_thrusts
+from floatgs.airframe.wake import G, hexarotor_thrusts
 from floatgs.scene import load_scene
 
 
