@@ -40,6 +40,21 @@ def test_state_carries_power_and_the_battery_draining(vehicle):
     assert later.battery_soc < s.battery_soc and later.energy_wh > s.energy_wh + 0.2
 
 
+def test_state_reports_the_realism_plants_pack_when_it_simulates_one():
+    from floatgs.airframe.realism import load_realism
+
+    v = SimulatedVehicle(config=SimConfig(seed=1, realism=load_realism("hardware")),
+                         start_position=(0.0, 0.0, 1.0), armed=True)
+    try:
+        v.set_setpoint(Setpoint((0.0, 0.0, 1.0)))
+        v.run_for(1.0)
+        s, hw = v.state(), v.sim.hardware
+        assert s.battery_soc == pytest.approx(hw.charge, abs=1e-3) and s.battery_soc < 0.9  # the profile's pack
+        assert s.battery_v == pytest.approx(hw.voltage_v, abs=0.05) and s.power_w > 250.0
+    finally:
+        v.close()
+
+
 def test_arm_take_off_fly_to_a_tilted_setpoint_and_switch_modes(vehicle):
     vehicle.arm()
     vehicle.set_setpoint(Setpoint((0.5, -0.3, 1.2), (math.radians(15), 0.0, math.radians(30))))

@@ -479,6 +479,10 @@ class SimulatedVehicle:
         meter = self.power
         meter.update(max(0.0, sim.time_s - self._metered_s), sim.actuators.state, sim.armed)
         self._metered_s = sim.time_s
+        soc, volts = meter.soc, meter.voltage_v
+        hw = sim.hardware
+        if hw is not None and hw.build.battery is not None:  # the realism plant's pack sets the thrust: report it
+            soc, volts = hw.charge, hw.voltage_v
         snap = VehicleState(
             time_s=sim.time_s, position_m=tuple(st.position), velocity_m_s=tuple(st.velocity),
             quaternion_wxyz=st.quat_wxyz, body_rate_rad_s=st.omega_body, actuators=act,
@@ -486,7 +490,7 @@ class SimulatedVehicle:
             body_force_n=tuple(out.body_force) if out is not None else (0.0, 0.0, 0.0),
             mode=sim.controller.modes.mode, mode_blend=mode_blend, armed=sim.armed,
             saturated=bool(alloc and alloc.saturated), saturation=alloc.saturation if alloc else "",
-            battery_v=meter.voltage_v, battery_soc=meter.soc, power_w=meter.power_w, energy_wh=meter.energy_wh,
+            battery_v=volts, battery_soc=soc, power_w=meter.power_w, energy_wh=meter.energy_wh,
             real_time_factor=self._rtf, link_ok=True, status_text=self.status_text,
             autopilot_mode=self.guidance, float_component=True)
         scene_snap = self.scene_world.snapshot() if self.scene_world is not None else {}
