@@ -217,16 +217,50 @@ def _hover_spec(tmp_path: Path) -> Path:
         """, "hover.toml")
 
 
+def _listening(pids: set[int]) -> list[str]:
+    """Local addresses (hex, as /proc/net/tcp{,6} has them) of the TCP sockets these processes listen on."""
+    inodes = set()
+    for pid in pids:
+        try:
+            for fd in os.listdir(f"/proc/{pid}/fd"):
+                target = os.readlink(f"/proc/{pid}/fd/{fd}")
+                if target.startswith("socket:["):
+                    inodes.add(target[8:-1])
+        except OSError:
+            continue
+    out = []
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        for line in Path(table).read_text().splitlines()[1:]:
+            cols = line.split()
+            if cols[3] == "0A" and cols[9] in inodes:  # LISTEN
+                out.append(cols[1].split(":")[0])
+    return out
+
+
+def _descendants(pid: int) -> set[int]:
+    children = {pid}
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        for child in (task / "children").read_text().split():
+            children |= _descendants(int(child))
+    return children
+
+
+LOOPBACK_HEX = {"0100007F", "0000000000000000FFFF00000100007F", "00000000000000000000000001000000"}
+
+
 def test_pool_and_ray_give_identical_rows_for_the_same_seeds(tmp_path):
-    import ray
+    from floatgs.sweep.backends import start_local_ray
 
     spec = load_sweep(_hover_spec(tmp_path))
     run_sweep(spec, tmp_path / "pool", options=BackendOptions(workers=2), progress=False, plots=False)
-    ray.init(num_cpus=2, include_dashboard=False, _node_ip_address="127.0.0.1", log_to_driver=False,
-             runtime_env={"env_vars": {"PYTHONPATH": str(ROOT)}})
+    start_local_ray(2, {"PYTHONPATH": str(ROOT)})
+    import ray
+
     try:
         run_sweep(spec, tmp_path / "ray", backend="ray", options=BackendOptions(workers=2), progress=False,
                   plots=False)
+        listening = _listening(_descendants(os.getpid()))
+        assert listening and set(listening) <= LOOPBACK_HEX, listening  # Ray's servers: loopback only
     finally:
         ray.shutdown()
 

@@ -16,6 +16,10 @@ from typing import Any, Protocol
 from floatgs.sweep.targets import run_flight
 
 Row = dict[str, Any]
+# Ray's single-machine mode: its node address stays 127.0.0.1, so every Ray server (GCS, raylet,
+# workers, agents) listens on loopback only (else Ray swaps 127.0.0.1 for the host's address and its
+# gRPC servers listen on every interface). Read when Ray is imported, and by the processes it starts.
+RAY_LOOPBACK_ENV = {"RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER": "0"}
 ONE_THREAD = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
@@ -75,10 +79,23 @@ class PoolBackend:
         self.pool.shutdown(wait=True, cancel_futures=True)
 
 
+def start_local_ray(workers: int, env_vars: dict[str, str] | None = None) -> None:
+    """A Ray cluster of `workers` CPUs on this machine, loopback only, no dashboard."""
+    os.environ.update(RAY_LOOPBACK_ENV)
+    import ray
+
+    env = {**ONE_THREAD, "PYTHONPATH": os.environ.get("PYTHONPATH", ""), **(env_vars or {})}
+    ray.init(num_cpus=workers, include_dashboard=False, _node_ip_address="127.0.0.1", log_to_driver=False,
+             runtime_env={"env_vars": env})
+
+
 class RayBackend:
     """Ray tasks, one CPU each: a local cluster (`auto`, loopback only) or a running one (an address)."""
 
     def __init__(self, options: BackendOptions) -> None:
+        local = options.address in (None, "auto")
+        if local:
+            os.environ.update(RAY_LOOPBACK_ENV)  # before Ray is imported
         try:
             import ray
         except ImportError as exc:
@@ -88,11 +105,10 @@ class RayBackend:
         self.workers = options.worker_count
         self.started = False
         if not ray.is_initialized():
-            env = {"env_vars": {**ONE_THREAD, "PYTHONPATH": os.environ.get("PYTHONPATH", "")}}
-            if options.address in (None, "auto"):
-                ray.init(num_cpus=self.workers, include_dashboard=False, _node_ip_address="127.0.0.1",
-                         log_to_driver=False, runtime_env=env)
+            if local:
+                start_local_ray(self.workers)
             else:
+                env = {"env_vars": {**ONE_THREAD, "PYTHONPATH": os.environ.get("PYTHONPATH", "")}}
                 ray.init(address=options.address, runtime_env=env, log_to_driver=False)
             self.started = True
         self.task = ray.remote(num_cpus=1, max_retries=0)(run_flight)
