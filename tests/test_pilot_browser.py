@@ -156,4 +156,22 @@ def test_follow_camera_keeps_the_drone_in_the_centre_third_during_a_figure8(page
         inside += _in_centre_third(camera, station.vehicle.state().position_m)
     assert samples > 20
     assert inside / samples > 0.9, f"{inside} of {samples} samples in the centre third"
-    page.get_by_role("button", name="Stop", exact=True).first.click()
+
+
+def test_space_holds_and_the_help_lists_the_shortcuts(page, station):
+    if not station.missions.running(station.vehicle):
+        _airborne(page, station)
+        station.panels.mission_panel.mission.value = FIGURE8_FA
+        page.get_by_role("button", name="Start", exact=True).click()
+        wait_until(lambda: station.missions.running(station.vehicle), 10.0, "the mission")
+    box = page.locator("canvas").first.bounding_box()
+    page.mouse.click(box["x"] + 0.5 * box["width"], box["y"] + 0.8 * box["height"])  # the 3-D view has focus
+    page.keyboard.press("Space")
+    wait_until(lambda: not station.missions.running(station.vehicle), 10.0, "Space to hold")
+    assert station.vehicle.state().armed
+    page.get_by_text("Holding").first.wait_for(timeout=5000)
+    station.panels.plot_panel.expand()  # open the drawer, then its Help tab
+    page.get_by_role("tab", name="Help").click()
+    page.get_by_text("Keyboard shortcuts").first.wait_for(timeout=5000)
+    for s in station.panels.help.items:
+        assert page.get_by_text(s.description).count() >= 1, s.label

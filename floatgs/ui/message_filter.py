@@ -4,7 +4,8 @@ viser applies a client's GUI update to the shared widget and broadcasts it to ev
 before any of our callbacks run, and it sets whatever attribute the update names. So the filter sits
 in front of viser's handlers (an instance-level wrap of `_handle_incoming_message` on the server and
 on each client connection; viser's files are untouched) and drops, before anything is applied:
-- every message type the UI does not use (share tunnel, scene clicks, renders…);
+- every message type the UI does not use (share tunnel, scene clicks, renders…), and a command
+  (keyboard shortcut) that is not registered;
 - every update that changes anything but `value`, or a value outside the widget's options or range,
   of the wrong type, or for a widget that is hidden or disabled;
 - every update of a shared widget from a client that does not hold control (a watch-only client
@@ -38,7 +39,8 @@ MAX_TEXT_CHARS = 500
 MAX_UPLOAD_BYTES = 256 * 1024 * 1024
 UPLOAD_PART_BYTES = 512 * 1024  # viser's client sends uploads in parts of this size
 NOTIFY_EVERY_S = 2.0
-SERVER_MESSAGES = (_messages.GuiUpdateMessage, _messages.FileTransferStartUpload, _messages.FileTransferPart)
+SERVER_MESSAGES = (_messages.GuiUpdateMessage, _messages.FileTransferStartUpload, _messages.FileTransferPart,
+                   _messages.CommandTriggerMessage)
 CLIENT_MESSAGES = (_messages.GuiUpdateMessage, _messages.ViewerCameraMessage)
 WATCH_ONLY = "This is a watch-only link: it cannot command the vehicle."
 
@@ -165,6 +167,11 @@ class MessageFilter:
                 with self._lock:
                     self._uploads[message.transfer_uuid] = client_id
             return why
+        if isinstance(message, _messages.CommandTriggerMessage):  # a keyboard shortcut / command palette entry
+            command = self.server.gui._command_handle_from_uuid.get(message.uuid)
+            if command is None or command._impl.props.disabled:
+                return "no such command"
+            return None  # its callback checks control like any other command (a camera view needs none)
         if not isinstance(message, _messages.GuiUpdateMessage):
             return None
         handle = self._handle(client_id, message.uuid, conn)

@@ -21,6 +21,7 @@ from floatgs.ui.actions_panel import ActionsPanel
 from floatgs.ui.client_fields import ClientFields
 from floatgs.ui.confirm import armed_switch_text, ask
 from floatgs.ui.handover import HandoverUI
+from floatgs.ui.help_panel import HelpPanel
 from floatgs.ui.limits import parse_vector
 from floatgs.ui.link_panel import LinkPanel
 from floatgs.ui.mission_panel import MissionPanel
@@ -107,6 +108,7 @@ class Panels:
         self.plot_panel = gui.add_panel()
         with self.plot_panel.add_tab("Live plots", viser.Icon.CHART_LINE):
             self.plots = LivePlots(gui, station.params)
+        self.help = HelpPanel(self, self.plot_panel.add_tab("Help", viser.Icon.HELP))
         self.plot_panel.dock_right()
         self.plot_panel.set_width(PLOT_PANEL_PX)
         self.plot_panel.minimize()  # a drawer: the 3-D view gets the window until the pilot opens it
