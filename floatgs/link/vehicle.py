@@ -21,6 +21,7 @@ from typing import Any
 
 from floatgs.link import frames, protocol
 from floatgs.link.codec import Endpoint, mavlink, parse_url
+from floatgs.link.commander import CommandSender
 from floatgs.link.params_client import ParamClient
 from floatgs.link.signing import key_from_passphrase
 from floatgs.link.telemetry import TelemetryDecoder
@@ -34,13 +35,6 @@ log = logging.getLogger("floatgs.link")
 # Stream rates asked of the flight controller once it is found (SET_MESSAGE_INTERVAL): message id → Hz.
 STREAM_RATES_HZ = {31: 50.0, 32: 50.0, 1: 2.0, 147: 2.0}  # ATTITUDE_QUATERNION, LOCAL_POSITION_NED, SYS_STATUS,
 #                                                          BATTERY_STATUS
-
-
-class _AckWait:
-    def __init__(self, command: int, component: tuple[int, int]) -> None:
-        self.command, self.component = command, component
-        self.event = threading.Event()
-        self.result: int | None = None
 
 
 class MavlinkVehicle(FlightCommands):
@@ -70,8 +64,7 @@ class MavlinkVehicle(FlightCommands):
                                         timeout_s=command_timeout_s, retries=command_retries)
         self._endpoint: Endpoint | None = None
         self._lock = threading.Lock()  # guards the fields shared with callers below
-        self._cmd_lock = threading.Lock()  # one command in flight at a time
-        self._ack: _AckWait | None = None
+        self.commands = CommandSender(command_timeout_s, command_retries)
         self._state = VehicleState(link_ok=False, status_text="connecting")
         self._status: dict[str, Any] = {"connected": False, "heartbeat_age_s": math.inf, "packet_loss_pct": 0.0,
                                         "vehicle_detected": False, "autopilot": "", "message": "connecting"}
@@ -215,53 +208,13 @@ class MavlinkVehicle(FlightCommands):
     def _command(self, command: int, params: tuple[float, ...], label: str, done: Any,
                  component: tuple[int, int] | None = None) -> CommandResult:
         """COMMAND_LONG to `component` (default: the flight controller), its COMMAND_ACK, then `done()`."""
-        with self._cmd_lock:
-            ep = self._endpoint
-            target = component or self.decoder.target
-            if ep is None or target is None:
-                return CommandResult(False, f"{label}: no vehicle detected")
-            if not self._connected or self._io_dead() or self._stale():
-                return CommandResult(False, f"{label}: link lost")
-            p = list(params) + [0.0] * (7 - len(params))
-            texts_before = len(self.decoder.status_history)
-            wait = _AckWait(command, target)
-            self._ack = wait
-            try:
-                result = None
-                for attempt in range(max(1, self.command_retries)):
-                    ep.send(mavlink().MAVLink_command_long_message(target[0], target[1], command, attempt, *p))
-                    deadline = time.monotonic() + self.command_timeout_s
-                    while time.monotonic() < deadline:
-                        if wait.event.wait(max(0.0, deadline - time.monotonic())):
-                            result = wait.result
-                            if result == mavlink().MAV_RESULT_IN_PROGRESS:
-                                wait.event.clear()
-                                deadline = time.monotonic() + self.command_timeout_s
-                                continue
-                            break
-                    if result is not None:
-                        break
-            finally:
-                self._ack = None
-            if result is None:
-                return CommandResult(False, f"{label}: no COMMAND_ACK after {max(1, self.command_retries)} tries")
-            if result != mavlink().MAV_RESULT_ACCEPTED:
-                name = mavlink().enums["MAV_RESULT"][result].name if result in mavlink().enums["MAV_RESULT"] \
-                    else str(result)
-                return CommandResult(False, f"{label}: {name.removeprefix('MAV_RESULT_')}"
-                                     + self._reason_since(texts_before))
-            deadline = time.monotonic() + 1.5  # the vehicle reports the change in its next heartbeat
-            while not done() and time.monotonic() < deadline:
-                time.sleep(0.01)
-            return CommandResult(True, f"{label}: accepted" + ("" if done() else " (not yet reported)"))
-
-    def _reason_since(self, count_before: int) -> str:
-        """The vehicle's own words for a refusal: STATUSTEXT that arrived with (or just after) the ACK."""
-        deadline = time.monotonic() + 0.3
-        while len(self.decoder.status_history) <= count_before and time.monotonic() < deadline:
-            time.sleep(0.02)
-        texts = list(self.decoder.status_history)[count_before:]
-        return f" — vehicle says: {texts[-1][2]}" if texts else ""
+        ep = self._endpoint
+        target = component or self.decoder.target
+        if ep is None or target is None:
+            return CommandResult(False, f"{label}: no vehicle detected")
+        if not self._connected or self._io_dead() or self._stale():
+            return CommandResult(False, f"{label}: link lost")
+        return self.commands.run(ep, target, command, params, label, done, self.decoder.status_history)
 
     def _stream(self, setpoint: Setpoint) -> None:
         """Start (or retarget) the setpoint stream, whatever the autopilot's mode."""
@@ -397,10 +350,7 @@ class MavlinkVehicle(FlightCommands):
             ep.lock_peer(getattr(msg, "_floatgs_peer", None))  # re-found after the port was reopened
         mtype = msg.get_type()
         if mtype == "COMMAND_ACK" and (from_fc or src == d.float_target):
-            wait = self._ack
-            if wait is not None and msg.command == wait.command and src == wait.component:
-                wait.result = msg.result
-                wait.event.set()
+            self.commands.on_ack(msg, src)
         elif mtype == "PARAM_VALUE" and from_fc:
             self.params.on_param_value(msg)
         elif mtype == "PARAM_VALUE" and src == self._separate_float_component():
