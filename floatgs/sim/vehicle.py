@@ -26,6 +26,7 @@ from floatgs.control.so3 import mat_to_quat
 from floatgs.control.trajectories import Reference, SetpointFilter
 from floatgs.parameters import ParamSpec
 from floatgs.scene import SceneSpec, load_scene
+from floatgs.sim.guidance import GROUND_CLEARANCE_M, GUIDANCE_MODES, HOLD, LAND, RETURN, SETPOINT, Guidance
 from floatgs.sim.simulation import SimConfig, Simulation
 from floatgs.sim.vehicle_params import controller_parameters
 from floatgs.vehicle import (
@@ -40,7 +41,6 @@ from floatgs.vehicle import (
     rpy_to_quat,
 )
 
-GROUND_CLEARANCE_M = 0.146  # CoM height when the hull stands on the floor
 _VECTOR_FIELDS = ("position_m", "velocity_m_s", "quaternion_wxyz", "body_rate_rad_s", "reference_position_m",
                   "reference_quaternion_wxyz", "body_force_n")
 
@@ -62,12 +62,6 @@ def nonfinite_field(state: VehicleState, scene: dict[str, Any] | None = None) ->
             return f"scene {key} (non-finite values)"
     return ""
 
-# The FLOAT's own guidance modes (it has no autopilot): follow setpoints, hold where it is, land where it
-# is (disarm once down), return above the point where it was armed and land there.
-SETPOINT, HOLD, LAND, RETURN = "SETPOINT", "HOLD", "LAND", "RETURN"
-GUIDANCE_MODES = (SETPOINT, HOLD, LAND, RETURN)
-LANDED_HEIGHT_M = 0.03  # CoM this close to standing height, and
-LANDED_SPEED_M_S = 0.15  # slower than this: landed
 TAKEOFF_MAX_M = 10.0
 
 
@@ -110,8 +104,7 @@ class SimulatedVehicle:
         self._rtf = float("nan")
         self.paused = False
         self.status_text = "disarmed" if not armed else "armed"
-        self.guidance = HOLD
-        self.home_m = tuple(start_position)
+        self.guidance = Guidance(start_position)
         self._arm_requested = armed
         self.parameters = controller_parameters(self.sim.controller)
         self.parameters.extend([ParamSpec("FLT_SPEED_MAX", lambda: self.filter.vmax, self._set_speed, 0.1, 5.0,
@@ -258,8 +251,7 @@ class SimulatedVehicle:
                 sim.controller.reset()
                 sim.armed = True
                 self.filter.reset(tuple(st.position), (0.0, 0.0, self.state().rpy_rad[2]))
-                self.home_m = tuple(st.position)
-                self.guidance = SETPOINT  # holding where it is until a setpoint comes
+                self.guidance.armed(tuple(st.position))
                 self.status_text = "armed"
         elif kind == "disarm":
             sim.armed = False
@@ -269,21 +261,11 @@ class SimulatedVehicle:
             sim.controller.modes.request(arg)
         elif kind == "param":
             self.parameters.set(*arg)
-        elif kind == "guidance":
-            self._guidance(arg)
-        elif kind == "takeoff":
-            if not sim.armed:
-                self.status_text = "takeoff refused: disarmed"
-                return
-            st = sim.true_state()
-            self.mission = None
-            self.guidance = SETPOINT
-            self.filter.set_target((st.position[0], st.position[1], self.home_m[2] + arg),
-                                   (0.0, 0.0, self.state().rpy_rad[2]))
-            self.status_text = f"taking off to {arg:g} m"
+        elif kind in ("guidance", "takeoff"):
+            self._guide(kind, arg)
         elif kind == "setpoint":
             self.mission = None
-            self.guidance = SETPOINT
+            self.guidance.mode = SETPOINT
             self.filter.set_target(arg.position_m, arg.attitude_rpy_rad)
         elif kind == "mission":
             traj, name = arg
@@ -316,7 +298,7 @@ class SimulatedVehicle:
         sim = self.sim
         sim.armed = False
         self._arm_requested = False
-        self.guidance = HOLD
+        self.guidance.mode = HOLD
         self.mission = None
         pos = (x, y, GROUND_CLEARANCE_M)
         sim.reset(pos, airborne=False)
@@ -326,43 +308,30 @@ class SimulatedVehicle:
         self.status_text = f"FAULT at t = {t:.2f} s: {what}; disarmed and put back on the floor"
         self._refresh_snapshot(None, check=False)
 
-    def _guidance(self, mode: str) -> None:
-        """Enter a guidance mode: HOLD / LAND where it is, RETURN above home first, SETPOINT keeps the target."""
-        if mode != SETPOINT:
+    def _guide(self, kind: str, arg: Any) -> None:
+        """A guidance mode or a take-off (floatgs.sim.guidance), armed only except HOLD / SETPOINT."""
+        if arg != SETPOINT:
             self.mission = None
-        if mode in (LAND, RETURN) and not self.sim.armed:
-            self.status_text = f"{mode.lower()} refused: disarmed"
+        if not self.sim.armed and (kind == "takeoff" or arg in (LAND, RETURN)):
+            self.status_text = f"{'takeoff' if kind == 'takeoff' else arg.lower()} refused: disarmed"
             return
-        self.guidance = mode
-        if mode == HOLD:
-            self._hold_here()
-        elif mode == LAND:
-            self._land_here()
-        elif mode == RETURN:
-            z = max(self.sim.true_state().position[2], self.home_m[2] + 0.5)
-            self.filter.set_target((self.home_m[0], self.home_m[1], z), (0.0, 0.0, self.state().rpy_rad[2]))
-        self.status_text = {HOLD: "holding", LAND: "landing", RETURN: "returning home",
-                            SETPOINT: "following setpoints"}[mode]
+        position, yaw = tuple(self.sim.true_state().position), self.state().rpy_rad[2]
+        if kind == "takeoff":
+            self.status_text = self.guidance.takeoff(arg, position, yaw, self.filter)
+        else:
+            self.status_text = self.guidance.enter(arg, position, yaw, self.filter)
 
-    def _land_here(self) -> None:
-        st = self.sim.true_state()
-        self.filter.set_target((st.position[0], st.position[1], GROUND_CLEARANCE_M - 0.05),
-                               (0.0, 0.0, self.state().rpy_rad[2]))
-
-    def _guide(self) -> None:
-        """LAND: disarm once down; RETURN: land once above home."""
-        if not self.sim.armed or self.guidance not in (LAND, RETURN):
+    def _guidance_step(self) -> None:
+        if not self.sim.armed:
             return
         st = self.sim.true_state()
-        if self.guidance == RETURN:
-            if math.dist(st.position[:2], self.home_m[:2]) < 0.05 and math.hypot(*st.velocity) < 0.1:
-                self.guidance = LAND
-                self._land_here()
-                self.status_text = "returned: landing"
-        elif st.position[2] < GROUND_CLEARANCE_M + LANDED_HEIGHT_M and math.hypot(*st.velocity) < LANDED_SPEED_M_S:
+        text, disarm = self.guidance.step(tuple(st.position), tuple(st.velocity), self.state().rpy_rad[2],
+                                          self.filter)
+        if disarm:
             self.sim.armed = False
             self._arm_requested = False
-            self.status_text = "landed, disarmed"
+        if text:
+            self.status_text = text
 
     def _set_speed(self, value: float) -> None:
         self.filter.vmax = float(value)
@@ -405,7 +374,7 @@ class SimulatedVehicle:
                 self._apply(kind, arg)
             except Exception as exc:  # a bad command must not stop the loop
                 self.status_text = f"command {kind} failed: {exc}"
-        self._guide()
+        self._guidance_step()
         mission = self.mission
         try:
             ref = self._reference()
@@ -488,7 +457,7 @@ class SimulatedVehicle:
             saturated=bool(alloc and alloc.saturated), saturation=alloc.saturation if alloc else "",
             battery_v=meter.voltage_v, battery_soc=meter.soc, power_w=meter.power_w, energy_wh=meter.energy_wh,
             real_time_factor=self._rtf, link_ok=True, status_text=self.status_text,
-            autopilot_mode=self.guidance, float_component=True)
+            autopilot_mode=self.guidance.mode, float_component=True)
         scene_snap = self.scene_world.snapshot() if self.scene_world is not None else {}
         bad = nonfinite_field(snap, scene_snap)
         if bad:

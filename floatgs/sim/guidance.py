@@ -1,0 +1,61 @@
+"""The simulated FLOAT's own guidance modes (it has no autopilot): follow setpoints (SETPOINT), hold
+where it is (HOLD), land where it is and disarm once down (LAND), fly back above the point where it
+was armed and land there (RETURN); and the take-off. Used by the vehicle's loop only: it moves the
+setpoint filter's target and says what it did."""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+SETPOINT, HOLD, LAND, RETURN = "SETPOINT", "HOLD", "LAND", "RETURN"
+GUIDANCE_MODES = (SETPOINT, HOLD, LAND, RETURN)
+GROUND_CLEARANCE_M = 0.146  # CoM height when the hull stands on the floor
+LANDED_HEIGHT_M = 0.03  # CoM this close to standing height, and
+LANDED_SPEED_M_S = 0.15  # slower than this: landed
+RETURN_CLIMB_M = 0.5  # RETURN flies at least this high above home
+ARRIVED_M, ARRIVED_SPEED_M_S = 0.05, 0.1
+_TEXT = {HOLD: "holding", LAND: "landing", RETURN: "returning home", SETPOINT: "following setpoints"}
+
+
+class Guidance:
+    def __init__(self, home_m: tuple[float, float, float]) -> None:
+        self.mode = HOLD
+        self.home_m = tuple(home_m)
+
+    def armed(self, position_m: tuple[float, float, float]) -> None:
+        """Armed here: this is home, and it holds where it is until a setpoint comes."""
+        self.home_m, self.mode = tuple(position_m), SETPOINT
+
+    def takeoff(self, height_m: float, position_m: tuple, yaw_rad: float, filt: Any) -> str:
+        self.mode = SETPOINT
+        filt.set_target((position_m[0], position_m[1], self.home_m[2] + height_m), (0.0, 0.0, yaw_rad))
+        return f"taking off to {height_m:g} m"
+
+    def enter(self, mode: str, position_m: tuple, yaw_rad: float, filt: Any) -> str:
+        """HOLD / LAND where it is, RETURN above home first, SETPOINT keeps the target."""
+        self.mode = mode
+        if mode == HOLD:
+            filt.reset(tuple(position_m), (0.0, 0.0, yaw_rad))
+        elif mode == LAND:
+            _land_here(position_m, yaw_rad, filt)
+        elif mode == RETURN:
+            z = max(position_m[2], self.home_m[2] + RETURN_CLIMB_M)
+            filt.set_target((self.home_m[0], self.home_m[1], z), (0.0, 0.0, yaw_rad))
+        return _TEXT[mode]
+
+    def step(self, position_m: tuple, velocity_m_s: tuple, yaw_rad: float, filt: Any) -> tuple[str, bool]:
+        """(status text or '', disarm now): RETURN lands once above home, LAND disarms once down."""
+        speed = math.hypot(*velocity_m_s)
+        if self.mode == RETURN:
+            if math.dist(position_m[:2], self.home_m[:2]) < ARRIVED_M and speed < ARRIVED_SPEED_M_S:
+                self.mode = LAND
+                _land_here(position_m, yaw_rad, filt)
+                return "returned: landing", False
+        elif self.mode == LAND and position_m[2] < GROUND_CLEARANCE_M + LANDED_HEIGHT_M and speed < LANDED_SPEED_M_S:
+            return "landed, disarmed", True
+        return "", False
+
+
+def _land_here(position_m: tuple, yaw_rad: float, filt: Any) -> None:
+    filt.set_target((position_m[0], position_m[1], GROUND_CLEARANCE_M - 0.05), (0.0, 0.0, yaw_rad))
