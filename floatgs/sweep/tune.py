@@ -26,6 +26,7 @@ import dataclasses
 import hashlib
 import json
 import math
+import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -133,6 +134,10 @@ def _trials(study: Any, spec: TuneSpec, store: Any, runner: Any, parallel: int, 
                 study.tell(number, state=TrialState.FAIL)
             else:
                 study.tell(number, value)
+        if progress:
+            complete = [t.value for t in study.get_trials(deepcopy=False, states=(TrialState.COMPLETE,))]
+            best = (min if spec.options.direction == "minimize" else max)(complete) if complete else float("nan")
+            sys.stderr.write(f"trials {finished()}/{total} finished, best objective {best:.6g}\n")
 
 
 def _suggest(trial: Any, space: dict[str, Distribution]) -> dict[str, float]:
@@ -143,8 +148,11 @@ def run_tune(spec: TuneSpec, out_dir: str | Path | None = None, backend: str = "
              options: BackendOptions = BackendOptions(), trials: int | None = None,
              progress: bool = True) -> dict[str, Any]:
     """Run (or resume) the study until it holds `trials` finished trials; returns the best and its gains."""
-    import optuna
-    from optuna.trial import TrialState
+    try:
+        import optuna
+        from optuna.trial import TrialState
+    except ImportError as exc:
+        raise ValueError("tune: Optuna is not installed (pip install -e \".[sweep]\")") from exc
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     o = spec.options
