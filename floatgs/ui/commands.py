@@ -14,6 +14,7 @@ import time
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from floatgs.cli import add_realism_argument
 from floatgs.ui.security import Access, is_loopback, token_from_file
 
 if TYPE_CHECKING:
@@ -42,6 +43,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser("serve", help="web UI: fly the simulated drone (or a MAVLink one) from the browser")
     _server_args(p)
     p.add_argument("--scene", default=None, help="scene to start in (default: gap, or an empty world)")
+    add_realism_argument(p)
     p.set_defaults(func=run)
     r = sub.add_parser("replay", help="web UI playing a flown log back (a .tlog or a recording .csv)")
     r.add_argument("file", help="a .tlog (ground station, floatgs sitl, QGroundControl) or a recording .csv")
@@ -52,15 +54,20 @@ def register(sub: argparse._SubParsersAction) -> None:
     r.set_defaults(func=run_replay)
 
 
-def vehicle_sources(tlog_dir: str | None = "tlogs") -> VehicleSources:
-    """The simulated FLOAT (started, paced to real time) and MAVLink vehicles (each session recorded
-    as `tlog_dir`/floatgs-*.tlog; None: not recorded)."""
+def vehicle_sources(tlog_dir: str | None = "tlogs", realism: str = "ideal") -> VehicleSources:
+    """The simulated FLOAT (started, paced to real time, its plant on the realism profile `realism`:
+    "ideal", "hardware" or a TOML) and MAVLink vehicles (each session recorded as
+    `tlog_dir`/floatgs-*.tlog; None: not recorded)."""
+    from floatgs.airframe.realism import load_realism
     from floatgs.ui.app import VehicleSources
 
+    profile = load_realism(realism)  # a bad profile fails here, before a server starts
+
     def simulated(spec: SceneSpec | None) -> Vehicle:
+        from floatgs.sim.simulation import SimConfig
         from floatgs.sim.vehicle import SimulatedVehicle
 
-        vehicle = SimulatedVehicle(scene=spec)
+        vehicle = SimulatedVehicle(config=SimConfig(realism=profile), scene=spec)
         vehicle.start()
         return vehicle
 
@@ -110,9 +117,8 @@ def run(args: argparse.Namespace) -> int:
     from floatgs.ui.app import GroundStation
 
     access = _checked(args)
-    station = GroundStation(vehicle_sources(), host=args.host, port=args.port, scene=args.scene,
-                            recordings_dir=args.recordings,
-                            access=access)
+    station = GroundStation(vehicle_sources(realism=args.realism or "ideal"), host=args.host, port=args.port,
+                            scene=args.scene, recordings_dir=args.recordings, access=access)
     return _serve(station, f"scene {station.scene_name}")
 
 
