@@ -218,7 +218,7 @@ def compare_curtain(seed: int = 0, out_dir: str | None = None, progress: bool = 
         result[f"pi_plus_ratio_float_{v}"] = fl["pi_plus_n"] / rows[v]["pi_plus_n"]
         result[f"mdot_plus_ratio_float_{v}"] = fl["mdot_plus_kg_s"] / rows[v]["mdot_plus_kg_s"]
         result[f"deflection_ratio_float_{v}"] = fl["wake_deflection_m"] / rows[v]["wake_deflection_m"]
-    for k in ("hooked", "pull_m"):
+    for k in ("hooked", "pull_m", "mean_power_w", "energy_wh", "battery_soc_end"):  # FLOAT's mission
         if k in fl:
             result[k] = fl[k]
     result["float_lowest"] = bool(all(fl[k] < rows[v][k] for v in ("quad", "hex")
