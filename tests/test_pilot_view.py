@@ -158,3 +158,40 @@ def test_plot_ranges_have_a_minimum_span_and_change_rarely():
     lo, hi = padded_range(np.array([-10.0, 25.0]), 4.0)
     assert lo <= -10.0 and hi >= 25.0 and hi - lo < 40.0
     assert padded_range(np.array([np.nan]), 2.0) == (-1.0, 1.0)
+
+
+@pytest.mark.parametrize("scene_name", ["gap", "curtain", "watering", None])
+def test_generic_missions_fit_every_workspace_and_keep_clear(scene_name):
+    from floatgs.scene import load_scene, obstacle_near_path
+    from floatgs.ui.app import scene_workspace
+    from floatgs.ui.missions import MISSIONS, SCENE_MISSION, build_mission
+    from floatgs.ui.workspace_fit import CLEARANCE_M, sampled_path
+
+    spec = load_scene(scene_name) if scene_name else None
+    ws = scene_workspace(spec)
+    for name in MISSIONS:
+        if name == SCENE_MISSION:
+            continue
+        path = sampled_path(build_mission(name, ws, None, spec))
+        assert np.all(path >= np.asarray(ws.min_m)) and np.all(path <= np.asarray(ws.max_m)), name
+        if spec is not None:
+            assert obstacle_near_path(spec, path, CLEARANCE_M) is None, name
+    if scene_name == "gap":  # the figure-8 once reached x = -1.84 past the -1.6 limit: now it is moved in
+        path = sampled_path(build_mission(MISSIONS[0], ws, None, spec))
+        assert path[:, 0].min() >= ws.min_m[0] and path[:, 0].max() < spec.params.wall_x_m
+
+
+def test_a_mission_too_large_for_the_workspace_is_refused_with_the_reason():
+    from floatgs.ui.missions import ATTITUDE_SINE, build_mission
+    from floatgs.ui.workspace_fit import straight_path_problem
+
+    with pytest.raises(ValueError, match="height"):
+        build_mission(ATTITUDE_SINE, Workspace((-1.0, -1.0, 0.146), (1.0, 1.0, 0.3)))
+    from floatgs.scene import load_scene
+
+    gap = load_scene("gap")
+    why = straight_path_problem(gap, (-1.2, 0.0, 1.0), (1.2, 0.0, 1.0))
+    assert why is not None and "wall" in why
+    assert straight_path_problem(gap, (-1.2, 0.0, 1.0), (-1.0, 0.2, 1.2)) is None
+    assert straight_path_problem(None, (-1.2, 0.0, 1.0), (1.2, 0.0, 1.0)) is None
+    assert straight_path_problem(gap, (-1.2, 0.0, 0.146), (-0.7, 0.0, 0.146)) is None  # over the floor marking

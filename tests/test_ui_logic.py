@@ -301,7 +301,8 @@ def test_serve_binds_localhost_by_default():
 def test_generic_missions_keep_clear_of_scene_geometry():
     from floatgs.scene import Box, load_scene, obstacle_near_path
     from floatgs.ui.limits import Workspace
-    from floatgs.ui.missions import CLEARANCE_M, MISSIONS, SCENE_MISSION, build_mission
+    from floatgs.ui.missions import MISSIONS, SCENE_MISSION, build_mission
+    from floatgs.ui.workspace_fit import CLEARANCE_M
 
     gap = load_scene("gap")
     ws = Workspace(gap.workspace_min_m, gap.workspace_max_m)

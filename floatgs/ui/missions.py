@@ -16,6 +16,7 @@ from typing import Any
 from floatgs.control.trajectories import AttitudeSine, Figure8, bimodal_figure8, lemniscate_amplitude
 from floatgs.replay.source import REFUSED, LogPlayback
 from floatgs.ui.limits import Workspace
+from floatgs.ui.workspace_fit import fit_mission
 from floatgs.vehicle import CommandResult, ControlModes, FlightMode, Setpoint
 
 STREAM_RATE_HZ = 50.0
@@ -42,32 +43,21 @@ def mission_center(workspace: Workspace, start: tuple[float, float, float] | Non
     return (cx, cy, z)
 
 
-CLEARANCE_M = 0.2  # a generic mission must keep this far from the scene's geometry (hull radius 0.125 m)
-
-
 def build_mission(name: str, workspace: Workspace, vehicle: Any = None, scene: Any = None) -> Any:
-    """The trajectory for mission `name`; ValueError naming the mission when it is unknown, unavailable
-    or would fly into the scene's geometry.
+    """The trajectory for mission `name`; ValueError naming the mission when it is unknown, unavailable,
+    or cannot be placed inside the workspace clear of the scene's geometry.
 
-    In a scene, the generic missions are centred on the scene's start point and shrunk (halving the
-    figure-8 up to three times) until their path keeps `CLEARANCE_M` from every obstacle.
+    The generic missions are placed by `fit_mission`: as near the scene's start (or the workspace's
+    centre) as they fit inside the workspace and clear of every obstacle, at full size or shrunk.
     """
-    if name == SCENE_MISSION or scene is None or not getattr(scene, "geometry", None):
+    if name == SCENE_MISSION:
         return _build_mission(name, workspace, vehicle, scene, mission_center(workspace), 1.0)
-    from floatgs.scene import obstacle_near_path
-
-    sx, sy, _ = scene.start_position_m
-    center = (sx, sy, mission_center(workspace)[2])
-    hit = None
-    for shrink in (1.0, 0.5, 0.25, 0.125):
-        traj = _build_mission(name, workspace, vehicle, scene, center, shrink)
-        n = max(2, int(traj.duration_s / 0.05))
-        path = [traj.sample(traj.duration_s * i / (n - 1)).position for i in range(n)]
-        hit = obstacle_near_path(scene, path, CLEARANCE_M)
-        if hit is None:
-            return traj
-    raise ValueError(f"mission: {name} would fly into the {hit} of the {scene.name} scene; "
-                     "fly it in the empty scene (Scene selector) or pick the scene mission")
+    if name not in MISSIONS:
+        raise ValueError(f"mission: unknown mission {name!r}; known: {', '.join(MISSIONS)}")
+    centre = mission_center(workspace)
+    start = tuple(scene.start_position_m) if scene is not None else centre
+    return fit_mission(lambda c, shrink: _build_mission(name, workspace, vehicle, scene, c, shrink), name,
+                       workspace, scene, (start[0], start[1], centre[2]), centre[2])
 
 
 def _build_mission(name: str, workspace: Workspace, vehicle: Any, scene: Any,

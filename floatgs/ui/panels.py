@@ -31,6 +31,7 @@ from floatgs.ui.plots import LivePlots
 from floatgs.ui.replay import ReplayPanel
 from floatgs.ui.security import Role
 from floatgs.ui.text import inert, plain
+from floatgs.ui.workspace_fit import straight_path_problem
 from floatgs.vehicle import ControlModes, FlightMode, LinkStatus, Setpoint, quat_to_rpy
 
 if TYPE_CHECKING:
@@ -367,6 +368,12 @@ class Panels:
         else:
             roll = pitch = 0.0
         sp = Setpoint(pos, (roll, pitch, math.remainder(yaw, 2 * math.pi)))
+        blocked = straight_path_problem(st.scene_spec, st.vehicle.state().position_m, pos)
+        if blocked is not None:  # it would fly into the scene: refused, the sliders go back
+            notify(client, "Setpoint refused", f"Not sent: {blocked}. Go around it in steps, or fly the scene "
+                   "mission to cross it.", "red", 6.0)
+            self.sync_sliders()
+            return
         if st.missions.running(st.vehicle):
             st.missions.stop(st.vehicle)
         if arrival is not None:

@@ -1,0 +1,93 @@
+"""The pilot's view in every scene, in a headless browser: a figure-8 stays inside the workspace
+(sampled poses, as the vehicle reports them and as the browser draws them), and "Go to" through the
+gap's wall is refused with the reason."""
+
+from __future__ import annotations
+
+import shutil
+import time
+
+import pytest
+
+pytest.importorskip("playwright.sync_api", reason="the browser tests need the Python playwright package")
+if shutil.which("chromium") is None and not __import__("os").path.exists("/usr/bin/chromium"):
+    pytest.skip("the browser tests need Debian's chromium (.ci/run installs it)", allow_module_level=True)
+
+from floatgs.ui.app import GroundStation  # noqa: E402
+from floatgs.ui.browser import chromium, drone_pose, free_port, open_page  # noqa: E402
+from floatgs.ui.missions import FIGURE8_UA  # noqa: E402
+
+TRACKING_M = 0.1  # the drone may lag its reference by this much at the edge of the box
+
+
+def wait_until(predicate, timeout_s: float = 10.0, what: str = "condition") -> None:
+    t_end = time.monotonic() + timeout_s
+    while time.monotonic() < t_end:
+        if predicate():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
+
+
+@pytest.fixture(scope="module")
+def station():
+    st = GroundStation(port=free_port(), scene="gap")
+    st.start()
+    yield st
+    st.stop()
+
+
+@pytest.fixture(scope="module")
+def page(station):
+    with chromium() as browser:
+        p = open_page(browser, station.url, width=1280, height=800)
+        wait_until(lambda: station.ownership.holder is not None, what="control")
+        yield p
+        p.close()
+
+
+def _take_off(page, station) -> None:
+    page.get_by_role("button", name="Take off", exact=True).click()
+    if not station.vehicle.state().armed:
+        page.get_by_role("button", name="Confirm take off").click()
+    wait_until(lambda: station.vehicle.state().position_m[2] > 0.8, 30.0, "flying")
+
+
+def test_go_to_through_the_wall_is_refused(page, station):
+    _take_off(page, station)
+    before = station.panels.last_setpoint
+    box = page.locator("input.mantine-TextInput-input").filter(visible=True).last
+    box.fill("1.2, 0, 1")
+    box.press("Enter")
+    goto = station.panels.fields.of(station.ownership.holder).goto  # this browser's own box
+    wait_until(lambda: goto.value == "1.2, 0, 1", 5.0, "the typed position")
+    page.get_by_role("button", name="Go", exact=True).click()
+    page.get_by_text("Setpoint refused").first.wait_for(timeout=10000)
+    page.get_by_text("wall").first.wait_for(timeout=5000)
+    assert station.panels.last_setpoint == before  # nothing was sent
+    time.sleep(1.0)
+    assert station.vehicle.state().position_m[0] < -0.5  # still on its side of the wall
+
+
+@pytest.mark.parametrize("scene", ["gap", "watering", "curtain"])
+def test_a_figure8_stays_inside_the_workspace(page, station, scene):
+    if station.scene_name != scene:
+        station.switch_scene(scene)  # (the scene selector itself is tested elsewhere)
+    _take_off(page, station)
+    station.panels.mission_panel.mission.value = FIGURE8_UA
+    page.get_by_role("button", name="Start", exact=True).click()
+    wait_until(lambda: station.missions.running(station.vehicle), 10.0, "the mission")
+    lo, hi = station.workspace.min_m, station.workspace.max_m
+    samples, drawn = [], []
+    t_end = time.monotonic() + 90.0
+    while station.missions.running(station.vehicle) and time.monotonic() < t_end:
+        samples.append(station.vehicle.state().position_m)
+        pose = drone_pose(page)
+        if pose is not None:
+            drawn.append(pose["position"])
+        time.sleep(0.1)
+    assert not station.missions.running(station.vehicle), "the mission did not end"
+    assert len(samples) > 50 and len(drawn) > 20
+    for p in samples + drawn:
+        for i in range(3):
+            assert lo[i] - TRACKING_M <= p[i] <= hi[i] + TRACKING_M, (scene, "xyz"[i], p)
