@@ -88,3 +88,27 @@ def test_set_message_interval_changes_the_stream():
                     acks.append(m.result)
         assert 6 <= count <= 14, count  # 5 Hz over 2 s (was 50 Hz)
         assert wait_until(lambda: (protocol.MAV_CMD_SET_MESSAGE_INTERVAL, mav.MAV_RESULT_DENIED) in server.commands, 1)
+
+
+def test_cli_sitl_as_px4_shows_both_components_to_connect():
+    import subprocess
+    import sys
+
+    port = free_udp_port()
+    sitl = subprocess.Popen([sys.executable, "-m", "floatgs.cli", "sitl", "--autopilot", "px4", "--connect",
+                             f"udpout:127.0.0.1:{port}", "--seconds", "30"],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        assert "as px4" in sitl.stderr.readline() + sitl.stderr.readline()
+        out = subprocess.run([sys.executable, "-m", "floatgs.cli", "connect", f"udpin:127.0.0.1:{port}",
+                              "--seconds", "2.5", "--json", "--no-tlog"], capture_output=True, text=True, timeout=60)
+        report = json.loads(out.stdout.strip().splitlines()[-1])
+    finally:
+        sitl.terminate()
+        sitl.wait(timeout=10)
+    assert out.returncode == 0 and report["autopilot"] == "PX4" and report["autopilot_mode"] == "POSCTL"
+    assert report["float_component"] and report["float_component_id"] == 191
+    assert [c["role"] for c in report["components"]] == ["flight controller", "FLOAT onboard computer"]
+    assert "OFFBOARD" in report["available_modes"]
+    with pytest.raises(SystemExit):  # argparse names the choices
+        main(["sitl", "--autopilot", "inav", "--seconds", "1"])

@@ -149,11 +149,8 @@ class Persona:
         return self.mav.MAV_RESULT_ACCEPTED
 
     def _drive(self, name: str) -> None:
-        if self.vehicle.state().armed or self._arming():
-            self.vehicle.set_autopilot_mode(self.guidance[name])
-
-    def _arming(self) -> bool:
-        return getattr(self.vehicle, "_arm_requested", False)
+        """The simulated FLOAT's guidance for mode `name` (it refuses LAND / RETURN while disarmed)."""
+        self.vehicle.set_autopilot_mode(self.guidance[name])
 
     def takeoff(self, msg: Any, st: VehicleState) -> int:
         return self.mav.MAV_RESULT_UNSUPPORTED
