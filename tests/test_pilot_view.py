@@ -162,13 +162,15 @@ def test_plot_ranges_have_a_minimum_span_and_change_rarely():
 
 @pytest.mark.parametrize("scene_name", ["gap", "curtain", "watering", None])
 def test_generic_missions_fit_every_workspace_and_keep_clear(scene_name):
+    from floatgs.airframe.geometry import standing_height_m
+    from floatgs.airframe.params import load_airframe
     from floatgs.scene import load_scene, obstacle_near_path
     from floatgs.ui.app import scene_workspace
     from floatgs.ui.missions import MISSIONS, SCENE_MISSION, build_mission
     from floatgs.ui.workspace_fit import CLEARANCE_M, sampled_path
 
     spec = load_scene(scene_name) if scene_name else None
-    ws = scene_workspace(spec)
+    ws = scene_workspace(spec, standing_height_m(load_airframe()))
     for name in MISSIONS:
         if name == SCENE_MISSION:
             continue
