@@ -20,7 +20,8 @@ TAKEOFF_MAX_M = 10.0
 
 
 class FlightCommands:
-    """Mixed into `MavlinkVehicle` (which provides `decoder`, `params`, `_command`, `_stream`, ...)."""
+    """Mixed into `MavlinkVehicle`, which provides `decoder`, `params`, `float_params`, `state()` and the
+    link primitives `_command`, `_stream`, `_stop_stream`, `_disarm`, `_separate_float_component`."""
 
     decoder: TelemetryDecoder
     params: ParamClient
@@ -171,16 +172,3 @@ class FlightCommands:
             return self._client(name).set(name, value)
         except ValueError as exc:
             return ParamResult(False, str(exc))
-
-    # provided by MavlinkVehicle
-    def state(self) -> Any: ...
-
-    def _command(self, *args: Any, **kwargs: Any) -> CommandResult: ...
-
-    def _stream(self, setpoint: Setpoint) -> None: ...
-
-    def _stop_stream(self) -> Setpoint | None: ...
-
-    def _disarm(self, force: float, label: str) -> CommandResult: ...
-
-    def _separate_float_component(self) -> tuple[int, int] | None: ...
