@@ -1,6 +1,7 @@
 """Sweeps: spec validation, the flights they make, rows and resume, summary statistics, backends, tuning."""
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -283,27 +284,27 @@ def test_tune_finds_the_toy_optimum_and_resumes(tmp_path):
         name = "toy_tune"
         fly = "{TOY}"
         [tune]
-        trials = 30
+        trials = 40
         objective = "loss"
         worst_weight = 0.0
         sampler_seed = 1
         [tune.space.x]
         dist = "uniform"
-        low = -2.0
-        high = 2.0
+        low = -1.0
+        high = 1.5
         [tune.space.y]
         dist = "uniform"
-        low = -3.0
-        high = 1.0
+        low = -2.0
+        high = 0.5
         """, "tune.toml")
     spec = load_tune(path)
-    first = run_tune(spec, tmp_path / "out", options=BackendOptions(workers=1), trials=10, progress=False)
-    assert first["trials"] == 10
+    first = run_tune(spec, tmp_path / "out", options=BackendOptions(workers=1), trials=15, progress=False)
+    assert first["trials"] == 15
     r = run_tune(spec, tmp_path / "out", options=BackendOptions(workers=2), progress=False)
-    assert r["trials"] == 30 and len(RowStore(tmp_path / "out" / "rows.csv").rows) == 30
-    assert r["best_params"]["x"] == pytest.approx(0.3, abs=0.3)
-    assert r["best_params"]["y"] == pytest.approx(-1.0, abs=0.3)
-    assert r["best_value"] < 0.15 and Path(r["png"]).exists()
+    assert r["trials"] == 40 and len(RowStore(tmp_path / "out" / "rows.csv").rows) == 40
+    x, y = r["best_params"]["x"], r["best_params"]["y"]
+    assert math.hypot(x - 0.3, y + 1.0) < 0.25  # the optimum: x = 0.3, y = −1 (loss 0)
+    assert r["best_value"] == pytest.approx((x - 0.3) ** 2 + (y + 1.0) ** 2) and Path(r["png"]).exists()
 
 
 def test_tune_prints_gains_that_the_experiments_accept(tmp_path):
