@@ -1,4 +1,4 @@
-"""The web UI in a real (headless) browser: Debian chromium driven by Playwright (DESIGN §6).
+"""The web UI in a real (headless) browser: Debian chromium driven by Playwright.
 
 One ground station (empty world, for speed) serves the whole module; the tests run in order on it
 and share the first page, which holds control.

@@ -1,4 +1,4 @@
-"""Rotor wakes as round turbulent jets, and the airflow they put on the environment (DESIGN §4).
+"""Rotor wakes as round turbulent jets, and the airflow they put on the environment (docs/design.md).
 
 A jet of thrust T (its momentum flux), exit radius R, origin o and unit flow axis e: with
 s = (x − o)·e the distance along the axis and r the distance from it,
