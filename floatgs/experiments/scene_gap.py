@@ -16,8 +16,7 @@ import numpy as np
 
 from floatgs.airframe.realism import load_realism
 from floatgs.control.waypoints import WaypointPath
-from floatgs.experiments.scene_run import SceneLog, fly_scene
-from floatgs.experiments.tracking import Progress, rmse
+from floatgs.experiments.tracking import Progress, TrackingLog, fly, rmse
 from floatgs.scene import SceneSpec, load_scene
 from floatgs.sim.scenes.gap import GapWorld
 from floatgs.sim.simulation import SimConfig, Simulation
@@ -33,7 +32,7 @@ class GapConfig:
     progress: bool = False
 
 
-def gap_traversed(spec: SceneSpec, log: SceneLog) -> bool:
+def gap_traversed(spec: SceneSpec, log: TrackingLog) -> bool:
     """CoM beyond the wall's far face by the margin, near the slot's line, and not tumbled."""
     g, crit = spec.params, spec.criteria
     end = log.p[-1]
@@ -51,7 +50,7 @@ def run_gap(config: GapConfig = GapConfig()) -> dict[str, Any]:
     sim_config = SimConfig(seed=config.seed, realism=load_realism(config.realism))
     with Simulation(config=sim_config, start_position=spec.start_position_m) as sim:
         world = GapWorld(sim, spec)
-        log = fly_scene(sim, world, traj, progress=Progress(traj.duration_s, config.progress, label="gap"))
+        log = fly(sim, traj, world=world, progress=Progress(traj.duration_s, config.progress, label="gap"))
     wall = time.perf_counter() - wall0
     crossing = np.abs(log.p[:, 0] - spec.params.wall_x_m) < 0.2
     a = math.radians(spec.params.slot_angle_deg)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import inspect
 import math
 import signal
 import sys
@@ -12,6 +11,7 @@ import time
 from typing import Any
 
 from floatgs.cli import add_realism_argument
+from floatgs.link.signing import check_passphrase
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -61,21 +61,6 @@ def default_signing_state(system_id: int) -> str:
     return str(Path.home() / ".local" / "state" / "floatgs" / f"sitl-signing-{system_id}.json")
 
 
-def check_passphrase(passphrase: str | None) -> None:
-    if passphrase is not None and not passphrase:
-        raise ValueError("--signing-passphrase: empty; give a passphrase, or leave the option out to run unsigned")
-
-
-def _vehicle_kwargs(scene: str | None) -> dict[str, Any]:
-    if scene is None:
-        return {}
-    from floatgs.sim.vehicle import SimulatedVehicle
-
-    if "scene" not in inspect.signature(SimulatedVehicle).parameters:
-        raise ValueError(f"--scene {scene!r}: this SimulatedVehicle has no scene support yet")
-    return {"scene": scene}
-
-
 def run_sitl(args: argparse.Namespace) -> int:
     from floatgs.cli import print_result
     from floatgs.link.codec import parse_url
@@ -95,10 +80,10 @@ def run_sitl(args: argparse.Namespace) -> int:
     from floatgs.sim.simulation import SimConfig
 
     config = SimConfig(realism=load_realism(args.realism or "ideal"))
-    vehicle = SimulatedVehicle(config=config, **_vehicle_kwargs(args.scene))
+    vehicle = SimulatedVehicle(config=config, scene=args.scene)
     server = SitlServer(vehicle, args.connect, args.signing_passphrase, failsafe_land_s=args.failsafe_land_s,
                         system_id=args.system_id, tlog_path=args.tlog, autopilot=args.autopilot,
-                        signing_state=state)
+                        signing_state=state, airframe=vehicle.airframe)
     if server.endpoint.tlog_error:
         print(f"floatgs sitl: warning: {server.endpoint.tlog_error}", file=sys.stderr, flush=True)
     stop = threading.Event()

@@ -13,7 +13,6 @@ from typing import TYPE_CHECKING, Any
 
 import viser
 
-from floatgs.ui.limits import GROUND_CLEARANCE_M
 from floatgs.ui.notifier import notify
 from floatgs.vehicle import FlightActions, Setpoint
 
@@ -72,8 +71,8 @@ class ActionsPanel:
             notify(client, "Land", "Already disarmed.", "yellow")
             return
         st = self.station
-        if st.missions.running(st.vehicle):
-            st.missions.stop(st.vehicle)
+        if st.missions.running(st.caps) is not None:
+            st.missions.stop(st.caps)
         result = vehicle.land()
         notify(client, "Land" if result.accepted else "Land refused",
                                   "Descending where it is; it disarms on the floor." if result.accepted
@@ -111,13 +110,14 @@ class ActionsPanel:
 
     def _takeoff(self, client: Any, height: float) -> None:
         st = self.station
-        if st.missions.running(st.vehicle):
-            st.missions.stop(st.vehicle)
+        if st.missions.running(st.caps) is not None:
+            st.missions.stop(st.caps)
         result = self._actions().takeoff(height)
         if result.accepted:  # the sliders show where it is going: moving one flies from there
             state = st.vehicle.state()
             x, y, _ = state.position_m
-            self.panels.set_sliders(Setpoint((x, y, GROUND_CLEARANCE_M + height), (0.0, 0.0, state.rpy_rad[2])))
+            z = st.standing_height_m + height
+            self.panels.set_sliders(Setpoint((x, y, z), (0.0, 0.0, state.rpy_rad[2])))
         notify(client, "Take off" if result.accepted else "Take off refused",
                                   result.message, "green" if result.accepted else "red")
 
@@ -138,8 +138,8 @@ class ActionsPanel:
 
     def emergency_stop(self, client: Any) -> None:
         st = self.station
-        if st.missions.running(st.vehicle):
-            st.missions.stop(st.vehicle)
+        if st.missions.running(st.caps) is not None:
+            st.missions.stop(st.caps)
         st.pilot.watch.expect_armed(False, time.monotonic())
         result = self._actions().kill()
         notify(client, "Emergency stop", result.message,

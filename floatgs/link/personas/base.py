@@ -18,14 +18,14 @@ from floatgs.vehicle import FlightMode, VehicleState
 if TYPE_CHECKING:
     from floatgs.link.sitl import SitlServer
 
-GROUND_CLEARANCE_M = 0.146
 AIRBORNE_HEIGHT_M = 0.05  # CoM this far above standing height, or
 AIRBORNE_SPEED_M_S = 0.3  # faster than this: in the air (a disarm must be forced)
 
 
-def airborne(st: VehicleState) -> bool:
+def airborne(st: VehicleState, standing_height_m: float) -> bool:
+    """In the air: the CoM above its height standing on the floor by AIRBORNE_HEIGHT_M, or moving."""
     speed = sum(v * v for v in st.velocity_m_s) ** 0.5
-    return st.position_m[2] > GROUND_CLEARANCE_M + AIRBORNE_HEIGHT_M or speed > AIRBORNE_SPEED_M_S
+    return st.position_m[2] > standing_height_m + AIRBORNE_HEIGHT_M or speed > AIRBORNE_SPEED_M_S
 
 
 class Persona:
@@ -106,7 +106,7 @@ class Persona:
             return mav.MAV_RESULT_ACCEPTED
         if param1 == 0.0:
             forced = param2 == FORCE_DISARM_MAGIC
-            if st.armed and airborne(st) and not forced:
+            if st.armed and airborne(st, self.server.standing_height_m) and not forced:
                 self.server.say("Disarming denied: not landed; kill forces it",
                                 mav.MAV_SEVERITY_CRITICAL)
                 return mav.MAV_RESULT_DENIED
