@@ -16,8 +16,9 @@ from pathlib import Path
 from typing import Any
 
 from floatgs.config import ConfigError, load_section, read_toml, require_positive, require_within
+from floatgs.resources import data_dir
 
-SCENES_DIR = Path(__file__).resolve().parent.parent / "scenes"
+SCENES_DIR = data_dir("scenes")
 
 Vec3 = tuple[float, float, float]
 # Bounds that keep a scene's simulation finite and its meshes small (far beyond the packaged scenes).

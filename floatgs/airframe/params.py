@@ -19,8 +19,9 @@ from floatgs.config import (
     require_within,
 )
 from floatgs.constants import GRAVITY_M_S2
+from floatgs.resources import package_file
 
-DEFAULT_AIRFRAME_FILE = Path(__file__).with_name("float_drone.toml")
+DEFAULT_AIRFRAME_FILE = package_file("floatgs.airframe", "float_drone.toml")
 
 Vec3 = tuple[float, float, float]
 # Bounds on top of the signs: far beyond any FLOAT-like airframe, tight enough that the simulation

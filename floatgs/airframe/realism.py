@@ -17,8 +17,9 @@ from pathlib import Path
 from typing import Any
 
 from floatgs.config import ConfigError, load_section, merge, read_toml, require_non_negative, require_positive
+from floatgs.resources import package_file
 
-DEFAULT_REALISM_FILE = Path(__file__).with_name("realism.toml")
+DEFAULT_REALISM_FILE = package_file("floatgs.airframe", "realism.toml")
 PROFILE_NAMES = ("ideal", "hardware")
 
 

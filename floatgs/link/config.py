@@ -6,8 +6,9 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 
 from floatgs.config import load_section, read_toml, require_non_negative, require_positive
+from floatgs.resources import package_file
 
-DEFAULT_PATH = Path(__file__).with_name("sitl.toml")
+DEFAULT_PATH = package_file("floatgs.link", "sitl.toml")
 
 
 @dataclass(frozen=True)

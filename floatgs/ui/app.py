@@ -9,6 +9,7 @@ the command imports the simulation or the link).
 
 from __future__ import annotations
 
+import base64
 import contextlib
 import io
 import logging
@@ -19,10 +20,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import viser
+from viser.theme import TitlebarConfig, TitlebarImage
 
 from floatgs.airframe.geometry import standing_height_m
 from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.control.tilt import TiltLimiter
+from floatgs.resources import data_dir
 from floatgs.scene import EMPTY_SCENE, SceneSpec, list_scenes, load_scene
 from floatgs.ui.drone_view import DroneView
 from floatgs.ui.history import TelemetryHistory
@@ -56,6 +59,12 @@ class VehicleSources:
 
     simulated: Callable[[SceneSpec | None], Vehicle]
     mavlink: Callable[[str, str | None], Vehicle]
+
+
+def asset_data_url(name: str) -> str:
+    """The web asset `name` (an SVG of `web_assets/`) as a data: URL, so the page needs no extra route."""
+    svg = (data_dir("web_assets") / name).read_bytes()
+    return "data:image/svg+xml;base64," + base64.b64encode(svg).decode("ascii")
 
 
 def available_scenes() -> list[str]:
@@ -124,7 +133,10 @@ class GroundStation:
         self.filter = MessageFilter(self.server, self.gate, self.ownership)
         self.filter.install()
         self.host, self.port = host, self.server.get_port()
-        self.server.gui.configure_theme(control_width="large", show_logo=False, show_share_button=False,
+        logo = TitlebarImage(image_url_light=asset_data_url("logo.svg"), image_url_dark=None, image_alt="floatgs",
+                             href=None)
+        self.server.gui.configure_theme(titlebar_content=TitlebarConfig(buttons=None, image=logo),
+                                        control_width="large", show_logo=False, show_share_button=False,
                                         brand_color=(25, 113, 194))
         self.server.initial_camera.up = (0.0, 0.0, 1.0)
         self.ambient = self.server.scene.add_light_ambient("/lights/ambient", intensity=1.3)
