@@ -50,8 +50,9 @@ def open_page(browser: Any, url: str, width: int = 1600, height: int = 1000, tim
 
 
 def labelled(page: Any, label: str) -> Any:
-    """The GUI element labelled exactly `label`: viser's label names it by its `for` attribute."""
-    uuid = page.locator("label").filter(has_text=re.compile(f"^{re.escape(label)}$")).first.get_attribute("for")
+    """The shown GUI element labelled exactly `label`: viser's label names it by its `for` attribute."""
+    labels = page.locator("label").filter(has_text=re.compile(f"^{re.escape(label)}$")).filter(visible=True)
+    uuid = labels.first.get_attribute("for")
     return page.locator(f'[id="{uuid}"]')
 
 
