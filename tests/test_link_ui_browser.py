@@ -1,4 +1,4 @@
-"""The web UI flying `floatgs sitl` over MAVLink, in a headless browser (DESIGN §6 recipe)."""
+"""The web UI flying `floatgs sitl` over MAVLink, in a headless browser (Debian chromium, software WebGL)."""
 
 from __future__ import annotations
 
