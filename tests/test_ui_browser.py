@@ -1,4 +1,4 @@
-"""The web UI in a real (headless) browser: Debian chromium driven by Playwright (DESIGN §6).
+"""The web UI in a real (headless) browser: Debian chromium driven by Playwright.
 
 One ground station (empty world, for speed) serves the whole module; the tests run in order on it
 and share the first page, which holds control.
@@ -18,7 +18,8 @@ if shutil.which("chromium") is None and not __import__("os").path.exists("/usr/b
     pytest.skip("the browser tests need Debian's chromium (.ci/run installs it)", allow_module_level=True)
 
 from floatgs.ui.app import GroundStation  # noqa: E402
-from floatgs.ui.browser import chromium, drone_pose, free_port, open_page  # noqa: E402
+from floatgs.ui.browser import chromium, drone_pose, free_port, labelled, open_page, slider_thumb  # noqa: E402
+from floatgs.ui.commands import vehicle_sources  # noqa: E402
 from floatgs.vehicle import FlightMode  # noqa: E402
 
 
@@ -33,7 +34,8 @@ def wait_until(predicate, timeout_s: float = 10.0, what: str = "condition") -> N
 
 @pytest.fixture(scope="module")
 def station(tmp_path_factory):
-    st = GroundStation(port=free_port(), scene="empty", recordings_dir=str(tmp_path_factory.mktemp("recordings")))
+    st = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene="empty",
+                       recordings_dir=str(tmp_path_factory.mktemp("recordings")))
     st.start()
     yield st
     st.stop()
@@ -58,11 +60,8 @@ def notification_text(page) -> str:
 
 
 def slider(page, station, name: str):
-    """The thumb of one setpoint slider (x, y, z, roll, pitch, yaw), found by its element id.
-    A disabled slider has no thumb (count 0)."""
-    panels = station.panels
-    handle = dict(zip("x y z roll pitch yaw".split(), (*panels.pos, *panels.att), strict=True))[name]
-    return page.locator(f'[id="{handle._impl.uuid}"]').get_by_role("slider")
+    """The thumb of one setpoint slider (x, y, z, roll, pitch, yaw); a disabled slider has none (count 0)."""
+    return slider_thumb(page, f"{name} (m)" if name in "xyz" else f"{name} (deg)")
 
 
 def test_page_shows_all_panels(page, station):
@@ -97,7 +96,7 @@ def test_arm_needs_the_confirmation(page, station):
     assert not station.vehicle.state().armed  # the first click only asks
     confirm.click()
     wait_until(lambda: station.vehicle.state().armed, what="armed")
-    assert page.get_by_role("button", name="Confirm arm").count() == 0
+    page.get_by_role("button", name="Confirm arm").wait_for(state="detached", timeout=5000)  # the modal closes
 
 
 def test_position_slider_flies_the_drone_there(page, station):
@@ -158,14 +157,14 @@ def test_bad_typed_input_is_refused_or_clamped(page, station):
 
 
 def test_mission_starts_and_stops(page, station):
-    page.get_by_role("combobox").nth(1).click()
+    labelled(page, "Mission").click()
     page.get_by_role("option", name="Attitude sine (hover)").click()
     page.get_by_role("button", name="Start", exact=True).click()
-    wait_until(lambda: station.vehicle.mission is not None, what="the mission to start")
+    wait_until(lambda: station.missions.running(station.caps) is not None, what="the mission to start")
     page.get_by_text("Running:").first.wait_for(timeout=5000)
     time.sleep(1.0)
     page.get_by_role("button", name="Stop", exact=True).first.click()
-    wait_until(lambda: station.vehicle.mission is None, what="the mission to stop")
+    wait_until(lambda: station.missions.running(station.caps) is None, what="the mission to stop")
     assert station.vehicle.state().armed
 
 
@@ -267,7 +266,7 @@ def test_pause_resume_and_reset(page, station):
 
 
 def test_an_exception_in_a_callback_becomes_a_notification(page, station):
-    page.get_by_role("combobox").first.click()
+    labelled(page, "Source").click()
     page.get_by_role("option", name="MAVLink").click()
     url_box = page.locator("input.mantine-TextInput-input").filter(visible=True).first
     url_box.fill("no-such-scheme:::")
@@ -281,13 +280,13 @@ def test_an_exception_in_a_callback_becomes_a_notification(page, station):
     page.get_by_text("ValueError").first.wait_for(timeout=10000)
     assert station.source == "Simulation"
     wait_until(lambda: station.vehicle.state().time_s > t0 + 0.5, what="the simulation to keep running")
-    page.get_by_role("combobox").first.click()
+    labelled(page, "Source").click()
     page.get_by_role("option", name="Simulation").click()
 
 
 def test_scene_selector_builds_a_new_simulated_vehicle(page, station):
     old = station.vehicle
-    page.get_by_role("combobox").nth(2).click()
+    labelled(page, "Scene").click()
     page.get_by_role("option", name="gap").click()
     assert station.vehicle.state().armed
     page.get_by_text("Switch scene while armed?").first.wait_for(timeout=5000)  # asks first

@@ -18,6 +18,9 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+from floatgs.airframe.geometry import standing_height_m
+from floatgs.airframe.params import AirframeParams, load_airframe
+from floatgs.control.so3 import quat_to_rpy
 from floatgs.control.tilt import TiltLimiter
 from floatgs.link import frames, protocol
 from floatgs.link import sitl_telemetry as tm
@@ -29,7 +32,7 @@ from floatgs.link.param_server import ParamServer
 from floatgs.link.personas import persona_class
 from floatgs.link.signing import key_from_passphrase
 from floatgs.parameters import ParamSpec, ParamTable
-from floatgs.vehicle import Setpoint, VehicleState, quat_to_rpy
+from floatgs.vehicle import Setpoint, VehicleState
 
 log = logging.getLogger("floatgs.link")
 _CONTROLLERS = {protocol.MAV_TYPE_GCS, protocol.MAV_TYPE_ONBOARD_CONTROLLER}  # heartbeats that keep the link up
@@ -43,7 +46,7 @@ class SitlServer:
     def __init__(self, vehicle: Any, url: str = "udpout:127.0.0.1:14550", signing_passphrase: str | None = None,
                  config: SitlConfig | None = None, failsafe_land_s: float | None = None,
                  system_id: int = 1, tlog_path: str | None = None, *, autopilot: str = "float",
-                 signing_state: str | None = None) -> None:
+                 signing_state: str | None = None, airframe: AirframeParams | None = None) -> None:
         self.vehicle = vehicle
         self.config = config or load_sitl_config()
         fs = self.config.failsafe
@@ -54,7 +57,8 @@ class SitlServer:
         self.persona = persona_class(autopilot)(self)
         self.component_id = self.persona.fc_component
         self.endpoint = Endpoint(url, system_id, self.component_id, key, tlog_path, signing_state=signing_state)
-        params = vehicle.sim.controller.params
+        params = airframe or load_airframe()  # the airframe `vehicle` flies: its limits and standing height
+        self.standing_height_m = standing_height_m(params)
         self.tilt = TiltLimiter(params)
         self.thrust_max_n = params.rotors.thrust_max_n
         self.servo_limit_rad = math.radians(params.surfaces.servo_limit_deg)

@@ -1,37 +1,42 @@
 """The ground station: a viser server, the current vehicle, and the render thread.
 
-Flow (DESIGN §8): the vehicle's own loop owns the world; GUI callbacks (viser's thread pool) only
-call `Vehicle` methods, which enqueue; the render thread reads `vehicle.state()` snapshots and pushes
-the 3-D view at `RENDER_HZ` and the plots at `PLOT_HZ`, pacing itself so viser's sender is not
-starved. Nothing here imports PyBullet: the simulated vehicle is built by `make_simulated_vehicle`,
-which imports it lazily.
+Flow: the vehicle's own loop owns the world; GUI callbacks (viser's thread pool) only call `Vehicle`
+methods, which enqueue; the render thread reads `vehicle.state()` snapshots and pushes the 3-D view
+at `RENDER_HZ` and the plots at `PLOT_HZ`, pacing itself so viser's sender is not starved. The
+station never builds a vehicle: its command hands it `VehicleSources` (nothing in floatgs.ui but
+the command imports the simulation or the link).
 """
 
 from __future__ import annotations
 
 import contextlib
-import inspect
 import io
 import logging
 import math
 import threading
 import time
-from typing import Any
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import viser
 
+from floatgs.airframe.geometry import standing_height_m
 from floatgs.airframe.params import AirframeParams, load_airframe
+from floatgs.control.tilt import TiltLimiter
+from floatgs.scene import EMPTY_SCENE, SceneSpec, list_scenes, load_scene
 from floatgs.ui.drone_view import DroneView
 from floatgs.ui.history import TelemetryHistory
-from floatgs.ui.limits import GROUND_CLEARANCE_M, TiltLimiter, Workspace
+from floatgs.ui.limits import Workspace
 from floatgs.ui.message_filter import MessageFilter
 from floatgs.ui.missions import MissionControl
 from floatgs.ui.ownership import ControlOwnership
+from floatgs.ui.panels import Panels
 from floatgs.ui.pilot_view import PilotView
 from floatgs.ui.recording import Recorder
 from floatgs.ui.scene_view import SceneView
 from floatgs.ui.security import Access, HandshakeGate, Role, drop_share_handlers, gated_server
 from floatgs.ui.text import inert
+from floatgs.vehicle import Capabilities, Setpoint, Vehicle, VehicleState
 
 log = logging.getLogger("floatgs.ui")
 
@@ -39,22 +44,22 @@ RENDER_HZ = 50.0
 PLOT_HZ = 20.0
 STATUS_HZ = 4.0
 TRAIL_HZ = 10.0
-EMPTY_SCENE = "empty"
 
 
-def scene_module() -> Any | None:
-    """floatgs.scene once the scenes part exists, else None (the UI then offers an empty world)."""
-    try:
-        import floatgs.scene as scene
-    except ImportError:
-        return None
-    return scene
+@dataclass(frozen=True)
+class VehicleSources:
+    """Where the ground station's vehicles come from; each returns a vehicle that is already running.
+
+    `simulated(spec)`: a simulated drone in scene `spec` (None: a floor only), disarmed.
+    `mavlink(url, signing_passphrase)`: the vehicle behind a MAVLink connection string.
+    """
+
+    simulated: Callable[[SceneSpec | None], Vehicle]
+    mavlink: Callable[[str, str | None], Vehicle]
 
 
 def available_scenes() -> list[str]:
-    mod = scene_module()
-    names = list(mod.list_scenes()) if mod is not None else []
-    return [*names, EMPTY_SCENE]
+    return [*list_scenes(), EMPTY_SCENE]
 
 
 def default_scene() -> str:
@@ -62,33 +67,15 @@ def default_scene() -> str:
     return "gap" if "gap" in names else names[0]
 
 
-def make_simulated_vehicle(scene: str | None, realism: str = "ideal") -> tuple[Any, Any]:
-    """A started-later SimulatedVehicle in `scene` (None / "empty": a floor only) and its SceneSpec,
-    its plant on the realism profile `realism` ("ideal", "hardware" or a TOML)."""
-    from floatgs.airframe.realism import load_realism
-    from floatgs.sim.simulation import SimConfig
-    from floatgs.sim.vehicle import SimulatedVehicle
-
-    config = SimConfig(realism=load_realism(realism))
-    spec = None
-    if scene and scene != EMPTY_SCENE:
-        mod = scene_module()
-        if mod is None:
-            raise ValueError(f"scene: {scene!r} is unavailable (floatgs.scene is not installed); use 'empty'")
-        spec = mod.load_scene(scene)
-        if "scene" not in inspect.signature(SimulatedVehicle).parameters:
-            raise ValueError(f"scene: the simulated vehicle cannot build scenes yet; use '{EMPTY_SCENE}'")
-        return SimulatedVehicle(config=config, scene=spec), spec
-    return SimulatedVehicle(config=config), None
+def scene_spec(scene: str) -> SceneSpec | None:
+    """The scene named `scene` (a name or a path to a TOML file); None for the empty world."""
+    return None if scene == EMPTY_SCENE else load_scene(scene)
 
 
-def scene_workspace(spec: Any | None) -> Workspace:
-    """The scene's workspace with its floor raised to the standing CoM height (a setpoint below it
-    would press the drone into the floor)."""
-    if spec is None:
-        return Workspace()
-    lo = tuple(spec.workspace_min_m)
-    return Workspace((lo[0], lo[1], max(lo[2], GROUND_CLEARANCE_M)), tuple(spec.workspace_max_m))
+def scene_workspace(spec: SceneSpec | None, floor_z_m: float) -> Workspace:
+    """The scene's workspace (the default box in the empty world), its floor raised to `floor_z_m`."""
+    box = Workspace() if spec is None else Workspace(tuple(spec.workspace_min_m), tuple(spec.workspace_max_m))
+    return box.floored(floor_z_m)
 
 
 class GroundStation:
@@ -98,30 +85,34 @@ class GroundStation:
     `floatgs.ui.security` (who may connect) and `floatgs.ui.message_filter` (what they may change).
     """
 
-    def __init__(self, host: str = "127.0.0.1", port: int = 8080, scene: str | None = None,
+    def __init__(self, sources: VehicleSources, host: str = "127.0.0.1", port: int = 8080, scene: str | None = None,
                  params: AirframeParams | None = None, recordings_dir: str = "recordings",
-                 access: Access | None = None, realism: str = "ideal") -> None:
+                 access: Access | None = None) -> None:
+        self.sources = sources
         self.access = access or Access.create()
-        self.realism = realism  # the simulated plant's realism profile
         self.params = params or load_airframe()
         self.tilt = TiltLimiter(self.params)
         self.ownership = ControlOwnership()
         self.missions = MissionControl()
         self.recorder = Recorder(recordings_dir)
         self.history = TelemetryHistory(window_s=10.0, capacity=int(12 * PLOT_HZ))
-        self.workspace = Workspace()
-        self.scene_name = EMPTY_SCENE
-        self.scene_spec: Any = None
-        self.vehicle: Any = None
         self.source = "Simulation"
+        self.address = ""
+        self.scene_names = available_scenes()
+        self.scene_name = scene if scene is not None else default_scene()
+        self.scene_spec = scene_spec(self.scene_name)
+        self.standing_height_m = standing_height_m(self.params)  # the CoM's height on the floor
+        self.workspace = scene_workspace(self.scene_spec, self.standing_height_m)
+        self.caps = Capabilities.of(sources.simulated(self.scene_spec))
         self._vehicle_lock = threading.RLock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self.stats = {"frames": 0, "plot_updates": 0, "render_ms_max": 0.0, "render_errors": 0}
         self._last_error_notice = -math.inf
         self.rmse_sum_m2, self.rmse_n = 0.0, 0
-        self.last_slider: tuple[float, Any] | None = None  # (arrival time.time(), Setpoint) of the last slider move
-        self.slider_probe: Any = None  # f(arrival, position) called before a slider setpoint is sent (bench)
+        self.last_slider: tuple[float, Setpoint] | None = None  # (arrival time.time(), setpoint) of the last slider
+        # f(arrival, position) called before a slider setpoint is sent (`floatgs bench --ui`)
+        self.slider_probe: Callable[[float, tuple[float, float, float]], None] | None = None
         self.show_trails = True
 
         self.gate = HandshakeGate(self.access, host)
@@ -141,12 +132,10 @@ class GroundStation:
         self.scene_view = SceneView(self.server.scene)
         self.drone_view = DroneView(self.server.scene, self.params)
         self.pilot = PilotView(self)
-        from floatgs.ui.panels import Panels  # after the views: the panels reference them
-
         self.panels = Panels(self)
         self.server.on_client_connect(self.panels.client_connected)
         self.server.on_client_disconnect(self.panels.client_disconnected)
-        self.switch_scene(scene if scene is not None else default_scene())
+        self._show_scene()
 
     def set_lighting(self, high_quality: bool) -> None:
         """Shadows + environment map, or (default) plain lights: software WebGL is several times faster."""
@@ -170,6 +159,11 @@ class GroundStation:
         """The watch-only link: sees everything, commands nothing."""
         return self.access.url(self.base_url, Role.WATCH)
 
+    @property
+    def vehicle(self) -> Vehicle:
+        """The vehicle being flown (`caps` says what else it can do)."""
+        return self.caps.vehicle
+
     # -- vehicles --------------------------------------------------------------------------------
     def switch_scene(self, scene: str) -> None:
         """Draw `scene` (a name from `available_scenes()`, never a path); with the simulation as source,
@@ -177,15 +171,15 @@ class GroundStation:
         known = available_scenes()
         if scene not in known:
             raise ValueError(f"scene: unknown scene {inert(scene, 80)!r}; known: {', '.join(known)}")
+        spec = scene_spec(scene)
         if self.source == "Simulation":
-            vehicle, spec = make_simulated_vehicle(scene, self.realism)
-            self.use_vehicle(vehicle, "Simulation")
-        else:
-            mod = scene_module()
-            spec = mod.load_scene(scene) if mod is not None and scene != EMPTY_SCENE else None
+            self.use_vehicle(self.sources.simulated(spec), "Simulation")
         self.scene_name, self.scene_spec = scene, spec
-        self.workspace = scene_workspace(spec)
-        self.scene_view.set_scene(spec)
+        self.workspace = scene_workspace(spec, self.standing_height_m)
+        self._show_scene()
+
+    def _show_scene(self) -> None:
+        self.scene_view.set_scene(self.scene_spec)
         self.panels.scene_changed()
         self.frame_camera()
 
@@ -205,18 +199,18 @@ class GroundStation:
         self.server.initial_camera.look_at = tuple(target)
         self.pilot.frame_drone()
 
-    def use_vehicle(self, vehicle: Any, source: str) -> None:
-        """Make `vehicle` current (starting its loop if it has one) and close the previous one."""
+    def use_vehicle(self, vehicle: Vehicle, source: str, address: str = "") -> None:
+        """Make the (running) `vehicle` current, its capabilities checked once, and close the previous
+        one; `address`: where it is (a MAVLink connection string), for the views."""
+        caps = Capabilities.of(vehicle)
         with self._vehicle_lock:
-            old, self.vehicle, self.source = self.vehicle, vehicle, source
-            if hasattr(vehicle, "start"):
-                vehicle.start()
-        self.missions.stop(old) if old is not None and self.missions.streamer else None
-        if old is not None:
-            try:
-                old.close()
-            except Exception:  # a dying link must not stop the switch
-                log.exception("closing the previous vehicle failed")
+            old, self.caps, self.source, self.address = self.caps, caps, source, address
+        if self.missions.streamer:
+            self.missions.stop(old)
+        try:
+            old.vehicle.close()
+        except Exception:  # a dying link must not stop the switch
+            log.exception("closing the previous vehicle failed")
         if self.recorder.recording:  # one recording is one vehicle's flight: the file is complete
             self.recorder.stop("recording ended: the vehicle changed")
         self.panels.mission_panel.paused = False
@@ -244,11 +238,11 @@ class GroundStation:
         if self._thread is not None:
             self._thread.join(timeout=5.0)
             self._thread = None
-        self.missions.stop(self.vehicle) if self.missions.streamer else None
+        if self.missions.streamer:
+            self.missions.stop(self.caps)
         self.recorder.stop()
         with self._vehicle_lock:
-            if self.vehicle is not None:
-                self.vehicle.close()
+            self.vehicle.close()
         self.server.stop()
 
     def _render_loop(self) -> None:
@@ -300,17 +294,17 @@ class GroundStation:
             self._last_error_notice = now
             self.notify_all("View error", f"the 3-D view or the panels failed to update: {type(exc).__name__}: {exc}")
 
-    def _watch_link(self, state: Any) -> None:
+    def _watch_link(self, state: VehicleState) -> None:
         """A mission streamed over a link that is lost stops: when the link comes back the vehicle
         must not jump to wherever the mission has got to meanwhile."""
         if not state.link_ok and self.missions.streamer is not None:
-            self.missions.stop(self.vehicle)
+            self.missions.stop(self.caps)
             self.notify_all("Link lost", "The mission was stopped; the vehicle's own failsafe has it now.")
 
     def _render_frame(self, dt: float, trail: bool) -> None:
-        vehicle = self.vehicle
-        state = vehicle.state()
-        snap = vehicle.scene_snapshot() if hasattr(vehicle, "scene_snapshot") else None
+        caps = self.caps
+        state = caps.vehicle.state()
+        snap = caps.snapshots.scene_snapshot() if caps.snapshots is not None else None
         with self.server.atomic():
             self.drone_view.update(state, dt)
             self.pilot.frame(state)

@@ -1,6 +1,10 @@
 """`floatgs serve`: the web UI flying the simulated drone, paced to real time; `floatgs replay FILE`: the
 same UI playing a flown log back. Both print the pilot link (it carries the access token) and a
-watch-only link; see `floatgs.ui.security`."""
+watch-only link; see `floatgs.ui.security`.
+
+This is where the ground station's vehicles are made (`vehicle_sources`): the one module of
+floatgs.ui that imports the simulation and the MAVLink link; the rest of the UI flies what it is given.
+"""
 
 from __future__ import annotations
 
@@ -14,7 +18,9 @@ from floatgs.cli import add_realism_argument
 from floatgs.ui.security import Access, is_loopback, token_from_file
 
 if TYPE_CHECKING:
-    from floatgs.ui.app import GroundStation
+    from floatgs.scene import SceneSpec
+    from floatgs.ui.app import GroundStation, VehicleSources
+    from floatgs.vehicle import Vehicle
 
 
 def _server_args(p: argparse.ArgumentParser) -> None:
@@ -46,6 +52,31 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="scene to draw (default: the recording's, from its file name; else an empty world)")
     r.add_argument("--speed", type=float, default=1.0, help="playback speed (default 1)")
     r.set_defaults(func=run_replay)
+
+
+def vehicle_sources(tlog_dir: str | None = "tlogs", realism: str = "ideal") -> VehicleSources:
+    """The simulated FLOAT (started, paced to real time, its plant on the realism profile `realism`:
+    "ideal", "hardware" or a TOML) and MAVLink vehicles (each session recorded as
+    `tlog_dir`/floatgs-*.tlog; None: not recorded)."""
+    from floatgs.airframe.realism import load_realism
+    from floatgs.ui.app import VehicleSources
+
+    profile = load_realism(realism)  # a bad profile fails here, before a server starts
+
+    def simulated(spec: SceneSpec | None) -> Vehicle:
+        from floatgs.sim.simulation import SimConfig
+        from floatgs.sim.vehicle import SimulatedVehicle
+
+        vehicle = SimulatedVehicle(config=SimConfig(realism=profile), scene=spec)
+        vehicle.start()
+        return vehicle
+
+    def mavlink(url: str, signing_passphrase: str | None) -> Vehicle:
+        from floatgs.link.vehicle import MavlinkVehicle
+
+        return MavlinkVehicle(url, signing_passphrase=signing_passphrase, tlog_dir=tlog_dir)
+
+    return VehicleSources(simulated, mavlink)
 
 
 def access_from(args: argparse.Namespace) -> Access:
@@ -86,8 +117,8 @@ def run(args: argparse.Namespace) -> int:
     from floatgs.ui.app import GroundStation
 
     access = _checked(args)
-    station = GroundStation(host=args.host, port=args.port, scene=args.scene, recordings_dir=args.recordings,
-                            access=access, realism=args.realism or "ideal")
+    station = GroundStation(vehicle_sources(realism=args.realism or "ideal"), host=args.host, port=args.port,
+                            scene=args.scene, recordings_dir=args.recordings, access=access)
     return _serve(station, f"scene {station.scene_name}")
 
 
@@ -100,7 +131,8 @@ def run_replay(args: argparse.Namespace) -> int:
     read_log(args.file)  # a bad file fails here, naming it, before a server starts
     if not 0.0 < args.speed <= 100.0:
         raise ValueError(f"--speed: must be in (0, 100], got {args.speed}")
-    station = GroundStation(host=args.host, port=args.port, scene=EMPTY_SCENE, recordings_dir=args.recordings,
+    station = GroundStation(vehicle_sources(), host=args.host, port=args.port, scene=EMPTY_SCENE,
+                            recordings_dir=args.recordings,
                             access=access)
     try:
         replay = open_replay(station, args.file, scene=args.scene, speed=args.speed)

@@ -10,6 +10,7 @@ from __future__ import annotations
 import threading
 from typing import TYPE_CHECKING, Any
 
+from floatgs.ui.notifier import notify
 from floatgs.ui.ownership import Handover, Request
 
 if TYPE_CHECKING:
@@ -27,7 +28,7 @@ class HandoverUI:
         return self.panels.station.server.get_clients().get(client_id)
 
     def on_take_control(self, event: Any) -> None:
-        from floatgs.ui.panels import notify
+
 
         cid, own = event.client_id, self.ownership
         outcome = own.request(cid)
@@ -79,7 +80,7 @@ class HandoverUI:
             modal.close()
 
     def _settled(self, req: Request, passed: bool, how: str) -> None:
-        from floatgs.ui.panels import notify
+
 
         self.client_left(req.requester)  # closes the holder's dialog
         requester, holder = self._client(req.requester), self._client(req.holder)

@@ -7,8 +7,8 @@ import time
 from typing import TYPE_CHECKING, Any
 
 from floatgs.ui.confirm import armed_switch_text, ask
-from floatgs.ui.limits import GROUND_CLEARANCE_M
 from floatgs.ui.missions import MISSIONS, SCENE_MISSION, build_mission
+from floatgs.ui.notifier import notify
 from floatgs.ui.text import plain
 
 if TYPE_CHECKING:
@@ -17,12 +17,8 @@ if TYPE_CHECKING:
 
 class MissionPanel:
     def __init__(self, panels: Panels) -> None:
-        from floatgs.ui.app import available_scenes
-        from floatgs.ui.notifier import notify
-
         self.panels = panels
         self.station = panels.station
-        self.notify = notify
         gui = panels.gui
         guard = panels.guard
         with gui.add_folder("Missions", order=5):
@@ -34,7 +30,7 @@ class MissionPanel:
                                                      "disarmed.")
             self.progress = gui.add_markdown("No mission running.")
         with gui.add_folder("Scene", order=6):
-            names = available_scenes()
+            names = self.station.scene_names
             self.scene = gui.add_dropdown("Scene", names, initial_value=names[0],
                                           hint="Switching builds a new simulated drone in that scene.")
             self.scene_info = gui.add_markdown("")
@@ -57,53 +53,56 @@ class MissionPanel:
         self.paused = False
 
     def _on_mission_button(self, event: Any) -> None:
-        st, vehicle, which = self.station, self.station.vehicle, self.buttons.value
+        st, which = self.station, self.buttons.value
+        caps = st.caps
+        vehicle = caps.vehicle
         client = event.client
         if which == "Start":
             if not vehicle.state().armed:
-                self.notify(client, "Disarmed", "Arm the drone before starting a mission.", "yellow")
+                notify(client, "Disarmed", "Arm the drone before starting a mission.", "yellow")
                 return
             name = self.mission.value
-            traj = build_mission(name, st.workspace, vehicle, st.scene_spec)
-            result = st.missions.start(vehicle, traj, name)
+            traj = build_mission(name, st.workspace, st.scene_spec)
+            result = st.missions.start(caps, traj, name)
             st.reset_rmse()
             st.pilot.frame_drone()
-            self.notify(client, "Mission", f"{name}: {result.message} ({traj.duration_s:.0f} s)",
-                        "green" if result.accepted else "red")
+            notify(client, "Mission", f"{name}: {result.message} ({traj.duration_s:.0f} s)",
+                   "green" if result.accepted else "red")
         elif which == "Stop":
-            st.missions.stop(vehicle)
+            st.missions.stop(caps)
             self.panels.sync_sliders_to_vehicle(hold=False)
-            self.notify(client, "Mission", "Stopped: holding here.", "blue", 3)
+            notify(client, "Mission", "Stopped: holding here.", "blue", 3)
         elif which in ("Pause", "Resume"):
             self.set_paused(client, which == "Pause")
         elif which == "Reset":
-            st.missions.stop(vehicle)
+            st.missions.stop(caps)
             if self.paused:
                 self.set_paused(None, False)
-            if not hasattr(vehicle, "reset"):
-                self.notify(client, "Reset", "Only the simulated drone can be reset.", "yellow")
+            if caps.reset is None:
+                notify(client, "Reset", "Only the simulated drone can be reset.", "yellow")
                 return
             spec = st.scene_spec
             sx, sy = (spec.start_position_m[0], spec.start_position_m[1]) if spec is not None else (0.0, 0.0)
             st.pilot.watch.expect_restart(time.monotonic())
-            vehicle.reset((sx, sy, GROUND_CLEARANCE_M))  # on the floor: the simulated drone disarms
+            caps.reset.reset((sx, sy, st.standing_height_m))  # on the floor: the simulated drone disarms
             st.history.clear()
             st.reset_rmse()
             st.scene_view.clear_dynamic()
             time.sleep(0.05)  # let the loop apply it before the sliders read the pose
             self.panels.sync_sliders_to_vehicle(hold=False)
-            self.notify(client, "Reset", "The drone is back on the floor at the scene's start, disarmed.", "blue", 4)
+            notify(client, "Reset", "The drone is back on the floor at the scene's start, disarmed.", "blue",
+                   4)
 
     def set_paused(self, client: Any, paused: bool) -> None:
         """Pause or resume; the button then offers the other (Pause ↔ Resume)."""
         st = self.station
-        result = st.missions.set_paused(st.vehicle, paused)
+        result = st.missions.set_paused(st.caps, paused)
         if result.accepted:
             self.paused = paused
         self.buttons.options = ("Start", "Stop", "Resume" if self.paused else "Pause", "Reset")
-        what = "Simulation" if st.missions.simulated(st.vehicle) else "Mission"
-        self.notify(client, what, (f"{result.message}: press Resume to go on" if self.paused else result.message)
-                    if result.accepted else result.message, "blue" if result.accepted else "red", 4)
+        what = "Simulation" if st.missions.streamer is None else "Mission"
+        notify(client, what, (f"{result.message}: press Resume to go on" if self.paused else result.message)
+               if result.accepted else result.message, "blue" if result.accepted else "red", 4)
 
     def _on_scene(self, event: Any) -> None:
         name = self.scene.value
@@ -127,7 +126,7 @@ class MissionPanel:
             self.station.switch_scene(name)
         finally:
             handle.remove()
-        self.notify(event.client, "Scene", f"{name}: a new simulated drone is ready (disarmed).", "green")
+        notify(event.client, "Scene", f"{name}: a new simulated drone is ready (disarmed).", "green")
 
     def _revert_scene(self) -> None:
         self.scene.value = self.station.scene_name
@@ -136,12 +135,12 @@ class MissionPanel:
         rec, which = self.station.recorder, self.record.value
         if which == "Start recording":
             path = rec.start(self.station.scene_name)
-            self.notify(event.client, "Recording", f"Writing {path} on the server.", "blue", 4)
+            notify(event.client, "Recording", f"Writing {path} on the server.", "blue", 4)
         elif which == "Stop":
             rec.stop()
         else:
             if len(rec) == 0 or rec.path is None:
-                self.notify(event.client, "Recording", "Nothing recorded yet: press Start recording.", "yellow")
+                notify(event.client, "Recording", "Nothing recorded yet: press Start recording.", "yellow")
                 return
             event.client.send_file_download(rec.path.name, rec.csv_bytes(), save_immediately=True)
 
@@ -160,7 +159,7 @@ class MissionPanel:
             self.scene.value = st.scene_name
         spec = st.scene_spec
         lo, hi = st.workspace.min_m, st.workspace.max_m
-        title = getattr(spec, "title", "") if spec is not None else "Empty world with a floor"
+        title = spec.title if spec is not None else "Empty world with a floor"
         if st.source != "Simulation":
             title = (f"Drawn: {title}. The MAVLink vehicle does not say which scene it flies in: pick "
                      "it here to draw it (drawing only; the vehicle is not changed).")
@@ -170,10 +169,9 @@ class MissionPanel:
 
     def refresh(self, state: Any) -> None:
         st = self.station
-        vehicle = st.vehicle
-        if st.missions.running(vehicle):
-            name = getattr(vehicle, "mission_name", self.mission.value)
-            text = f"Running: **{plain(name)}** — {plain(state.status_text)}"
+        running = st.missions.running(st.caps)
+        if running is not None:
+            text = f"Running: **{plain(running)}** — {plain(state.status_text)}"
         else:
             text = "No mission running."
         if self.paused:

@@ -14,6 +14,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from floatgs.replay.source import SPEEDS, LogPlayback, ReplayVehicle, read_log
+from floatgs.ui.notifier import notify
 from floatgs.ui.text import plain
 
 if TYPE_CHECKING:
@@ -36,15 +37,13 @@ def open_replay(station: GroundStation, path: str | Path, scene: str | None = No
                 display_name: str | None = None, speed: float = 1.0) -> ReplayVehicle:
     """Make the log at `path` the station's vehicle (paused at its start, at `speed`), draw its scene
     and show the playback widgets."""
-    from floatgs.ui.app import available_scenes
-
     log = read_log(path)
     if display_name:
         log.source = display_name
     vehicle = station.vehicle
-    if vehicle is not None and not isinstance(vehicle, LogPlayback) and vehicle.state().armed:
+    if not isinstance(vehicle, LogPlayback) and vehicle.state().armed:
         raise ValueError("the vehicle is armed: land and disarm it before opening a log (the replay replaces it)")
-    names = available_scenes()
+    names = station.scene_names
     scene = scene or scene_of(Path(display_name or path), names) or station.scene_name
     if scene not in names:
         raise ValueError(f"scene: unknown scene {scene!r}; known: {', '.join(names)}")
@@ -57,7 +56,6 @@ def open_replay(station: GroundStation, path: str | Path, scene: str | None = No
 
 class ReplayPanel:
     def __init__(self, panels: Panels) -> None:
-        from floatgs.ui.panels import notify
 
         self.panels, self.station, self.notify = panels, panels.station, notify
         gui = panels.gui
