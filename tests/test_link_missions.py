@@ -2,7 +2,7 @@
 
 from floatgs.ui.limits import Workspace
 from floatgs.ui.missions import FIGURE8_BIMODAL, FIGURE8_FA, MissionControl, build_mission, switches_control_mode
-from floatgs.vehicle import CommandResult, VehicleState
+from floatgs.vehicle import Capabilities, CommandResult, VehicleState
 
 
 class _Autopilot:
@@ -28,12 +28,12 @@ def test_a_bimodal_mission_refuses_a_vehicle_without_a_float_component():
     assert switches_control_mode(traj)
     mc = MissionControl()
     plain = _Autopilot(float_component=False)
-    r = mc.start(plain, traj, FIGURE8_BIMODAL)
+    r = mc.start(Capabilities.of(plain), traj, FIGURE8_BIMODAL)
     assert not r.accepted and "FLOAT" in r.message
-    assert plain.setpoints == [] and plain.modes == [] and not mc.running(plain)
+    assert plain.setpoints == [] and plain.modes == [] and not mc.running(Capabilities.of(plain))
     floaty = _Autopilot(float_component=True)
-    assert mc.start(floaty, traj, FIGURE8_BIMODAL).accepted
-    mc.stop(floaty)
+    assert mc.start(Capabilities.of(floaty), traj, FIGURE8_BIMODAL).accepted
+    mc.stop(Capabilities.of(floaty))
     assert floaty.setpoints and floaty.modes  # streamed, with its FA / UA switches
     # the trajectories carry velocity and acceleration: one setpoint message has them all
     assert floaty.setpoints[-1].velocity_m_s is not None and floaty.setpoints[-1].acceleration_m_s2 is not None
