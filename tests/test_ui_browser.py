@@ -57,6 +57,14 @@ def notification_text(page) -> str:
     return page.locator(".mantine-Notification-root, [class*=Notification]").all_inner_texts().__str__()
 
 
+def combobox_showing(page, value: str):
+    """The dropdown whose current value is `value` (their order changes as panels are added)."""
+    for box in page.get_by_role("combobox").all():
+        if box.input_value() == value:
+            return box
+    raise AssertionError(f"no dropdown shows {value!r}")
+
+
 def slider(page, station, name: str):
     """The thumb of one setpoint slider (x, y, z, roll, pitch, yaw), found by its element id.
     A disabled slider has no thumb (count 0)."""
@@ -158,7 +166,7 @@ def test_bad_typed_input_is_refused_or_clamped(page, station):
 
 
 def test_mission_starts_and_stops(page, station):
-    page.get_by_role("combobox").nth(1).click()
+    combobox_showing(page, station.panels.mission_panel.mission.value).click()
     page.get_by_role("option", name="Attitude sine (hover)").click()
     page.get_by_role("button", name="Start", exact=True).click()
     wait_until(lambda: station.vehicle.mission is not None, what="the mission to start")
@@ -287,7 +295,7 @@ def test_an_exception_in_a_callback_becomes_a_notification(page, station):
 
 def test_scene_selector_builds_a_new_simulated_vehicle(page, station):
     old = station.vehicle
-    page.get_by_role("combobox").nth(2).click()
+    combobox_showing(page, station.scene_name).click()
     page.get_by_role("option", name="gap").click()
     assert station.vehicle.state().armed
     page.get_by_text("Switch scene while armed?").first.wait_for(timeout=5000)  # asks first
