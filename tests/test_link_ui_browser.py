@@ -1,4 +1,4 @@
-"""The web UI flying `floatgs sitl` over MAVLink, in a headless browser (DESIGN §6 recipe)."""
+"""The web UI flying `floatgs sitl` over MAVLink, in a headless browser."""
 
 from __future__ import annotations
 
@@ -15,7 +15,8 @@ if shutil.which("chromium") is None and not os.path.exists("/usr/bin/chromium"):
 from link_support import UdpRelay, running_sitl, wait_until  # noqa: E402
 
 from floatgs.ui.app import GroundStation  # noqa: E402
-from floatgs.ui.browser import chromium, drone_pose, free_port, open_page  # noqa: E402
+from floatgs.ui.browser import chromium, drone_pose, free_port, labelled, open_page, slider_thumb  # noqa: E402
+from floatgs.ui.commands import vehicle_sources  # noqa: E402
 from floatgs.vehicle import FlightMode  # noqa: E402
 
 
@@ -41,7 +42,7 @@ def test_ui_connects_to_sitl_arms_and_flies_it(tmp_path, monkeypatch, request):
     request.addfinalizer(relay.close)
     port = relay.gcs_port
     with running_sitl(f"udpout:127.0.0.1:{relay.vehicle_port}", failsafe_land_s=30.0) as (sim, server):
-        station = GroundStation(port=free_port(), scene="empty")
+        station = GroundStation(vehicle_sources(), port=free_port(), scene="empty")
         station.start()
         try:
             with chromium() as browser:
@@ -51,7 +52,7 @@ def test_ui_connects_to_sitl_arms_and_flies_it(tmp_path, monkeypatch, request):
                 mine = panels.fields.of(station.ownership.holder)  # this browser's own text fields
 
                 # Vehicle panel: MAVLink source, connection string, Connect
-                page.get_by_role("combobox").first.click()
+                labelled(page, "Source").click()
                 page.get_by_role("option", name="MAVLink").click()
                 box = _input_of(page, mine.connection)
                 url = f"udpin:127.0.0.1:{port}"
@@ -59,8 +60,8 @@ def test_ui_connects_to_sitl_arms_and_flies_it(tmp_path, monkeypatch, request):
                 box.press("Enter")
                 assert wait_until(lambda: mine.connection.value == url, 5), mine.connection.value
                 page.get_by_role("button", name="Connect", exact=True).click()
-                assert wait_until(lambda: station.source == "MAVLink" and hasattr(station.vehicle, "link_status")
-                                  and station.vehicle.link_status()["connected"], 10)
+                assert wait_until(lambda: station.source == "MAVLink" and station.caps.link is not None
+                                  and station.caps.link.link_status()["connected"], 10)
                 page.get_by_text("Link: connected").first.wait_for(timeout=10000)
                 assert server.gcs_heartbeats > 0
 
@@ -80,7 +81,7 @@ def test_ui_connects_to_sitl_arms_and_flies_it(tmp_path, monkeypatch, request):
 
                 # fully-actuated: the roll slider tilts the hull in place
                 page.get_by_role("button", name="Fully-actuated").click()  # "✓ Fully-actuated" when active
-                roll = page.locator(f'[id="{panels.att[0]._impl.uuid}"]').get_by_role("slider")
+                roll = slider_thumb(page, "roll (deg)")
                 roll.focus()
                 for _ in range(12):  # +6° in 0.5° steps
                     page.keyboard.press("ArrowRight")
@@ -92,7 +93,7 @@ def test_ui_connects_to_sitl_arms_and_flies_it(tmp_path, monkeypatch, request):
                 relay.cut = True
                 page.get_by_text("link LOST").first.wait_for(timeout=10000)
                 assert wait_until(lambda: server.failsafe.active, 5)
-                z = page.locator(f'[id="{panels.pos[2]._impl.uuid}"]').get_by_role("slider")
+                z = slider_thumb(page, "z (m)")
                 z.focus()
                 page.keyboard.press("ArrowRight")  # a command while the link is down is refused, visibly
                 page.get_by_text("Setpoint not sent").first.wait_for(timeout=10000)
@@ -126,7 +127,7 @@ def test_ui_flies_the_px4_persona_by_its_modes(tmp_path, monkeypatch, request):
     monkeypatch.chdir(tmp_path)
     port = free_port()
     with running_sitl(f"udpout:127.0.0.1:{port}", autopilot="px4") as (sim, server):
-        station = GroundStation(port=free_port(), scene="empty")
+        station = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene="empty")
         station.start()
         try:
             with chromium() as browser:
@@ -134,7 +135,7 @@ def test_ui_flies_the_px4_persona_by_its_modes(tmp_path, monkeypatch, request):
                 assert wait_until(lambda: station.ownership.holder is not None, 10)
                 panels = station.panels
                 mine = panels.fields.of(station.ownership.holder)
-                page.get_by_role("combobox").first.click()
+                labelled(page, "Source").click()
                 page.get_by_role("option", name="MAVLink").click()
                 box = _input_of(page, mine.connection)
                 box.fill(f"udpin:127.0.0.1:{port}")

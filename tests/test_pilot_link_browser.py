@@ -81,13 +81,13 @@ def test_a_vehicle_dying_mid_mission_raises_the_banner_and_stops_the_mission(sta
         assert wait_until(lambda: station.vehicle.state().armed, 15)
         station.panels.mission_panel.mission.value = ATTITUDE_SINE
         page.get_by_role("button", name="Start", exact=True).click()
-        assert wait_until(lambda: station.missions.running(station.vehicle), 10)
+        assert wait_until(lambda: station.missions.running(station.caps), 10)
         time.sleep(1.0)
         stack.close()  # the vehicle dies: its process and radio are gone
         t0 = time.monotonic()
         page.locator(".fgs-banner", has_text="LINK LOST").first.wait_for(timeout=3000)
         assert time.monotonic() - t0 <= 3.0
-        assert wait_until(lambda: not station.missions.running(station.vehicle), 1.0)
+        assert wait_until(lambda: not station.missions.running(station.caps), 1.0)
         assert wait_until(lambda: "Link lost" in _toast_titles(page), 2.0)
         assert station.pilot.markers.stale.visible  # the 3-D drone is tagged "LINK LOST"
         station.panels.plot_panel.expand()  # open the plot drawer: every chart says its data is stale

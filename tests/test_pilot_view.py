@@ -162,22 +162,24 @@ def test_plot_ranges_have_a_minimum_span_and_change_rarely():
 
 @pytest.mark.parametrize("scene_name", ["gap", "curtain", "watering", None])
 def test_generic_missions_fit_every_workspace_and_keep_clear(scene_name):
+    from floatgs.airframe.geometry import standing_height_m
+    from floatgs.airframe.params import load_airframe
     from floatgs.scene import load_scene, obstacle_near_path
     from floatgs.ui.app import scene_workspace
     from floatgs.ui.missions import MISSIONS, SCENE_MISSION, build_mission
     from floatgs.ui.workspace_fit import CLEARANCE_M, sampled_path
 
     spec = load_scene(scene_name) if scene_name else None
-    ws = scene_workspace(spec)
+    ws = scene_workspace(spec, standing_height_m(load_airframe()))
     for name in MISSIONS:
         if name == SCENE_MISSION:
             continue
-        path = sampled_path(build_mission(name, ws, None, spec))
+        path = sampled_path(build_mission(name, ws, spec))
         assert np.all(path >= np.asarray(ws.min_m)) and np.all(path <= np.asarray(ws.max_m)), name
         if spec is not None:
             assert obstacle_near_path(spec, path, CLEARANCE_M) is None, name
     if scene_name == "gap":  # the figure-8 once reached x = -1.84 past the -1.6 limit: now it is moved in
-        path = sampled_path(build_mission(MISSIONS[0], ws, None, spec))
+        path = sampled_path(build_mission(MISSIONS[0], ws, spec))
         assert path[:, 0].min() >= ws.min_m[0] and path[:, 0].max() < spec.params.wall_x_m
 
 

@@ -18,11 +18,11 @@ from floatgs.config import (
     require_positive,
     require_within,
 )
+from floatgs.constants import GRAVITY_M_S2
 
 DEFAULT_AIRFRAME_FILE = Path(__file__).with_name("float_drone.toml")
 
 Vec3 = tuple[float, float, float]
-G_M_S2 = 9.81
 # Bounds on top of the signs: far beyond any FLOAT-like airframe, tight enough that the simulation
 # stays finite (a 1 mg drone on 0.3 N idle thrust accelerates at 3e5 m/s² and the loop's state turns NaN).
 MAX_GAIN = 1e4
@@ -225,7 +225,7 @@ class AirframeParams:
 
     def validate(self) -> None:
         """The two rotors must lift the weight with a margin, and their idle thrust must not."""
-        weight_n = self.body.mass_kg * G_M_S2
+        weight_n = self.body.mass_kg * GRAVITY_M_S2
         if 2.0 * self.rotors.thrust_max_n < 1.1 * weight_n:
             raise ValueError(f"rotors.thrust_max_n: two rotors give {2 * self.rotors.thrust_max_n:g} N, less than "
                              f"1.1 × the weight ({weight_n:.3g} N): the drone cannot hover")
@@ -239,7 +239,7 @@ class AirframeParams:
 
     @property
     def hover_thrust_n(self) -> float:
-        return self.body.mass_kg * 9.81
+        return self.body.mass_kg * GRAVITY_M_S2
 
     def with_mismatch(self, kcs_scale: float = 0.9, mass_scale: float = 1.05) -> AirframeParams:
         """The same airframe with a different Kcs and mass: a plant the controller does not know."""

@@ -19,6 +19,7 @@ import time
 from dataclasses import replace
 from typing import Any
 
+from floatgs.control.so3 import rpy_to_quat
 from floatgs.link import frames, protocol
 from floatgs.link.codec import Endpoint, mavlink, parse_url
 from floatgs.link.commander import CommandSender
@@ -27,7 +28,7 @@ from floatgs.link.signing import key_from_passphrase
 from floatgs.link.telemetry import TelemetryDecoder
 from floatgs.link.tlog import open_session
 from floatgs.link.vehicle_actions import FlightCommands
-from floatgs.vehicle import CommandResult, Setpoint, VehicleState, checked_setpoint, rpy_to_quat
+from floatgs.vehicle import CommandResult, Setpoint, VehicleState, checked_setpoint
 
 GCS_SYSTEM_ID = 255
 GCS_COMPONENT_ID = 190  # MAV_COMP_ID_MISSIONPLANNER

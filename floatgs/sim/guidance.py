@@ -10,7 +10,6 @@ from typing import Any
 
 SETPOINT, HOLD, LAND, RETURN = "SETPOINT", "HOLD", "LAND", "RETURN"
 GUIDANCE_MODES = (SETPOINT, HOLD, LAND, RETURN)
-GROUND_CLEARANCE_M = 0.146  # CoM height when the hull stands on the floor
 LANDED_HEIGHT_M = 0.03  # CoM this close to standing height, and
 LANDED_SPEED_M_S = 0.15  # slower than this: landed
 RETURN_CLIMB_M = 0.5  # RETURN flies at least this high above home
@@ -19,9 +18,11 @@ _TEXT = {HOLD: "holding", LAND: "landing", RETURN: "returning home", SETPOINT: "
 
 
 class Guidance:
-    def __init__(self, home_m: tuple[float, float, float]) -> None:
+    def __init__(self, home_m: tuple[float, float, float], standing_height_m: float) -> None:
+        """`standing_height_m`: the CoM's height when the drone stands on the floor."""
         self.mode = HOLD
         self.home_m = tuple(home_m)
+        self.standing_height_m = standing_height_m
 
     def armed(self, position_m: tuple[float, float, float]) -> None:
         """Armed here: this is home, and it holds where it is until a setpoint comes."""
@@ -38,7 +39,7 @@ class Guidance:
         if mode == HOLD:
             filt.reset(tuple(position_m), (0.0, 0.0, yaw_rad))
         elif mode == LAND:
-            _land_here(position_m, yaw_rad, filt)
+            self._land_here(position_m, yaw_rad, filt)
         elif mode == RETURN:
             z = max(position_m[2], self.home_m[2] + RETURN_CLIMB_M)
             filt.set_target((self.home_m[0], self.home_m[1], z), (0.0, 0.0, yaw_rad))
@@ -50,12 +51,13 @@ class Guidance:
         if self.mode == RETURN:
             if math.dist(position_m[:2], self.home_m[:2]) < ARRIVED_M and speed < ARRIVED_SPEED_M_S:
                 self.mode = LAND
-                _land_here(position_m, yaw_rad, filt)
+                self._land_here(position_m, yaw_rad, filt)
                 return "returned: landing", False
-        elif self.mode == LAND and position_m[2] < GROUND_CLEARANCE_M + LANDED_HEIGHT_M and speed < LANDED_SPEED_M_S:
+        elif (self.mode == LAND and position_m[2] < self.standing_height_m + LANDED_HEIGHT_M
+              and speed < LANDED_SPEED_M_S):
             return "landed, disarmed", True
         return "", False
 
+    def _land_here(self, position_m: tuple, yaw_rad: float, filt: Any) -> None:
+        filt.set_target((position_m[0], position_m[1], self.standing_height_m - 0.05), (0.0, 0.0, yaw_rad))
 
-def _land_here(position_m: tuple, yaw_rad: float, filt: Any) -> None:
-    filt.set_target((position_m[0], position_m[1], GROUND_CLEARANCE_M - 0.05), (0.0, 0.0, yaw_rad))

@@ -1,11 +1,10 @@
 """The simulated FLOAT drone behind the `Vehicle` interface (and `ControlModes`, `AutopilotModes`,
-`FlightActions`, `Parameters`).
+`FlightActions`, `Parameters`, `Missions`, `Pausable`, `Resettable`, `SceneSnapshots`).
 
 The loop owns the world: `arm`, `set_control_mode`, `set_setpoint`, the flight actions, parameter
-writes and the mission calls only enqueue
-commands (they may come from UI threads); `step` applies them at the start of a control tick, flies
-the reference and refreshes the snapshot that `state()` hands out. `start()` runs the loop in a
-thread paced to real time; headless callers use `run_for`.
+writes and the mission calls only enqueue commands (they may come from UI threads); `step` applies
+them at the start of a control tick, flies the reference and refreshes the snapshot that `state()`
+hands out. `start()` runs the loop in a thread paced to real time; headless callers use `run_for`.
 """
 
 from __future__ import annotations
@@ -20,13 +19,15 @@ from typing import Any
 
 import numpy as np
 
+from floatgs.airframe.geometry import standing_height_m
 from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.airframe.power import PowerMeter
-from floatgs.control.so3 import mat_to_quat
+from floatgs.control.so3 import mat_to_quat, rpy_to_quat
 from floatgs.control.trajectories import Reference, SetpointFilter
 from floatgs.parameters import ParamSpec
 from floatgs.scene import SceneSpec, load_scene
-from floatgs.sim.guidance import GROUND_CLEARANCE_M, GUIDANCE_MODES, HOLD, LAND, RETURN, SETPOINT, Guidance
+from floatgs.sim.guidance import GUIDANCE_MODES, HOLD, LAND, RETURN, SETPOINT, Guidance
+from floatgs.sim.scenes import build_scene, scene_airframe
 from floatgs.sim.simulation import SimConfig, Simulation
 from floatgs.sim.vehicle_params import controller_parameters
 from floatgs.vehicle import (
@@ -36,9 +37,9 @@ from floatgs.vehicle import (
     ParamList,
     ParamResult,
     Setpoint,
+    Trajectory,
     VehicleState,
     checked_setpoint,
-    rpy_to_quat,
 )
 
 _VECTOR_FIELDS = ("position_m", "velocity_m_s", "quaternion_wxyz", "body_rate_rad_s", "reference_position_m",
@@ -71,25 +72,26 @@ class SimulatedVehicle:
     SNAPSHOT_EVERY = 5  # control ticks between snapshots (100 Hz at 500 Hz control)
 
     def __init__(self, params: AirframeParams | None = None, config: SimConfig = SimConfig(),
-                 start_position: tuple[float, float, float] = (0.0, 0.0, GROUND_CLEARANCE_M),
+                 start_position: tuple[float, float, float] | None = None,
                  armed: bool = False, sim: Simulation | None = None,
                  scene: str | SceneSpec | None = None) -> None:
-        # A scene: its world is built into the simulation and the drone starts at its start position
-        # (on the floor below it while disarmed); the watering can's payload is added to the airframe.
+        """`start_position` None: standing on the floor at the origin, or in a scene at its start
+        position (on the floor below it while disarmed). A scene's world is built into the simulation
+        and its payload (the watering can) added to the airframe."""
         spec = load_scene(scene) if isinstance(scene, str) else scene
+        params = params or (sim.model if sim is not None else load_airframe())
         if spec is not None:
-            from floatgs.sim.scenes import scene_airframe
-
-            params = scene_airframe(spec, params or load_airframe())
-            if start_position == (0.0, 0.0, GROUND_CLEARANCE_M):
-                sx, sy, sz = spec.start_position_m
-                start_position = (sx, sy, sz if armed else GROUND_CLEARANCE_M)
-        airborne = start_position[2] > GROUND_CLEARANCE_M + 0.01
+            params = scene_airframe(spec, params)
+        self.standing_height_m = standing_height_m(params)
+        if start_position is None:
+            sx, sy, sz = spec.start_position_m if spec is not None else (0.0, 0.0, self.standing_height_m)
+            start_position = (sx, sy, sz if armed else self.standing_height_m)
+        airborne = start_position[2] > self.standing_height_m + 0.01
         self.sim = sim or Simulation(params, config, start_position=start_position)
         self.sim.reset(start_position, airborne=airborne and armed)
         self.sim.armed = armed
         self.filter = SetpointFilter(start_position)
-        self.mission: Any = None  # an object with sample(t) and duration_s
+        self.mission: Trajectory | None = None
         self.mission_name = ""
         self._mission_t0: float | None = None
         self._commands: queue.SimpleQueue[tuple[str, Any]] = queue.SimpleQueue()
@@ -104,7 +106,7 @@ class SimulatedVehicle:
         self._rtf = float("nan")
         self.paused = False
         self.status_text = "disarmed" if not armed else "armed"
-        self.guidance = Guidance(start_position)
+        self.guidance = Guidance(start_position, self.standing_height_m)
         self._arm_requested = armed
         self.parameters = controller_parameters(self.sim.controller)
         self.parameters.extend([ParamSpec("FLT_SPEED_MAX", lambda: self.filter.vmax, self._set_speed, 0.1, 5.0,
@@ -117,10 +119,13 @@ class SimulatedVehicle:
         self._last_good_position = start_position
         self.faults = 0  # NaN / inf states caught (each disarmed the drone)
         if spec is not None:
-            from floatgs.sim.scenes import build_scene
-
             self.scene_world = build_scene(self.sim, spec)
         self._refresh_snapshot(None)
+
+    @property
+    def airframe(self) -> AirframeParams:
+        """The airframe this vehicle's controller flies (with a scene's payload on board)."""
+        return self.sim.model
 
     # -- Vehicle interface (any thread) --------------------------------------------------------------
     def state(self) -> VehicleState:
@@ -204,10 +209,8 @@ class SimulatedVehicle:
         self._commands.put(("setpoint", setpoint))
         return CommandResult(True, "setpoint")
 
-    def start_mission(self, trajectory: Any, name: str = "mission") -> CommandResult:
+    def start_mission(self, trajectory: Trajectory, name: str = "mission") -> CommandResult:
         """Fly to the trajectory's start, then fly it; hold its last point afterwards."""
-        if not hasattr(trajectory, "sample"):
-            raise ValueError("trajectory: needs a sample(t) method")
         self._commands.put(("mission", (trajectory, name)))
         return CommandResult(True, f"mission {name}")
 
@@ -215,8 +218,11 @@ class SimulatedVehicle:
         self._commands.put(("stop_mission", None))
         return CommandResult(True, "mission stopped")
 
-    def reset(self, position: tuple[float, float, float] | None = None) -> CommandResult:
-        self._commands.put(("reset", position))
+    def running_mission(self) -> str | None:
+        return self.mission_name if self.mission is not None else None
+
+    def reset(self, position_m: tuple[float, float, float] | None = None) -> CommandResult:
+        self._commands.put(("reset", position_m))
         return CommandResult(True, "reset")
 
     def scene_snapshot(self) -> dict[str, Any]:
@@ -233,8 +239,9 @@ class SimulatedVehicle:
 
         return WaypointPath(self.scene.waypoints)
 
-    def set_paused(self, paused: bool) -> None:
+    def set_paused(self, paused: bool) -> CommandResult:
         self.paused = bool(paused)
+        return CommandResult(True, "paused" if self.paused else "resumed")
 
     def close(self) -> None:
         self.stop()
@@ -279,8 +286,8 @@ class SimulatedVehicle:
             self.mission = None
             self.status_text = "holding"
         elif kind == "reset":
-            pos = arg or (0.0, 0.0, GROUND_CLEARANCE_M)
-            airborne = pos[2] > GROUND_CLEARANCE_M + 0.01
+            pos = arg or (0.0, 0.0, self.standing_height_m)
+            airborne = pos[2] > self.standing_height_m + 0.01
             sim.armed = airborne and sim.armed
             sim.reset(pos, airborne=sim.armed)
             self.filter.reset(pos)
@@ -300,7 +307,7 @@ class SimulatedVehicle:
         self._arm_requested = False
         self.guidance.mode = HOLD
         self.mission = None
-        pos = (x, y, GROUND_CLEARANCE_M)
+        pos = (x, y, self.standing_height_m)
         sim.reset(pos, airborne=False)
         self.filter.reset(pos)
         if self.scene_world is not None:
@@ -357,7 +364,7 @@ class SimulatedVehicle:
         t = self.sim.time_s - self._mission_t0
         self._mission_time = t
         ref = self.mission.sample(t)
-        if t >= getattr(self.mission, "duration_s", math.inf):
+        if t >= self.mission.duration_s:
             self.filter.reset(ref.position, ref.rpy)
             self.mission = None
             self.status_text = f"{self.mission_name}: done"

@@ -1,8 +1,9 @@
-"""Headless Chromium for the UI tests and `floatgs bench --ui` (DESIGN §6 recipe: Debian's chromium,
-Python Playwright, never `playwright install`; WebGL through SwiftShader)."""
+"""Headless Chromium for the UI tests and `floatgs bench --ui`: Debian's chromium driven by Python
+Playwright (never `playwright install`), WebGL through SwiftShader (software rendering)."""
 
 from __future__ import annotations
 
+import re
 import socket
 from contextlib import contextmanager
 from typing import Any
@@ -46,6 +47,17 @@ def open_page(browser: Any, url: str, width: int = 1600, height: int = 1000, tim
     page.get_by_role("button", name="Take control").wait_for(timeout=timeout_s * 1000)
     page.wait_for_function("() => !!window.__viserMutable?.nodePoseData?.['/drone']", timeout=timeout_s * 1000)
     return page
+
+
+def labelled(page: Any, label: str) -> Any:
+    """The GUI element labelled exactly `label`: viser's label names it by its `for` attribute."""
+    uuid = page.locator("label").filter(has_text=re.compile(f"^{re.escape(label)}$")).first.get_attribute("for")
+    return page.locator(f'[id="{uuid}"]')
+
+
+def slider_thumb(page: Any, label: str) -> Any:
+    """The thumb of the GUI slider labelled `label`; a disabled slider has no thumb (count 0)."""
+    return labelled(page, label).get_by_role("slider")
 
 
 def drone_pose(page: Any) -> dict | None:

@@ -17,6 +17,8 @@ from typing import TYPE_CHECKING, Any
 
 import viser
 
+from floatgs.control.so3 import quat_to_rpy
+from floatgs.scene import EMPTY_SCENE
 from floatgs.ui.actions_panel import ActionsPanel
 from floatgs.ui.client_fields import ClientFields
 from floatgs.ui.confirm import armed_switch_text, ask
@@ -32,7 +34,7 @@ from floatgs.ui.replay import ReplayPanel
 from floatgs.ui.security import Role
 from floatgs.ui.text import inert, plain
 from floatgs.ui.workspace_fit import straight_path_problem
-from floatgs.vehicle import ControlModes, FlightMode, LinkStatus, Setpoint, quat_to_rpy
+from floatgs.vehicle import ControlModes, FlightMode, Setpoint
 
 if TYPE_CHECKING:
     from floatgs.ui.app import GroundStation
@@ -60,6 +62,7 @@ class Panels:
 
     def __init__(self, station: GroundStation) -> None:
         self.station = station
+        self.last_setpoint: Setpoint | None = None
         gui = station.server.gui
         self.gui = gui
         self.control_labels: dict[int, Any] = {}
@@ -179,7 +182,7 @@ class Panels:
             if was_holder:
                 # The holder left (maybe mid-command): hold the last safe setpoint and free the control.
                 # Stopped even if it does not look running yet: its start may still be queued in the loop.
-                self.station.missions.stop(self.station.vehicle)
+                self.station.missions.stop(self.station.caps)
                 self.refresh_control_labels()
 
     def refresh_control_labels(self) -> None:
@@ -221,25 +224,17 @@ class Panels:
         self._connect(event)
 
     def _connect(self, event: Any) -> None:
-        try:
-            from floatgs.link.vehicle import MavlinkVehicle
-        except ImportError:
-            notify(event.client, "MAVLink unavailable", "floatgs.link.vehicle is not installed yet.", "red")
-            return
         fields = self.fields.of(event.client_id)
         url = fields.connection.value.strip()
         handle = event.client.add_notification("Connecting", inert(url), loading=True, with_close_button=False)
         try:
-            vehicle = MavlinkVehicle(url, signing_passphrase=fields.passphrase.value or None,
-                                     tlog_dir="tlogs")  # each MAVLink session recorded as tlogs/floatgs-*.tlog
+            vehicle = self.station.sources.mavlink(url, fields.passphrase.value or None)
         finally:
             handle.remove()
         if not self.station.ownership.check(event.client_id).accepted:  # left or lost control meanwhile
             vehicle.close()
             return
-        self.station.use_vehicle(vehicle, "MAVLink")
-        from floatgs.ui.app import EMPTY_SCENE
-
+        self.station.use_vehicle(vehicle, "MAVLink", url)
         self.station.switch_scene(EMPTY_SCENE)  # its scene is unknown here: draw the floor, not a guess
         # "Connected" comes with the vehicle's first heartbeat (PilotView), not before.
         notify(event.client, "Connecting", f"Listening on {url}: waiting for the vehicle's heartbeat.", "blue", 4.0)
@@ -309,8 +304,8 @@ class Panels:
             for s in self.att[:2]:
                 s.value = 0.0
             if vehicle.state().armed and result.accepted:
-                sp = getattr(self, "last_setpoint", None)
-                if sp is not None and not self.station.missions.running(vehicle):
+                sp = self.last_setpoint
+                if sp is not None and self.station.missions.running(self.station.caps) is None:
                     self.command_setpoint(event.client, sp.position_m,
                                           (0.0, 0.0, math.degrees(sp.attitude_rpy_rad[2])), None)
         notify(event.client, "Mode", f"{self.mode.value}: {result.message}", "blue" if result.accepted else "red", 3)
@@ -374,8 +369,8 @@ class Panels:
                    "mission to cross it.", "red", 6.0)
             self.sync_sliders()
             return
-        if st.missions.running(st.vehicle):
-            st.missions.stop(st.vehicle)
+        if st.missions.running(st.caps) is not None:
+            st.missions.stop(st.caps)
         if arrival is not None:
             st.last_slider = (arrival, sp)
             if st.slider_probe is not None:  # `floatgs bench --ui` times arrival → applied in the loop
@@ -397,7 +392,7 @@ class Panels:
         self.sync_sliders()
 
     def sync_sliders(self) -> None:
-        sp = getattr(self, "last_setpoint", None)
+        sp = self.last_setpoint
         if sp is None:
             return
         for s, v in zip(self.pos, sp.position_m, strict=True):
@@ -410,8 +405,8 @@ class Panels:
         st = self.station.vehicle.state()
         sp = Setpoint(self.station.workspace.clamp(st.position_m)[0], (0.0, 0.0, st.rpy_rad[2]))
         if hold:
-            if self.station.missions.running(self.station.vehicle):
-                self.station.missions.stop(self.station.vehicle)
+            if self.station.missions.running(self.station.caps) is not None:
+                self.station.missions.stop(self.station.caps)
             else:
                 self.station.vehicle.set_setpoint(sp)
         self.set_sliders(sp)
@@ -439,12 +434,12 @@ class Panels:
                 f"{'**ARMED**' if state.armed else 'disarmed'} · RTF {rtf} · {plain(state.status_text)}")
         if text != self.status.content:
             self.status.content = text
-        if st.missions.running(st.vehicle) and state.armed:  # the sliders follow the mission's reference
+        if st.missions.running(st.caps) is not None and state.armed:  # the sliders follow the mission's reference
             ref_rpy = quat_to_rpy(state.reference_quaternion_wxyz)
             self.last_setpoint = Setpoint(st.workspace.clamp(state.reference_position_m)[0], ref_rpy)
             self.sync_sliders()
-        if st.source != "Simulation" and isinstance(st.vehicle, LinkStatus):
-            self.link.content = link_status_text(st.vehicle.link_status())
+        if st.caps.link is not None:
+            self.link.content = link_status_text(st.caps.link.link_status())
         if self.mode.visible != state.float_component:  # FA / UA only with a FLOAT controller on the vehicle
             self.mode.visible = state.float_component
             self.mode_hint.content = "" if state.float_component else NO_FLOAT_HINT

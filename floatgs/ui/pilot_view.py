@@ -103,12 +103,12 @@ class PilotView:
         if st.source == "Simulation":
             return f"simulated FLOAT · {st.scene_name}"
         if st.source == "MAVLink":
-            return getattr(st.vehicle, "url", "MAVLink")
+            return st.address or "MAVLink"
         return "recorded log"
 
     def mission_info(self, state: VehicleState) -> MissionInfo | None:
-        missions, vehicle = self.station.missions, self.station.vehicle
-        if not missions.running(vehicle):
+        missions = self.station.missions
+        if missions.running(self.station.caps) is None:
             self.mission_t0 = None
             return None
         name = missions.name or "mission"
@@ -131,8 +131,8 @@ class PilotView:
         link = self.link_info()
         now = time.monotonic()
         for event in self.watch.observe(state, link, now):
-            if event.stops_mission and st.missions.running(st.vehicle):
-                st.missions.stop(st.vehicle)
+            if event.stops_mission and st.missions.running(st.caps) is not None:
+                st.missions.stop(st.caps)
             self.broadcast(event.title, event.body, event.color, None if event.sticky else 8.0)
             if event.title == "Link restored" or event.title == "Connected":
                 self.alerts.pop("link", None)

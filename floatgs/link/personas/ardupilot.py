@@ -42,7 +42,8 @@ class ArduPilotPersona(Persona):
     def takeoff(self, msg: Any, st: VehicleState) -> int:
         mav = self.mav
         height = msg.param7
-        if self.mode != "GUIDED" or not st.armed or airborne(st) or not (math.isfinite(height) and height > 0):
+        on_floor = not airborne(st, self.server.standing_height_m)
+        if self.mode != "GUIDED" or not st.armed or not on_floor or not (math.isfinite(height) and height > 0):
             return mav.MAV_RESULT_FAILED
         r = self.vehicle.takeoff(min(height, 10.0))
         return mav.MAV_RESULT_ACCEPTED if r.accepted else mav.MAV_RESULT_FAILED
