@@ -19,6 +19,7 @@ from link_support import free_udp_port, running_sitl, wait_until  # noqa: E402
 
 from floatgs.ui.app import GroundStation  # noqa: E402
 from floatgs.ui.browser import chromium, free_port, open_page  # noqa: E402
+from floatgs.ui.commands import vehicle_sources  # noqa: E402
 from floatgs.ui.missions import ATTITUDE_SINE  # noqa: E402
 
 
@@ -43,7 +44,7 @@ def _connect(page, station, url: str) -> None:
 @pytest.fixture
 def station(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # MAVLink sessions are recorded to ./tlogs
-    st = GroundStation(port=free_port(), scene="empty")
+    st = GroundStation(vehicle_sources(), port=free_port(), scene="empty")
     st.start()
     yield st
     st.stop()

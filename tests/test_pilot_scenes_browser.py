@@ -15,6 +15,7 @@ if shutil.which("chromium") is None and not __import__("os").path.exists("/usr/b
 
 from floatgs.ui.app import GroundStation  # noqa: E402
 from floatgs.ui.browser import chromium, drone_pose, free_port, open_page  # noqa: E402
+from floatgs.ui.commands import vehicle_sources  # noqa: E402
 from floatgs.ui.missions import FIGURE8_UA  # noqa: E402
 
 TRACKING_M = 0.1  # the drone may lag its reference by this much at the edge of the box
@@ -31,7 +32,7 @@ def wait_until(predicate, timeout_s: float = 10.0, what: str = "condition") -> N
 
 @pytest.fixture(scope="module")
 def station():
-    st = GroundStation(port=free_port(), scene="gap")
+    st = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene="gap")
     st.start()
     yield st
     st.stop()
