@@ -161,15 +161,15 @@ def test_follow_camera_keeps_the_drone_in_the_centre_third_during_a_figure8(page
 
 
 def test_space_holds_and_the_help_lists_the_shortcuts(page, station):
-    if not station.missions.running(station.vehicle):
+    if not station.missions.running(station.caps):
         _airborne(page, station)
         station.panels.mission_panel.mission.value = FIGURE8_FA
         page.get_by_role("button", name="Start", exact=True).click()
-        wait_until(lambda: station.missions.running(station.vehicle), 10.0, "the mission")
+        wait_until(lambda: station.missions.running(station.caps), 10.0, "the mission")
     box = page.locator("canvas").first.bounding_box()
     page.mouse.click(box["x"] + 0.5 * box["width"], box["y"] + 0.8 * box["height"])  # the 3-D view has focus
     page.keyboard.press("Space")
-    wait_until(lambda: not station.missions.running(station.vehicle), 10.0, "Space to hold")
+    wait_until(lambda: not station.missions.running(station.caps), 10.0, "Space to hold")
     assert station.vehicle.state().armed
     page.get_by_text("Holding").first.wait_for(timeout=5000)
     station.panels.plot_panel.expand()  # open the drawer, then its Help tab

@@ -76,17 +76,17 @@ def test_a_figure8_stays_inside_the_workspace(page, station, scene):
     _take_off(page, station)
     station.panels.mission_panel.mission.value = FIGURE8_UA
     page.get_by_role("button", name="Start", exact=True).click()
-    wait_until(lambda: station.missions.running(station.vehicle), 10.0, "the mission")
+    wait_until(lambda: station.missions.running(station.caps), 10.0, "the mission")
     lo, hi = station.workspace.min_m, station.workspace.max_m
     samples, drawn = [], []
     t_end = time.monotonic() + 90.0
-    while station.missions.running(station.vehicle) and time.monotonic() < t_end:
+    while station.missions.running(station.caps) and time.monotonic() < t_end:
         samples.append(station.vehicle.state().position_m)
         pose = drone_pose(page)
         if pose is not None:
             drawn.append(pose["position"])
         time.sleep(0.1)
-    assert not station.missions.running(station.vehicle), "the mission did not end"
+    assert not station.missions.running(station.caps), "the mission did not end"
     assert len(samples) > 50 and len(drawn) > 20
     for p in samples + drawn:
         for i in range(3):
