@@ -15,6 +15,7 @@ if shutil.which("chromium") is None and not __import__("os").path.exists("/usr/b
 
 from floatgs.ui.app import GroundStation  # noqa: E402
 from floatgs.ui.browser import chromium, drone_pose, free_port, open_page  # noqa: E402
+from floatgs.ui.commands import vehicle_sources  # noqa: E402
 from floatgs.ui.missions import FIGURE8_UA  # noqa: E402
 
 TRACKING_M = 0.1  # the drone may lag its reference by this much at the edge of the box
@@ -31,7 +32,7 @@ def wait_until(predicate, timeout_s: float = 10.0, what: str = "condition") -> N
 
 @pytest.fixture(scope="module")
 def station():
-    st = GroundStation(port=free_port(), scene="gap")
+    st = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene="gap")
     st.start()
     yield st
     st.stop()
@@ -76,17 +77,17 @@ def test_a_figure8_stays_inside_the_workspace(page, station, scene):
     _take_off(page, station)
     station.panels.mission_panel.mission.value = FIGURE8_UA
     page.get_by_role("button", name="Start", exact=True).click()
-    wait_until(lambda: station.missions.running(station.vehicle), 10.0, "the mission")
+    wait_until(lambda: station.missions.running(station.caps), 10.0, "the mission")
     lo, hi = station.workspace.min_m, station.workspace.max_m
     samples, drawn = [], []
     t_end = time.monotonic() + 90.0
-    while station.missions.running(station.vehicle) and time.monotonic() < t_end:
+    while station.missions.running(station.caps) and time.monotonic() < t_end:
         samples.append(station.vehicle.state().position_m)
         pose = drone_pose(page)
         if pose is not None:
             drawn.append(pose["position"])
         time.sleep(0.1)
-    assert not station.missions.running(station.vehicle), "the mission did not end"
+    assert not station.missions.running(station.caps), "the mission did not end"
     assert len(samples) > 50 and len(drawn) > 20
     for p in samples + drawn:
         for i in range(3):
