@@ -82,3 +82,14 @@ def test_gap_passes_on_the_hardware_profile():
 
     r = run_gap(GapConfig(realism="hardware", seed=1))
     assert r["passed"] and r["traversed"] and r["penetrations"] == 0
+
+
+def test_sim_to_paper_table_has_the_papers_values_and_both_controllers():
+    from floatgs.experiments.sim_to_paper import markdown, sim_to_paper
+
+    table = sim_to_paper(seeds=1, workers=1, seconds=2.0)  # short flights: the table's shape, not its figures
+    assert [r["paper_value"] for r in table["rows"]] == [10.2, 2.0, 1.8]
+    for row in table["rows"]:
+        assert {"mean", "std", "min", "max", "all_finite"} <= set(row["paper"]) == set(row["full"])
+    text = markdown(table)
+    assert "| figure-8 position RMSE (cm) | 10.2 |" in text and "| attitude-sine RMSE (°) | 1.8 |" in text

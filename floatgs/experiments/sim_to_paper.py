@@ -91,8 +91,8 @@ def _run_all(flights: list[Flight], workers: int) -> list[dict[str, Any]]:
 
 
 def _spread(values: Iterable[float]) -> dict[str, float]:
-    v = [float(x) for x in values]
-    return {"mean": statistics.fmean(v), "std": statistics.pstdev(v), "min": min(v), "max": max(v)}
+    v = np.array([float(x) for x in values])  # NaN (a mode not flown in a short run) propagates
+    return {"mean": float(np.mean(v)), "std": float(np.std(v)), "min": float(np.min(v)), "max": float(np.max(v))}
 
 
 def sim_to_paper(seeds: int = 10, realism: str = "hardware", ablation: bool = False, ablation_seeds: int = 2,
@@ -113,7 +113,7 @@ def sim_to_paper(seeds: int = 10, realism: str = "hardware", ablation: bool = Fa
 
     table: dict[str, Any] = {"realism": realism, "seeds": seeds, "note": PAPER_NOTE, "rows": []}
     for exp, key, label, scale, paper, band in ROWS:
-        row: dict[str, Any] = {"metric": key, "experiment": exp, "label": label, "paper": paper,
+        row: dict[str, Any] = {"metric": key, "experiment": exp, "label": label, "paper_value": paper,
                                "paper_band": list(band)}
         for ctrl in ("paper", "full"):
             runs = pick(exp, ctrl)
@@ -152,7 +152,8 @@ def markdown(table: dict[str, Any]) -> str:
            f"{table['note']}.", "",
            "| metric | paper (hardware) | paper controller, sim | our controller, sim |", "|---|---|---|---|"]
     for row in table["rows"]:
-        paper = f"< {row['paper']:g}" if row["metric"] == "max_tilt_fa_deg" else f"{row['paper']:g}"
+        v = row["paper_value"]
+        paper = f"< {v:g}" if row["metric"] == "max_tilt_fa_deg" else f"{v:g}"
         out.append(f"| {row['label']} | {paper} | {_pm(row['paper'])} | {_pm(row['full'])} |")
     out += ["", "Figure-8 error split (mean over seeds):", "",
             "| | FA RMSE cm | UA RMSE cm | xy RMSE cm | z RMSE cm | lag ms | velocity share | acceleration share |",
