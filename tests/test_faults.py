@@ -15,13 +15,15 @@ from ui_support import arm, serve_subprocess, status_time_s, wait_until
 from floatgs.replay.csvlog import CSV_COLUMNS, read_csv
 from floatgs.ui.app import GroundStation
 from floatgs.ui.browser import free_port
+from floatgs.ui.commands import vehicle_sources
 from floatgs.ui.missions import FIGURE8_FA
 from floatgs.ui.wsclient import ViserClient
 
 
 @pytest.fixture
 def station(tmp_path):
-    st = GroundStation(port=free_port(), scene="empty", recordings_dir=str(tmp_path / "recordings"))
+    st = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene="empty",
+                       recordings_dir=str(tmp_path / "recordings"))
     st.start()
     yield st
     st.stop()
@@ -85,7 +87,7 @@ def test_nan_in_the_simulated_state_disarms_and_says_what(station, pilot, where)
     wait_until(lambda: station.vehicle.state().armed, what="armed")
     station.panels.mission_panel.mission.value = FIGURE8_FA
     pilot.set_value("Run", "Start")
-    wait_until(lambda: station.missions.running(station.vehicle), what="the mission to start")
+    wait_until(lambda: station.missions.running(station.caps), what="the mission to start")
     sim = station.vehicle.sim
     if where == "velocity":
         p.resetBaseVelocity(sim.body, (math.nan, 0.0, 0.0), (0.0, 0.0, 0.0), physicsClientId=sim.client)
@@ -94,7 +96,7 @@ def test_nan_in_the_simulated_state_disarms_and_says_what(station, pilot, where)
     status = wait_until(lambda: pilot.markdown_containing("FAULT"), what="the fault in the status line")
     assert "disarmed" in status and ("non-finite" in status or "failed" in status)
     state = station.vehicle.state()
-    assert not state.armed and not station.missions.running(station.vehicle)
+    assert not state.armed and not station.missions.running(station.caps)
     assert all(math.isfinite(v) for v in (*state.position_m, *state.velocity_m_s, *state.actuators.as_tuple()))
     frames_go_on(station, pilot)
     arm(pilot)  # the same drone flies again
@@ -105,7 +107,7 @@ def test_scene_switch_mid_mission_while_recording_and_paused(station, pilot):
     arm(pilot)
     wait_until(lambda: station.vehicle.state().armed, what="armed")
     pilot.set_value("Run", "Start")
-    wait_until(lambda: station.missions.running(station.vehicle), what="the mission to start")
+    wait_until(lambda: station.missions.running(station.caps), what="the mission to start")
     pilot.set_value("Record", "Start recording")
     wait_until(lambda: len(station.recorder) > 20, what="samples recorded")
     pilot.set_value("Run", "Pause")
@@ -115,7 +117,7 @@ def test_scene_switch_mid_mission_while_recording_and_paused(station, pilot):
     pilot.click("Switch anyway")  # the drone is armed: the switch asks first
     wait_until(lambda: station.vehicle is not old and station.scene_name == "gap", timeout_s=60, what="the new scene")
     new = station.vehicle
-    assert not new.state().armed and not station.missions.running(new) and not new.paused
+    assert not new.state().armed and not station.missions.running(station.caps) and not new.paused
     assert not station.panels.mission_panel.paused
     assert not station.recorder.recording and "vehicle changed" in station.recorder.error
     log = read_csv(station.recorder.path)  # the file is whole: every row parses
@@ -131,7 +133,7 @@ def test_browser_closed_mid_command_leaves_the_drone_holding(station, pilot):
     pilot.close()
     wait_until(lambda: station.ownership.holder is None, what="control released")
     time.sleep(0.5)  # whichever came first, the command or the leaving, the other saw it
-    assert not station.missions.running(station.vehicle)
+    assert not station.missions.running(station.caps)
     state = station.vehicle.state()
     assert state.armed
     time.sleep(1.0)
@@ -149,8 +151,8 @@ def test_link_cut_mid_mission_stops_the_mission(station):
             station.use_vehicle(vehicle, "MAVLink")
             wait_until(lambda: vehicle.state().link_ok, what="the link")
             assert vehicle.arm().accepted
-            traj = build_mission(FIGURE8_FA, station.workspace, vehicle)
-            station.missions.start(vehicle, traj, FIGURE8_FA)
+            traj = build_mission(FIGURE8_FA, station.workspace)
+            station.missions.start(station.caps, traj, FIGURE8_FA)
             wait_until(lambda: sim_vehicle.state().position_m[2] > 0.5, what="flying the mission")
             relay.cut = True
             wait_until(lambda: not vehicle.state().link_ok, what="the link to be declared lost")

@@ -16,6 +16,7 @@ if shutil.which("chromium") is None and not __import__("os").path.exists("/usr/b
 
 from floatgs.ui.app import GroundStation  # noqa: E402
 from floatgs.ui.browser import chromium, free_port, open_page  # noqa: E402
+from floatgs.ui.commands import vehicle_sources  # noqa: E402
 from floatgs.ui.missions import FIGURE8_FA  # noqa: E402
 from floatgs.vehicle import FlightMode  # noqa: E402
 
@@ -31,7 +32,7 @@ def wait_until(predicate, timeout_s: float = 10.0, what: str = "condition") -> N
 
 @pytest.fixture(scope="module")
 def station():
-    st = GroundStation(port=free_port(), scene="empty")
+    st = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene="empty")
     st.start()
     yield st
     st.stop()
@@ -70,9 +71,10 @@ def test_take_off_asks_arms_and_climbs_then_land_disarms(page, station):
     time.sleep(0.3)
     assert not station.vehicle.state().armed  # it asks first
     page.get_by_role("button", name="Confirm take off").click()
-    # 0.8 m above the floor where it stood: the CoM 0.146 m higher
-    wait_until(lambda: abs(station.vehicle.state().position_m[2] - 0.946) < 0.03, 20.0, "the drone at 0.8 m")
-    assert station.panels.last_setpoint.position_m[2] == pytest.approx(0.946)  # the sliders show where it goes
+    # 0.8 m above the floor where it stood: the CoM its standing height higher
+    target = station.standing_height_m + 0.8
+    wait_until(lambda: abs(station.vehicle.state().position_m[2] - target) < 0.03, 20.0, "the drone at 0.8 m")
+    assert station.panels.last_setpoint.position_m[2] == pytest.approx(target)  # the sliders show where it goes
     page.locator(".fgs-state-bar", has_text="ARMED").first.wait_for(timeout=5000)
     page.get_by_role("button", name="Land", exact=True).click()
     wait_until(lambda: not station.vehicle.state().armed, 30.0, "landed and disarmed")
@@ -143,7 +145,7 @@ def test_follow_camera_keeps_the_drone_in_the_centre_third_during_a_figure8(page
     page.get_by_role("button", name="Follow", exact=True).click()
     station.panels.mission_panel.mission.value = FIGURE8_FA  # the mission picked (the dropdown is shared)
     page.get_by_role("button", name="Start", exact=True).click()
-    wait_until(lambda: station.missions.running(station.vehicle), 10.0, "the mission")
+    wait_until(lambda: station.missions.running(station.caps), 10.0, "the mission")
     client = next(iter(station.server.get_clients().values()))
     inside, samples = 0, 0
     t_end = time.monotonic() + 15.0
@@ -159,15 +161,15 @@ def test_follow_camera_keeps_the_drone_in_the_centre_third_during_a_figure8(page
 
 
 def test_space_holds_and_the_help_lists_the_shortcuts(page, station):
-    if not station.missions.running(station.vehicle):
+    if not station.missions.running(station.caps):
         _airborne(page, station)
         station.panels.mission_panel.mission.value = FIGURE8_FA
         page.get_by_role("button", name="Start", exact=True).click()
-        wait_until(lambda: station.missions.running(station.vehicle), 10.0, "the mission")
+        wait_until(lambda: station.missions.running(station.caps), 10.0, "the mission")
     box = page.locator("canvas").first.bounding_box()
     page.mouse.click(box["x"] + 0.5 * box["width"], box["y"] + 0.8 * box["height"])  # the 3-D view has focus
     page.keyboard.press("Space")
-    wait_until(lambda: not station.missions.running(station.vehicle), 10.0, "Space to hold")
+    wait_until(lambda: not station.missions.running(station.caps), 10.0, "Space to hold")
     assert station.vehicle.state().armed
     page.get_by_text("Holding").first.wait_for(timeout=5000)
     station.panels.plot_panel.expand()  # open the drawer, then its Help tab

@@ -29,8 +29,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from floatgs.airframe.wake import G
 from floatgs.config import require_non_negative, require_positive
+from floatgs.constants import GRAVITY_M_S2
 
 
 @dataclass(frozen=True)
@@ -145,7 +145,8 @@ def flight_soc(t_s: np.ndarray, power_w: np.ndarray, p: PowerParams, soc0: float
 
 def hover_efficiency_kg_w(mass_kg: float, radius_m: float, n_rotors: int, air_density_kg_m3: float) -> float:
     """η_h(n) = m / (n P(mg/n)) = r √(2 π n ρ) / (g √(m g)), in kg of lift per W of ideal power."""
-    return radius_m * math.sqrt(2.0 * math.pi * n_rotors * air_density_kg_m3) / (G * math.sqrt(mass_kg * G))
+    g = GRAVITY_M_S2
+    return radius_m * math.sqrt(2.0 * math.pi * n_rotors * air_density_kg_m3) / (g * math.sqrt(mass_kg * g))
 
 
 def circumscribed_radius_ratio(n_rotors: int) -> float:
@@ -160,7 +161,7 @@ def circumscribed_radius_ratio(n_rotors: int) -> float:
 
 def circumscribed_area_m2(eta_h_kg_w: float, mass_kg: float, n_rotors: int, air_density_kg_m3: float) -> float:
     """S_c(n) = η_h² m g³ / (2 ρ) · (1 + sin(π/n))² / (n sin²(π/n)) (n ≥ 2), η_h² m g³ / (2 ρ) for n = 1."""
-    base = eta_h_kg_w**2 * mass_kg * G**3 / (2.0 * air_density_kg_m3)
+    base = eta_h_kg_w**2 * mass_kg * GRAVITY_M_S2**3 / (2.0 * air_density_kg_m3)
     return base * circumscribed_radius_ratio(n_rotors) ** 2 / n_rotors
 
 

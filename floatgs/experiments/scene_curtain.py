@@ -25,11 +25,11 @@ import numpy as np
 import pybullet as p
 
 from floatgs.airframe.realism import load_realism
-from floatgs.airframe.wake import G, hexarotor_jets, plane_flux, tilted_quad_jets
+from floatgs.airframe.wake import hexarotor_jets, plane_flux, tilted_quad_jets
+from floatgs.constants import GRAVITY_M_S2
 from floatgs.control.trajectories import Hold
 from floatgs.control.waypoints import WaypointPath
-from floatgs.experiments.scene_run import fly_scene
-from floatgs.experiments.tracking import Progress
+from floatgs.experiments.tracking import Progress, fly
 from floatgs.scene import SceneSpec, load_scene
 from floatgs.sim.scenes.curtain import CurtainWorld
 from floatgs.sim.simulation import SimConfig, Simulation
@@ -67,7 +67,7 @@ def comparison_jets(vehicle: str, spec: SceneSpec, sim: Simulation) -> list:
     """The replacement wake at the station: same mass, same lateral force, same clearance."""
     c, r = spec.params, sim.plant.rotors
     m = sim.plant.body.mass_kg
-    f_lat = (-c.station_force_over_weight * m * G, 0.0, 0.0)
+    f_lat = (-c.station_force_over_weight * m * GRAVITY_M_S2, 0.0, 0.0)
     if vehicle == "quad":
         reach = c.quad_arm_m / math.sqrt(2.0) + r.radius_m
         center = (c.plane_x_m - c.station_clearance_m - reach, c.center_y_m, c.station_z_m)
@@ -97,7 +97,7 @@ def run_mission(spec: SceneSpec, sim_config: SimConfig, progress: bool) -> dict[
                 frames["pulled"] = world.positions.copy()
             return float(len(world.anchors))
 
-        log = fly_scene(sim, world, traj, progress=Progress(traj.duration_s, progress, label="curtain"),
+        log = fly(sim, traj, world=world, progress=Progress(traj.duration_s, progress, label="curtain"),
                         sample_extra=extra)
         frames["end"] = world.positions.copy()
         world.close()
@@ -118,7 +118,7 @@ def run_station(spec: SceneSpec, vehicle: str, sim_config: SimConfig, settle_s: 
         pos = station_position(spec, sim.plant.body.mass_kg, sim.plant.body.hull_depth_m)
         sim.reset(pos)
         world = CurtainWorld(sim, spec)
-        push = c.station_force_over_weight * sim.plant.body.mass_kg * G
+        push = c.station_force_over_weight * sim.plant.body.mass_kg * GRAVITY_M_S2
         ramp_s = 0.5
 
         def disturbance(s: Simulation) -> None:  # the task's reaction: toward the curtain, ramped in
@@ -144,7 +144,7 @@ def run_station(spec: SceneSpec, vehicle: str, sim_config: SimConfig, settle_s: 
                 samples.append((flux.mdot_plus_kg_s, flux.pi_plus_n, world.deflection_m(), lat))
             return world.deflection_m()
 
-        log = fly_scene(sim, world, hold, progress=Progress(settle_s + measure_s, progress,
+        log = fly(sim, hold, world=world, progress=Progress(settle_s + measure_s, progress,
                                                              label=f"curtain station ({vehicle})"),
                         sample_extra=extra)
         final = world.positions.copy()
@@ -218,7 +218,7 @@ def compare_curtain(seed: int = 0, out_dir: str | None = None, progress: bool = 
         result[f"pi_plus_ratio_float_{v}"] = fl["pi_plus_n"] / rows[v]["pi_plus_n"]
         result[f"mdot_plus_ratio_float_{v}"] = fl["mdot_plus_kg_s"] / rows[v]["mdot_plus_kg_s"]
         result[f"deflection_ratio_float_{v}"] = fl["wake_deflection_m"] / rows[v]["wake_deflection_m"]
-    for k in ("hooked", "pull_m"):
+    for k in ("hooked", "pull_m", "mean_power_w", "energy_wh", "battery_soc_end"):  # FLOAT's mission
         if k in fl:
             result[k] = fl[k]
     result["float_lowest"] = bool(all(fl[k] < rows[v][k] for v in ("quad", "hex")
