@@ -289,6 +289,13 @@ class HardwarePlant:
                 self._ticks = 0
                 self._discharge(f1, f2 / (1.0 - self.consts.lower_thrust_loss), self.battery_every * self.dt)
 
+    def actuator_wrench(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
+        """The hardware wrench of the actuators' present state with this tick's held scales and
+        incidences (no held drag or H-force: those are the air's, not the actuators')."""
+        u = self.actuators.state
+        s1, s2 = self.scales
+        return hardware_wrench(u[0], u[1], u[2], u[3], u[4], u[5], s1, s2, self.incidence, 0.0, self.consts)
+
     def advance(self, sim: Simulation, st: TrueState) -> None:
         """The control tick's physics substeps: the held aerodynamics plus each step's hardware wrench
         (the actuators' state, the rotors' inertia on yaw), then the scene's hooks."""

@@ -236,7 +236,10 @@ class Simulation:
         p.stepSimulation(cid)
 
     def actuator_wrench(self) -> tuple[Vec3, Vec3]:
-        """Body-frame force and torque of the actuators' present state (rotors, surfaces, reaction torque)."""
+        """Body-frame force and torque of the actuators' present state (rotors, surfaces, reaction torque);
+        on the hardware plant its wrench (thrust scales, coaxial loss, crossflow, stall, swirl)."""
+        if self.hardware is not None:
+            return self.hardware.actuator_wrench()
         u = self.actuators.state
         kcs, l1, l2, kmkf, flat = self._wrench_consts
         return body_wrench(u[0], u[1], u[2], u[3], u[4], u[5], kcs, l1, l2, kmkf, flat)
