@@ -22,12 +22,13 @@ def scene_bench(realism: str | None = None) -> dict[str, Any]:
     from floatgs.experiments.scene_gap import GapConfig, run_gap
     from floatgs.experiments.scene_watering import WateringConfig, run_watering
 
-    r = realism or "ideal"
+    profile = realism or "ideal"
     cases = {
-        "gap": (lambda: run_gap(GapConfig(realism=r)), "sim_s", "flight_wall_s", "flight_cpu_s"),
-        "curtain": (lambda: run_curtain(CurtainConfig(station=False, realism=r)), "mission_sim_s",
+        "gap": (lambda: run_gap(GapConfig(realism=profile)), "sim_s", "flight_wall_s", "flight_cpu_s"),
+        "curtain": (lambda: run_curtain(CurtainConfig(station=False, realism=profile)), "mission_sim_s",
                     "mission_flight_wall_s", "mission_flight_cpu_s"),
-        "watering": (lambda: run_watering(WateringConfig(realism=r)), "sim_s", "flight_wall_s", "flight_cpu_s"),
+        "watering": (lambda: run_watering(WateringConfig(realism=profile)), "sim_s", "flight_wall_s",
+                     "flight_cpu_s"),
     }
     out: dict[str, Any] = {}
     for name, (run, sim_key, wall_key, cpu_key) in cases.items():
