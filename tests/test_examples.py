@@ -29,3 +29,10 @@ def test_custom_scene_flies_a_gap_of_its_own(tmp_path):
     out = run_example("custom_scene.py", str(tmp_path), cwd=tmp_path)
     assert (tmp_path / "my_gap.toml").is_file()
     assert "slot 15°" in out and "traversed True" in out and "penetrations 0" in out
+
+
+def test_mavlink_example_arms_and_climbs_the_sitl(tmp_path):
+    out = run_example("mavlink_sitl.py", cwd=tmp_path)
+    assert "arm: True" in out
+    start, end = (float(v.split(" m")[0]) for v in out.split("z = ")[1:3])
+    assert end - start > 0.4
