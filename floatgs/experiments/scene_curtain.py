@@ -29,7 +29,7 @@ from floatgs.airframe.wake import hexarotor_jets, plane_flux, tilted_quad_jets
 from floatgs.constants import GRAVITY_M_S2
 from floatgs.control.trajectories import Hold
 from floatgs.control.waypoints import WaypointPath
-from floatgs.experiments.tracking import Progress, fly
+from floatgs.experiments.tracking import Progress, fly, with_power
 from floatgs.scene import SceneSpec, load_scene
 from floatgs.sim.scenes.curtain import CurtainWorld
 from floatgs.sim.simulation import SimConfig, Simulation
@@ -107,7 +107,7 @@ def run_mission(spec: SceneSpec, sim_config: SimConfig, progress: bool) -> dict[
             "pull_m": float(world.pull_m), "in_workspace": inside,
             "max_tilt_deg": float(np.max(log.tilt_deg)),
             "mission_sim_s": float(traj.duration_s), "mission_flight_wall_s": log.wall_s,
-            "mission_flight_cpu_s": log.cpu_s, **log.power,
+            "mission_flight_cpu_s": log.cpu_s, **with_power(log, sim.plant).power,
             "_log": log, "_frames": frames, "_faces": world.faces}
 
 
@@ -156,7 +156,8 @@ def run_station(spec: SceneSpec, vehicle: str, sim_config: SimConfig, settle_s: 
             "wake_deflection_m": float(np.mean(arr[:, 2])),
             "station_pos_err_max_m": float(np.max(np.linalg.norm(log.pos_error[late], axis=1))),
             "station_force_over_weight": c.station_force_over_weight,
-            **({"station_mean_power_w": log.power["mean_power_w"]} if vehicle == "float" else {}),
+            **({"station_mean_power_w": with_power(log, sim.plant).power["mean_power_w"]}
+               if vehicle == "float" else {}),
             "_station_cloth": final, "_jets": jets_end, "_station_log": log}
 
 

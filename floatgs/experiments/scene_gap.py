@@ -16,7 +16,7 @@ import numpy as np
 
 from floatgs.airframe.realism import load_realism
 from floatgs.control.waypoints import WaypointPath
-from floatgs.experiments.tracking import Progress, TrackingLog, fly, rmse
+from floatgs.experiments.tracking import Progress, TrackingLog, fly, rmse, with_power
 from floatgs.scene import SceneSpec, load_scene
 from floatgs.sim.scenes.gap import GapWorld
 from floatgs.sim.simulation import SimConfig, Simulation
@@ -67,7 +67,7 @@ def run_gap(config: GapConfig = GapConfig()) -> dict[str, Any]:
         "pos_err_rmse_m": rmse(log.pos_error),
         "pos_err_max_m": float(np.max(np.linalg.norm(log.pos_error, axis=1))),
         "sim_s": float(traj.duration_s), "wall_s": wall, "flight_wall_s": log.wall_s,
-        "flight_cpu_s": log.cpu_s, **log.power,
+        "flight_cpu_s": log.cpu_s, **with_power(log, sim.plant).power,
     }
     ok = result["traversed"] and result["penetrations"] <= spec.criteria.max_penetrations
     result["passed"] = bool(ok) if config.mode == "fa" else bool(

@@ -16,7 +16,7 @@ import numpy as np
 from floatgs.airframe.params import load_airframe
 from floatgs.airframe.realism import load_realism
 from floatgs.control.waypoints import WaypointPath
-from floatgs.experiments.tracking import Progress, fly, rmse
+from floatgs.experiments.tracking import Progress, fly, rmse, with_power
 from floatgs.scene import load_scene
 from floatgs.sim.scenes import scene_airframe
 from floatgs.sim.scenes.watering import WateringWorld
@@ -71,7 +71,7 @@ def run_watering(config: WateringConfig = WateringConfig()) -> dict[str, Any]:
         "mass_end_kg": float(world.dry_mass_kg + world.water_kg),
         "drops_in_flight_end": int(len(world.pos)),
         "sim_s": float(traj.duration_s), "wall_s": wall, "flight_wall_s": log.wall_s,
-        "flight_cpu_s": log.cpu_s, **log.power,
+        "flight_cpu_s": log.cpu_s, **with_power(log, sim.plant).power,
     }
     result["passed"] = bool(result["in_pot_fraction"] >= crit.min_in_pot_fraction
                             and result["pos_err_rmse_m"] <= crit.max_pos_err_rmse_m and result["poured_kg"] > 0)

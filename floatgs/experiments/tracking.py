@@ -67,7 +67,7 @@ class TrackingLog:
     ua_weight: np.ndarray
     saturated: np.ndarray
     extra: np.ndarray  # what the flight's `sample_extra` returned each tick, or zeros
-    power_w: np.ndarray | None = None  # electrical power per row (rotors, servos, avionics)
+    power_w: np.ndarray | None = None  # electrical power per row (rotors, servos, avionics), by `with_power`
     power: dict[str, float] = field(default_factory=dict)  # mean_power_w, energy_wh, battery_soc_end
     wall_s: float = 0.0  # wall time of the flight itself (no set-up)
     cpu_s: float = 0.0  # CPU time of the flying thread (what a shared machine does not distort)
@@ -155,9 +155,7 @@ def fly(sim: Simulation, trajectory: Any, duration_s: float | None = None, progr
     if progress is not None:
         progress.update(duration)
         progress.close()
-    log = TrackingLog(**rows.columns(), wall_s=time.perf_counter() - wall0, cpu_s=time.thread_time() - cpu0)
-    log.power_w, log.power = power_metrics(log.t, log.u, sim.plant)
-    return log
+    return TrackingLog(**rows.columns(), wall_s=time.perf_counter() - wall0, cpu_s=time.thread_time() - cpu0)
 
 
 def _fly_into(rows: PackedRows, sim: Simulation, trajectory: Any, world: World | None,
@@ -222,6 +220,13 @@ def power_metrics(t_s: np.ndarray, u: np.ndarray, plant: AirframeParams) -> tupl
                    "battery_soc_end": float(soc[-1]) if len(soc) else 1.0}
 
 
+def with_power(log: TrackingLog, plant: AirframeParams) -> TrackingLog:
+    """`log` with its power per row and power figures filled in (kept out of `fly`: the battery's state
+    of charge is integrated row by row, which the flight's speed figures must not count)."""
+    log.power_w, log.power = power_metrics(log.t, log.u, plant)
+    return log
+
+
 def run_tracking_experiment(name: str, trajectory: Any, config: TrackingConfig,
                             metrics: Callable[[TrackingLog], dict[str, float]],
                             plot: Callable[[TrackingLog, dict[str, Any], Path], Path]) -> dict[str, Any]:
@@ -237,7 +242,8 @@ def run_tracking_experiment(name: str, trajectory: Any, config: TrackingConfig,
     with Simulation(model, config=sim_config, start_position=start.position, start_rpy=start.rpy,
                     plant=plant) as sim:
         settle(sim, start)
-        log = fly(sim, trajectory, progress=Progress(trajectory.duration_s, config.progress, label=name))
+        log = with_power(fly(sim, trajectory, progress=Progress(trajectory.duration_s, config.progress, label=name)),
+                         sim.plant)
     result: dict[str, Any] = metrics(log)
     result.update(log.power)
     result.update(sim_s=float(trajectory.duration_s), wall_s=time.perf_counter() - wall0, seed=config.seed,
