@@ -178,6 +178,19 @@ def test_recording_csv_replays_the_logged_positions(tmp_path):
     assert replay.state().armed and replay.state().actuators.f1_n > 1.0
 
 
+def test_the_timeline_never_goes_back():
+    from floatgs.replay.csvlog import CSV_COLUMNS
+    from floatgs.replay.flightlog import FlightLog
+
+    rows = np.zeros((6, len(CSV_COLUMNS)))
+    rows[:, 0] = (5.0, 5.1, 5.2, 0.0, 0.1, 0.2)  # a reset of the simulated clock in the middle
+    rows[:, 3] = np.arange(6)
+    log = FlightLog("x.csv", "recording", rows, [""] * 6)
+    assert list(np.round(log.timeline_s, 9)) == [0.0, 0.1, 0.2, 0.2, 0.3, 0.4]
+    assert log.index_at(0.25) == 3 and log.index_at(-1.0) == 0 and log.index_at(99.0) == 5
+    assert log.state_at_index(4).position_m[2] == 4.0 and log.state_at_index(4).time_s == pytest.approx(0.3)
+
+
 def test_a_recording_cut_by_a_kill_replays_what_was_written(tmp_path):
     rec = Recorder(tmp_path, flush_every_s=0.0)
     from floatgs.vehicle import VehicleState

@@ -56,7 +56,8 @@ class ViserClient:
         if token:
             query = "&".join(q for q in (query, urlencode({"token": token})) if q)
         ws_url = urlunsplit(("wss" if parts.scheme == "https" else "ws", parts.netloc, parts.path or "/", query, ""))
-        headers = {"Origin": origin} if origin else None
+        # A browser sends its page's origin; so does this client unless told another.
+        headers = {"Origin": origin or f"{'https' if parts.scheme == 'https' else 'http'}://{parts.netloc}"}
         self._ws = connect(ws_url, subprotocols=[f"viser-v{viser.__version__}"],  # type: ignore[list-item]
                            additional_headers=headers, open_timeout=timeout_s, max_size=None,
                            compression=None)
