@@ -176,13 +176,14 @@ def test_recording_csv_replays_the_logged_positions(tmp_path):
         i = np.searchsorted(t - t[0], ts + 1e-12, side="right") - 1
         assert replay.state().position_m == pytest.approx(tuple(xyz[i]), abs=1e-9)
     assert replay.state().armed and replay.state().actuators.f1_n > 1.0
+    assert replay.state().autopilot_mode == rows[-1]["autopilot_mode"] != ""  # the mode, as in flight
 
 
 def test_the_timeline_never_goes_back():
-    from floatgs.replay.csvlog import CSV_COLUMNS
+    from floatgs.replay.csvlog import NUMERIC_COLUMNS
     from floatgs.replay.flightlog import FlightLog
 
-    rows = np.zeros((6, len(CSV_COLUMNS)))
+    rows = np.zeros((6, len(NUMERIC_COLUMNS)))
     rows[:, 0] = (5.0, 5.1, 5.2, 0.0, 0.1, 0.2)  # a reset of the simulated clock in the middle
     rows[:, 3] = np.arange(6)
     log = FlightLog("x.csv", "recording", rows, [""] * 6)

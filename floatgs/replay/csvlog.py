@@ -2,7 +2,8 @@
 
 The header names every column with its unit as a suffix (`_s`, `_m`, `_m_s`, `_rad`, `_rad_s`, `_n`);
 quaternions (w, x, y, z, body → world, ENU / FLU) and `mode_blend` (0 fully-actuated … 1
-underactuated) have none; `mode` is `fa` / `ua`, `armed` and `saturated` are 0 / 1. The recorder
+underactuated) have none; `mode` is `fa` / `ua`, `armed` and `saturated` are 0 / 1, `autopilot_mode`
+the vehicle's guidance or autopilot mode by name (HOLD, SETPOINT, OFFBOARD, …). The recorder
 (`floatgs.ui.recording`) writes it; `read_csv` reads it back into a `FlightLog` for replay.
 """
 
@@ -23,16 +24,23 @@ CSV_COLUMNS = (
     "f1_n", "f2_n", "theta1_rad", "theta2_rad", "delta1_rad", "delta2_rad",
     "f1_cmd_n", "f2_cmd_n", "theta1_cmd_rad", "theta2_cmd_rad", "delta1_cmd_rad", "delta2_cmd_rad",
     "body_force_x_n", "body_force_y_n", "body_force_z_n", "mode", "mode_blend", "armed", "saturated",
+    "autopilot_mode",
 )
 MODE_COLUMN = CSV_COLUMNS.index("mode")
+NUMERIC_COLUMNS = CSV_COLUMNS[:-1]  # a `FlightLog` row; the autopilot mode is kept beside it
 
 
-def state_fields(s: VehicleState) -> tuple:
-    """One CSV row (in `CSV_COLUMNS` order) of a snapshot."""
+def _numeric_fields(s: VehicleState) -> tuple:
     return (s.time_s, *s.position_m, *s.velocity_m_s, *s.quaternion_wxyz, *s.body_rate_rad_s,
             *s.reference_position_m, *s.reference_quaternion_wxyz, *s.actuators.as_tuple(),
             *s.actuator_commands.as_tuple(), *s.body_force_n, s.mode.value, s.mode_blend,
             int(s.armed), int(s.saturated))
+
+
+def state_fields(s: VehicleState) -> tuple:
+    """One CSV row (in `CSV_COLUMNS` order) of a snapshot."""
+    name = "".join(c if c.isalnum() or c in " -_/" else "_" for c in s.autopilot_mode)  # no comma, quote
+    return (*_numeric_fields(s), name)
 
 
 def csv_line(s: VehicleState) -> str:
@@ -44,8 +52,9 @@ def header_line() -> str:
 
 
 def numeric_row(s: VehicleState) -> np.ndarray:
-    """The row as numbers (mode: 0 fully-actuated, 1 underactuated): how a `FlightLog` stores it."""
-    f = list(state_fields(s))
+    """The row as numbers (`NUMERIC_COLUMNS`; mode: 0 fully-actuated, 1 underactuated): how a
+    `FlightLog` stores it."""
+    f = list(_numeric_fields(s))
     f[MODE_COLUMN] = 1.0 if s.mode is FlightMode.UNDERACTUATED else 0.0
     return np.array(f, dtype=float)
 
@@ -70,21 +79,23 @@ def read_csv(path: str | Path) -> FlightLog:
         lines = fh.read().splitlines(keepends=True)
     if not lines:
         raise ValueError(f"{path.name}: empty file, not a floatgs recording")
-    header = next(csv.reader([lines[0]]))
-    if tuple(header) != CSV_COLUMNS:
+    header = tuple(next(csv.reader([lines[0]])))
+    with_mode = header == CSV_COLUMNS  # else a recording from before the autopilot_mode column
+    if header not in (CSV_COLUMNS, NUMERIC_COLUMNS):
         missing = [c for c in CSV_COLUMNS if c not in header]
         raise ValueError(f"{path.name}: not a floatgs recording CSV (missing columns: "
                          f"{', '.join(missing[:5]) or 'none, but in another order'})")
     if lines[-1] and not lines[-1].endswith("\n"):
         lines = lines[:-1]  # cut short by a kill: everything before it is whole
-    rows = []
+    rows, modes = [], []
     for lineno, fields in enumerate(csv.reader(lines[1:]), start=2):
         if not fields:
             continue
-        if len(fields) != len(CSV_COLUMNS):
-            raise ValueError(f"{path.name}: line {lineno}: {len(fields)} values, expected {len(CSV_COLUMNS)}")
+        if len(fields) != len(header):
+            raise ValueError(f"{path.name}: line {lineno}: {len(fields)} values, expected {len(header)}")
         values = []
-        for name, text in zip(CSV_COLUMNS, fields, strict=True):
+        modes.append(fields[-1] if with_mode else "")
+        for name, text in zip(NUMERIC_COLUMNS, fields, strict=False):
             if name == "mode":
                 try:
                     values.append(1.0 if FlightMode.parse(text) is FlightMode.UNDERACTUATED else 0.0)
@@ -102,4 +113,4 @@ def read_csv(path: str | Path) -> FlightLog:
     if not rows:
         raise ValueError(f"{path.name}: the recording has no samples")
     data = np.array(rows, dtype=float)
-    return FlightLog(source=path.name, kind="recording", rows=data, status=[""] * len(data))
+    return FlightLog(source=path.name, kind="recording", rows=data, status=[""] * len(data), autopilot_modes=modes)

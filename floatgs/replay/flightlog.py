@@ -19,7 +19,7 @@ from floatgs.vehicle import VehicleState
 class FlightLog:
     source: str  # the file's name, for the user
     kind: str  # "recording" or "tlog"
-    rows: np.ndarray  # shape (n, len(CSV_COLUMNS)), see floatgs.replay.csvlog
+    rows: np.ndarray  # shape (n, len(NUMERIC_COLUMNS)), see floatgs.replay.csvlog
     status: list[str]  # per row: what the vehicle said (mode name, STATUSTEXT); may repeat
     float_component: bool = True  # False for a PX4 / ArduPilot log: no FLOAT vanes, rotors or FA / UA mode
     note: str = ""  # what the log lacks, told to the user
