@@ -136,9 +136,9 @@ class ReplayPanel:
                              f"{log.duration_s:.1f} s). Nothing is sent to any vehicle.{note}")
         self._shown_log = log
 
-    def _replay(self) -> ReplayVehicle:
+    def _replay(self) -> LogPlayback:
         vehicle = self.station.vehicle
-        if not isinstance(vehicle, ReplayVehicle):
+        if not isinstance(vehicle, LogPlayback):
             raise ValueError("no log is open: open one first")
         return vehicle
 
@@ -173,11 +173,11 @@ class ReplayPanel:
     # -- render thread -------------------------------------------------------------------------------
     def refresh(self, state: Any) -> None:
         vehicle = self.station.vehicle
-        replaying = isinstance(vehicle, ReplayVehicle)
+        replaying = isinstance(vehicle, LogPlayback)
         if not replaying and self._shown_log is not None:
             self._shown_log = None
             self.folder.visible = False
         if replaying:
-            t = round(vehicle.time_s, 1)
-            if vehicle.playing and abs(self.timeline.value - t) >= 0.1:
+            t = round(vehicle.time_s, 1)  # a scrub leaves it equal; playing, or at the end, it follows
+            if abs(self.timeline.value - t) >= 0.1:
                 self.timeline.value = t
