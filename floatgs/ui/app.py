@@ -9,6 +9,7 @@ which imports it lazily.
 
 from __future__ import annotations
 
+import ctypes
 import inspect
 import logging
 import math
@@ -82,6 +83,17 @@ def scene_workspace(spec: Any | None) -> Workspace:
     return Workspace((lo[0], lo[1], max(lo[2], GROUND_CLEARANCE_M)), tuple(spec.workspace_max_m))
 
 
+def return_freed_memory() -> None:
+    """Hand the C heap's free pages back to the system (glibc's `malloc_trim`). A closed vehicle's
+    PyBullet world was allocated in one thread's malloc arena and is freed from another; glibc keeps
+    such pages, and the server's memory grew ~30 MB a scene switch (`floatgs bench --soak`). A C
+    library without `malloc_trim` (not glibc) is left alone."""
+    libc = ctypes.CDLL(None)
+    trim = getattr(libc, "malloc_trim", None)
+    if trim is not None:
+        trim(0)
+
+
 class GroundStation:
     """One viser server flying one vehicle at a time; several browsers may watch."""
 
@@ -99,6 +111,7 @@ class GroundStation:
         self.vehicle: Any = None
         self.source = "Simulation"
         self._vehicle_lock = threading.RLock()
+        self._view_lock = threading.RLock()  # the render thread's frame vs. clearing the views from a callback
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self.stats = {"frames": 0, "plot_updates": 0, "render_ms_max": 0.0, "render_errors": 0}
@@ -146,7 +159,8 @@ class GroundStation:
             spec = mod.load_scene(scene) if mod is not None and scene != EMPTY_SCENE else None
         self.scene_name, self.scene_spec = scene, spec
         self.workspace = scene_workspace(spec)
-        self.scene_view.set_scene(spec)
+        with self._view_lock:
+            self.scene_view.set_scene(spec)
         self.panels.scene_changed()
         self.frame_camera()
 
@@ -183,9 +197,15 @@ class GroundStation:
         if self.recorder.recording:  # one recording is one vehicle's flight: the file is complete
             self.recorder.stop("recording ended: the vehicle changed")
         self.panels.mission_panel.paused = False
-        self.history.clear()
-        self.reset_rmse()
-        self.scene_view.clear_dynamic()
+        self.clear_views()
+        return_freed_memory()
+
+    def clear_views(self) -> None:
+        """Plots, trails, the scene's moving things and the RMSE start again (not mid-frame)."""
+        with self._view_lock:
+            self.history.clear()
+            self.reset_rmse()
+            self.scene_view.clear_dynamic()
 
     def reset_rmse(self) -> None:
         self.rmse_sum_m2, self.rmse_n = 0.0, 0
@@ -270,6 +290,10 @@ class GroundStation:
             self.notify_all("Link lost", "The mission was stopped; the vehicle's own failsafe has it now.")
 
     def _render_frame(self, dt: float, trail: bool) -> None:
+        with self._view_lock:
+            self._draw_frame(dt, trail)
+
+    def _draw_frame(self, dt: float, trail: bool) -> None:
         vehicle = self.vehicle
         state = vehicle.state()
         snap = vehicle.scene_snapshot() if hasattr(vehicle, "scene_snapshot") else None

@@ -85,9 +85,7 @@ class MissionPanel:
             spec = st.scene_spec
             start = tuple(spec.start_position_m) if spec is not None else None
             vehicle.reset(start)
-            st.history.clear()
-            st.reset_rmse()
-            st.scene_view.clear_dynamic()
+            st.clear_views()
             time.sleep(0.05)  # let the loop apply it before the sliders read the pose
             self.panels.sync_sliders_to_vehicle(hold=False)
             self.notify(client, "Reset", "The drone is back at the start.", "blue", 3)

@@ -58,6 +58,7 @@ class Panels:
         # Commands and a client's leaving are serialised: a command that was allowed has finished (and
         # a leaving holder's mission is then stopped) or it is refused because the holder has left.
         self.command_lock = threading.RLock()
+        self.label_lock = threading.Lock()
         gui.main_panel.dock_left()
         gui.main_panel.set_width(390)
 
@@ -144,7 +145,7 @@ class Panels:
         self.refresh_control_labels()
 
     def _add_control_label(self, client: Any) -> None:
-        with self.control_folder:
+        with self.label_lock, self.control_folder:  # clients connecting at once: one `with` at a time
             self.control_labels[client.client_id] = client.gui.add_markdown("", order=1.0)
 
     def client_disconnected(self, client: Any) -> None:

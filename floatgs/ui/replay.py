@@ -158,10 +158,7 @@ class ReplayPanel:
     def _on_scrub(self, _event: Any) -> None:
         replay = self._replay()
         replay.seek(self.timeline.value)
-        st = self.station
-        st.history.clear()  # the plots and trails start again from the new instant
-        st.scene_view.clear_dynamic()
-        st.reset_rmse()
+        self.station.clear_views()  # the plots and trails start again from the new instant
 
     def close(self) -> None:
         """Back to the simulated drone in the same scene."""
