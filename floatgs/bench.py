@@ -14,6 +14,8 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+from floatgs.cli import add_realism_argument
+
 RUNS = 5  # median of five: one slow run (a busy host) does not move it
 
 
@@ -39,8 +41,69 @@ class _Timer:
         self.wall_s, self.cpu_s = time.perf_counter() - self.wall0, time.thread_time() - self.cpu0
 
 
-def core_bench() -> dict[str, Any]:
-    """Hover and figure-8 real-time factors, and where one physics step's time goes."""
+def profiled_simulation(**kwargs: Any) -> Any:
+    """A `Simulation` whose step phases are timed: `.seconds` sums wall seconds per
+    part (sensors_estimator, controller, aero_actuators, pybullet, bookkeeping = the rest of the
+    step) and `.physics_steps` counts the physics steps."""
+    from floatgs.sim.simulation import Simulation
+
+    clock = time.perf_counter
+
+    class ProfiledSimulation(Simulation):
+        def __init__(self, **kw: Any) -> None:
+            self.seconds = dict.fromkeys(("sensors_estimator", "controller", "aero_actuators", "pybullet"), 0.0)
+            self.step_s = 0.0
+            self.physics_steps = 0
+            super().__init__(**kw)
+
+        def step(self, ref: Any) -> Any:
+            t0 = clock()
+            out = super().step(ref)
+            self.step_s += clock() - t0
+            return out
+
+        def true_state(self) -> Any:
+            t0 = clock()
+            st = super().true_state()
+            self.seconds["sensors_estimator"] += clock() - t0
+            return st
+
+        def _estimate(self, st: Any) -> Any:
+            t0 = clock()
+            est = super()._estimate(st)
+            self.seconds["sensors_estimator"] += clock() - t0
+            return est
+
+        def _control(self, st: Any, estimate: Any, ref: Any) -> Any:
+            t0 = clock()
+            out = super()._control(st, estimate, ref)
+            self.seconds["controller"] += clock() - t0
+            return out
+
+        def _advance_actuators(self) -> Any:
+            t0 = clock()
+            wrench = super()._advance_actuators()
+            self.seconds["aero_actuators"] += clock() - t0
+            self.physics_steps += 1
+            return wrench
+
+        def _advance_physics(self, force: Any, torque: Any, drag_b: Any) -> None:
+            t0 = clock()
+            super()._advance_physics(force, torque, drag_b)
+            self.seconds["pybullet"] += clock() - t0
+
+        def per_step_us(self) -> dict[str, float]:
+            """Microseconds per physics step of each part."""
+            parts = dict(self.seconds)
+            parts["bookkeeping"] = self.step_s - sum(self.seconds.values())
+            return {f"{k}_us": 1e6 * v / self.physics_steps for k, v in parts.items()}
+
+    return ProfiledSimulation(**kwargs)
+
+
+def core_bench(realism: str | None = None) -> dict[str, Any]:
+    """Hover and figure-8 real-time factors, and where one physics step's time goes; `figure8_hw_rtf`
+    flies the figure-8 on the realism profile `realism` (None: "hardware", every effect on)."""
     from floatgs.control.trajectories import Hold, bimodal_figure8
     from floatgs.experiments.tracking import fly
     from floatgs.sim.simulation import SimConfig, Simulation
@@ -52,14 +115,10 @@ def core_bench() -> dict[str, Any]:
 
     traj = bimodal_figure8()
 
-    def figure8(profile: bool = False) -> tuple[float, float, float]:
+    def figure8() -> tuple[float, float, float]:
         with Simulation(config=SimConfig(ground=False), start_position=traj.sample(0.0).position) as sim:
-            if profile:
-                sim.profile = {}
             with _Timer() as tm:
                 fly(sim, traj)
-            if profile:
-                figure8.profile = dict(sim.profile)  # type: ignore[attr-defined]
         return traj.duration_s, tm.wall_s, tm.cpu_s
 
     def bare_pybullet() -> tuple[float, float, float]:
@@ -85,16 +144,25 @@ def core_bench() -> dict[str, Any]:
         finally:
             p.disconnect(cid)
 
+    from floatgs.airframe.realism import load_realism
+
+    hw = load_realism(realism or "hardware")
+
+    def figure8_hw() -> tuple[float, float, float]:
+        with Simulation(config=SimConfig(ground=False, realism=hw), start_position=traj.sample(0.0).position) as sim:
+            with _Timer() as tm:
+                fly(sim, traj)
+        return traj.duration_s, tm.wall_s, tm.cpu_s
+
     out: dict[str, Any] = {}
-    for name, run in (("hover", hover), ("figure8", figure8), ("bare_pybullet", bare_pybullet)):
+    for name, run in (("hover", hover), ("figure8", figure8), ("figure8_hw", figure8_hw),
+                      ("bare_pybullet", bare_pybullet)):
         out[f"{name}_rtf"], out[f"{name}_cpu_rtf"] = _median_rtf(run)
     # the same machine's ceiling in the same run: robust to how busy the host is
     out["figure8_over_bare_pybullet"] = out["figure8_rtf"] / out["bare_pybullet_rtf"]
-    figure8(profile=True)
-    prof = figure8.profile  # type: ignore[attr-defined]
-    steps = prof.pop("steps")
-    for key, seconds in prof.items():
-        out[f"{key}_us"] = 1e6 * seconds / steps
+    with profiled_simulation(config=SimConfig(ground=False), start_position=traj.sample(0.0).position) as sim:
+        fly(sim, traj)
+        out.update(sim.per_step_us())
     out["physics_step_us"] = 1e6 / out["figure8_rtf"] / 1000.0
     return out
 
@@ -104,10 +172,11 @@ PROVIDERS: list[tuple[str | None, str]] = [
     (None, "floatgs.experiments.scene_bench:scene_bench"),
     ("link", "floatgs.link.bench:link_bench"),
     ("ui", "floatgs.ui.bench:ui_bench"),
+    ("sweep", "floatgs.sweep.bench:sweep_bench"),
     ("soak", "floatgs.ui.soak:soak_bench"),
 ]
 # Options a provider takes as keyword arguments (from the command line), by flag.
-PROVIDER_OPTIONS: dict[str, tuple[str, ...]] = {"soak": ("minutes", "viewers")}
+PROVIDER_OPTIONS: dict[str, tuple[str, ...]] = {"": ("realism",), "soak": ("minutes", "viewers")}
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -115,10 +184,12 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     p.add_argument("--ui", action="store_true", help="also benchmark the web UI in a headless browser")
     p.add_argument("--link", action="store_true", help="also benchmark the MAVLink link")
+    p.add_argument("--sweep", action="store_true", help="also benchmark sweeps (pool and Ray, 1 and 2 workers)")
     p.add_argument("--soak", action="store_true",
                    help="also soak the web UI: a pilot flying missions in a loop with --viewers watchers")
     p.add_argument("--minutes", type=float, default=30.0, help="--soak: how long (default 30)")
     p.add_argument("--viewers", type=int, default=5, help="--soak: watching websocket clients (default 5)")
+    add_realism_argument(p)
     p.add_argument("--only", choices=("core", "flags"), help="'flags': only the providers of the given flags")
     p.set_defaults(func=run)
 

@@ -3,6 +3,11 @@
 Two implementations exist: the in-process simulated vehicle (`floatgs.sim.vehicle.SimulatedVehicle`)
 and the MAVLink vehicle (`floatgs.link`). Frames: world is ENU (z up), body is FLU; quaternions are
 (w, x, y, z), body to world.
+
+Beside `Vehicle`, what only some vehicles can do is a capability protocol of its own (control modes,
+autopilot modes, flight actions, parameters, missions, pause, reset, scene snapshots, link status),
+runtime-checkable: a user of a vehicle checks `isinstance(vehicle, Capability)` once, when it gets
+the vehicle.
 """
 
 from __future__ import annotations
@@ -10,7 +15,14 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import StrEnum
-from typing import Protocol, runtime_checkable
+from typing import TYPE_CHECKING, Any, Protocol, runtime_checkable
+
+from floatgs.control.so3 import quat_to_rpy
+
+if TYPE_CHECKING:
+    import numpy as np
+
+    from floatgs.control.trajectories import Reference
 
 
 class FlightMode(StrEnum):
@@ -51,16 +63,22 @@ class Setpoint:
     """A position + attitude setpoint in the world frame.
 
     In underactuated mode roll and pitch are ignored (the attitude follows from the thrust direction);
-    yaw is always used.
+    yaw is always used. A trajectory's velocity and acceleration, when given, are feed-forward for a
+    vehicle that takes them (an autopilot's position controller).
     """
 
     position_m: tuple[float, float, float]
     attitude_rpy_rad: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    velocity_m_s: tuple[float, float, float] | None = None
+    acceleration_m_s2: tuple[float, float, float] | None = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "position_m", _finite_tuple("position_m", self.position_m, 3))
         object.__setattr__(self, "attitude_rpy_rad",
                            _finite_tuple("attitude_rpy_rad", self.attitude_rpy_rad, 3))
+        for name in ("velocity_m_s", "acceleration_m_s2"):
+            if getattr(self, name) is not None:
+                object.__setattr__(self, name, _finite_tuple(name, getattr(self, name), 3))
 
 
 def checked_setpoint(setpoint: object) -> Setpoint:
@@ -68,8 +86,8 @@ def checked_setpoint(setpoint: object) -> Setpoint:
     constructor's check), else ValueError naming the field."""
     if not isinstance(setpoint, Setpoint):
         raise ValueError(f"setpoint: expected a Setpoint, got {type(setpoint).__name__}")
-    for name in ("position_m", "attitude_rpy_rad"):
-        for i, v in enumerate(getattr(setpoint, name)):
+    for name in ("position_m", "attitude_rpy_rad", "velocity_m_s", "acceleration_m_s2"):
+        for i, v in enumerate(getattr(setpoint, name) or ()):
             if not math.isfinite(v):
                 raise ValueError(f"{name}[{i}]: value must be finite, got {v}")
     return setpoint
@@ -215,7 +233,7 @@ class FlightActions(Protocol):
     """Take off, land, return and kill, however the vehicle's autopilot spells them."""
 
     def takeoff(self, height_m: float) -> CommandResult:
-        """Climb to `height_m` above the floor where it is (armed first) and hold there."""
+        """Climb to `height_m` above the point where it was armed (armed first) and hold there."""
 
     def land(self) -> CommandResult:
         """Descend where it is; the vehicle disarms once landed."""
@@ -225,6 +243,23 @@ class FlightActions(Protocol):
 
     def kill(self) -> CommandResult:
         """Force disarm now, in the air too: the rotors stop and the drone falls."""
+
+
+@runtime_checkable
+class LinkStatus(Protocol):
+    """A vehicle behind a link: its health as a dict (connected, heartbeat_age_s, packet_loss_pct, autopilot,
+    autopilot_mode, components, vehicles, status_history, message_rates_hz, unhealthy_sensors, battery, ...)."""
+
+    def link_status(self) -> dict[str, Any]: ...
+
+
+@runtime_checkable
+class VehicleChoice(Protocol):
+    """A link on which several vehicles may speak: which were heard, and which one to follow."""
+
+    def vehicles_seen(self) -> dict[int, str]: ...
+
+    def select_vehicle(self, system_id: int) -> CommandResult: ...
 
 
 @runtime_checkable
@@ -240,20 +275,70 @@ class Parameters(Protocol):
         reported with the value the vehicle kept."""
 
 
-def quat_to_rpy(q: tuple[float, float, float, float]) -> tuple[float, float, float]:
-    """(w, x, y, z) → ZYX roll, pitch, yaw (rad)."""
-    w, x, y, z = q
-    roll = math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y))
-    sp = max(-1.0, min(1.0, 2.0 * (w * y - z * x)))
-    pitch = math.asin(sp)
-    yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
-    return roll, pitch, yaw
+class Trajectory(Protocol):
+    """A reference to fly: `sample(t)` for t from 0 to `duration_s` seconds (infinite: until stopped)."""
+
+    duration_s: float
+
+    def sample(self, t: float) -> Reference: ...
 
 
-def rpy_to_quat(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
-    """ZYX roll, pitch, yaw (rad) → (w, x, y, z)."""
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return (cr * cp * cy + sr * sp * sy, sr * cp * cy - cr * sp * sy,
-            cr * sp * cy + sr * cp * sy, cr * cp * sy - sr * sp * cy)
+@runtime_checkable
+class Missions(Protocol):
+    """Flies a whole trajectory itself, sampled in its own control loop (full feed-forward): first to
+    the trajectory's start, then along it, holding its last point afterwards."""
+
+    def start_mission(self, trajectory: Trajectory, name: str = "mission") -> CommandResult: ...
+
+    def stop_mission(self) -> CommandResult:
+        """Stop flying the mission and hold where the vehicle is."""
+
+    def running_mission(self) -> str | None:
+        """The name of the mission being flown (or flown to), None when there is none."""
+
+
+@runtime_checkable
+class Pausable(Protocol):
+    """Its world can be frozen and resumed (a simulation)."""
+
+    def set_paused(self, paused: bool) -> CommandResult: ...
+
+
+@runtime_checkable
+class Resettable(Protocol):
+    """Can be put back at rest somewhere, its world with it (a simulation)."""
+
+    def reset(self, position_m: tuple[float, float, float] | None = None) -> CommandResult:
+        """At rest at `position_m` (None: standing on the floor at the origin); a position on the
+        floor disarms it, one in the air keeps it armed if it was."""
+
+
+@runtime_checkable
+class SceneSnapshots(Protocol):
+    """Flies in a scene with moving things, and hands out copies of them."""
+
+    def scene_snapshot(self) -> dict[str, np.ndarray]:
+        """Copies taken in the vehicle's loop, world metres: `cloth_vertices` (N×3) with `cloth_faces`
+        (M×3 vertex indices), `water_drops` (K×3); absent keys: not in this scene."""
+
+
+@dataclass(frozen=True)
+class Capabilities:
+    """One vehicle and what it can do beyond `Vehicle`, checked once: each optional field is the
+    vehicle itself, typed as that capability, or None when it does not have it."""
+
+    vehicle: Vehicle
+    missions: Missions | None = None
+    pause: Pausable | None = None
+    reset: Resettable | None = None
+    snapshots: SceneSnapshots | None = None
+    link: LinkStatus | None = None
+
+    @classmethod
+    def of(cls, vehicle: Vehicle) -> Capabilities:
+        return cls(vehicle,
+                   missions=vehicle if isinstance(vehicle, Missions) else None,
+                   pause=vehicle if isinstance(vehicle, Pausable) else None,
+                   reset=vehicle if isinstance(vehicle, Resettable) else None,
+                   snapshots=vehicle if isinstance(vehicle, SceneSnapshots) else None,
+                   link=vehicle if isinstance(vehicle, LinkStatus) else None)

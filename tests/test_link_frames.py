@@ -8,19 +8,20 @@ import random
 import pytest
 
 from floatgs.config import ConfigError
+from floatgs.control.so3 import quat_mul, quat_to_rpy, rpy_to_quat
 from floatgs.link import frames, protocol
 from floatgs.link.battery import Battery, rotor_power_w
 from floatgs.link.codec import parse_url
 from floatgs.link.config import load_sitl_config
 from floatgs.link.failsafe import Failsafe
 from floatgs.link.signing import key_from_passphrase
-from floatgs.vehicle import FlightMode, quat_to_rpy, rpy_to_quat
+from floatgs.vehicle import FlightMode
 
 
 def _rot(q, v):
     """Rotate v by unit quaternion q (w, x, y, z)."""
     w, x, y, z = q
-    p = frames.quat_multiply(frames.quat_multiply(q, (0.0, *v)), (w, -x, -y, -z))
+    p = quat_mul(quat_mul(q, (0.0, *v)), (w, -x, -y, -z))
     return p[1:]
 
 
@@ -88,7 +89,7 @@ def test_custom_mode_encoding():
     assert protocol.mode_name(protocol.encode_custom_mode("ua", 1)) == "ua/failsafe-hold"
     assert protocol.decode_custom_mode(2) is None  # ArduCopter's ALT_HOLD is not a FLOAT mode ...
     assert protocol.decode_custom_mode(2, strict=False) == (FlightMode.UNDERACTUATED, 0)  # ... unless typed bare
-    for bad in (0x460003, 0x470001, 0x460301, -1, 2 ** 24 + 1, 1.5, math.nan):
+    for bad in (0x460003, 0x470001, 0x460601, -1, 2 ** 24 + 1, 1.5, math.nan):
         assert protocol.decode_custom_mode(bad) is None
     assert protocol.is_float_heartbeat(0, 3, fa) and not protocol.is_float_heartbeat(12, 3, fa)
     with pytest.raises(ValueError, match="guidance"):

@@ -23,6 +23,7 @@ from floatgs.replay.csvlog import read_csv
 from floatgs.replay.source import ReplayVehicle, read_log
 from floatgs.ui.app import GroundStation
 from floatgs.ui.browser import free_port
+from floatgs.ui.commands import vehicle_sources
 from floatgs.ui.recording import Recorder
 from floatgs.ui.replay import open_replay
 from floatgs.ui.wsclient import ViserClient
@@ -71,7 +72,8 @@ def sitl_tlog(tmp_path_factory):
 
 @pytest.fixture
 def station(tmp_path):
-    st = GroundStation(port=free_port(), scene="empty", recordings_dir=str(tmp_path / "recordings"))
+    st = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene="empty",
+                       recordings_dir=str(tmp_path / "recordings"))
     st.start()
     yield st
     st.stop()
@@ -274,7 +276,7 @@ def test_floatgs_replay_command(tmp_path):
         url = line.split("ground station: ")[1].split()[0]
         client = ViserClient(url)
         stack.callback(client.close)
-        status = wait_until(lambda: client.markdown_containing("replay: playing"), what="the replay playing")
+        status = wait_until(lambda: client.markdown_containing("playing"), what="the replay playing")
         assert "RTF 2.00" in status
         assert math.isfinite(float(status.split("t = ")[1].split(" s")[0]))
 

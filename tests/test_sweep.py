@@ -1,6 +1,7 @@
 """Sweeps: spec validation, the flights they make, rows and resume, summary statistics, backends, tuning."""
 
 import json
+import math
 import os
 import signal
 import subprocess
@@ -47,9 +48,10 @@ def toy_spec(tmp_path: Path, extra: str = "", seeds: int = 4, name: str = "toy")
     ("[sweep]\nname='a'\nfly='experiment.figure8'\n[fixed]\nout_dir='x'", "out_dir"),
     ("[sweep]\nname='a'\nfly='experiment.figure8'\n[grid]\nfa_laps=2", "grid.fa_laps"),
     ("[sweep]\nname='a'\nfly='experiment.figure8'\n[grid]\nseed=[1,2]", "grid.seed"),
-    ("[sweep]\nname='a'\nfly='experiment.figure8'\n[grid]\n'gains.rate_kq[0]'=[0.1]", "gains.rate_kq[0]"),
-    ("[sweep]\nname='a'\nfly='experiment.figure8'\n[grid]\n'gains.rate_kp[3]'=[0.1]", "gains.rate_kp[3]"),
-    ("[sweep]\nname='a'\nfly='experiment.figure8'\n[grid]\n'gains.rate_kp[0]'=[-0.1]", "gains.rate_kp[0]"),
+    ("[sweep]\nname='a'\nfly='experiment.figure8'\n[grid]\n'control.rate_kq[0]'=[0.1]", "control.rate_kq[0]"),
+    ("[sweep]\nname='a'\nfly='experiment.figure8'\n[grid]\n'control.rate_kp[3]'=[0.1]", "control.rate_kp[3]"),
+    ("[sweep]\nname='a'\nfly='experiment.figure8'\n[grid]\n'paper_control.rate_kp[0]'=[-0.1]",
+     "paper_control.rate_kp[0]"),
     ("[sweep]\nname='a'\nfly='experiment.figure8'\n[random.plant_mass_scale]\ndist='gauss'\nlow=0.9\nhigh=1.1",
      "random.plant_mass_scale.dist"),
     ("[sweep]\nname='a'\nfly='experiment.figure8'\n[random.plant_mass_scale]\ndist='uniform'\nlow=1.1\nhigh=0.9",
@@ -95,10 +97,14 @@ def test_flights_cover_seeds_grid_and_draws_reproducibly(tmp_path):
 
 
 def test_gains_parameters_set_components_over_the_airframe():
-    cfg = build_config("floatgs.experiments.figure8:run_figure8", {"mismatch": True},
-                       {"seed": 1, "gains.rate_kp[0,1]": 0.4, "gains.mode_blend_s": 2.0, "gains.attitude_kr": 3.0})
-    assert cfg.gains["rate_kp"] == [0.4, 0.4, 0.15] and cfg.gains["mode_blend_s"] == 2.0
-    assert cfg.gains["attitude_kr"] == [3.0, 3.0, 3.0] and cfg.mismatch and cfg.seed == 1
+    fixed = {"mismatch": True, "paper_control": {"rate_kd": 0.01}}
+    cfg = build_config("floatgs.experiments.figure8:run_figure8", fixed,
+                       {"seed": 1, "control.rate_kp[0,1]": 0.4, "control.mode_blend_s": 2.0,
+                        "control.attitude_kr": 3.0, "paper_control.position_kv[2]": 7.0})
+    c, paper = cfg.gains["control"], cfg.gains["paper_control"]
+    assert c["rate_kp"] == [0.4, 0.4, 0.15] and c["mode_blend_s"] == 2.0
+    assert c["attitude_kr"] == [3.0, 3.0, 3.0] and cfg.mismatch and cfg.seed == 1
+    assert paper["position_kv"][2] == 7.0 and paper["rate_kd"] == [0.01, 0.01, 0.01]
 
 
 def test_summary_statistics_against_a_hand_computed_case():
@@ -212,22 +218,57 @@ def _hover_spec(tmp_path: Path) -> Path:
         """, "hover.toml")
 
 
+def _listening(pids: set[int]) -> list[str]:
+    """Local addresses (hex, as /proc/net/tcp{,6} has them) of the TCP sockets these processes listen on."""
+    inodes = set()
+    for pid in pids:
+        try:
+            for fd in os.listdir(f"/proc/{pid}/fd"):
+                target = os.readlink(f"/proc/{pid}/fd/{fd}")
+                if target.startswith("socket:["):
+                    inodes.add(target[8:-1])
+        except OSError:
+            continue
+    out = []
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        for line in Path(table).read_text().splitlines()[1:]:
+            cols = line.split()
+            if cols[3] == "0A" and cols[9] in inodes:  # LISTEN
+                out.append(cols[1].split(":")[0])
+    return out
+
+
+def _descendants(pid: int) -> set[int]:
+    children = {pid}
+    for task in Path(f"/proc/{pid}/task").iterdir():
+        for child in (task / "children").read_text().split():
+            children |= _descendants(int(child))
+    return children
+
+
+LOOPBACK_HEX = {"0100007F", "0000000000000000FFFF00000100007F", "00000000000000000000000001000000"}
+
+
 def test_pool_and_ray_give_identical_rows_for_the_same_seeds(tmp_path):
-    import ray
+    from floatgs.sweep.backends import start_local_ray
 
     spec = load_sweep(_hover_spec(tmp_path))
     run_sweep(spec, tmp_path / "pool", options=BackendOptions(workers=2), progress=False, plots=False)
-    ray.init(num_cpus=2, include_dashboard=False, _node_ip_address="127.0.0.1", log_to_driver=False,
-             runtime_env={"env_vars": {"PYTHONPATH": str(ROOT)}})
+    start_local_ray(2, {"PYTHONPATH": str(ROOT)})
+    import ray
+
     try:
         run_sweep(spec, tmp_path / "ray", backend="ray", options=BackendOptions(workers=2), progress=False,
                   plots=False)
+        listening = _listening(_descendants(os.getpid()))
+        assert listening and set(listening) <= LOOPBACK_HEX, listening  # Ray's servers: loopback only
     finally:
         ray.shutdown()
 
     def rows(name):
         stored = RowStore(tmp_path / name / "rows.csv").rows
-        return sorted(({k: v for k, v in r.items() if k != "wall_s"} for r in stored), key=lambda r: r["flight"])
+        timing = ("wall_s", "cpu_s")
+        return sorted(({k: v for k, v in r.items() if k not in timing} for r in stored), key=lambda r: r["flight"])
 
     pool, on_ray = rows("pool"), rows("ray")
     assert len(pool) == 2 and all(r["status"] == "ok" for r in pool)
@@ -243,37 +284,40 @@ def test_tune_finds_the_toy_optimum_and_resumes(tmp_path):
         name = "toy_tune"
         fly = "{TOY}"
         [tune]
-        trials = 30
+        trials = 40
         objective = "loss"
         worst_weight = 0.0
         sampler_seed = 1
         [tune.space.x]
         dist = "uniform"
-        low = -2.0
-        high = 2.0
+        low = -1.0
+        high = 1.5
         [tune.space.y]
         dist = "uniform"
-        low = -3.0
-        high = 1.0
+        low = -2.0
+        high = 0.5
         """, "tune.toml")
     spec = load_tune(path)
-    first = run_tune(spec, tmp_path / "out", options=BackendOptions(workers=1), trials=10, progress=False)
-    assert first["trials"] == 10
+    first = run_tune(spec, tmp_path / "out", options=BackendOptions(workers=1), trials=15, progress=False)
+    assert first["trials"] == 15
     r = run_tune(spec, tmp_path / "out", options=BackendOptions(workers=2), progress=False)
-    assert r["trials"] == 30 and len(RowStore(tmp_path / "out" / "rows.csv").rows) == 30
-    assert r["best_params"]["x"] == pytest.approx(0.3, abs=0.3)
-    assert r["best_params"]["y"] == pytest.approx(-1.0, abs=0.3)
-    assert r["best_value"] < 0.15 and Path(r["png"]).exists()
+    assert r["trials"] == 40 and len(RowStore(tmp_path / "out" / "rows.csv").rows) == 40
+    x, y = r["best_params"]["x"], r["best_params"]["y"]
+    assert math.hypot(x - 0.3, y + 1.0) < 0.25  # the optimum: x = 0.3, y = −1 (loss 0)
+    assert r["best_value"] == pytest.approx((x - 0.3) ** 2 + (y + 1.0) ** 2) and Path(r["png"]).exists()
 
 
 def test_tune_prints_gains_that_the_experiments_accept(tmp_path):
-    from floatgs.airframe.params import load_gains_file
-    from floatgs.sweep.tune import gains_toml
+    from floatgs.airframe.params import load_airframe, load_gains_file
+    from floatgs.sweep.gains import gains_toml
 
-    snippet = gains_toml({"gains.rate_kp[0,1]": 0.35, "gains.attitude_kr[2]": 5.0})
-    assert snippet.splitlines() == ["[control]", "rate_kp = [0.35, 0.35, 0.15]", "attitude_kr = [8, 8, 5]"]
+    snippet = gains_toml({"control.rate_kp[0,1]": 0.35, "control.attitude_kr[2]": 5.0, "x": 1.0,
+                          "paper_control.position_kp[0,1]": 3.0})
+    kp_z = load_airframe().paper_control.position_kp[2]
+    assert snippet.splitlines() == ["[control]", "rate_kp = [0.35, 0.35, 0.15]", "attitude_kr = [8, 8, 5]",
+                                    "[paper_control]", f"position_kp = [3, 3, {kp_z:g}]"]
     (tmp_path / "g.toml").write_text(snippet)
-    assert load_gains_file(tmp_path / "g.toml")["rate_kp"] == [0.35, 0.35, 0.15]
+    assert load_gains_file(tmp_path / "g.toml")["control"]["rate_kp"] == [0.35, 0.35, 0.15]
     (tmp_path / "bad.toml").write_text("[control]\nrate_kq = [1.0, 1.0, 1.0]\n")
     with pytest.raises(ConfigError) as err:
         load_gains_file(tmp_path / "bad.toml")
@@ -297,5 +341,29 @@ def test_gains_reach_the_flight_controller():
 
     base = run_tilted_hover(TiltedHoverConfig(roll_deg=10.0, seconds=1.5, settle_s=0.5))
     soft = run_tilted_hover(TiltedHoverConfig(roll_deg=10.0, seconds=1.5, settle_s=0.5,
-                                              gains={"attitude_kr": [2.0, 2.0, 2.0]}))
+                                              gains={"control": {"attitude_kr": [2.0, 2.0, 2.0]}}))
     assert soft["att_error_max_deg"] > 2.0 * base["att_error_max_deg"]  # a softer attitude loop lags more
+
+
+def test_trial_value_is_mean_plus_weighted_worst_or_distance_to_a_target():
+    from floatgs.sweep.tune import TuneOptions, trial_value
+
+    rows = [{"flight": 0, "status": "ok", "rmse_m": 0.1}, {"flight": 1, "status": "ok", "rmse_m": 0.2}]
+    assert trial_value(rows, TuneOptions(objective="rmse_m", worst_weight=0.5)) == pytest.approx(0.15 + 0.5 * 0.2)
+    # calibration to 0.12: |0.1 − 0.12| = 0.02, |0.2 − 0.12| = 0.08 → mean 0.05 + worst 0.08
+    assert trial_value(rows, TuneOptions(objective="rmse_m", target=0.12)) == pytest.approx(0.13)
+    assert trial_value(rows, TuneOptions(objective="pull_m", direction="maximize", worst_weight=1.0)) is None
+    assert trial_value([*rows, {"flight": 2, "status": "diverged"}], TuneOptions(objective="rmse_m")) is None
+
+
+def test_summary_by_group_of_a_grid_parameter(tmp_path):
+    from floatgs.sweep.results import summarize_groups
+
+    rows = [{"flight": i, "seed": 0, "v": v, "status": "ok", "err": e}
+            for i, (v, e) in enumerate([("a", 1.0), ("b", 10.0), ("a", 3.0), ("b", 30.0)])]
+    g = summarize_groups(rows, ["seed", "v"], ("v",))
+    assert list(g) == ["v=a", "v=b"]
+    assert g["v=a"]["metrics"]["err"]["median"] == 2.0 and g["v=b"]["metrics"]["err"]["mean"] == 20.0
+    with pytest.raises(ConfigError) as err:
+        load_sweep(toy_spec(tmp_path, "[grid]\nx = [0.0, 1.0]\n[summary]\ngroup_by = ['y']"))
+    assert err.value.key == "summary.group_by[0]"

@@ -1,4 +1,4 @@
-"""The web UI in a real (headless) browser: Debian chromium driven by Playwright (DESIGN §6).
+"""The web UI in a real (headless) browser: Debian chromium driven by Playwright.
 
 One ground station (empty world, for speed) serves the whole module; the tests run in order on it
 and share the first page, which holds control.
@@ -18,7 +18,8 @@ if shutil.which("chromium") is None and not __import__("os").path.exists("/usr/b
     pytest.skip("the browser tests need Debian's chromium (.ci/run installs it)", allow_module_level=True)
 
 from floatgs.ui.app import GroundStation  # noqa: E402
-from floatgs.ui.browser import chromium, drone_pose, free_port, open_page  # noqa: E402
+from floatgs.ui.browser import chromium, drone_pose, free_port, labelled, open_page, slider_thumb  # noqa: E402
+from floatgs.ui.commands import vehicle_sources  # noqa: E402
 from floatgs.vehicle import FlightMode  # noqa: E402
 
 
@@ -33,7 +34,8 @@ def wait_until(predicate, timeout_s: float = 10.0, what: str = "condition") -> N
 
 @pytest.fixture(scope="module")
 def station(tmp_path_factory):
-    st = GroundStation(port=free_port(), scene="empty", recordings_dir=str(tmp_path_factory.mktemp("recordings")))
+    st = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene="empty",
+                       recordings_dir=str(tmp_path_factory.mktemp("recordings")))
     st.start()
     yield st
     st.stop()
@@ -58,24 +60,25 @@ def notification_text(page) -> str:
 
 
 def slider(page, station, name: str):
-    """The thumb of one setpoint slider (x, y, z, roll, pitch, yaw), found by its element id.
-    A disabled slider has no thumb (count 0)."""
-    panels = station.panels
-    handle = dict(zip("x y z roll pitch yaw".split(), (*panels.pos, *panels.att), strict=True))[name]
-    return page.locator(f'[id="{handle._impl.uuid}"]').get_by_role("slider")
+    """The thumb of one setpoint slider (x, y, z, roll, pitch, yaw); a disabled slider has none (count 0)."""
+    return slider_thumb(page, f"{name} (m)" if name in "xyz" else f"{name} (deg)")
 
 
 def test_page_shows_all_panels(page, station):
-    for name in ("Take control", "Arm", "Disarm", "Fully-actuated", "Underactuated", "Go", "Hold here",
-                 "Start", "Stop", "Pause", "Reset", "Start recording", "Download CSV"):
+    for name in ("Take control", "Arm", "✓ Disarmed", "✓ Fully-actuated", "Underactuated", "Go", "Hold here",
+                 "Start", "Stop", "Pause", "Reset", "Start recording", "Download CSV", "Take off", "Land", "Hold",
+                 "Emergency stop", "Follow", "Top", "Side", "Free"):
         assert page.get_by_role("button", name=name, exact=True).count() >= 1, name
     assert page.get_by_role("slider").count() >= 6  # x, y, z, roll, pitch, yaw
     assert page.get_by_role("combobox").count() >= 3  # source, mission, scene
     for text in ("Vehicle", "Mode", "Setpoint", "Missions", "Scene", "Recording", "Live plots",
                  "You have control"):
         assert page.get_by_text(text).filter(visible=True).count() >= 1, text
-    page.wait_for_function("() => Object.keys(window.__viserTestpoints?.uplots ?? {}).length === 4")
-    assert "RTF" in page.get_by_text("mode FA").first.inner_text()
+    # The state bar: one chip per fact, this browser's control among them.
+    bar = page.locator(".fgs-state-bar")
+    bar.first.wait_for(timeout=5000)
+    wait_until(lambda: "RTF" in bar.first.inner_text() and "YOURS" in bar.first.inner_text(), 5.0, "the state bar")
+    assert "disarmed" in bar.first.inner_text() and "FA" in bar.first.inner_text()
 
 
 def test_setpoint_refused_while_disarmed(page, station):
@@ -93,7 +96,7 @@ def test_arm_needs_the_confirmation(page, station):
     assert not station.vehicle.state().armed  # the first click only asks
     confirm.click()
     wait_until(lambda: station.vehicle.state().armed, what="armed")
-    assert page.get_by_role("button", name="Confirm arm").count() == 0
+    page.get_by_role("button", name="Confirm arm").wait_for(state="detached", timeout=5000)  # the modal closes
 
 
 def test_position_slider_flies_the_drone_there(page, station):
@@ -137,7 +140,7 @@ def test_infeasible_tilt_is_clamped_and_user_told(page, station):
 
 def test_bad_typed_input_is_refused_or_clamped(page, station):
     box = page.locator("input.mantine-TextInput-input").filter(visible=True).last  # "Go to x, y, z"
-    assert box.input_value() == station.panels.goto.value
+    assert box.input_value() == station.panels.fields.of(station.ownership.holder).goto.value
     before = station.panels.last_setpoint
     box.fill("nan, 0, 1")
     page.get_by_role("button", name="Go", exact=True).click()
@@ -154,14 +157,14 @@ def test_bad_typed_input_is_refused_or_clamped(page, station):
 
 
 def test_mission_starts_and_stops(page, station):
-    page.get_by_role("combobox").nth(1).click()
+    labelled(page, "Mission").click()
     page.get_by_role("option", name="Attitude sine (hover)").click()
     page.get_by_role("button", name="Start", exact=True).click()
-    wait_until(lambda: station.vehicle.mission is not None, what="the mission to start")
+    wait_until(lambda: station.missions.running(station.caps) is not None, what="the mission to start")
     page.get_by_text("Running:").first.wait_for(timeout=5000)
     time.sleep(1.0)
     page.get_by_role("button", name="Stop", exact=True).first.click()
-    wait_until(lambda: station.vehicle.mission is None, what="the mission to stop")
+    wait_until(lambda: station.missions.running(station.caps) is None, what="the mission to stop")
     assert station.vehicle.state().armed
 
 
@@ -194,8 +197,14 @@ def test_second_page_cannot_command(page, station, browser):
         other.keyboard.press("ArrowRight")
         time.sleep(0.5)
         assert station.panels.last_setpoint.position_m[2] == z_before
-        # Taking control moves it: now the first page is the one refused.
+        # Asking for control asks the holder, who may keep it ...
         other.get_by_role("button", name="Take control").click()
+        page.get_by_role("button", name="Keep control").click()
+        other.get_by_text("keeps control").first.wait_for(timeout=5000)
+        assert station.ownership.holder == min(station.ownership.clients)
+        # ... or give it: now the first page is the one refused.
+        other.get_by_role("button", name="Take control").click()
+        page.get_by_role("button", name="Give control").click()
         other.get_by_text("You have control.").first.wait_for(timeout=5000)
         page.get_by_text("Watching").first.wait_for(timeout=5000)
         page.get_by_role("button", name="Underactuated", exact=True).click()
@@ -228,37 +237,62 @@ def test_record_and_download_csv(page, station):
 
 def test_pause_resume_and_reset(page, station):
     page.get_by_role("button", name="Pause", exact=True).click()
-    page.get_by_text("press Pause again to resume").first.wait_for(timeout=5000)
+    page.get_by_text("press Resume to go on").first.wait_for(timeout=5000)
+    page.get_by_role("button", name="Resume", exact=True).wait_for(timeout=5000)  # Pause became Resume
+    assert page.get_by_role("button", name="Pause", exact=True).count() == 0
+    page.locator(".fgs-state-bar", has_text="PAUSED").first.wait_for(timeout=15000)
     t0 = station.vehicle.state().time_s
     time.sleep(0.5)
     assert station.vehicle.state().time_s == t0  # the simulation is frozen
-    page.get_by_role("button", name="Pause", exact=True).click()
+    page.get_by_role("button", name="Resume", exact=True).click()
     wait_until(lambda: station.vehicle.state().time_s > t0 + 0.2, what="the simulation to run again")
+    page.get_by_role("button", name="Pause", exact=True).wait_for(timeout=5000)
+    if not station.vehicle.state().position_m[2] > 0.3:  # flying before Reset (when run on its own)
+        if not station.vehicle.state().armed:
+            station.vehicle.arm()
+            wait_until(lambda: station.vehicle.state().armed, what="armed")
+        station.vehicle.takeoff(0.5)
+        wait_until(lambda: station.vehicle.state().position_m[2] > 0.3, 20.0, "flying")
     page.get_by_role("button", name="Reset", exact=True).click()
+    # Reset does what its hint says: on the floor at the start, disarmed (and it stays so).
     wait_until(lambda: not station.vehicle.state().armed and station.vehicle.state().position_m[2] < 0.2,
                what="reset to the start, disarmed")
+    time.sleep(1.0)
+    assert not station.vehicle.state().armed and station.vehicle.state().position_m[2] < 0.2
+    page.get_by_text("on the floor at the scene's start, disarmed").first.wait_for(timeout=5000)
+    page.get_by_role("button", name="Arm", exact=True).click()  # the next tests fly again
+    page.get_by_role("button", name="Confirm arm").click()
+    wait_until(lambda: station.vehicle.state().armed, what="armed again")
 
 
 def test_an_exception_in_a_callback_becomes_a_notification(page, station):
-    page.get_by_role("combobox").first.click()
+    labelled(page, "Source").click()
     page.get_by_role("option", name="MAVLink").click()
     url_box = page.locator("input.mantine-TextInput-input").filter(visible=True).first
     url_box.fill("no-such-scheme:::")
     url_box.press("Enter")
-    wait_until(lambda: station.panels.url.value == "no-such-scheme:::", 5.0, "the typed connection string")
+    mine = station.panels.fields.of(station.ownership.holder)  # each browser has its own connection field
+    wait_until(lambda: mine.connection.value == "no-such-scheme:::", 5.0, "the typed connection string")
     t0 = station.vehicle.state().time_s
     page.get_by_role("button", name="Connect", exact=True).click()
+    if station.vehicle.state().armed:  # leaving an armed drone asks first
+        page.get_by_role("button", name="Connect anyway").click()
     page.get_by_text("ValueError").first.wait_for(timeout=10000)
     assert station.source == "Simulation"
     wait_until(lambda: station.vehicle.state().time_s > t0 + 0.5, what="the simulation to keep running")
-    page.get_by_role("combobox").first.click()
+    labelled(page, "Source").click()
     page.get_by_role("option", name="Simulation").click()
 
 
 def test_scene_selector_builds_a_new_simulated_vehicle(page, station):
     old = station.vehicle
-    page.get_by_role("combobox").nth(2).click()
+    labelled(page, "Scene").click()
     page.get_by_role("option", name="gap").click()
+    assert station.vehicle.state().armed
+    page.get_by_text("Switch scene while armed?").first.wait_for(timeout=5000)  # asks first
+    time.sleep(0.3)
+    assert station.vehicle is old and station.scene_name != "gap"
+    page.get_by_role("button", name="Switch anyway").click()
     wait_until(lambda: station.scene_name == "gap" and station.vehicle is not old, 30.0, "the gap scene")
     assert station.vehicle.scene is not None and station.vehicle.scene.name == "gap"
     page.get_by_text("Inclined gap").first.wait_for(timeout=5000)

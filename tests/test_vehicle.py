@@ -8,7 +8,7 @@ import sys
 import pytest
 
 from floatgs.sim.simulation import SimConfig
-from floatgs.sim.vehicle import GROUND_CLEARANCE_M, SimulatedVehicle
+from floatgs.sim.vehicle import SimulatedVehicle
 from floatgs.vehicle import FlightMode, Setpoint, Vehicle
 
 
@@ -23,7 +23,7 @@ def test_is_a_vehicle_and_starts_disarmed_on_the_ground(vehicle):
     assert isinstance(vehicle, Vehicle)
     vehicle.run_for(0.5)
     s = vehicle.state()
-    assert not s.armed and s.position_m[2] == pytest.approx(GROUND_CLEARANCE_M, abs=0.005)
+    assert not s.armed and s.position_m[2] == pytest.approx(vehicle.standing_height_m, abs=0.005)
     assert s.power_w == pytest.approx(5.0)  # disarmed: the avionics only
     assert s.energy_wh == pytest.approx(5.0 * 0.5 / 3600.0, rel=0.03)
 
@@ -38,6 +38,21 @@ def test_state_carries_power_and_the_battery_draining(vehicle):
     vehicle.run_for(3.0)
     later = vehicle.state()
     assert later.battery_soc < s.battery_soc and later.energy_wh > s.energy_wh + 0.2
+
+
+def test_state_reports_the_realism_plants_pack_when_it_simulates_one():
+    from floatgs.airframe.realism import load_realism
+
+    v = SimulatedVehicle(config=SimConfig(seed=1, realism=load_realism("hardware")),
+                         start_position=(0.0, 0.0, 1.0), armed=True)
+    try:
+        v.set_setpoint(Setpoint((0.0, 0.0, 1.0)))
+        v.run_for(1.0)
+        s, hw = v.state(), v.sim.hardware
+        assert s.battery_soc == pytest.approx(hw.charge, abs=1e-3) and s.battery_soc < 0.9  # the profile's pack
+        assert s.battery_v == pytest.approx(hw.voltage_v, abs=0.05) and s.power_w > 250.0
+    finally:
+        v.close()
 
 
 def test_arm_take_off_fly_to_a_tilted_setpoint_and_switch_modes(vehicle):

@@ -10,13 +10,14 @@ now with the last d seconds of gyro.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 
 import numpy as np
 import scipy.linalg
 
 from floatgs.airframe.params import AirframeParams
-from floatgs.control.so3 import Quat, Vec3, quat_mul, quat_normalize
+from floatgs.control.so3 import Quat, Vec3, quat_mul, quat_normalize, quat_to_mat
 
 
 def kalman_gains(period_s: float, accel_noise: float, bias_noise: float, pos_noise: float) -> Vec3:
@@ -40,8 +41,8 @@ class StateEstimator:
     correcting the delayed attitude in the body frame and carrying it across the window).
     """
 
-    ATTITUDE_GAIN = 0.1  # fraction of the mocap attitude residual applied per sample
     BIAS_NOISE = 0.5  # m/s²/√s, random walk of the acceleration bias
+    RELOCK_SAMPLES = 25  # after this many rejected samples in a row the next one is taken (a real jump)
 
     def __init__(self, params: AirframeParams, control_dt_s: float) -> None:
         s = params.sensors
@@ -50,6 +51,15 @@ class StateEstimator:
         self.mocap_every = max(1, int(round(1.0 / (s.mocap_rate_hz * control_dt_s))))
         self.gains = kalman_gains(self.mocap_every * control_dt_s, params.control.estimator_accel_noise_m_s2,
                                   self.BIAS_NOISE, s.mocap_position_noise_m)
+        # complementary filter: the fraction of a mocap attitude residual applied per sample, and the
+        # gyro-bias integrator's gain (rad/s of bias per rad of residual per sample; 0: no bias estimate)
+        self.attitude_gain = params.control.estimator_attitude_gain
+        self.gyro_bias_gain = params.control.estimator_gyro_bias_gain
+        # innovation gate: a sample this far from the prediction is an outlier (a marker swap), not news
+        self.gate_m = params.control.estimator_gate_m
+        self.gate_sin_half = math.sin(0.5 * math.radians(params.control.estimator_gate_deg))
+        self.rejected = 0  # samples rejected in a row
+        self.rejected_total = 0
         self.reset((0.0, 0.0, 0.0), (1.0, 0.0, 0.0, 0.0))
 
     def reset(self, position: Vec3, quat: Quat) -> None:
@@ -69,6 +79,8 @@ class StateEstimator:
         self.s2 = [0.0, 0.0, 0.0]
         self._ticks = 0
         self._gyro: Vec3 = (0.0, 0.0, 0.0)
+        self.gyro_bias = [0.0, 0.0, 0.0]
+        self.rejected = 0
 
     @property
     def q(self) -> Quat:
@@ -95,7 +107,7 @@ class StateEstimator:
         a = az + b[2]
         p[2] += v[2] * dt + a * hdt
         v[2] += a * dt
-        if mocap is not None:
+        if mocap is not None and self._gated(mocap):
             pm, qm = mocap
             kp, kv, kb = self.gains
             r = pm[0] - p[0]
@@ -115,17 +127,47 @@ class StateEstimator:
             # residual in the world frame, r = qm ⊗ q⁻¹; its vector part is sin(angle/2) along the axis,
             # the half rotation vector to third order in the milliradian residuals of a mocap sample
             rw, rx, ry, rz = quat_mul(qm, (w, -x, -y, -z))
-            k = self.ATTITUDE_GAIN if rw >= 0.0 else -self.ATTITUDE_GAIN  # the short way round
+            k = self.attitude_gain if rw >= 0.0 else -self.attitude_gain  # the short way round
             self.correction = quat_normalize(quat_mul((1.0, k * rx, k * ry, k * rz), c))
+            if self.gyro_bias_gain:
+                # Mahony's integral term: a residual that persists is a gyro bias; in the body frame,
+                # b ← b − k_b Rᵀ (2 r) (the estimate runs ahead of the mocap where the gyro reads high)
+                kb2 = 2.0 * self.gyro_bias_gain * (1.0 if rw >= 0.0 else -1.0)
+                m = quat_to_mat(w, x, y, z)
+                gb = self.gyro_bias
+                gb[0] -= kb2 * (m[0] * rx + m[3] * ry + m[6] * rz)
+                gb[1] -= kb2 * (m[1] * rx + m[4] * ry + m[7] * rz)
+                gb[2] -= kb2 * (m[2] * rx + m[5] * ry + m[8] * rz)
         kdt = self.latency_ticks * dt
         dt2 = dt * dt
         hb = 0.5 * kdt * kdt
         s1, s2 = self.s1, self.s2
+        if self.gyro_bias_gain:
+            gb = self.gyro_bias
+            gyro = (gyro[0] - gb[0], gyro[1] - gb[1], gyro[2] - gb[2])
         self._gyro = gyro
         return ((p[0] + kdt * v[0] + dt2 * s2[0] + hb * b[0], p[1] + kdt * v[1] + dt2 * s2[1] + hb * b[1],
                  p[2] + kdt * v[2] + dt2 * s2[2] + hb * b[2]),
                 (v[0] + dt * s1[0] + kdt * b[0], v[1] + dt * s1[1] + kdt * b[1], v[2] + dt * s1[2] + kdt * b[2]),
                 quat_mul(self.correction, self.gyro_chain))
+
+    def _gated(self, mocap: tuple[Vec3, Quat]) -> bool:
+        """Whether a sample passes the innovation gate (position residual ≤ gate_m, attitude residual
+        ≤ gate_deg); after RELOCK_SAMPLES rejections in a row it passes anyway."""
+        (mx, my, mz), qm = mocap
+        p = self.p
+        dx, dy, dz = mx - p[0], my - p[1], mz - p[2]
+        ok = dx * dx + dy * dy + dz * dz <= self.gate_m * self.gate_m
+        if ok:
+            w, x, y, z = quat_mul(self.correction, self._delayed_chain())
+            rw, rx, ry, rz = quat_mul(qm, (w, -x, -y, -z))
+            ok = rx * rx + ry * ry + rz * rz <= self.gate_sin_half * self.gate_sin_half
+        if ok or self.rejected >= self.RELOCK_SAMPLES:
+            self.rejected = 0
+            return True
+        self.rejected += 1
+        self.rejected_total += 1
+        return False
 
     def record_input(self, accel_world: Vec3) -> None:
         """Store this tick's commanded acceleration (world) and gyro, and slide the latency window."""

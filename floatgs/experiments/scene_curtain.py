@@ -24,11 +24,12 @@ from typing import Any
 import numpy as np
 import pybullet as p
 
-from floatgs.airframe.wake import G, hexarotor_jets, plane_flux, tilted_quad_jets
+from floatgs.airframe.realism import load_realism
+from floatgs.airframe.wake import hexarotor_jets, plane_flux, tilted_quad_jets
+from floatgs.constants import GRAVITY_M_S2
 from floatgs.control.trajectories import Hold
 from floatgs.control.waypoints import WaypointPath
-from floatgs.experiments.scene_run import fly_scene
-from floatgs.experiments.tracking import Progress
+from floatgs.experiments.tracking import Progress, fly
 from floatgs.scene import SceneSpec, load_scene
 from floatgs.sim.scenes.curtain import CurtainWorld
 from floatgs.sim.simulation import SimConfig, Simulation
@@ -42,6 +43,7 @@ class CurtainConfig:
     scene: str = "curtain"
     vehicle: str = "float"
     seed: int = 0
+    realism: str = "ideal"  # the plant's realism profile: "ideal", "hardware" or a TOML
     mission: bool = True  # fly the hook/pull/push mission (FLOAT only)
     station: bool = True  # measure the wake at the station
     station_settle_s: float | None = None  # None: the scene file's values
@@ -65,7 +67,7 @@ def comparison_jets(vehicle: str, spec: SceneSpec, sim: Simulation) -> list:
     """The replacement wake at the station: same mass, same lateral force, same clearance."""
     c, r = spec.params, sim.plant.rotors
     m = sim.plant.body.mass_kg
-    f_lat = (-c.station_force_over_weight * m * G, 0.0, 0.0)
+    f_lat = (-c.station_force_over_weight * m * GRAVITY_M_S2, 0.0, 0.0)
     if vehicle == "quad":
         reach = c.quad_arm_m / math.sqrt(2.0) + r.radius_m
         center = (c.plane_x_m - c.station_clearance_m - reach, c.center_y_m, c.station_z_m)
@@ -83,9 +85,9 @@ def curtain_flux(spec: SceneSpec, jets: list, rho: float):
                       rho)
 
 
-def run_mission(spec: SceneSpec, seed: int, progress: bool) -> dict[str, Any]:
+def run_mission(spec: SceneSpec, sim_config: SimConfig, progress: bool) -> dict[str, Any]:
     traj = WaypointPath(spec.waypoints)
-    with Simulation(config=SimConfig(seed=seed), start_position=spec.start_position_m) as sim:
+    with Simulation(config=sim_config, start_position=spec.start_position_m) as sim:
         world = CurtainWorld(sim, spec)
         frames: dict[str, np.ndarray] = {"rest": world.positions.copy()}
         t_pull = traj.event_time("engage") + spec.waypoints[2].move_s
@@ -95,7 +97,7 @@ def run_mission(spec: SceneSpec, seed: int, progress: bool) -> dict[str, Any]:
                 frames["pulled"] = world.positions.copy()
             return float(len(world.anchors))
 
-        log = fly_scene(sim, world, traj, progress=Progress(traj.duration_s, progress, label="curtain"),
+        log = fly(sim, traj, world=world, progress=Progress(traj.duration_s, progress, label="curtain"),
                         sample_extra=extra)
         frames["end"] = world.positions.copy()
         world.close()
@@ -105,18 +107,18 @@ def run_mission(spec: SceneSpec, seed: int, progress: bool) -> dict[str, Any]:
             "pull_m": float(world.pull_m), "in_workspace": inside,
             "max_tilt_deg": float(np.max(log.tilt_deg)),
             "mission_sim_s": float(traj.duration_s), "mission_flight_wall_s": log.wall_s,
-            "mission_flight_cpu_s": log.cpu_s,
+            "mission_flight_cpu_s": log.cpu_s, **log.power,
             "_log": log, "_frames": frames, "_faces": world.faces}
 
 
-def run_station(spec: SceneSpec, vehicle: str, seed: int, settle_s: float, measure_s: float,
+def run_station(spec: SceneSpec, vehicle: str, sim_config: SimConfig, settle_s: float, measure_s: float,
                 progress: bool) -> dict[str, Any]:
     c = spec.params
-    with Simulation(config=SimConfig(seed=seed), start_position=(0.0, 0.0, 1.0)) as sim:
+    with Simulation(config=sim_config, start_position=(0.0, 0.0, 1.0)) as sim:
         pos = station_position(spec, sim.plant.body.mass_kg, sim.plant.body.hull_depth_m)
         sim.reset(pos)
         world = CurtainWorld(sim, spec)
-        push = c.station_force_over_weight * sim.plant.body.mass_kg * G
+        push = c.station_force_over_weight * sim.plant.body.mass_kg * GRAVITY_M_S2
         ramp_s = 0.5
 
         def disturbance(s: Simulation) -> None:  # the task's reaction: toward the curtain, ramped in
@@ -142,7 +144,7 @@ def run_station(spec: SceneSpec, vehicle: str, seed: int, settle_s: float, measu
                 samples.append((flux.mdot_plus_kg_s, flux.pi_plus_n, world.deflection_m(), lat))
             return world.deflection_m()
 
-        log = fly_scene(sim, world, hold, progress=Progress(settle_s + measure_s, progress,
+        log = fly(sim, hold, world=world, progress=Progress(settle_s + measure_s, progress,
                                                              label=f"curtain station ({vehicle})"),
                         sample_extra=extra)
         final = world.positions.copy()
@@ -154,6 +156,7 @@ def run_station(spec: SceneSpec, vehicle: str, seed: int, settle_s: float, measu
             "wake_deflection_m": float(np.mean(arr[:, 2])),
             "station_pos_err_max_m": float(np.max(np.linalg.norm(log.pos_error[late], axis=1))),
             "station_force_over_weight": c.station_force_over_weight,
+            **({"station_mean_power_w": log.power["mean_power_w"]} if vehicle == "float" else {}),
             "_station_cloth": final, "_jets": jets_end, "_station_log": log}
 
 
@@ -169,16 +172,18 @@ def run_curtain(config: CurtainConfig = CurtainConfig()) -> dict[str, Any]:
     settle = c.station_settle_s if config.station_settle_s is None else config.station_settle_s
     measure = c.station_measure_s if config.station_measure_s is None else config.station_measure_s
     wall0 = time.perf_counter()
-    result: dict[str, Any] = {"scene": "curtain", "vehicle": config.vehicle, "seed": config.seed}
+    result: dict[str, Any] = {"scene": "curtain", "vehicle": config.vehicle, "seed": config.seed,
+                              "realism": config.realism}
+    sim_config = SimConfig(seed=config.seed, realism=load_realism(config.realism))
     sim_s = 0.0
     mission: dict[str, Any] = {}
     if config.mission and config.vehicle == "float":
-        mission = run_mission(spec, config.seed, config.progress)
+        mission = run_mission(spec, sim_config, config.progress)
         sim_s += mission["mission_sim_s"]
         result.update({k: v for k, v in mission.items() if not k.startswith("_")})
     station: dict[str, Any] = {}
     if config.station:
-        station = run_station(spec, config.vehicle, config.seed, settle, measure, config.progress)
+        station = run_station(spec, config.vehicle, sim_config, settle, measure, config.progress)
         sim_s += settle + measure
         result.update({k: v for k, v in station.items() if not k.startswith("_")})
     result["sim_s"] = sim_s
@@ -197,9 +202,10 @@ def run_curtain(config: CurtainConfig = CurtainConfig()) -> dict[str, Any]:
 
 def compare_curtain(seed: int = 0, out_dir: str | None = None, progress: bool = False,
                     scene: str = "curtain", mission: bool = True, station_settle_s: float | None = None,
-                    station_measure_s: float | None = None) -> dict[str, Any]:
+                    station_measure_s: float | None = None, realism: str = "ideal") -> dict[str, Any]:
     """FLOAT (mission + station), the tilted quadrotor and the hexarotor (station): table and ratios."""
-    rows = {v: run_curtain(CurtainConfig(scene=scene, vehicle=v, seed=seed, mission=mission, progress=progress,
+    rows = {v: run_curtain(CurtainConfig(scene=scene, vehicle=v, seed=seed, realism=realism, mission=mission,
+                                         progress=progress,
                                          out_dir=out_dir, station_settle_s=station_settle_s,
                                          station_measure_s=station_measure_s))
             for v in VEHICLES}
@@ -212,7 +218,7 @@ def compare_curtain(seed: int = 0, out_dir: str | None = None, progress: bool = 
         result[f"pi_plus_ratio_float_{v}"] = fl["pi_plus_n"] / rows[v]["pi_plus_n"]
         result[f"mdot_plus_ratio_float_{v}"] = fl["mdot_plus_kg_s"] / rows[v]["mdot_plus_kg_s"]
         result[f"deflection_ratio_float_{v}"] = fl["wake_deflection_m"] / rows[v]["wake_deflection_m"]
-    for k in ("hooked", "pull_m"):
+    for k in ("hooked", "pull_m", "mean_power_w", "energy_wh", "battery_soc_end"):  # FLOAT's mission
         if k in fl:
             result[k] = fl[k]
     result["float_lowest"] = bool(all(fl[k] < rows[v][k] for v in ("quad", "hex")

@@ -5,12 +5,11 @@ from __future__ import annotations
 import csv
 import gc
 import math
-import struct
 import sys
 import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -18,6 +17,9 @@ import numpy as np
 
 from floatgs.airframe.params import AirframeParams, flight_airframes
 from floatgs.airframe.power import energy_j, flight_power_w, flight_soc
+from floatgs.airframe.realism import load_realism
+from floatgs.control.trajectories import Hold
+from floatgs.records import PackedRows
 from floatgs.sim.simulation import SimConfig, Simulation
 
 
@@ -44,12 +46,31 @@ class Progress:
             sys.stderr.flush()
 
 
-class PoseLog:
-    """What every flight log derives from its position, reference and attitude columns."""
+@dataclass
+class TrackingLog:
+    """One row per control tick, all in SI; R and R_ref are row-major 3×3 (body → world).
 
+    `t` counts from the start of the flight. While disarmed R_ref, omega_cmd and u_cmd are NaN.
+    """
+
+    t: np.ndarray
     p: np.ndarray
+    R: np.ndarray
+    omega: np.ndarray
     p_ref: np.ndarray
-    R: np.ndarray  # row-major 3×3 per row, body → world
+    v_ref: np.ndarray
+    a_ref: np.ndarray
+    R_ref: np.ndarray
+    omega_cmd: np.ndarray
+    u_cmd: np.ndarray  # actuator commands (the allocation's output)
+    u: np.ndarray  # actuator states
+    ua_weight: np.ndarray
+    saturated: np.ndarray
+    extra: np.ndarray  # what the flight's `sample_extra` returned each tick, or zeros
+    power_w: np.ndarray | None = None  # electrical power per row (rotors, servos, avionics)
+    power: dict[str, float] = field(default_factory=dict)  # mean_power_w, energy_wh, battery_soc_end
+    wall_s: float = 0.0  # wall time of the flight itself (no set-up)
+    cpu_s: float = 0.0  # CPU time of the flying thread (what a shared machine does not distort)
 
     @property
     def pos_error(self) -> np.ndarray:
@@ -58,26 +79,6 @@ class PoseLog:
     @property
     def tilt_deg(self) -> np.ndarray:
         return np.degrees(np.arccos(np.clip(self.R[:, 8], -1.0, 1.0)))
-
-
-@dataclass
-class TrackingLog(PoseLog):
-    """One row per control tick, all in SI; R and R_ref are row-major 3×3 (body → world)."""
-
-    t: np.ndarray
-    p: np.ndarray
-    p_ref: np.ndarray
-    v_ref: np.ndarray
-    a_ref: np.ndarray
-    R: np.ndarray
-    R_ref: np.ndarray
-    omega: np.ndarray
-    omega_cmd: np.ndarray
-    u: np.ndarray  # actuator states
-    u_cmd: np.ndarray  # actuator commands (the allocation's output)
-    ua_weight: np.ndarray
-    saturated: np.ndarray
-    power_w: np.ndarray | None = None  # electrical power per row, once `power_metrics` computed it
 
     @property
     def attitude_error_deg(self) -> np.ndarray:
@@ -124,57 +125,76 @@ def gc_paused() -> Iterator[None]:
             gc.enable()
 
 
-# Column layout of the log: one flat row of doubles per control tick.
+# Column groups of the log: one flat row of doubles per control tick (`TrackingLog`'s array fields).
 _COLUMNS = (("t", 1), ("p", 3), ("R", 9), ("omega", 3), ("p_ref", 3), ("v_ref", 3), ("a_ref", 3),
-            ("R_ref", 9), ("omega_cmd", 3), ("u_cmd", 6), ("u", 6), ("ua_weight", 1), ("saturated", 1))
-_WIDTH = sum(w for _, w in _COLUMNS)
-_ROW = struct.Struct(f"{_WIDTH}d")
+            ("R_ref", 9), ("omega_cmd", 3), ("u_cmd", 6), ("u", 6), ("ua_weight", 1), ("saturated", 1),
+            ("extra", 1))
 _NAN_OUT = (math.nan,) * 18  # R_ref, omega_cmd, u_cmd while disarmed
 
 
-def fly(sim: Simulation, trajectory: Any, duration_s: float | None = None,
-        progress: Progress | None = None) -> TrackingLog:
-    """Fly `trajectory` (sampled at the simulation's clock) for its duration and log every tick.
+class World(Protocol):
+    """What a flight calls after every control tick besides the simulation (a scene's world)."""
 
-    Each tick packs one row of doubles into a preallocated buffer: keeping the tick's objects alive
-    instead costs more than the simulation step itself (allocator and garbage-collector pressure),
-    and packing is half the cost of assigning a row of Python floats to a numpy array.
+    def update(self, sim: Simulation, mission: Any, t_mission: float | None) -> None: ...
+
+
+def fly(sim: Simulation, trajectory: Any, duration_s: float | None = None, progress: Progress | None = None,
+        world: World | None = None, sample_extra: Callable[[], float] | None = None) -> TrackingLog:
+    """Fly `trajectory` from the simulation's present time for its duration (or `duration_s`) and log
+    every tick; with a `world`, call `world.update(sim, trajectory, t)` after each tick, and log what
+    `sample_extra()` returns in the `extra` column.
+
+    The garbage collector is paused and each row packed into a preallocated buffer (`PackedRows`):
+    keeping the tick's objects alive instead costs more than the simulation step itself.
     """
     duration = duration_s if duration_s is not None else trajectory.duration_s
-    n = int(round(duration / sim.control_dt))
-    buf = bytearray(n * _ROW.size)
+    wall0, cpu0 = time.perf_counter(), time.thread_time()
+    rows = PackedRows(_COLUMNS, int(round(duration / sim.control_dt)))
     with gc_paused():
-        _fly_into(buf, n, sim, trajectory.sample, sim.time_s, progress)
+        _fly_into(rows, sim, trajectory, world, sample_extra, progress)
     if progress is not None:
         progress.update(duration)
         progress.close()
-    rows = np.frombuffer(buf, dtype=np.float64).reshape(n, _WIDTH)
-    cols = {}
-    j = 0
-    for name, width in _COLUMNS:
-        cols[name] = rows[:, j] if width == 1 else rows[:, j:j + width]
-        j += width
-    return TrackingLog(**cols)
+    log = TrackingLog(**rows.columns(), wall_s=time.perf_counter() - wall0, cpu_s=time.thread_time() - cpu0)
+    log.power_w, log.power = power_metrics(log.t, log.u, sim.plant)
+    return log
 
 
-def _fly_into(buf: bytearray, n: int, sim: Simulation, sample: Any, t0: float,
-              progress: Progress | None) -> None:
-    step, act, pack, size = sim.step, sim.actuators, _ROW.pack_into, _ROW.size
-    for i in range(n):
-        t = sim.time_s
-        ref = sample(t - t0)
+def _fly_into(rows: PackedRows, sim: Simulation, trajectory: Any, world: World | None,
+              sample_extra: Callable[[], float] | None, progress: Progress | None) -> None:
+    step, act, pack, size, sample = sim.step, sim.actuators, rows.pack, rows.row_size, trajectory.sample
+    update = world.update if world is not None else None
+    t0 = sim.time_s
+    buf = rows.buffer
+    for i in range(rows.rows):
+        t = sim.time_s - t0
+        ref = sample(t)
         out = step(ref)
+        if update is not None:
+            update(sim, trajectory, t)
         st = sim.last_state
+        x = sample_extra() if sample_extra is not None else 0.0
         if out is not None:
             alloc = out.allocation
             pack(buf, i * size, t, *st.position, *st.R, *st.omega_body, *ref.position, *ref.velocity,
                  *ref.acceleration, *out.reference_attitude, *out.rate_setpoint, *alloc.u, *act.state,
-                 out.ua_weight, 1.0 if alloc.saturated else 0.0)
+                 out.ua_weight, 1.0 if alloc.saturated else 0.0, x)
         else:
             pack(buf, i * size, t, *st.position, *st.R, *st.omega_body, *ref.position, *ref.velocity,
-                 *ref.acceleration, *_NAN_OUT, *act.state, 0.0, 0.0)
+                 *ref.acceleration, *_NAN_OUT, *act.state, 0.0, 0.0, x)
         if progress is not None and i % 1000 == 0:
-            progress.update(t - t0)
+            progress.update(t)
+
+
+SETTLE_S = 3.0  # a flight on a realism profile starts from this long a hover at the first reference
+
+
+def settle(sim: Simulation, start: Any) -> None:
+    """On a non-ideal plant, hover at the reference's start for SETTLE_S before the flight (unlogged):
+    a hardware run begins from a settled hover, not from the model's trim, which the servos' zero
+    offsets and the drawn plant do not hold. The ideal plant starts trimmed and flies at once."""
+    if sim.hardware is not None:
+        fly(sim, Hold(start.position, start.rpy, mode=start.mode), duration_s=SETTLE_S)
 
 
 class TrackingConfig(Protocol):
@@ -187,6 +207,8 @@ class TrackingConfig(Protocol):
     plant_kcs_scale: float
     out_dir: str | None
     progress: bool
+    realism: str  # "ideal", "hardware" or a realism TOML
+    controller: str  # "full" or "paper"
 
 
 def power_metrics(t_s: np.ndarray, u: np.ndarray, plant: AirframeParams) -> tuple[np.ndarray, dict[str, float]]:
@@ -205,18 +227,22 @@ def run_tracking_experiment(name: str, trajectory: Any, config: TrackingConfig,
                             plot: Callable[[TrackingLog, dict[str, Any], Path], Path]) -> dict[str, Any]:
     """Fly `trajectory` in free space from its start, compute `metrics` (and the power figures), and
     with `out_dir` write `<name>.csv` and `<name>.png` (by `plot`). Returns the metrics with sim_s,
-    wall_s and paths."""
+    wall_s and paths. The config's `realism` names the plant's realism profile, `controller` the flight
+    controller."""
     wall0 = time.perf_counter()
     start = trajectory.sample(0.0)
     model, plant = flight_airframes(config.gains, config.mismatch, config.plant_mass_scale, config.plant_kcs_scale)
-    with Simulation(model, config=SimConfig(seed=config.seed, mismatch=config.mismatch, ground=False),
-                    start_position=start.position, start_rpy=start.rpy, plant=plant) as sim:
+    sim_config = SimConfig(seed=config.seed, mismatch=config.mismatch, ground=False,
+                           realism=load_realism(config.realism), controller=config.controller)
+    with Simulation(model, config=sim_config, start_position=start.position, start_rpy=start.rpy,
+                    plant=plant) as sim:
+        settle(sim, start)
         log = fly(sim, trajectory, progress=Progress(trajectory.duration_s, config.progress, label=name))
-    log.power_w, power = power_metrics(log.t, log.u, plant)
     result: dict[str, Any] = metrics(log)
-    result.update(power)
+    result.update(log.power)
     result.update(sim_s=float(trajectory.duration_s), wall_s=time.perf_counter() - wall0, seed=config.seed,
-                  mismatch=config.mismatch)
+                  mismatch=config.mismatch, realism=config.realism, controller=config.controller,
+                  finite=bool(np.isfinite(log.p).all() and np.isfinite(log.u).all()))
     if config.out_dir:
         out = Path(config.out_dir)
         out.mkdir(parents=True, exist_ok=True)

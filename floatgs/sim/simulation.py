@@ -9,7 +9,6 @@ external forces after every step).
 from __future__ import annotations
 
 import math
-import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import NamedTuple
@@ -19,15 +18,20 @@ import pybullet as p
 
 from floatgs.airframe.actuators import ActuatorModel
 from floatgs.airframe.params import AirframeParams, load_airframe
+from floatgs.airframe.realism import RealismProfile
 from floatgs.airframe.wrench import body_wrench
-from floatgs.control.controller import ControlOutput, FlightController
+from floatgs.constants import GRAVITY_M_S2
+from floatgs.control.controller import ControlOutput
 from floatgs.control.estimator import StateEstimator
-from floatgs.control.so3 import Quat, Vec3
+from floatgs.control.registry import CONTROLLERS
+from floatgs.control.so3 import Quat, Vec3, quat_to_mat, rpy_to_quat
 from floatgs.control.trajectories import Reference
 from floatgs.records import record_maker
 from floatgs.sim.drone_body import create_drone_body
+from floatgs.sim.hw_sensors import HardwareImu, HardwareMocap
+from floatgs.sim.realism_plant import HardwarePlant, build_hardware
 from floatgs.sim.sensors import Gyro, MotionCapture
-from floatgs.vehicle import FlightMode, rpy_to_quat
+from floatgs.vehicle import FlightMode
 
 ZERO3 = (0.0, 0.0, 0.0)
 LINK = p.LINK_FRAME
@@ -43,12 +47,16 @@ class SimConfig:
     seed: int = 0
     mismatch: bool = False  # plant Kcs −10 %, mass +5 %: a model error the controller does not know
     ground: bool = True
+    realism: RealismProfile | None = None  # None or an all-off profile: the ideal plant (the model exactly)
+    controller: str = "full"  # a name in floatgs.control.registry.CONTROLLERS
 
     def __post_init__(self) -> None:
         for key in ("physics_rate_hz", "control_rate_hz"):
             v = getattr(self, key)
             if not (math.isfinite(v) and v > 0):
                 raise ValueError(f"{key}: must be a positive number, got {v}")
+        if self.controller not in CONTROLLERS:
+            raise ValueError(f"controller: expected one of {', '.join(CONTROLLERS)}, got {self.controller!r}")
         ratio = self.physics_rate_hz / self.control_rate_hz
         if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
             raise ValueError("control_rate_hz: must divide physics_rate_hz")
@@ -75,10 +83,17 @@ class Simulation:
         self.config = config
         self.physics_dt = 1.0 / config.physics_rate_hz
         self.control_dt = 1.0 / config.control_rate_hz
+        self.hardware: HardwarePlant | None = None
+        truth = self.model.sensors  # what the sensors are; the estimator is told self.model.sensors
+        build = None
+        if config.realism is not None and not config.realism.is_ideal:
+            build = build_hardware(config.realism, self.model, self.plant, config.seed, self.physics_dt)
+            self.model, self.plant = build.model, build.plant
+            self.hardware = HardwarePlant(build, self.control_dt, config.ground)
         self.substeps = int(round(config.physics_rate_hz / config.control_rate_hz))
         self.client = client if client is not None else p.connect(p.DIRECT)
         self._owns_client = client is None
-        p.setGravity(0.0, 0.0, -9.81, physicsClientId=self.client)
+        p.setGravity(0.0, 0.0, -GRAVITY_M_S2, physicsClientId=self.client)
         p.setTimeStep(self.physics_dt, physicsClientId=self.client)
         if config.ground:
             # a slab rather than an infinite plane: a plane's bounding box always overlaps the drone's,
@@ -91,11 +106,20 @@ class Simulation:
         self.body = create_drone_body(self.client, self.plant, start_position, (x, y, z, w))
         rng = np.random.default_rng(config.seed)
         self.sensors_on = self.model.sensors.enabled
-        self.mocap = MotionCapture(self.model.sensors, self.control_dt, rng)
-        self.gyro = Gyro(self.model.sensors, rng)
+        self.mocap = MotionCapture(truth, self.control_dt, rng)
+        self.gyro = Gyro(truth, rng)
+        self.imu: HardwareImu | None = None
         self.estimator = StateEstimator(self.model, self.control_dt)
-        self.controller = FlightController(self.model, self.control_dt, mode)
+        self.controller = CONTROLLERS[config.controller](self.model, self.control_dt, mode)
         self.actuators = ActuatorModel(self.plant, self.physics_dt)
+        if build is not None and self.hardware is not None:
+            self.actuators = self.hardware.actuators
+            if build.mocap is not None:
+                self.mocap = HardwareMocap(truth, build.mocap, self.control_dt, build.rng("mocap"))
+            if build.imu is not None:
+                self.gyro = self.imu = HardwareImu(truth, build.imu, self.control_dt, build.rng("imu"),
+                                                   lambda act=self.actuators: act.omega)
+        self._prev_velocity: Vec3 = ZERO3
         s, r = self.plant.surfaces, self.plant.rotors
         self._wrench_consts = (s.kcs_per_rad, s.l1_m, s.l2_m, r.km_over_kf_m, s.flat_plate)
         self._drag = self.plant.body.drag_coefficient_n_s2_m2
@@ -104,7 +128,6 @@ class Simulation:
         self.last_output: ControlOutput | None = None
         self.last_state: TrueState | None = None  # true state at the start of the last step
         self.physics_hooks: list[Callable[[Simulation], None]] = []  # called after every physics step
-        self.profile: dict[str, float] | None = None  # set to {} to accumulate per-part seconds
         self.reset(start_position, start_rpy, mode)
 
     # -- state -------------------------------------------------------------------------------------
@@ -129,6 +152,7 @@ class Simulation:
         self.estimator.reset(position, (w, x, y, z))
         self.mocap.reset()
         self.actuators.reset(self.controller.hover_trim() if airborne else None)
+        self._prev_velocity = ZERO3
 
     def set_plant_mass(self, mass_kg: float) -> None:
         """Change the body's mass (a payload poured out); the controller is not told.
@@ -140,64 +164,94 @@ class Simulation:
 
     # -- stepping ----------------------------------------------------------------------------------
     def step(self, ref: Reference) -> ControlOutput | None:
-        """One control period: sense, estimate, control, then `substeps` physics steps."""
-        prof = self.profile
-        t0 = time.perf_counter() if prof is not None else 0.0
+        """One control period: sense and estimate, control, then `substeps` physics steps (or the
+        hardware plant's own stepping when realism effects are on).
+
+        Each phase is a method of its own, so a caller can time them (`floatgs bench` does) without
+        the loop knowing."""
         self.last_state = st = self.true_state()
-        if self.sensors_on:
-            meas = self.mocap.sample(st.position, st.quat_wxyz)
-            gyro = self.gyro.sample(st.omega_body)
-            pos, vel, q = self.estimator.update(gyro, meas)
+        out = self._control(st, self._estimate(st), ref)
+        if self.hardware is not None:
+            self.hardware.advance(self, st)
         else:
-            pos, vel, q, gyro = st.position, st.velocity, st.quat_wxyz, st.omega_body
-        t1 = time.perf_counter() if prof is not None else 0.0
+            drag_b = self._drag_body(st)
+            hooks = self.physics_hooks
+            for _ in range(self.substeps):
+                force, torque = self._advance_actuators()
+                self._advance_physics(force, torque, drag_b)
+                for hook in hooks:  # scene forces
+                    hook(self)
+        self.time_s += self.control_dt
+        return out
+
+    def _estimate(self, st: TrueState) -> tuple[Vec3, Vec3, Quat, Vec3]:
+        """Position, velocity, attitude and body rates the controller sees: sampled sensors through the
+        estimator, or the true state with the sensors off."""
+        if not self.sensors_on:
+            return st.position, st.velocity, st.quat_wxyz, st.omega_body
+        meas = self.mocap.sample(st.position, st.quat_wxyz)
+        gyro = self.gyro.sample(st.omega_body)
+        pos, vel, q = self.estimator.update(gyro, meas)
+        return pos, vel, q, gyro
+
+    def _control(self, st: TrueState, estimate: tuple[Vec3, Vec3, Quat, Vec3],
+                 ref: Reference) -> ControlOutput | None:
+        """The controller's actuator command (all zero while disarmed), handed to the actuators; the
+        acceleration the estimator integrates next (commanded, or the IMU's)."""
+        pos, vel, q, gyro = estimate
         out = None
         if self.armed:
             out = self.controller.update(pos, vel, q, gyro, ref)
             if self.sensors_on:
-                self.estimator.record_input(out.accel_world)
+                self.estimator.record_input(out.accel_world if self.imu is None else self._imu_accel(st, q))
             self.actuators.set_command(out.allocation.u)
         else:
             if self.sensors_on:
-                self.estimator.record_input((0.0, 0.0, 0.0))
+                self.estimator.record_input(ZERO3 if self.imu is None else self._imu_accel(st, q))
             self.actuators.set_command((0.0,) * 6)
         self.last_output = out
-        t2 = time.perf_counter() if prof is not None else 0.0
-        # body drag, held over the substeps, in the body frame: −c|v|v
+        return out
+
+    def _drag_body(self, st: TrueState) -> Vec3:
+        """Body drag −c|v|v in the body frame (Rᵀ of the world vector), held over the substeps."""
         v = st.velocity
         R = st.R
         c = -self._drag * math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
         dx, dy, dz = c * v[0], c * v[1], c * v[2]
-        drag_b = (R[0] * dx + R[3] * dy + R[6] * dz, R[1] * dx + R[4] * dy + R[7] * dz,
-                  R[2] * dx + R[5] * dy + R[8] * dz)
+        return (R[0] * dx + R[3] * dy + R[6] * dz, R[1] * dx + R[4] * dy + R[7] * dz,
+                R[2] * dx + R[5] * dy + R[8] * dz)
+
+    def _advance_actuators(self) -> tuple[Vec3, Vec3]:
+        """Step the actuators one physics step; the body-frame force and torque they now make."""
+        u = self.actuators.step()
         kcs, l1, l2, kmkf, flat = self._wrench_consts
+        return body_wrench(u[0], u[1], u[2], u[3], u[4], u[5], kcs, l1, l2, kmkf, flat)
+
+    def _advance_physics(self, force: Vec3, torque: Vec3, drag_b: Vec3) -> None:
+        """Apply the actuators' wrench and the drag to the body and run one PyBullet step."""
         cid, body = self.client, self.body
-        act = self.actuators
-        t_aero = t_bullet = 0.0
-        for _ in range(self.substeps):
-            ta = time.perf_counter() if prof is not None else 0.0
-            u = act.step()
-            (fx, fy, fz), tau = body_wrench(u[0], u[1], u[2], u[3], u[4], u[5], kcs, l1, l2, kmkf, flat)
-            tb = time.perf_counter() if prof is not None else 0.0
-            p.applyExternalForce(body, -1, (fx + drag_b[0], fy + drag_b[1], fz + drag_b[2]), ZERO3, LINK, cid)
-            p.applyExternalTorque(body, -1, tau, LINK, cid)
-            p.stepSimulation(cid)
-            if prof is not None:
-                tc = time.perf_counter()
-                t_aero += tb - ta
-                t_bullet += tc - tb
-            for hook in self.physics_hooks:  # scene forces (counted as bookkeeping when profiling)
-                hook(self)
-        self.time_s += self.control_dt
-        if prof is not None:
-            t3 = time.perf_counter()
-            prof["sensors_estimator"] = prof.get("sensors_estimator", 0.0) + (t1 - t0)
-            prof["controller"] = prof.get("controller", 0.0) + (t2 - t1)
-            prof["aero_actuators"] = prof.get("aero_actuators", 0.0) + t_aero
-            prof["pybullet"] = prof.get("pybullet", 0.0) + t_bullet
-            prof["bookkeeping"] = prof.get("bookkeeping", 0.0) + (t3 - t2) - t_aero - t_bullet
-            prof["steps"] = prof.get("steps", 0.0) + self.substeps
-        return out
+        p.applyExternalForce(body, -1, (force[0] + drag_b[0], force[1] + drag_b[1], force[2] + drag_b[2]),
+                             ZERO3, LINK, cid)
+        p.applyExternalTorque(body, -1, torque, LINK, cid)
+        p.stepSimulation(cid)
+
+    def actuator_wrench(self) -> tuple[Vec3, Vec3]:
+        """Body-frame force and torque of the actuators' present state (rotors, surfaces, reaction torque)."""
+        u = self.actuators.state
+        kcs, l1, l2, kmkf, flat = self._wrench_consts
+        return body_wrench(u[0], u[1], u[2], u[3], u[4], u[5], kcs, l1, l2, kmkf, flat)
+
+    def _imu_accel(self, st: TrueState, q: Quat) -> Vec3:
+        """The accelerometer's specific force, rotated to the world by the estimated attitude, plus g:
+        the acceleration the estimator integrates (instead of the commanded one)."""
+        v, pv, R, k = st.velocity, self._prev_velocity, st.R, 1.0 / self.control_dt
+        self._prev_velocity = v
+        ax, ay, az = (v[0] - pv[0]) * k, (v[1] - pv[1]) * k, (v[2] - pv[2]) * k + GRAVITY_M_S2
+        f = self.imu.accelerometer((R[0] * ax + R[3] * ay + R[6] * az, R[1] * ax + R[4] * ay + R[7] * az,
+                                    R[2] * ax + R[5] * ay + R[8] * az))
+        E = quat_to_mat(*q)
+        return (E[0] * f[0] + E[1] * f[1] + E[2] * f[2], E[3] * f[0] + E[4] * f[1] + E[5] * f[2],
+                E[6] * f[0] + E[7] * f[1] + E[8] * f[2] - GRAVITY_M_S2)
 
     def close(self) -> None:
         if self._owns_client and self.client is not None:

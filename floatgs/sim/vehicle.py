@@ -1,11 +1,10 @@
 """The simulated FLOAT drone behind the `Vehicle` interface (and `ControlModes`, `AutopilotModes`,
-`FlightActions`, `Parameters`).
+`FlightActions`, `Parameters`, `Missions`, `Pausable`, `Resettable`, `SceneSnapshots`).
 
 The loop owns the world: `arm`, `set_control_mode`, `set_setpoint`, the flight actions, parameter
-writes and the mission calls only enqueue
-commands (they may come from UI threads); `step` applies them at the start of a control tick, flies
-the reference and refreshes the snapshot that `state()` hands out. `start()` runs the loop in a
-thread paced to real time; headless callers use `run_for`.
+writes and the mission calls only enqueue commands (they may come from UI threads); `step` applies
+them at the start of a control tick, flies the reference and refreshes the snapshot that `state()`
+hands out. `start()` runs the loop in a thread paced to real time; headless callers use `run_for`.
 """
 
 from __future__ import annotations
@@ -20,11 +19,15 @@ from typing import Any
 
 import numpy as np
 
+from floatgs.airframe.geometry import standing_height_m
 from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.airframe.power import PowerMeter
-from floatgs.control.so3 import mat_to_quat
+from floatgs.control.so3 import mat_to_quat, rpy_to_quat
 from floatgs.control.trajectories import Reference, SetpointFilter
+from floatgs.parameters import ParamSpec
 from floatgs.scene import SceneSpec, load_scene
+from floatgs.sim.guidance import GUIDANCE_MODES, HOLD, LAND, RETURN, SETPOINT, Guidance
+from floatgs.sim.scenes import build_scene, scene_airframe
 from floatgs.sim.simulation import SimConfig, Simulation
 from floatgs.sim.vehicle_params import controller_parameters
 from floatgs.vehicle import (
@@ -34,12 +37,11 @@ from floatgs.vehicle import (
     ParamList,
     ParamResult,
     Setpoint,
+    Trajectory,
     VehicleState,
     checked_setpoint,
-    rpy_to_quat,
 )
 
-GROUND_CLEARANCE_M = 0.146  # CoM height when the hull stands on the floor
 _VECTOR_FIELDS = ("position_m", "velocity_m_s", "quaternion_wxyz", "body_rate_rad_s", "reference_position_m",
                   "reference_quaternion_wxyz", "body_force_n")
 
@@ -61,12 +63,6 @@ def nonfinite_field(state: VehicleState, scene: dict[str, Any] | None = None) ->
             return f"scene {key} (non-finite values)"
     return ""
 
-# The FLOAT's own guidance modes (it has no autopilot): follow setpoints, hold where it is, land where it
-# is (disarm once down), return above the point where it was armed and land there.
-SETPOINT, HOLD, LAND, RETURN = "SETPOINT", "HOLD", "LAND", "RETURN"
-GUIDANCE_MODES = (SETPOINT, HOLD, LAND, RETURN)
-LANDED_HEIGHT_M = 0.03  # CoM this close to standing height, and
-LANDED_SPEED_M_S = 0.15  # slower than this: landed
 TAKEOFF_MAX_M = 10.0
 
 
@@ -76,25 +72,26 @@ class SimulatedVehicle:
     SNAPSHOT_EVERY = 5  # control ticks between snapshots (100 Hz at 500 Hz control)
 
     def __init__(self, params: AirframeParams | None = None, config: SimConfig = SimConfig(),
-                 start_position: tuple[float, float, float] = (0.0, 0.0, GROUND_CLEARANCE_M),
+                 start_position: tuple[float, float, float] | None = None,
                  armed: bool = False, sim: Simulation | None = None,
                  scene: str | SceneSpec | None = None) -> None:
-        # A scene: its world is built into the simulation and the drone starts at its start position
-        # (on the floor below it while disarmed); the watering can's payload is added to the airframe.
+        """`start_position` None: standing on the floor at the origin, or in a scene at its start
+        position (on the floor below it while disarmed). A scene's world is built into the simulation
+        and its payload (the watering can) added to the airframe."""
         spec = load_scene(scene) if isinstance(scene, str) else scene
+        params = params or (sim.model if sim is not None else load_airframe())
         if spec is not None:
-            from floatgs.sim.scenes import scene_airframe
-
-            params = scene_airframe(spec, params or load_airframe())
-            if start_position == (0.0, 0.0, GROUND_CLEARANCE_M):
-                sx, sy, sz = spec.start_position_m
-                start_position = (sx, sy, sz if armed else GROUND_CLEARANCE_M)
-        airborne = start_position[2] > GROUND_CLEARANCE_M + 0.01
+            params = scene_airframe(spec, params)
+        self.standing_height_m = standing_height_m(params)
+        if start_position is None:
+            sx, sy, sz = spec.start_position_m if spec is not None else (0.0, 0.0, self.standing_height_m)
+            start_position = (sx, sy, sz if armed else self.standing_height_m)
+        airborne = start_position[2] > self.standing_height_m + 0.01
         self.sim = sim or Simulation(params, config, start_position=start_position)
         self.sim.reset(start_position, airborne=airborne and armed)
         self.sim.armed = armed
         self.filter = SetpointFilter(start_position)
-        self.mission: Any = None  # an object with sample(t) and duration_s
+        self.mission: Trajectory | None = None
         self.mission_name = ""
         self._mission_t0: float | None = None
         self._commands: queue.SimpleQueue[tuple[str, Any]] = queue.SimpleQueue()
@@ -109,10 +106,11 @@ class SimulatedVehicle:
         self._rtf = float("nan")
         self.paused = False
         self.status_text = "disarmed" if not armed else "armed"
-        self.guidance = HOLD
-        self.home_m = tuple(start_position)
+        self.guidance = Guidance(start_position, self.standing_height_m)
         self._arm_requested = armed
         self.parameters = controller_parameters(self.sim.controller)
+        self.parameters.extend([ParamSpec("FLT_SPEED_MAX", lambda: self.filter.vmax, self._set_speed, 0.1, 5.0,
+                                          "fastest the setpoint filter moves the reference, m/s")])
         self.listeners: list[Callable[[SimulatedVehicle], None]] = []  # called in the loop after each tick
         self.scene: SceneSpec | None = spec
         self.scene_world: Any = None
@@ -121,10 +119,13 @@ class SimulatedVehicle:
         self._last_good_position = start_position
         self.faults = 0  # NaN / inf states caught (each disarmed the drone)
         if spec is not None:
-            from floatgs.sim.scenes import build_scene
-
             self.scene_world = build_scene(self.sim, spec)
         self._refresh_snapshot(None)
+
+    @property
+    def airframe(self) -> AirframeParams:
+        """The airframe this vehicle's controller flies (with a scene's payload on board)."""
+        return self.sim.model
 
     # -- Vehicle interface (any thread) --------------------------------------------------------------
     def state(self) -> VehicleState:
@@ -208,10 +209,8 @@ class SimulatedVehicle:
         self._commands.put(("setpoint", setpoint))
         return CommandResult(True, "setpoint")
 
-    def start_mission(self, trajectory: Any, name: str = "mission") -> CommandResult:
+    def start_mission(self, trajectory: Trajectory, name: str = "mission") -> CommandResult:
         """Fly to the trajectory's start, then fly it; hold its last point afterwards."""
-        if not hasattr(trajectory, "sample"):
-            raise ValueError("trajectory: needs a sample(t) method")
         self._commands.put(("mission", (trajectory, name)))
         return CommandResult(True, f"mission {name}")
 
@@ -219,8 +218,11 @@ class SimulatedVehicle:
         self._commands.put(("stop_mission", None))
         return CommandResult(True, "mission stopped")
 
-    def reset(self, position: tuple[float, float, float] | None = None) -> CommandResult:
-        self._commands.put(("reset", position))
+    def running_mission(self) -> str | None:
+        return self.mission_name if self.mission is not None else None
+
+    def reset(self, position_m: tuple[float, float, float] | None = None) -> CommandResult:
+        self._commands.put(("reset", position_m))
         return CommandResult(True, "reset")
 
     def scene_snapshot(self) -> dict[str, Any]:
@@ -237,8 +239,9 @@ class SimulatedVehicle:
 
         return WaypointPath(self.scene.waypoints)
 
-    def set_paused(self, paused: bool) -> None:
+    def set_paused(self, paused: bool) -> CommandResult:
         self.paused = bool(paused)
+        return CommandResult(True, "paused" if self.paused else "resumed")
 
     def close(self) -> None:
         self.stop()
@@ -255,8 +258,7 @@ class SimulatedVehicle:
                 sim.controller.reset()
                 sim.armed = True
                 self.filter.reset(tuple(st.position), (0.0, 0.0, self.state().rpy_rad[2]))
-                self.home_m = tuple(st.position)
-                self.guidance = HOLD
+                self.guidance.armed(tuple(st.position))
                 self.status_text = "armed"
         elif kind == "disarm":
             sim.armed = False
@@ -266,21 +268,11 @@ class SimulatedVehicle:
             sim.controller.modes.request(arg)
         elif kind == "param":
             self.parameters.set(*arg)
-        elif kind == "guidance":
-            self._guidance(arg)
-        elif kind == "takeoff":
-            if not sim.armed:
-                self.status_text = "takeoff refused: disarmed"
-                return
-            st = sim.true_state()
-            self.mission = None
-            self.guidance = HOLD
-            self.filter.set_target((st.position[0], st.position[1], GROUND_CLEARANCE_M + arg),
-                                   (0.0, 0.0, self.state().rpy_rad[2]))
-            self.status_text = f"taking off to {arg:g} m"
+        elif kind in ("guidance", "takeoff"):
+            self._guide(kind, arg)
         elif kind == "setpoint":
             self.mission = None
-            self.guidance = SETPOINT
+            self.guidance.mode = SETPOINT
             self.filter.set_target(arg.position_m, arg.attitude_rpy_rad)
         elif kind == "mission":
             traj, name = arg
@@ -294,8 +286,8 @@ class SimulatedVehicle:
             self.mission = None
             self.status_text = "holding"
         elif kind == "reset":
-            pos = arg or (0.0, 0.0, GROUND_CLEARANCE_M)
-            airborne = pos[2] > GROUND_CLEARANCE_M + 0.01
+            pos = arg or (0.0, 0.0, self.standing_height_m)
+            airborne = pos[2] > self.standing_height_m + 0.01
             sim.armed = airborne and sim.armed
             sim.reset(pos, airborne=sim.armed)
             self.filter.reset(pos)
@@ -313,9 +305,9 @@ class SimulatedVehicle:
         sim = self.sim
         sim.armed = False
         self._arm_requested = False
-        self.guidance = HOLD
+        self.guidance.mode = HOLD
         self.mission = None
-        pos = (x, y, GROUND_CLEARANCE_M)
+        pos = (x, y, self.standing_height_m)
         sim.reset(pos, airborne=False)
         self.filter.reset(pos)
         if self.scene_world is not None:
@@ -323,43 +315,33 @@ class SimulatedVehicle:
         self.status_text = f"FAULT at t = {t:.2f} s: {what}; disarmed and put back on the floor"
         self._refresh_snapshot(None, check=False)
 
-    def _guidance(self, mode: str) -> None:
-        """Enter a guidance mode: HOLD / LAND where it is, RETURN above home first, SETPOINT keeps the target."""
-        if mode != SETPOINT:
+    def _guide(self, kind: str, arg: Any) -> None:
+        """A guidance mode or a take-off (floatgs.sim.guidance), armed only except HOLD / SETPOINT."""
+        if arg != SETPOINT:
             self.mission = None
-        if mode in (LAND, RETURN) and not self.sim.armed:
-            self.status_text = f"{mode.lower()} refused: disarmed"
+        if not self.sim.armed and (kind == "takeoff" or arg in (LAND, RETURN)):
+            self.status_text = f"{'takeoff' if kind == 'takeoff' else arg.lower()} refused: disarmed"
             return
-        self.guidance = mode
-        if mode == HOLD:
-            self._hold_here()
-        elif mode == LAND:
-            self._land_here()
-        elif mode == RETURN:
-            z = max(self.sim.true_state().position[2], self.home_m[2] + 0.5)
-            self.filter.set_target((self.home_m[0], self.home_m[1], z), (0.0, 0.0, self.state().rpy_rad[2]))
-        self.status_text = {HOLD: "holding", LAND: "landing", RETURN: "returning home",
-                            SETPOINT: "following setpoints"}[mode]
+        position, yaw = tuple(self.sim.true_state().position), self.state().rpy_rad[2]
+        if kind == "takeoff":
+            self.status_text = self.guidance.takeoff(arg, position, yaw, self.filter)
+        else:
+            self.status_text = self.guidance.enter(arg, position, yaw, self.filter)
 
-    def _land_here(self) -> None:
-        st = self.sim.true_state()
-        self.filter.set_target((st.position[0], st.position[1], GROUND_CLEARANCE_M - 0.05),
-                               (0.0, 0.0, self.state().rpy_rad[2]))
-
-    def _guide(self) -> None:
-        """LAND: disarm once down; RETURN: land once above home."""
-        if not self.sim.armed or self.guidance not in (LAND, RETURN):
+    def _guidance_step(self) -> None:
+        if not self.sim.armed:
             return
         st = self.sim.true_state()
-        if self.guidance == RETURN:
-            if math.dist(st.position[:2], self.home_m[:2]) < 0.05 and math.hypot(*st.velocity) < 0.1:
-                self.guidance = LAND
-                self._land_here()
-                self.status_text = "returned: landing"
-        elif st.position[2] < GROUND_CLEARANCE_M + LANDED_HEIGHT_M and math.hypot(*st.velocity) < LANDED_SPEED_M_S:
+        text, disarm = self.guidance.step(tuple(st.position), tuple(st.velocity), self.state().rpy_rad[2],
+                                          self.filter)
+        if disarm:
             self.sim.armed = False
             self._arm_requested = False
-            self.status_text = "landed, disarmed"
+        if text:
+            self.status_text = text
+
+    def _set_speed(self, value: float) -> None:
+        self.filter.vmax = float(value)
 
     def _hold_here(self) -> None:
         st = self.sim.true_state()
@@ -382,7 +364,7 @@ class SimulatedVehicle:
         t = self.sim.time_s - self._mission_t0
         self._mission_time = t
         ref = self.mission.sample(t)
-        if t >= getattr(self.mission, "duration_s", math.inf):
+        if t >= self.mission.duration_s:
             self.filter.reset(ref.position, ref.rpy)
             self.mission = None
             self.status_text = f"{self.mission_name}: done"
@@ -399,7 +381,7 @@ class SimulatedVehicle:
                 self._apply(kind, arg)
             except Exception as exc:  # a bad command must not stop the loop
                 self.status_text = f"command {kind} failed: {exc}"
-        self._guide()
+        self._guidance_step()
         mission = self.mission
         try:
             ref = self._reference()
@@ -473,6 +455,10 @@ class SimulatedVehicle:
         meter = self.power
         meter.update(max(0.0, sim.time_s - self._metered_s), sim.actuators.state, sim.armed)
         self._metered_s = sim.time_s
+        soc, volts = meter.soc, meter.voltage_v
+        hw = sim.hardware
+        if hw is not None and hw.build.battery is not None:  # the realism plant's pack sets the thrust: report it
+            soc, volts = hw.charge, hw.voltage_v
         snap = VehicleState(
             time_s=sim.time_s, position_m=tuple(st.position), velocity_m_s=tuple(st.velocity),
             quaternion_wxyz=st.quat_wxyz, body_rate_rad_s=st.omega_body, actuators=act,
@@ -480,9 +466,9 @@ class SimulatedVehicle:
             body_force_n=tuple(out.body_force) if out is not None else (0.0, 0.0, 0.0),
             mode=sim.controller.modes.mode, mode_blend=mode_blend, armed=sim.armed,
             saturated=bool(alloc and alloc.saturated), saturation=alloc.saturation if alloc else "",
-            battery_v=meter.voltage_v, battery_soc=meter.soc, power_w=meter.power_w, energy_wh=meter.energy_wh,
+            battery_v=volts, battery_soc=soc, power_w=meter.power_w, energy_wh=meter.energy_wh,
             real_time_factor=self._rtf, link_ok=True, status_text=self.status_text,
-            autopilot_mode=self.guidance, float_component=True)
+            autopilot_mode=self.guidance.mode, float_component=True)
         scene_snap = self.scene_world.snapshot() if self.scene_world is not None else {}
         bad = nonfinite_field(snap, scene_snap)
         if bad:

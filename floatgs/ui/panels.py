@@ -11,17 +11,30 @@ from __future__ import annotations
 import logging
 import math
 import threading
+import time
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import viser
 
+from floatgs.control.so3 import quat_to_rpy
+from floatgs.scene import EMPTY_SCENE
+from floatgs.ui.actions_panel import ActionsPanel
+from floatgs.ui.client_fields import ClientFields
+from floatgs.ui.confirm import armed_switch_text, ask
+from floatgs.ui.handover import HandoverUI
+from floatgs.ui.help_panel import HelpPanel
 from floatgs.ui.limits import parse_vector
+from floatgs.ui.link_panel import LinkPanel
 from floatgs.ui.mission_panel import MissionPanel
+from floatgs.ui.notifier import notify
+from floatgs.ui.params_panel import ParamsPanel
 from floatgs.ui.plots import LivePlots
 from floatgs.ui.replay import ReplayPanel
-from floatgs.ui.text import plain
-from floatgs.vehicle import ControlModes, FlightMode, Setpoint, quat_to_rpy
+from floatgs.ui.security import Role
+from floatgs.ui.text import inert, plain
+from floatgs.ui.workspace_fit import straight_path_problem
+from floatgs.vehicle import ControlModes, FlightMode, Setpoint
 
 if TYPE_CHECKING:
     from floatgs.ui.app import GroundStation
@@ -29,12 +42,10 @@ if TYPE_CHECKING:
 log = logging.getLogger("floatgs.ui")
 
 FA_LABEL, UA_LABEL = "Fully-actuated", "Underactuated"
+ACTIVE = "✓ "  # marks the active option of a button group (Arm / Disarm, FA / UA)
+MAIN_PANEL_PX, PLOT_PANEL_PX = 340, 400
+NO_FLOAT_HINT = "FA / UA: no FLOAT controller reports on this link (it is a FLOAT command, not an autopilot mode)."
 UA_HINT = "Underactuated: roll and pitch follow from the thrust direction, so their sliders are off."
-
-
-def notify(client: Any, title: str, body: str, color: str = "blue", seconds: float = 5.0) -> None:
-    if client is not None:
-        client.add_notification(title, body, auto_close_seconds=seconds, color=color)
 
 
 def link_status_text(status: dict) -> str:
@@ -43,7 +54,7 @@ def link_status_text(status: dict) -> str:
     ok = "connected" if status.get("connected") else "not connected"
     return (f"Link: **{ok}**, heartbeat {status.get('heartbeat_age_s', float('nan')):.1f} s ago, "
             f"loss {status.get('packet_loss_pct', float('nan')):.0f} %, "
-            f"{status.get('autopilot', '') or 'no autopilot'} {status.get('message', '')}")
+            f"{plain(status.get('autopilot', '') or 'no autopilot')} {plain(status.get('message', ''))}")
 
 
 class Panels:
@@ -51,6 +62,7 @@ class Panels:
 
     def __init__(self, station: GroundStation) -> None:
         self.station = station
+        self.last_setpoint: Setpoint | None = None
         gui = station.server.gui
         self.gui = gui
         self.control_labels: dict[int, Any] = {}
@@ -60,26 +72,27 @@ class Panels:
         self.command_lock = threading.RLock()
         self.label_lock = threading.Lock()
         gui.main_panel.dock_left()
-        gui.main_panel.set_width(390)
+        gui.main_panel.set_width(MAIN_PANEL_PX)
 
-        self.status = gui.add_markdown("**floatgs** starting…", order=0)
+        self.status = gui.add_markdown("starting…", order=0)
         self.control_folder = gui.add_folder("Control", order=1)
         with self.control_folder:
             self.take_control = gui.add_button("Take control", icon=viser.Icon.HAND_STOP, order=1.1)
-        with gui.add_folder("Vehicle", order=2):
+        self.actions = ActionsPanel(self, order=1.5)
+        vehicle_folder = gui.add_folder("Vehicle", order=2)
+        with vehicle_folder:  # the connection and signing-key fields are per client (ClientFields)
             self.source = gui.add_dropdown("Source", ("Simulation", "MAVLink"), initial_value="Simulation")
-            self.url = gui.add_text("Connection", "udpin:127.0.0.1:14550", visible=False,
-                                    hint="pymavlink connection string of the drone (or of `floatgs sitl`)")
-            self.passphrase = gui.add_text("Signing key", "", visible=False,
-                                           hint="MAVLink 2 signing passphrase; empty: unsigned")
             self.connect = gui.add_button_group("Link", ("Connect", "Disconnect"), visible=False)
             self.link = gui.add_markdown("", visible=False)
-            self.arm = gui.add_button_group("Arming", ("Arm", "Disarm"))
+            self.arm = gui.add_button_group("Arming", ("Arm", ACTIVE + "Disarmed"),
+                                            hint="✓ marks the current state. Both ask for confirmation.")
         with gui.add_folder("Mode", order=3):
-            self.mode = gui.add_button_group("Flight mode", (FA_LABEL, UA_LABEL),
+            self.mode = gui.add_button_group("Flight mode", (ACTIVE + FA_LABEL, UA_LABEL),
                                              hint="Switchable in flight; the switch is blended over ~1 s.")
             self.mode_hint = gui.add_markdown("", visible=False)
-        with gui.add_folder("Setpoint", order=4):
+            self.mode_hint.content = UA_HINT
+        setpoint_folder = gui.add_folder("Setpoint", order=4)
+        with setpoint_folder:
             lo, hi = station.workspace.min_m, station.workspace.max_m
             self.pos = [gui.add_slider(f"{a} (m)", lo[i], hi[i], 0.01, min(max(0.0, lo[i]), hi[i]))
                         for i, a in enumerate("xyz")]
@@ -90,17 +103,24 @@ class Panels:
             self.tilt_note = gui.add_markdown(
                 f"Tilt the servos can hold: {lim:.1f}° in roll or pitch, {diag:.1f}° along a diagonal "
                 "(from the airframe's allocation, 20 % reserve). Beyond that the value is clamped.")
-            self.goto = gui.add_text("Go to x, y, z (m)", "0, 0, 1", hint="Type a position and press Go")
             self.setpoint_buttons = gui.add_button_group("Setpoint", ("Go", "Hold here"))
+        self.fields = ClientFields(vehicle_folder, self.source.order + 0.3,
+                                   setpoint_folder, self.setpoint_buttons.order - 0.5)
         self.mission_panel = MissionPanel(self)
         self.replay_panel = ReplayPanel(self)
+        self.link_panel = LinkPanel(self, order=2.5)
+        self.params_panel = ParamsPanel(self, order=7)
         self.plot_panel = gui.add_panel()
         with self.plot_panel.add_tab("Live plots", viser.Icon.CHART_LINE):
             self.plots = LivePlots(gui, station.params)
+        self.help = HelpPanel(self, self.plot_panel.add_tab("Help", viser.Icon.HELP))
         self.plot_panel.dock_right()
-        self.plot_panel.set_width(470)
+        self.plot_panel.set_width(PLOT_PANEL_PX)
+        self.plot_panel.minimize()  # a drawer: the 3-D view gets the window until the pilot opens it
 
-        self.take_control.on_click(self.guard(self._on_take_control, needs_control=False))
+        self.handover = HandoverUI(self)
+        station.filter.open_to_pilots(self.take_control)
+        self.take_control.on_click(self.guard(self.handover.on_take_control, needs_control=False))
         self.source.on_update(self.guard(self._on_source))
         self.connect.on_click(self.guard(self._on_connect))
         self.arm.on_click(self.guard(self._on_arm))
@@ -130,7 +150,7 @@ class Panels:
             except Exception as exc:
                 log.exception("UI callback failed")
                 try:
-                    notify(client, "Error", plain(f"{type(exc).__name__}: {exc}"), "red", 8.0)
+                    notify(client, "Error", f"{type(exc).__name__}: {exc}", "red", 8.0)
                     if revert is not None:
                         revert()
                 except Exception:  # the client left meanwhile: the log has it
@@ -138,8 +158,11 @@ class Panels:
         return callback
 
     def client_connected(self, client: Any) -> None:
-        got = self.station.ownership.client_joined(client.client_id)
+        pilot = self.station.filter.role(client.client_id) is Role.PILOT
+        got = self.station.ownership.client_joined(client.client_id, may_fly=pilot)
+        self.fields.add(client)
         self._add_control_label(client)
+        self.station.pilot.client_connected(client, self.control_folder)
         if got:
             notify(client, "You have control", "You can arm and fly. Other browsers will watch.", "green")
         self.refresh_control_labels()
@@ -150,18 +173,27 @@ class Panels:
 
     def client_disconnected(self, client: Any) -> None:
         self.control_labels.pop(client.client_id, None)
-        with self.command_lock:  # after any command of this client that is running
-            if self.station.ownership.client_left(client.client_id):
+        self.station.pilot.client_disconnected(client.client_id)
+        self.fields.remove(client.client_id)
+        self.handover.client_left(client.client_id)
+        # Control is released at once, so a command of this client still running sees it and is
+        # cancelled (an arm is undone); the rest waits for that command to finish.
+        was_holder = self.station.ownership.client_left(client.client_id)
+        with self.command_lock:
+            if was_holder:
                 # The holder left (maybe mid-command): hold the last safe setpoint and free the control.
                 # Stopped even if it does not look running yet: its start may still be queued in the loop.
-                self.station.missions.stop(self.station.vehicle)
+                self.station.missions.stop(self.station.caps)
                 self.refresh_control_labels()
 
     def refresh_control_labels(self) -> None:
-        holder = self.station.ownership.holder
+        own = self.station.ownership
+        holder = own.holder
         for cid, label in list(self.control_labels.items()):
             if holder == cid:
                 text = "**You have control.** Your commands fly the vehicle."
+            elif not own.may_fly(cid):
+                text = "**Watch-only link**: you see everything; it cannot command the vehicle."
             elif holder is None:
                 text = "Nobody has control. Press **Take control** to fly."
             else:
@@ -172,19 +204,10 @@ class Panels:
                 self.control_labels.pop(cid, None)
 
     # -- callbacks -------------------------------------------------------------------------------
-    def _on_take_control(self, event: Any) -> None:
-        previous = self.station.ownership.take(event.client_id)
-        notify(event.client, "You have control", "Your commands now fly the vehicle.", "green")
-        if previous is not None:
-            for client in self.station.server.get_clients().values():
-                if client.client_id == previous:
-                    notify(client, "Control taken", f"Client #{event.client_id} took control; you are watching.",
-                           "yellow")
-        self.refresh_control_labels()
-
     def _on_source(self, event: Any) -> None:
         mav = self.source.value == "MAVLink"
-        for w in (self.url, self.passphrase, self.connect, self.link):
+        self.fields.show_link(mav)
+        for w in (self.connect, self.link):
             w.visible = mav
         if not mav and self.station.source != "Simulation":
             self._disconnect(event.client)
@@ -193,30 +216,53 @@ class Panels:
         if self.connect.value == "Disconnect":
             self._disconnect(event.client)
             return
-        try:
-            from floatgs.link.vehicle import MavlinkVehicle
-        except ImportError:
-            notify(event.client, "MAVLink unavailable", "floatgs.link.vehicle is not installed yet.", "red")
+        state = self.station.vehicle.state()
+        if state.armed:
+            ask(event.client, "Connect while armed?",
+                armed_switch_text("Connecting to the MAVLink vehicle", state.position_m[2] > 0.2),
+                "Connect anyway", self._connect, guard=self.guard)
             return
-        handle = event.client.add_notification("Connecting", self.url.value, loading=True, with_close_button=False)
+        self._connect(event)
+
+    def _connect(self, event: Any) -> None:
+        fields = self.fields.of(event.client_id)
+        url = fields.connection.value.strip()
+        handle = event.client.add_notification("Connecting", inert(url), loading=True, with_close_button=False)
         try:
-            vehicle = MavlinkVehicle(self.url.value.strip(), signing_passphrase=self.passphrase.value or None,
-                                     tlog_dir="tlogs")  # each MAVLink session recorded as tlogs/floatgs-*.tlog
+            vehicle = self.station.sources.mavlink(url, fields.passphrase.value or None)
         finally:
             handle.remove()
-        self.station.use_vehicle(vehicle, "MAVLink")
-        notify(event.client, "Connected", f"Flying the MAVLink vehicle at {self.url.value}", "green")
+        if not self.station.ownership.check(event.client_id).accepted:  # left or lost control meanwhile
+            vehicle.close()
+            return
+        self.station.use_vehicle(vehicle, "MAVLink", url)
+        self.station.switch_scene(EMPTY_SCENE)  # its scene is unknown here: draw the floor, not a guess
+        # "Connected" comes with the vehicle's first heartbeat (PilotView), not before.
+        notify(event.client, "Connecting", f"Listening on {url}: waiting for the vehicle's heartbeat.", "blue", 4.0)
 
     def _disconnect(self, client: Any) -> None:
         if self.station.source == "Simulation":
             return
+        state = self.station.vehicle.state()
+        if state.armed and state.link_ok:
+            ask(client, "Disconnect while armed?", armed_switch_text("Disconnecting", state.position_m[2] > 0.2),
+                "Disconnect anyway", lambda ev: self._do_disconnect(ev.client),
+                on_cancel=lambda: setattr(self.source, "value", "MAVLink"), guard=self.guard)
+            return
+        self._do_disconnect(client)
+
+    def _do_disconnect(self, client: Any) -> None:
         self.station.source = "Simulation"
+        self.source.value = "Simulation"
         self.station.switch_scene(self.station.scene_name)
         notify(client, "Disconnected", "Back to the simulated drone.", "blue")
 
     def _on_arm(self, event: Any) -> None:
-        arming = self.arm.value == "Arm"
         client = event.client
+        if self.arm.value.startswith(ACTIVE):
+            notify(client, "Arming", f"Already {self.arm.value.removeprefix(ACTIVE).lower()}.", "blue", 3)
+            return
+        arming = self.arm.value == "Arm"
         with client.gui.add_modal("Arm the drone?" if arming else "Disarm the drone?") as modal:
             client.gui.add_markdown(
                 "The rotors spin up and the drone holds its current position. Move the **z** slider to take off."
@@ -228,24 +274,52 @@ class Panels:
         def do_confirm(ev: Any) -> None:
             modal.close()
             vehicle = self.station.vehicle
+            self.station.pilot.watch.expect_armed(arming, time.monotonic())
             result = vehicle.arm() if arming else vehicle.disarm()
+            if arming and result.accepted and not self.station.ownership.check(ev.client_id).accepted:
+                vehicle.disarm()  # whoever asked left (or lost control) while the arm was under way
+                log.warning("arm by client %s cancelled: it no longer holds control", ev.client_id)
+                return
             if arming and result.accepted:
                 self.sync_sliders_to_vehicle(hold=True)
-            notify(ev.client, "Armed" if arming else "Disarmed", result.message,
-                   "green" if result.accepted else "red")
+            title = ("Armed" if arming else "Disarmed") if result.accepted else \
+                ("Arm refused" if arming else "Disarm refused")
+            notify(ev.client, title, result.message, "green" if result.accepted else "red")
 
         confirm.on_click(self.guard(do_confirm))
         cancel.on_click(lambda _ev: modal.close())
 
     def _on_mode(self, event: Any) -> None:
-        mode = FlightMode.UNDERACTUATED if self.mode.value == UA_LABEL else FlightMode.FULLY_ACTUATED
+        if self.mode.value.startswith(ACTIVE):
+            notify(event.client, "Mode", f"Already {self.mode.value.removeprefix(ACTIVE)}.", "blue", 3)
+            return
+        mode = FlightMode.UNDERACTUATED if self.mode.value.endswith(UA_LABEL) else FlightMode.FULLY_ACTUATED
         vehicle = self.station.vehicle
         if not (isinstance(vehicle, ControlModes) and vehicle.state().float_component):
             notify(event.client, "Mode", "FA / UA needs a FLOAT controller; none reports on this link.", "red", 5)
             return
+        self.station.pilot.watch.expect_mode(mode, time.monotonic())
         result = vehicle.set_control_mode(mode)
         self.show_mode(mode)
+        if mode == FlightMode.FULLY_ACTUATED:  # start level: the roll and pitch kept in the sliders were not flown
+            for s in self.att[:2]:
+                s.value = 0.0
+            if vehicle.state().armed and result.accepted:
+                sp = self.last_setpoint
+                if sp is not None and self.station.missions.running(self.station.caps) is None:
+                    self.command_setpoint(event.client, sp.position_m,
+                                          (0.0, 0.0, math.degrees(sp.attitude_rpy_rad[2])), None)
         notify(event.client, "Mode", f"{self.mode.value}: {result.message}", "blue" if result.accepted else "red", 3)
+
+    def show_active(self, state: Any) -> None:
+        """Mark the active option of the Arm / Disarm and FA / UA groups (✓)."""
+        arm = (ACTIVE + "Armed", "Disarm") if state.armed else ("Arm", ACTIVE + "Disarmed")
+        if tuple(self.arm.options) != arm:
+            self.arm.options = arm
+        ua = state.mode == FlightMode.UNDERACTUATED
+        mode = (FA_LABEL, ACTIVE + UA_LABEL) if ua else (ACTIVE + FA_LABEL, UA_LABEL)
+        if tuple(self.mode.options) != mode:
+            self.mode.options = mode
 
     def show_mode(self, mode: FlightMode) -> None:
         if mode == self.shown_mode:
@@ -268,7 +342,7 @@ class Panels:
             self.sync_sliders_to_vehicle(hold=True)
             notify(event.client, "Holding", "Holding the current position and yaw.", "blue", 3)
             return
-        xyz = parse_vector(self.goto.value, 3, "Go to")
+        xyz = parse_vector(self.fields.of(event.client_id).goto.value, 3, "Go to")
         self.command_setpoint(event.client, xyz, tuple(s.value for s in self.att), None)
 
     def command_setpoint(self, client: Any, position_m: tuple, rpy_deg: tuple, arrival: float | None) -> None:
@@ -290,8 +364,14 @@ class Panels:
         else:
             roll = pitch = 0.0
         sp = Setpoint(pos, (roll, pitch, math.remainder(yaw, 2 * math.pi)))
-        if st.missions.running(st.vehicle):
-            st.missions.stop(st.vehicle)
+        blocked = straight_path_problem(st.scene_spec, st.vehicle.state().position_m, pos)
+        if blocked is not None:  # it would fly into the scene: refused, the sliders go back
+            notify(client, "Setpoint refused", f"Not sent: {blocked}. Go around it in steps, or fly the scene "
+                   "mission to cross it.", "red", 6.0)
+            self.sync_sliders()
+            return
+        if st.missions.running(st.caps) is not None:
+            st.missions.stop(st.caps)
         if arrival is not None:
             st.last_slider = (arrival, sp)
             if st.slider_probe is not None:  # `floatgs bench --ui` times arrival → applied in the loop
@@ -299,6 +379,8 @@ class Panels:
         result = st.vehicle.set_setpoint(sp)
         if result is not None and not result.accepted:  # e.g. a MAVLink vehicle whose link is down
             notify(client, "Setpoint not sent", result.message, "red", 3.0)
+        elif result is not None and arrival is None and result.message != "setpoint":  # e.g. PX4 not in OFFBOARD
+            notify(client, "Setpoint", result.message, "blue", 6.0)
         self.last_setpoint = sp
         if messages or arrival is None:  # echoing every slider value back would fight a moving slider
             self.sync_sliders()
@@ -311,7 +393,7 @@ class Panels:
         self.sync_sliders()
 
     def sync_sliders(self) -> None:
-        sp = getattr(self, "last_setpoint", None)
+        sp = self.last_setpoint
         if sp is None:
             return
         for s, v in zip(self.pos, sp.position_m, strict=True):
@@ -324,8 +406,8 @@ class Panels:
         st = self.station.vehicle.state()
         sp = Setpoint(self.station.workspace.clamp(st.position_m)[0], (0.0, 0.0, st.rpy_rad[2]))
         if hold:
-            if self.station.missions.running(self.station.vehicle):
-                self.station.missions.stop(self.station.vehicle)
+            if self.station.missions.running(self.station.caps) is not None:
+                self.station.missions.stop(self.station.caps)
             else:
                 self.station.vehicle.set_setpoint(sp)
         self.set_sliders(sp)
@@ -338,29 +420,31 @@ class Panels:
         self.mission_panel.scene_changed()
 
     def refresh(self, state: Any) -> None:
-        """Status line, mode widgets, link status (called by the render thread at a few Hz)."""
+        """State bar, mode widgets, link status (called by the render thread at a few Hz)."""
         st = self.station
+        self.handover.tick()
         self.show_mode(state.mode)
+        st.pilot.refresh(state)
+        self.show_active(state)
+        # The vehicle's own words under the bar's chips: its clock and status text.
         rtf = "–" if not math.isfinite(state.real_time_factor) else f"{state.real_time_factor:.2f}"
-        rmse = "–" if not math.isfinite(st.rmse_m) else f"{1000 * st.rmse_m:.1f} mm"
-        health = "link OK" if state.link_ok else "**link LOST**"
-        if state.saturated:
-            health += f", saturated ({state.saturation})"
         mode = plain(state.autopilot_mode) or "–"
         if state.float_component:
             mode += " · " + ("UA" if state.mode == FlightMode.UNDERACTUATED else "FA")
-            if 0.0 < state.mode_blend < 1.0:
-                mode += f" (blending {state.mode_blend:.0%})"
-        text = (f"**{st.source}** · scene **{st.scene_name}** · mode **{mode}** · "
-                f"{'**ARMED**' if state.armed else 'disarmed'} · RTF {rtf} · {health} · RMSE {rmse}  \n"
-                f"t = {state.time_s:.1f} s · {state.status_text}")
+        text = (f"**{st.source}** · mode **{mode}** · t = {state.time_s:.1f} s · "
+                f"{'**ARMED**' if state.armed else 'disarmed'} · RTF {rtf} · {plain(state.status_text)}")
         if text != self.status.content:
             self.status.content = text
-        if st.missions.running(st.vehicle) and state.armed:  # the sliders follow the mission's reference
+        if st.missions.running(st.caps) is not None and state.armed:  # the sliders follow the mission's reference
             ref_rpy = quat_to_rpy(state.reference_quaternion_wxyz)
             self.last_setpoint = Setpoint(st.workspace.clamp(state.reference_position_m)[0], ref_rpy)
             self.sync_sliders()
-        if st.source != "Simulation" and hasattr(st.vehicle, "link_status"):
-            self.link.content = link_status_text(st.vehicle.link_status())
+        if st.caps.link is not None:
+            self.link.content = link_status_text(st.caps.link.link_status())
+        if self.mode.visible != state.float_component:  # FA / UA only with a FLOAT controller on the vehicle
+            self.mode.visible = state.float_component
+            self.mode_hint.content = "" if state.float_component else NO_FLOAT_HINT
+            self.mode_hint.visible = not state.float_component
+        self.link_panel.refresh(state)
         self.mission_panel.refresh(state)
         self.replay_panel.refresh(state)

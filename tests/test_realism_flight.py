@@ -1,0 +1,84 @@
+"""The realism profile in flight: switched off it is today's plant bit for bit; on, it is seeded and
+the controller survives it (short flights; the calibrated figures are in test_paper_controller)."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from floatgs.airframe.realism import load_realism
+from floatgs.control.trajectories import bimodal_figure8
+from floatgs.experiments.sim_to_paper import Flight, fly_one
+from floatgs.experiments.tracking import fly
+from floatgs.sim.simulation import SimConfig, Simulation
+
+TRAJ = bimodal_figure8()
+HW = load_realism("hardware")
+
+
+def _fly(config: SimConfig, seconds: float = 1.5):
+    with Simulation(config=config, start_position=TRAJ.sample(0.0).position) as sim:
+        return fly(sim, TRAJ, duration_s=seconds)
+
+
+def _same(a, b) -> bool:
+    arrays = [f.name for f in dataclasses.fields(a) if isinstance(getattr(a, f.name), np.ndarray)]
+    assert len(arrays) >= 12
+    return all(np.array_equal(getattr(a, n), getattr(b, n), equal_nan=True) for n in arrays)
+
+
+@pytest.mark.parametrize("profile", [load_realism("ideal"), HW.all_off()])
+def test_switches_off_is_the_ideal_plant_bit_for_bit(profile):
+    base = SimConfig(ground=False, seed=4, mismatch=True)
+    assert _same(_fly(base), _fly(dataclasses.replace(base, realism=profile)))
+
+
+def test_hardware_profile_is_seeded_and_reproducible():
+    config = SimConfig(ground=False, seed=2, realism=HW)
+    a, b = _fly(config), _fly(config)
+    c = _fly(dataclasses.replace(config, seed=3))
+    assert _same(a, b)
+    assert not np.array_equal(a.p, c.p)
+    assert not _same(a, _fly(SimConfig(ground=False, seed=2)))
+
+
+@pytest.mark.parametrize("extra_latency_s,jitter_s,dropouts", [(0.0, 0.0, 0.01), (0.020, 0.005, 0.05)])
+@pytest.mark.parametrize("seed", [0, 1])
+def test_full_controller_survives_unknown_latency_jitter_and_dropouts(extra_latency_s, jitter_s, dropouts, seed):
+    # FA lap, the switch, and part of the first UA lap: the fast part of the figure-8
+    mocap = dataclasses.replace(HW.mocap, latency_s=HW.mocap.estimator_latency_s + extra_latency_s,
+                                latency_spread_s=0.0, jitter_s=jitter_s, dropout_probability=dropouts)
+    config = SimConfig(ground=False, seed=seed, realism=dataclasses.replace(HW, mocap=mocap))
+    log = _fly(config, seconds=30.0)
+    err = np.linalg.norm(log.pos_error, axis=1)
+    assert np.isfinite(log.p).all() and np.isfinite(log.u).all()
+    assert err.max() < 0.12
+    assert float(np.sqrt(np.mean(err**2))) < (0.02 if extra_latency_s == 0.0 else 0.06)
+
+
+def test_paper_controller_reproduces_the_papers_figures():
+    # the paper's controller with its calibrated gains on the hardware profile (two seeds, full runs)
+    f8 = [fly_one(Flight("figure8", "paper", seed)) for seed in (0, 1)]
+    rmse = np.mean([r["rmse_m"] for r in f8])
+    assert 0.102 * 0.7 <= rmse <= 0.102 * 1.3  # paper: 10.2 cm
+    assert max(r["max_tilt_fa_deg"] for r in f8) < 2.0  # paper: < 2°
+    att = fly_one(Flight("attitude", "paper", 0))
+    assert 1.8 * 0.7 <= att["att_rmse_deg"] <= 1.8 * 1.3  # paper: 1.8°
+    # its error is a lag: mostly in phase with the velocity, as a PD loop without feed-forward has
+    assert np.mean([r["split_velocity_share"] for r in f8]) > 0.5
+
+
+def test_full_controller_beats_the_paper_on_the_hardware_profile():
+    f8 = [fly_one(Flight("figure8", "full", seed)) for seed in (2, 3)]
+    assert all(r["finite"] for r in f8)
+    assert np.mean([r["rmse_m"] for r in f8]) <= 0.02
+    assert np.mean([r["max_tilt_fa_deg"] for r in f8]) <= 0.5
+    att = fly_one(Flight("attitude", "full", 2, seconds=24.0))  # the half with the held peaks
+    assert att["att_rmse_deg"] <= 0.5
+
+
+def test_gap_passes_on_the_hardware_profile():
+    from floatgs.experiments.scene_gap import GapConfig, run_gap
+
+    r = run_gap(GapConfig(realism="hardware", seed=1))
+    assert r["passed"] and r["traversed"] and r["penetrations"] == 0
