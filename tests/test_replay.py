@@ -276,9 +276,11 @@ def test_floatgs_replay_command(tmp_path):
         url = line.split("ground station: ")[1].split()[0]
         client = ViserClient(url)
         stack.callback(client.close)
-        status = wait_until(lambda: client.markdown_containing("playing"), what="the replay playing")
-        assert "RTF 2.00" in status
-        assert math.isfinite(float(status.split("t = ")[1].split(" s")[0]))
+        # (the 4 s log at 2× may be over by the time this client is in: it shows the replay either way)
+        assert wait_until(lambda: client.markdown_containing("Replaying **px4.tlog**"), what="the replay panel")
+        assert client.wait_for("Speed", "Dropdown").value == "2×"
+        status = wait_until(lambda: client.markdown_containing("t = "), what="the status line")
+        assert "OFFBOARD" in status and math.isfinite(float(status.split("t = ")[1].split(" s")[0]))
 
 
 def test_a_log_uploaded_from_the_browser_replays(tmp_path, station):
