@@ -20,7 +20,8 @@ def test_short_soak_keeps_memory_bounded_and_the_pilot_flying():
     r = soak_bench(minutes=2.0, viewers=3)
     assert r["soak_pilot_errors"] == [] and r["soak_watcher_errors"] == []
     acts = r["soak_pilot_actions"]
-    assert acts.get("scene switch", 0) >= 1 and acts.get("record on", 0) >= 2 and acts.get("mission start", 0) >= 2
+    assert acts.get("scene switch", 0) >= 1 and acts.get("record on", 0) >= 2, acts
+    assert acts.get("mission start", 0) >= 2, acts
     assert r["soak_watcher_sessions"] >= 6  # the watchers left and came back each period
     assert r["soak_ws_frames_hz_min"] > 1.0  # every watcher was served
     assert r["soak_rss_growth_mb"] <= 50.0, r

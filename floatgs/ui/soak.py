@@ -43,7 +43,7 @@ SAMPLE_S = 0.5
 SCENES = ("empty", "gap", "curtain", "watering")
 BIMODAL = "Figure-8, bi-modal (FA → UA → FA)"
 SCENE_MISSION = "Scene mission"
-MISSION_MAX_S = 90.0
+MISSION_MAX_S = 45.0  # then the next cycle, whatever the mission is doing
 CYCLE_S = 60.0  # watchers away for the first quarter of each minute (the baseline), connected the rest
 
 
@@ -100,6 +100,18 @@ class Pilot(threading.Thread):
             self.errors.append(f"{what}: {type(exc).__name__}: {exc}")
             del self.errors[:-20]
 
+    def _press(self, label: str, option: str) -> None:
+        """Press `option` of the button group `label` as it is shown now (the active one carries a ✓
+        and is not pressed again: the server refuses an option it does not offer)."""
+        w = self.client.wait_for(label, "ButtonGroup")
+        offered = [str(o) for o in w.props.get("options", ())]
+        if option not in offered:
+            if any(o.startswith("✓") for o in offered) and option in ("Arm", "Disarm", "Underactuated",
+                                                                        "Fully-actuated"):
+                return  # already in that state
+            raise ValueError(f"{label}: no option {option!r} in {offered}")
+        self.client.set_value(label, option, "ButtonGroup")
+
     def _status(self) -> str:
         return self.client.markdown_containing("t = ") or ""
 
@@ -115,11 +127,14 @@ class Pilot(threading.Thread):
         c = self.client
         while not self.stop_event.is_set():
             scene = SCENES[self.cycles % len(SCENES)]
-            if f"scene **{scene}**" not in self._status():
+            shown = c.find("Scene", "Dropdown")
+            if shown is None or shown.value != scene or self.cycles == 0 and scene != "empty":
                 self._do("scene switch", c.set_value, "Scene", scene, "Dropdown")
-                self._wait(lambda s=scene: f"scene **{s}**" in self._status(), 60.0)
-            self._do("arm", c.set_value, "Arming", "Arm")
-            self._do("confirm arm", c.click, "Confirm arm")
+                time.sleep(1.0)  # the new vehicle is built, then shown disarmed
+                self._wait(lambda: "disarmed" in self._status(), 60.0)
+            if c.find("Arming", "ButtonGroup") and "Arm" in c.find("Arming", "ButtonGroup").props.get("options", ()):
+                self._do("arm", self._press, "Arming", "Arm")
+                self._do("confirm arm", c.click, "Confirm arm")
             self._wait(lambda: "**ARMED**" in self._status(), 10.0)
             self._do("mission select", c.set_value, "Mission", BIMODAL if scene == "empty" else SCENE_MISSION)
             time.sleep(0.3)
@@ -132,12 +147,15 @@ class Pilot(threading.Thread):
                 if not c.markdown_containing("Running"):
                     break
                 if not switched and time.monotonic() - t_mission > 8.0 and scene != "empty":
-                    self._do("mode switch", c.set_value, "Flight mode", "Underactuated")
+                    self._do("mode switch", self._press, "Flight mode", "Underactuated")
                     time.sleep(3.0)
-                    self._do("mode switch", c.set_value, "Flight mode", "Fully-actuated")
+                    self._do("mode switch", self._press, "Flight mode", "Fully-actuated")
                     switched = True
                 time.sleep(0.5)
             self._do("record off", c.set_value, "Record", "Stop")
+            self._do("mission stop", c.set_value, "Run", "Stop")
+            self._do("disarm", self._press, "Arming", "Disarm")  # a scene switch wants a disarmed drone
+            self._do("confirm disarm", c.click, "Confirm disarm")
             self.cycles += 1
             if self.cycles == len(SCENES):
                 self.first_cycle_time = time.monotonic()
