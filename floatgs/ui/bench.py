@@ -10,6 +10,7 @@
   starves timers while the page renders, it ran at ≈ 8 Hz with frames at ≈ 14 Hz.)
 - `ui_plot_hz`: how often a displayed frame shows new chart data (some uPlot chart's `data` object
   was replaced since the previous frame; `window.__viserTestpoints.uplots`); median of the thirds.
+  The plot drawer is open for the whole measurement (as for a pilot reading the charts).
 - `ui_render_hz`: frames the 3-D view rendered per second (the ceiling of `ui_pose_hz`).
 - `ui_ws_frames_hz`: websocket messages the browser received per second (what the server delivers;
   `ui_render_hz` below it means the browser's renderer, software WebGL here, is the limit).
@@ -113,6 +114,9 @@ def ui_bench() -> dict[str, Any]:
             if station.scene_spec is not None:
                 station.missions.start(station.caps, build_mission(SCENE_MISSION, station.workspace,
                                                                    station.scene_spec), "scene mission")
+            station.panels.plot_panel.expand()  # the plot drawer open: a pilot reading the charts
+            page.wait_for_function("() => Object.keys(window.__viserTestpoints?.uplots ?? {}).length >= 5",
+                                   timeout=30000)
             page.evaluate(JS_COUNTERS)
             thirds, (sim0, wall0) = [], (vehicle.state().time_s, time.perf_counter())
             for _ in range(3):
