@@ -94,6 +94,7 @@ class CameraDirector:
             self._views[client.client_id] = view
             self._sent[client.client_id] = deque(maxlen=12)
             self._settle_until[client.client_id] = time.monotonic() + SETTLE_S
+        client.camera.up_direction = (0.0, 0.0, 1.0)
         client.camera.on_update(lambda cam: self._camera_moved(client, cam))
 
     def remove_client(self, client_id: int) -> None:
@@ -141,8 +142,7 @@ class CameraDirector:
                 return
             sent.append(eye)
         try:
-            with client.atomic():
-                client.camera.up_direction = (0.0, 0.0, 1.0)
+            with client.atomic():  # two messages (z stays up: set once when the browser came)
                 client.camera.position = eye
                 client.camera.look_at = target
         except Exception:  # the client is going away

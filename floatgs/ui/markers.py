@@ -18,11 +18,15 @@ class HeightMarkers:
     """A thin vertical line from the drone to the floor and a disc on the floor below it."""
 
     def __init__(self, scene: viser.SceneApi) -> None:
-        # Opaque and unlit-looking colours: a see-through mark costs a sorted, blended draw.
-        self.disc = scene.add_cylinder("/world/ground_disc", DISC_RADIUS_M, 0.002, (90, 100, 115), radial_segments=24,
-                                       cast_shadow=False, receive_shadow=False)
-        self.line = scene.add_cylinder("/world/drop_line", LINE_RADIUS_M, 1.0, (90, 100, 115), radial_segments=6,
-                                       cast_shadow=False, receive_shadow=False)
+        # One frame on the floor below the drone carries both: a move is one message. Opaque: a
+        # see-through mark costs a sorted, blended draw.
+        self.base = scene.add_frame("/world/height_marker", show_axes=False)
+        self.disc = scene.add_cylinder("/world/height_marker/disc", DISC_RADIUS_M, 0.002, (90, 100, 115),
+                                       radial_segments=24, cast_shadow=False, receive_shadow=False,
+                                       position=(0.0, 0.0, 0.002))
+        self.line = scene.add_cylinder("/world/height_marker/line", LINE_RADIUS_M, 1.0, (90, 100, 115),
+                                       radial_segments=6, cast_shadow=False, receive_shadow=False,
+                                       position=(0.0, 0.0, 0.5))
         self.stale = scene.add_label("/drone/stale", STALE_TEXT, position=(0.0, 0.0, 0.3), visible=False)
         self._stale = False
         self._height = 1.0
@@ -31,12 +35,12 @@ class HeightMarkers:
         x, y, z = state.position_m
         if not all(math.isfinite(v) for v in (x, y, z)):
             return
-        self.disc.position = (x, y, 0.002)
-        h = max(round(z, 2), 0.01)  # cm steps: a new height is one more message
+        self.base.position = (x, y, 0.0)
+        h = max(round(z, 2), 0.01)  # cm steps: a new height is two more messages, and rare
         if h != self._height:
             self._height = h
             self.line.height = h
-        self.line.position = (x, y, 0.5 * h)
+            self.line.position = (0.0, 0.0, 0.5 * h)
 
     def set_stale(self, stale: bool) -> None:
         if stale != self._stale:
