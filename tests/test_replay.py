@@ -178,6 +178,20 @@ def test_recording_csv_replays_the_logged_positions(tmp_path):
         i = np.searchsorted(t - t[0], ts + 1e-12, side="right") - 1
         assert replay.state().position_m == pytest.approx(tuple(xyz[i]), abs=1e-9)
     assert replay.state().armed and replay.state().actuators.f1_n > 1.0
+    assert replay.state().autopilot_mode == rows[-1]["autopilot_mode"] != ""  # the mode, as in flight
+
+
+def test_the_timeline_never_goes_back():
+    from floatgs.replay.csvlog import NUMERIC_COLUMNS
+    from floatgs.replay.flightlog import FlightLog
+
+    rows = np.zeros((6, len(NUMERIC_COLUMNS)))
+    rows[:, 0] = (5.0, 5.1, 5.2, 0.0, 0.1, 0.2)  # a reset of the simulated clock in the middle
+    rows[:, 3] = np.arange(6)
+    log = FlightLog("x.csv", "recording", rows, [""] * 6)
+    assert list(np.round(log.timeline_s, 9)) == [0.0, 0.1, 0.2, 0.2, 0.3, 0.4]
+    assert log.index_at(0.25) == 3 and log.index_at(-1.0) == 0 and log.index_at(99.0) == 5
+    assert log.state_at_index(4).position_m[2] == 4.0 and log.state_at_index(4).time_s == pytest.approx(0.3)
 
 
 def test_a_recording_cut_by_a_kill_replays_what_was_written(tmp_path):
@@ -262,6 +276,30 @@ def test_floatgs_replay_command(tmp_path):
         url = line.split("ground station: ")[1].split()[0]
         client = ViserClient(url)
         stack.callback(client.close)
-        status = wait_until(lambda: client.markdown_containing("playing"), what="the replay playing")
-        assert "RTF 2.00" in status
-        assert math.isfinite(float(status.split("t = ")[1].split(" s")[0]))
+        # (the 4 s log at 2× may be over by the time this client is in: it shows the replay either way)
+        assert wait_until(lambda: client.markdown_containing("Replaying **px4.tlog**"), what="the replay panel")
+        assert client.wait_for("Speed", "Dropdown").value == "2×"
+        status = wait_until(lambda: client.markdown_containing("t = "), what="the status line")
+        assert "OFFBOARD" in status and math.isfinite(float(status.split("t = ")[1].split(" s")[0]))
+
+
+def test_a_log_uploaded_from_the_browser_replays(tmp_path, station):
+    from types import SimpleNamespace
+
+    from viser._gui_handles import UploadedFile
+
+    path = tmp_path / "px4.tlog"
+    truth = _px4_tlog(path)
+    panel = station.panels.replay_panel
+    panel.upload._impl.value = UploadedFile("flight <img src=x>.tlog", path.read_bytes())  # what viser hands over
+    panel._on_upload(SimpleNamespace(client=None))
+    replay = station.vehicle
+    assert station.source == "Replay" and replay.log.source == "flight <img src=x>.tlog"
+    assert "&lt;img" in panel.info.content and "<img" not in panel.info.content  # the name is shown as text
+    replay.seek(replay.log.duration_s)
+    assert replay.state().position_m == pytest.approx(truth[-1][1], abs=1e-5)
+    panel.upload._impl.value = UploadedFile("notes.txt", b"hello")
+    with pytest.raises(ValueError, match="notes.txt"):
+        panel._on_upload(SimpleNamespace(client=None))
+    station.vehicle.arm()
+    assert station.vehicle is replay  # a refused upload left the replay as it was

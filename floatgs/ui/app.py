@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import base64
 import contextlib
+import ctypes
 import io
 import logging
 import math
@@ -87,6 +88,17 @@ def scene_workspace(spec: SceneSpec | None, floor_z_m: float) -> Workspace:
     return box.floored(floor_z_m)
 
 
+def return_freed_memory() -> None:
+    """Hand the C heap's free pages back to the system (glibc's `malloc_trim`). A closed vehicle's
+    PyBullet world was allocated in one thread's malloc arena and is freed from another; glibc keeps
+    such pages, and the server's memory grew ~30 MB a scene switch (`floatgs bench --soak`). A C
+    library without `malloc_trim` (not glibc) is left alone."""
+    libc = ctypes.CDLL(None)
+    trim = getattr(libc, "malloc_trim", None)
+    if trim is not None:
+        trim(0)
+
+
 class GroundStation:
     """One viser server flying one vehicle at a time; several browsers may watch.
 
@@ -114,6 +126,7 @@ class GroundStation:
         self.workspace = scene_workspace(self.scene_spec, self.standing_height_m)
         self.caps = Capabilities.of(sources.simulated(self.scene_spec))
         self._vehicle_lock = threading.RLock()
+        self._view_lock = threading.RLock()  # the render thread's frame vs. clearing the views from a callback
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self.stats = {"frames": 0, "plot_updates": 0, "render_ms_max": 0.0, "render_errors": 0}
@@ -191,7 +204,8 @@ class GroundStation:
         self._show_scene()
 
     def _show_scene(self) -> None:
-        self.scene_view.set_scene(self.scene_spec)
+        with self._view_lock:
+            self.scene_view.set_scene(self.scene_spec)
         self.panels.scene_changed()
         self.frame_camera()
 
@@ -226,10 +240,16 @@ class GroundStation:
         if self.recorder.recording:  # one recording is one vehicle's flight: the file is complete
             self.recorder.stop("recording ended: the vehicle changed")
         self.panels.mission_panel.paused = False
-        self.history.clear()
-        self.reset_rmse()
-        self.scene_view.clear_dynamic()
+        self.clear_views()
         self.pilot.vehicle_changed()
+        return_freed_memory()
+
+    def clear_views(self) -> None:
+        """Plots, trails, the scene's moving things and the RMSE start again (not mid-frame)."""
+        with self._view_lock:
+            self.history.clear()
+            self.reset_rmse()
+            self.scene_view.clear_dynamic()
 
     def reset_rmse(self) -> None:
         self.rmse_sum_m2, self.rmse_n = 0.0, 0
@@ -314,6 +334,10 @@ class GroundStation:
             self.notify_all("Link lost", "The mission was stopped; the vehicle's own failsafe has it now.")
 
     def _render_frame(self, dt: float, trail: bool) -> None:
+        with self._view_lock:
+            self._draw_frame(dt, trail)
+
+    def _draw_frame(self, dt: float, trail: bool) -> None:
         caps = self.caps
         state = caps.vehicle.state()
         snap = caps.snapshots.scene_snapshot() if caps.snapshots is not None else None

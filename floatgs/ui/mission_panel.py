@@ -85,9 +85,7 @@ class MissionPanel:
             sx, sy = (spec.start_position_m[0], spec.start_position_m[1]) if spec is not None else (0.0, 0.0)
             st.pilot.watch.expect_restart(time.monotonic())
             caps.reset.reset((sx, sy, st.standing_height_m))  # on the floor: the simulated drone disarms
-            st.history.clear()
-            st.reset_rmse()
-            st.scene_view.clear_dynamic()
+            st.clear_views()
             time.sleep(0.05)  # let the loop apply it before the sliders read the pose
             self.panels.sync_sliders_to_vehicle(hold=False)
             notify(client, "Reset", "The drone is back on the floor at the scene's start, disarmed.", "blue",
