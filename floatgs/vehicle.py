@@ -44,6 +44,17 @@ class FlightMode(StrEnum):
         return aliases[text]
 
 
+def finite_float(name: str, value: object) -> float:
+    """`value` as a finite float, or ValueError naming `name`."""
+    try:
+        v = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError) as exc:
+        raise ValueError(f"{name}: expected a number, got {value!r}") from exc
+    if not math.isfinite(v):
+        raise ValueError(f"{name}: value must be finite, got {value!r}")
+    return v
+
+
 def _finite_tuple(name: str, value, length: int) -> tuple[float, ...]:
     """Return `value` as a tuple of `length` finite floats, or raise ValueError naming `name`."""
     try:

@@ -15,16 +15,7 @@ import math
 from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.airframe.wrench import Allocator
 from floatgs.constants import GRAVITY_M_S2
-
-
-def _finite(name: str, value: float) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name}: expected a number, got {value!r}") from exc
-    if not math.isfinite(v):
-        raise ValueError(f"{name}: value must be finite, got {value!r}")
-    return v
+from floatgs.vehicle import finite_float as _finite
 
 
 class TiltLimiter:

@@ -9,19 +9,10 @@ import math
 from dataclasses import dataclass
 
 from floatgs.control.tilt import TiltLimiter  # noqa: F401 - the sliders' tilt limit lives with the control laws
+from floatgs.vehicle import finite_float as _finite
 
 DEFAULT_WORKSPACE_MIN_M = (-4.0, -4.0, 0.0)  # the empty world's box; its floor is raised by `floored`
 DEFAULT_WORKSPACE_MAX_M = (4.0, 4.0, 3.0)
-
-
-def _finite(name: str, value: float) -> float:
-    try:
-        v = float(value)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name}: expected a number, got {value!r}") from exc
-    if not math.isfinite(v):
-        raise ValueError(f"{name}: value must be finite, got {value!r}")
-    return v
 
 
 @dataclass(frozen=True)
