@@ -14,20 +14,13 @@ pytest.importorskip("playwright.sync_api", reason="the browser tests need the Py
 if shutil.which("chromium") is None and not __import__("os").path.exists("/usr/bin/chromium"):
     pytest.skip("the browser tests need Debian's chromium (.ci/run installs it)", allow_module_level=True)
 
+from ui_support import wait_until  # noqa: E402
+
 from floatgs.ui.app import GroundStation  # noqa: E402
 from floatgs.ui.browser import chromium, free_port, open_page  # noqa: E402
 from floatgs.ui.commands import vehicle_sources  # noqa: E402
 from floatgs.ui.missions import FIGURE8_FA  # noqa: E402
 from floatgs.vehicle import FlightMode  # noqa: E402
-
-
-def wait_until(predicate, timeout_s: float = 10.0, what: str = "condition") -> None:
-    t_end = time.monotonic() + timeout_s
-    while time.monotonic() < t_end:
-        if predicate():
-            return
-        time.sleep(0.05)
-    raise AssertionError(f"timed out after {timeout_s} s waiting for {what}")
 
 
 @pytest.fixture(scope="module")
