@@ -246,11 +246,14 @@ def test_uploads_only_to_an_upload_button_from_the_holder_and_bounded(station, p
         start(watcher, 10, 1, transfer="t2")  # no control
         pilot.send({"type": "FileTransferPart", "source_component_uuid": upload._impl.uuid, "transfer_uuid": "t9",
                     "part_index": 0, "content": b"x" * 10})  # never started
-        assert wait_until(lambda: len(station.filter.dropped) >= n + 5, 5)
-        whys = [d[2] for d in station.filter.dropped[n:]]
-        assert any("at most 256 MiB" in w for w in whys) and any("do not make" in w for w in whys)
-        assert any("upload button only" in w for w in whys) and any("holds control" in w for w in whys)
-        assert any("did not start" in w for w in whys)
+        expected = ("at most 256 MiB", "do not make", "upload button only", "holds control", "did not start")
+
+        def reasons() -> set[str]:
+            whys = [d[2] for d in station.filter.dropped[n:]]
+            return {e for e in expected if any(e in w for w in whys)}
+
+        wait_until(lambda: len(reasons()) == len(expected), 10)  # each of the five was dropped, for its reason
+        assert reasons() == set(expected)
         assert not station.server.gui._current_file_upload_states
     finally:
         watcher.close()
