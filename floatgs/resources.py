@@ -9,8 +9,8 @@ A user's own files are always given by path.
 
 from __future__ import annotations
 
-import os
 from importlib.resources import files
+from importlib.resources.abc import Traversable
 from pathlib import Path
 
 _CHECKOUT = Path(__file__).resolve().parent.parent
@@ -23,9 +23,16 @@ def data_dir(name: str) -> Path:
         raise ValueError(f"data: unknown data directory {name!r}; known: {', '.join(TOP_LEVEL_DATA)}")
     if (_CHECKOUT / "pyproject.toml").is_file() and (_CHECKOUT / name).is_dir():
         return _CHECKOUT / name
-    return Path(os.fspath(files("floatgs") / name))
+    return _on_disk(files("floatgs") / name)
 
 
 def package_file(package: str, name: str) -> Path:
     """The file `name` shipped inside the package `package` (e.g. "floatgs.airframe")."""
-    return Path(os.fspath(files(package) / name))
+    return _on_disk(files(package) / name)
+
+
+def _on_disk(resource: Traversable) -> Path:
+    """A shipped resource as a file-system path (the package is installed as files, never zipped)."""
+    if not isinstance(resource, Path):
+        raise RuntimeError(f"floatgs must be installed as files on disk; {resource} is inside an archive")
+    return resource

@@ -13,6 +13,7 @@ Body wrench (s = √2/2, a = Fθ1, b = Fθ2, c = Fδ1, d = Fδ2):
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import NamedTuple
 
 from floatgs.airframe.params import AirframeParams
@@ -57,10 +58,11 @@ def body_wrench(f1: float, f2: float, th1: float, th2: float, de1: float, de2: f
     return thrust, torque
 
 
-def body_wrench_of(u: tuple[float, ...], params: AirframeParams) -> Wrench:
-    """`body_wrench` with the constants taken from `params`."""
+def body_wrench_of(u: Sequence[float], params: AirframeParams) -> Wrench:
+    """`body_wrench` of u = (f1, f2, θ1, θ2, δ1, δ2) with the constants taken from `params`."""
     s = params.surfaces
-    return body_wrench(*u, s.kcs_per_rad, s.l1_m, s.l2_m, params.rotors.km_over_kf_m, s.flat_plate)
+    f1, f2, th1, th2, de1, de2 = u
+    return body_wrench(f1, f2, th1, th2, de1, de2, s.kcs_per_rad, s.l1_m, s.l2_m, params.rotors.km_over_kf_m, s.flat_plate)
 
 
 def mix(thrust: tuple[float, float, float], torque: tuple[float, float, float],

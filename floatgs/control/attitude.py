@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from floatgs.control.so3 import Mat3, Vec3, mat_T_vec, mat_vec
 
 ZERO3 = (0.0, 0.0, 0.0)
@@ -34,7 +36,7 @@ def rate_command(R: Mat3, R_r: Mat3, omega_r: Vec3, alpha_r: Vec3, kr: Vec3) -> 
     return (wf[0] - kr[0] * e[0], wf[1] - kr[1] * e[1], wf[2] - kr[2] * e[2]), af, e
 
 
-def rate_torque(omega_d: Vec3, omega: Vec3, integral: Vec3, alpha_ff: Vec3, inertia: Vec3,
+def rate_torque(omega_d: Vec3, omega: Vec3, integral: Sequence[float], alpha_ff: Vec3, inertia: Vec3,
                 kp: Vec3, ki: Vec3) -> Vec3:
     """τ_d = K_Pω ω_e + K_Iω ∫ω_e + J α_ff + ω × Jω, with ω_e = ω_d − ω.
 

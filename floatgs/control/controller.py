@@ -172,8 +172,8 @@ class FlightController:
             qr = quat_slerp(mat_to_quat(R_fa), mat_to_quat(R_ua), w_ua)
             R_r = quat_to_mat(*qr)
             k = 1.0 - w_ua
-            w_r = tuple(k * a + w_ua * b for a, b in zip(w_fa, w_u, strict=True))
-            a_r = tuple(k * a + w_ua * b for a, b in zip(a_fa, a_u, strict=True))
+            w_r = (k * w_fa[0] + w_ua * w_u[0], k * w_fa[1] + w_ua * w_u[1], k * w_fa[2] + w_ua * w_u[2])
+            a_r = (k * a_fa[0] + w_ua * a_u[0], k * a_fa[1] + w_ua * a_u[1], k * a_fa[2] + w_ua * a_u[2])
 
         thrust = body_force(force, R, omega, self.lookahead, 1.0 - w_ua)
 
@@ -189,7 +189,9 @@ class FlightController:
         tau = rate_torque(wd, omega, self.rate_int, a_ff, self.inertia, self.kpw, self.kiw)
         if self._use_kd:
             prev = self._prev_omega or omega
-            tau = tuple(tau[i] - self.kdw[i] * (omega[i] - prev[i]) / dt for i in range(3))
+            kd = self.kdw
+            tau = (tau[0] - kd[0] * (omega[0] - prev[0]) / dt, tau[1] - kd[1] * (omega[1] - prev[1]) / dt,
+                   tau[2] - kd[2] * (omega[2] - prev[2]) / dt)
             self._prev_omega = omega
 
         if self.rotor_drag > 0.0:

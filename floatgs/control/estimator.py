@@ -17,7 +17,7 @@ import numpy as np
 import scipy.linalg
 
 from floatgs.airframe.params import AirframeParams
-from floatgs.control.so3 import Quat, Vec3, quat_mul, quat_normalize, quat_to_mat
+from floatgs.control.so3 import Quat, Vec3, quat4, quat_mul, quat_normalize, quat_to_mat
 
 
 def kalman_gains(period_s: float, accel_noise: float, bias_noise: float, pos_noise: float) -> Vec3:
@@ -67,7 +67,7 @@ class StateEstimator:
         self.p = list(position)
         self.v = [0.0, 0.0, 0.0]
         self.b = [0.0, 0.0, 0.0]
-        self.correction: Quat = tuple(quat)  # C
+        self.correction: Quat = quat4(quat)  # C
         self.gyro_chain: Quat = (1.0, 0.0, 0.0, 0.0)  # G_n
         # Inputs of the last k + 1 ticks, oldest first: (a_x, a_y, a_z, G) with G the gyro chain
         # before that tick. [0] advances the delayed state; [1:] is the latency window.
@@ -199,6 +199,6 @@ class StateEstimator:
     def _recompute_sums(self) -> None:
         """Rebuild the running sums from the history (bounds their rounding drift)."""
         k = self.latency_ticks
-        items = list(self.history)[1:]
-        self.s1 = [sum(h[i] for h in items) for i in range(3)]
-        self.s2 = [sum((k - j + 0.5) * h[i] for j, h in enumerate(items, start=1)) for i in range(3)]
+        accels = [(h[0], h[1], h[2]) for h in list(self.history)[1:]]
+        self.s1 = [sum(a[i] for a in accels) for i in range(3)]
+        self.s2 = [sum((k - j + 0.5) * a[i] for j, a in enumerate(accels, start=1)) for i in range(3)]

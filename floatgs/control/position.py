@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 from floatgs.constants import GRAVITY_M_S2
 from floatgs.control.so3 import Mat3, Vec3
 
 
-def position_force(p: Vec3, v: Vec3, p_r: Vec3, v_r: Vec3, a_r: Vec3, integral: Vec3, kp: Vec3, kv: Vec3,
+def position_force(p: Vec3, v: Vec3, p_r: Vec3, v_r: Vec3, a_r: Vec3, integral: Sequence[float], kp: Vec3, kv: Vec3,
                    ki: Vec3, drag_per_kg: float, mass_kg: float) -> Vec3:
     """The world force F = m(p̈_d − g), g = (0, 0, −GRAVITY_M_S2), for the desired acceleration
 

@@ -8,12 +8,25 @@ Euler angles are ZYX roll, pitch, yaw: R = Rz(yaw) Ry(pitch) Rx(roll).
 from __future__ import annotations
 
 import math
+from collections.abc import Iterable
 
 Vec3 = tuple[float, float, float]
 Mat3 = tuple[float, float, float, float, float, float, float, float, float]
 Quat = tuple[float, float, float, float]
 
 IDENTITY: Mat3 = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+
+
+def vec3(v: Iterable[float]) -> Vec3:
+    """The three components of `v` as a float 3-tuple (ValueError if `v` has not exactly three)."""
+    x, y, z = v
+    return (float(x), float(y), float(z))
+
+
+def quat4(q: Iterable[float]) -> Quat:
+    """The four components (w, x, y, z) of `q` as a float 4-tuple (ValueError if not exactly four)."""
+    w, x, y, z = q
+    return (float(w), float(x), float(y), float(z))
 
 
 def quat_to_mat(w: float, x: float, y: float, z: float) -> Mat3:

@@ -12,10 +12,10 @@ import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from floatgs.control.so3 import Vec3, vec3
 from floatgs.records import record_maker
 from floatgs.vehicle import FlightMode
 
-Vec3 = tuple[float, float, float]
 ZERO: Vec3 = (0.0, 0.0, 0.0)
 
 
@@ -39,7 +39,7 @@ class Hold:
 
     def __init__(self, position: Vec3, rpy: Vec3 = ZERO, mode: FlightMode | None = None,
                  duration_s: float = math.inf) -> None:
-        self.reference = Reference(tuple(position), rpy=tuple(rpy), mode=mode)
+        self.reference = Reference(vec3(position), rpy=vec3(rpy), mode=mode)
         self.duration_s = duration_s
 
     def sample(self, t: float) -> Reference:
@@ -75,6 +75,8 @@ class PhaseSchedule:
     def __init__(self) -> None:
         self.legs: list[_Leg] = []
         self.t, self.phase, self.rate = 0.0, 0.0, 0.0
+        self._starts: list[float] = []  # set by finish()
+        self._leg: _Leg | None = None
 
     def ramp(self, rate: float, duration_s: float, mode: FlightMode | None = None) -> PhaseSchedule:
         leg = _Leg(self.t, duration_s, self.phase, self.rate, rate, mode)
@@ -105,6 +107,8 @@ class PhaseSchedule:
         if t <= 0.0:
             leg = self.legs[0]
             return leg.phase0, leg.rate0, 0.0, 0.0, 0.0, leg.mode
+        if self._leg is None:
+            raise RuntimeError("PhaseSchedule.sample: call finish() first")
         leg = self._leg
         dt = t - leg.t0
         if not 0.0 <= dt < leg.duration:  # time moved to another leg (usually the next one)
@@ -236,7 +240,7 @@ class AttitudeSine:
     def __init__(self, position: Vec3 = (0.0, 0.0, 1.0), amplitude_rad: float = math.radians(20.0),
                  omega_rad_s: float = 1.5, cycles: int = 2, hold_s: float = math.pi / 2,
                  axes: tuple[int, ...] = (0, 1), settle_s: float = 1.0) -> None:
-        self.position = tuple(position)
+        self.position = vec3(position)
         self.A, self.w = amplitude_rad, omega_rad_s
         # Pieces: (t0, duration, axis, phase0, moving). A moving piece advances the sine's phase.
         self.pieces: list[tuple[float, float, int, float, bool]] = []
@@ -273,7 +277,7 @@ class AttitudeSine:
                 if moving:
                     rate[axis] = self.A * self.w * math.cos(ph)
                     acc[axis] = -self.A * self.w * self.w * math.sin(ph)
-        return Reference(self.position, rpy=tuple(ang), rpy_rate=tuple(rate), rpy_acc=tuple(acc),
+        return Reference(self.position, rpy=vec3(ang), rpy_rate=vec3(rate), rpy_acc=vec3(acc),
                          mode=FlightMode.FULLY_ACTUATED)
 
 
@@ -288,6 +292,11 @@ class SetpointFilter:
 
     def __init__(self, position: Vec3, rpy: Vec3 = ZERO, vmax_m_s: float = 1.0, amax_m_s2: float = 1.5,
                  omega_rad_s: float = 2.5, att_rate_rad_s: float = 0.8) -> None:
+        self.vmax, self.amax, self.w, self.att_rate = vmax_m_s, amax_m_s2, omega_rad_s, att_rate_rad_s
+        self.reset(position, rpy)
+
+    def reset(self, position: Vec3, rpy: Vec3 = ZERO) -> None:
+        """Start again at rest at `position`, `rpy`, with that as the target."""
         self.p = list(position)
         self.v = [0.0, 0.0, 0.0]
         self.a = [0.0, 0.0, 0.0]
@@ -295,14 +304,10 @@ class SetpointFilter:
         self.rpy_rate = [0.0, 0.0, 0.0]
         self.target_p = list(position)
         self.target_rpy = list(rpy)
-        self.vmax, self.amax, self.w, self.att_rate = vmax_m_s, amax_m_s2, omega_rad_s, att_rate_rad_s
 
     def set_target(self, position: Vec3, rpy: Vec3) -> None:
         self.target_p = list(position)
         self.target_rpy = list(rpy)
-
-    def reset(self, position: Vec3, rpy: Vec3 = ZERO) -> None:
-        self.__init__(position, rpy, self.vmax, self.amax, self.w, self.att_rate)
 
     def step(self, dt: float) -> Reference:
         w, vmax, amax = self.w, self.vmax, self.amax
@@ -321,5 +326,6 @@ class SetpointFilter:
             d = max(-step, min(step, err))
             self.rpy_rate[i] = d / dt
             self.rpy[i] += d
-        return Reference(tuple(self.p), tuple(self.v), tuple(self.a), rpy=tuple(self.rpy),
-                         rpy_rate=tuple(self.rpy_rate))
+        p, v, acc, r, rr = self.p, self.v, self.a, self.rpy, self.rpy_rate
+        return Reference((p[0], p[1], p[2]), (v[0], v[1], v[2]), (acc[0], acc[1], acc[2]), rpy=(r[0], r[1], r[2]),
+                         rpy_rate=(rr[0], rr[1], rr[2]))

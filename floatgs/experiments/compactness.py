@@ -110,9 +110,9 @@ def plot_compactness(result: dict[str, Any], vehicles: dict[str, dict[str, float
     m, rho = result["mass_kg"], load_airframe().rotors.air_density_kg_m3
     eta = np.linspace(0.004, 0.022, 100)
     colors = {"float": "#1f77b4", "quad": "#ff7f0e", "hex": "#2ca02c"}
-    for n, style in ((1, "-"), (4, "--"), (6, ":")):
-        ax2.plot(eta * 1000, [circumscribed_area_m2(e, m, n, rho) for e in eta], "k", ls=style, lw=0.8,
-                 label=f"S_c(η_h), n = {n}")
+    for rotors, style in ((1, "-"), (4, "--"), (6, ":")):
+        ax2.plot(eta * 1000, [circumscribed_area_m2(e, m, rotors, rho) for e in eta], "k", ls=style, lw=0.8,
+                 label=f"S_c(η_h), n = {rotors}")
     for name, f in vehicles.items():
         ax2.scatter(1000 * f["eta_h_kg_w"], f["area_m2"], s=60, color=colors[name], zorder=3,
                     label=f"{name}: η_h {1000 * f['eta_h_kg_w']:.1f} g/W, {f['hover_power_w']:.0f} W")

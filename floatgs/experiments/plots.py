@@ -19,7 +19,7 @@ FA_COLOR, UA_COLOR = "#1f77b4", "#d62728"
 def _shade_modes(ax, log: TrackingLog) -> None:
     ua = log.ua_weight > 0.5
     edges = np.flatnonzero(np.diff(ua.astype(int)))
-    bounds = [0, *list(edges + 1), len(ua)]
+    bounds = [0, *(int(e) + 1 for e in edges), len(ua)]
     for a, b in zip(bounds[:-1], bounds[1:], strict=True):
         if b > a and ua[a]:
             ax.axvspan(log.t[a], log.t[b - 1], color=UA_COLOR, alpha=0.08, lw=0)

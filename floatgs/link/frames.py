@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import math
 
-from floatgs.control.so3 import Quat, Vec3, quat_mul
+from floatgs.control.so3 import Quat, Vec3, quat4, quat_mul
 
 _S = math.sqrt(0.5)
 _Q_M: Quat = (0.0, _S, _S, 0.0)  # ENU ↔ NED
@@ -56,7 +56,7 @@ def _canonical(q: Quat) -> Quat:
 
 def quat_enu_flu_to_ned_frd(q: Quat) -> Quat:
     """Attitude FLU → ENU (w, x, y, z) → attitude FRD → NED: q_M ⊗ q ⊗ q_F."""
-    return _canonical(quat_mul(quat_mul(_Q_M, _canonical(tuple(map(float, q)))), _Q_F))
+    return _canonical(quat_mul(quat_mul(_Q_M, _canonical(quat4(q))), _Q_F))
 
 
 def quat_ned_frd_to_enu_flu(q: Quat) -> Quat:

@@ -69,7 +69,10 @@ class ParamClient:
             while True:
                 with self._cond:
                     seen = self._version
-                    self._cond.wait_for(lambda s=seen: self._version != s or self._complete(), self.timeout_s)
+                    def news(s: int = seen) -> bool:
+                        return self._version != s or self._complete()
+
+                    self._cond.wait_for(news, self.timeout_s)
                     progressed, complete = self._version != seen, self._complete()
                     missing = self._missing()
                 if complete:
@@ -125,7 +128,7 @@ class ParamClient:
             current = self.values.get(key)
             if current is None:
                 read = self._read(key)
-                if not read.accepted:
+                if not read.accepted or read.parameter is None:
                     return read
                 current = read.parameter
             why = current.out_of_range(value)
@@ -156,7 +159,10 @@ class ParamClient:
                 if left <= 0:
                     return None
                 version = self._version
-                self._cond.wait_for(lambda v=version: self._version != v, left)
+                def news(v: int = version) -> bool:
+                    return self._version != v
+
+                self._cond.wait_for(news, left)
                 if self._touched.get(key, -1) > seen:  # a PARAM_VALUE of this name since we asked
                     return self.values[key]
 

@@ -14,6 +14,7 @@ import struct
 import threading
 import time
 from pathlib import Path
+from typing import BinaryIO
 
 _USEC = struct.Struct(">Q")
 log = logging.getLogger("floatgs.link")
@@ -63,7 +64,7 @@ class TlogWriter:
 
     def __init__(self, path: str | Path) -> None:
         self.path = Path(path)
-        self._fh = open(self.path, "ab")  # noqa: SIM115 - held open for the session
+        self._fh: BinaryIO | None = open(self.path, "ab")  # noqa: SIM115 - held open for the session
         self._lock = threading.Lock()
         self._last_flush = time.monotonic()
         self.records = 0
@@ -88,6 +89,8 @@ class TlogWriter:
         self.error = f"tlog {self.path} stopped: {getattr(exc, 'strerror', None) or exc}"
         log.warning(self.error)
         fh, self._fh = self._fh, None
+        if fh is None:
+            return
         try:
             fh.close()
         except (OSError, ValueError):

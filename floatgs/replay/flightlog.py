@@ -12,6 +12,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from floatgs.control.so3 import quat4, vec3
 from floatgs.vehicle import Actuators, FlightMode, VehicleState
 
 
@@ -59,9 +60,9 @@ def state_from_row(row: np.ndarray, status: str = "") -> VehicleState:
     """The snapshot a numeric row holds (inverse of `numeric_row`)."""
     r = [float(v) for v in row]
     return VehicleState(
-        time_s=r[0], position_m=tuple(r[1:4]), velocity_m_s=tuple(r[4:7]), quaternion_wxyz=tuple(r[7:11]),
-        body_rate_rad_s=tuple(r[11:14]), reference_position_m=tuple(r[14:17]),
-        reference_quaternion_wxyz=tuple(r[17:21]), actuators=Actuators(*r[21:27]),
-        actuator_commands=Actuators(*r[27:33]), body_force_n=tuple(r[33:36]),
+        time_s=r[0], position_m=vec3(r[1:4]), velocity_m_s=vec3(r[4:7]), quaternion_wxyz=quat4(r[7:11]),
+        body_rate_rad_s=vec3(r[11:14]), reference_position_m=vec3(r[14:17]),
+        reference_quaternion_wxyz=quat4(r[17:21]), actuators=Actuators(*r[21:27]),
+        actuator_commands=Actuators(*r[27:33]), body_force_n=vec3(r[33:36]),
         mode=FlightMode.UNDERACTUATED if r[36] >= 0.5 else FlightMode.FULLY_ACTUATED, mode_blend=r[37],
         armed=r[38] >= 0.5, saturated=r[39] >= 0.5, link_ok=True, status_text=status)

@@ -257,8 +257,8 @@ class SimulatedVehicle:
                 st = sim.true_state()
                 sim.controller.reset()
                 sim.armed = True
-                self.filter.reset(tuple(st.position), (0.0, 0.0, self.state().rpy_rad[2]))
-                self.guidance.armed(tuple(st.position))
+                self.filter.reset(st.position, (0.0, 0.0, self.state().rpy_rad[2]))
+                self.guidance.armed(st.position)
                 self.status_text = "armed"
         elif kind == "disarm":
             sim.armed = False
@@ -322,7 +322,7 @@ class SimulatedVehicle:
         if not self.sim.armed and (kind == "takeoff" or arg in (LAND, RETURN)):
             self.status_text = f"{'takeoff' if kind == 'takeoff' else arg.lower()} refused: disarmed"
             return
-        position, yaw = tuple(self.sim.true_state().position), self.state().rpy_rad[2]
+        position, yaw = self.sim.true_state().position, self.state().rpy_rad[2]
         if kind == "takeoff":
             self.status_text = self.guidance.takeoff(arg, position, yaw, self.filter)
         else:
@@ -332,7 +332,7 @@ class SimulatedVehicle:
         if not self.sim.armed:
             return
         st = self.sim.true_state()
-        text, disarm = self.guidance.step(tuple(st.position), tuple(st.velocity), self.state().rpy_rad[2],
+        text, disarm = self.guidance.step(st.position, st.velocity, self.state().rpy_rad[2],
                                           self.filter)
         if disarm:
             self.sim.armed = False
@@ -346,7 +346,7 @@ class SimulatedVehicle:
     def _hold_here(self) -> None:
         st = self.sim.true_state()
         rpy = self.state().rpy_rad
-        self.filter.reset(tuple(st.position), (0.0, 0.0, rpy[2]))
+        self.filter.reset(st.position, (0.0, 0.0, rpy[2]))
 
     def _reference(self) -> Reference:
         dt = self.sim.control_dt
@@ -449,7 +449,7 @@ class SimulatedVehicle:
             ref_pos = ref.position
             ref_q = mat_to_quat(out.reference_attitude) if out is not None else rpy_to_quat(*ref.rpy)
         else:
-            ref_pos, ref_q = tuple(st.position), st.quat_wxyz
+            ref_pos, ref_q = st.position, st.quat_wxyz
         alloc = out.allocation if out is not None else None
         mode_blend = sim.controller.modes.b
         meter = self.power
@@ -460,9 +460,9 @@ class SimulatedVehicle:
         if hw is not None and hw.build.battery is not None:  # the realism plant's pack sets the thrust: report it
             soc, volts = hw.charge, hw.voltage_v
         snap = VehicleState(
-            time_s=sim.time_s, position_m=tuple(st.position), velocity_m_s=tuple(st.velocity),
+            time_s=sim.time_s, position_m=st.position, velocity_m_s=st.velocity,
             quaternion_wxyz=st.quat_wxyz, body_rate_rad_s=st.omega_body, actuators=act,
-            actuator_commands=cmd, reference_position_m=tuple(ref_pos), reference_quaternion_wxyz=ref_q,
+            actuator_commands=cmd, reference_position_m=ref_pos, reference_quaternion_wxyz=ref_q,
             body_force_n=tuple(out.body_force) if out is not None else (0.0, 0.0, 0.0),
             mode=sim.controller.modes.mode, mode_blend=mode_blend, armed=sim.armed,
             saturated=bool(alloc and alloc.saturated), saturation=alloc.saturation if alloc else "",

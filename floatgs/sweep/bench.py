@@ -71,11 +71,11 @@ def sweep_bench() -> dict[str, Any]:
         finally:
             for b in backends.values():
                 b.close()
-    wall = {k: statistics.median(v) for k, v in walls.items()}
-    out["sweep_flights_per_min_1"] = 60.0 * FLIGHTS / wall["pool_1"]
-    out["sweep_flights_per_min_2"] = 60.0 * FLIGHTS / wall["pool_2"]
+    median_wall = {k: statistics.median(v) for k, v in walls.items()}
+    out["sweep_flights_per_min_1"] = 60.0 * FLIGHTS / median_wall["pool_1"]
+    out["sweep_flights_per_min_2"] = 60.0 * FLIGHTS / median_wall["pool_2"]
     out["sweep_scaling"] = out["sweep_flights_per_min_2"] / out["sweep_flights_per_min_1"] / 2.0
-    out["ray_overhead"] = wall["ray_2"] / wall["pool_2"]
+    out["ray_overhead"] = median_wall["ray_2"] / median_wall["pool_2"]
     out["dispatch_overhead_ms"] = 1000.0 * statistics.median(dispatch)
     cpu = {k: sum(r["cpu_s"] for r in v) / len(v) for k, v in rows.items()}
     out["sweep_flights_per_min_cpu"] = 60.0 / cpu["pool_1"]  # one worker, on the flights' own CPU time

@@ -62,9 +62,13 @@ def fly_flights(flights: list[Flight], store: RowStore, backend: Backend, progre
     done = store.done
     todo = [f for f in flights if f.index not in done]
     bar = ProgressBar(len(flights), len(flights) - len(todo), progress)
+    def record(row: dict[str, Any]) -> None:
+        store.append(row)
+        bar.update(row)
+
     if todo:
         try:
-            backend.run(todo, lambda row: (store.append(row), bar.update(row)))
+            backend.run(todo, record)
         finally:
             bar.close()
 

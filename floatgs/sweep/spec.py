@@ -100,6 +100,8 @@ class Distribution:
             return float(rng.uniform(self.low, self.high))
         if self.dist == "log-uniform":
             return float(math.exp(rng.uniform(math.log(self.low), math.log(self.high))))
+        if self.mean is None or self.std is None:  # checked in __post_init__
+            raise ValueError("mean: a normal needs mean and std")
         for _ in range(10000):
             v = float(rng.normal(self.mean, self.std))
             if self.low <= v <= self.high:
@@ -199,7 +201,7 @@ def make_flights(spec: SweepSpec, fly: str) -> list[Flight]:
     """Seed-major order (so the first flights cover every grid point), then grid, then draws."""
     h = spec.header
     combos = list(itertools.product(*spec.grid.values())) if spec.grid else [()]
-    flights = []
+    flights: list[Flight] = []
     for s in range(h.seed_start, h.seed_start + h.seeds):
         for combo in combos:
             for _ in range(h.draws):

@@ -150,6 +150,7 @@ def run_tune(spec: TuneSpec, out_dir: str | Path | None = None, backend: str = "
     """Run (or resume) the study until it holds `trials` finished trials; returns the best and its gains."""
     try:
         import optuna
+        from optuna.study import StudyDirection
         from optuna.trial import TrialState
     except ImportError as exc:
         raise ValueError("tune: Optuna is not installed (pip install -e \".[sweep]\")") from exc
@@ -162,7 +163,7 @@ def run_tune(spec: TuneSpec, out_dir: str | Path | None = None, backend: str = "
     out = Path(out_dir) if out_dir is not None else Path("runs") / spec.sweep.header.name
     store = open_rows(spec.sweep, out)
     study = optuna.create_study(study_name=spec.sweep.header.name, storage=f"sqlite:///{out / 'study.db'}",
-                                load_if_exists=True, direction=o.direction,
+                                load_if_exists=True, direction=StudyDirection[o.direction.upper()],
                                 sampler=optuna.samplers.TPESampler(seed=o.sampler_seed, constant_liar=True))
     parallel = max(1, options.worker_count // max(1, len(spec.sweep.flights)))
 
@@ -181,8 +182,9 @@ def run_tune(spec: TuneSpec, out_dir: str | Path | None = None, backend: str = "
     best = study.best_trial
     snippet = gains_toml(best.params)
     (out / "best_gains.toml").write_text(snippet or "# no gains were tuned\n")
-    png = plot_convergence([(t.number, t.value) for t in done], o.direction, out / "convergence.png")
-    return {"best_value": float(best.value), "best_trial": best.number, "best_params": dict(best.params),
+    png = plot_convergence([(t.number, t.value) for t in done if t.value is not None], o.direction,
+                           out / "convergence.png")
+    return {"best_value": float(best.values[0]), "best_trial": best.number, "best_params": dict(best.params),
             "trials": len(study.get_trials(deepcopy=False)), "complete": len(done), "gains_toml": snippet,
             "gains_file": str(out / "best_gains.toml"), "png": str(png), "rows": str(store.path)}
 

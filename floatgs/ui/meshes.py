@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 TUBE_SIDES = 4
 
@@ -48,7 +49,7 @@ def segment_tubes(segments: np.ndarray, radius_m: float, sides: int = TUBE_SIDES
     return verts.reshape(-1, 3).astype(np.float32)
 
 
-def polyline_segments(points: np.ndarray, closed: bool = False) -> np.ndarray:
+def polyline_segments(points: ArrayLike, closed: bool = False) -> np.ndarray:
     """The (k, 2, 3) segments joining consecutive `points` (and the last to the first if `closed`)."""
     p = np.asarray(points, np.float64).reshape(-1, 3)
     q = np.roll(p, -1, axis=0) if closed else p[1:]

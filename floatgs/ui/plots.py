@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 import viser
+from viser import uplot
 
 from floatgs.airframe.params import AirframeParams
 from floatgs.ui.history import INDEX, TelemetryHistory
@@ -28,16 +29,16 @@ STALE_PREFIX = "STALE (link lost): "
 MIN_SPAN = {"m": 0.2, "deg": 4.0, "mm": 20.0, "err_deg": 2.0}
 
 
-def _series(label: str, color: str, dash: bool = False, scale: str = "y", width: float = 1.0) -> dict:
+def _series(label: str, color: str, dash: bool = False, scale: str = "y", width: float = 1.0) -> uplot.Series:
     # 1 px: the canvas draws hairlines on a fast path; a 1.6 px stroke cost ~10 % of the page's
     # frame rate in software rendering (a chart redraws 20 times a second).
-    s: dict = {"label": label, "stroke": color, "width": width, "scale": scale, "points": {"show": False}}
+    s: uplot.Series = {"label": label, "stroke": color, "width": width, "scale": scale, "points": {"show": False}}
     if dash:
-        s["dash"] = [6, 4]
+        s["dash"] = (6.0, 4.0)
     return s
 
 
-def _time_axis() -> dict:
+def _time_axis() -> uplot.Axis:
     return {"scale": "x", "label": "t (s)", "size": 32}
 
 
@@ -62,16 +63,18 @@ class LivePlots:
         self.servo_limit_deg = lim = math.degrees(params.surfaces.servo_limit_rad)
         self.thrust_max_n = params.rotors.thrust_max_n
         empty = np.zeros(2)
-        x_scale = {"time": False, "auto": True}
-        common = {"height": height_px, "legend": {"show": True, "live": True},
-                  "cursor": {"show": True, "x": True, "y": False, "points": {"show": False}}}
+        x_scale: uplot.Scale = {"time": False, "auto": True}
+        legend: uplot.Legend = {"show": True, "live": True}
+        cursor: uplot.Cursor = {"show": True, "x": True, "y": False, "points": {"show": False}}
         self.titles: dict[str, str] = {}
         self.ranges: dict[str, tuple[float, float]] = {}
 
-        def chart(key: str, title: str, data_n: int, series: tuple, scales: dict, axes: tuple) -> viser.GuiUplotHandle:
+        def chart(key: str, title: str, data_n: int, series: tuple[uplot.Series, ...], scales: dict[str, uplot.Scale],
+                  axes: tuple[uplot.Axis, ...]) -> viser.GuiUplotHandle:
             self.titles[key] = title
             return gui.add_uplot((empty,) * data_n, ({"label": "t"}, *series), title=title,
-                                 scales={"x": x_scale, **scales}, axes=(_time_axis(), *axes), **common)
+                                 scales={"x": x_scale, **scales}, axes=(_time_axis(), *axes), height=height_px,
+                                 legend=legend, cursor=cursor)
 
         self.position = chart(
             "position", "Position (m): actual solid, reference dashed", 7,
@@ -123,7 +126,7 @@ class LivePlots:
             lo = 0.0
         if self.ranges.get(key + scale) != (lo, hi):
             self.ranges[key + scale] = (lo, hi)
-            handle.scales = {**handle.scales, scale: {"auto": False, "range": (lo, hi)}}
+            handle.scales = {**(handle.scales or {}), scale: {"auto": False, "range": (lo, hi)}}
 
     def update(self, history: TelemetryHistory) -> bool:
         """Push the current window to the browser. False (nothing sent) with fewer than 2 samples."""

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import viser
 
-from floatgs.control.so3 import rpy_to_quat
+from floatgs.control.so3 import rpy_to_quat, vec3
 from floatgs.scene import Box, SceneSpec
 from floatgs.ui.meshes import box_edges, polyline_segments, segment_tubes, tube_faces
 from floatgs.vehicle import VehicleState
@@ -73,10 +73,10 @@ class SceneView:
             color = _rgb(g.color_rgb)
             if isinstance(g, Box):
                 self.static.append(self.scene.add_box(
-                    name, color, tuple(g.size_m), position=tuple(g.center_m), wxyz=rpy_to_quat(*g.rpy_rad)))
+                    name, color, vec3(g.size_m), position=vec3(g.center_m), wxyz=rpy_to_quat(*g.rpy_rad)))
             else:
                 self.static.append(self.scene.add_cylinder(
-                    name, float(g.radius_m), float(g.height_m), color, position=tuple(g.center_m)))
+                    name, float(g.radius_m), float(g.height_m), color, position=vec3(g.center_m)))
         lo = np.array(spec.workspace_min_m, float)
         hi = np.array(spec.workspace_max_m, float)
         edges = box_edges(lo, hi)
@@ -144,7 +144,7 @@ class SceneView:
             return
         for buf, p in ((self.ref_points, state.reference_position_m), (self.flown_points, state.position_m)):
             if not buf or math.dist(buf[-1], p) > 0.005:
-                buf.append(tuple(p))
+                buf.append(vec3(p))
         for buf, mesh, radius_m in ((self.ref_points, self.ref_trail, REFERENCE_TRAIL_RADIUS_M),
                                     (self.flown_points, self.flown_trail, FLOWN_TRAIL_RADIUS_M)):
             if len(buf) >= 2:

@@ -238,11 +238,11 @@ def gated_server(gate: HandshakeGate) -> Iterator[None]:
             return original(handler, *args, process_request=gate.process_request(process_request),
                             process_response=gate.process_response(process_response), **kwargs)
 
-        ws_server.serve = serve
+        setattr(ws_server, "serve", serve)  # noqa: B010 - patching the module viser calls, for this block only
         try:
             yield
         finally:
-            ws_server.serve = original
+            setattr(ws_server, "serve", original)  # noqa: B010
     if not gate.installed:
         raise RuntimeError("the access checks could not be hooked into viser's server; refusing to serve")
 

@@ -132,7 +132,8 @@ class Pilot(threading.Thread):
                 self._do("scene switch", c.set_value, "Scene", scene, "Dropdown")
                 time.sleep(1.0)  # the new vehicle is built, then shown disarmed
                 self._wait(lambda: "disarmed" in self._status(), 60.0)
-            if c.find("Arming", "ButtonGroup") and "Arm" in c.find("Arming", "ButtonGroup").props.get("options", ()):
+            arming = c.find("Arming", "ButtonGroup")
+            if arming is not None and "Arm" in arming.props.get("options", ()):
                 self._do("arm", self._press, "Arming", "Arm")
                 self._do("confirm arm", c.click, "Confirm arm")
             self._wait(lambda: "**ARMED**" in self._status(), 10.0)
