@@ -3,8 +3,22 @@
 from __future__ import annotations
 
 import math
+from typing import Protocol
 
 from floatgs.airframe.params import AirframeParams
+
+
+class ActuatorDynamics(Protocol):
+    """What the simulation steps: six actuators (f1, f2, θ1, θ2, δ1, δ2) with a state and a command."""
+
+    state: list[float]
+    command: list[float]
+
+    def reset(self, u: tuple[float, ...] | None = None) -> None: ...
+
+    def set_command(self, u: tuple[float, ...]) -> None: ...
+
+    def step(self) -> list[float]: ...
 
 
 class ActuatorModel:

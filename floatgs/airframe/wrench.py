@@ -62,7 +62,8 @@ def body_wrench_of(u: Sequence[float], params: AirframeParams) -> Wrench:
     """`body_wrench` of u = (f1, f2, θ1, θ2, δ1, δ2) with the constants taken from `params`."""
     s = params.surfaces
     f1, f2, th1, th2, de1, de2 = u
-    return body_wrench(f1, f2, th1, th2, de1, de2, s.kcs_per_rad, s.l1_m, s.l2_m, params.rotors.km_over_kf_m, s.flat_plate)
+    return body_wrench(f1, f2, th1, th2, de1, de2, s.kcs_per_rad, s.l1_m, s.l2_m, params.rotors.km_over_kf_m,
+                       s.flat_plate)
 
 
 def mix(thrust: tuple[float, float, float], torque: tuple[float, float, float],

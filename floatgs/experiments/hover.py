@@ -31,7 +31,7 @@ class TiltedHoverConfig:
 
 def run_tilted_hover(config: TiltedHoverConfig = TiltedHoverConfig()) -> dict[str, Any]:
     """Start level at 1 m, command the attitude, and measure after `settle_s`."""
-    rpy = tuple(math.radians(a) for a in (config.roll_deg, config.pitch_deg, config.yaw_deg))
+    rpy = (math.radians(config.roll_deg), math.radians(config.pitch_deg), math.radians(config.yaw_deg))
     hold = Hold((0.0, 0.0, 1.0), rpy, mode=FlightMode.FULLY_ACTUATED)
     model, plant = flight_airframes(config.gains, config.mismatch, config.plant_mass_scale, config.plant_kcs_scale)
     with Simulation(model, config=SimConfig(seed=config.seed, mismatch=config.mismatch, ground=False),

@@ -164,10 +164,10 @@ def run_station(spec: SceneSpec, vehicle: str, sim_config: SimConfig, settle_s: 
 def run_curtain(config: CurtainConfig = CurtainConfig()) -> dict[str, Any]:
     """The curtain scene for one vehicle: mission metrics (FLOAT) and the station's airflow figures."""
     spec = load_scene(config.scene)
-    station = {k: v for k, v in (("station_clearance_m", config.station_clearance_m),
-                                  ("station_force_over_weight", config.station_force_over_weight)) if v is not None}
-    if station:
-        spec = dataclasses.replace(spec, params=dataclasses.replace(spec.params, **station))
+    overrides = {k: v for k, v in (("station_clearance_m", config.station_clearance_m),
+                                    ("station_force_over_weight", config.station_force_over_weight)) if v is not None}
+    if overrides:
+        spec = dataclasses.replace(spec, params=dataclasses.replace(spec.params, **overrides))
         spec.params.validate()
     c = spec.params
     settle = c.station_settle_s if config.station_settle_s is None else config.station_settle_s

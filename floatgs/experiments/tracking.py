@@ -155,7 +155,8 @@ def fly(sim: Simulation, trajectory: Any, duration_s: float | None = None, progr
     if progress is not None:
         progress.update(duration)
         progress.close()
-    return TrackingLog(**rows.columns(), wall_s=time.perf_counter() - wall0, cpu_s=time.thread_time() - cpu0)
+    columns: dict[str, Any] = rows.columns()  # one array per field of TrackingLog
+    return TrackingLog(**columns, wall_s=time.perf_counter() - wall0, cpu_s=time.thread_time() - cpu0)
 
 
 def _fly_into(rows: PackedRows, sim: Simulation, trajectory: Any, world: World | None,
@@ -171,6 +172,8 @@ def _fly_into(rows: PackedRows, sim: Simulation, trajectory: Any, world: World |
         if update is not None:
             update(sim, trajectory, t)
         st = sim.last_state
+        if st is None:
+            raise RuntimeError("Simulation.step kept no state")
         x = sample_extra() if sample_extra is not None else 0.0
         if out is not None:
             alloc = out.allocation
@@ -196,17 +199,27 @@ def settle(sim: Simulation, start: Any) -> None:
 
 
 class TrackingConfig(Protocol):
-    """What every tracking experiment's config holds (frozen dataclasses: Figure8Config, AttitudeConfig)."""
+    """What every tracking experiment's config holds (frozen dataclasses: Figure8Config, AttitudeConfig),
+    read-only."""
 
-    seed: int
-    mismatch: bool
-    gains: dict[str, Any] | None
-    plant_mass_scale: float
-    plant_kcs_scale: float
-    out_dir: str | None
-    progress: bool
-    realism: str  # "ideal", "hardware" or a realism TOML
-    controller: str  # "full" or "paper"
+    @property
+    def seed(self) -> int: ...
+    @property
+    def mismatch(self) -> bool: ...
+    @property
+    def gains(self) -> dict[str, Any] | None: ...
+    @property
+    def plant_mass_scale(self) -> float: ...
+    @property
+    def plant_kcs_scale(self) -> float: ...
+    @property
+    def out_dir(self) -> str | None: ...
+    @property
+    def progress(self) -> bool: ...
+    @property
+    def realism(self) -> str: ...  # "ideal", "hardware" or a realism TOML
+    @property
+    def controller(self) -> str: ...  # "full" or "paper"
 
 
 def power_metrics(t_s: np.ndarray, u: np.ndarray, plant: AirframeParams) -> tuple[np.ndarray, dict[str, float]]:

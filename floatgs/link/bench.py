@@ -3,6 +3,7 @@ parameters and confirming a mode change, over loopback UDP."""
 
 from __future__ import annotations
 
+import functools
 import math
 import socket
 import statistics
@@ -161,8 +162,8 @@ def param_fetch_s(count: int = 1000) -> float:
     try:
         table = server.params[server.persona.fc_component].table
         store = {f"BENCH_{i:04d}": float(i) for i in range(count - len(table))}
-        table.extend(ParamSpec(n, lambda n=n: store[n], lambda v, n=n: store.__setitem__(n, v), -1e6, 1e6,
-                               "benchmark padding") for n in store)
+        table.extend(ParamSpec(n, functools.partial(store.__getitem__, n), functools.partial(store.__setitem__, n),
+                               -1e6, 1e6, "benchmark padding") for n in store)
         t0 = time.perf_counter()
         listed = gcs.fetch_parameters()
         elapsed = time.perf_counter() - t0

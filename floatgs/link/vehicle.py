@@ -16,6 +16,7 @@ import logging
 import math
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
@@ -206,7 +207,7 @@ class MavlinkVehicle(FlightCommands):
         if ep is not None:
             ep.send(msg)
 
-    def _command(self, command: int, params: tuple[float, ...], label: str, done: Any,
+    def _command(self, command: int, params: tuple[float, ...], label: str, done: Callable[[], bool],
                  component: tuple[int, int] | None = None) -> CommandResult:
         """COMMAND_LONG to `component` (default: the flight controller), its COMMAND_ACK, then `done()`."""
         ep = self._endpoint
@@ -298,13 +299,15 @@ class MavlinkVehicle(FlightCommands):
         last_reopen = time.monotonic()
         reopenable = not self.url.startswith(("udpin:", "udpout:", "udp:", "udpbcast:"))
         while not self._stop.is_set():
-            if self._endpoint is None and not self._open():
+            if self._endpoint is None:
+                self._open()
+            ep = self._endpoint
+            if ep is None:  # could not be opened: try again in a second
                 now = time.monotonic()
                 self._watch_link(now)
                 self._publish(now)
                 self._stop.wait(1.0)
                 continue
-            ep = self._endpoint
             now = time.monotonic()
             try:
                 ep.wait(max(0.0, min(next_hb, next_sp, next_status) - now))
@@ -360,6 +363,8 @@ class MavlinkVehicle(FlightCommands):
 
     def _request_streams(self, ep: Endpoint) -> None:
         target = self.decoder.target
+        if target is None:
+            return
         for msg_id, hz in STREAM_RATES_HZ.items():
             ep.send(mavlink().MAVLink_command_long_message(target[0], target[1], protocol.MAV_CMD_SET_MESSAGE_INTERVAL,
                                                            0, float(msg_id), 1e6 / hz, 0, 0, 0, 0, 0))

@@ -6,11 +6,13 @@ from __future__ import annotations
 
 import math
 import time
+from abc import ABC, abstractmethod
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 from floatgs.link import protocol
 from floatgs.link.autopilots import FORCE_DISARM_MAGIC
-from floatgs.vehicle import CommandResult, FlightMode, ParamList, ParamResult, Setpoint
+from floatgs.vehicle import CommandResult, FlightMode, ParamList, ParamResult, Setpoint, VehicleState
 
 if TYPE_CHECKING:
     from floatgs.link.params_client import ParamClient
@@ -19,7 +21,7 @@ if TYPE_CHECKING:
 TAKEOFF_MAX_M = 10.0
 
 
-class FlightCommands:
+class FlightCommands(ABC):
     """Mixed into `MavlinkVehicle`, which provides `decoder`, `params`, `float_params`, `state()` and the
     link primitives `_command`, `_stream`, `_stop_stream`, `_disarm`, `_separate_float_component`."""
 
@@ -29,6 +31,26 @@ class FlightCommands:
     mode_confirm_s: float
     home_m: tuple[float, float, float] | None
     _stream_since: float
+
+    # -- the link primitives (MavlinkVehicle) ---------------------------------------------------------
+    @abstractmethod
+    def state(self) -> VehicleState: ...
+
+    @abstractmethod
+    def _command(self, command: int, params: tuple[float, ...], label: str, done: Callable[[], bool],
+                 component: tuple[int, int] | None = None) -> CommandResult: ...
+
+    @abstractmethod
+    def _stream(self, setpoint: Setpoint) -> None: ...
+
+    @abstractmethod
+    def _stop_stream(self) -> Setpoint | None: ...
+
+    @abstractmethod
+    def _disarm(self, force: float, label: str) -> CommandResult: ...
+
+    @abstractmethod
+    def _separate_float_component(self) -> tuple[int, int] | None: ...
 
     # -- AutopilotModes --------------------------------------------------------------------------------
     def available_modes(self) -> tuple[str, ...]:

@@ -13,7 +13,7 @@ import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pybullet as p
@@ -45,7 +45,8 @@ def draw_plant(params: AirframeParams, draws: ParameterDraws, rng: np.random.Gen
         return 1.0 + sigma * (c if n > c else -c if n < -c else n)
 
     b, r, s = params.body, params.rotors, params.surfaces
-    inertia = tuple(j * f(draws.inertia_sigma) for j in b.inertia_kg_m2)
+    jx, jy, jz = b.inertia_kg_m2
+    inertia = (jx * f(draws.inertia_sigma), jy * f(draws.inertia_sigma), jz * f(draws.inertia_sigma))
     return dataclasses.replace(
         params,
         body=dataclasses.replace(b, mass_kg=b.mass_kg * f(draws.mass_sigma), inertia_kg_m2=inertia,
@@ -99,9 +100,9 @@ def _vane_stall(sec, b: HardwareBuild) -> None:
 
 def _servos(sec, b: HardwareBuild) -> None:
     rng = b.rng("servos")
-    offsets = tuple(float(x) for x in rng.standard_normal(4) * math.radians(sec.zero_offset_sigma_deg))
+    o1, o2, o3, o4 = (float(x) for x in rng.standard_normal(4) * math.radians(sec.zero_offset_sigma_deg))
     phase = int(rng.integers(0, 1 << 16))
-    b.servos = ServoSpec(math.radians(sec.backlash_deg), math.radians(sec.deadband_deg), offsets,
+    b.servos = ServoSpec(math.radians(sec.backlash_deg), math.radians(sec.deadband_deg), (o1, o2, o3, o4),
                          sec.frame_period_s, phase)
 
 
@@ -109,7 +110,7 @@ def _motors(sec, b: HardwareBuild) -> None:
     b.motors = MotorSpec(True, sec.thrust_coefficient_n_s2, sec.time_constant_s)
 
 
-def _tell_controller(b: HardwareBuild, **gains: object) -> None:
+def _tell_controller(b: HardwareBuild, **gains: Any) -> None:
     """The flight controller models this effect with its nominal constants (identified on the
     airframe; the drawn plant differs)."""
     b.model = dataclasses.replace(b.model, control=dataclasses.replace(b.model.control, **gains))
@@ -144,15 +145,19 @@ def _imu(sec: Imu, b: HardwareBuild) -> None:
                      estimator_accel_noise_m_s2=sec.estimator_accel_noise_m_s2)
 
 
-def _set(attr: str, value: Callable[[object], object]) -> Callable[[object, HardwareBuild], None]:
-    def install(sec: object, b: HardwareBuild) -> None:
+# An installer takes its effect's profile section (a different dataclass for each effect) and the build.
+Installer = Callable[[Any, HardwareBuild], None]
+
+
+def _set(attr: str, value: Callable[[Any], object]) -> Installer:
+    def install(sec: Any, b: HardwareBuild) -> None:
         setattr(b, attr, value(sec))
     return install
 
 
 # The registry: every effect of the profile and how it enters the plant (parameter draws first: the
 # effects after it see the drawn plant). A test checks it names exactly the profile's effects.
-INSTALLERS: dict[str, Callable[[object, HardwareBuild], None]] = {
+INSTALLERS: dict[str, Installer] = {
     "parameter_draws": _parameter_draws,
     "rotor_drag": _rotor_drag,
     "vane_crossflow": _vane_crossflow,
@@ -209,7 +214,7 @@ class HardwarePlant:
         self._turb_ab = (1.0, 0.0)
         bat = build.battery
         self.charge = bat.start_charge if bat is not None else 1.0
-        self.voltage_v = self.open_circuit_v() if bat is not None else math.nan
+        self.voltage_v = self.open_circuit_v(bat) if bat is not None else math.nan
         self.power_w = 0.0
         self.battery_every = max(1, int(round(bat.update_period_s / control_dt_s))) if bat is not None else 0
         self._ticks = 0
@@ -219,17 +224,18 @@ class HardwarePlant:
         self.scales = (1.0, 1.0)
         self.incidence = (0.0, 0.0, 0.0, 0.0)
 
-    def open_circuit_v(self) -> float:
-        bat = self.build.battery
+    def open_circuit_v(self, bat: Battery) -> float:
         return self.build.plant.power.cells * cell_voltage(self.charge, bat.charge_points, bat.cell_voltage_points_v)
 
     def _discharge(self, f1_n: float, f2_n: float, dt_s: float) -> None:
         """Advance the pack over `dt_s` under the rotors' load (the airframe's power model): the
         terminal voltage V = V_oc − I R that sets the next ticks' thrust scale."""
-        plant = self.build.plant
+        plant, bat = self.build.plant, self.build.battery
+        if bat is None:
+            return
         pw, r = plant.power, plant.rotors
         load = float(coaxial_power_w(f1_n, f2_n, r.radius_m, r.air_density_kg_m3, pw)) + pw.avionics_w
-        ocv = self.open_circuit_v()
+        ocv = self.open_circuit_v(bat)
         current = float(battery_current_a(load, ocv, pw.internal_resistance_ohm))
         self.power_w = load
         self.voltage_v = ocv - current * pw.internal_resistance_ohm
@@ -239,8 +245,8 @@ class HardwarePlant:
              z_m: float) -> None:
         """Compute the held quantities from the true state at the start of a control tick."""
         w = self.wind
-        t = self.turb
-        if t is not None:
+        t, noise = self.turb, self.turb_noise
+        if t is not None and noise is not None:
             self._turb_ticks -= 1
             if self._turb_ticks <= 0:  # the filter's time scale L/V follows the airspeed every 20 ms
                 self._turb_ticks = 10
@@ -248,7 +254,7 @@ class HardwarePlant:
                 self._turb_ab = dryden_coefficients(t.sigma_m_s, t.length_scale_m,
                                                     max(speed, t.min_airspeed_m_s), self.dt)
             a, b = self._turb_ab
-            n = self.turb_noise()
+            n = noise()
             w[0], w[1], w[2] = a * w[0] + b * n[0], a * w[1] + b * n[1], a * w[2] + b * n[2]
         ax, ay, az = v[0] - w[0], v[1] - w[1], v[2] - w[2]  # airspeed, world
         bx = R[0] * ax + R[3] * ay + R[6] * az  # body

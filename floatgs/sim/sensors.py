@@ -6,6 +6,7 @@ import itertools
 import math
 from collections import deque
 from collections.abc import Callable, Iterator
+from typing import Protocol
 
 import numpy as np
 
@@ -23,6 +24,20 @@ def normal_rows(rng: np.random.Generator, width: int, block: int = 4096) -> Call
             yield rng.standard_normal((block, width)).tolist()
 
     return itertools.chain.from_iterable(blocks()).__next__
+
+
+class PoseSensor(Protocol):
+    """A motion-capture system: a (position, attitude) measurement, or None on a tick without one."""
+
+    def sample(self, position: Vec3, quat: Quat) -> tuple[Vec3, Quat] | None: ...
+
+    def reset(self) -> None: ...
+
+
+class RateSensor(Protocol):
+    """A gyro: the measured body rate for the true one."""
+
+    def sample(self, omega_body: Vec3) -> Vec3: ...
 
 
 class MotionCapture:

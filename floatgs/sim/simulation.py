@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 import pybullet as p
 
-from floatgs.airframe.actuators import ActuatorModel
+from floatgs.airframe.actuators import ActuatorDynamics, ActuatorModel
 from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.airframe.realism import RealismProfile
 from floatgs.airframe.wrench import body_wrench
@@ -30,7 +30,7 @@ from floatgs.records import record_maker
 from floatgs.sim.drone_body import create_drone_body
 from floatgs.sim.hw_sensors import HardwareImu, HardwareMocap
 from floatgs.sim.realism_plant import HardwarePlant, build_hardware
-from floatgs.sim.sensors import Gyro, MotionCapture
+from floatgs.sim.sensors import Gyro, MotionCapture, PoseSensor, RateSensor
 from floatgs.vehicle import FlightMode
 
 ZERO3 = (0.0, 0.0, 0.0)
@@ -106,19 +106,19 @@ class Simulation:
         self.body = create_drone_body(self.client, self.plant, start_position, (x, y, z, w))
         rng = np.random.default_rng(config.seed)
         self.sensors_on = self.model.sensors.enabled
-        self.mocap = MotionCapture(truth, self.control_dt, rng)
-        self.gyro = Gyro(truth, rng)
+        self.mocap: PoseSensor = MotionCapture(truth, self.control_dt, rng)
+        self.gyro: RateSensor = Gyro(truth, rng)
         self.imu: HardwareImu | None = None
         self.estimator = StateEstimator(self.model, self.control_dt)
         self.controller = CONTROLLERS[config.controller](self.model, self.control_dt, mode)
-        self.actuators = ActuatorModel(self.plant, self.physics_dt)
+        self.actuators: ActuatorDynamics = ActuatorModel(self.plant, self.physics_dt)
         if build is not None and self.hardware is not None:
-            self.actuators = self.hardware.actuators
+            hw_actuators = self.actuators = self.hardware.actuators
             if build.mocap is not None:
                 self.mocap = HardwareMocap(truth, build.mocap, self.control_dt, build.rng("mocap"))
             if build.imu is not None:
                 self.gyro = self.imu = HardwareImu(truth, build.imu, self.control_dt, build.rng("imu"),
-                                                   lambda act=self.actuators: act.omega)
+                                                   lambda: hw_actuators.omega)
         self._prev_velocity: Vec3 = ZERO3
         s, r = self.plant.surfaces, self.plant.rotors
         self._wrench_consts = (s.kcs_per_rad, s.l1_m, s.l2_m, r.km_over_kf_m, s.flat_plate)
@@ -203,11 +203,13 @@ class Simulation:
         if self.armed:
             out = self.controller.update(pos, vel, q, gyro, ref)
             if self.sensors_on:
-                self.estimator.record_input(out.accel_world if self.imu is None else self._imu_accel(st, q))
+                imu = self.imu
+                self.estimator.record_input(out.accel_world if imu is None else self._imu_accel(st, q, imu))
             self.actuators.set_command(out.allocation.u)
         else:
             if self.sensors_on:
-                self.estimator.record_input(ZERO3 if self.imu is None else self._imu_accel(st, q))
+                imu = self.imu
+                self.estimator.record_input(ZERO3 if imu is None else self._imu_accel(st, q, imu))
             self.actuators.set_command((0.0,) * 6)
         self.last_output = out
         return out
@@ -244,13 +246,13 @@ class Simulation:
         kcs, l1, l2, kmkf, flat = self._wrench_consts
         return body_wrench(u[0], u[1], u[2], u[3], u[4], u[5], kcs, l1, l2, kmkf, flat)
 
-    def _imu_accel(self, st: TrueState, q: Quat) -> Vec3:
+    def _imu_accel(self, st: TrueState, q: Quat, imu: HardwareImu) -> Vec3:
         """The accelerometer's specific force, rotated to the world by the estimated attitude, plus g:
         the acceleration the estimator integrates (instead of the commanded one)."""
         v, pv, R, k = st.velocity, self._prev_velocity, st.R, 1.0 / self.control_dt
         self._prev_velocity = v
         ax, ay, az = (v[0] - pv[0]) * k, (v[1] - pv[1]) * k, (v[2] - pv[2]) * k + GRAVITY_M_S2
-        f = self.imu.accelerometer((R[0] * ax + R[3] * ay + R[6] * az, R[1] * ax + R[4] * ay + R[7] * az,
+        f = imu.accelerometer((R[0] * ax + R[3] * ay + R[6] * az, R[1] * ax + R[4] * ay + R[7] * az,
                                     R[2] * ax + R[5] * ay + R[8] * az))
         E = quat_to_mat(*q)
         return (E[0] * f[0] + E[1] * f[1] + E[2] * f[2], E[3] * f[0] + E[4] * f[1] + E[5] * f[2],

@@ -25,6 +25,7 @@ from viser.theme import TitlebarConfig, TitlebarImage
 
 from floatgs.airframe.geometry import standing_height_m
 from floatgs.airframe.params import AirframeParams, load_airframe
+from floatgs.control.so3 import vec3
 from floatgs.control.tilt import TiltLimiter
 from floatgs.resources import data_dir
 from floatgs.scene import EMPTY_SCENE, SceneSpec, list_scenes, load_scene
@@ -84,7 +85,7 @@ def scene_spec(scene: str) -> SceneSpec | None:
 
 def scene_workspace(spec: SceneSpec | None, floor_z_m: float) -> Workspace:
     """The scene's workspace (the default box in the empty world), its floor raised to `floor_z_m`."""
-    box = Workspace() if spec is None else Workspace(tuple(spec.workspace_min_m), tuple(spec.workspace_max_m))
+    box = Workspace() if spec is None else Workspace(vec3(spec.workspace_min_m), vec3(spec.workspace_max_m))
     return box.floored(floor_z_m)
 
 
@@ -142,7 +143,7 @@ class GroundStation:
         with gated_server(self.gate), contextlib.redirect_stdout(io.StringIO()):
             self.server = viser.ViserServer(host=host, port=port, label="floatgs — FLOAT ground station",
                                             verbose=False)
-        drop_share_handlers(self.server._websock_server)
+        drop_share_handlers(self.server)
         self.filter = MessageFilter(self.server, self.gate, self.ownership)
         self.filter.install()
         self.host, self.port = host, self.server.get_port()
@@ -222,7 +223,7 @@ class GroundStation:
         else:
             eye = (target[0] - d, target[1] + 0.25 * d, target[2] + 0.55 * d)
         self.server.initial_camera.position = eye
-        self.server.initial_camera.look_at = tuple(target)
+        self.server.initial_camera.look_at = vec3(target)
         self.pilot.frame_drone()
 
     def use_vehicle(self, vehicle: Vehicle, source: str, address: str = "") -> None:
@@ -308,12 +309,12 @@ class GroundStation:
             else:
                 t_next = time.perf_counter()
 
-    def notify_all(self, title: str, body: str, color: str = "red") -> None:
+    def notify_all(self, title: str, body: str) -> None:
         """A notification to every browser (from the render thread: a client may be leaving); its text
         is shown as text (`inert`)."""
         for client in list(self.server.get_clients().values()):
             try:
-                client.add_notification(inert(title, 200), inert(body), auto_close_seconds=8.0, color=color)
+                client.add_notification(inert(title, 200), inert(body), auto_close_seconds=8.0, color="red")
             except Exception:  # noqa: S110 - that client is gone; the others are told
                 pass
 

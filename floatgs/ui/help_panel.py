@@ -12,14 +12,16 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
+from floatgs.ui.viser_shim import HotkeyKey, KeyModifier
+
 if TYPE_CHECKING:
     from floatgs.ui.panels import Panels
 
 
 @dataclass(frozen=True)
 class Shortcut:
-    key: str  # a viser HotkeyKey ("space", "T", "1", ...)
-    modifier: str | None
+    key: HotkeyKey  # "space", "T", "1", ...
+    modifier: KeyModifier | None
     label: str
     description: str
     action: Callable[[Any], None]  # called with the command event (event.client, event.client_id)
@@ -36,8 +38,12 @@ def key_name(s: Shortcut) -> str:
 
 def shortcuts(panels: Panels) -> list[Shortcut]:
     pilot, actions, missions = panels.station.pilot, panels.actions, panels.mission_panel
-    views = [Shortcut(str(i + 1), None, f"Camera: {v}", f"{v} view", lambda ev, v=v: pilot.set_view(ev.client, v),
-                      needs_control=False) for i, v in enumerate(("Follow", "Top", "Side", "Free"))]
+    def show(view: str) -> Callable[[Any], None]:
+        return lambda event: pilot.set_view(event.client, view)
+
+    keys: tuple[HotkeyKey, ...] = ("1", "2", "3", "4")
+    views = [Shortcut(key, None, f"Camera: {v}", f"{v} view", show(v), needs_control=False)
+             for key, v in zip(keys, ("Follow", "Top", "Side", "Free"), strict=True)]
     return [
         Shortcut("space", None, "Hold", "Stop any mission and hold the current position.",
                  lambda ev: actions.hold(ev.client)),

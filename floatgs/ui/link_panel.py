@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any
 
 from floatgs.ui.notifier import notify
 from floatgs.ui.text import plain
+from floatgs.ui.viser_shim import set_value
 from floatgs.vehicle import AutopilotModes, LinkStatus, VehicleChoice
 
 if TYPE_CHECKING:
@@ -133,9 +134,9 @@ class LinkPanel:
         if self._shown.get("modes") != options:
             self._shown["modes"] = options
             self.mode.options = options
-            self.mode.value = state.autopilot_mode if state.autopilot_mode in options else options[0]
+            set_value(self.mode, state.autopilot_mode if state.autopilot_mode in options else options[0])
         elif self._shown.get("mode_now") != state.autopilot_mode and state.autopilot_mode in options:
-            self.mode.value = state.autopilot_mode  # follow the vehicle's reported mode
+            set_value(self.mode, state.autopilot_mode)  # follow the vehicle's reported mode
         self._shown["mode_now"] = state.autopilot_mode
         if isinstance(vehicle, LinkStatus):
             status = vehicle.link_status()

@@ -2,8 +2,8 @@
 
 viser applies a client's GUI update to the shared widget and broadcasts it to every other browser
 before any of our callbacks run, and it sets whatever attribute the update names. So the filter sits
-in front of viser's handlers (an instance-level wrap of `_handle_incoming_message` on the server and
-on each client connection; viser's files are untouched) and drops, before anything is applied:
+in front of viser's handlers (on the server and on each client connection, through
+`floatgs.ui.viser_shim`; viser's files are untouched) and drops, before anything is applied:
 - every message type the UI does not use (share tunnel, scene clicks, renders…), and a command
   (keyboard shortcut) that is not registered;
 - every update that changes anything but `value`, or a value outside the widget's options or range,
@@ -24,14 +24,16 @@ import logging
 import math
 import threading
 import time
-from collections.abc import Callable
 from typing import Any
 
-from viser import _messages
+import viser
 
+from floatgs.ui import viser_shim
 from floatgs.ui.ownership import ControlOwnership
 from floatgs.ui.security import HandshakeGate, Role
 from floatgs.ui.text import inert
+from floatgs.ui.viser_shim import Handler, Widget
+from floatgs.ui.viser_shim import messages as _messages
 
 log = logging.getLogger("floatgs.ui")
 
@@ -43,6 +45,8 @@ SERVER_MESSAGES = (_messages.GuiUpdateMessage, _messages.FileTransferStartUpload
                    _messages.CommandTriggerMessage)
 CLIENT_MESSAGES = (_messages.GuiUpdateMessage, _messages.ViewerCameraMessage)
 WATCH_ONLY = "This is a watch-only link: it cannot command the vehicle."
+# Widgets that send an event, not a value (viser keeps no value of theirs to send back).
+BUTTONS = (viser.GuiButtonHandle, viser.GuiUploadButtonHandle, viser.GuiButtonGroupHandle)
 
 
 def _number_problem(value: Any, lo: float | None, hi: float | None) -> str | None:
@@ -53,33 +57,33 @@ def _number_problem(value: Any, lo: float | None, hi: float | None) -> str | Non
     return None
 
 
-def value_problem(impl: Any, updates: dict) -> str | None:
-    """Why this update of a widget (viser handle state `impl`) must be dropped, or None if it may pass."""
+def value_problem(handle: Widget[Any], updates: dict) -> str | None:
+    """Why this update of the widget `handle` must be dropped, or None if it may pass."""
     if set(updates) != {"value"}:
         return f"only 'value' may change, not {sorted(map(str, updates))}"
-    value, props = updates["value"], impl.props
-    if not props.visible or props.disabled:
+    value = updates["value"]
+    if not handle.visible or handle.disabled:
         return "the widget is hidden or disabled"
-    if isinstance(props, _messages.GuiButtonProps):
+    if isinstance(handle, viser.GuiButtonHandle):
         return None if value is True else f"a button sends true, not {value!r}"
-    if isinstance(props, (_messages.GuiSliderProps, _messages.GuiNumberProps)):
-        return _number_problem(value, props.min, props.max)
-    if isinstance(props, (_messages.GuiDropdownProps, _messages.GuiButtonGroupProps)):
-        return None if isinstance(value, str) and value in props.options else f"{value!r} is not an option"
-    if isinstance(props, _messages.GuiCheckboxProps):
+    if isinstance(handle, viser.GuiSliderHandle | viser.GuiNumberHandle):
+        return _number_problem(value, handle.min, handle.max)
+    if isinstance(handle, viser.GuiDropdownHandle | viser.GuiButtonGroupHandle):
+        return None if isinstance(value, str) and value in handle.options else f"{value!r} is not an option"
+    if isinstance(handle, viser.GuiCheckboxHandle):
         return None if isinstance(value, bool) else f"{value!r} is not true or false"
-    if isinstance(props, _messages.GuiTextProps):
+    if isinstance(handle, viser.GuiTextHandle):
         if not isinstance(value, str) or len(value) > MAX_TEXT_CHARS:
             return f"text must be a string of at most {MAX_TEXT_CHARS} characters"
         return None
-    return f"{type(props).__name__} widgets take no input here"
+    return f"{type(handle).__name__} widgets take no input here"
 
 
-def upload_problem(handle: Any, message: Any) -> str | None:
+def upload_problem(handle: Widget[Any] | None, message: Any) -> str | None:
     """Why an upload (`FileTransferStartUpload`) to the widget `handle` must be dropped, or None."""
-    if handle is None or not isinstance(handle._impl.props, _messages.GuiUploadButtonProps):
+    if not isinstance(handle, viser.GuiUploadButtonHandle):
         return "uploads go to an upload button only"
-    if not handle._impl.props.visible or handle._impl.props.disabled:
+    if not handle.visible or handle.disabled:
         return "the upload button is hidden or disabled"
     size, parts = message.size_bytes, message.part_count
     if not 0 <= size <= MAX_UPLOAD_BYTES:
@@ -92,11 +96,11 @@ def upload_problem(handle: Any, message: Any) -> str | None:
 class MessageFilter:
     """Installed on one `viser.ViserServer` right after it starts (before any client can send)."""
 
-    def __init__(self, server: Any, gate: HandshakeGate, ownership: ControlOwnership) -> None:
+    def __init__(self, server: viser.ViserServer, gate: HandshakeGate, ownership: ControlOwnership) -> None:
         self.server = server
         self.gate = gate
         self.ownership = ownership
-        self.open_uuids: set[str] = set()  # shared widgets any pilot may use without control
+        self._open: list[Widget[Any]] = []  # shared widgets any pilot may use without control
         self._roles: dict[int, Role] = {}
         self._last_notice: dict[int, float] = {}
         self._uploads: dict[str, int] = {}  # transfer uuid -> the client that started it
@@ -104,13 +108,13 @@ class MessageFilter:
         self.dropped: list[tuple[int, str, str]] = []  # (client id, message type, why), newest last
 
     def install(self) -> None:
-        ws = self.server._websock_server
-        ws._handle_incoming_message = self._wrap(ws._handle_incoming_message, None)
-        ws._client_connect_cb.insert(0, self._connected)
-        ws.on_client_disconnect(self._disconnected)
+        viser_shim.wrap_server_messages(self.server, lambda inner: self._wrap(inner, None))
+        viser_shim.on_connect_first(self.server, self._connected)
+        self.server.on_client_disconnect(self._disconnected)
 
-    def open_to_pilots(self, handle: Any) -> None:
-        self.open_uuids.add(handle._impl.uuid)
+    def open_to_pilots(self, handle: Widget[Any]) -> None:
+        """Let every pilot use this shared widget, with or without control (Take control)."""
+        self._open.append(handle)
 
     def role(self, client_id: int) -> Role | None:
         with self._lock:
@@ -118,7 +122,7 @@ class MessageFilter:
 
     # -- wiring ----------------------------------------------------------------------------------
     async def _connected(self, conn: Any) -> None:
-        raw = self.server._websock_server._live_connections.get(conn.client_id)
+        raw = viser_shim.live_socket(self.server, conn.client_id)
         role = self.gate.role(raw) if raw is not None else None
         if role is None:  # cannot pass the handshake gate; closed to be sure
             log.error("client %s has no role; closing it", conn.client_id)
@@ -127,7 +131,7 @@ class MessageFilter:
             return
         with self._lock:
             self._roles[conn.client_id] = role
-        conn._handle_incoming_message = self._wrap(conn._handle_incoming_message, conn)
+        viser_shim.wrap_client_messages(conn, lambda inner: self._wrap(inner, conn))
 
     async def _disconnected(self, conn: Any) -> None:
         with self._lock:
@@ -136,7 +140,7 @@ class MessageFilter:
             for transfer in [t for t, c in self._uploads.items() if c == conn.client_id]:
                 del self._uploads[transfer]
 
-    def _wrap(self, inner: Callable, conn: Any) -> Callable:
+    def _wrap(self, inner: Handler, conn: Any) -> Handler:
         async def handle(client_id: int, message: Any) -> None:
             why = self.problem(client_id, message, conn)
             if why is None:
@@ -161,15 +165,15 @@ class MessageFilter:
         if isinstance(message, _messages.FileTransferStartUpload):
             handle = self._handle(client_id, message.source_component_uuid, conn)
             why = upload_problem(handle, message)
-            if why is None:
-                why = self._control_problem(client_id, role, message.source_component_uuid)
+            if why is None and handle is not None:
+                why = self._control_problem(client_id, role, handle)
             if why is None:
                 with self._lock:
                     self._uploads[message.transfer_uuid] = client_id
             return why
         if isinstance(message, _messages.CommandTriggerMessage):  # a keyboard shortcut / command palette entry
-            command = self.server.gui._command_handle_from_uuid.get(message.uuid)
-            if command is None or command._impl.props.disabled:
+            command = viser_shim.command_handle(self.server.gui, message.uuid)
+            if command is None or command.disabled:
                 return "no such command"
             return None  # its callback checks control like any other command (a camera view needs none)
         if not isinstance(message, _messages.GuiUpdateMessage):
@@ -177,25 +181,25 @@ class MessageFilter:
         handle = self._handle(client_id, message.uuid, conn)
         if handle is None:
             return "no such widget here"  # the other scope's handler sees it
-        why = value_problem(handle._impl, message.updates)
+        why = value_problem(handle, message.updates)
         if why is not None or conn is not None:
             return why
-        return self._control_problem(client_id, role, message.uuid)
+        return self._control_problem(client_id, role, handle)
 
-    def _control_problem(self, client_id: int, role: Role, uuid: str) -> str | None:
-        """Why `client_id` may not use the shared widget `uuid` now, or None."""
+    def _control_problem(self, client_id: int, role: Role, handle: Widget[Any]) -> str | None:
+        """Why `client_id` may not use the shared widget `handle` now, or None."""
         if role is Role.WATCH:
             return WATCH_ONLY
-        if uuid in self.open_uuids:
+        if any(h is handle for h in self._open):
             return None
         verdict = self.ownership.check(client_id)
         return None if verdict.accepted else verdict.message
 
-    def _handle(self, client_id: int, uuid: str, conn: Any) -> Any:
+    def _handle(self, client_id: int, uuid: str, conn: Any) -> Widget[Any] | None:
         if conn is None:
-            return self.server.gui._gui_input_handle_from_uuid.get(uuid)
+            return viser_shim.input_handle(self.server.gui, uuid)
         client = self.server.get_clients().get(client_id)
-        return client.gui._gui_input_handle_from_uuid.get(uuid) if client is not None else None
+        return viser_shim.input_handle(client.gui, uuid) if client is not None else None
 
     def _refused(self, client_id: int, message: Any, why: str) -> None:
         if why == "no such widget here":
@@ -207,10 +211,10 @@ class MessageFilter:
         client = self.server.get_clients().get(client_id)
         if client is None or not isinstance(message, _messages.GuiUpdateMessage):
             return
-        handle = self.server.gui._gui_input_handle_from_uuid.get(message.uuid)
-        if handle is not None and not handle._impl.is_button:  # the browser already shows its value
-            client._websock_connection.queue_message(
-                _messages.GuiUpdateMessage(message.uuid, {"value": handle._impl.value}))
+        handle = viser_shim.input_handle(self.server.gui, message.uuid)
+        if handle is not None and not isinstance(handle, BUTTONS):
+            # the browser already shows the value it tried to set: send it the true one
+            viser_shim.send_to(client, _messages.GuiUpdateMessage(message.uuid, {"value": handle.value}))
         now = time.monotonic()
         with self._lock:
             if now - self._last_notice.get(client_id, -math.inf) < NOTIFY_EVERY_S:

@@ -10,6 +10,7 @@ from floatgs.ui.confirm import armed_switch_text, ask
 from floatgs.ui.missions import MISSIONS, SCENE_MISSION, build_mission
 from floatgs.ui.notifier import notify
 from floatgs.ui.text import plain
+from floatgs.ui.viser_shim import set_value
 
 if TYPE_CHECKING:
     from floatgs.ui.panels import Panels
@@ -127,7 +128,7 @@ class MissionPanel:
         notify(event.client, "Scene", f"{name}: a new simulated drone is ready (disarmed).", "green")
 
     def _revert_scene(self) -> None:
-        self.scene.value = self.station.scene_name
+        set_value(self.scene, self.station.scene_name)
 
     def _on_record(self, event: Any) -> None:
         rec, which = self.station.recorder, self.record.value
@@ -154,7 +155,7 @@ class MissionPanel:
     def scene_changed(self) -> None:
         st = self.station
         if self.scene.value != st.scene_name and st.scene_name in self.scene.options:
-            self.scene.value = st.scene_name
+            set_value(self.scene, st.scene_name)
         spec = st.scene_spec
         lo, hi = st.workspace.min_m, st.workspace.max_m
         title = spec.title if spec is not None else "Empty world with a floor"

@@ -96,6 +96,7 @@ class SetpointStreamer:
     def __init__(self, vehicle: Vehicle, trajectory: Trajectory, rate_hz: float = STREAM_RATE_HZ,
                  on_done: Callable[[str], None] | None = None, name: str = "mission") -> None:
         self.vehicle, self.trajectory, self.period, self.name = vehicle, trajectory, 1.0 / rate_hz, name
+        self.modes = vehicle if isinstance(vehicle, ControlModes) else None  # FA / UA switches, when it has them
         self.on_done = on_done
         self.paused = False
         self._stop = threading.Event()
@@ -119,10 +120,10 @@ class SetpointStreamer:
         while not self._stop.is_set() and t <= duration:
             if not self.paused:
                 ref = self.trajectory.sample(t)
-                if ref.mode is not None and ref.mode != mode:
+                if ref.mode is not None and ref.mode != mode and self.modes is not None:
                     mode = ref.mode
-                    self.vehicle.set_control_mode(mode)
-                self.vehicle.set_setpoint(Setpoint(ref.position, ref.rpy, tuple(ref.velocity), tuple(ref.acceleration)))
+                    self.modes.set_control_mode(mode)
+                self.vehicle.set_setpoint(Setpoint(ref.position, ref.rpy, ref.velocity, ref.acceleration))
                 t += self.period
             next_tick += self.period
             time.sleep(max(0.0, next_tick - time.perf_counter()))

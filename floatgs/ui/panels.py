@@ -33,6 +33,7 @@ from floatgs.ui.plots import LivePlots
 from floatgs.ui.replay import ReplayPanel
 from floatgs.ui.security import Role
 from floatgs.ui.text import inert, plain
+from floatgs.ui.viser_shim import set_value
 from floatgs.ui.workspace_fit import straight_path_problem
 from floatgs.vehicle import ControlModes, FlightMode, Setpoint
 
@@ -253,7 +254,7 @@ class Panels:
 
     def _do_disconnect(self, client: Any) -> None:
         self.station.source = "Simulation"
-        self.source.value = "Simulation"
+        set_value(self.source, "Simulation")
         self.station.switch_scene(self.station.scene_name)
         notify(client, "Disconnected", "Back to the simulated drone.", "blue")
 
@@ -303,7 +304,7 @@ class Panels:
         self.show_mode(mode)
         if mode == FlightMode.FULLY_ACTUATED:  # start level: the roll and pitch kept in the sliders were not flown
             for s in self.att[:2]:
-                s.value = 0.0
+                set_value(s, 0.0)
             if vehicle.state().armed and result.accepted:
                 sp = self.last_setpoint
                 if sp is not None and self.station.missions.running(self.station.caps) is None:
@@ -397,9 +398,9 @@ class Panels:
         if sp is None:
             return
         for s, v in zip(self.pos, sp.position_m, strict=True):
-            s.value = min(max(round(v, 2), s.min), s.max)
+            set_value(s, min(max(round(v, 2), s.min), s.max))
         for s, v in zip(self.att, sp.attitude_rpy_rad, strict=True):
-            s.value = min(max(round(math.degrees(v) * 2) / 2, s.min), s.max)
+            set_value(s, min(max(round(math.degrees(v) * 2) / 2, s.min), s.max))
 
     def sync_sliders_to_vehicle(self, hold: bool) -> None:
         """Sliders (and with `hold` the vehicle's setpoint) to where the drone is now, level, same yaw."""

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 from floatgs.ui.notifier import notify
 from floatgs.ui.text import plain
+from floatgs.ui.viser_shim import set_value
 from floatgs.vehicle import Parameter, Parameters
 
 if TYPE_CHECKING:
@@ -75,7 +76,7 @@ class ParamsPanel:
             names = sorted(n for n in self.params if needle in n.upper())
         options = tuple(names[:MATCHES_SHOWN]) or (NONE,)
         self.pick.options = options
-        self.pick.value = options[0]
+        set_value(self.pick, options[0])
         self._show(options[0])
 
     def _on_pick(self, event: Any) -> None:
@@ -86,7 +87,7 @@ class ParamsPanel:
             p = self.params.get(name)
         self.info.content = describe(p)
         if p is not None:
-            self.value.value = p.value
+            set_value(self.value, p.value)
 
     def _remember(self, p: Parameter | None) -> None:
         if p is not None:

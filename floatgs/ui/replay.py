@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 from floatgs.replay.source import SPEEDS, LogPlayback, ReplayVehicle, read_log
 from floatgs.ui.notifier import notify
 from floatgs.ui.text import plain
+from floatgs.ui.viser_shim import set_value
 
 if TYPE_CHECKING:
     from floatgs.ui.app import GroundStation
@@ -124,10 +125,10 @@ class ReplayPanel:
         log = replay.log
         replay.set_speed(speed)
         self.timeline.max = max(log.duration_s, 0.1)
-        self.timeline.value = 0.0
+        set_value(self.timeline, 0.0)
         label = f"{speed:g}×"
         self.speed.options = tuple(dict.fromkeys((*self.speed.options, label)))
-        self.speed.value = label
+        set_value(self.speed, label)
         self.folder.visible = True
         note = f"  \n{plain(log.note)}" if log.note else ""
         self.info.content = (f"Replaying **{plain(log.source)}** ({log.kind}, {len(log)} samples, "
@@ -168,11 +169,11 @@ class ReplayPanel:
     # -- render thread -------------------------------------------------------------------------------
     def refresh(self, state: Any) -> None:
         vehicle = self.station.vehicle
-        replaying = isinstance(vehicle, LogPlayback)
-        if not replaying and self._shown_log is not None:
-            self._shown_log = None
-            self.folder.visible = False
-        if replaying:
+        if not isinstance(vehicle, LogPlayback):
+            if self._shown_log is not None:
+                self._shown_log = None
+                self.folder.visible = False
+        else:
             t = round(vehicle.time_s, 1)  # a scrub leaves it equal; playing, or at the end, it follows
             if abs(self.timeline.value - t) >= 0.1:
-                self.timeline.value = t
+                set_value(self.timeline, t)

@@ -35,6 +35,10 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import parse_qs, urlsplit
 
+import viser
+
+from floatgs.ui import viser_shim
+
 log = logging.getLogger("floatgs.ui")
 
 MIN_TOKEN_CHARS = 16
@@ -247,9 +251,7 @@ def gated_server(gate: HandshakeGate) -> Iterator[None]:
         raise RuntimeError("the access checks could not be hooked into viser's server; refusing to serve")
 
 
-def drop_share_handlers(websock_server: Any) -> None:
+def drop_share_handlers(server: viser.ViserServer) -> None:
     """Unregister viser's share-tunnel handlers (`ShareUrlRequest`, `ShareUrlDisconnect`)."""
-    from viser import _messages
-
-    for cls in (_messages.ShareUrlRequest, _messages.ShareUrlDisconnect):
-        websock_server._incoming_handlers.pop(cls, None)
+    viser_shim.drop_message_handlers(server, (viser_shim.messages.ShareUrlRequest,
+                                              viser_shim.messages.ShareUrlDisconnect))

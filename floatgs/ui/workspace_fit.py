@@ -89,7 +89,8 @@ def _centres(start_xy: tuple[float, float], workspace: Workspace, half_extent: n
     hi = np.asarray(workspace.max_m[:2]) - WORKSPACE_MARGIN_M - half_extent
     if np.any(lo > hi + 1e-9):
         return []
-    first = tuple(float(v) for v in np.clip(start_xy, lo, hi))  # the start, moved just enough to fit
+    x0, y0 = np.clip(start_xy, lo, hi)
+    first = (float(x0), float(y0))  # the start, moved just enough to fit
     xs = np.arange(lo[0], hi[0] + 1e-9, GRID_STEP_M) if hi[0] > lo[0] else np.array([lo[0]])
     ys = np.arange(lo[1], hi[1] + 1e-9, GRID_STEP_M) if hi[1] > lo[1] else np.array([lo[1]])
     grid = [(float(x), float(y)) for x in xs for y in ys]

@@ -1,0 +1,75 @@
+"""What floatgs needs of viser (pinned to 1.1.1 in pyproject.toml) beyond its public, typed API, in one place.
+
+The rest of `floatgs.ui` uses viser's public handles only. What is here, and why:
+- viser has no public hook to see a client's message before viser applies it (and broadcasts it to the
+  other browsers), none to drop a message handler, none to find a widget by the id a message names and
+  none to answer one client with a message: `MessageFilter` needs all four, so they reach into viser's
+  server here, and only here;
+- the message classes, and the literal types of a hotkey and its modifier, live in `viser._messages`,
+  and the one type every widget with a value (inputs and buttons) shares is `_GuiInputHandle`;
+- viser declares a widget's `value` setter after another method, which type checkers read as a
+  read-only property: `set_value` is the one assignment the checker is told to trust.
+tests/test_ui_security.py exercises each of these against the installed viser.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Coroutine
+from typing import Any, TypeVar
+
+import viser
+from viser import _messages as messages
+from viser._gui_handles import _GuiInputHandle as Widget
+
+HotkeyKey = messages.HotkeyKey
+KeyModifier = messages.KeyModifier
+
+T = TypeVar("T")
+Handler = Callable[[int, Any], Coroutine[Any, Any, None]]  # (client id, message), awaited by viser
+
+
+def set_value(handle: Widget[T], value: T) -> None:
+    """`handle.value = value` (sent to the browsers, callbacks run) for the type checker's sake."""
+    handle.value = value  # type: ignore[misc]  # a real setter; see the module's docstring
+
+
+def wrap_server_messages(server: viser.ViserServer, wrap: Callable[[Handler], Handler]) -> None:
+    """Put `wrap(viser's handler)` in front of the handler of messages to the server's shared state."""
+    ws: Any = server._websock_server
+    ws._handle_incoming_message = wrap(ws._handle_incoming_message)
+
+
+def wrap_client_messages(connection: Any, wrap: Callable[[Handler], Handler]) -> None:
+    """The same for one client connection's own (client-scoped) widgets."""
+    connection._handle_incoming_message = wrap(connection._handle_incoming_message)
+
+
+def on_connect_first(server: viser.ViserServer, callback: Callable[[Any], Coroutine[Any, Any, None]]) -> None:
+    """Call `callback(connection)` for a new client before viser's own connect callbacks (and ours)."""
+    server._websock_server._client_connect_cb.insert(0, callback)
+
+
+def live_socket(server: viser.ViserServer, client_id: int) -> Any:
+    """The websocket of a connected client (what the handshake gate saw), or None."""
+    return server._websock_server._live_connections.get(client_id)
+
+
+def drop_message_handlers(server: viser.ViserServer, message_types: tuple[type, ...]) -> None:
+    """Unregister viser's handlers of these message types (the share tunnel's)."""
+    for cls in message_types:
+        server._websock_server._incoming_handlers.pop(cls, None)
+
+
+def input_handle(gui: viser.GuiApi, uuid: str) -> Widget[Any] | None:
+    """The widget of `gui` (the shared one, or a client's) that a message names by `uuid`, or None."""
+    return gui._gui_input_handle_from_uuid.get(uuid)
+
+
+def command_handle(gui: viser.GuiApi, uuid: str) -> viser.CommandHandle | None:
+    """The registered command (keyboard shortcut) a message names by `uuid`, or None."""
+    return gui._command_handle_from_uuid.get(uuid)
+
+
+def send_to(client: viser.ClientHandle, message: messages.Message) -> None:
+    """Queue `message` to one client only."""
+    client._websock_connection.queue_message(message)
