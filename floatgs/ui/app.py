@@ -31,6 +31,7 @@ from floatgs.scene import EMPTY_SCENE, SceneSpec, list_scenes, load_scene
 from floatgs.ui.drone_view import DroneView
 from floatgs.ui.history import TelemetryHistory
 from floatgs.ui.limits import Workspace
+from floatgs.ui.loop_events import bind_events_to_loop
 from floatgs.ui.message_filter import MessageFilter
 from floatgs.ui.missions import MissionControl
 from floatgs.ui.ownership import ControlOwnership
@@ -143,6 +144,7 @@ class GroundStation:
             self.server = viser.ViserServer(host=host, port=port, label="floatgs — FLOAT ground station",
                                             verbose=False)
         drop_share_handlers(self.server._websock_server)
+        bind_events_to_loop(self.server)
         self.filter = MessageFilter(self.server, self.gate, self.ownership)
         self.filter.install()
         self.host, self.port = host, self.server.get_port()
