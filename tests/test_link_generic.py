@@ -45,6 +45,7 @@ def test_decodes_other_autopilots_generically(autopilot, mav_type, custom_mode, 
         assert (roll, pitch, yaw) == pytest.approx((0.1, 0.2, math.pi / 2), abs=1e-6)  # ENU: facing north
         assert st.body_rate_rad_s == pytest.approx((0.01, -0.02, -0.03))
         assert st.battery_v == pytest.approx(12.0) and st.mode is FlightMode.FULLY_ACTUATED
+        assert st.power_w == pytest.approx(12.0 * 5.0)  # 3 cells of 4 V, current_battery 500 cA
         assert st.actuators.f1_n == 0.0  # actuator layout is FLOAT-only
 
 

@@ -44,6 +44,8 @@ def test_state_bar_names_every_fact_with_its_colour():
     assert _chips(control="watching")["control"].text == "watching"
     assert _chips(paused=True)["run"].text == "PAUSED"
     assert _chips()["battery"].text == "not reported"
+    assert _chips(state=VehicleState(battery_v=15.2, battery_soc=0.8, power_w=281.4))["battery"].text \
+        == "15.2 V · 80 % · 281 W"
 
 
 def test_state_bar_greys_vehicle_data_when_the_link_is_lost():

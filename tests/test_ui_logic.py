@@ -155,6 +155,9 @@ def test_history_keeps_the_window_and_skips_repeats_and_nan():
     assert rows[-1, INDEX["theta1"]] == pytest.approx(math.degrees(0.1))
     h.append(_state(0.1))  # time went back: a new vehicle, start over
     assert len(h) == 1
+    assert math.isnan(h.window()[-1, INDEX["power_w"]])  # no power reported: kept as a gap, not a skipped row
+    assert h.append(dataclasses.replace(_state(0.2), power_w=250.0))
+    assert h.window()[-1, INDEX["power_w"]] == 250.0
 
 
 def test_tracking_errors_in_the_history():

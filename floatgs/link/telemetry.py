@@ -146,6 +146,7 @@ class TelemetryDecoder:
         self._act = Actuators()
         self._cmd = Actuators()
         self._battery_v = math.nan
+        self._current_a = math.nan
         self._blend: float | None = None
         self._saturation_bits = 0
         self._status = ""
@@ -288,12 +289,16 @@ class TelemetryDecoder:
         cells = [v for v in msg.voltages if v != _UINT16_MAX]
         if cells:
             self._battery_v = sum(cells) * 1e-3
+        if msg.current_battery >= 0:  # cA; -1: not measured
+            self._current_a = msg.current_battery * 0.01
         if 0 <= msg.battery_remaining <= 100:
             self.battery_pct = float(msg.battery_remaining)
 
     def _sys_status(self, msg: Any, now_s: float) -> None:
         if msg.voltage_battery not in (0, _UINT16_MAX) and math.isnan(self._battery_v):
             self._battery_v = msg.voltage_battery * 1e-3
+        if msg.current_battery >= 0 and math.isnan(self._current_a):
+            self._current_a = msg.current_battery * 0.01
         if 0 <= msg.battery_remaining <= 100:
             self.battery_pct = float(msg.battery_remaining)
         self.sensors_present = msg.onboard_control_sensors_present
@@ -379,4 +384,4 @@ class TelemetryDecoder:
             saturation=protocol.decode_saturation(self._saturation_bits),
             battery_v=self._battery_v, link_ok=link_ok, status_text=status_override or self._status,
             autopilot_mode=self.autopilot_mode(), float_component=self.float_component,
-            battery_soc=self.battery_pct / 100.0)
+            battery_soc=self.battery_pct / 100.0, power_w=self._battery_v * self._current_a)

@@ -1,8 +1,8 @@
 """A fixed-size window of telemetry samples (numpy ring buffer) for the live plots.
 
 One row per sample: time, position, reference position, roll/pitch/yaw and their references (deg),
-the six actuator commands (f1, f2 in N; θ1, θ2, δ1, δ2 in deg) and the tracking errors. Plain numpy,
-no viser: the plots read `window()`.
+the six actuator commands (f1, f2 in N; θ1, θ2, δ1, δ2 in deg), the tracking errors and the electrical
+power drawn (W; NaN when the vehicle reports none). Plain numpy, no viser: the plots read `window()`.
 """
 
 from __future__ import annotations
@@ -16,8 +16,9 @@ from floatgs.vehicle import VehicleState
 
 COLUMNS = ("t", "x", "y", "z", "x_ref", "y_ref", "z_ref", "roll", "pitch", "yaw",
            "roll_ref", "pitch_ref", "yaw_ref", "f1", "f2", "theta1", "theta2", "delta1", "delta2",
-           "pos_err_mm", "att_err_deg")
+           "pos_err_mm", "att_err_deg", "power_w")
 INDEX = {name: i for i, name in enumerate(COLUMNS)}
+OPTIONAL = INDEX["power_w"]  # columns from here on may be NaN (not every vehicle reports them)
 
 
 def attitude_error_deg(q: tuple[float, ...], q_ref: tuple[float, ...]) -> float:
@@ -34,7 +35,8 @@ def state_row(state: VehicleState) -> np.ndarray:
     err = math.dist(state.position_m, state.reference_position_m)
     return np.array([state.time_s, *state.position_m, *state.reference_position_m, *rpy, *rpy_ref,
                      u.f1_n, u.f2_n, *np.degrees((u.theta1_rad, u.theta2_rad, u.delta1_rad, u.delta2_rad)),
-                     1000.0 * err, attitude_error_deg(state.quaternion_wxyz, state.reference_quaternion_wxyz)])
+                     1000.0 * err, attitude_error_deg(state.quaternion_wxyz, state.reference_quaternion_wxyz),
+                     state.power_w])
 
 
 class TelemetryHistory:
@@ -62,7 +64,7 @@ class TelemetryHistory:
         if state.time_s == self._last_t:
             return False
         row = state_row(state)
-        if not np.all(np.isfinite(row)):
+        if not np.all(np.isfinite(row[:OPTIONAL])):
             return False
         self._data[self._n % self._data.shape[0]] = row
         self._n += 1

@@ -112,7 +112,7 @@ class Panels:
         self.params_panel = ParamsPanel(self, order=7)
         self.plot_panel = gui.add_panel()
         with self.plot_panel.add_tab("Live plots", viser.Icon.CHART_LINE):
-            self.plots = LivePlots(gui, station.params)
+            self.plots = LivePlots(gui, station.params, station.history.window_s)
         self.help = HelpPanel(self, self.plot_panel.add_tab("Help", viser.Icon.HELP))
         self.plot_panel.dock_right()
         self.plot_panel.set_width(PLOT_PANEL_PX)

@@ -1,5 +1,6 @@
 """Live uPlot charts a pilot reads: position and attitude (reference dashed), rotor thrusts and servo
-angles on separate charts against their limits, tracking error. Each update sends the whole window
+angles on separate charts against their limits (the thrust chart also the electrical power), tracking
+error. Each update sends the whole window
 (viser's uPlot takes the full data tuple).
 
 Each chart's value axis spans at least `MIN_SPAN` (hover noise of ±0.05° then looks like noise, not
@@ -24,8 +25,9 @@ RED, GREEN, BLUE = "#e03131", "#2f9e44", "#1971c2"
 VANE_THETA, VANE_DELTA = "#d6480f", "#1864ab"
 ROTOR_1, ROTOR_2 = "#f59f00", "#7048e8"
 GREY = "#868e96"
+POWER = "#0c8599"  # teal: not an axis or an actuator colour
 STALE_PREFIX = "STALE (link lost): "
-MIN_SPAN = {"m": 0.2, "deg": 4.0, "mm": 20.0, "err_deg": 2.0}
+MIN_SPAN = {"m": 0.2, "deg": 4.0, "mm": 20.0, "err_deg": 2.0, "W": 100.0}
 
 
 def _series(label: str, color: str, dash: bool = False, scale: str = "y", width: float = 1.0) -> dict:
@@ -58,11 +60,14 @@ def padded_range(values: np.ndarray, min_span: float) -> tuple[float, float]:
 class LivePlots:
     """The five charts in the current GUI container; `update(history)` pushes the window."""
 
-    def __init__(self, gui: viser.GuiApi, params: AirframeParams, height_px: int = 165) -> None:
+    def __init__(self, gui: viser.GuiApi, params: AirframeParams, window_s: float, height_px: int = 165) -> None:
         self.servo_limit_deg = lim = math.degrees(params.surfaces.servo_limit_rad)
         self.thrust_max_n = params.rotors.thrust_max_n
         empty = np.zeros(2)
-        x_scale = {"time": False, "auto": True}
+        # A fixed x range (seconds before now): with an auto x scale, viser's client re-derives the x range
+        # from saved relative bounds when the scales change (a new y range), gets [0, 1] or nothing, and
+        # the chart stays blank.
+        x_scale = {"time": False, "auto": False, "range": (-window_s, 0.0)}
         common = {"height": height_px, "legend": {"show": True, "live": True},
                   "cursor": {"show": True, "x": True, "y": False, "points": {"show": False}}}
         self.titles: dict[str, str] = {}
@@ -85,11 +90,13 @@ class LivePlots:
              _series("pitch ref", GREEN, True, "deg"), _series("yaw ref", BLUE, True, "deg")),
             {"deg": {"auto": False, "range": (-2.0, 2.0)}}, ({"scale": "deg", "label": "deg", "size": 44},))
         self.thrust = chart(
-            "thrust", f"Rotor thrust (N), limit {self.thrust_max_n:.0f} N", 4,
+            "thrust", f"Rotor thrust (N, left; limit {self.thrust_max_n:.0f} N), electrical power (W, right)", 5,
             (_series("f1 upper rotor", ROTOR_1, scale="N"), _series("f2 lower rotor", ROTOR_2, scale="N"),
-             _series(f"max {self.thrust_max_n:.0f} N", GREY, True, "N")),
-            {"N": {"auto": False, "range": (0.0, self.thrust_max_n * 1.05)}},
-            ({"scale": "N", "label": "N", "size": 44},))
+             _series(f"max {self.thrust_max_n:.0f} N", GREY, True, "N"), _series("power (W)", POWER, scale="W")),
+            {"N": {"auto": False, "range": (0.0, self.thrust_max_n * 1.05)},
+             "W": {"auto": False, "range": (0.0, MIN_SPAN["W"])}},
+            ({"scale": "N", "label": "N", "size": 44},
+             {"scale": "W", "label": "W", "side": 1, "size": 44, "grid": {"show": False}}))
         self.servos = chart(
             "servos", f"Servo angles (deg), limit ±{lim:.0f}°", 7,
             (_series("θ1 upper vane", VANE_THETA, scale="deg"), _series("θ2 lower vane", VANE_THETA, True, "deg"),
@@ -145,7 +152,9 @@ class LivePlots:
         self._fit("error", self.error, "err_deg", "err_deg", err[1], floor_zero=True)
         self.position.data = (t, *pos)
         self.attitude.data = (t, *att)
-        self.thrust.data = (t, *cols("f1", "f2"), self.thrust_max_n * ones)
+        power = rows[:, INDEX["power_w"]]
+        self._fit("thrust", self.thrust, "W", "W", power, floor_zero=True)
+        self.thrust.data = (t, *cols("f1", "f2"), self.thrust_max_n * ones, power)
         self.servos.data = (t, *cols("theta1", "theta2", "delta1", "delta2"),
                             self.servo_limit_deg * ones, -self.servo_limit_deg * ones)
         self.error.data = (t, *err)

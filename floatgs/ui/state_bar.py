@@ -143,11 +143,13 @@ def chips(status: StationStatus, control: str) -> list[Chip]:
     v, pct = st.battery_v, 100.0 * st.battery_soc
     if math.isfinite(v) or math.isfinite(pct):
         btext = " · ".join(t for t in (f"{v:.1f} V" if math.isfinite(v) else "",
-                                       f"{pct:.0f} %" if math.isfinite(pct) else "– %") if t)
+                                       f"{pct:.0f} %" if math.isfinite(pct) else "– %",
+                                       f"{st.power_w:.0f} W" if math.isfinite(st.power_w) else "") if t)
         blevel = ("alarm" if pct < BATTERY_ALARM_PCT else "warn" if pct < BATTERY_WARN_PCT else "ok") \
             if math.isfinite(pct) else "info"
-        out.append(Chip("battery", "battery", btext, vlevel(blevel), "Battery voltage and charge left as the "
-                        f"vehicle reports them; orange below {BATTERY_WARN_PCT:.0f} %, red below "
+        out.append(Chip("battery", "battery", btext, vlevel(blevel), "Battery voltage, charge left and the "
+                        "electrical power drawn, as the vehicle reports them; orange below "
+                        f"{BATTERY_WARN_PCT:.0f} %, red below "
                         f"{BATTERY_ALARM_PCT:.0f} %."))
     else:
         out.append(Chip("battery", "battery", "not reported", "idle", "This vehicle reports no battery."))
