@@ -115,7 +115,8 @@ class Waypoint:
 
     @property
     def rpy_rad(self) -> Vec3:
-        return tuple(math.radians(a) for a in self.rpy_deg)  # type: ignore[return-value]
+        roll, pitch, yaw = self.rpy_deg
+        return (math.radians(roll), math.radians(pitch), math.radians(yaw))
 
 
 # --- per-scene parameters -------------------------------------------------------------------------
@@ -349,23 +350,23 @@ def load_scene(name_or_path: str | Path) -> SceneSpec:
     pcls, ccls = KINDS[header.kind]
     if header.kind not in table:
         raise ConfigError(src, header.kind, "missing table")
-    params = load_section(pcls, _table(table, header.kind, src), src, header.kind)
-    criteria = load_section(ccls, _table(table, "criteria", src), src, "criteria")
+    params: Any = load_section(pcls, _table(table, header.kind, src), src, header.kind)  # the kind's own
+    criteria: Any = load_section(ccls, _table(table, "criteria", src), src, "criteria")
     waypoints = tuple(load_section(Waypoint, w, src, f"waypoint[{i}]")
                       for i, w in enumerate(_array(table, "waypoint", src, required=True)))
     check_waypoints(waypoints, header, src)
     geometry: list[Box | Cylinder] = []
     for i, b in enumerate(_array(table, "box", src)):
-        e = load_section(_BoxEntry, b, src, f"box[{i}]")
-        geometry.append(Box(e.name, e.center_m, e.size_m, _rad3(e.rpy_deg), e.color_rgb))
+        box = load_section(_BoxEntry, b, src, f"box[{i}]")
+        geometry.append(Box(box.name, box.center_m, box.size_m, _rad3(box.rpy_deg), box.color_rgb))
     for i, c in enumerate(_array(table, "cylinder", src)):
-        e = load_section(_CylinderEntry, c, src, f"cylinder[{i}]")
-        geometry.append(Cylinder(e.name, e.center_m, e.radius_m, e.height_m, e.color_rgb))
+        cyl = load_section(_CylinderEntry, c, src, f"cylinder[{i}]")
+        geometry.append(Cylinder(cyl.name, cyl.center_m, cyl.radius_m, cyl.height_m, cyl.color_rgb))
     for key in table:
         if key not in ("scene", "criteria", "waypoint", "box", "cylinder", header.kind):
             raise ConfigError(src, key, "unknown table")
     if header.kind == "gap":
-        geometry = gap_wall_boxes(params) + geometry
+        geometry = [*gap_wall_boxes(params), *geometry]
     elif header.kind == "curtain":
         geometry.append(curtain_rail_box(params))
     return SceneSpec(header.name, header.title, src, header.start_position_m, header.workspace_min_m,

@@ -44,10 +44,10 @@ class FlightMode(StrEnum):
         return aliases[text]
 
 
-def finite_float(name: str, value: object) -> float:
-    """`value` as a finite float, or ValueError naming `name`."""
+def finite_float(name: str, value: Any) -> float:
+    """`value` (whatever a user or a file gave) as a finite float, or ValueError naming `name`."""
     try:
-        v = float(value)  # type: ignore[arg-type]
+        v = float(value)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name}: expected a number, got {value!r}") from exc
     if not math.isfinite(v):

@@ -42,7 +42,8 @@ def _parse_goto(text: str) -> tuple[float, float, float]:
         raise ValueError(f"--goto: expected X,Y,Z in metres, got {text!r}") from exc
     if len(xyz) != 3 or not all(math.isfinite(v) for v in xyz):
         raise ValueError(f"--goto: expected three finite numbers X,Y,Z, got {text!r}")
-    return xyz  # type: ignore[return-value]
+    x, y, z = xyz
+    return (x, y, z)
 
 
 def _connect(args: argparse.Namespace) -> Any:

@@ -52,6 +52,7 @@ class ViserClient:
 
         import viser
         from websockets.sync.client import connect
+        from websockets.typing import Subprotocol
 
         parts = urlsplit(url)
         query = parts.query
@@ -60,7 +61,7 @@ class ViserClient:
         ws_url = urlunsplit(("wss" if parts.scheme == "https" else "ws", parts.netloc, parts.path or "/", query, ""))
         # A browser sends its page's origin; so does this client unless told another.
         headers = {"Origin": origin or f"{'https' if parts.scheme == 'https' else 'http'}://{parts.netloc}"}
-        self._ws = connect(ws_url, subprotocols=[f"viser-v{viser.__version__}"],  # type: ignore[list-item]
+        self._ws = connect(ws_url, subprotocols=[Subprotocol(f"viser-v{viser.__version__}")],
                            additional_headers=headers, open_timeout=timeout_s, max_size=None,
                            compression=None)
         self._lock = threading.Lock()
