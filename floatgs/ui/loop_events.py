@@ -21,6 +21,8 @@ from typing import Any
 
 import viser
 
+from floatgs.ui import viser_shim
+
 
 class LoopBoundEvent(asyncio.Event):
     """An `asyncio.Event` that only its own loop sets; `set()` from any other thread is a no-op (the
@@ -50,11 +52,9 @@ def _bind(buffer: Any, loop: asyncio.AbstractEventLoop) -> None:
 def bind_events_to_loop(server: viser.ViserServer) -> None:
     """From now on, every connecting browser's buffer (and, at the first one, the broadcast buffer:
     nothing waits on it before a browser's producers start) has a `LoopBoundEvent`."""
-    websock = server._websock_server
-
     def on_connect(connection: Any) -> None:  # runs on the loop thread, before the producers start
         loop = asyncio.get_running_loop()
-        _bind(websock._broadcast_buffer, loop)
+        _bind(viser_shim.broadcast_buffer(server), loop)
         _bind(connection.get_message_buffer(), loop)
 
-    websock.on_client_connect(on_connect)
+    viser_shim.on_socket_connect(server, on_connect)

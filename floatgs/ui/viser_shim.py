@@ -5,11 +5,14 @@ The rest of `floatgs.ui` uses viser's public handles only. What is here, and why
   other browsers), none to drop a message handler, none to find a widget by the id a message names and
   none to answer one client with a message: `MessageFilter` needs all four, so they reach into viser's
   server here, and only here;
+- viser's message buffers set their asyncio events from any thread (`floatgs.ui.loop_events` binds
+  them to the loop): that needs the broadcast buffer and a connect hook that runs before a browser's
+  message producers start;
 - the message classes, and the literal types of a hotkey and its modifier, live in `viser._messages`,
   and the one type every widget with a value (inputs and buttons) shares is `_GuiInputHandle`;
 - viser declares a widget's `value` setter after another method, which type checkers read as a
   read-only property: `set_value` is the one assignment the checker is told to trust.
-tests/test_ui_security.py exercises each of these against the installed viser.
+tests/test_ui_security.py and tests/test_loop_events.py exercise each of these against the installed viser.
 """
 
 from __future__ import annotations
@@ -47,6 +50,16 @@ def wrap_client_messages(connection: Any, wrap: Callable[[Handler], Handler]) ->
 def on_connect_first(server: viser.ViserServer, callback: Callable[[Any], Coroutine[Any, Any, None]]) -> None:
     """Call `callback(connection)` for a new client before viser's own connect callbacks (and ours)."""
     server._websock_server._client_connect_cb.insert(0, callback)
+
+
+def on_socket_connect(server: viser.ViserServer, callback: Callable[[Any], None]) -> None:
+    """Call `callback(connection)` on the event loop as each browser connects, before its producers start."""
+    server._websock_server.on_client_connect(callback)
+
+
+def broadcast_buffer(server: viser.ViserServer) -> Any:
+    """viser's buffer of the messages every browser is sent."""
+    return server._websock_server._broadcast_buffer
 
 
 def live_socket(server: viser.ViserServer, client_id: int) -> Any:
