@@ -258,8 +258,9 @@ class FlightActions(Protocol):
 
 @runtime_checkable
 class LinkStatus(Protocol):
-    """A vehicle behind a link: its health as a dict (connected, heartbeat_age_s, packet_loss_pct, autopilot,
-    autopilot_mode, components, vehicles, status_history, message_rates_hz, unhealthy_sensors, battery, ...)."""
+    """A vehicle behind a link: its health as a dict (connected, heartbeat_age_s, packet_loss_pct, bad_packets,
+    autopilot, autopilot_mode, components, vehicles, status_history, message_rates_hz, unhealthy_sensors,
+    battery, ...)."""
 
     def link_status(self) -> dict[str, Any]: ...
 

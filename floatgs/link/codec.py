@@ -119,6 +119,7 @@ class Endpoint:
         self.peer: tuple[str, int] | None = None
         self.stray = 0  # messages from a sender that is not our peer (dropped)
         self.stray_vehicles: dict[int, tuple[int, int]] = {}  # system id → (autopilot, type): stray vehicles heard
+        self._senders: dict[int, tuple[str, int]] = {}  # id of a message of the last receive() → its UDP sender
         if self.one_peer and not self.conn.udp_server:
             host, port = self.conn.destination_addr
             self.peer = (socket.gethostbyname(host), int(port))
@@ -137,6 +138,10 @@ class Endpoint:
                     self.mav.srcComponent = own
             if self.tlog is not None:
                 self.tlog.write(msg.get_msgbuf())
+
+    def sender_of(self, msg: Any) -> tuple[str, int] | None:
+        """The UDP address a message of the latest `receive()` came from (None off UDP)."""
+        return self._senders.get(id(msg))
 
     def lock_peer(self, addr: tuple[str, int] | None) -> None:
         """A one-peer udpin port: talk to `addr` only from now on (None: nobody until the next lock)."""
@@ -157,6 +162,7 @@ class Endpoint:
         never spans datagrams, so a truncated datagram cannot splice into the next one.
         """
         out: list[Any] = []
+        self._senders = {}
         if self._udp:
             for _ in range(1000):
                 got = self._recv_datagram()
@@ -180,7 +186,7 @@ class Endpoint:
                                 and len(self.stray_vehicles) < 32):  # a flight controller (not GCS, companion, ...)
                             self.stray_vehicles[msg.get_srcSystem()] = (msg.autopilot, msg.type)
                         continue
-                    msg._floatgs_peer = addr
+                    self._senders[id(msg)] = addr
                     self._accept(msg, out)
             return out
         before = self.mav.total_bytes_received

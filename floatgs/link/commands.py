@@ -128,7 +128,6 @@ def connect_report(url: str, seconds: float, signing_passphrase: str | None = No
         now = time.monotonic()
         status = v.link_status()
         st = v.state()
-        ep = v._endpoint
         rates = d.rates.rates_hz(now)
         age = status["heartbeat_age_s"]
         report = {
@@ -140,7 +139,7 @@ def connect_report(url: str, seconds: float, signing_passphrase: str | None = No
             "heartbeat_age_s": round(age, 3) if math.isfinite(age) else None,
             "heartbeat_hz": rates.get("HEARTBEAT", 0.0), "message_rates_hz": rates,
             "messages_received": sum(d.rates.counts.values()), "messages_ignored": d.ignored,
-            "bad_packets": ep.bad_packets if ep else 0, "packet_loss_pct": round(status["packet_loss_pct"], 2),
+            "bad_packets": status["bad_packets"], "packet_loss_pct": round(status["packet_loss_pct"], 2),
             "position_enu_m": [round(x, 3) for x in st.position_m] if d.have_position else None,
             "velocity_enu_m_s": [round(x, 3) for x in st.velocity_m_s] if d.have_position else None,
             "attitude_rpy_deg": [round(math.degrees(a), 2) for a in st.rpy_rad] if d.have_attitude else None,

@@ -104,6 +104,8 @@ class MavlinkVehicle(FlightCommands):
             status = dict(self._status)
             status["message"], status["connected"] = self._message, self._connected
         status["heartbeat_age_s"] = time.monotonic() - self.decoder.last_heartbeat_s
+        ep = self._endpoint
+        status["bad_packets"] = ep.bad_packets if ep is not None else 0
         if self._io_dead():
             status["connected"], status["message"] = False, self._dead_message()
         elif self._stale():
@@ -348,10 +350,10 @@ class MavlinkVehicle(FlightCommands):
         src = (msg.get_srcSystem(), msg.get_srcComponent())
         from_fc = d.handle(msg)
         if had_target is None and d.target is not None:  # just found the vehicle: talk to it alone
-            ep.lock_peer(getattr(msg, "_floatgs_peer", None))
+            ep.lock_peer(ep.sender_of(msg))
             self._request_streams(ep)
         elif had_target is not None and d.target == src and ep.one_peer and ep.peer is None:
-            ep.lock_peer(getattr(msg, "_floatgs_peer", None))  # re-found after the port was reopened
+            ep.lock_peer(ep.sender_of(msg))  # re-found after the port was reopened
         mtype = msg.get_type()
         if mtype == "COMMAND_ACK" and (from_fc or src == d.float_target):
             self.commands.on_ack(msg, src)
