@@ -14,10 +14,10 @@ from floatgs.scene import SCENES_DIR, Box, Cylinder, list_scenes, load_scene
 
 
 def test_list_and_load_all_scenes():
-    assert list_scenes() == ["curtain", "gap", "watering"]
+    assert list_scenes() == ["curtain", "gap", "obstacles", "watering"]
     for name in list_scenes():
         spec = load_scene(name)
-        assert spec.name == name and spec.kind == name
+        assert spec.name == name and spec.kind == ("static" if name == "obstacles" else name)
         assert spec.source.endswith(f"{name}.toml")
         assert spec.waypoints and spec.geometry
         assert all(isinstance(g, Box | Cylinder) for g in spec.geometry)

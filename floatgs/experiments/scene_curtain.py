@@ -29,6 +29,7 @@ from floatgs.airframe.wake import hexarotor_jets, plane_flux, tilted_quad_jets
 from floatgs.constants import GRAVITY_M_S2
 from floatgs.control.trajectories import Hold
 from floatgs.control.waypoints import WaypointPath
+from floatgs.experiments.scene_output import scene_plot
 from floatgs.experiments.tracking import Progress, fly, with_power
 from floatgs.scene import SceneSpec, load_scene
 from floatgs.sim.scenes.curtain import CurtainWorld
@@ -193,11 +194,7 @@ def run_curtain(config: CurtainConfig = CurtainConfig()) -> dict[str, Any]:
         crit = spec.criteria
         result["passed"] = bool(result["pull_m"] >= crit.min_pull_m and (result["hooked"] or not crit.require_hooked))
     if config.out_dir:
-        from floatgs.experiments.scene_plots import plot_curtain
-
-        out = Path(config.out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        result["png"] = str(plot_curtain(spec, mission, station, result, out / f"curtain_{config.vehicle}.png"))
+        result["png"] = scene_plot(spec, config.out_dir, f"curtain_{config.vehicle}.png", mission, station, result)
     return result
 
 

@@ -9,13 +9,13 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from floatgs.airframe.realism import load_realism
 from floatgs.control.waypoints import WaypointPath
+from floatgs.experiments.scene_output import scene_plot
 from floatgs.experiments.tracking import Progress, TrackingLog, fly, rmse, with_power
 from floatgs.scene import SceneSpec, load_scene
 from floatgs.sim.scenes.gap import GapWorld
@@ -73,9 +73,5 @@ def run_gap(config: GapConfig = GapConfig()) -> dict[str, Any]:
     result["passed"] = bool(ok) if config.mode == "fa" else bool(
         result["penetrations"] > 0 or not result["traversed"])
     if config.out_dir:
-        from floatgs.experiments.scene_plots import plot_gap
-
-        out = Path(config.out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        result["png"] = str(plot_gap(spec, log, result, out / f"gap_{config.mode}.png"))
+        result["png"] = scene_plot(spec, config.out_dir, f"gap_{config.mode}.png", log, result)
     return result

@@ -218,3 +218,19 @@ def plot_watering(spec: SceneSpec, log: TrackingLog, world: Any, drops: np.ndarr
     if not math.isfinite(metrics["in_pot_fraction"]):
         ax.text(0.5, 0.5, "no water landed", transform=ax.transAxes)
     return _save(fig, path)
+
+
+def plot_static(spec: SceneSpec, log: TrackingLog, metrics: dict[str, Any], path: str | Path) -> Path:
+    """An obstacle course: top and side view of the path among the obstacles, tracking error and tilt."""
+    fig = plt.figure(figsize=(13, 8))
+    gs = fig.add_gridspec(2, 2)
+    path_views(fig, (gs[0, 0], gs[0, 1]), spec, log)
+    ax = fig.add_subplot(gs[1, :])
+    ax.plot(log.t, 100 * np.linalg.norm(log.pos_error, axis=1), label="position error [cm]")
+    ax.plot(log.t, log.tilt_deg, label="tilt [deg]")
+    ax.set_xlabel("t [s]")
+    ax.set_title(f"{spec.title}: passed {metrics['passed']}, penetrations {metrics['penetrations']}, "
+                 f"min clearance {100 * metrics['min_clearance_m']:.1f} cm ({metrics['closest_obstacle']}), "
+                 f"final error {100 * metrics['final_error_m']:.1f} cm")
+    ax.legend(fontsize=8)
+    return _save(fig, path)

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -16,6 +15,7 @@ import numpy as np
 from floatgs.airframe.params import load_airframe
 from floatgs.airframe.realism import load_realism
 from floatgs.control.waypoints import WaypointPath
+from floatgs.experiments.scene_output import scene_plot
 from floatgs.experiments.tracking import Progress, fly, rmse, with_power
 from floatgs.scene import load_scene
 from floatgs.sim.scenes import scene_airframe
@@ -76,10 +76,6 @@ def run_watering(config: WateringConfig = WateringConfig()) -> dict[str, Any]:
     result["passed"] = bool(result["in_pot_fraction"] >= crit.min_in_pot_fraction
                             and result["pos_err_rmse_m"] <= crit.max_pos_err_rmse_m and result["poured_kg"] > 0)
     if config.out_dir:
-        from floatgs.experiments.scene_plots import plot_watering
-
-        out = Path(config.out_dir)
-        out.mkdir(parents=True, exist_ok=True)
         mid = shots[len(shots) // 2] if shots else None
-        result["png"] = str(plot_watering(spec, log, world, mid, result, out / "watering.png"))
+        result["png"] = scene_plot(spec, config.out_dir, "watering.png", log, world, mid, result)
     return result

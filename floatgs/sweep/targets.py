@@ -19,15 +19,14 @@ from collections.abc import Callable
 from typing import Any
 
 from floatgs.config import ConfigError, construct, convert_value
+from floatgs.scene_kinds import KINDS
 from floatgs.sweep.gains import apply_gain, check_gains, is_gain
 
 TARGETS: dict[str, str] = {
     "experiment.figure8": "floatgs.experiments.figure8:run_figure8",
     "experiment.attitude": "floatgs.experiments.attitude:run_attitude",
     "experiment.tilted_hover": "floatgs.experiments.hover:run_tilted_hover",
-    "scene.gap": "floatgs.experiments.scene_gap:run_gap",
-    "scene.curtain": "floatgs.experiments.scene_curtain:run_curtain",
-    "scene.watering": "floatgs.experiments.scene_watering:run_watering",
+    **{f"scene.{kind.name}": kind.runner for kind in KINDS.values()},  # the scene kinds' mission runners
 }
 RESERVED = ("out_dir", "progress")  # the sweep's, not a flight's: no artefacts, no per-flight bars
 

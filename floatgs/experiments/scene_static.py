@@ -1,0 +1,77 @@
+"""A static obstacle course (`kind = "static"`): fly the scene file's waypoints among its boxes and
+cylinders, each leg in its own flight mode (or all in `mode` when given).
+
+Passed: no more contact points with an obstacle at distance < 0 than the criteria allow, and the
+drone ends within `final_tolerance_m` of the last waypoint, upright.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from floatgs.airframe.realism import load_realism
+from floatgs.control.waypoints import WaypointPath
+from floatgs.experiments.scene_output import scene_plot
+from floatgs.experiments.tracking import Progress, fly, rmse, with_power
+from floatgs.scene import load_scene
+from floatgs.scene_parts import MODES
+from floatgs.sim.scenes.static import StaticWorld
+from floatgs.sim.simulation import SimConfig, Simulation
+
+MAX_TILT_DEG = 60.0  # beyond this at the end the drone has tumbled
+
+
+@dataclass(frozen=True)
+class StaticConfig:
+    scene: str = "obstacles"  # name or path of a scene file of kind "static"
+    mode: str = ""  # "fa" or "ua" for every leg; "": each waypoint's own mode
+    seed: int = 0
+    realism: str = "ideal"  # the plant's realism profile: "ideal", "hardware" or a TOML
+    out_dir: str | None = None
+    progress: bool = False
+
+    def __post_init__(self) -> None:
+        if self.mode not in ("", *MODES):
+            raise ValueError(f"mode: must be one of {', '.join(MODES)} or empty, got {self.mode!r}")
+
+
+def run_static(config: StaticConfig = StaticConfig()) -> dict[str, Any]:
+    """Fly the course; returns passed, penetrations, min_clearance_m, final_error_m and tracking figures."""
+    spec = load_scene(config.scene)
+    if spec.kind != "static":
+        raise ValueError(f"scene: {spec.name!r} is a {spec.kind} scene, not a static obstacle course")
+    traj = WaypointPath(spec.waypoints, mode=config.mode or None)
+    wall0 = time.perf_counter()
+    sim_config = SimConfig(seed=config.seed, realism=load_realism(config.realism))
+    with Simulation(config=sim_config, start_position=spec.start_position_m) as sim:
+        world = StaticWorld(sim, spec)
+        log = fly(sim, traj, world=world, progress=Progress(traj.duration_s, config.progress, label=spec.name))
+    wall = time.perf_counter() - wall0
+    final_error = math.dist(log.p[-1], spec.waypoints[-1].position_m)
+    crit = spec.criteria
+    result: dict[str, Any] = {
+        "scene": spec.name, "kind": "static", "mode": config.mode or "per waypoint", "seed": config.seed,
+        "realism": config.realism,
+        "penetrations": int(world.penetrations),
+        "contact_ticks": int(world.contact_ticks),
+        "max_penetration_depth_m": float(world.max_depth_m),
+        "touched": ", ".join(sorted(world.touched)),
+        "min_clearance_m": float(world.min_clearance_m),
+        "closest_obstacle": world.closest,
+        "final_error_m": final_error,
+        "max_tilt_deg": float(np.max(log.tilt_deg)),
+        "pos_err_rmse_m": rmse(log.pos_error),
+        "pos_err_max_m": float(np.max(np.linalg.norm(log.pos_error, axis=1))),
+        "sim_s": float(traj.duration_s), "wall_s": wall, "flight_wall_s": log.wall_s,
+        "flight_cpu_s": log.cpu_s, **with_power(log, sim.plant).power,
+    }
+    result["reached"] = bool(final_error <= crit.final_tolerance_m and float(log.tilt_deg[-1]) < MAX_TILT_DEG)
+    result["passed"] = bool(result["reached"] and result["penetrations"] <= crit.max_penetrations)
+    if config.out_dir:
+        result["png"] = scene_plot(spec, config.out_dir, f"{spec.name}.png", log, result)
+    return result

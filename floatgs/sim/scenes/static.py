@@ -1,0 +1,46 @@
+"""A static obstacle course: every box and cylinder of the scene a static body; contacts and the
+closest approach to each obstacle per control tick."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import pybullet as p
+
+from floatgs.scene import SceneSpec
+from floatgs.sim.scenes.base import SceneWorld, add_static_geometry
+
+NEAR_M = 0.3  # the clearance is tracked while the hull is this close to an obstacle
+
+
+class StaticWorld(SceneWorld):
+    def __init__(self, sim: Any, spec: SceneSpec) -> None:
+        super().__init__(sim, spec)
+        self.bodies = add_static_geometry(sim.client, spec.geometry)
+        self.names = {body: name for name, body in self.bodies.items()}
+        self.reset()
+
+    def reset(self) -> None:
+        self.penetrations = 0
+        self.contact_ticks = 0
+        self.max_depth_m = 0.0
+        self.min_clearance_m = float("inf")
+        self.closest = ""  # the obstacle of the closest approach
+        self.touched: set[str] = set()
+
+    def update(self, sim: Any, mission: Any, t_mission: float | None) -> None:
+        """Count contact points with an obstacle at distance < 0 (penetrations); track the closest approach."""
+        cid = sim.client
+        neg = [pt for pt in p.getContactPoints(bodyA=sim.body, physicsClientId=cid)
+               if pt[2] in self.names and pt[8] < 0.0]
+        if neg:
+            self.penetrations += len(neg)
+            self.contact_ticks += 1
+            self.max_depth_m = max(self.max_depth_m, -min(pt[8] for pt in neg))
+            self.touched.update(self.names[pt[2]] for pt in neg)
+        for body, name in self.names.items():
+            pts = p.getClosestPoints(sim.body, body, NEAR_M, physicsClientId=cid)
+            if pts:
+                d = min(pt[8] for pt in pts)
+                if d < self.min_clearance_m:
+                    self.min_clearance_m, self.closest = d, name
