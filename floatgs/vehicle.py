@@ -330,7 +330,8 @@ class SceneSnapshots(Protocol):
 
     def scene_snapshot(self) -> dict[str, np.ndarray]:
         """Copies taken in the vehicle's loop, world metres: `cloth_vertices` (N×3) with `cloth_faces`
-        (M×3 vertex indices), `water_drops` (K×3); absent keys: not in this scene."""
+        (M×3 vertex indices) and `cloth_color_rgb` (3, 0..1), `water_drops` (K×3); absent keys: not in
+        this scene."""
 
 
 @dataclass(frozen=True)

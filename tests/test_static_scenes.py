@@ -151,3 +151,24 @@ def test_a_static_scene_is_refused_by_another_kinds_runner():
         run_static(StaticConfig(scene="gap"))
     with pytest.raises(ValueError, match="mode"):
         StaticConfig(mode="sideways")
+
+
+def test_the_curtain_is_drawn_in_its_cloth_colour(tmp_path):
+    import viser
+
+    from floatgs.sim.vehicle import SimulatedVehicle
+    from floatgs.ui.browser import free_port
+    from floatgs.ui.scene_view import SceneView
+
+    path = tmp_path / "green_curtain.toml"
+    path.write_text((SCENES_DIR / "curtain.toml").read_text().replace(
+        "cloth_color_rgb = [0.75, 0.25, 0.3]", "cloth_color_rgb = [0.1, 0.8, 0.2]"))
+    vehicle = SimulatedVehicle(scene=load_scene(path))
+    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+    try:
+        view = SceneView(server.scene)
+        view.update_snapshot(vehicle.scene_snapshot())
+        assert tuple(view.cloth.color) == (25, 204, 51)
+    finally:
+        server.stop()
+        vehicle.close()

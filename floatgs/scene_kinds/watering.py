@@ -7,7 +7,7 @@ from dataclasses import dataclass
 
 from floatgs.airframe.params import AirframeParams
 from floatgs.config import require_positive, require_within
-from floatgs.scene_parts import MAX_SIZE_M, WORLD_LIMIT_M, BenchCase, SceneKind, Vec3
+from floatgs.scene_parts import MAX_SIZE_M, WORLD_LIMIT_M, BenchCase, Cylinder, SceneKind, Vec3, check_color
 
 
 @dataclass(frozen=True)
@@ -27,6 +27,7 @@ class WateringParams:
     pot_center_m: Vec3  # centre of the pot's top (soil)
     pot_radius_m: float
     pot_height_m: float
+    pot_color_rgb: Vec3
 
     def validate(self) -> None:
         require_positive(can_mass_kg=self.can_mass_kg, water_kg=self.water_kg, can_radius_m=self.can_radius_m,
@@ -42,12 +43,20 @@ class WateringParams:
         require_within(-1.0, 1.0, can_center_body_m=self.can_center_body_m, spout_body_m=self.spout_body_m)
         require_within(-WORLD_LIMIT_M, WORLD_LIMIT_M, pot_center_m=self.pot_center_m)
         require_within(0.0, MAX_SIZE_M, pot_radius_m=self.pot_radius_m, pot_height_m=self.pot_height_m)
+        check_color(self.pot_color_rgb, "pot_color_rgb")
 
 
 @dataclass(frozen=True)
 class WateringCriteria:
     min_in_pot_fraction: float
     max_pos_err_rmse_m: float
+
+
+def watering_pot(w: WateringParams) -> list[Cylinder]:
+    """The pot: an upright cylinder `pot_height_m` tall below its top (the soil) at `pot_center_m`."""
+    top = w.pot_center_m
+    return [Cylinder("pot", (top[0], top[1], top[2] - 0.5 * w.pot_height_m), w.pot_radius_m, w.pot_height_m,
+                     w.pot_color_rgb)]
 
 
 def with_can(w: WateringParams, params: AirframeParams) -> AirframeParams:
@@ -57,7 +66,7 @@ def with_can(w: WateringParams, params: AirframeParams) -> AirframeParams:
 
 
 KIND = SceneKind(
-    name="watering", params=WateringParams, criteria=WateringCriteria, payload=with_can,
+    name="watering", params=WateringParams, criteria=WateringCriteria, geometry=watering_pot, payload=with_can,
     world="floatgs.sim.scenes.watering:WateringWorld",
     runner="floatgs.experiments.scene_watering:run_watering",
     config="floatgs.experiments.scene_watering:WateringConfig",

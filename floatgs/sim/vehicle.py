@@ -226,7 +226,8 @@ class SimulatedVehicle:
         return CommandResult(True, "reset")
 
     def scene_snapshot(self) -> dict[str, Any]:
-        """The scene's moving things (numpy copies taken in the loop): cloth_vertices, cloth_faces, water_drops."""
+        """The scene's moving things (numpy copies taken in the loop): cloth_vertices, cloth_faces,
+        cloth_color_rgb, water_drops."""
         with self._lock:
             snap = self._scene_snapshot
         return {k: v.copy() for k, v in snap.items()}

@@ -108,7 +108,8 @@ class SceneView:
 
     # -- moving things ---------------------------------------------------------------------------
     def update_snapshot(self, snap: dict[str, np.ndarray] | None) -> None:
-        """Cloth vertices (deformed live) and water drops from `vehicle.scene_snapshot()`."""
+        """Cloth vertices (deformed live, in the scene's cloth colour) and water drops from
+        `vehicle.scene_snapshot()`."""
         if not snap:
             return
         verts, faces = snap.get("cloth_vertices"), snap.get("cloth_faces")
@@ -118,7 +119,8 @@ class SceneView:
                 if self.cloth is not None:
                     self.cloth.remove()
                 self.cloth = self.scene.add_mesh_simple("/world/cloth", verts, np.asarray(faces, np.uint32),
-                                                        color=(190, 120, 200), side="double", flat_shading=False)
+                                                        color=_rgb(snap["cloth_color_rgb"]), side="double",
+                                                        flat_shading=False)
                 self.cloth_faces_n = len(faces)
             else:
                 self.cloth.vertices = verts

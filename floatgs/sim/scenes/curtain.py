@@ -137,6 +137,7 @@ class CurtainWorld(SceneWorld):
         for k in range(c.nodes_y):  # the top row hangs on the rail
             p.createSoftBodyAnchor(self.cloth, k, -1, -1, physicsClientId=cc)
         self.areas = node_areas(c)
+        self.color_rgb = np.asarray(c.cloth_color_rgb, dtype=float)
         self.rho = sim.plant.rotors.air_density_kg_m3
         self.wake_on = wake
         self.jets: list[Jet] = []
@@ -263,7 +264,7 @@ class CurtainWorld(SceneWorld):
         self.anchors = []
 
     def snapshot(self) -> dict[str, np.ndarray]:
-        return {"cloth_vertices": self.positions.copy(), "cloth_faces": self.faces}
+        return {"cloth_vertices": self.positions.copy(), "cloth_faces": self.faces, "cloth_color_rgb": self.color_rgb}
 
     def reset(self) -> None:
         self.release(self.sim)
