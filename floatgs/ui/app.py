@@ -9,7 +9,6 @@ the command imports the simulation or the link).
 
 from __future__ import annotations
 
-import base64
 import contextlib
 import ctypes
 import io
@@ -26,7 +25,6 @@ from viser.theme import TitlebarConfig, TitlebarImage
 from floatgs.airframe.geometry import standing_height_m
 from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.control.tilt import TiltLimiter
-from floatgs.resources import data_dir
 from floatgs.scene import EMPTY_SCENE, SceneSpec, list_scenes, load_scene
 from floatgs.ui.drone_view import DroneView
 from floatgs.ui.history import TelemetryHistory
@@ -40,6 +38,7 @@ from floatgs.ui.recording import Recorder
 from floatgs.ui.scene_view import SceneView
 from floatgs.ui.security import Access, HandshakeGate, Role, drop_share_handlers, gated_server
 from floatgs.ui.text import inert
+from floatgs.ui.web_assets import serve_web_assets
 from floatgs.vehicle import Capabilities, Setpoint, Vehicle, VehicleState
 
 log = logging.getLogger("floatgs.ui")
@@ -60,12 +59,6 @@ class VehicleSources:
 
     simulated: Callable[[SceneSpec | None], Vehicle]
     mavlink: Callable[[str, str | None], Vehicle]
-
-
-def asset_data_url(name: str) -> str:
-    """The web asset `name` (an SVG of `web_assets/`) as a data: URL, so the page needs no extra route."""
-    svg = (data_dir("web_assets") / name).read_bytes()
-    return "data:image/svg+xml;base64," + base64.b64encode(svg).decode("ascii")
 
 
 def available_scenes() -> list[str]:
@@ -139,14 +132,14 @@ class GroundStation:
 
         self.gate = HandshakeGate(self.access, host)
         # viser prints its own box with the token-less address: the caller prints `url` instead.
-        with gated_server(self.gate), contextlib.redirect_stdout(io.StringIO()):
+        with gated_server(self.gate, serve_web_assets), contextlib.redirect_stdout(io.StringIO()):
             self.server = viser.ViserServer(host=host, port=port, label="floatgs — FLOAT ground station",
                                             verbose=False)
         drop_share_handlers(self.server._websock_server)
         self.filter = MessageFilter(self.server, self.gate, self.ownership)
         self.filter.install()
         self.host, self.port = host, self.server.get_port()
-        logo = TitlebarImage(image_url_light=asset_data_url("logo.svg"), image_url_dark=None, image_alt="floatgs",
+        logo = TitlebarImage(image_url_light="logo.svg", image_url_dark=None, image_alt="floatgs",  # web_assets
                              href=None)
         self.server.gui.configure_theme(titlebar_content=TitlebarConfig(buttons=None, image=logo),
                                         control_width="large", show_logo=False, show_share_button=False,

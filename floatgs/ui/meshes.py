@@ -98,3 +98,31 @@ def box_edges(lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     corners = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])])
     edges = [(i, j) for i in range(8) for j in range(i + 1, 8) if bin(i ^ j).count("1") == 1]
     return np.array([[corners[i], corners[j]] for i, j in edges], np.float32)
+
+
+def box_mesh(size: tuple[float, float, float], center: tuple[float, float, float] = (0.0, 0.0, 0.0)
+             ) -> tuple[np.ndarray, np.ndarray]:
+    """A box of edge lengths `size` at `center`: four vertices per face (sharp edges when shaded)."""
+    h, c = 0.5 * np.asarray(size, np.float64), np.asarray(center, np.float64)
+    verts, faces = [], []
+    for axis in range(3):
+        u, w = (axis + 1) % 3, (axis + 2) % 3
+        for sign in (-1.0, 1.0):
+            quad = []
+            for a, b in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+                p = np.zeros(3)
+                p[axis], p[u], p[w] = sign * h[axis], a * h[u], b * h[w]
+                quad.append(c + p)
+            k = len(verts)
+            verts += quad
+            # (u, w, axis) is right-handed: counter-clockwise in (u, w) faces +axis
+            faces += [(k, k + 1, k + 2), (k, k + 2, k + 3)] if sign > 0 else [(k, k + 2, k + 1), (k, k + 3, k + 2)]
+    return np.array(verts, np.float32), np.array(faces, np.uint32)
+
+
+def cylinder_mesh(radius_m: float, height_m: float, z_m: float = 0.0, sides: int = 16
+                  ) -> tuple[np.ndarray, np.ndarray]:
+    """An upright closed cylinder centred at height `z_m`."""
+    a = 2.0 * math.pi * np.arange(sides) / sides
+    outline = [(radius_m * math.cos(t), radius_m * math.sin(t)) for t in a]
+    return prism_mesh(outline, z_m - 0.5 * height_m, z_m + 0.5 * height_m)

@@ -223,19 +223,22 @@ _SERVE_LOCK = threading.Lock()
 
 
 @contextmanager
-def gated_server(gate: HandshakeGate) -> Iterator[None]:
+def gated_server(gate: HandshakeGate, handler: Callable[[Callable | None], Callable] | None = None
+                 ) -> Iterator[None]:
     """While this context is open, websockets servers are started through `gate` (viser starts its
-    server, and calls `serve`, inside `ViserServer.__init__`). One gated start at a time."""
+    server, and calls `serve`, inside `ViserServer.__init__`). One gated start at a time. `handler`
+    wraps viser's HTTP handler (what an accepted request is answered with: `floatgs.ui.web_assets`)."""
     import websockets.asyncio.server as ws_server
 
     with _SERVE_LOCK:
         original = ws_server.serve
 
-        def serve(handler: Any, *args: Any, process_request: Any = None, process_response: Any = None,
+        def serve(ws_handler: Any, *args: Any, process_request: Any = None, process_response: Any = None,
                   **kwargs: Any) -> Any:
             kwargs["max_size"] = MAX_MESSAGE_BYTES
             gate.installed = True
-            return original(handler, *args, process_request=gate.process_request(process_request),
+            inner = handler(process_request) if handler is not None else process_request
+            return original(ws_handler, *args, process_request=gate.process_request(inner),
                             process_response=gate.process_response(process_response), **kwargs)
 
         ws_server.serve = serve
