@@ -80,6 +80,9 @@ def test_every_kind_declares_what_the_program_needs():
 
 
 def test_the_obstacle_course_is_a_static_scene_of_boxes_and_a_pillar():
+    from floatgs.ui.app import available_scenes
+
+    assert "obstacles" in available_scenes()  # the UI's scene list
     spec = load_scene("obstacles")
     assert spec.kind == "static" and spec.params is None and "obstacles" in list_scenes()
     kinds = {g.name: type(g) for g in spec.geometry}
