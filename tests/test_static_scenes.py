@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from floatgs.cli import main
@@ -175,3 +176,23 @@ def test_the_curtain_is_drawn_in_its_cloth_colour(tmp_path):
     finally:
         server.stop()
         vehicle.close()
+
+
+def test_the_course_is_drawn_in_the_3d_view():
+    import viser
+
+    from floatgs.ui.browser import free_port
+    from floatgs.ui.scene_view import SceneView
+
+    spec = load_scene("obstacles")
+    server = viser.ViserServer(host="127.0.0.1", port=free_port(), verbose=False)
+    try:
+        view = SceneView(server.scene)
+        view.set_scene(spec)
+        names = [h.name for h in view.static]
+        for g in spec.geometry:
+            assert any(n.endswith(f"_{g.name}") for n in names), g.name
+        beam = next(h for h in view.static if h.name.endswith("_window_beam"))
+        assert beam.wxyz[1] == pytest.approx(np.sin(np.radians(7.5)), abs=1e-6)  # rolled 15° as the file says
+    finally:
+        server.stop()
