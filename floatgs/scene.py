@@ -64,7 +64,7 @@ class SceneSpec:
     start_position_m: Vec3
     workspace_min_m: Vec3
     workspace_max_m: Vec3
-    geometry: tuple[Box | Cylinder, ...]  # static things to draw (and, for the gap wall, to collide with)
+    geometry: tuple[Box | Cylinder, ...]  # static things, drawn and collided with (the kind's parts first)
     kind: str = ""
     params: Any = None  # the kind's parameters (`floatgs.scene_kinds`), None for a kind without any
     criteria: Any = None  # the kind's criteria
@@ -116,12 +116,12 @@ def load_scene(name_or_path: str | Path) -> SceneSpec:
             raise ConfigError(src, key, "missing table")
     header = load_section(_Header, table["scene"], src, "scene")
     kind = KINDS[header.kind]
-    params = None
+    params: Any = None
     if kind.params is not None:
         if header.kind not in table:
             raise ConfigError(src, header.kind, "missing table")
         params = load_section(kind.params, _table(table, header.kind, src), src, header.kind)
-    criteria = load_section(kind.criteria, _table(table, "criteria", src), src, "criteria")
+    criteria: Any = load_section(kind.criteria, _table(table, "criteria", src), src, "criteria")
     waypoints = tuple(load_section(Waypoint, w, src, f"waypoint[{i}]")
                       for i, w in enumerate(_array(table, "waypoint", src, required=True)))
     check_waypoints(waypoints, header, src)

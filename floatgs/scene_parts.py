@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import importlib
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -174,7 +174,7 @@ class SceneKind:
     runner: str
     config: str
     plot: str
-    geometry: Callable[[Any], list[Box | Cylinder]] = no_geometry
+    geometry: Callable[[Any], Sequence[Box | Cylinder]] = no_geometry
     payload: Callable[[Any, Any], Any] | None = None
     modes: tuple[str, ...] = MODES
     vehicles: tuple[str, ...] = ("float",)

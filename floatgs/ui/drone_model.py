@@ -62,7 +62,8 @@ def drone_parts(params: AirframeParams) -> list[Part]:
     b, s, r = params.body, params.surfaces, params.rotors
     hz = 0.5 * b.hull_height_m
     outline = without_collinear(hull_outline(params))
-    rims = np.concatenate([polyline_segments([(x, y, z) for x, y in outline], closed=True) for z in (-hz, hz)])
+    rims = np.concatenate([polyline_segments(np.array([(x, y, z) for x, y in outline]), closed=True)
+                           for z in (-hz, hz)])
     parts = [Part("hull", (Piece(*prism_mesh(outline, -hz, hz), HULL_RGB, HULL_OPACITY),)),
              Part("hull_rims", (Piece(segment_tubes(rims, RIM_RADIUS_M), tube_faces(len(rims)), RIM_RGB),))]
     for name, z in rotor_heights_m(params).items():
