@@ -303,3 +303,39 @@ def test_a_log_uploaded_from_the_browser_replays(tmp_path, station):
         panel._on_upload(SimpleNamespace(client=None))
     station.vehicle.arm()
     assert station.vehicle is replay  # a refused upload left the replay as it was
+
+
+def test_the_source_dropdown_says_what_is_shown_and_goes_back(tmp_path, station):
+    path = tmp_path / "px4.tlog"
+    _px4_tlog(path)
+    pilot = ViserClient(station.url)
+    try:
+        pilot.wait_for("Arming")
+        source = lambda: pilot.find("Source", "Dropdown")  # noqa: E731
+        assert source().value == "Simulation"
+        open_replay(station, path)
+        wait_until(lambda: source().value == "Replay: px4.tlog", what="the replay named in Source")
+        assert "Replay: px4.tlog" in source().props["options"]
+        pilot.set_value("Source", "Simulation", "Dropdown")  # back, from the dropdown itself
+        wait_until(lambda: station.source == "Simulation", what="back to the simulation")
+        wait_until(lambda: source().value == "Simulation"
+                   and "Replay: px4.tlog" not in source().props["options"], what="Source back to Simulation")
+        assert not isinstance(station.vehicle, ReplayVehicle)
+        wait_until(lambda: pilot.notified("Replay closed"), what="the pilot told")
+        open_replay(station, path)  # and from the replay to MAVLink: the connection fields, then Connect
+        wait_until(lambda: source().value == "Replay: px4.tlog", what="the replay again")
+        pilot.set_value("Source", "MAVLink", "Dropdown")
+        link = pilot.wait_for("Link", "ButtonGroup")
+        wait_until(lambda: link.props.get("visible", True), what="the Connect button")
+        assert station.source == "Replay"  # nothing changes before Connect
+        url = f"udpin:127.0.0.1:{free_udp_port()}"  # nobody there: a link waiting for a heartbeat
+        pilot.set_value("Connection", url, "Text")  # (handled before the click: one socket, in order)
+        pilot.set_value("Link", "Connect", "ButtonGroup")
+        wait_until(lambda: station.source == "MAVLink", what="the MAVLink vehicle")
+        assert station.address == url
+        wait_until(lambda: source().value == "MAVLink" and len(source().props["options"]) == 2,
+                   what="Source showing MAVLink")
+        assert not pilot.find("Replay", "Folder").props["visible"] or wait_until(
+            lambda: not pilot.find("Replay", "Folder").props["visible"], what="the playback folder hidden")
+    finally:
+        pilot.close()

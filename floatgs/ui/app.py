@@ -229,7 +229,7 @@ class GroundStation:
 
     def use_vehicle(self, vehicle: Vehicle, source: str, address: str = "") -> None:
         """Make the (running) `vehicle` current, its capabilities checked once, and close the previous
-        one; `address`: where it is (a MAVLink connection string), for the views."""
+        one; `address`: where it is (a MAVLink connection string, the log replayed), for the views."""
         caps = Capabilities.of(vehicle)
         with self._vehicle_lock:
             old, self.caps, self.source, self.address = self.caps, caps, source, address
@@ -242,6 +242,7 @@ class GroundStation:
         if self.recorder.recording:  # one recording is one vehicle's flight: the file is complete
             self.recorder.stop("recording ended: the vehicle changed")
         self.panels.mission_panel.paused = False
+        self.panels.show_source()
         self.clear_views()
         self.pilot.vehicle_changed()
         return_freed_memory()

@@ -13,6 +13,7 @@ import math
 import threading
 import time
 from collections.abc import Callable
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import viser
@@ -30,7 +31,7 @@ from floatgs.ui.mission_panel import MissionPanel
 from floatgs.ui.notifier import notify
 from floatgs.ui.params_panel import ParamsPanel
 from floatgs.ui.plots import LivePlots
-from floatgs.ui.replay import ReplayPanel
+from floatgs.ui.replay import REPLAY, ReplayPanel
 from floatgs.ui.security import Role
 from floatgs.ui.text import inert, plain
 from floatgs.ui.workspace_fit import straight_path_problem
@@ -42,6 +43,7 @@ if TYPE_CHECKING:
 log = logging.getLogger("floatgs.ui")
 
 FA_LABEL, UA_LABEL = "Fully-actuated", "Underactuated"
+SOURCES = ("Simulation", "MAVLink")  # the Source dropdown's choices; "Replay: FILE" joins them while a log plays
 ACTIVE = "✓ "  # marks the active option of a button group (Arm / Disarm, FA / UA)
 MAIN_PANEL_PX, PLOT_PANEL_PX = 340, 400
 NO_FLOAT_HINT = "FA / UA: no FLOAT controller reports on this link (it is a FLOAT command, not an autopilot mode)."
@@ -81,7 +83,8 @@ class Panels:
         self.actions = ActionsPanel(self, order=1.5)
         vehicle_folder = gui.add_folder("Vehicle", order=2)
         with vehicle_folder:  # the connection and signing-key fields are per client (ClientFields)
-            self.source = gui.add_dropdown("Source", ("Simulation", "MAVLink"), initial_value="Simulation")
+            self.source = gui.add_dropdown("Source", SOURCES, initial_value="Simulation",
+                                           hint="What the view shows: the simulated drone, a MAVLink vehicle or a log")
             self.connect = gui.add_button_group("Link", ("Connect", "Disconnect"), visible=False)
             self.link = gui.add_markdown("", visible=False)
             self.arm = gui.add_button_group("Arming", ("Arm", ACTIVE + "Disarmed"),
@@ -204,12 +207,30 @@ class Panels:
                 self.control_labels.pop(cid, None)
 
     # -- callbacks -------------------------------------------------------------------------------
+    def show_source(self) -> None:
+        """The Source dropdown says what is shown: "Replay: FILE" (an option only while replaying),
+        else the station's source; a MAVLink address being typed in is left alone."""
+        st = self.station
+        if st.source in SOURCES:
+            options, value = SOURCES, st.source
+            if st.source == "Simulation" and self.source.value == "MAVLink":
+                value = "MAVLink"  # the connection fields are open: the user is about to connect
+        else:
+            value = f"{st.source}: {inert(Path(st.address).name, 60)}" if st.address else st.source
+            options = (*SOURCES, value)
+        if self.source.options != options:
+            self.source.options = options
+        self.source.value = value
+
     def _on_source(self, event: Any) -> None:
         mav = self.source.value == "MAVLink"
         self.fields.show_link(mav)
         for w in (self.connect, self.link):
             w.visible = mav
-        if not mav and self.station.source != "Simulation":
+        if self.source.value == "Simulation" and self.station.source == REPLAY:
+            self.replay_panel.close()
+            notify(event.client, "Replay closed", "Back to the simulated drone.", "blue")
+        elif not mav and self.station.source == "MAVLink":
             self._disconnect(event.client)
 
     def _on_connect(self, event: Any) -> None:
@@ -217,7 +238,7 @@ class Panels:
             self._disconnect(event.client)
             return
         state = self.station.vehicle.state()
-        if state.armed:
+        if state.armed and self.station.source != REPLAY:  # a log's "armed" flies nothing
             ask(event.client, "Connect while armed?",
                 armed_switch_text("Connecting to the MAVLink vehicle", state.position_m[2] > 0.2),
                 "Connect anyway", self._connect, guard=self.guard)

@@ -48,7 +48,7 @@ def open_replay(station: GroundStation, path: str | Path, scene: str | None = No
     if scene not in names:
         raise ValueError(f"scene: unknown scene {scene!r}; known: {', '.join(names)}")
     replay = ReplayVehicle(log)
-    station.use_vehicle(replay, REPLAY)
+    station.use_vehicle(replay, REPLAY, log.source)  # where it is: the log, for the Source dropdown
     station.switch_scene(scene)  # with the source "Replay" this only draws the scene
     station.panels.replay_panel.shown(replay, speed)
     return replay

@@ -164,6 +164,8 @@ class ViserClient:
         """What a browser sends when the user changes the widget `label` (a button group: `value` is
         the option pressed; a button: True)."""
         w = self.wait_for(label, kind)
+        with self._lock:
+            w.value = value  # the browser's widget shows what its user picked (viser echoes it to the others)
         self.send({"type": "GuiUpdateMessage", "uuid": w.uuid, "updates": {"value": value}})
 
     def click(self, label: str) -> None:
