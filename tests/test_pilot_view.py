@@ -149,6 +149,12 @@ def test_one_toast_per_cause_updated_in_place():
     n.notify(client, "Link lost", "no heartbeat", "red", None)  # the same sticky message: not shown again
     assert [h.title for h in client.shown if not h.removed] == ["Mode", "Link lost"]
     assert sum(h.title == "Link lost" for h in client.shown) == 1
+    other = _Client()  # another server's client #7 (two stations in one process): its own toasts
+    other.client_id = client.client_id
+    n.notify(other, "Mode", "UA", "blue", 5.0)
+    assert [h.title for h in other.shown] == ["Mode"]
+    n.forget(client)
+    assert not n.showing(client, "Mode") and n.showing(other, "Mode")
 
 
 def test_plot_ranges_have_a_minimum_span_and_change_rarely():

@@ -339,3 +339,26 @@ def test_the_source_dropdown_says_what_is_shown_and_goes_back(tmp_path, station)
             lambda: not pilot.find("Replay", "Folder").props["visible"], what="the playback folder hidden")
     finally:
         pilot.close()
+
+
+def test_the_run_buttons_pause_and_resume_a_replay(tmp_path, station):
+    path = tmp_path / "px4.tlog"
+    _px4_tlog(path)
+    pilot = ViserClient(station.url)
+    try:
+        pilot.wait_for("Arming")
+        replay = open_replay(station, path)
+        replay.play()
+        pilot.set_value("Run", "Pause")
+        wait_until(lambda: not replay.playing and station.panels.mission_panel.paused, what="the replay paused")
+        wait_until(lambda: "Resume" in pilot.find("Run", "ButtonGroup").props["options"], what="Resume offered")
+        pilot.set_value("Run", "Resume")
+        wait_until(lambda: replay.playing or replay.time_s >= replay.log.duration_s, what="the replay playing")
+        pilot.set_value("Run", "Pause")
+        wait_until(lambda: station.panels.mission_panel.paused, what="paused again")
+        open_replay(station, path)  # a new vehicle: not paused, and the button says so
+        wait_until(lambda: "Pause" in pilot.find("Run", "ButtonGroup").props["options"], what="Pause offered")
+        assert not station.panels.mission_panel.paused
+        assert not pilot.notified("Error"), list(pilot.notifications)
+    finally:
+        pilot.close()

@@ -104,8 +104,10 @@ class ReplayVehicle:
         with self._lock:
             self._t0, self._playing = self._time_locked(), False
 
-    def set_paused(self, paused: bool) -> None:
+    def set_paused(self, paused: bool) -> CommandResult:
+        """`floatgs.vehicle.Pausable`: the UI's Pause / Resume pause and play the replay."""
         self.pause() if paused else self.play()
+        return CommandResult(True, "replay paused" if paused else "replay playing")
 
     def seek(self, t_s: float) -> None:
         t = float(t_s)

@@ -50,7 +50,20 @@ class MissionPanel:
         self.trails.on_update(guard(self._on_view))
         self.wake.on_update(guard(self._on_view))
         self.shadows.on_update(guard(self._on_shadows))
-        self.paused = False
+        self._paused = False
+
+    @property
+    def paused(self) -> bool:
+        return self._paused
+
+    @paused.setter
+    def paused(self, value: bool) -> None:
+        """Paused or not (a new vehicle, the replay's Pause too): the Run buttons offer the other
+        (Pause ↔ Resume)."""
+        self._paused = bool(value)
+        options = ("Start", "Stop", "Resume" if self._paused else "Pause", "Reset")
+        if tuple(self.buttons.options) != options:
+            self.buttons.options = options
 
     def _on_mission_button(self, event: Any) -> None:
         st, which = self.station, self.buttons.value
@@ -97,7 +110,6 @@ class MissionPanel:
         result = st.missions.set_paused(st.caps, paused)
         if result.accepted:
             self.paused = paused
-        self.buttons.options = ("Start", "Stop", "Resume" if self.paused else "Pause", "Reset")
         what = "Simulation" if st.missions.streamer is None else "Mission"
         notify(client, what, (f"{result.message}: press Resume to go on" if self.paused else result.message)
                if result.accepted else result.message, "blue" if result.accepted else "red", 4)

@@ -25,11 +25,12 @@ class _Toast:
 
 
 class Notifier:
-    """Per client id, the toasts on screen by cause."""
+    """Per client (the handle itself: two servers in one process both have a client #0), the toasts
+    on screen by cause."""
 
     def __init__(self) -> None:
         self._lock = threading.Lock()
-        self._toasts: dict[tuple[int, str], _Toast] = {}
+        self._toasts: dict[tuple[Any, str], _Toast] = {}
 
     def notify(self, client: Any, title: str, body: str, color: str = "blue",
                seconds: float | None = 5.0) -> Any:
@@ -38,7 +39,7 @@ class Notifier:
         if client is None:
             return None
         title, body = inert(title, 200), inert(body)  # shown as text by viser: bounded, no control chars
-        key, now = (client.client_id, title), time.monotonic()
+        key, now = (client, title), time.monotonic()
         with self._lock:
             toast = self._toasts.get(key)
             if toast is not None and now < toast.closes_at:
@@ -60,22 +61,22 @@ class Notifier:
         if client is None:
             return
         with self._lock:
-            toast = self._toasts.pop((client.client_id, title), None)
+            toast = self._toasts.pop((client, title), None)
         if toast is not None and time.monotonic() < toast.closes_at:
             try:
                 toast.handle.remove()
             except Exception:  # the client may be gone
                 pass
 
-    def forget(self, client_id: int) -> None:
+    def forget(self, client: Any) -> None:
         """Drop a client that left."""
         with self._lock:
-            for key in [k for k in self._toasts if k[0] == client_id]:
+            for key in [k for k in self._toasts if k[0] is client]:
                 del self._toasts[key]
 
-    def showing(self, client_id: int, title: str) -> bool:
+    def showing(self, client: Any, title: str) -> bool:
         with self._lock:
-            toast = self._toasts.get((client_id, title))
+            toast = self._toasts.get((client, title))
         return toast is not None and time.monotonic() < toast.closes_at
 
 

@@ -176,7 +176,7 @@ class Panels:
 
     def client_disconnected(self, client: Any) -> None:
         self.control_labels.pop(client.client_id, None)
-        self.station.pilot.client_disconnected(client.client_id)
+        self.station.pilot.client_disconnected(client)
         self.fields.remove(client.client_id)
         self.handover.client_left(client.client_id)
         # Control is released at once, so a command of this client still running sees it and is

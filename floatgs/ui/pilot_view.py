@@ -52,11 +52,12 @@ class PilotView:
         st = self.station
         self.camera.set_view(client, "Follow", st.vehicle.state().position_m, st.workspace)
 
-    def client_disconnected(self, client_id: int) -> None:
+    def client_disconnected(self, client: Any) -> None:
+        client_id = client.client_id
         self.bar.remove_client(client_id)
         self.camera.remove_client(client_id)
         self._camera_buttons.pop(client_id, None)
-        NOTIFIER.forget(client_id)
+        NOTIFIER.forget(client)
 
     def set_view(self, client: Any, view: str) -> None:
         if client is None:
