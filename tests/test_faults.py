@@ -10,23 +10,17 @@ import time
 
 import pytest
 from link_support import UdpRelay, running_sitl
-from ui_support import arm, serve_subprocess, status_time_s, wait_until
+from ui_support import arm, running_station, serve_subprocess, status_time_s, wait_until
 
 from floatgs.replay.csvlog import CSV_COLUMNS, read_csv
-from floatgs.ui.app import GroundStation
-from floatgs.ui.browser import free_port
-from floatgs.ui.commands import vehicle_sources
 from floatgs.ui.missions import FIGURE8_FA
 from floatgs.ui.wsclient import ViserClient
 
 
 @pytest.fixture
 def station(tmp_path):
-    st = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene="empty",
-                       recordings_dir=str(tmp_path / "recordings"))
-    st.start()
-    yield st
-    st.stop()
+    with running_station(tmp_path) as st:
+        yield st
 
 
 @pytest.fixture
@@ -126,6 +120,41 @@ def test_scene_switch_mid_mission_while_recording_and_paused(station, pilot):
     frames_go_on(station, pilot)
 
 
+def test_vehicle_switch_mid_mission_while_recording(station, pilot):
+    """Simulation → MAVLink (the pilot connects, confirming over an armed drone): the mission, the
+    pause and the recording end with the simulated vehicle, and the file is whole."""
+    from link_support import free_udp_port
+
+    arm(pilot)
+    wait_until(lambda: station.vehicle.state().armed, what="armed")
+    pilot.set_value("Run", "Start")
+    wait_until(lambda: station.missions.running(station.caps), what="the mission to start")
+    pilot.set_value("Record", "Start recording")
+    wait_until(lambda: len(station.recorder) > 20, what="samples recorded")
+    old = station.vehicle
+    pilot.set_value("Source", "MAVLink", "Dropdown")
+    wait_until(lambda: pilot.find("Link", "ButtonGroup").props.get("visible"), what="the Connect button")
+    url = f"udpin:127.0.0.1:{free_udp_port()}"  # no vehicle there: a link waiting for its heartbeat
+    pilot.set_value("Connection", url, "Text")
+    pilot.set_value("Link", "Connect", "ButtonGroup")
+    pilot.click("Connect anyway")  # the drone is armed: the switch asks first
+    wait_until(lambda: station.source == "MAVLink", what="the MAVLink vehicle")
+    assert station.address == url and station.vehicle is not old
+    t_old = old.state().time_s
+    time.sleep(0.3)
+    assert old.state().time_s == t_old  # the simulated vehicle was closed: its loop stands still
+    assert station.missions.streamer is None and not station.missions.running(station.caps)
+    assert not station.panels.mission_panel.paused
+    assert not station.recorder.recording and "vehicle changed" in station.recorder.error
+    log = read_csv(station.recorder.path)
+    assert len(log) == len(station.recorder) and log.rows[-1, CSV_COLUMNS.index("armed")] == 1.0
+    state = station.vehicle.state()
+    assert not state.armed and not state.link_ok
+    pilot.set_value("Source", "Simulation", "Dropdown")  # and back: a simulated drone, disarmed
+    wait_until(lambda: station.source == "Simulation" and not station.vehicle.state().armed, what="back")
+    frames_go_on(station, pilot)
+
+
 def test_browser_closed_mid_command_leaves_the_drone_holding(station, pilot):
     arm(pilot)
     wait_until(lambda: station.vehicle.state().armed, what="armed")
@@ -166,14 +195,22 @@ def test_link_cut_mid_mission_stops_the_mission(station):
         relay.close()
 
 
+def recorded_samples(client) -> int:
+    """The sample count the Recording panel shows ("**Recording**: 123 samples, ..."), 0 before."""
+    text = client.markdown_containing("**Recording**") or ""
+    return int(text.split(": ", 1)[1].split(" samples")[0]) if " samples" in text else 0
+
+
 def test_kill_9_of_the_server_loses_at_most_the_last_second(tmp_path):
+    from floatgs.ui.app import RENDER_HZ
+
     with serve_subprocess(tmp_path, "--scene", "empty") as (proc, url):
         client = ViserClient(url)
         arm(client)
         client.set_value("Record", "Start recording")
-        wait_until(lambda: (tmp_path / "recordings").exists() and any((tmp_path / "recordings").iterdir()),
-                   what="the recording file")
-        time.sleep(3.0)
+        # What the server says it has recorded, not a time slept (under load it records fewer rows a second)
+        n_seen = wait_until(lambda: (n := recorded_samples(client)) >= 60 and n, timeout_s=120,
+                            what="60 samples recorded")
         t_seen = wait_until(lambda: status_time_s(client), what="the status line's time")
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(timeout=10)
@@ -183,9 +220,42 @@ def test_kill_9_of_the_server_loses_at_most_the_last_second(tmp_path):
     assert lines[0].split(",") == list(CSV_COLUMNS) and lines[0].startswith("time_s,x_m,y_m,z_m")
     log = read_csv(path)
     t = log.rows[:, 0]
-    assert len(log) > 50 and (t[1:] > t[:-1]).all()
+    assert (t[1:] > t[:-1]).all()
+    assert len(log) >= n_seen - RENDER_HZ, f"{len(log)} rows on disk, the server had shown {n_seen}"  # ≤ 1 s lost
     assert t[-1] >= t_seen - 1.0, f"last row at {t[-1]:.2f} s, the server showed {t_seen:.2f} s before the kill"
     assert log.rows[-1, CSV_COLUMNS.index("armed")] == 1.0
+
+
+def test_kill_9_of_the_server_loses_at_most_the_last_second_of_its_tlog(tmp_path):
+    from link_support import free_udp_port
+    from pymavlink import mavutil
+
+    port = free_udp_port()
+    with running_sitl(f"udpout:127.0.0.1:{port}") as (sim_vehicle, _server), \
+            serve_subprocess(tmp_path, "--scene", "empty") as (proc, url):
+        client = ViserClient(url)
+        client.set_value("Source", "MAVLink", "Dropdown")
+        wait_until(lambda: client.find("Link", "ButtonGroup").props.get("visible"), what="the Connect button")
+        client.set_value("Connection", f"udpin:127.0.0.1:{port}", "Text")
+        client.set_value("Link", "Connect", "ButtonGroup")
+        wait_until(lambda: "**MAVLink**" in (client.markdown_containing("t = ") or ""), timeout_s=60,
+                   what="the MAVLink vehicle in the status line")
+        tlogs = tmp_path / "tlogs"
+        wait_until(lambda: tlogs.is_dir() and any(p.stat().st_size > 5000 for p in tlogs.iterdir()), timeout_s=60,
+                   what="the ground station's tlog")
+        # The server shows telemetry it has just received (and logged): a new time in the status line.
+        t0 = status_time_s(client)
+        wait_until(lambda: status_time_s(client) not in (None, t0), what="fresh telemetry")
+        seen_at = time.time()
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+        client.close()
+    (path,) = (tmp_path / "tlogs").iterdir()
+    log = mavutil.mavlink_connection(str(path), robust_parsing=False)
+    last, n = None, 0
+    while (msg := log.recv_match()) is not None:
+        last, n = msg._timestamp, n + 1
+    assert n > 20 and last >= seen_at - 1.0, f"last packet {seen_at - last:.2f} s before fresh telemetry was shown"
 
 
 def test_ctrl_c_during_a_recording_leaves_a_whole_file(tmp_path):

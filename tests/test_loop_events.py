@@ -9,11 +9,8 @@ import collections
 import threading
 
 import pytest
-from ui_support import wait_until
+from ui_support import running_station, wait_until
 
-from floatgs.ui.app import GroundStation
-from floatgs.ui.browser import free_port
-from floatgs.ui.commands import vehicle_sources
 from floatgs.ui.loop_events import LoopBoundEvent
 from floatgs.ui.wsclient import ViserClient
 
@@ -32,11 +29,8 @@ class WatchedWaiters(collections.deque):
 
 @pytest.fixture
 def station(tmp_path):
-    st = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene="empty",
-                       recordings_dir=str(tmp_path / "recordings"))
-    st.start()
-    yield st
-    st.stop()
+    with running_station(tmp_path) as st:
+        yield st
 
 
 def _watch_events(station) -> tuple[set[int], int]:

@@ -17,13 +17,11 @@ import time
 import numpy as np
 import pytest
 from link_support import free_udp_port
-from ui_support import REPO, arm, wait_until
+from ui_support import REPO, arm, running_station, wait_until
 
 from floatgs.replay.csvlog import read_csv
 from floatgs.replay.source import ReplayVehicle, read_log
-from floatgs.ui.app import GroundStation
 from floatgs.ui.browser import free_port
-from floatgs.ui.commands import vehicle_sources
 from floatgs.ui.recording import Recorder
 from floatgs.ui.replay import open_replay
 from floatgs.ui.wsclient import ViserClient
@@ -72,11 +70,8 @@ def sitl_tlog(tmp_path_factory):
 
 @pytest.fixture
 def station(tmp_path):
-    st = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene="empty",
-                       recordings_dir=str(tmp_path / "recordings"))
-    st.start()
-    yield st
-    st.stop()
+    with running_station(tmp_path) as st:
+        yield st
 
 
 def test_sitl_tlog_replays_the_logged_positions_at_scrubbed_times(sitl_tlog, station):

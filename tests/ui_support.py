@@ -52,6 +52,23 @@ def serve_subprocess(cwd: Path, *args: str) -> Iterator[tuple[subprocess.Popen, 
         proc.stdout.close()
 
 
+@contextlib.contextmanager
+def running_station(tmp_path: Path, scene: str = "empty") -> Iterator[Any]:
+    """A started `GroundStation` in this process on a free port, recording under `tmp_path`/recordings
+    and writing no tlogs; stopped afterwards."""
+    from floatgs.ui.app import GroundStation
+    from floatgs.ui.browser import free_port
+    from floatgs.ui.commands import vehicle_sources
+
+    station = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene=scene,
+                            recordings_dir=str(tmp_path / "recordings"))
+    station.start()
+    try:
+        yield station
+    finally:
+        station.stop()
+
+
 def status_time_s(client: Any) -> float | None:
     """The simulated time the status line shows ('t = 12.3 s'), or None."""
     text = client.markdown_containing("t = ")
