@@ -54,6 +54,17 @@ def _airborne(page, station) -> None:
     wait_until(lambda: station.vehicle.state().position_m[2] > 0.6, 20.0, "flying")
 
 
+def test_the_holder_sees_take_control_quiet_and_the_status_says_each_thing_once(page, station):
+    button = page.get_by_role("button", name="Take control")
+    # viser colours a button with its colour's CSS variable: the brand (primary) colour, or grey
+    wait_until(lambda: "gray" in (button.get_attribute("style") or "") + (button.get_attribute("class") or "")
+               or "gray" in button.evaluate("b => getComputedStyle(b).getPropertyValue('--button-bg')"),
+               10.0, "Take control shown grey to the holder")
+    status = page.locator("p", has_text="t = ").first
+    wait_until(lambda: "disarmed" in status.inner_text(), 10.0, "the status line")
+    assert status.inner_text().count("disarmed") == 1 and "RTF" not in status.inner_text()
+
+
 def test_take_off_asks_arms_and_climbs_then_land_disarms(page, station):
     box = page.get_by_label("Take-off height (m)")
     box.fill("0.8")

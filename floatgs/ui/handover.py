@@ -10,6 +10,8 @@ from __future__ import annotations
 import threading
 from typing import TYPE_CHECKING, Any
 
+from viser import _messages
+
 from floatgs.ui.notifier import notify
 from floatgs.ui.ownership import Handover, Request
 
@@ -27,9 +29,16 @@ class HandoverUI:
     def _client(self, client_id: int) -> Any:
         return self.panels.station.server.get_clients().get(client_id)
 
+    def show_button(self, client: Any, holds_control: bool) -> None:
+        """The shared "Take control" button as `client` should see it: grey and quiet while that browser
+        holds control (pressing it would change nothing), the primary colour otherwise. Sent to that
+        browser alone: the shared widget's own props (what other browsers get) stay as they are."""
+        button = self.panels.take_control
+        client._websock_connection.queue_message(_messages.GuiUpdateMessage(
+            button._impl.uuid, {"color": "gray" if holds_control else None,
+                                "hint": "You hold control." if holds_control else None}))
+
     def on_take_control(self, event: Any) -> None:
-
-
         cid, own = event.client_id, self.ownership
         outcome = own.request(cid)
         if outcome is Handover.GRANTED:
@@ -80,8 +89,6 @@ class HandoverUI:
             modal.close()
 
     def _settled(self, req: Request, passed: bool, how: str) -> None:
-
-
         self.client_left(req.requester)  # closes the holder's dialog
         requester, holder = self._client(req.requester), self._client(req.holder)
         if passed:

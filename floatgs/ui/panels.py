@@ -198,8 +198,11 @@ class Panels:
                 text = "Nobody has control. Press **Take control** to fly."
             else:
                 text = f"**Watching**: client #{holder} has control; your commands are refused."
+            client = self.station.server.get_clients().get(cid)
             try:
                 label.content = text
+                if client is not None:
+                    self.handover.show_button(client, holder == cid)
             except Exception:  # the client may be going away
                 self.control_labels.pop(cid, None)
 
@@ -427,12 +430,12 @@ class Panels:
         st.pilot.refresh(state)
         self.show_active(state)
         # The vehicle's own words under the bar's chips: its clock and status text.
-        rtf = "–" if not math.isfinite(state.real_time_factor) else f"{state.real_time_factor:.2f}"
         mode = plain(state.autopilot_mode) or "–"
         if state.float_component:
             mode += " · " + ("UA" if state.mode == FlightMode.UNDERACTUATED else "FA")
+        # (armed / disarmed and the RTF are chips of the state bar; the status text often says "armed" too)
         text = (f"**{st.source}** · mode **{mode}** · t = {state.time_s:.1f} s · "
-                f"{'**ARMED**' if state.armed else 'disarmed'} · RTF {rtf} · {plain(state.status_text)}")
+                f"{plain(state.status_text) or '–'}")
         if text != self.status.content:
             self.status.content = text
         if st.missions.running(st.caps) is not None and state.armed:  # the sliders follow the mission's reference
