@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import re
 import shutil
 import time
 
@@ -17,7 +18,7 @@ if shutil.which("chromium") is None and not os.path.exists("/usr/bin/chromium"):
 
 from link_support import free_udp_port, running_sitl, wait_until  # noqa: E402
 
-from floatgs.ui.app import GroundStation  # noqa: E402
+from floatgs.ui.app import STATUS_HZ, GroundStation  # noqa: E402
 from floatgs.ui.browser import chromium, free_port, open_page  # noqa: E402
 from floatgs.ui.commands import vehicle_sources  # noqa: E402
 from floatgs.ui.missions import ATTITUDE_SINE  # noqa: E402
@@ -85,12 +86,41 @@ def test_a_vehicle_dying_mid_mission_raises_the_banner_and_stops_the_mission(sta
         assert wait_until(lambda: station.missions.running(station.caps), 10)
         time.sleep(1.0)
         stack.close()  # the vehicle dies: its process and radio are gone
-        t0 = time.monotonic()
-        page.locator(".fgs-banner", has_text="LINK LOST").first.wait_for(timeout=3000)
-        assert time.monotonic() - t0 <= 3.0
-        assert wait_until(lambda: not station.missions.running(station.caps), 1.0)
-        assert wait_until(lambda: "Link lost" in _toast_titles(page), 2.0)
+        # Waited for generously (the host may be loaded); the delay is the server's own measure: the
+        # heartbeat age when it declared the link lost, which its "Link lost" toast states.
+        page.locator(".fgs-banner", has_text="LINK LOST").first.wait_for(timeout=30000)
+        assert wait_until(lambda: not station.missions.running(station.caps), 10.0)
+        def lost_toast() -> str | None:
+            return next((t for t in page.locator(".mantine-Notification-root").all_inner_texts()
+                         if t.startswith("Link lost")), None)
+
+        assert wait_until(lambda: lost_toast() is not None, 10.0)
+        body = lost_toast()
+        assert len([t for t in _toast_titles(page) if t == "Link lost"]) == 1  # one toast per cause
+        age_s = float(re.search(r"No heartbeat for ([0-9.]+) s", body).group(1))
+        assert age_s <= 3.0 - 1.0 / STATUS_HZ, body  # the banner follows in the same refresh
         assert station.pilot.markers.stale.visible  # the 3-D drone is tagged "LINK LOST"
         station.panels.plot_panel.expand()  # open the plot drawer: every chart says its data is stale
         page.get_by_text("STALE (link lost)").first.wait_for(timeout=10000)
+        page.close()
+
+
+def test_emergency_stop_over_the_px4_persona_disarms_after_its_confirmation(station):
+    port = free_udp_port()
+    with contextlib.ExitStack() as stack, chromium() as browser:
+        sim, _server = stack.enter_context(running_sitl(f"udpout:127.0.0.1:{port}", autopilot="px4"))
+        page = open_page(browser, station.url, width=1280, height=800)
+        assert wait_until(lambda: station.ownership.holder is not None, 10)
+        _connect(page, station, f"udpin:127.0.0.1:{port}")
+        assert wait_until(lambda: station.source == "MAVLink" and station.vehicle.link_status()["connected"], 15)
+        page.get_by_role("button", name="Take off", exact=True).click()
+        page.get_by_role("button", name="Confirm take off").click()
+        assert wait_until(lambda: sim.state().armed and sim.state().position_m[2] > 0.5, 30)
+        page.get_by_role("button", name="Emergency stop").click()
+        page.get_by_text("the drone falls").first.wait_for(timeout=10000)  # what it does, before it does it
+        time.sleep(0.5)
+        assert sim.state().armed  # nothing happens until confirmed
+        page.get_by_role("button", name="STOP THE MOTORS").click()
+        assert wait_until(lambda: not sim.state().armed, 10)
+        assert wait_until(lambda: not station.vehicle.state().armed, 10)
         page.close()

@@ -328,10 +328,10 @@ class GroundStation:
 
     def _watch_link(self, state: VehicleState) -> None:
         """A mission streamed over a link that is lost stops: when the link comes back the vehicle
-        must not jump to wherever the mission has got to meanwhile."""
+        must not jump to wherever the mission has got to meanwhile. (The pilot's view tells the
+        browsers, in its one "Link lost" notification.)"""
         if not state.link_ok and self.missions.streamer is not None:
             self.missions.stop(self.caps)
-            self.notify_all("Link lost", "The mission was stopped; the vehicle's own failsafe has it now.")
 
     def _render_frame(self, dt: float, trail: bool) -> None:
         with self._view_lock:
