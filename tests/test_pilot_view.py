@@ -44,6 +44,8 @@ def test_state_bar_names_every_fact_with_its_colour():
     assert _chips(control="watching")["control"].text == "watching"
     assert _chips(paused=True)["run"].text == "PAUSED"
     assert _chips()["battery"].text == "not reported"
+    assert _chips(state=VehicleState(battery_v=15.2, battery_soc=0.8, power_w=281.4))["battery"].text \
+        == "15.2 V · 80 % · 281 W"
 
 
 def test_state_bar_greys_vehicle_data_when_the_link_is_lost():
@@ -149,6 +151,12 @@ def test_one_toast_per_cause_updated_in_place():
     n.notify(client, "Link lost", "no heartbeat", "red", None)  # the same sticky message: not shown again
     assert [h.title for h in client.shown if not h.removed] == ["Mode", "Link lost"]
     assert sum(h.title == "Link lost" for h in client.shown) == 1
+    other = _Client()  # another server's client #7 (two stations in one process): its own toasts
+    other.client_id = client.client_id
+    n.notify(other, "Mode", "UA", "blue", 5.0)
+    assert [h.title for h in other.shown] == ["Mode"]
+    n.forget(client)
+    assert not n.showing(client, "Mode") and n.showing(other, "Mode")
 
 
 def test_plot_ranges_have_a_minimum_span_and_change_rarely():
