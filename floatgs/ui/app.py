@@ -9,7 +9,6 @@ the command imports the simulation or the link).
 
 from __future__ import annotations
 
-import base64
 import contextlib
 import ctypes
 import io
@@ -27,7 +26,6 @@ from floatgs.airframe.geometry import standing_height_m
 from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.control.so3 import vec3
 from floatgs.control.tilt import TiltLimiter
-from floatgs.resources import data_dir
 from floatgs.scene import EMPTY_SCENE, SceneSpec, list_scenes, load_scene
 from floatgs.ui.drone_view import DroneView
 from floatgs.ui.history import TelemetryHistory
@@ -42,6 +40,7 @@ from floatgs.ui.recording import Recorder
 from floatgs.ui.scene_view import SceneView
 from floatgs.ui.security import Access, HandshakeGate, Role, drop_share_handlers, gated_server
 from floatgs.ui.text import inert
+from floatgs.ui.web_assets import serve_web_assets
 from floatgs.vehicle import Capabilities, Setpoint, Vehicle, VehicleState
 
 log = logging.getLogger("floatgs.ui")
@@ -62,12 +61,6 @@ class VehicleSources:
 
     simulated: Callable[[SceneSpec | None], Vehicle]
     mavlink: Callable[[str, str | None], Vehicle]
-
-
-def asset_data_url(name: str) -> str:
-    """The web asset `name` (an SVG of `web_assets/`) as a data: URL, so the page needs no extra route."""
-    svg = (data_dir("web_assets") / name).read_bytes()
-    return "data:image/svg+xml;base64," + base64.b64encode(svg).decode("ascii")
 
 
 def available_scenes() -> list[str]:
@@ -141,7 +134,7 @@ class GroundStation:
 
         self.gate = HandshakeGate(self.access, host)
         # viser prints its own box with the token-less address: the caller prints `url` instead.
-        with gated_server(self.gate), contextlib.redirect_stdout(io.StringIO()):
+        with gated_server(self.gate, serve_web_assets), contextlib.redirect_stdout(io.StringIO()):
             self.server = viser.ViserServer(host=host, port=port, label="floatgs — FLOAT ground station",
                                             verbose=False)
         drop_share_handlers(self.server)
@@ -149,7 +142,7 @@ class GroundStation:
         self.filter = MessageFilter(self.server, self.gate, self.ownership)
         self.filter.install()
         self.host, self.port = host, self.server.get_port()
-        logo = TitlebarImage(image_url_light=asset_data_url("logo.svg"), image_url_dark=None, image_alt="floatgs",
+        logo = TitlebarImage(image_url_light="logo.svg", image_url_dark=None, image_alt="floatgs",  # web_assets
                              href=None)
         self.server.gui.configure_theme(titlebar_content=TitlebarConfig(buttons=None, image=logo),
                                         control_width="large", show_logo=False, show_share_button=False,
@@ -230,7 +223,7 @@ class GroundStation:
 
     def use_vehicle(self, vehicle: Vehicle, source: str, address: str = "") -> None:
         """Make the (running) `vehicle` current, its capabilities checked once, and close the previous
-        one; `address`: where it is (a MAVLink connection string), for the views."""
+        one; `address`: where it is (a MAVLink connection string, the log replayed), for the views."""
         caps = Capabilities.of(vehicle)
         with self._vehicle_lock:
             old, self.caps, self.source, self.address = self.caps, caps, source, address
@@ -243,6 +236,7 @@ class GroundStation:
         if self.recorder.recording:  # one recording is one vehicle's flight: the file is complete
             self.recorder.stop("recording ended: the vehicle changed")
         self.panels.mission_panel.paused = False
+        self.panels.show_source()
         self.clear_views()
         self.pilot.vehicle_changed()
         return_freed_memory()
@@ -331,10 +325,10 @@ class GroundStation:
 
     def _watch_link(self, state: VehicleState) -> None:
         """A mission streamed over a link that is lost stops: when the link comes back the vehicle
-        must not jump to wherever the mission has got to meanwhile."""
+        must not jump to wherever the mission has got to meanwhile. (The pilot's view tells the
+        browsers, in its one "Link lost" notification.)"""
         if not state.link_ok and self.missions.streamer is not None:
             self.missions.stop(self.caps)
-            self.notify_all("Link lost", "The mission was stopped; the vehicle's own failsafe has it now.")
 
     def _render_frame(self, dt: float, trail: bool) -> None:
         with self._view_lock:
