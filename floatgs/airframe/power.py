@@ -108,20 +108,30 @@ def energy_j(t_s: np.ndarray, power_w: np.ndarray) -> float:
     return float(np.sum(0.5 * (power_w[1:] + power_w[:-1]) * np.diff(t_s)))
 
 
+def _clip(x, lo: float, hi: float):
+    """x limited to [lo, hi]: an array element-wise, a float in plain Python (a numpy call on one float
+    costs ~10× more, and `flight_soc` makes one per logged tick)."""
+    if isinstance(x, np.ndarray):
+        return np.clip(x, lo, hi)
+    return lo if x < lo else hi if x > hi else x
+
+
 def open_circuit_v(soc, p: PowerParams):
-    """V_oc = n (v_empty + (v_full − v_empty) s), s the state of charge in [0, 1]."""
-    return p.cells * (p.cell_empty_v + (p.cell_full_v - p.cell_empty_v) * np.clip(soc, 0.0, 1.0))
+    """V_oc = n (v_empty + (v_full − v_empty) s), s the state of charge in [0, 1] (a float or an array)."""
+    return p.cells * (p.cell_empty_v + (p.cell_full_v - p.cell_empty_v) * _clip(soc, 0.0, 1.0))
 
 
 def battery_current_a(power_w, v_oc, internal_resistance_ohm: float):
     """Current drawing `power_w` at the terminals: P = (V_oc − I R) I, I = (V_oc − √(V_oc² − 4RP)) / 2R.
 
-    A load beyond the pack's maximum power V_oc² / 4R draws the current of that maximum, V_oc / 2R."""
-    power = np.maximum(power_w, 0.0)
+    A load beyond the pack's maximum power V_oc² / 4R draws the current of that maximum, V_oc / 2R.
+    Floats or arrays."""
+    power = _clip(power_w, 0.0, math.inf)
     if internal_resistance_ohm == 0.0:
         return power / v_oc
-    disc = np.maximum(v_oc * v_oc - 4.0 * internal_resistance_ohm * power, 0.0)
-    return (v_oc - np.sqrt(disc)) / (2.0 * internal_resistance_ohm)
+    disc = _clip(v_oc * v_oc - 4.0 * internal_resistance_ohm * power, 0.0, math.inf)
+    root = np.sqrt(disc) if isinstance(disc, np.ndarray) else math.sqrt(disc)
+    return (v_oc - root) / (2.0 * internal_resistance_ohm)
 
 
 def discharge(soc: float, power_w: float, dt_s: float, p: PowerParams) -> tuple[float, float, float]:
@@ -134,13 +144,13 @@ def discharge(soc: float, power_w: float, dt_s: float, p: PowerParams) -> tuple[
 
 def flight_soc(t_s: np.ndarray, power_w: np.ndarray, p: PowerParams, soc0: float = 1.0) -> np.ndarray:
     """State of charge along a flight log (a full pack at the start by default)."""
-    soc = np.empty(len(t_s))
+    soc = []
     s = soc0
     dt = np.diff(t_s, prepend=t_s[0] if len(t_s) else 0.0)
-    for i in range(len(t_s)):
-        s, _, _ = discharge(s, float(power_w[i]), float(dt[i]), p)
-        soc[i] = s
-    return soc
+    for power, step_s in zip(np.asarray(power_w, np.float64).tolist(), dt.tolist(), strict=True):
+        s, _, _ = discharge(s, power, step_s, p)
+        soc.append(s)
+    return np.array(soc, np.float64)
 
 
 def hover_efficiency_kg_w(mass_kg: float, radius_m: float, n_rotors: int, air_density_kg_m3: float) -> float:
