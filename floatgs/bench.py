@@ -41,19 +41,58 @@ class _Timer:
         self.wall_s, self.cpu_s = time.perf_counter() - self.wall0, time.thread_time() - self.cpu0
 
 
+def timing_overhead_s(calls: int = 20000, runs: int = 5) -> float:
+    """Seconds one timed override (two clock reads, a `super()` call, a sum) adds outside the interval
+    it times, beyond the plain call it wraps: `profiled_simulation` takes it off the step's rest, so
+    its bookkeeping figure is the step's own code, not the profiler's (median of `runs`)."""
+    clock = time.perf_counter
+
+    class Plain:
+        def phase(self) -> None:
+            return None
+
+    class Timed(Plain):  # as ProfiledSimulation's overrides
+        def __init__(self) -> None:
+            self.seconds = {"phase": 0.0}
+            self.timed_calls = 0
+
+        def phase(self) -> None:
+            t0 = clock()
+            super().phase()
+            self.seconds["phase"] += clock() - t0
+            self.timed_calls += 1
+
+    def seconds(obj: Plain) -> float:
+        f = obj.phase
+        t0 = clock()
+        for _ in range(calls):
+            f()
+        return clock() - t0
+
+    extra = []
+    for _ in range(runs):
+        plain, timed = Plain(), Timed()
+        plain_s, timed_s = seconds(plain), seconds(timed)
+        extra.append(max(0.0, timed_s - timed.seconds["phase"] - plain_s) / calls)
+    return statistics.median(extra)
+
+
 def profiled_simulation(**kwargs: Any) -> Any:
     """A `Simulation` whose step phases are timed: `.seconds` sums wall seconds per
     part (sensors_estimator, controller, aero_actuators, pybullet, bookkeeping = the rest of the
-    step) and `.physics_steps` counts the physics steps."""
+    step, less the timing's own overhead: `timing_overhead_s`) and `.physics_steps` counts the
+    physics steps."""
     from floatgs.sim.simulation import Simulation
 
     clock = time.perf_counter
+    overhead_s = timing_overhead_s()
 
     class ProfiledSimulation(Simulation):
         def __init__(self, **kw: Any) -> None:
             self.seconds = dict.fromkeys(("sensors_estimator", "controller", "aero_actuators", "pybullet"), 0.0)
             self.step_s = 0.0
             self.physics_steps = 0
+            self.timed_calls = 0  # of the phases below (each adds `overhead_s` to the step)
             super().__init__(**kw)
 
         def step(self, ref: Any) -> Any:
@@ -66,18 +105,21 @@ def profiled_simulation(**kwargs: Any) -> Any:
             t0 = clock()
             st = super().true_state()
             self.seconds["sensors_estimator"] += clock() - t0
+            self.timed_calls += 1
             return st
 
         def _estimate(self, st: Any) -> Any:
             t0 = clock()
             est = super()._estimate(st)
             self.seconds["sensors_estimator"] += clock() - t0
+            self.timed_calls += 1
             return est
 
         def _control(self, st: Any, estimate: Any, ref: Any) -> Any:
             t0 = clock()
             out = super()._control(st, estimate, ref)
             self.seconds["controller"] += clock() - t0
+            self.timed_calls += 1
             return out
 
         def _advance_actuators(self) -> Any:
@@ -85,17 +127,19 @@ def profiled_simulation(**kwargs: Any) -> Any:
             wrench = super()._advance_actuators()
             self.seconds["aero_actuators"] += clock() - t0
             self.physics_steps += 1
+            self.timed_calls += 1
             return wrench
 
         def _advance_physics(self, force: Any, torque: Any, drag_b: Any) -> None:
             t0 = clock()
             super()._advance_physics(force, torque, drag_b)
             self.seconds["pybullet"] += clock() - t0
+            self.timed_calls += 1
 
         def per_step_us(self) -> dict[str, float]:
             """Microseconds per physics step of each part."""
             parts = dict(self.seconds)
-            parts["bookkeeping"] = self.step_s - sum(self.seconds.values())
+            parts["bookkeeping"] = self.step_s - sum(self.seconds.values()) - self.timed_calls * overhead_s
             return {f"{k}_us": 1e6 * v / self.physics_steps for k, v in parts.items()}
 
     return ProfiledSimulation(**kwargs)
