@@ -334,6 +334,15 @@ class SceneSnapshots(Protocol):
         this scene."""
 
 
+@runtime_checkable
+class SceneContacts(Protocol):
+    """Counts its contacts with the scene it flies in."""
+
+    def scene_contacts(self) -> dict[str, int]:
+        """Per thing touched ("the wall", "the pot", ...), the penetration points (contact distance
+        < 0) summed over the control ticks since the scene was built or reset; empty: none so far."""
+
+
 @dataclass(frozen=True)
 class Capabilities:
     """One vehicle and what it can do beyond `Vehicle`, checked once: each optional field is the
@@ -344,6 +353,7 @@ class Capabilities:
     pause: Pausable | None = None
     reset: Resettable | None = None
     snapshots: SceneSnapshots | None = None
+    contacts: SceneContacts | None = None
     link: LinkStatus | None = None
 
     @classmethod
@@ -353,4 +363,5 @@ class Capabilities:
                    pause=vehicle if isinstance(vehicle, Pausable) else None,
                    reset=vehicle if isinstance(vehicle, Resettable) else None,
                    snapshots=vehicle if isinstance(vehicle, SceneSnapshots) else None,
+                   contacts=vehicle if isinstance(vehicle, SceneContacts) else None,
                    link=vehicle if isinstance(vehicle, LinkStatus) else None)

@@ -1,6 +1,6 @@
 """The pilot's view in every scene, in a headless browser: a figure-8 stays inside the workspace
 (sampled poses, as the vehicle reports them and as the browser draws them), and "Go to" through the
-gap's wall is refused with the reason."""
+gap's wall is refused with the reason; touching the wall raises one alert."""
 
 from __future__ import annotations
 
@@ -61,6 +61,22 @@ def test_go_to_through_the_wall_is_refused(page, station):
     assert station.panels.last_setpoint == before  # nothing was sent
     time.sleep(1.0)
     assert station.vehicle.state().position_m[0] < -0.5  # still on its side of the wall
+
+
+def test_touching_the_wall_raises_one_alert_in_the_state_bar(page, station):
+    from floatgs.vehicle import Setpoint
+
+    if not station.vehicle.state().armed:
+        _take_off(page, station)
+    # Past the UI's refusal, as another ground station or a script could: into the left panel.
+    station.vehicle.set_setpoint(Setpoint((0.3, -0.5, 0.9), (0.0, 0.0, 0.0)))
+    page.locator(".fgs-banner", has_text="CONTACT with the wall").first.wait_for(timeout=30000)
+    assert station.caps.contacts.scene_contacts()["the wall"] > 0
+    time.sleep(2.0)  # more contact ticks: the same notification, updated in place
+    titles = [t.split("\n")[0] for t in page.locator(".mantine-Notification-root").all_inner_texts()]
+    assert titles.count("Contact: the wall") == 1, titles
+    station.vehicle.set_setpoint(Setpoint((-1.2, 0.0, 1.1), (0.0, 0.0, 0.0)))  # back clear of the wall
+    wait_until(lambda: station.vehicle.state().position_m[0] < -0.8, 30.0, "back on the start side")
 
 
 @pytest.mark.parametrize("scene", ["gap", "watering", "curtain"])

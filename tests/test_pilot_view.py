@@ -205,3 +205,12 @@ def test_a_mission_too_large_for_the_workspace_is_refused_with_the_reason():
     assert straight_path_problem(gap, (-1.2, 0.0, 1.0), (-1.0, 0.2, 1.2)) is None
     assert straight_path_problem(None, (-1.2, 0.0, 1.0), (1.2, 0.0, 1.0)) is None
     assert straight_path_problem(gap, (-1.2, 0.0, 0.146), (-0.7, 0.0, 0.146)) is None  # over the floor marking
+
+
+def test_new_contacts_are_the_causes_whose_count_rose():
+    from floatgs.ui.pilot_view import new_contacts
+
+    assert new_contacts({}, {"the wall": 3}) == {"the wall": 3}
+    assert new_contacts({"the wall": 3}, {"the wall": 3}) == {}  # still touching nothing new
+    assert new_contacts({"the wall": 3}, {"the wall": 5, "the pot": 1}) == {"the wall": 2, "the pot": 1}
+    assert new_contacts({"the wall": 9}, {"the wall": 2}) == {"the wall": 2}  # reset, then touched again

@@ -115,6 +115,7 @@ class SimulatedVehicle:
         self.scene: SceneSpec | None = spec
         self.scene_world: Any = None
         self._scene_snapshot: dict[str, Any] = {}
+        self._scene_contacts: dict[str, int] = {}
         self._mission_time: float | None = None
         self._last_good_position = start_position
         self.faults = 0  # NaN / inf states caught (each disarmed the drone)
@@ -231,6 +232,11 @@ class SimulatedVehicle:
         with self._lock:
             snap = self._scene_snapshot
         return {k: v.copy() for k, v in snap.items()}
+
+    def scene_contacts(self) -> dict[str, int]:
+        """The drone's contacts with the scene since it was built or reset (see `SceneContacts`)."""
+        with self._lock:
+            return dict(self._scene_contacts)
 
     def scene_mission(self) -> Any:
         """The scene's mission as a trajectory (sample(t), duration_s), or None without a scene."""
@@ -481,3 +487,4 @@ class SimulatedVehicle:
         with self._lock:
             self._snapshot = snap
             self._scene_snapshot = scene_snap
+            self._scene_contacts = self.scene_world.contacts() if self.scene_world is not None else {}

@@ -24,6 +24,19 @@ if TYPE_CHECKING:
     from floatgs.ui.app import GroundStation
 
 FOLLOW_EVERY = 2  # render frames per Follow camera update (25 Hz at 50 Hz rendering)
+CONTACT_ALERT_S = 10.0  # the banner line of a contact stays this long after the last new contact
+
+
+def new_contacts(before: dict[str, int], now: dict[str, int]) -> dict[str, int]:
+    """The causes whose contact count rose from `before` to `now`, with the points added. A count
+    that fell (the scene was reset) starts again from zero."""
+    out = {}
+    for cause, n in now.items():
+        prev = before.get(cause, 0)
+        added = n - prev if n >= prev else n
+        if added > 0:
+            out[cause] = added
+    return out
 
 
 class PilotView:
@@ -35,6 +48,8 @@ class PilotView:
         self.markers = HeightMarkers(station.server.scene)
         self.alerts: dict[str, str] = {}  # cause -> banner line, while it lasts
         self.mission_t0: float | None = None  # vehicle clock when the running mission left its start
+        self.contacts: dict[str, int] = {}  # the scene contacts last seen, per cause
+        self._contact_until: dict[str, float] = {}  # cause -> when its banner line goes
         self._frames = 0
         self._camera_buttons: dict[int, Any] = {}
 
@@ -86,6 +101,7 @@ class PilotView:
         self.watch.reset(time.monotonic())
         self.alerts.clear()
         self.mission_t0 = None
+        self.contacts, self._contact_until = {}, {}
         self.markers.set_stale(False)
 
     def link_info(self) -> LinkInfo | None:
@@ -120,6 +136,25 @@ class PilotView:
             self.mission_t0 = state.time_s
         return MissionInfo(name, "running", state.time_s - self.mission_t0, missions.duration_s)
 
+    def watch_contacts(self, now: float) -> None:
+        """A new contact with the scene: one notification per thing touched, and a banner line in the
+        state bar counting its points until `CONTACT_ALERT_S` after the last new one."""
+        st = self.station
+        seen = st.caps.contacts.scene_contacts() if st.caps.contacts is not None else {}
+        for cause in new_contacts(self.contacts, seen):
+            if cause not in self._contact_until:  # a new touch; while it goes on, the banner line counts
+                self.broadcast(f"Contact: {cause}", f"The drone touched {cause} ({seen[cause]} penetration "
+                               "points). Move it clear, or Land.", "red", 8.0)
+            self._contact_until[cause] = now + CONTACT_ALERT_S
+        self.contacts = seen
+        for cause, until in list(self._contact_until.items()):
+            key = f"contact {cause}"
+            if now > until:
+                del self._contact_until[cause]
+                self.alerts.pop(key, None)
+            else:
+                self.alerts[key] = f"CONTACT with {cause}: {seen.get(cause, 0)} penetration points so far."
+
     # -- the render thread ------------------------------------------------------------------------
     def frame(self, state: VehicleState) -> None:
         self.markers.update(state)
@@ -131,6 +166,7 @@ class PilotView:
         st = self.station
         link = self.link_info()
         now = time.monotonic()
+        self.watch_contacts(now)
         for event in self.watch.observe(state, link, now):
             if event.stops_mission and st.missions.running(st.caps) is not None:
                 st.missions.stop(st.caps)

@@ -60,6 +60,12 @@ class SceneWorld:
         """Copies of the moving things, world metres (keys cloth_vertices, cloth_faces, water_drops)."""
         return {}
 
+    def contacts(self) -> dict[str, int]:
+        """The drone's contacts with the scene so far, per thing touched ("the wall", "the pot"...):
+        penetration points (contact distance < 0) summed over the control ticks. Empty: none, or a
+        scene that does not count them."""
+        return {}
+
     def reset(self) -> None:
         """Back to the scene's initial state (the drone is reset by the vehicle)."""
 

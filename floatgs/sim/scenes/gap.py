@@ -28,6 +28,9 @@ class GapWorld(SceneWorld):
         self.min_clearance_m = float("inf")
         self.max_depth_m = 0.0
 
+    def contacts(self) -> dict[str, int]:
+        return {"the wall": self.penetrations} if self.penetrations else {}
+
     def update(self, sim: Any, mission: Any, t_mission: float | None) -> None:
         """Count contact points with distance < 0 (penetrations) and track the closest approach."""
         cid = sim.client

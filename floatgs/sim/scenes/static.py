@@ -27,6 +27,10 @@ class StaticWorld(SceneWorld):
         self.min_clearance_m = float("inf")
         self.closest = ""  # the obstacle of the closest approach
         self.touched: set[str] = set()
+        self.points_by_name: dict[str, int] = {}
+
+    def contacts(self) -> dict[str, int]:
+        return {f"the {name.replace('_', ' ')}": n for name, n in self.points_by_name.items()}
 
     def update(self, sim: Any, mission: Any, t_mission: float | None) -> None:
         """Count contact points with an obstacle at distance < 0 (penetrations); track the closest approach."""
@@ -38,6 +42,9 @@ class StaticWorld(SceneWorld):
             self.contact_ticks += 1
             self.max_depth_m = max(self.max_depth_m, -min(pt[8] for pt in neg))
             self.touched.update(self.names[pt[2]] for pt in neg)
+            for pt in neg:
+                name = self.names[pt[2]]
+                self.points_by_name[name] = self.points_by_name.get(name, 0) + 1
         for body, name in self.names.items():
             pts = p.getClosestPoints(sim.body, body, NEAR_M, physicsClientId=cid)
             if pts:

@@ -71,6 +71,7 @@ class WateringWorld(SceneWorld):
         self.poured_kg = 0.0
         self.landed_kg = 0.0
         self.in_pot_kg = 0.0
+        self.pot_contacts = 0  # penetration points of the drone with the pot and its flowers
         self.flow_kg_s = 0.0
         self._emit_acc = 0.0
         self._mass_acc = 0.0
@@ -84,7 +85,12 @@ class WateringWorld(SceneWorld):
     def pouring(self) -> bool:
         return self.flow_kg_s > 0.0
 
+    def contacts(self) -> dict[str, int]:
+        return {"the pot": self.pot_contacts} if self.pot_contacts else {}
+
     def update(self, sim: Any, mission: Any, t_mission: float | None) -> None:
+        self.pot_contacts += sum(1 for pt in p.getContactPoints(bodyA=sim.body, physicsClientId=sim.client)
+                                 if pt[2] in self.pot_ids and pt[8] < 0.0)
         dt = sim.control_dt
         st = sim.last_state
         w = self.w
