@@ -35,6 +35,10 @@ from pathlib import Path
 from typing import Any
 from urllib.parse import parse_qs, urlsplit
 
+import viser
+
+from floatgs.ui import viser_shim
+
 log = logging.getLogger("floatgs.ui")
 
 MIN_TOKEN_CHARS = 16
@@ -241,18 +245,16 @@ def gated_server(gate: HandshakeGate, handler: Callable[[Callable | None], Calla
             return original(ws_handler, *args, process_request=gate.process_request(inner),
                             process_response=gate.process_response(process_response), **kwargs)
 
-        ws_server.serve = serve
+        setattr(ws_server, "serve", serve)  # noqa: B010 - patching the module viser calls, for this block only
         try:
             yield
         finally:
-            ws_server.serve = original
+            setattr(ws_server, "serve", original)  # noqa: B010
     if not gate.installed:
         raise RuntimeError("the access checks could not be hooked into viser's server; refusing to serve")
 
 
-def drop_share_handlers(websock_server: Any) -> None:
+def drop_share_handlers(server: viser.ViserServer) -> None:
     """Unregister viser's share-tunnel handlers (`ShareUrlRequest`, `ShareUrlDisconnect`)."""
-    from viser import _messages
-
-    for cls in (_messages.ShareUrlRequest, _messages.ShareUrlDisconnect):
-        websock_server._incoming_handlers.pop(cls, None)
+    viser_shim.drop_message_handlers(server, (viser_shim.messages.ShareUrlRequest,
+                                              viser_shim.messages.ShareUrlDisconnect))
