@@ -30,6 +30,7 @@ import pybullet as p
 
 from floatgs.airframe.wake import Jet, jet_velocity, normal_drag
 from floatgs.constants import GRAVITY_M_S2
+from floatgs.control.waypoints import WaypointPath
 from floatgs.scene import SceneSpec
 from floatgs.sim.drone_body import create_drone_body
 from floatgs.sim.scenes.base import SceneWorld, add_static_geometry, float_jets
@@ -220,7 +221,7 @@ class CurtainWorld(SceneWorld):
         if self.wake_on:
             self.jets = self.jets_override(sim) if self.jets_override is not None else (
                 float_jets(sim) if sim.armed else [])
-        if mission is not None and t_mission is not None and hasattr(mission, "active"):
+        if isinstance(mission, WaypointPath) and t_mission is not None:  # a scene mission: its hook events
             want = mission.active(t_mission, "engage", "release")
             if want and not self.anchors:
                 self.engage(sim)

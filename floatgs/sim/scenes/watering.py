@@ -24,7 +24,7 @@ import pybullet as p
 
 from floatgs.airframe.wake import jet_velocity, sphere_drag_accel
 from floatgs.constants import GRAVITY_M_S2, WATER_DENSITY_KG_M3
-from floatgs.scene import SceneSpec
+from floatgs.scene import Cylinder, SceneSpec
 from floatgs.sim.scenes.base import SceneWorld, add_static_geometry, float_jets
 
 G_WORLD_M_S2 = np.array([0.0, 0.0, -GRAVITY_M_S2])
@@ -60,7 +60,7 @@ class WateringWorld(SceneWorld):
         self.rho = sim.plant.rotors.air_density_kg_m3
         self.every = max(1, int(round(1.0 / (w.particle_rate_hz * sim.control_dt))))
         # drops above everything static can only hit the drone (skipped): no ray test up there
-        tops = [g.center_m[2] + 0.5 * (g.height_m if hasattr(g, "height_m") else max(g.size_m))
+        tops = [g.center_m[2] + 0.5 * (g.height_m if isinstance(g, Cylinder) else max(g.size_m))
                 for g in spec.geometry]
         self.ray_below_z = max(tops, default=0.0) + 0.05
         self._tick = 0
