@@ -168,7 +168,7 @@ def test_plot_ranges_have_a_minimum_span_and_change_rarely():
     assert padded_range(np.array([np.nan]), 2.0) == (-1.0, 1.0)
 
 
-@pytest.mark.parametrize("scene_name", ["gap", "curtain", "watering", None])
+@pytest.mark.parametrize("scene_name", ["gap", "curtain", "watering", "obstacles", None])
 def test_generic_missions_fit_every_workspace_and_keep_clear(scene_name):
     from floatgs.airframe.geometry import standing_height_m
     from floatgs.airframe.params import load_airframe
