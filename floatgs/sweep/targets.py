@@ -8,7 +8,6 @@ a sweep may also name any "module:function" of that form.
 from __future__ import annotations
 
 import dataclasses
-import importlib
 import math
 import signal
 import threading
@@ -20,6 +19,7 @@ from typing import Any
 
 from floatgs.config import ConfigError, construct, convert_value
 from floatgs.scene_kinds import KINDS
+from floatgs.scene_parts import resolve
 from floatgs.sweep.gains import apply_gain, check_gains, is_gain
 
 TARGETS: dict[str, str] = {
@@ -49,8 +49,7 @@ def resolve_target(name: str, source: str = "<sweep>", key: str = "fly") -> str:
 
 
 def target_function(path: str) -> Callable[[Any], dict[str, Any]]:
-    module, _, func = path.partition(":")
-    return getattr(importlib.import_module(module), func)
+    return resolve(path)
 
 
 def config_class(path: str) -> type:
