@@ -105,7 +105,8 @@ def box_mesh(size: tuple[float, float, float], center: tuple[float, float, float
              ) -> tuple[np.ndarray, np.ndarray]:
     """A box of edge lengths `size` at `center`: four vertices per face (sharp edges when shaded)."""
     h, c = 0.5 * np.asarray(size, np.float64), np.asarray(center, np.float64)
-    verts, faces = [], []
+    verts: list[np.ndarray] = []
+    faces: list[tuple[int, int, int]] = []
     for axis in range(3):
         u, w = (axis + 1) % 3, (axis + 2) % 3
         for sign in (-1.0, 1.0):
