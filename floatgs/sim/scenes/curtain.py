@@ -221,7 +221,7 @@ class CurtainWorld(SceneWorld):
         if self.wake_on:
             self.jets = self.jets_override(sim) if self.jets_override is not None else (
                 float_jets(sim) if sim.armed else [])
-        if isinstance(mission, WaypointPath) and t_mission is not None:  # its engage / release events
+        if isinstance(mission, WaypointPath) and t_mission is not None:  # a scene mission: its hook events
             want = mission.active(t_mission, "engage", "release")
             if want and not self.anchors:
                 self.engage(sim)
