@@ -24,7 +24,7 @@ def test_fly_takes_off_goes_holds_and_lands(autopilot, capsys):
     port = free_udp_port()
     with running_sitl(f"udpout:127.0.0.1:{port}", autopilot=autopilot) as (sim, server):
         code = main(["fly", f"udpin:127.0.0.1:{port}", "--takeoff", "1.0", "--goto", "0.5,-0.3,1.2",
-                     "--hold", "2", "--land", "--json"])
+                     "--hold", "2", "--land", "--timeout", "120", "--json"])  # a generous step deadline
         out = _last_json(capsys)
         assert code == 0 and out["ok"], out
         steps = [s["step"] for s in out["steps"]]

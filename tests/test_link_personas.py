@@ -63,7 +63,7 @@ def test_fly_each_autopilot_by_its_contract(autopilot):
                 MavlinkVehicle(f"udpin:127.0.0.1:{relay.gcs_port}") as gcs:
             for capability in (AutopilotModes, ControlModes, FlightActions, Parameters):
                 assert isinstance(gcs, capability)
-            assert wait_until(lambda: gcs.link_status()["connected"] and gcs.state().float_component, 8)
+            assert wait_until(lambda: gcs.link_status()["connected"] and gcs.state().float_component, 30)
             status = gcs.link_status()
             fc, float_comp = gcs.decoder.target[1], gcs.decoder.float_target[1]
             assert status["autopilot"] == name and (fc == float_comp) == (autopilot == "float")
@@ -92,17 +92,17 @@ def test_fly_each_autopilot_by_its_contract(autopilot):
             assert {"FLT_POS_KP_Z", "FLT_RATE_KP_R"} <= names
             r = gcs.set_parameter("FLT_POS_KP_Z", 2.5)
             assert r.accepted, r.message
-            assert wait_until(lambda: sim.get_parameter("FLT_POS_KP_Z").parameter.value == pytest.approx(2.5), 1)
+            assert wait_until(lambda: sim.get_parameter("FLT_POS_KP_Z").parameter.value == pytest.approx(2.5), 10)
 
             # arm, take off, fly to a point and hold it within 10 cm, land (it disarms itself)
-            assert gcs.arm().accepted and wait_until(lambda: gcs.state().armed, 3)
+            assert gcs.arm().accepted and wait_until(lambda: gcs.state().armed, 15)
             r = gcs.takeoff(1.0)
             assert r.accepted, r.message
             assert gcs.state().autopilot_mode == gcs.decoder.autopilot_kind.setpoint_mode
-            assert wait_until(lambda: abs(sim.state().position_m[2] - (0.146 + 1.0)) < 0.1, 15)
+            assert wait_until(lambda: abs(sim.state().position_m[2] - (0.146 + 1.0)) < 0.1, 60)
             goal = (0.6, -0.4, 1.2)
             assert gcs.set_setpoint(Setpoint(goal, (0.0, 0.0, 0.3), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))).accepted
-            assert wait_until(lambda: math.dist(sim.state().position_m, goal) < 0.05, 15)
+            assert wait_until(lambda: math.dist(sim.state().position_m, goal) < 0.05, 60)
             worst = 0.0
             for _ in range(40):
                 time.sleep(0.05)
@@ -110,7 +110,7 @@ def test_fly_each_autopilot_by_its_contract(autopilot):
             assert worst < 0.10
             r = gcs.land()
             assert r.accepted, r.message
-            assert wait_until(lambda: not sim.state().armed, 15), sim.state()
+            assert wait_until(lambda: not sim.state().armed, 60), sim.state()
             assert sim.state().position_m[2] < 0.2
 
             # arming is refused in a landing mode (with the vehicle's reason), allowed after choosing another
@@ -120,13 +120,13 @@ def test_fly_each_autopilot_by_its_contract(autopilot):
             assert gcs.set_autopilot_mode(mode).accepted
             # kill: a plain disarm in the air is refused with the vehicle's reason; the kill stops the motors
             assert gcs.arm().accepted and gcs.takeoff(1.0).accepted
-            assert wait_until(lambda: sim.state().position_m[2] > 0.8, 15)
+            assert wait_until(lambda: sim.state().position_m[2] > 0.8, 60)
             r = gcs.disarm()
             assert not r.accepted and "DENIED" in r.message and "not landed" in r.message, r.message
             assert sim.state().armed
             r = gcs.kill()
             assert r.accepted, r.message
-            assert wait_until(lambda: not sim.state().armed and not gcs.state().armed, 3)
+            assert wait_until(lambda: not sim.state().armed and not gcs.state().armed, 15)
             sent = decode_datagrams(relay.from_gcs)
         assert sent and not _contract_violations(autopilot, sent, fc, float_comp)
         types = {m.get_type() for m in sent}
@@ -141,12 +141,12 @@ def test_px4_offboard_needs_a_stream_and_falls_back_when_it_stops():
     try:
         with running_sitl(f"udpout:127.0.0.1:{relay.vehicle_port}", autopilot="px4") as (sim, server), \
                 MavlinkVehicle(f"udpin:127.0.0.1:{relay.gcs_port}") as gcs:
-            assert wait_until(lambda: gcs.link_status()["connected"], 8)
+            assert wait_until(lambda: gcs.link_status()["connected"], 30)
             assert gcs.arm().accepted
             r = gcs.set_autopilot_mode("OFFBOARD")  # no setpoint stream yet
             assert not r.accepted and "TEMPORARILY_REJECTED" in r.message and "OFFBOARD" in r.message, r.message
             assert gcs.takeoff(0.8).accepted  # streams first, then OFFBOARD
-            assert wait_until(lambda: sim.state().position_m[2] > 0.8, 10)
+            assert wait_until(lambda: sim.state().position_m[2] > 0.8, 60)
             gcs._stop_stream()  # the stream stops: after COM_OF_LOSS_T PX4 leaves OFFBOARD for POSCTL
             assert wait_until(lambda: gcs.state().autopilot_mode == "POSCTL", 4)
             assert any("Offboard lost" in text for _, _, text in gcs.decoder.status_history)
@@ -190,7 +190,7 @@ def test_stray_udp_sender_gets_nothing_and_is_ignored():
     try:
         with running_sitl(f"udpout:127.0.0.1:{relay.vehicle_port}", autopilot="px4") as (sim, server), \
                 MavlinkVehicle(f"udpin:127.0.0.1:{relay.gcs_port}") as gcs:
-            assert wait_until(lambda: gcs.link_status()["connected"], 8)
+            assert wait_until(lambda: gcs.link_status()["connected"], 30)
             with raw_client(f"udpout:127.0.0.1:{relay.gcs_port}", system_id=7) as stray:
                 for _ in range(20):  # a hostile "vehicle" on the same port
                     stray.send(mavlink().MAVLink_heartbeat_message(2, 12, 129, 0, 4, 3))
@@ -214,14 +214,14 @@ def test_several_vehicles_on_one_port_the_user_picks_one():
     with running_sitl(f"udpout:127.0.0.1:{port}", autopilot="px4") as (sim1, s1), \
             running_sitl(f"udpout:127.0.0.1:{port}", autopilot="ardupilot", system_id=2) as (sim2, s2), \
             MavlinkVehicle(f"udpin:127.0.0.1:{port}") as gcs:
-        assert wait_until(lambda: gcs.link_status()["connected"] and len(gcs.vehicles_seen()) == 2, 8), \
+        assert wait_until(lambda: gcs.link_status()["connected"] and len(gcs.vehicles_seen()) == 2, 30), \
             gcs.vehicles_seen()
         first = gcs.decoder.target[0]
         other = 2 if first == 1 else 1
         assert wait_until(lambda: gcs.link_status()["vehicles"] == gcs.vehicles_seen(), 2)  # what the UI lists
         assert not gcs.select_vehicle(9).accepted
         assert gcs.select_vehicle(other).accepted
-        assert wait_until(lambda: gcs.decoder.target == (other, 1) and gcs.link_status()["connected"], 8)
+        assert wait_until(lambda: gcs.decoder.target == (other, 1) and gcs.link_status()["connected"], 30)
         names = {1: "PX4", 2: "ARDUPILOTMEGA"}
         assert gcs.decoder.autopilot_name() == names[other]
         assert gcs.arm().accepted

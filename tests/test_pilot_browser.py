@@ -1,5 +1,5 @@
 """The pilot's view in a real (headless) browser: flight actions, one toast per cause, the follow
-camera, UA → FA level. One ground station (empty world) for the module; the tests run in order."""
+camera, UA → FA level. One ground station (empty world) for the module; each test has a page of its own."""
 
 from __future__ import annotations
 
@@ -14,30 +14,12 @@ pytest.importorskip("playwright.sync_api", reason="the browser tests need the Py
 if shutil.which("chromium") is None and not __import__("os").path.exists("/usr/bin/chromium"):
     pytest.skip("the browser tests need Debian's chromium (.ci/run installs it)", allow_module_level=True)
 
-from ui_support import wait_until  # noqa: E402
+from ui_support import browser_station_fixtures, wait_until  # noqa: E402
 
-from floatgs.ui.app import GroundStation  # noqa: E402
-from floatgs.ui.browser import chromium, free_port, open_page  # noqa: E402
-from floatgs.ui.commands import vehicle_sources  # noqa: E402
 from floatgs.ui.missions import FIGURE8_FA  # noqa: E402
 from floatgs.vehicle import FlightMode  # noqa: E402
 
-
-@pytest.fixture(scope="module")
-def station():
-    st = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene="empty")
-    st.start()
-    yield st
-    st.stop()
-
-
-@pytest.fixture(scope="module")
-def page(station):
-    with chromium() as browser:
-        p = open_page(browser, station.url, width=1280, height=800)
-        wait_until(lambda: station.ownership.holder is not None, what="control")
-        yield p
-        p.close()
+station, browser, page = browser_station_fixtures("empty")
 
 
 def _slider(page, handle):

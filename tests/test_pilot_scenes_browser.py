@@ -13,31 +13,15 @@ pytest.importorskip("playwright.sync_api", reason="the browser tests need the Py
 if shutil.which("chromium") is None and not __import__("os").path.exists("/usr/bin/chromium"):
     pytest.skip("the browser tests need Debian's chromium (.ci/run installs it)", allow_module_level=True)
 
-from ui_support import wait_until  # noqa: E402
+from ui_support import browser_station_fixtures, wait_until  # noqa: E402
 
-from floatgs.ui.app import GroundStation  # noqa: E402
-from floatgs.ui.browser import chromium, drone_pose, free_port, open_page  # noqa: E402
-from floatgs.ui.commands import vehicle_sources  # noqa: E402
+from floatgs.ui.browser import drone_pose  # noqa: E402
 from floatgs.ui.missions import FIGURE8_UA  # noqa: E402
 
 TRACKING_M = 0.1  # the drone may lag its reference by this much at the edge of the box
 
 
-@pytest.fixture(scope="module")
-def station():
-    st = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene="gap")
-    st.start()
-    yield st
-    st.stop()
-
-
-@pytest.fixture(scope="module")
-def page(station):
-    with chromium() as browser:
-        p = open_page(browser, station.url, width=1280, height=800)
-        wait_until(lambda: station.ownership.holder is not None, what="control")
-        yield p
-        p.close()
+station, browser, page = browser_station_fixtures("gap")
 
 
 def _take_off(page, station) -> None:

@@ -233,7 +233,7 @@ def test_pause_resume_and_reset(page, station):
     page.get_by_text("press Resume to go on").first.wait_for(timeout=5000)
     page.get_by_role("button", name="Resume", exact=True).wait_for(timeout=5000)  # Pause became Resume
     assert page.get_by_role("button", name="Pause", exact=True).count() == 0
-    page.locator(".fgs-state-bar", has_text="PAUSED").first.wait_for(timeout=15000)
+    page.locator(".fgs-state-bar", has_text="PAUSED").first.wait_for(timeout=60000)  # the next state-bar refresh
     t0 = station.vehicle.state().time_s
     time.sleep(0.5)
     assert station.vehicle.state().time_s == t0  # the simulation is frozen

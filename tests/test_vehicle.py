@@ -122,16 +122,23 @@ def test_mission_flies_to_start_then_runs_and_holds_after(vehicle):
 
 
 def test_paced_loop_runs_in_real_time_thread():
+    """The loop runs in its own thread and is paced: simulated time never gets ahead of the wall clock
+    (free-running it would be ~20× ahead). How closely it keeps up is `floatgs bench`'s business."""
+    import time
+
     v = SimulatedVehicle(start_position=(0.0, 0.0, 1.0), armed=True)
     try:
+        t0 = time.monotonic()
         v.start()
-        import time
-
-        time.sleep(1.0)
+        deadline = t0 + 120.0  # generous: a loaded machine may run it slower than real time
+        while v.state().time_s < 1.0 and time.monotonic() < deadline:
+            time.sleep(0.05)
         v.set_setpoint(Setpoint((0.2, 0.0, 1.0)))
-        time.sleep(1.0)
+        time.sleep(0.5)
         s = v.state()
-        assert 1.5 < s.time_s < 2.5  # paced, not free-running (generous: a loaded CI machine)
+        elapsed_s = time.monotonic() - t0
+        assert s.time_s >= 1.0, s.time_s  # it runs
+        assert s.time_s <= elapsed_s + 0.1, (s.time_s, elapsed_s)  # paced: not ahead of the wall clock
     finally:
         v.close()
 

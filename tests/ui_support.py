@@ -101,3 +101,44 @@ def joined_client(station: Any, url: str, timeout_s: float = 30.0) -> tuple[Any,
 def send_update(client: Any, handle: Any, **updates: Any) -> None:
     """A raw GUI update of the server-side widget `handle`, as a (possibly hostile) browser sends it."""
     client.send({"type": "GuiUpdateMessage", "uuid": handle._impl.uuid, "updates": updates})
+
+
+def browser_station_fixtures(scene: str, width: int = 1280, height: int = 800,
+                             **station_kwargs: Any) -> tuple[Any, Any, Any]:
+    """`station`, `browser` and `page` fixtures for a browser test module (assign them to those names).
+
+    One ground station on `scene` and one headless Chromium for the module; each test gets a page of
+    its own (width × height) that holds control, closed after the test (and its client gone from the
+    station), so no test depends on what another one left open in the page."""
+    import pytest
+
+    from floatgs.ui.app import GroundStation
+    from floatgs.ui.browser import chromium, free_port, open_page
+    from floatgs.ui.commands import vehicle_sources
+
+    @pytest.fixture(scope="module")
+    def station(tmp_path_factory: Any) -> Iterator[Any]:
+        kwargs = dict(station_kwargs)
+        if kwargs.pop("recordings", False):
+            kwargs["recordings_dir"] = str(tmp_path_factory.mktemp("recordings"))
+        st = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene=scene, **kwargs)
+        st.start()
+        yield st
+        st.stop()
+
+    @pytest.fixture(scope="module")
+    def browser() -> Iterator[Any]:
+        with chromium() as b:
+            yield b
+
+    @pytest.fixture
+    def page(station: Any, browser: Any) -> Iterator[Any]:
+        before = set(station.ownership.clients)
+        p = open_page(browser, station.url, width=width, height=height)
+        mine = wait_until(lambda: set(station.ownership.clients) - before, what="the page's connection")
+        wait_until(lambda: station.ownership.holder in mine, what="control for the page")
+        yield p
+        p.close()
+        wait_until(lambda: not set(station.ownership.clients) & mine, what="the page's client to leave")
+
+    return station, browser, page
