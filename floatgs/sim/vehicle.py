@@ -17,21 +17,19 @@ from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
-import numpy as np
-
 from floatgs.airframe.geometry import standing_height_m
 from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.airframe.power import PowerMeter
-from floatgs.control.so3 import mat_to_quat, rpy_to_quat
+from floatgs.control.controller import ControlOutput
 from floatgs.control.trajectories import Reference, SetpointFilter
 from floatgs.parameters import ParamSpec
 from floatgs.scene import SceneSpec, load_scene
 from floatgs.sim.guidance import GUIDANCE_MODES, HOLD, LAND, RETURN, SETPOINT, Guidance
 from floatgs.sim.scenes import build_scene, scene_airframe
 from floatgs.sim.simulation import SimConfig, Simulation
+from floatgs.sim.snapshot import nonfinite_field, vehicle_state
 from floatgs.sim.vehicle_params import controller_parameters
 from floatgs.vehicle import (
-    Actuators,
     CommandResult,
     FlightMode,
     ParamList,
@@ -41,27 +39,6 @@ from floatgs.vehicle import (
     VehicleState,
     checked_setpoint,
 )
-
-_VECTOR_FIELDS = ("position_m", "velocity_m_s", "quaternion_wxyz", "body_rate_rad_s", "reference_position_m",
-                  "reference_quaternion_wxyz", "body_force_n")
-
-
-def nonfinite_field(state: VehicleState, scene: dict[str, Any] | None = None) -> str:
-    """The first NaN / inf in a snapshot (or in the scene's moving things), as 'name[i] = value'; '' if none."""
-    for name in _VECTOR_FIELDS:
-        for i, v in enumerate(getattr(state, name)):
-            if not math.isfinite(v):
-                return f"{name}[{i}] = {v}"
-    for name in ("actuators", "actuator_commands"):
-        for key, v in vars(getattr(state, name)).items():
-            if not math.isfinite(v):
-                return f"{name}.{key} = {v}"
-    if not math.isfinite(state.mode_blend):
-        return f"mode_blend = {state.mode_blend}"
-    for key, arr in (scene or {}).items():
-        if getattr(arr, "dtype", None) is not None and arr.dtype.kind == "f" and not np.all(np.isfinite(arr)):
-            return f"scene {key} (non-finite values)"
-    return ""
 
 TAKEOFF_MAX_M = 10.0
 
@@ -447,35 +424,13 @@ class SimulatedVehicle:
             if self.sim.time_s > 1e9:  # pragma: no cover
                 break
 
-    def _refresh_snapshot(self, ref: Reference | None, out: Any = None, check: bool = True) -> None:
+    def _refresh_snapshot(self, ref: Reference | None, out: ControlOutput | None = None, check: bool = True) -> None:
         sim = self.sim
-        st = sim.true_state()
-        act = Actuators(*sim.actuators.state)
-        cmd = Actuators(*sim.actuators.command)
-        if ref is not None:
-            ref_pos = ref.position
-            ref_q = mat_to_quat(out.reference_attitude) if out is not None else rpy_to_quat(*ref.rpy)
-        else:
-            ref_pos, ref_q = st.position, st.quat_wxyz
-        alloc = out.allocation if out is not None else None
-        mode_blend = sim.controller.modes.b
         meter = self.power
         meter.update(max(0.0, sim.time_s - self._metered_s), sim.actuators.state, sim.armed)
         self._metered_s = sim.time_s
-        soc, volts = meter.soc, meter.voltage_v
-        hw = sim.hardware
-        if hw is not None and hw.build.battery is not None:  # the realism plant's pack sets the thrust: report it
-            soc, volts = hw.charge, hw.voltage_v
-        snap = VehicleState(
-            time_s=sim.time_s, position_m=st.position, velocity_m_s=st.velocity,
-            quaternion_wxyz=st.quat_wxyz, body_rate_rad_s=st.omega_body, actuators=act,
-            actuator_commands=cmd, reference_position_m=ref_pos, reference_quaternion_wxyz=ref_q,
-            body_force_n=tuple(out.body_force) if out is not None else (0.0, 0.0, 0.0),
-            mode=sim.controller.modes.mode, mode_blend=mode_blend, armed=sim.armed,
-            saturated=bool(alloc and alloc.saturated), saturation=alloc.saturation if alloc else "",
-            battery_v=volts, battery_soc=soc, power_w=meter.power_w, energy_wh=meter.energy_wh,
-            real_time_factor=self._rtf, link_ok=True, status_text=self.status_text,
-            autopilot_mode=self.guidance.mode, float_component=True)
+        snap = vehicle_state(sim, ref, out, meter, real_time_factor=self._rtf, status_text=self.status_text,
+                             autopilot_mode=self.guidance.mode)
         scene_snap = self.scene_world.snapshot() if self.scene_world is not None else {}
         bad = nonfinite_field(snap, scene_snap)
         if bad:
