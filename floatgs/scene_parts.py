@@ -163,8 +163,10 @@ class SceneKind:
     simulation): `world` the class building it into a `Simulation` (`floatgs.sim.scenes`), `runner`
     the headless mission run(config) -> metrics with `config` its dataclass (fields scene, seed,
     realism, out_dir, progress; `mode` when the kind has several `modes`, `vehicle` when it has several
-    `vehicles`), `plot` its PNG summary, `compare` an optional comparison of vehicles. `bench` is how
-    `floatgs bench` times it (None: not benched).
+    `vehicles`), `plot` its PNG summary, `compare` an optional comparison of vehicles. `metrics` (empty:
+    none) is the runner's own pass / fail computation, metrics(spec, log, world, plant, mode) -> dict,
+    which the simulated vehicle applies to a scene mission flown live (the ground station shows what
+    `floatgs scene NAME --json` would). `bench` is how `floatgs bench` times it (None: not benched).
     """
 
     name: str
@@ -179,6 +181,7 @@ class SceneKind:
     modes: tuple[str, ...] = MODES
     vehicles: tuple[str, ...] = ("float",)
     compare: str = ""
+    metrics: str = ""
     bench: BenchCase | None = None
 
 

@@ -344,6 +344,16 @@ class SceneContacts(Protocol):
         < 0) summed over the control ticks since the scene was built or reset; empty: none so far."""
 
 
+@runtime_checkable
+class SceneResults(Protocol):
+    """Judges the scene's own mission when it is flown to its end."""
+
+    def scene_result(self) -> dict[str, Any] | None:
+        """The figures and pass / fail (`passed`) of the last scene mission flown to its end, as
+        `floatgs scene NAME --json` prints them for that mission (the scene kind's own metrics of
+        this flight); None before one ended."""
+
+
 @dataclass(frozen=True)
 class Capabilities:
     """One vehicle and what it can do beyond `Vehicle`, checked once: each optional field is the
@@ -355,6 +365,7 @@ class Capabilities:
     reset: Resettable | None = None
     snapshots: SceneSnapshots | None = None
     contacts: SceneContacts | None = None
+    results: SceneResults | None = None
     link: LinkStatus | None = None
 
     @classmethod
@@ -365,4 +376,5 @@ class Capabilities:
                    reset=vehicle if isinstance(vehicle, Resettable) else None,
                    snapshots=vehicle if isinstance(vehicle, SceneSnapshots) else None,
                    contacts=vehicle if isinstance(vehicle, SceneContacts) else None,
+                   results=vehicle if isinstance(vehicle, SceneResults) else None,
                    link=vehicle if isinstance(vehicle, LinkStatus) else None)

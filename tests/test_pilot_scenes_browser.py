@@ -1,6 +1,7 @@
 """The pilot's view in every scene, in a headless browser: a figure-8 stays inside the workspace
 (sampled poses, as the vehicle reports them and as the browser draws them), and "Go to" through the
-gap's wall is refused with the reason; touching the wall raises one alert."""
+gap's wall is refused with the reason; touching the wall raises one alert; the scene mission ends with
+the verdict `floatgs scene` prints."""
 
 from __future__ import annotations
 
@@ -77,6 +78,21 @@ def test_touching_the_wall_raises_one_alert_in_the_state_bar(page, station):
     assert titles.count("Contact: the wall") == 1, titles
     station.vehicle.set_setpoint(Setpoint((-1.2, 0.0, 1.1), (0.0, 0.0, 0.0)))  # back clear of the wall
     wait_until(lambda: station.vehicle.state().position_m[0] < -0.8, 30.0, "back on the start side")
+
+
+def test_the_scene_mission_ends_with_the_headless_commands_verdict(page, station):
+    from floatgs.ui.missions import SCENE_MISSION
+
+    if not station.vehicle.state().armed:
+        _take_off(page, station)
+    station.panels.mission_panel.mission.value = SCENE_MISSION
+    page.get_by_role("button", name="Start", exact=True).click()
+    page.get_by_text("Scene mission PASSED").first.wait_for(timeout=180000)  # flown at real time, then judged
+    result = station.caps.results.scene_result()
+    assert result["passed"] is True and result["traversed"] is True and result["penetrations"] == 0
+    panel = page.get_by_text("Last scene mission: PASSED").first
+    panel.wait_for(timeout=10000)
+    page.get_by_role("cell", name="min_clearance_m").first.wait_for(timeout=5000)  # the command's keys
 
 
 @pytest.mark.parametrize("scene", ["gap", "watering", "curtain"])

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from floatgs.airframe.params import AirframeParams
 from floatgs.airframe.realism import load_realism
 from floatgs.control.waypoints import WaypointPath
 from floatgs.experiments.scene_output import scene_plot
@@ -42,6 +43,29 @@ def gap_traversed(spec: SceneSpec, log: TrackingLog) -> bool:
     return bool(beyond and on_line and upright)
 
 
+def gap_metrics(spec: SceneSpec, log: TrackingLog, world: GapWorld, plant: AirframeParams, mode: str) -> dict[str, Any]:
+    """The gap mission's figures and its pass / fail from the flight's log and the world's contact
+    counts: `passed` in FA is traversed with at most the allowed penetrations; in UA (where the level
+    drone is wider than the slot) a contact or no traversal is the expected outcome."""
+    crossing = np.abs(log.p[:, 0] - spec.params.wall_x_m) < 0.2
+    roll = np.degrees(np.arctan2(log.R[:, 7], log.R[:, 8]))
+    out: dict[str, Any] = {
+        "traversed": gap_traversed(spec, log),
+        "penetrations": int(world.penetrations),
+        "contact_ticks": int(world.contact_ticks),
+        "max_penetration_depth_m": float(world.max_depth_m),
+        "min_clearance_m": float(world.min_clearance_m),
+        "roll_at_wall_deg": float(np.mean(roll[crossing])) if crossing.any() else math.nan,
+        "slot_angle_deg": float(spec.params.slot_angle_deg),
+        "pos_err_rmse_m": rmse(log.pos_error),
+        "pos_err_max_m": float(np.max(np.linalg.norm(log.pos_error, axis=1))),
+        **with_power(log, plant).power,
+    }
+    ok = out["traversed"] and out["penetrations"] <= spec.criteria.max_penetrations
+    out["passed"] = bool(ok) if mode == "fa" else bool(out["penetrations"] > 0 or not out["traversed"])
+    return out
+
+
 def run_gap(config: GapConfig = GapConfig()) -> dict[str, Any]:
     """Fly the gap mission; returns traversed, penetrations, min_clearance_m and tracking figures."""
     spec = load_scene(config.scene)
@@ -52,26 +76,11 @@ def run_gap(config: GapConfig = GapConfig()) -> dict[str, Any]:
         world = GapWorld(sim, spec)
         log = fly(sim, traj, world=world, progress=Progress(traj.duration_s, config.progress, label="gap"))
     wall = time.perf_counter() - wall0
-    crossing = np.abs(log.p[:, 0] - spec.params.wall_x_m) < 0.2
-    a = math.radians(spec.params.slot_angle_deg)
-    roll = np.degrees(np.arctan2(log.R[:, 7], log.R[:, 8]))
     result: dict[str, Any] = {
         "scene": "gap", "mode": config.mode, "seed": config.seed, "realism": config.realism,
-        "traversed": gap_traversed(spec, log),
-        "penetrations": int(world.penetrations),
-        "contact_ticks": int(world.contact_ticks),
-        "max_penetration_depth_m": float(world.max_depth_m),
-        "min_clearance_m": float(world.min_clearance_m),
-        "roll_at_wall_deg": float(np.mean(roll[crossing])) if crossing.any() else math.nan,
-        "slot_angle_deg": math.degrees(a),
-        "pos_err_rmse_m": rmse(log.pos_error),
-        "pos_err_max_m": float(np.max(np.linalg.norm(log.pos_error, axis=1))),
-        "sim_s": float(traj.duration_s), "wall_s": wall, "flight_wall_s": log.wall_s,
-        "flight_cpu_s": log.cpu_s, **with_power(log, sim.plant).power,
+        **gap_metrics(spec, log, world, sim.plant, config.mode),
+        "sim_s": float(traj.duration_s), "wall_s": wall, "flight_wall_s": log.wall_s, "flight_cpu_s": log.cpu_s,
     }
-    ok = result["traversed"] and result["penetrations"] <= spec.criteria.max_penetrations
-    result["passed"] = bool(ok) if config.mode == "fa" else bool(
-        result["penetrations"] > 0 or not result["traversed"])
     if config.out_dir:
         result["png"] = scene_plot(spec, config.out_dir, f"gap_{config.mode}.png", log, result)
     return result

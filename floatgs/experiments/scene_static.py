@@ -14,11 +14,12 @@ from typing import Any
 
 import numpy as np
 
+from floatgs.airframe.params import AirframeParams
 from floatgs.airframe.realism import load_realism
 from floatgs.control.waypoints import WaypointPath
 from floatgs.experiments.scene_output import scene_plot
-from floatgs.experiments.tracking import Progress, fly, rmse, with_power
-from floatgs.scene import load_scene
+from floatgs.experiments.tracking import Progress, TrackingLog, fly, rmse, with_power
+from floatgs.scene import SceneSpec, load_scene
 from floatgs.scene_parts import MODES
 from floatgs.sim.scenes.static import StaticWorld
 from floatgs.sim.simulation import SimConfig, Simulation
@@ -40,6 +41,31 @@ class StaticConfig:
             raise ValueError(f"mode: must be one of {', '.join(MODES)} or empty, got {self.mode!r}")
 
 
+def static_metrics(spec: SceneSpec, log: TrackingLog, world: StaticWorld, plant: AirframeParams,
+                   mode: str) -> dict[str, Any]:
+    """The course's figures and its pass / fail from the flight's log and the world's contact counts:
+    `passed` when the last waypoint is reached (within the tolerance, upright) with at most the
+    allowed penetrations. (`mode` does not change the verdict here.)"""
+    final_error = math.dist(log.p[-1], spec.waypoints[-1].position_m)
+    crit = spec.criteria
+    out: dict[str, Any] = {
+        "penetrations": int(world.penetrations),
+        "contact_ticks": int(world.contact_ticks),
+        "max_penetration_depth_m": float(world.max_depth_m),
+        "touched": ", ".join(sorted(world.touched)),
+        "min_clearance_m": float(world.min_clearance_m),
+        "closest_obstacle": world.closest,
+        "final_error_m": final_error,
+        "max_tilt_deg": float(np.max(log.tilt_deg)),
+        "pos_err_rmse_m": rmse(log.pos_error),
+        "pos_err_max_m": float(np.max(np.linalg.norm(log.pos_error, axis=1))),
+        **with_power(log, plant).power,
+    }
+    out["reached"] = bool(final_error <= crit.final_tolerance_m and float(log.tilt_deg[-1]) < MAX_TILT_DEG)
+    out["passed"] = bool(out["reached"] and out["penetrations"] <= crit.max_penetrations)
+    return out
+
+
 def run_static(config: StaticConfig = StaticConfig()) -> dict[str, Any]:
     """Fly the course; returns passed, penetrations, min_clearance_m, final_error_m and tracking figures."""
     spec = load_scene(config.scene)
@@ -52,26 +78,11 @@ def run_static(config: StaticConfig = StaticConfig()) -> dict[str, Any]:
         world = StaticWorld(sim, spec)
         log = fly(sim, traj, world=world, progress=Progress(traj.duration_s, config.progress, label=spec.name))
     wall = time.perf_counter() - wall0
-    final_error = math.dist(log.p[-1], spec.waypoints[-1].position_m)
-    crit = spec.criteria
     result: dict[str, Any] = {
         "scene": spec.name, "kind": "static", "mode": config.mode or "per waypoint", "seed": config.seed,
-        "realism": config.realism,
-        "penetrations": int(world.penetrations),
-        "contact_ticks": int(world.contact_ticks),
-        "max_penetration_depth_m": float(world.max_depth_m),
-        "touched": ", ".join(sorted(world.touched)),
-        "min_clearance_m": float(world.min_clearance_m),
-        "closest_obstacle": world.closest,
-        "final_error_m": final_error,
-        "max_tilt_deg": float(np.max(log.tilt_deg)),
-        "pos_err_rmse_m": rmse(log.pos_error),
-        "pos_err_max_m": float(np.max(np.linalg.norm(log.pos_error, axis=1))),
-        "sim_s": float(traj.duration_s), "wall_s": wall, "flight_wall_s": log.wall_s,
-        "flight_cpu_s": log.cpu_s, **with_power(log, sim.plant).power,
+        "realism": config.realism, **static_metrics(spec, log, world, sim.plant, config.mode),
+        "sim_s": float(traj.duration_s), "wall_s": wall, "flight_wall_s": log.wall_s, "flight_cpu_s": log.cpu_s,
     }
-    result["reached"] = bool(final_error <= crit.final_tolerance_m and float(log.tilt_deg[-1]) < MAX_TILT_DEG)
-    result["passed"] = bool(result["reached"] and result["penetrations"] <= crit.max_penetrations)
     if config.out_dir:
         result["png"] = scene_plot(spec, config.out_dir, f"{spec.name}.png", log, result)
     return result

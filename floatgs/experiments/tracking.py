@@ -149,43 +149,58 @@ def fly(sim: Simulation, trajectory: Any, duration_s: float | None = None, progr
     """
     duration = duration_s if duration_s is not None else trajectory.duration_s
     wall0, cpu0 = time.perf_counter(), time.thread_time()
-    rows = PackedRows(_COLUMNS, int(round(duration / sim.control_dt)))
+    rows = log_rows(duration, sim.control_dt)
     with gc_paused():
         _fly_into(rows, sim, trajectory, world, sample_extra, progress)
     if progress is not None:
         progress.update(duration)
         progress.close()
-    columns: dict[str, Any] = rows.columns()  # one array per field of TrackingLog
-    return TrackingLog(**columns, wall_s=time.perf_counter() - wall0, cpu_s=time.thread_time() - cpu0)
+    log = log_of(rows)
+    log.wall_s, log.cpu_s = time.perf_counter() - wall0, time.thread_time() - cpu0
+    return log
+
+
+def pack_tick(rows: PackedRows, i: int, t: float, sim: Simulation, ref: Any, out: Any, x: float = 0.0) -> None:
+    """Row `i` of a flight log (`fly`'s columns): the control tick just stepped, at flight time `t`."""
+    st, act = sim.last_state, sim.actuators
+    if st is None:
+        raise RuntimeError("Simulation.step kept no state")
+    pack, buf, off = rows.pack, rows.buffer, i * rows.row_size
+    if out is not None:
+        alloc = out.allocation
+        pack(buf, off, t, *st.position, *st.R, *st.omega_body, *ref.position, *ref.velocity,
+             *ref.acceleration, *out.reference_attitude, *out.rate_setpoint, *alloc.u, *act.state,
+             out.ua_weight, 1.0 if alloc.saturated else 0.0, x)
+    else:
+        pack(buf, off, t, *st.position, *st.R, *st.omega_body, *ref.position, *ref.velocity,
+             *ref.acceleration, *_NAN_OUT, *act.state, 0.0, 0.0, x)
+
+
+def log_rows(duration_s: float, control_dt: float) -> PackedRows:
+    """The empty buffer of a flight log `duration_s` long (one row per control tick)."""
+    return PackedRows(_COLUMNS, int(round(duration_s / control_dt)))
+
+
+def log_of(rows: PackedRows, n: int | None = None) -> TrackingLog:
+    """The `TrackingLog` of the first `n` rows (all by default) of a buffer filled by `pack_tick`."""
+    columns: dict[str, Any] = {k: v[:n] for k, v in rows.columns().items()}  # one array per field
+    return TrackingLog(**columns)
 
 
 def _fly_into(rows: PackedRows, sim: Simulation, trajectory: Any, world: World | None,
               sample_extra: Callable[[], float] | None, progress: Progress | None) -> None:
-    step, act, pack, size, sample = sim.step, sim.actuators, rows.pack, rows.row_size, trajectory.sample
+    step, sample = sim.step, trajectory.sample
     update = world.update if world is not None else None
     t0 = sim.time_s
-    buf = rows.buffer
     for i in range(rows.rows):
         t = sim.time_s - t0
         ref = sample(t)
         out = step(ref)
         if update is not None:
             update(sim, trajectory, t)
-        st = sim.last_state
-        if st is None:
-            raise RuntimeError("Simulation.step kept no state")
-        x = sample_extra() if sample_extra is not None else 0.0
-        if out is not None:
-            alloc = out.allocation
-            pack(buf, i * size, t, *st.position, *st.R, *st.omega_body, *ref.position, *ref.velocity,
-                 *ref.acceleration, *out.reference_attitude, *out.rate_setpoint, *alloc.u, *act.state,
-                 out.ua_weight, 1.0 if alloc.saturated else 0.0, x)
-        else:
-            pack(buf, i * size, t, *st.position, *st.R, *st.omega_body, *ref.position, *ref.velocity,
-                 *ref.acceleration, *_NAN_OUT, *act.state, 0.0, 0.0, x)
+        pack_tick(rows, i, t, sim, ref, out, sample_extra() if sample_extra is not None else 0.0)
         if progress is not None and i % 1000 == 0:
             progress.update(t)
-
 
 SETTLE_S = 3.0  # a flight on a realism profile starts from this long a hover at the first reference
 

@@ -24,6 +24,7 @@ from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.airframe.power import PowerMeter
 from floatgs.control.so3 import mat_to_quat, rpy_to_quat
 from floatgs.control.trajectories import Reference, SetpointFilter
+from floatgs.experiments.scene_run import SceneRun, is_scene_mission
 from floatgs.parameters import ParamSpec
 from floatgs.scene import SceneSpec, load_scene
 from floatgs.sim.guidance import GUIDANCE_MODES, HOLD, LAND, RETURN, SETPOINT, Guidance
@@ -116,6 +117,9 @@ class SimulatedVehicle:
         self.scene_world: Any = None
         self._scene_snapshot: dict[str, Any] = {}
         self._scene_contacts: dict[str, int] = {}
+        self.scene_run: SceneRun | None = None  # the scene's own mission being flown, logged to be judged
+        self._scene_result: dict[str, Any] | None = None
+        self._mission_done = False
         self._mission_time: float | None = None
         self._last_good_position = start_position
         self.faults = 0  # NaN / inf states caught (each disarmed the drone)
@@ -233,6 +237,25 @@ class SimulatedVehicle:
             snap = self._scene_snapshot
         return {k: v.copy() for k, v in snap.items()}
 
+    def _log_scene_run(self, ref: Any, out: Any) -> None:
+        """Log the scene mission's tick; at its end judge it (`scene_result`); stopped: dropped."""
+        run = self.scene_run
+        if run is None:
+            return
+        if self._mission_time is not None:
+            run.tick(self.sim, self._mission_time, ref, out)
+        if self.mission is None:
+            self.scene_run = None
+            if self._mission_done:
+                result = run.result(self.sim, self.scene_world)
+                with self._lock:
+                    self._scene_result = result
+
+    def scene_result(self) -> dict[str, Any] | None:
+        """The last scene mission flown to its end, judged (see `SceneResults`); None before."""
+        with self._lock:
+            return None if self._scene_result is None else dict(self._scene_result)
+
     def scene_contacts(self) -> dict[str, int]:
         """The drone's contacts with the scene since it was built or reset (see `SceneContacts`)."""
         with self._lock:
@@ -286,6 +309,9 @@ class SimulatedVehicle:
             start = traj.sample(0.0)
             self.filter.set_target(start.position, start.rpy)
             self.mission, self.mission_name, self._mission_t0 = traj, name, None
+            self._mission_done = False
+            self.scene_run = SceneRun(self.scene, traj, sim.control_dt) \
+                if self.scene is not None and is_scene_mission(traj, self.scene) else None
             self.status_text = f"{name}: flying to start"
         elif kind == "stop_mission":
             if self.mission is not None:
@@ -367,6 +393,8 @@ class SimulatedVehicle:
             if err < 0.05 and math.hypot(*st.velocity) < 0.1 and math.dist(ref.position, self.filter.target_p) < 1e-3:
                 self._mission_t0 = self.sim.time_s
                 self.status_text = f"{self.mission_name}: running"
+                if self.scene_run is not None:
+                    self.scene_run.begin(self.sim, self.scene_world)
             return ref
         t = self.sim.time_s - self._mission_t0
         self._mission_time = t
@@ -374,6 +402,7 @@ class SimulatedVehicle:
         if t >= self.mission.duration_s:
             self.filter.reset(ref.position, ref.rpy)
             self.mission = None
+            self._mission_done = True
             self.status_text = f"{self.mission_name}: done"
         return ref
 
@@ -395,6 +424,8 @@ class SimulatedVehicle:
             out = self.sim.step(ref)
             if self.scene_world is not None:
                 self.scene_world.update(self.sim, mission, self._mission_time)
+            if self.scene_run is not None:
+                self._log_scene_run(ref, out)
         except Exception as exc:  # e.g. NaN reaching the allocation: the loop goes on, disarmed
             self._fault(f"the simulation step failed ({type(exc).__name__}: {exc})")
             return

@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 from floatgs.ui.confirm import armed_switch_text, ask
 from floatgs.ui.missions import MISSIONS, SCENE_MISSION, build_mission
 from floatgs.ui.notifier import notify
+from floatgs.ui.scene_result import result_markdown
 from floatgs.ui.text import plain
 from floatgs.ui.viser_shim import set_value
 
@@ -30,6 +31,7 @@ class MissionPanel:
                                                      "the drone back on the floor at the scene's start, "
                                                      "disarmed.")
             self.progress = gui.add_markdown("No mission running.")
+            self.result = gui.add_markdown("", visible=False)
         with gui.add_folder("Scene", order=6):
             names = self.station.scene_names
             self.scene = gui.add_dropdown("Scene", names, initial_value=names[0],
@@ -177,6 +179,11 @@ class MissionPanel:
         self.scene_info.content = (f"{plain(title)}  \nWorkspace x {lo[0]:.1f}…{hi[0]:.1f}, y {lo[1]:.1f}…{hi[1]:.1f}, "
                                    f"z {lo[2]:.2f}…{hi[2]:.1f} m")
         self.mission.options = MISSIONS if spec is not None else tuple(m for m in MISSIONS if m != SCENE_MISSION)
+
+    def show_result(self, result: dict[str, Any] | None) -> None:
+        """The last judged scene mission (None: hide it, e.g. a new vehicle)."""
+        self.result.content = "" if result is None else result_markdown(result)
+        self.result.visible = result is not None
 
     def refresh(self, state: Any) -> None:
         st = self.station

@@ -16,6 +16,7 @@ from typing import TYPE_CHECKING, Any
 from floatgs.ui.camera import VIEWS, CameraDirector
 from floatgs.ui.markers import HeightMarkers
 from floatgs.ui.notifier import NOTIFIER, notify
+from floatgs.ui.scene_result import summary, verdict
 from floatgs.ui.state_bar import LinkInfo, MissionInfo, StateBar, StationStatus, link_lost
 from floatgs.ui.vehicle_watch import VehicleWatch
 from floatgs.vehicle import LinkStatus, VehicleState
@@ -49,6 +50,7 @@ class PilotView:
         self.alerts: dict[str, str] = {}  # cause -> banner line, while it lasts
         self.mission_t0: float | None = None  # vehicle clock when the running mission left its start
         self.contacts: dict[str, int] = {}  # the scene contacts last seen, per cause
+        self.result: dict[str, Any] | None = None  # the judged scene mission last shown
         self._contact_until: dict[str, float] = {}  # cause -> when its banner line goes
         self._frames = 0
         self._camera_buttons: dict[int, Any] = {}
@@ -102,6 +104,8 @@ class PilotView:
         self.alerts.clear()
         self.mission_t0 = None
         self.contacts, self._contact_until = {}, {}
+        self.result = None
+        self.station.panels.mission_panel.show_result(None)
         self.markers.set_stale(False)
 
     def link_info(self) -> LinkInfo | None:
@@ -155,6 +159,17 @@ class PilotView:
             else:
                 self.alerts[key] = f"CONTACT with {cause}: {seen.get(cause, 0)} penetration points so far."
 
+    def watch_result(self) -> None:
+        """A scene mission just ended judged: its verdict in the Missions panel and to every browser."""
+        st = self.station
+        result = st.caps.results.scene_result() if st.caps.results is not None else None
+        if result is None or result == self.result:
+            return
+        self.result = result
+        st.panels.mission_panel.show_result(result)
+        self.broadcast(f"Scene mission {verdict(result)}", summary(result) + ". All figures: Missions panel.",
+                       "green" if result.get("passed") else "red", 15.0)
+
     # -- the render thread ------------------------------------------------------------------------
     def frame(self, state: VehicleState) -> None:
         self.markers.update(state)
@@ -167,6 +182,7 @@ class PilotView:
         link = self.link_info()
         now = time.monotonic()
         self.watch_contacts(now)
+        self.watch_result()
         for event in self.watch.observe(state, link, now):
             if event.stops_mission and st.missions.running(st.caps) is not None:
                 st.missions.stop(st.caps)
