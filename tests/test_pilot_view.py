@@ -116,6 +116,49 @@ def test_camera_views_frame_the_drone_or_the_workspace():
         view_pose("Orbit", drone, ws)
 
 
+class _Camera:
+    def __init__(self) -> None:
+        self.placed = 0
+        self.up_direction = self.look_at = None
+
+    def on_update(self, _cb) -> None:
+        pass
+
+    def __setattr__(self, name, value) -> None:
+        if name == "position":
+            self.placed += 1
+        object.__setattr__(self, name, value)
+
+
+class _Watcher:
+    def __init__(self, client_id: int) -> None:
+        self.client_id, self.camera = client_id, _Camera()
+
+    def atomic(self):
+        import contextlib
+
+        return contextlib.nullcontext()
+
+
+def test_a_follow_camera_is_sent_only_what_moved():
+    from floatgs.ui.camera import CameraDirector
+
+    ws = Workspace((-1.6, -1.0, 0.146), (1.6, 1.0, 2.0))
+    director, watchers = CameraDirector(), [_Watcher(i) for i in range(3)]
+    for w in watchers:
+        director.add_client(w)
+    for _ in range(20):  # at rest: one pose, sent once
+        director.update((0.0, 0.0, 0.2), (0.0, 0.0, 0.0), ws)
+    assert [w.camera.placed for w in watchers] == [1, 1, 1]
+    for k in range(1, 6):  # moving: every update
+        director.update((0.01 * k, 0.0, 0.2), (0.0, 0.0, 0.0), ws)
+    assert [w.camera.placed for w in watchers] == [6, 6, 6]
+    director.set_view(watchers[0], "Top", (0.05, 0.0, 0.2), ws)
+    director.set_view(watchers[0], "Follow", (0.05, 0.0, 0.2), ws)  # back in Follow: placed at once
+    director.update((0.05, 0.0, 0.2), (0.0, 0.0, 0.0), ws)  # and the others see the same again, harmless
+    assert watchers[0].camera.placed == 9 and watchers[1].camera.placed == 7
+
+
 def test_chase_direction_turns_toward_the_motion_and_holds_when_still():
     d = (1.0, 0.0)
     assert turn_toward(d, (0.0, 0.01, 0.0)) == d

@@ -28,6 +28,7 @@ FOLLOW_SPEED_MIN_M_S = 0.15  # slower than this the chase direction stays as it 
 FOLLOW_TURN = 0.08  # fraction of the way the chase direction turns toward the new heading per update
 USER_MOVED_M = 0.6  # the browser's camera this far from every recent commanded eye: the user moved it
 SETTLE_S = 1.0  # after a jump (new view, reframing) the browser's reports are of the way there
+STILL_M = 1e-3  # a Follow pose that moved less than this is not sent again: a drone at rest costs no messages
 
 Vec = tuple[float, float, float]
 
@@ -87,6 +88,7 @@ class CameraDirector:
         self._settle_until: dict[int, float] = {}
         self.chase_dir = (0.0, 1.0)  # looking along +y at first: the workspaces' long axis is x
         self.on_user_moved = on_user_moved
+        self._follow_sent: tuple[Vec, Vec] | None = None  # the (eye, target) last sent to the Follow cameras
 
     def add_client(self, client: Any, view: str = "Follow") -> None:
         with self._lock:
@@ -94,6 +96,7 @@ class CameraDirector:
             self._views[client.client_id] = view
             self._sent[client.client_id] = deque(maxlen=12)
             self._settle_until[client.client_id] = time.monotonic() + SETTLE_S
+            self._follow_sent = None
         client.camera.up_direction = (0.0, 0.0, 1.0)
         client.camera.on_update(lambda cam: self._camera_moved(client, cam))
 
@@ -113,6 +116,7 @@ class CameraDirector:
         with self._lock:
             self._views[client.client_id] = view
             self._settle_until[client.client_id] = time.monotonic() + SETTLE_S
+            self._follow_sent = None
         self._place(client, *view_pose(view, drone_m, workspace, self.chase_dir))
 
     def frame_all(self, drone_m: Vec, workspace: Workspace) -> None:
@@ -121,17 +125,23 @@ class CameraDirector:
             clients = [(c, self._views[cid]) for cid, c in self._clients.items()]
             for cid in self._clients:
                 self._settle_until[cid] = time.monotonic() + SETTLE_S
+            self._follow_sent = None
         for client, view in clients:
             self._place(client, *view_pose(view, drone_m, workspace, self.chase_dir))
 
     def update(self, drone_m: Vec, velocity_m_s: Vec, workspace: Workspace) -> None:
-        """Move every Follow camera (called by the render thread a few times a second)."""
+        """Move every Follow camera (called by the render thread many times a second); a pose within
+        `STILL_M` of the one last sent is not sent again."""
         if not all(math.isfinite(v) for v in (*drone_m, *velocity_m_s)):
             return
         self.chase_dir = turn_toward(self.chase_dir, velocity_m_s)
-        with self._lock:
-            follow = [c for cid, c in self._clients.items() if self._views[cid] == "Follow"]
         eye, target = view_pose("Follow", drone_m, workspace, self.chase_dir)
+        with self._lock:
+            last = self._follow_sent
+            if last is not None and math.dist(eye, last[0]) < STILL_M and math.dist(target, last[1]) < STILL_M:
+                return
+            self._follow_sent = (eye, target)
+            follow = [c for cid, c in self._clients.items() if self._views[cid] == "Follow"]
         for client in follow:
             self._place(client, eye, target)
 

@@ -20,7 +20,9 @@ Figures:
   session; `_min` the lowest).
 - `server_cpu_per_viewer`: (the server's CPU with the watchers − without them) / K, in cores, from the
   server process's CPU time; `server_cpu_cores_*` are the totals.
-- `soak_host_load`: the host's 1-minute load average at the start and the end (the host is shared).
+- `soak_host_load`: the host's 1-minute load average at the start and the end (the host is shared);
+  `soak_host_other_cores`: the cores busy on the host meanwhile with anything but the server and this
+  bench (its pilot and watchers) — near 0 on an idle host; more, and the RTF figures are the host's.
 """
 
 from __future__ import annotations
@@ -51,6 +53,12 @@ def _proc_cpu_s(pid: int) -> float:
     """User + system CPU seconds of process `pid` (all its threads)."""
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _host_busy_s() -> float:
+    """CPU seconds every core of the host has spent busy since boot (/proc/stat: all but idle and iowait)."""
+    fields = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:8]]
+    return (sum(fields) - fields[3] - fields[4]) / os.sysconf("SC_CLK_TCK")
 
 
 def _proc_rss_mb(pid: int) -> float:
@@ -161,7 +169,12 @@ class Pilot(threading.Thread):
                 self.first_cycle_time = time.monotonic()
 
 
-def soak_bench(minutes: float = 30.0, viewers: int = 5) -> dict[str, Any]:
+ERROR_TOASTS = ("Error", "View error")  # what the UI shows when a callback or a render frame failed
+
+
+def soak_bench(minutes: float = 30.0, viewers: int = 5, min_cycles: int = 0) -> dict[str, Any]:
+    """The soak (see the module's docstring); `min_cycles`: go on past `minutes`, a period at a time
+    (at most 4 × `minutes` in all), until the pilot has flown that many cycles."""
     from floatgs.ui.browser import free_port
 
     if not minutes > 0:
@@ -171,6 +184,7 @@ def soak_bench(minutes: float = 30.0, viewers: int = 5) -> dict[str, Any]:
     total_s = 60.0 * minutes
     period_s = min(CYCLE_S, total_s / 4.0)
     load0 = os.getloadavg()[0]
+    host0, own0, wall_start = _host_busy_s(), _proc_cpu_s(os.getpid()), time.monotonic()
     with tempfile.TemporaryDirectory(prefix="floatgs-soak-") as tmp:
         proc = subprocess.Popen([sys.executable, "-m", "floatgs.cli", "serve", "--port", str(free_port()),
                                  "--scene", "empty", "--recordings", str(Path(tmp) / "recordings")],
@@ -201,10 +215,11 @@ def soak_bench(minutes: float = 30.0, viewers: int = 5) -> dict[str, Any]:
                     time.sleep(min(SAMPLE_S, max(0.0, t_end - now)))
 
             k = 0
-            while time.monotonic() < t0 + total_s:
+            end = t0 + total_s
+            while time.monotonic() < end:
                 # Each period: watchers away for a quarter (the baseline), then connected.
                 for connected, ends_at in ((False, 0.25), (True, 1.0)):
-                    t_end = min(t0 + (k + ends_at) * period_s, t0 + total_s)
+                    t_end = min(t0 + (k + ends_at) * period_s, end)
                     if time.monotonic() >= t_end:
                         continue
                     cpu0, wall0 = _proc_cpu_s(proc.pid), time.monotonic()
@@ -218,8 +233,13 @@ def soak_bench(minutes: float = 30.0, viewers: int = 5) -> dict[str, Any]:
                         w.close()
                     phases.append((connected, time.monotonic() - wall0, _proc_cpu_s(proc.pid) - cpu0))
                 k += 1
+                if pilot.cycles < min_cycles and time.monotonic() >= end and end < t0 + 4 * total_s:
+                    end = min(t0 + (k + 1) * period_s, t0 + 4 * total_s)
         finally:
             stop.set()
+            server_cpu_s = _proc_cpu_s(proc.pid) if proc.poll() is None else float("nan")
+            others_cores = (_host_busy_s() - host0 - server_cpu_s - (_proc_cpu_s(os.getpid()) - own0)) \
+                / (time.monotonic() - wall_start)
             for c in clients:
                 c.close()
             proc.terminate()
@@ -250,7 +270,9 @@ def soak_bench(minutes: float = 30.0, viewers: int = 5) -> dict[str, Any]:
         "soak_watcher_sessions": len(frames_hz),
         "soak_pilot_cycles": pilot.cycles, "soak_pilot_actions": dict(pilot.actions),
         "soak_pilot_errors": pilot.errors[-5:], "soak_watcher_errors": watcher_errors[-5:],
+        "soak_ui_error_toasts": sum(pilot_client.notification_counts[t] for t in ERROR_TOASTS),
         "soak_host_load": f"{load0:.2f} → {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores",
+        "soak_host_other_cores": others_cores,
     }
 
 

@@ -67,6 +67,7 @@ class ViserClient:
         self.widgets: dict[str, Widget] = {}
         self.modals: dict[str, str] = {}  # uuid → title
         self.notifications: collections.deque[tuple[str, str, str]] = collections.deque(maxlen=NOTIFICATIONS_KEPT)
+        self.notification_counts: collections.Counter[str] = collections.Counter()  # by title, since connecting
         self.frames = 0
         self.bytes = 0
         self.messages = 0
@@ -116,6 +117,8 @@ class ViserClient:
         elif kind in ("NotificationShowMessage", "NotificationUpdateMessage"):
             p = m["props"]
             self.notifications.append((p["title"], p["body"], str(p.get("color"))))
+            if kind == "NotificationShowMessage":
+                self.notification_counts[p["title"]] += 1
         elif kind.startswith("Gui") and kind.endswith("Message") and isinstance(m.get("props"), dict) \
                 and "uuid" in m:
             props = dict(m["props"])
