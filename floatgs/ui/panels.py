@@ -34,6 +34,7 @@ from floatgs.ui.plots import LivePlots
 from floatgs.ui.replay import REPLAY, ReplayPanel
 from floatgs.ui.security import Role
 from floatgs.ui.text import inert, plain
+from floatgs.ui.viser_shim import set_value
 from floatgs.ui.workspace_fit import straight_path_problem
 from floatgs.vehicle import ControlModes, FlightMode, Setpoint
 
@@ -201,8 +202,11 @@ class Panels:
                 text = "Nobody has control. Press **Take control** to fly."
             else:
                 text = f"**Watching**: client #{holder} has control; your commands are refused."
+            client = self.station.server.get_clients().get(cid)
             try:
                 label.content = text
+                if client is not None:
+                    self.handover.show_button(client, holder == cid)
             except Exception:  # the client may be going away
                 self.control_labels.pop(cid, None)
 
@@ -274,7 +278,7 @@ class Panels:
 
     def _do_disconnect(self, client: Any) -> None:
         self.station.source = "Simulation"
-        self.source.value = "Simulation"
+        set_value(self.source, "Simulation")
         self.station.switch_scene(self.station.scene_name)
         notify(client, "Disconnected", "Back to the simulated drone.", "blue")
 
@@ -324,7 +328,7 @@ class Panels:
         self.show_mode(mode)
         if mode == FlightMode.FULLY_ACTUATED:  # start level: the roll and pitch kept in the sliders were not flown
             for s in self.att[:2]:
-                s.value = 0.0
+                set_value(s, 0.0)
             if vehicle.state().armed and result.accepted:
                 sp = self.last_setpoint
                 if sp is not None and self.station.missions.running(self.station.caps) is None:
@@ -418,9 +422,9 @@ class Panels:
         if sp is None:
             return
         for s, v in zip(self.pos, sp.position_m, strict=True):
-            s.value = min(max(round(v, 2), s.min), s.max)
+            set_value(s, min(max(round(v, 2), s.min), s.max))
         for s, v in zip(self.att, sp.attitude_rpy_rad, strict=True):
-            s.value = min(max(round(math.degrees(v) * 2) / 2, s.min), s.max)
+            set_value(s, min(max(round(math.degrees(v) * 2) / 2, s.min), s.max))
 
     def sync_sliders_to_vehicle(self, hold: bool) -> None:
         """Sliders (and with `hold` the vehicle's setpoint) to where the drone is now, level, same yaw."""
@@ -448,12 +452,12 @@ class Panels:
         st.pilot.refresh(state)
         self.show_active(state)
         # The vehicle's own words under the bar's chips: its clock and status text.
-        rtf = "–" if not math.isfinite(state.real_time_factor) else f"{state.real_time_factor:.2f}"
         mode = plain(state.autopilot_mode) or "–"
         if state.float_component:
             mode += " · " + ("UA" if state.mode == FlightMode.UNDERACTUATED else "FA")
+        # (armed / disarmed and the RTF are chips of the state bar; the status text often says "armed" too)
         text = (f"**{st.source}** · mode **{mode}** · t = {state.time_s:.1f} s · "
-                f"{'**ARMED**' if state.armed else 'disarmed'} · RTF {rtf} · {plain(state.status_text)}")
+                f"{plain(state.status_text) or '–'}")
         if text != self.status.content:
             self.status.content = text
         if st.missions.running(st.caps) is not None and state.armed:  # the sliders follow the mission's reference
