@@ -225,6 +225,8 @@ class GroundStation:
         """Make the (running) `vehicle` current, its capabilities checked once, and close the previous
         one; `address`: where it is (a MAVLink connection string, the log replayed), for the views."""
         caps = Capabilities.of(vehicle)
+        if self.recorder.recording:  # one recording is one vehicle's flight: ended before the next one shows
+            self.recorder.stop("recording ended: the vehicle changed")
         with self._vehicle_lock:
             old, self.caps, self.source, self.address = self.caps, caps, source, address
         if self.missions.streamer:
@@ -233,8 +235,6 @@ class GroundStation:
             old.vehicle.close()
         except Exception:  # a dying link must not stop the switch
             log.exception("closing the previous vehicle failed")
-        if self.recorder.recording:  # one recording is one vehicle's flight: the file is complete
-            self.recorder.stop("recording ended: the vehicle changed")
         self.panels.mission_panel.paused = False
         self.panels.show_source()
         self.clear_views()

@@ -215,6 +215,7 @@ class Panels:
         """The Source dropdown says what is shown: "Replay: FILE" (an option only while replaying),
         else the station's source; a MAVLink address being typed in is left alone."""
         st = self.station
+        options: tuple[str, ...]
         if st.source in SOURCES:
             options, value = SOURCES, st.source
             if st.source == "Simulation" and self.source.value == "MAVLink":
@@ -224,7 +225,7 @@ class Panels:
             options = (*SOURCES, value)
         if self.source.options != options:
             self.source.options = options
-        self.source.value = value
+        set_value(self.source, value)
 
     def _on_source(self, event: Any) -> None:
         mav = self.source.value == "MAVLink"
