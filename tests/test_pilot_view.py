@@ -211,7 +211,7 @@ def test_plot_ranges_have_a_minimum_span_and_change_rarely():
     assert padded_range(np.array([np.nan]), 2.0) == (-1.0, 1.0)
 
 
-@pytest.mark.parametrize("scene_name", ["gap", "curtain", "watering", None])
+@pytest.mark.parametrize("scene_name", ["gap", "curtain", "watering", "obstacles", None])
 def test_generic_missions_fit_every_workspace_and_keep_clear(scene_name):
     from floatgs.airframe.geometry import standing_height_m
     from floatgs.airframe.params import load_airframe
@@ -248,3 +248,12 @@ def test_a_mission_too_large_for_the_workspace_is_refused_with_the_reason():
     assert straight_path_problem(gap, (-1.2, 0.0, 1.0), (-1.0, 0.2, 1.2)) is None
     assert straight_path_problem(None, (-1.2, 0.0, 1.0), (1.2, 0.0, 1.0)) is None
     assert straight_path_problem(gap, (-1.2, 0.0, 0.146), (-0.7, 0.0, 0.146)) is None  # over the floor marking
+
+
+def test_new_contacts_are_the_causes_whose_count_rose():
+    from floatgs.ui.pilot_view import new_contacts
+
+    assert new_contacts({}, {"the wall": 3}) == {"the wall": 3}
+    assert new_contacts({"the wall": 3}, {"the wall": 3}) == {}  # still touching nothing new
+    assert new_contacts({"the wall": 3}, {"the wall": 5, "the pot": 1}) == {"the wall": 2, "the pot": 1}
+    assert new_contacts({"the wall": 9}, {"the wall": 2}) == {"the wall": 2}  # reset, then touched again
