@@ -285,15 +285,19 @@ class GroundStation:
                 self._render_frame(now - last, now >= next_trail)
                 if now >= next_trail:
                     next_trail = now + 1.0 / TRAIL_HZ
+                # Each batch of GUI updates in one atomic block: viser wakes its sender once for it,
+                # not once a message (every wake-up is a write to the event loop's pipe).
                 if now >= next_plot:
                     next_plot = max(next_plot + 1.0 / PLOT_HZ, now)
-                    if self.history.append(self.vehicle.state()) and self.panels.plots.update(self.history):
-                        self.stats["plot_updates"] += 1
+                    with self.server.atomic():
+                        if self.history.append(self.vehicle.state()) and self.panels.plots.update(self.history):
+                            self.stats["plot_updates"] += 1
                 if now >= next_status:
                     next_status = now + 1.0 / STATUS_HZ
                     state = self.vehicle.state()
                     self._watch_link(state)
-                    self.panels.refresh(state)
+                    with self.server.atomic():
+                        self.panels.refresh(state)
             except Exception as exc:  # the view must keep going whatever one frame did
                 self._render_failed(exc)
             last = now
