@@ -105,6 +105,8 @@ class Pilot(threading.Thread):
             fn(*args)
             self.actions[what] = self.actions.get(what, 0) + 1
         except Exception as exc:  # noted, and the loop goes on: the soak measures the server
+            if self.stop_event.is_set():
+                return  # the soak is over: its clients are closing under this action
             self.errors.append(f"{what}: {type(exc).__name__}: {exc}")
             del self.errors[:-20]
 
