@@ -188,13 +188,12 @@ class ControlGains:
 
 @dataclass(frozen=True)
 class PaperGains:
-    """Gains of the paper's controller (`floatgs.control.paper`): PD position, P(I)D rates."""
+    """Gains of the paper's controller (`floatgs.control.paper`): PD position, PD rates (no integrals)."""
 
     position_kp: Vec3
     position_kv: Vec3
     attitude_kr: Vec3
     rate_kp: Vec3
-    rate_ki: Vec3
     rate_kd: Vec3
     gyro_cutoff_hz: Vec3
 
@@ -203,12 +202,11 @@ class PaperGains:
             for i, v in enumerate(getattr(self, key)):
                 if not v > 0:
                     raise ValueError(f"{key}[{i}]: must be positive, got {v}")
-        for key in ("rate_ki", "rate_kd"):
-            for i, v in enumerate(getattr(self, key)):
-                if v < 0:
-                    raise ValueError(f"{key}[{i}]: must not be negative, got {v}")
+        for i, v in enumerate(self.rate_kd):
+            if v < 0:
+                raise ValueError(f"rate_kd[{i}]: must not be negative, got {v}")
         require_within(0.0, MAX_GAIN, **{k: getattr(self, k) for k in (
-            "position_kp", "position_kv", "attitude_kr", "rate_kp", "rate_ki", "rate_kd", "gyro_cutoff_hz")})
+            "position_kp", "position_kv", "attitude_kr", "rate_kp", "rate_kd", "gyro_cutoff_hz")})
 
 
 @dataclass(frozen=True)

@@ -5,9 +5,9 @@ Position: cascaded PD with the reference's acceleration as its only feed-forward
 FA: T_d = Rᵀ F, attitude reference the user's; UA: T_z = F·z_B, T_x = T_y = 0, attitude from flatness
 (z_B along F, yaw from the reference; no body-rate feed-forward).
 Attitude: ω_d = −K_R R_e (the paper prints +K_R: positive feedback), ω_e = ω_d − ω,
-    τ_d = K_Pω ω_e + K_Iω ∫ω_e + K_Dω ω̇_e
-(the calibrated gains set K_Iω = 0: no integrals). No position integral, no drag, rate, angular
-acceleration or gyroscopic feed-forward, no force look-ahead. The allocation is the same
+    τ_d = K_Pω ω_e + K_Dω ω̇_e
+(the paper's rate law without its K_Iω term: no integrals anywhere). No position integral, no drag,
+rate, angular acceleration or gyroscopic feed-forward, no force look-ahead. The allocation is the same
 saturation-aware mixer (the paper's closed form where feasible), the mode blend the same.
 """
 
@@ -37,7 +37,7 @@ class PaperController(FlightController):
         super().__init__(params, control_dt_s, mode)
         g = params.paper_control
         self.kp, self.kv = g.position_kp, g.position_kv
-        self.kr, self.kpw, self.kiw, self.kdw = g.attitude_kr, g.rate_kp, g.rate_ki, g.rate_kd
+        self.kr, self.kpw, self.kdw = g.attitude_kr, g.rate_kp, g.rate_kd
         self.gyro_alpha = tuple(1.0 - math.exp(-2.0 * math.pi * hz * control_dt_s) for hz in g.gyro_cutoff_hz)
 
     def reset(self) -> None:
@@ -65,16 +65,11 @@ class PaperController(FlightController):
             R_r = R_ua if w_ua >= 1.0 else quat_to_mat(*quat_slerp(mat_to_quat(R_r), mat_to_quat(R_ua), w_ua))
         thrust = body_force(force, R, omega, 0.0, 1.0 - w_ua)
         e = attitude_error(R, R_r)
-        kr, kpw, kiw, kdw = self.kr, self.kpw, self.kiw, self.kdw
+        kr, kpw, kdw = self.kr, self.kpw, self.kdw
         we = (-kr[0] * e[0] - omega[0], -kr[1] * e[1] - omega[1], -kr[2] * e[2] - omega[2])
-        ri = self.rate_int
-        last = self._last_alloc
-        if last is None or "torque" not in last.saturation:
-            for i in range(3):
-                ri[i] += we[i] * dt
         prev = self._prev_we or we
         self._prev_we = we
-        tau = tuple(kpw[i] * we[i] + kiw[i] * ri[i] + kdw[i] * (we[i] - prev[i]) / dt for i in range(3))
+        tau = tuple(kpw[i] * we[i] + kdw[i] * (we[i] - prev[i]) / dt for i in range(3))
         alloc = self.allocator.allocate(thrust[0], thrust[1], thrust[2], tau[0], tau[1], tau[2])
         self._last_alloc = alloc
         k = alloc.lateral_scale / self.mass
