@@ -7,15 +7,18 @@ import random
 
 import pytest
 
+from floatgs.airframe.params import load_airframe
 from floatgs.config import ConfigError
 from floatgs.control.so3 import quat_mul, quat_to_rpy, rpy_to_quat
 from floatgs.link import frames, protocol
-from floatgs.link.battery import Battery, rotor_power_w
-from floatgs.link.codec import parse_url
+from floatgs.link import sitl_telemetry as tm
+from floatgs.link.battery import battery_report
+from floatgs.link.codec import mavlink, parse_url
 from floatgs.link.config import load_sitl_config
 from floatgs.link.failsafe import Failsafe
 from floatgs.link.signing import key_from_passphrase
-from floatgs.vehicle import FlightMode
+from floatgs.sim.vehicle import SimulatedVehicle
+from floatgs.vehicle import FlightMode, VehicleState
 
 
 def _rot(q, v):
@@ -126,8 +129,8 @@ def test_signing_key_and_config_errors(tmp_path):
     assert cfg.telemetry.attitude_quaternion_hz >= 50 and cfg.telemetry.local_position_ned_hz >= 30
     text = (tmp_path / "x.toml")
     good = open(load_sitl_config.__globals__["DEFAULT_PATH"]).read()
-    text.write_text(good.replace("cells = 4", "cells = 40"))
-    with pytest.raises(ConfigError, match=r"x\.toml: battery\.cells"):
+    text.write_text(good.replace("link_timeout_s = 2.0", "link_timeout_s = -2.0"))
+    with pytest.raises(ConfigError, match=r"x\.toml: failsafe\.link_timeout_s"):
         load_sitl_config(text)
     text.write_text(good.replace("heartbeat_hz = 1.0", "heartbeat_hz = 1.0\nbeat_hz = 2.0"))
     with pytest.raises(ConfigError, match=r"telemetry\.beat_hz: unknown key"):
@@ -148,16 +151,28 @@ def test_failsafe_state_machine():
         Failsafe(0.0)
 
 
-def test_battery_hover_draw_is_plausible():
-    cfg = load_sitl_config().battery
-    hover_thrust = 0.952 * 9.81 / 2
-    p = rotor_power_w(hover_thrust, 0.0762, 1.225, cfg.figure_of_merit, cfg.drive_efficiency)
-    assert 50.0 < p < 200.0  # W per rotor for a ~1 kg drone on 6-inch props
-    b = Battery(cfg, 0.0762, 1.225)
-    for _ in range(600):
-        b.step(0.1, (hover_thrust, hover_thrust), armed=True)
-    assert 10.0 < b.current_a < 25.0 and 0.7 < b.remaining < 0.95
-    assert b.voltage_v < cfg.cells * cfg.cell_full_v and len(b.cell_voltages_mv()) == 10
+def test_battery_report_is_the_vehicles_pack():
+    # a simulated hover: the SITL reports the vehicle's own pack (one battery model), I = P / V
+    pack = load_airframe().power
+    v = SimulatedVehicle(start_position=(0.0, 0.0, 1.0), armed=True)
+    try:
+        v.run_for(2.0)
+        st = v.state()
+    finally:
+        v.close()
+    b = battery_report(st, pack)
+    assert b.known and b.voltage_v == st.battery_v < pack.cells * pack.cell_full_v
+    assert 250.0 < st.power_w < 350.0 and b.current_a == pytest.approx(st.power_w / st.battery_v)
+    assert 15.0 < b.current_a < 25.0  # a ~1 kg coaxial drone on 6-inch props
+    assert b.used_mah == pytest.approx((1.0 - st.battery_soc) * pack.capacity_mah) and b.used_mah > 0.0
+    assert b.energy_j == pytest.approx(st.energy_wh * 3600.0)
+    assert b.cell_voltages_mv() == [round(1000 * st.battery_v / 4)] * 4 + [65535] * 6
+    mav = mavlink()
+    msg = _wire(tm.battery_status(mav, b))[0]
+    assert msg.current_battery == round(100 * b.current_a) and msg.battery_remaining == round(100 * st.battery_soc)
+    unknown = battery_report(VehicleState(), pack)  # no battery reported (NaN): MAVLink's "unknown"
+    msg = _wire(tm.sys_status(mav, unknown, 0.0, 0))[0]
+    assert (msg.voltage_battery, msg.current_battery, msg.battery_remaining) == (65535, -1, -1)
 
 
 def _wire(*msgs, system_id=1):

@@ -5,18 +5,17 @@ import math
 import numpy as np
 import pytest
 
+from floatgs.airframe.battery import battery_current_a
 from floatgs.airframe.params import load_airframe
 from floatgs.airframe.power import (
-    battery_current_a,
     circumscribed_area_m2,
     circumscribed_radius_ratio,
     coaxial_power_w,
-    discharge,
     energy_j,
     flight_power_w,
     hover_efficiency_kg_w,
     ideal_rotor_power_w,
-    open_circuit_v,
+    pack,
     servo_power_w,
 )
 from floatgs.experiments.compactness import CompactnessConfig, run_compactness
@@ -52,14 +51,18 @@ def test_flight_power_of_a_steady_hover_log():
 def test_battery_sag_and_state_of_charge():
     # full 4S: V_oc = 16.8 V; 300 W through 0.03 Ω: 0.03 I² − 16.8 I + 300 = 0
     # → I = (16.8 − √(282.24 − 36)) / 0.06 = (16.8 − 15.6921) / 0.06 = 18.466 A, V = 16.246 V
-    assert open_circuit_v(1.0, P) == pytest.approx(16.8)
-    assert open_circuit_v(0.0, P) == pytest.approx(14.0)
+    assert pack(P).open_circuit_v() == pytest.approx(16.8)
+    assert pack(P, charge=0.0).open_circuit_v() == pytest.approx(14.0)
     i = battery_current_a(300.0, 16.8, 0.03)
     assert i == pytest.approx(18.466, abs=0.001)
     assert (16.8 - 0.03 * i) * i == pytest.approx(300.0)
-    soc, v, current = discharge(1.0, 300.0, 36.0, P)  # 36 s at 18.466 A = 184.66 mAh of 1800
-    assert current == pytest.approx(i) and v == pytest.approx(16.8 - 0.03 * i)
-    assert soc == pytest.approx(1.0 - 184.66 / 1800.0, abs=1e-5)
+    b = pack(P)
+    b.step(300.0, 36.0)  # 36 s at 18.466 A = 184.66 mAh of 1800
+    assert b.current_a == pytest.approx(i) and b.voltage_v == pytest.approx(16.8 - 0.03 * i)
+    assert b.charge == pytest.approx(1.0 - 184.66 / 1800.0, abs=1e-5)
+    assert b.used_mah == pytest.approx(184.66, abs=0.01) and b.energy_j == pytest.approx(300.0 * 36.0)
+    b.step(300.0, 1e5)  # far past empty: the charge stops at 0
+    assert b.charge == 0.0
     assert battery_current_a(1e6, 16.8, 0.03) == pytest.approx(16.8 / 0.06)  # past the pack's maximum power
 
 

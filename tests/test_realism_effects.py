@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from floatgs.airframe.air import dryden_coefficients, dryden_step
-from floatgs.airframe.battery_model import cell_voltage, thrust_scale
+from floatgs.airframe.battery import cell_voltage, thrust_scale
 from floatgs.airframe.hw_actuators import HardwareActuators, MotorSpec, ServoSpec
 from floatgs.airframe.hw_wrench import HardwareWrenchConstants, hardware_wrench
 from floatgs.airframe.params import load_airframe
@@ -246,6 +246,6 @@ def test_plant_ground_effect_and_battery_scale_the_thrust():
     load = plant.power_w
     current = (ocv - math.sqrt(ocv * ocv - 4 * pw.internal_resistance_ohm * load)) / (2 * pw.internal_resistance_ohm)
     assert 150.0 < load < 350.0
-    assert plant.voltage_v == pytest.approx(ocv - current * pw.internal_resistance_ohm, abs=0.01)
+    assert plant.pack.voltage_v == pytest.approx(ocv - current * pw.internal_resistance_ohm, abs=0.01)
     (_, _, fz2), _ = _held_wrench(plant)
-    assert fz2 == pytest.approx(fz * (plant.voltage_v / ocv) ** 2, rel=1e-6)
+    assert fz2 == pytest.approx(fz * (plant.pack.voltage_v / ocv) ** 2, rel=1e-6)

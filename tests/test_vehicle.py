@@ -49,8 +49,8 @@ def test_state_reports_the_realism_plants_pack_when_it_simulates_one():
         v.set_setpoint(Setpoint((0.0, 0.0, 1.0)))
         v.run_for(1.0)
         s, hw = v.state(), v.sim.hardware
-        assert s.battery_soc == pytest.approx(hw.charge, abs=1e-3) and s.battery_soc < 0.9  # the profile's pack
-        assert s.battery_v == pytest.approx(hw.voltage_v, abs=0.05) and s.power_w > 250.0
+        assert s.battery_soc == pytest.approx(hw.pack.charge, abs=1e-3) and s.battery_soc < 0.9  # the profile's pack
+        assert s.battery_v == pytest.approx(hw.pack.voltage_v, abs=0.05) and s.power_w > 250.0
     finally:
         v.close()
 

@@ -58,6 +58,7 @@ class HardwareActuators:
         values = list(u) if u is not None else [0.0] * 6
         self.state = list(values)
         self.command = list(values)
+        self.omega_command = (math.sqrt(max(values[0], 0.0) / self.kf), math.sqrt(max(values[1], 0.0) / self.kf))
         self.omega = [math.sqrt(max(values[0], 0.0) / self.kf), math.sqrt(max(values[1], 0.0) / self.kf)]
         self.omega_dot = [0.0, 0.0]
         # servo internals: target (after frame and deadband), shaft angle; the vane angle is state[2:]
@@ -76,6 +77,9 @@ class HardwareActuators:
                         lim if b > lim else -lim if b < -lim else b,
                         lim if c > lim else -lim if c < -lim else c,
                         lim if d > lim else -lim if d < -lim else d]
+        if self.speed_lag:  # the rotor speeds the ESCs are asked for, √(f_cmd / kF)
+            kf = self.kf
+            self.omega_command = (math.sqrt(self.command[0] / kf), math.sqrt(self.command[1] / kf))
 
     def step(self) -> list[float]:
         """Advance one physics step; returns the actuator state (the live list). Unrolled: it runs
@@ -84,11 +88,12 @@ class HardwareActuators:
         x, cmd, al, dt = self.state, self.command, self.motor_alpha, self.dt_s
         w, wd, kf = self.omega, self.omega_dot, self.kf
         if self.speed_lag:
-            d = (math.sqrt(cmd[0] / kf) - w[0]) * al
+            wc = self.omega_command
+            d = (wc[0] - w[0]) * al
             w[0] += d
             wd[0] = d / dt
             x[0] = kf * w[0] * w[0]
-            d = (math.sqrt(cmd[1] / kf) - w[1]) * al
+            d = (wc[1] - w[1]) * al
             w[1] += d
             wd[1] = d / dt
             x[1] = kf * w[1] * w[1]

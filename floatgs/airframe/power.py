@@ -12,9 +12,9 @@ thrusts (κ_int ≈ 1.28 for equal thrusts with the lower rotor in the fully con
 Servos: P_servo = Σᵢ (P_idle + k_rate |θ̇ᵢ|) — the holding draw plus a draw proportional to how fast
 each vane is driven (the hinge moments are small; the motor's losses dominate).
 
-Battery: open-circuit voltage linear in the state of charge s, V_oc = n (v_empty + (v_full − v_empty) s);
-a load P through the internal resistance R draws I with P = (V_oc − I R) I, so
-I = (V_oc − √(V_oc² − 4 R P)) / (2 R), and ṡ = −I / Q.
+Battery: the airframe's pack (`pack`) is a `floatgs.airframe.battery.Pack` with its open-circuit
+voltage linear in the state of charge, V_oc = n (v_empty + (v_full − v_empty) s); the load and sag
+equations are that module's.
 
 Hovering efficiency and compactness (the paper's §III-A): n rotors of radius r lifting m,
 η_h(n) = m / (n P(mg/n)) = r √(2 π n ρ) / (g √(m g)); the circumscribed circle of n rotors is
@@ -29,6 +29,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from floatgs.airframe.battery import Pack
 from floatgs.config import require_non_negative, require_positive
 from floatgs.constants import GRAVITY_M_S2
 
@@ -108,38 +109,20 @@ def energy_j(t_s: np.ndarray, power_w: np.ndarray) -> float:
     return float(np.sum(0.5 * (power_w[1:] + power_w[:-1]) * np.diff(t_s)))
 
 
-def open_circuit_v(soc, p: PowerParams):
-    """V_oc = n (v_empty + (v_full − v_empty) s), s the state of charge in [0, 1]."""
-    return p.cells * (p.cell_empty_v + (p.cell_full_v - p.cell_empty_v) * np.clip(soc, 0.0, 1.0))
-
-
-def battery_current_a(power_w, v_oc, internal_resistance_ohm: float):
-    """Current drawing `power_w` at the terminals: P = (V_oc − I R) I, I = (V_oc − √(V_oc² − 4RP)) / 2R.
-
-    A load beyond the pack's maximum power V_oc² / 4R draws the current of that maximum, V_oc / 2R."""
-    power = np.maximum(power_w, 0.0)
-    if internal_resistance_ohm == 0.0:
-        return power / v_oc
-    disc = np.maximum(v_oc * v_oc - 4.0 * internal_resistance_ohm * power, 0.0)
-    return (v_oc - np.sqrt(disc)) / (2.0 * internal_resistance_ohm)
-
-
-def discharge(soc: float, power_w: float, dt_s: float, p: PowerParams) -> tuple[float, float, float]:
-    """One step of the pack under a load: (new state of charge, terminal voltage V, current I)."""
-    v_oc = float(open_circuit_v(soc, p))
-    current = float(battery_current_a(power_w, v_oc, p.internal_resistance_ohm))
-    soc_next = max(0.0, soc - current * dt_s / (3.6 * p.capacity_mah))
-    return soc_next, v_oc - current * p.internal_resistance_ohm, current
+def pack(p: PowerParams, charge: float = 1.0) -> Pack:
+    """The airframe's pack: linear open-circuit voltage from cell_empty_v (empty) to cell_full_v (full)."""
+    return Pack(p.cells, p.capacity_mah, p.internal_resistance_ohm, (0.0, 1.0), (p.cell_empty_v, p.cell_full_v),
+                charge)
 
 
 def flight_soc(t_s: np.ndarray, power_w: np.ndarray, p: PowerParams, soc0: float = 1.0) -> np.ndarray:
     """State of charge along a flight log (a full pack at the start by default)."""
     soc = np.empty(len(t_s))
-    s = soc0
+    b = pack(p, soc0)
     dt = np.diff(t_s, prepend=t_s[0] if len(t_s) else 0.0)
     for i in range(len(t_s)):
-        s, _, _ = discharge(s, float(power_w[i]), float(dt[i]), p)
-        soc[i] = s
+        b.step(float(power_w[i]), float(dt[i]))
+        soc[i] = b.charge
     return soc
 
 
@@ -168,16 +151,23 @@ def circumscribed_area_m2(eta_h_kg_w: float, mass_kg: float, n_rotors: int, air_
 class PowerMeter:
     """The pack drained by a live flight: feed it the actuator state every so often.
 
-    Power as `flight_power_w` (servo rates from the change since the last update), the pack by
-    `discharge`; disarmed, only the avionics draw."""
+    Power as `flight_power_w` (servo rates from the change since the last update), the airframe's
+    `pack`; disarmed, only the avionics draw."""
 
     def __init__(self, p: PowerParams, radius_m: float, air_density_kg_m3: float) -> None:
         self.p, self.radius_m, self.rho = p, radius_m, air_density_kg_m3
-        self.soc = 1.0
+        self.pack = pack(p)
         self.energy_wh = 0.0
         self.power_w = p.avionics_w
-        self.voltage_v = float(open_circuit_v(1.0, p))
         self._servos: tuple[float, ...] | None = None
+
+    @property
+    def soc(self) -> float:
+        return self.pack.charge
+
+    @property
+    def voltage_v(self) -> float:
+        return self.pack.voltage_v
 
     def update(self, dt_s: float, u: tuple[float, ...] | list[float], armed: bool) -> None:
         servos = tuple(u[2:6])
@@ -189,5 +179,5 @@ class PowerMeter:
             power = self.p.avionics_w
         self._servos = servos
         self.power_w = power
-        self.soc, self.voltage_v, _ = discharge(self.soc, power, dt_s, self.p)
+        self.pack.step(power, dt_s)
         self.energy_wh += power * dt_s / 3600.0

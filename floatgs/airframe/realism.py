@@ -5,7 +5,7 @@ validated dataclasses below. `load_realism("hardware")` is that file; `load_real
 with every switch off, which makes the simulated plant exactly the model (the simulation then runs its
 ideal code path). A path to another TOML of the same shape is a profile of its own.
 
-The equations are pure functions in `rotor_effects`, `servo_effects`, `air` and `battery_model`; the
+The equations are pure functions in `rotor_effects`, `servo_effects`, `air` and `battery`; the
 simulation installs the enabled ones through its one registry (`floatgs.sim.realism_plant.INSTALLERS`).
 """
 

@@ -50,8 +50,11 @@ def vane_incidences(bx: float, by: float, wx: float, wy: float, v1_m_s: float, v
     upper jet V1, lower vanes (z = −l2) in the combined jet V2."""
     ux1, uy1 = -(bx + wy * l1_m), -(by - wx * l1_m)
     ux2, uy2 = -(bx - wy * l2_m), -(by + wx * l2_m)
-    return (crossflow_incidence(S2 * (uy1 - ux1), v1_m_s), crossflow_incidence(S2 * (uy2 - ux2), v2_m_s),
-            crossflow_incidence(S2 * (ux1 + uy1), v1_m_s), crossflow_incidence(S2 * (ux2 + uy2), v2_m_s))
+    # `crossflow_incidence` inlined (this runs twice a control tick)
+    atan2 = math.atan2
+    up, lo = v1_m_s > 0.0, v2_m_s > 0.0
+    return (atan2(S2 * (uy1 - ux1), v1_m_s) if up else 0.0, atan2(S2 * (uy2 - ux2), v2_m_s) if lo else 0.0,
+            atan2(S2 * (ux1 + uy1), v1_m_s) if up else 0.0, atan2(S2 * (ux2 + uy2), v2_m_s) if lo else 0.0)
 
 
 def hub_h_forces(coefficient_n_s_m: float, hover_thrust_n: float, bx: float, by: float, wx: float, wy: float,
@@ -59,8 +62,9 @@ def hub_h_forces(coefficient_n_s_m: float, hover_thrust_n: float, bx: float, by:
     """Sum of the rotors' H-forces (`h_force`, at each hub's lateral airspeed v + ω × (0, 0, z)) and
     their moment about the CoM: (F_x, F_y, τ_x, τ_y) in the body frame; `hubs` are (z, thrust) pairs."""
     fx = fy = tx = ty = 0.0
-    for z, f in hubs:
-        hx, hy = h_force(coefficient_n_s_m, f, hover_thrust_n, bx + wy * z, by - wx * z)
+    for z, f in hubs:  # `h_force` inlined (this runs twice a control tick)
+        c = -coefficient_n_s_m * f / hover_thrust_n
+        hx, hy = c * (bx + wy * z), c * (by - wx * z)
         fx += hx
         fy += hy
         tx -= z * hy

@@ -12,7 +12,7 @@ from typing import NamedTuple
 
 from floatgs.airframe.params import AirframeParams
 from floatgs.airframe.rotor_effects import hub_h_forces, vane_incidences
-from floatgs.airframe.wrench import Allocation, Allocator
+from floatgs.airframe.wrench import Allocation, Allocator, _new_allocation
 from floatgs.constants import GRAVITY_M_S2
 from floatgs.control.attitude import rate_command, rate_torque
 from floatgs.control.flatness import flat_attitude
@@ -92,15 +92,11 @@ class FlightController:
         """Actuator values that hold a level hover."""
         return self.allocator.allocate(0.0, 0.0, self.mass * GRAVITY_M_S2, 0.0, 0.0, 0.0).u
 
-    def _body_velocity(self, R: Mat3, v: Vec3) -> Vec3:
-        return (R[0] * v[0] + R[3] * v[1] + R[6] * v[2], R[1] * v[0] + R[4] * v[1] + R[7] * v[2],
-                R[2] * v[0] + R[5] * v[1] + R[8] * v[2])
-
     def _cancel_h_force(self, force: Vec3, R: Mat3, v: Vec3, omega: Vec3) -> tuple[Vec3, Vec3]:
         """The world force plus what cancels the rotors' predicted H-forces (`hub_h_forces` at the
         estimated airspeed, still air assumed, the last allocation's thrusts), and their moment."""
         u = self._last_alloc.u if self._last_alloc is not None else (self.hover_f, self.hover_f)
-        bx, by, _ = self._body_velocity(R, v)
+        bx, by = R[0] * v[0] + R[3] * v[1] + R[6] * v[2], R[1] * v[0] + R[4] * v[1] + R[7] * v[2]  # Rᵀ v, x y
         hx, hy, tx, ty = hub_h_forces(self.rotor_drag, self.hover_f, bx, by, omega[0], omega[1],
                                       ((self.hub_z[0], u[0]), (self.hub_z[1], u[1])))
         return ((force[0] - R[0] * hx - R[1] * hy, force[1] - R[3] * hx - R[4] * hy, force[2] - R[6] * hx - R[7] * hy),
@@ -110,14 +106,16 @@ class FlightController:
         """Each vane's command less its predicted crossflow incidence (`vane_incidences`), so the
         vane meets the jet at the angle the allocation wanted."""
         f1, f2, a, b, c, d = alloc.u
-        bx, by, _ = self._body_velocity(R, v)
-        k = self.crossflow_ratio * self.wake_k
-        i1, i2, i3, i4 = vane_incidences(bx, by, omega[0], omega[1], k * math.sqrt(max(f1, 0.0)),
-                                         k * math.sqrt(max(f1 + f2, 0.0)), self.allocator.l1, self.allocator.l2)
-        lim = self.allocator.limit_rad
-        u = (f1, f2, max(-lim, min(lim, a - i1)), max(-lim, min(lim, b - i2)), max(-lim, min(lim, c - i3)),
-             max(-lim, min(lim, d - i4)))
-        return alloc._replace(u=u)
+        bx, by = R[0] * v[0] + R[3] * v[1] + R[6] * v[2], R[1] * v[0] + R[4] * v[1] + R[7] * v[2]  # Rᵀ v, x y
+        k, al = self.crossflow_ratio * self.wake_k, self.allocator
+        f12 = f1 + f2
+        i1, i2, i3, i4 = vane_incidences(bx, by, omega[0], omega[1], k * math.sqrt(f1) if f1 > 0.0 else 0.0,
+                                         k * math.sqrt(f12) if f12 > 0.0 else 0.0, al.l1, al.l2)
+        lim = al.limit_rad
+        a, b, c, d = a - i1, b - i2, c - i3, d - i4
+        u = (f1, f2, lim if a > lim else -lim if a < -lim else a, lim if b > lim else -lim if b < -lim else b,
+             lim if c > lim else -lim if c < -lim else c, lim if d > lim else -lim if d < -lim else d)
+        return _new_allocation((u, alloc.lateral_scale, alloc.saturated, alloc.saturation))
 
     def update(self, p: Vec3, v: Vec3, q: Quat, omega: Vec3, ref: Reference) -> ControlOutput:
         dt = self.dt

@@ -1,47 +1,44 @@
-"""A LiPo pack drained by the rotors, for SITL battery telemetry.
+"""The battery the SITL reports: the vehicle's own pack (the simulated vehicle's `Pack`,
+floatgs.airframe.battery, as its `VehicleState` carries it), in BATTERY_STATUS / SYS_STATUS units.
 
-Rotor power from momentum theory with a figure of merit M and drive (motor + ESC) efficiency η:
-P_i = T_i^{3/2} / (M η √(2 ρ A)). Current I = ΣP_i / V + I_avionics; open-circuit voltage falls
-linearly with the charge used, V = n (v_full - (v_full - v_empty) · used/capacity) - I R.
+Current I = P / V (the electrical power drawn at the terminal voltage), charge used
+(1 − SoC) × capacity, energy drawn E = ∫ P dt; a vehicle that reports no battery (NaN) is sent as
+"unknown" (UINT16_MAX voltage, −1 current and remaining), as MAVLink defines.
 """
 
 from __future__ import annotations
 
-from floatgs.airframe.power import rotor_power_w
-from floatgs.link.config import BatteryParams
+import math
+from typing import NamedTuple
 
-__all__ = ["Battery", "rotor_power_w"]
+from floatgs.airframe.power import PowerParams
+from floatgs.vehicle import VehicleState
+
+UNKNOWN_MV = 65535
 
 
-class Battery:
-    """State of charge, voltage and current of the pack."""
-
-    def __init__(self, params: BatteryParams, rotor_radius_m: float, air_density_kg_m3: float) -> None:
-        self.p = params
-        self.rotor_radius_m = rotor_radius_m
-        self.air_density = air_density_kg_m3
-        self.used_mah = 0.0
-        self.energy_j = 0.0
-        self.current_a = params.avionics_current_a
-        self.voltage_v = params.cells * params.cell_full_v
+class BatteryReport(NamedTuple):
+    voltage_v: float  # NaN: unknown
+    current_a: float
+    remaining: float  # state of charge, 0..1
+    used_mah: float
+    energy_j: float
+    cells: int
 
     @property
-    def remaining(self) -> float:
-        """Fraction of capacity left, 0..1."""
-        return max(0.0, 1.0 - self.used_mah / self.p.capacity_mah)
-
-    def step(self, dt_s: float, thrusts_n: tuple[float, ...], armed: bool) -> None:
-        p = self.p
-        power = sum(float(rotor_power_w(t, self.rotor_radius_m, self.air_density, p.figure_of_merit,
-                                  p.drive_efficiency)) for t in thrusts_n) if armed else 0.0
-        ocv = p.cells * (p.cell_full_v - (p.cell_full_v - p.cell_empty_v) * (1.0 - self.remaining))
-        current = power / max(ocv, 1e-3) + p.avionics_current_a
-        self.current_a = current
-        self.voltage_v = max(0.0, ocv - current * p.internal_resistance_ohm)
-        self.used_mah += current * dt_s / 3.6
-        self.energy_j += self.voltage_v * current * dt_s
+    def known(self) -> bool:
+        return math.isfinite(self.voltage_v) and math.isfinite(self.remaining)
 
     def cell_voltages_mv(self) -> list[int]:
-        """Ten BATTERY_STATUS cell slots: the pack's cells (mV), then UINT16_MAX for unused slots."""
-        cell = int(round(1000.0 * self.voltage_v / self.p.cells))
-        return [cell] * self.p.cells + [65535] * (10 - self.p.cells)
+        """Ten BATTERY_STATUS cell slots: the pack's cells (mV; the first ten), then UINT16_MAX for unused slots."""
+        cell = int(round(1000.0 * self.voltage_v / self.cells)) if self.known else UNKNOWN_MV
+        n = min(self.cells, 10)
+        return [cell] * n + [UNKNOWN_MV] * (10 - n)
+
+
+def battery_report(st: VehicleState, pack: PowerParams) -> BatteryReport:
+    """The state's battery figures with the pack's cell count and capacity."""
+    v, p = st.battery_v, st.power_w
+    current = p / v if math.isfinite(p) and math.isfinite(v) and v > 0.0 else math.nan
+    return BatteryReport(v, current, st.battery_soc, (1.0 - st.battery_soc) * pack.capacity_mah,
+                         st.energy_wh * 3600.0, pack.cells)

@@ -15,9 +15,10 @@ RUNS = 3
 
 def _telemetry_datagrams(n: int) -> list[bytes]:
     """`n` packets of the SITL's telemetry mix, one per datagram, from a moving, tilted state."""
+    from floatgs.airframe.params import load_airframe
     from floatgs.control.so3 import rpy_to_quat
     from floatgs.link import sitl_telemetry as tm
-    from floatgs.link.battery import Battery
+    from floatgs.link.battery import battery_report
     from floatgs.link.codec import mavlink
     from floatgs.link.config import load_sitl_config
     from floatgs.vehicle import Actuators, VehicleState
@@ -25,7 +26,7 @@ def _telemetry_datagrams(n: int) -> list[bytes]:
     mav = mavlink()
     enc = mav.MAVLink(None, srcSystem=1, srcComponent=1)
     cfg = load_sitl_config()
-    battery = Battery(cfg.battery, 0.0762, 1.225)
+    pack = load_airframe().power
     rates = {"attitude_quaternion": cfg.telemetry.attitude_quaternion_hz, "local_position_ned":
              cfg.telemetry.local_position_ned_hz, "actuator_output_status": cfg.telemetry.actuator_output_status_hz,
              "attitude": cfg.telemetry.attitude_hz, "servo_output_raw": cfg.telemetry.servo_output_raw_hz,
@@ -39,7 +40,8 @@ def _telemetry_datagrams(n: int) -> list[bytes]:
         t = i / total
         st = VehicleState(time_s=t, position_m=(math.sin(t), math.cos(t), 1.0), velocity_m_s=(0.1, 0.2, 0.0),
                           quaternion_wxyz=rpy_to_quat(0.1 * math.sin(t), 0.05, t), body_rate_rad_s=(0.1, 0.2, 0.3),
-                          actuators=Actuators(4.6, 4.7, 0.1, -0.1, 0.05, -0.05), armed=True)
+                          actuators=Actuators(4.6, 4.7, 0.1, -0.1, 0.05, -0.05), armed=True,
+                          battery_v=16.2, battery_soc=0.9, power_w=290.0, energy_wh=1.5)
         for name, hz in rates.items():
             if len(out) >= n:
                 break
@@ -48,7 +50,7 @@ def _telemetry_datagrams(n: int) -> list[bytes]:
             if name == "servo_output_raw":
                 msg = tm.servo_output_raw(mav, st, 12.0, math.radians(25))
             elif name == "sys_status":
-                msg = tm.sys_status(mav, battery, 0.0, 0)
+                msg = tm.sys_status(mav, battery_report(st, pack), 0.0, 0)
             elif name == "heartbeat":
                 msg = tm.heartbeat(mav, st, 0)
             else:

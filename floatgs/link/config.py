@@ -46,34 +46,9 @@ class FailsafeParams:
 
 
 @dataclass(frozen=True)
-class BatteryParams:
-    cells: int
-    capacity_mah: float
-    cell_full_v: float
-    cell_empty_v: float
-    internal_resistance_ohm: float
-    figure_of_merit: float
-    drive_efficiency: float
-    avionics_current_a: float
-
-    def validate(self) -> None:
-        if not 1 <= self.cells <= 10:
-            raise ValueError(f"cells: expected 1..10 (BATTERY_STATUS has 10 cell slots), got {self.cells}")
-        require_positive(capacity_mah=self.capacity_mah)
-        if not 0 < self.cell_empty_v < self.cell_full_v:
-            raise ValueError("cell_empty_v: must be positive and below cell_full_v")
-        for name in ("figure_of_merit", "drive_efficiency"):
-            if not 0 < getattr(self, name) <= 1:
-                raise ValueError(f"{name}: must be in (0, 1], got {getattr(self, name)}")
-        require_non_negative(internal_resistance_ohm=self.internal_resistance_ohm,
-                             avionics_current_a=self.avionics_current_a)
-
-
-@dataclass(frozen=True)
 class SitlConfig:
     telemetry: TelemetryRates
     failsafe: FailsafeParams
-    battery: BatteryParams
 
 
 def load_sitl_config(path: str | Path | None = None) -> SitlConfig:

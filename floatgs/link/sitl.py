@@ -24,7 +24,7 @@ from floatgs.control.so3 import quat_to_rpy
 from floatgs.control.tilt import TiltLimiter
 from floatgs.link import frames, protocol
 from floatgs.link import sitl_telemetry as tm
-from floatgs.link.battery import Battery
+from floatgs.link.battery import battery_report
 from floatgs.link.codec import Endpoint, mavlink
 from floatgs.link.config import SitlConfig, load_sitl_config
 from floatgs.link.failsafe import Failsafe
@@ -62,7 +62,7 @@ class SitlServer:
         self.tilt = TiltLimiter(params)
         self.thrust_max_n = params.rotors.thrust_max_n
         self.servo_limit_rad = math.radians(params.surfaces.servo_limit_deg)
-        self.battery = Battery(self.config.battery, params.rotors.radius_m, params.rotors.air_density_kg_m3)
+        self.pack = params.power  # the vehicle's pack: cells and capacity for BATTERY_STATUS
         self.last_gcs_heartbeat_s = -math.inf
         self.last_setpoint_s = -math.inf
         self._setpoint_times: collections.deque[float] = collections.deque(maxlen=64)
@@ -127,9 +127,11 @@ class SitlServer:
              lambda st: tm.servo_output_raw(mav, st, self.thrust_max_n, self.servo_limit_rad), fl, 36],
             [1.0 / r.named_values_hz, 0.0, lambda st: tm.mode_blend(mav, st), fl, 251],
             [1.0 / r.named_values_hz, 0.0, lambda st: tm.saturation(mav, st), fl, 252],
-            [1.0 / r.battery_status_hz, 0.0, lambda st: tm.battery_status(mav, self.battery), fc, 147],
-            [1.0 / r.sys_status_hz, 0.0, lambda st: tm.sys_status(mav, self.battery, self.endpoint.packet_loss_pct(),
-                                                                    self.endpoint.bad_packets), fc, 1],
+            [1.0 / r.battery_status_hz, 0.0, lambda st: tm.battery_status(mav, battery_report(st, self.pack)),
+             fc, 147],
+            [1.0 / r.sys_status_hz, 0.0,
+             lambda st: tm.sys_status(mav, battery_report(st, self.pack), self.endpoint.packet_loss_pct(),
+                                      self.endpoint.bad_packets), fc, 1],
         ]
 
     # -- lifecycle -----------------------------------------------------------------------------------

@@ -6,7 +6,7 @@ from typing import Any
 
 from floatgs.control.so3 import quat_to_rpy
 from floatgs.link import frames, protocol
-from floatgs.link.battery import Battery
+from floatgs.link.battery import UNKNOWN_MV, BatteryReport
 from floatgs.vehicle import VehicleState
 
 _INT16_MAX = 32767
@@ -64,16 +64,19 @@ def servo_output_raw(mav: Any, st: VehicleState, thrust_max_n: float, servo_limi
     return mav.MAVLink_servo_output_raw_message(int(st.time_s * 1e6) & 0xFFFFFFFF, 0, *motors, *servos, 0, 0)
 
 
-def battery_status(mav: Any, battery: Battery) -> Any:
+def battery_status(mav: Any, b: BatteryReport) -> Any:
+    if not b.known:
+        return mav.MAVLink_battery_status_message(0, 1, 1, _INT16_MAX, b.cell_voltages_mv(), -1, -1, -1, -1)
     return mav.MAVLink_battery_status_message(
-        0, 1, 1, _INT16_MAX, battery.cell_voltages_mv(), int(round(battery.current_a * 100.0)),
-        int(round(battery.used_mah)), int(battery.energy_j / 100.0), int(round(100.0 * battery.remaining)))
+        0, 1, 1, _INT16_MAX, b.cell_voltages_mv(), int(round(b.current_a * 100.0)),
+        int(round(b.used_mah)), int(b.energy_j / 100.0), int(round(100.0 * b.remaining)))
 
 
-def sys_status(mav: Any, battery: Battery, drop_rate_pct: float, errors_comm: int) -> Any:
+def sys_status(mav: Any, b: BatteryReport, drop_rate_pct: float, errors_comm: int) -> Any:
+    volts, amps, left = ((int(round(b.voltage_v * 1000.0)), int(round(b.current_a * 100.0)),
+                          int(round(100.0 * b.remaining))) if b.known else (UNKNOWN_MV, -1, -1))
     return mav.MAVLink_sys_status_message(
-        _SENSORS, _SENSORS, _HEALTHY, 0, int(round(battery.voltage_v * 1000.0)),
-        int(round(battery.current_a * 100.0)), int(round(100.0 * battery.remaining)),
+        _SENSORS, _SENSORS, _HEALTHY, 0, volts, amps, left,
         min(10000, int(drop_rate_pct * 100.0)), min(65535, errors_comm), 0, 0, 0, 0)
 
 

@@ -19,11 +19,11 @@ import numpy as np
 import pybullet as p
 
 from floatgs.airframe.air import dryden_coefficients
-from floatgs.airframe.battery_model import cell_voltage, thrust_scale
+from floatgs.airframe.battery import Pack, thrust_scale
 from floatgs.airframe.hw_actuators import HardwareActuators, MotorSpec, ServoSpec
 from floatgs.airframe.hw_wrench import HardwareWrenchConstants, hardware_wrench
 from floatgs.airframe.params import AirframeParams
-from floatgs.airframe.power import battery_current_a, coaxial_power_w
+from floatgs.airframe.power import coaxial_power_w
 from floatgs.airframe.realism import Battery, GroundEffect, Imu, Mocap, ParameterDraws, RealismProfile, Turbulence
 from floatgs.airframe.rotor_effects import ground_effect_ratio, hub_h_forces, vane_incidences
 from floatgs.constants import GRAVITY_M_S2
@@ -208,8 +208,13 @@ class HardwarePlant:
         self._turb_ticks = 0
         self._turb_ab = (1.0, 0.0)
         bat = build.battery
-        self.charge = bat.start_charge if bat is not None else 1.0
-        self.voltage_v = self.open_circuit_v() if bat is not None else math.nan
+        pw = plant.power
+        # the pack on the profile's discharge curve; the rotors' load κ (T₁^{3/2} + T₂^{3/2}) / (M η √(2ρA))
+        # (`coaxial_power_w`) as one constant times T^{3/2}
+        self.pack = Pack(pw.cells, pw.capacity_mah, pw.internal_resistance_ohm, bat.charge_points,
+                         bat.cell_voltage_points_v, bat.start_charge) if bat is not None else None
+        self.rotor_power_k = float(coaxial_power_w(1.0, 0.0, r.radius_m, r.air_density_kg_m3, pw))
+        self.avionics_w = pw.avionics_w
         self.power_w = 0.0
         self.battery_every = max(1, int(round(bat.update_period_s / control_dt_s))) if bat is not None else 0
         self._ticks = 0
@@ -219,21 +224,12 @@ class HardwarePlant:
         self.scales = (1.0, 1.0)
         self.incidence = (0.0, 0.0, 0.0, 0.0)
 
-    def open_circuit_v(self) -> float:
-        bat = self.build.battery
-        return self.build.plant.power.cells * cell_voltage(self.charge, bat.charge_points, bat.cell_voltage_points_v)
-
     def _discharge(self, f1_n: float, f2_n: float, dt_s: float) -> None:
-        """Advance the pack over `dt_s` under the rotors' load (the airframe's power model): the
-        terminal voltage V = V_oc − I R that sets the next ticks' thrust scale."""
-        plant = self.build.plant
-        pw, r = plant.power, plant.rotors
-        load = float(coaxial_power_w(f1_n, f2_n, r.radius_m, r.air_density_kg_m3, pw)) + pw.avionics_w
-        ocv = self.open_circuit_v()
-        current = float(battery_current_a(load, ocv, pw.internal_resistance_ohm))
-        self.power_w = load
-        self.voltage_v = ocv - current * pw.internal_resistance_ohm
-        self.charge -= current * dt_s / (3.6 * pw.capacity_mah)
+        """Advance the pack over `dt_s` under the rotors' load (the airframe's power model) and the
+        avionics: the terminal voltage V = V_oc − I R sets the next ticks' thrust scale."""
+        load = self.rotor_power_k * ((f1_n if f1_n > 0.0 else 0.0) ** 1.5 + (f2_n if f2_n > 0.0 else 0.0) ** 1.5)
+        self.power_w = load + self.avionics_w
+        self.pack.step(self.power_w, dt_s)
 
     def tick(self, v: tuple[float, float, float], R: tuple[float, ...], omega: tuple[float, float, float],
              z_m: float) -> None:
@@ -261,7 +257,7 @@ class HardwarePlant:
         s1 = s2 = 1.0
         bat = self.build.battery
         if bat is not None:
-            s1 = s2 = thrust_scale(self.voltage_v, bat.reference_voltage_v)
+            s1 = s2 = thrust_scale(self.pack.voltage_v, bat.reference_voltage_v)
         ge = self.ground
         if ge is not None:
             s1 *= ground_effect_ratio(z_m + R[8] * self.z_upper, self.radius, ge.min_height_over_radius)

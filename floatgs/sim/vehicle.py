@@ -455,10 +455,10 @@ class SimulatedVehicle:
         meter = self.power
         meter.update(max(0.0, sim.time_s - self._metered_s), sim.actuators.state, sim.armed)
         self._metered_s = sim.time_s
-        soc, volts = meter.soc, meter.voltage_v
         hw = sim.hardware
-        if hw is not None and hw.build.battery is not None:  # the realism plant's pack sets the thrust: report it
-            soc, volts = hw.charge, hw.voltage_v
+        # the realism plant's pack (when it has one) sets the thrust: report it
+        pack = hw.pack if hw is not None and hw.pack is not None else meter.pack
+        soc, volts = pack.charge, pack.voltage_v
         snap = VehicleState(
             time_s=sim.time_s, position_m=tuple(st.position), velocity_m_s=tuple(st.velocity),
             quaternion_wxyz=st.quat_wxyz, body_rate_rad_s=st.omega_body, actuators=act,
