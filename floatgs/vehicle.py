@@ -44,10 +44,10 @@ class FlightMode(StrEnum):
         return aliases[text]
 
 
-def finite_float(name: str, value: object) -> float:
-    """`value` as a finite float, or ValueError naming `name`."""
+def finite_float(name: str, value: Any) -> float:
+    """`value` (whatever a user or a file gave) as a finite float, or ValueError naming `name`."""
     try:
-        v = float(value)  # type: ignore[arg-type]
+        v = float(value)
     except (TypeError, ValueError) as exc:
         raise ValueError(f"{name}: expected a number, got {value!r}") from exc
     if not math.isfinite(v):
@@ -258,8 +258,9 @@ class FlightActions(Protocol):
 
 @runtime_checkable
 class LinkStatus(Protocol):
-    """A vehicle behind a link: its health as a dict (connected, heartbeat_age_s, packet_loss_pct, autopilot,
-    autopilot_mode, components, vehicles, status_history, message_rates_hz, unhealthy_sensors, battery, ...)."""
+    """A vehicle behind a link: its health as a dict (connected, heartbeat_age_s, packet_loss_pct, bad_packets,
+    autopilot, autopilot_mode, components, vehicles, status_history, message_rates_hz, unhealthy_sensors,
+    battery, ...)."""
 
     def link_status(self) -> dict[str, Any]: ...
 
@@ -330,7 +331,17 @@ class SceneSnapshots(Protocol):
 
     def scene_snapshot(self) -> dict[str, np.ndarray]:
         """Copies taken in the vehicle's loop, world metres: `cloth_vertices` (N×3) with `cloth_faces`
-        (M×3 vertex indices), `water_drops` (K×3); absent keys: not in this scene."""
+        (M×3 vertex indices) and `cloth_color_rgb` (3, 0..1), `water_drops` (K×3); absent keys: not in
+        this scene."""
+
+
+@runtime_checkable
+class SceneContacts(Protocol):
+    """Counts its contacts with the scene it flies in."""
+
+    def scene_contacts(self) -> dict[str, int]:
+        """Per thing touched ("the wall", "the pot", ...), the penetration points (contact distance
+        < 0) summed over the control ticks since the scene was built or reset; empty: none so far."""
 
 
 @dataclass(frozen=True)
@@ -343,6 +354,7 @@ class Capabilities:
     pause: Pausable | None = None
     reset: Resettable | None = None
     snapshots: SceneSnapshots | None = None
+    contacts: SceneContacts | None = None
     link: LinkStatus | None = None
 
     @classmethod
@@ -352,4 +364,5 @@ class Capabilities:
                    pause=vehicle if isinstance(vehicle, Pausable) else None,
                    reset=vehicle if isinstance(vehicle, Resettable) else None,
                    snapshots=vehicle if isinstance(vehicle, SceneSnapshots) else None,
+                   contacts=vehicle if isinstance(vehicle, SceneContacts) else None,
                    link=vehicle if isinstance(vehicle, LinkStatus) else None)

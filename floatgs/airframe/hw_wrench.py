@@ -47,11 +47,10 @@ def hardware_wrench(f1: float, f2: float, th1: float, th2: float, de1: float, de
         drag = 0.0
     stalled = False
     if st is not None:
-        sa = st[0]
+        sa, ratio, width = st
         ns = -sa
         stalled = not (ns <= a1 <= sa and ns <= a2 <= sa and ns <= a3 <= sa and ns <= a4 <= sa)
     if stalled:
-        _, ratio, width = st
         a = stalled_lift(q1, a1, sa, ratio, width, flat)
         b = stalled_lift(q2, a2, sa, ratio, width, flat)
         cc = stalled_lift(q1, a3, sa, ratio, width, flat)

@@ -29,6 +29,7 @@ from floatgs.airframe.wake import hexarotor_jets, plane_flux, tilted_quad_jets
 from floatgs.constants import GRAVITY_M_S2
 from floatgs.control.trajectories import Hold
 from floatgs.control.waypoints import WaypointPath
+from floatgs.experiments.scene_output import scene_plot
 from floatgs.experiments.tracking import Progress, fly, with_power
 from floatgs.scene import SceneSpec, load_scene
 from floatgs.sim.scenes.curtain import CurtainWorld
@@ -164,10 +165,10 @@ def run_station(spec: SceneSpec, vehicle: str, sim_config: SimConfig, settle_s: 
 def run_curtain(config: CurtainConfig = CurtainConfig()) -> dict[str, Any]:
     """The curtain scene for one vehicle: mission metrics (FLOAT) and the station's airflow figures."""
     spec = load_scene(config.scene)
-    station = {k: v for k, v in (("station_clearance_m", config.station_clearance_m),
-                                  ("station_force_over_weight", config.station_force_over_weight)) if v is not None}
-    if station:
-        spec = dataclasses.replace(spec, params=dataclasses.replace(spec.params, **station))
+    overrides = {k: v for k, v in (("station_clearance_m", config.station_clearance_m),
+                                    ("station_force_over_weight", config.station_force_over_weight)) if v is not None}
+    if overrides:
+        spec = dataclasses.replace(spec, params=dataclasses.replace(spec.params, **overrides))
         spec.params.validate()
     c = spec.params
     settle = c.station_settle_s if config.station_settle_s is None else config.station_settle_s
@@ -193,11 +194,7 @@ def run_curtain(config: CurtainConfig = CurtainConfig()) -> dict[str, Any]:
         crit = spec.criteria
         result["passed"] = bool(result["pull_m"] >= crit.min_pull_m and (result["hooked"] or not crit.require_hooked))
     if config.out_dir:
-        from floatgs.experiments.scene_plots import plot_curtain
-
-        out = Path(config.out_dir)
-        out.mkdir(parents=True, exist_ok=True)
-        result["png"] = str(plot_curtain(spec, mission, station, result, out / f"curtain_{config.vehicle}.png"))
+        result["png"] = scene_plot(spec, config.out_dir, f"curtain_{config.vehicle}.png", mission, station, result)
     return result
 
 

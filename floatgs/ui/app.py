@@ -9,7 +9,6 @@ the command imports the simulation or the link).
 
 from __future__ import annotations
 
-import base64
 import contextlib
 import ctypes
 import io
@@ -25,12 +24,13 @@ from viser.theme import TitlebarConfig, TitlebarImage
 
 from floatgs.airframe.geometry import standing_height_m
 from floatgs.airframe.params import AirframeParams, load_airframe
+from floatgs.control.so3 import vec3
 from floatgs.control.tilt import TiltLimiter
-from floatgs.resources import data_dir
 from floatgs.scene import EMPTY_SCENE, SceneSpec, list_scenes, load_scene
 from floatgs.ui.drone_view import DroneView
 from floatgs.ui.history import TelemetryHistory
 from floatgs.ui.limits import Workspace
+from floatgs.ui.loop_events import bind_events_to_loop
 from floatgs.ui.message_filter import MessageFilter
 from floatgs.ui.missions import MissionControl
 from floatgs.ui.ownership import ControlOwnership
@@ -40,6 +40,7 @@ from floatgs.ui.recording import Recorder
 from floatgs.ui.scene_view import SceneView
 from floatgs.ui.security import Access, HandshakeGate, Role, drop_share_handlers, gated_server
 from floatgs.ui.text import inert
+from floatgs.ui.web_assets import serve_web_assets
 from floatgs.vehicle import Capabilities, Setpoint, Vehicle, VehicleState
 
 log = logging.getLogger("floatgs.ui")
@@ -62,12 +63,6 @@ class VehicleSources:
     mavlink: Callable[[str, str | None], Vehicle]
 
 
-def asset_data_url(name: str) -> str:
-    """The web asset `name` (an SVG of `web_assets/`) as a data: URL, so the page needs no extra route."""
-    svg = (data_dir("web_assets") / name).read_bytes()
-    return "data:image/svg+xml;base64," + base64.b64encode(svg).decode("ascii")
-
-
 def available_scenes() -> list[str]:
     return [*list_scenes(), EMPTY_SCENE]
 
@@ -84,7 +79,7 @@ def scene_spec(scene: str) -> SceneSpec | None:
 
 def scene_workspace(spec: SceneSpec | None, floor_z_m: float) -> Workspace:
     """The scene's workspace (the default box in the empty world), its floor raised to `floor_z_m`."""
-    box = Workspace() if spec is None else Workspace(tuple(spec.workspace_min_m), tuple(spec.workspace_max_m))
+    box = Workspace() if spec is None else Workspace(vec3(spec.workspace_min_m), vec3(spec.workspace_max_m))
     return box.floored(floor_z_m)
 
 
@@ -139,14 +134,15 @@ class GroundStation:
 
         self.gate = HandshakeGate(self.access, host)
         # viser prints its own box with the token-less address: the caller prints `url` instead.
-        with gated_server(self.gate), contextlib.redirect_stdout(io.StringIO()):
+        with gated_server(self.gate, serve_web_assets), contextlib.redirect_stdout(io.StringIO()):
             self.server = viser.ViserServer(host=host, port=port, label="floatgs — FLOAT ground station",
                                             verbose=False)
-        drop_share_handlers(self.server._websock_server)
+        drop_share_handlers(self.server)
+        bind_events_to_loop(self.server)
         self.filter = MessageFilter(self.server, self.gate, self.ownership)
         self.filter.install()
         self.host, self.port = host, self.server.get_port()
-        logo = TitlebarImage(image_url_light=asset_data_url("logo.svg"), image_url_dark=None, image_alt="floatgs",
+        logo = TitlebarImage(image_url_light="logo.svg", image_url_dark=None, image_alt="floatgs",  # web_assets
                              href=None)
         self.server.gui.configure_theme(titlebar_content=TitlebarConfig(buttons=None, image=logo),
                                         control_width="large", show_logo=False, show_share_button=False,
@@ -222,12 +218,12 @@ class GroundStation:
         else:
             eye = (target[0] - d, target[1] + 0.25 * d, target[2] + 0.55 * d)
         self.server.initial_camera.position = eye
-        self.server.initial_camera.look_at = tuple(target)
+        self.server.initial_camera.look_at = vec3(target)
         self.pilot.frame_drone()
 
     def use_vehicle(self, vehicle: Vehicle, source: str, address: str = "") -> None:
         """Make the (running) `vehicle` current, its capabilities checked once, and close the previous
-        one; `address`: where it is (a MAVLink connection string), for the views."""
+        one; `address`: where it is (a MAVLink connection string, the log replayed), for the views."""
         caps = Capabilities.of(vehicle)
         with self._vehicle_lock:
             old, self.caps, self.source, self.address = self.caps, caps, source, address
@@ -240,6 +236,7 @@ class GroundStation:
         if self.recorder.recording:  # one recording is one vehicle's flight: the file is complete
             self.recorder.stop("recording ended: the vehicle changed")
         self.panels.mission_panel.paused = False
+        self.panels.show_source()
         self.clear_views()
         self.pilot.vehicle_changed()
         return_freed_memory()
@@ -308,12 +305,12 @@ class GroundStation:
             else:
                 t_next = time.perf_counter()
 
-    def notify_all(self, title: str, body: str, color: str = "red") -> None:
+    def notify_all(self, title: str, body: str) -> None:
         """A notification to every browser (from the render thread: a client may be leaving); its text
         is shown as text (`inert`)."""
         for client in list(self.server.get_clients().values()):
             try:
-                client.add_notification(inert(title, 200), inert(body), auto_close_seconds=8.0, color=color)
+                client.add_notification(inert(title, 200), inert(body), auto_close_seconds=8.0, color="red")
             except Exception:  # noqa: S110 - that client is gone; the others are told
                 pass
 
@@ -328,10 +325,10 @@ class GroundStation:
 
     def _watch_link(self, state: VehicleState) -> None:
         """A mission streamed over a link that is lost stops: when the link comes back the vehicle
-        must not jump to wherever the mission has got to meanwhile."""
+        must not jump to wherever the mission has got to meanwhile. (The pilot's view tells the
+        browsers, in its one "Link lost" notification.)"""
         if not state.link_ok and self.missions.streamer is not None:
             self.missions.stop(self.caps)
-            self.notify_all("Link lost", "The mission was stopped; the vehicle's own failsafe has it now.")
 
     def _render_frame(self, dt: float, trail: bool) -> None:
         with self._view_lock:

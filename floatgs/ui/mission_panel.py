@@ -10,6 +10,7 @@ from floatgs.ui.confirm import armed_switch_text, ask
 from floatgs.ui.missions import MISSIONS, SCENE_MISSION, build_mission
 from floatgs.ui.notifier import notify
 from floatgs.ui.text import plain
+from floatgs.ui.viser_shim import set_value
 
 if TYPE_CHECKING:
     from floatgs.ui.panels import Panels
@@ -50,7 +51,20 @@ class MissionPanel:
         self.trails.on_update(guard(self._on_view))
         self.wake.on_update(guard(self._on_view))
         self.shadows.on_update(guard(self._on_shadows))
-        self.paused = False
+        self._paused = False
+
+    @property
+    def paused(self) -> bool:
+        return self._paused
+
+    @paused.setter
+    def paused(self, value: bool) -> None:
+        """Paused or not (a new vehicle, the replay's Pause too): the Run buttons offer the other
+        (Pause ↔ Resume)."""
+        self._paused = bool(value)
+        options = ("Start", "Stop", "Resume" if self._paused else "Pause", "Reset")
+        if tuple(self.buttons.options) != options:
+            self.buttons.options = options
 
     def _on_mission_button(self, event: Any) -> None:
         st, which = self.station, self.buttons.value
@@ -97,7 +111,6 @@ class MissionPanel:
         result = st.missions.set_paused(st.caps, paused)
         if result.accepted:
             self.paused = paused
-        self.buttons.options = ("Start", "Stop", "Resume" if self.paused else "Pause", "Reset")
         what = "Simulation" if st.missions.streamer is None else "Mission"
         notify(client, what, (f"{result.message}: press Resume to go on" if self.paused else result.message)
                if result.accepted else result.message, "blue" if result.accepted else "red", 4)
@@ -127,7 +140,7 @@ class MissionPanel:
         notify(event.client, "Scene", f"{name}: a new simulated drone is ready (disarmed).", "green")
 
     def _revert_scene(self) -> None:
-        self.scene.value = self.station.scene_name
+        set_value(self.scene, self.station.scene_name)
 
     def _on_record(self, event: Any) -> None:
         rec, which = self.station.recorder, self.record.value
@@ -154,7 +167,7 @@ class MissionPanel:
     def scene_changed(self) -> None:
         st = self.station
         if self.scene.value != st.scene_name and st.scene_name in self.scene.options:
-            self.scene.value = st.scene_name
+            set_value(self.scene, st.scene_name)
         spec = st.scene_spec
         lo, hi = st.workspace.min_m, st.workspace.max_m
         title = spec.title if spec is not None else "Empty world with a floor"

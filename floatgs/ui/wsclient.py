@@ -52,6 +52,7 @@ class ViserClient:
 
         import viser
         from websockets.sync.client import connect
+        from websockets.typing import Subprotocol
 
         parts = urlsplit(url)
         query = parts.query
@@ -60,7 +61,7 @@ class ViserClient:
         ws_url = urlunsplit(("wss" if parts.scheme == "https" else "ws", parts.netloc, parts.path or "/", query, ""))
         # A browser sends its page's origin; so does this client unless told another.
         headers = {"Origin": origin or f"{'https' if parts.scheme == 'https' else 'http'}://{parts.netloc}"}
-        self._ws = connect(ws_url, subprotocols=[f"viser-v{viser.__version__}"],  # type: ignore[list-item]
+        self._ws = connect(ws_url, subprotocols=[Subprotocol(f"viser-v{viser.__version__}")],
                            additional_headers=headers, open_timeout=timeout_s, max_size=None,
                            compression=None)
         self._lock = threading.Lock()
@@ -164,6 +165,8 @@ class ViserClient:
         """What a browser sends when the user changes the widget `label` (a button group: `value` is
         the option pressed; a button: True)."""
         w = self.wait_for(label, kind)
+        with self._lock:
+            w.value = value  # the browser's widget shows what its user picked (viser echoes it to the others)
         self.send({"type": "GuiUpdateMessage", "uuid": w.uuid, "updates": {"value": value}})
 
     def click(self, label: str) -> None:
