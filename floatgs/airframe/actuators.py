@@ -21,6 +21,18 @@ class ActuatorDynamics(Protocol):
     def step(self) -> list[float]: ...
 
 
+def clamp_command(u: tuple[float, ...], thrust_max_n: float, servo_limit_rad: float) -> list[float]:
+    """The command the actuators take: rotor thrusts clamped to [0, f_max], vane angles to ±limit."""
+    fmax, lim = thrust_max_n, servo_limit_rad
+    f1, f2, a, b, c, d = u
+    return [fmax if f1 > fmax else 0.0 if f1 < 0.0 else f1,
+            fmax if f2 > fmax else 0.0 if f2 < 0.0 else f2,
+            lim if a > lim else -lim if a < -lim else a,
+            lim if b > lim else -lim if b < -lim else b,
+            lim if c > lim else -lim if c < -lim else c,
+            lim if d > lim else -lim if d < -lim else d]
+
+
 class ActuatorModel:
     """Stateful actuator dynamics of the six FLOAT actuators, stepped at the physics rate.
 
@@ -46,14 +58,7 @@ class ActuatorModel:
         self.command = list(values)
 
     def set_command(self, u: tuple[float, ...]) -> None:
-        fmax, lim = self.fmax, self.limit
-        f1, f2, a, b, c, d = u
-        self.command = [fmax if f1 > fmax else 0.0 if f1 < 0.0 else f1,
-                        fmax if f2 > fmax else 0.0 if f2 < 0.0 else f2,
-                        lim if a > lim else -lim if a < -lim else a,
-                        lim if b > lim else -lim if b < -lim else b,
-                        lim if c > lim else -lim if c < -lim else c,
-                        lim if d > lim else -lim if d < -lim else d]
+        self.command = clamp_command(u, self.fmax, self.limit)
 
     def step(self) -> list[float]:
         """Advance one physics step; returns the actuator state (the live list)."""

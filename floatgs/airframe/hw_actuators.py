@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from floatgs.airframe.actuators import clamp_command
 from floatgs.airframe.params import AirframeParams
 from floatgs.airframe.servo_effects import deadband, frame_ticks
 
@@ -69,14 +70,7 @@ class HardwareActuators:
         self.ticks = self.frame_phase
 
     def set_command(self, u: tuple[float, ...]) -> None:
-        fmax, lim = self.fmax, self.limit
-        f1, f2, a, b, c, d = u
-        self.command = [fmax if f1 > fmax else 0.0 if f1 < 0.0 else f1,
-                        fmax if f2 > fmax else 0.0 if f2 < 0.0 else f2,
-                        lim if a > lim else -lim if a < -lim else a,
-                        lim if b > lim else -lim if b < -lim else b,
-                        lim if c > lim else -lim if c < -lim else c,
-                        lim if d > lim else -lim if d < -lim else d]
+        self.command = clamp_command(u, self.fmax, self.limit)
         if self.speed_lag:  # the rotor speeds the ESCs are asked for, √(f_cmd / kF)
             kf = self.kf
             self.omega_command = (math.sqrt(self.command[0] / kf), math.sqrt(self.command[1] / kf))

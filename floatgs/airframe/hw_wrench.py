@@ -63,7 +63,7 @@ def hardware_wrench(f1: float, f2: float, th1: float, th2: float, de1: float, de
     else:
         a, b, cc, d = q1 * a1, q2 * a2, q1 * a3, q2 * a4
     ac, bd = a + cc, b + d
-    thrust = (S2 * (-a - b + cc + d), S2 * (ac + bd), f1e + f2e - drag)
+    thrust = (S2 * (-a - b + cc + d), S2 * (a + b + cc + d), f1e + f2e - drag)
     yaw = km_kf * (f1e * (1.0 - eta) - kappa * f2n) + extra_yaw_nm
     torque = (S2 * (-ac * l1 + bd * l2), S2 * ((-a + cc) * l1 - (-b + d) * l2), yaw)
     return thrust, torque

@@ -117,19 +117,23 @@ class FlightController:
              lim if c > lim else -lim if c < -lim else c, lim if d > lim else -lim if d < -lim else d)
         return _new_allocation((u, alloc.lateral_scale, alloc.saturated, alloc.saturation))
 
-    def update(self, p: Vec3, v: Vec3, q: Quat, omega: Vec3, ref: Reference) -> ControlOutput:
-        dt = self.dt
-        # gyro low-pass: yaw acts through a 12 mm torque arm (kM/kF), so raw gyro noise would
-        # make the rotors jitter by tenths of a newton every tick
+    def _begin_tick(self, omega: Vec3, q: Quat, ref: Reference) -> tuple[Vec3, Mat3, float]:
+        """What every tick starts with: the low-passed gyro rates, R of the estimated attitude, and the
+        mode blend (UA weight) after following the reference's mode.
+
+        Gyro low-pass: yaw acts through a 12 mm torque arm (kM/kF), so raw gyro noise would make the
+        rotors jitter by tenths of a newton every tick."""
         f, (kx, ky, kz) = self._omega_f, self.gyro_alpha
         f[0] += kx * (omega[0] - f[0])
         f[1] += ky * (omega[1] - f[1])
         f[2] += kz * (omega[2] - f[2])
-        omega = (f[0], f[1], f[2])
-        R = quat_to_mat(*q)
         if ref.mode is not None and ref.mode is not self.modes.mode:
             self.modes.request(ref.mode)
-        w_ua = self.modes.step(dt)
+        return (f[0], f[1], f[2]), quat_to_mat(*q), self.modes.step(self.dt)
+
+    def update(self, p: Vec3, v: Vec3, q: Quat, omega: Vec3, ref: Reference) -> ControlOutput:
+        dt = self.dt
+        omega, R, w_ua = self._begin_tick(omega, q, ref)
 
         # -- position: integral with anti-windup on the axes the last allocation could not meet
         last = self._last_alloc

@@ -46,15 +46,7 @@ class PaperController(FlightController):
 
     def update(self, p: Vec3, v: Vec3, q: Quat, omega: Vec3, ref: Reference) -> ControlOutput:
         dt = self.dt
-        f, (kx, ky, kz) = self._omega_f, self.gyro_alpha
-        f[0] += kx * (omega[0] - f[0])
-        f[1] += ky * (omega[1] - f[1])
-        f[2] += kz * (omega[2] - f[2])
-        omega = (f[0], f[1], f[2])
-        R = quat_to_mat(*q)
-        if ref.mode is not None and ref.mode is not self.modes.mode:
-            self.modes.request(ref.mode)
-        w_ua = self.modes.step(dt)
+        omega, R, w_ua = self._begin_tick(omega, q, ref)
         force = position_force(p, v, ref.position, ref.velocity, ref.acceleration, ZERO3, self.kp, self.kv,
                                ZERO3, 0.0, self.mass)
         if ref.rpy != self._fa_rpy:
