@@ -117,13 +117,13 @@ def pack(p: PowerParams, charge: float = 1.0) -> Pack:
 
 def flight_soc(t_s: np.ndarray, power_w: np.ndarray, p: PowerParams, soc0: float = 1.0) -> np.ndarray:
     """State of charge along a flight log (a full pack at the start by default)."""
-    soc = np.empty(len(t_s))
+    soc = []
     b = pack(p, soc0)
     dt = np.diff(t_s, prepend=t_s[0] if len(t_s) else 0.0)
-    for i in range(len(t_s)):
-        b.step(float(power_w[i]), float(dt[i]))
-        soc[i] = b.charge
-    return soc
+    for power, step_s in zip(np.asarray(power_w, np.float64).tolist(), dt.tolist(), strict=True):
+        b.step(power, step_s)
+        soc.append(b.charge)
+    return np.array(soc, np.float64)
 
 
 def hover_efficiency_kg_w(mass_kg: float, radius_m: float, n_rotors: int, air_density_kg_m3: float) -> float:
