@@ -35,7 +35,7 @@ from floatgs.ui.replay import REPLAY, ReplayPanel
 from floatgs.ui.security import Role
 from floatgs.ui.text import inert, plain
 from floatgs.ui.viser_shim import set_value
-from floatgs.ui.workspace_fit import straight_path_problem
+from floatgs.ui.workspace_fit import detour, detour_path, straight_path_problem
 from floatgs.vehicle import ControlModes, FlightMode, Setpoint
 
 if TYPE_CHECKING:
@@ -390,11 +390,10 @@ class Panels:
         else:
             roll = pitch = 0.0
         sp = Setpoint(pos, (roll, pitch, math.remainder(yaw, 2 * math.pi)))
-        blocked = straight_path_problem(st.scene_spec, st.vehicle.state().position_m, pos)
-        if blocked is not None:  # it would fly into the scene: refused, the sliders go back
-            notify(client, "Setpoint refused", f"Not sent: {blocked}. Go around it in steps, or fly the scene "
-                   "mission to cross it.", "red", 6.0)
-            self.sync_sliders()
+        here = st.vehicle.state().position_m
+        blocked = straight_path_problem(st.scene_spec, here, pos)
+        if blocked is not None:  # it would fly into the scene: Go plans around it, a slider is refused
+            self.go_around(client, here, sp, blocked, planned=arrival is None)
             return
         if st.missions.running(st.caps) is not None:
             st.missions.stop(st.caps)
@@ -412,6 +411,26 @@ class Panels:
             self.sync_sliders()
         if messages:
             notify(client, "Setpoint clamped", "; ".join(messages), "yellow")
+
+    def go_around(self, client: Any, here: tuple, sp: Setpoint, blocked: str, planned: bool) -> None:
+        """A move whose straight path is blocked: with `planned` (Go), fly round by the free side or
+        over (`detour`) when there is a way inside the workspace; else refuse it, saying why."""
+        st = self.station
+        via = detour(st.scene_spec, st.workspace, here, sp.position_m) if planned else None
+        if via is None:
+            how = ("no way round it inside the workspace either; go in steps, or fly the scene mission to "
+                   "cross it" if planned else "press Go (Setpoint folder) to plan a way around it")
+            notify(client, "Setpoint refused", f"Not sent: {blocked}; {how}.", "red", 6.0)
+            self.sync_sliders()
+            return
+        mode = "ua" if st.vehicle.state().mode == FlightMode.UNDERACTUATED else "fa"
+        rpy_deg = tuple(math.degrees(a) for a in sp.attitude_rpy_rad)
+        result = st.missions.start(st.caps, detour_path(here, via, sp.position_m, rpy_deg, mode), "go around")
+        self.last_setpoint = sp
+        self.sync_sliders()
+        notify(client, "Going around" if result.accepted else "Go around refused",
+               f"{blocked}: flying via ({via[0]:.2f}, {via[1]:.2f}, {via[2]:.2f}) instead." if result.accepted
+               else result.message, "blue" if result.accepted else "red", 6.0)
 
     # -- keeping the shared widgets in step --------------------------------------------------------
     def set_sliders(self, sp: Setpoint) -> None:

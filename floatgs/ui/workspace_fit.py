@@ -5,7 +5,8 @@ centre, `build(centre, shrink)`) where its whole sampled path stays inside the w
 `WORKSPACE_MARGIN_M`) and keeps `CLEARANCE_M` from every obstacle, as near the scene's start as it can
 and as large as it can (full size, then halved up to three times); the way there from the start must
 be clear too. If no placement works it raises ValueError saying why. `straight_path_problem` says why
-a straight move between two points is refused (it passes an obstacle), or None.
+a straight move between two points is refused (it passes an obstacle), or None; `detour` finds a
+way around (one waypoint to the free side or above) when there is one inside the workspace.
 """
 
 from __future__ import annotations
@@ -80,6 +81,60 @@ def straight_path_problem(scene: Any, start: tuple[float, ...], goal: tuple[floa
         return None
     return (f"the straight path to ({goal[0]:.2f}, {goal[1]:.2f}, {goal[2]:.2f}) passes within "
             f"{100 * clearance_m:.0f} cm of the {hit}")
+
+
+DETOUR_OFFSETS_M = (0.3, 0.45, 0.6, 0.8, 1.0, 1.3, 1.6)
+DETOUR_SPEED_M_S = 0.4  # average over a leg (its peak is ~1.9 times that)
+
+
+def detour(scene: Any, workspace: Workspace, start: tuple[float, ...], goal: tuple[float, ...],
+           clearance_m: float = CLEARANCE_M) -> tuple[float, float, float] | None:
+    """A waypoint w for a blocked straight move: start → w → goal keeps `clearance_m` from every
+    obstacle and w lies inside the (margin-shrunk) workspace. Candidates are the midpoint of the move
+    shifted sideways (either way, horizontally across the move) or up, by growing offsets
+    (`DETOUR_OFFSETS_M`); the shortest clear one wins. None: no such way round (no scene: None)."""
+    solid = obstacles_of(scene)
+    if solid is None:
+        return None
+    from floatgs.scene import obstacle_near_path
+
+    s, g = np.asarray(start, float), np.asarray(goal, float)
+    d = g - s
+    horiz = math.hypot(d[0], d[1])
+    sideways = [np.array([-d[1], d[0], 0.0]) / horiz] if horiz > 1e-6 else \
+        [np.array([1.0, 0.0, 0.0]), np.array([0.0, 1.0, 0.0])]
+    directions = [v for side in sideways for v in (side, -side)] + [np.array([0.0, 0.0, 1.0])]
+    lo = np.asarray(workspace.min_m) + WORKSPACE_MARGIN_M
+    hi = np.asarray(workspace.max_m) - WORKSPACE_MARGIN_M
+    best: tuple[float, np.ndarray] | None = None
+    mid = 0.5 * (s + g)
+    for k in DETOUR_OFFSETS_M:
+        for v in directions:
+            w = mid + k * v
+            if np.any(w < lo) or np.any(w > hi):
+                continue
+            path = np.vstack([segment_points(tuple(s), tuple(w)), segment_points(tuple(w), tuple(g))])
+            if obstacle_near_path(solid, path, clearance_m) is None:
+                length = float(np.linalg.norm(w - s) + np.linalg.norm(g - w))
+                if best is None or length < best[0]:
+                    best = (length, w)
+        if best is not None:  # the smallest offset that works: no need to look further out
+            break
+    return None if best is None else (float(best[1][0]), float(best[1][1]), float(best[1][2]))
+
+
+def detour_path(start: tuple[float, ...], via: tuple[float, ...], goal: tuple[float, ...], rpy_deg: tuple[float, ...],
+                mode: str, speed_m_s: float = DETOUR_SPEED_M_S) -> Any:
+    """start → via → goal as a mission (rest to rest at each point, `speed_m_s` on average per leg),
+    holding the attitude `rpy_deg` in flight mode `mode` ("fa" / "ua")."""
+    from floatgs.control.waypoints import WaypointPath
+    from floatgs.scene_parts import Waypoint
+
+    def leg(a: tuple[float, ...], b: tuple[float, ...]) -> float:
+        return max(1.0, math.dist(a, b) / speed_m_s)
+
+    points = [(tuple(start), 0.0), (tuple(via), leg(start, via)), (tuple(goal), leg(via, goal))]
+    return WaypointPath([Waypoint(p, tuple(rpy_deg), move_s, 0.0, mode) for p, move_s in points])
 
 
 def _centres(start_xy: tuple[float, float], workspace: Workspace, half_extent: np.ndarray) -> list[tuple[float, float]]:
