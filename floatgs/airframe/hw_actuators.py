@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from floatgs.airframe.actuators import clamp_command
 from floatgs.airframe.params import AirframeParams
 from floatgs.airframe.servo_effects import deadband, frame_ticks
 
@@ -58,6 +59,7 @@ class HardwareActuators:
         values = list(u) if u is not None else [0.0] * 6
         self.state = list(values)
         self.command = list(values)
+        self.omega_command = (math.sqrt(max(values[0], 0.0) / self.kf), math.sqrt(max(values[1], 0.0) / self.kf))
         self.omega = [math.sqrt(max(values[0], 0.0) / self.kf), math.sqrt(max(values[1], 0.0) / self.kf)]
         self.omega_dot = [0.0, 0.0]
         # servo internals: target (after frame and deadband), shaft angle; the vane angle is state[2:]
@@ -68,14 +70,10 @@ class HardwareActuators:
         self.ticks = self.frame_phase
 
     def set_command(self, u: tuple[float, ...]) -> None:
-        fmax, lim = self.fmax, self.limit
-        f1, f2, a, b, c, d = u
-        self.command = [fmax if f1 > fmax else 0.0 if f1 < 0.0 else f1,
-                        fmax if f2 > fmax else 0.0 if f2 < 0.0 else f2,
-                        lim if a > lim else -lim if a < -lim else a,
-                        lim if b > lim else -lim if b < -lim else b,
-                        lim if c > lim else -lim if c < -lim else c,
-                        lim if d > lim else -lim if d < -lim else d]
+        self.command = clamp_command(u, self.fmax, self.limit)
+        if self.speed_lag:  # the rotor speeds the ESCs are asked for, √(f_cmd / kF)
+            kf = self.kf
+            self.omega_command = (math.sqrt(self.command[0] / kf), math.sqrt(self.command[1] / kf))
 
     def step(self) -> list[float]:
         """Advance one physics step; returns the actuator state (the live list). Unrolled: it runs
@@ -84,11 +82,12 @@ class HardwareActuators:
         x, cmd, al, dt = self.state, self.command, self.motor_alpha, self.dt_s
         w, wd, kf = self.omega, self.omega_dot, self.kf
         if self.speed_lag:
-            d = (math.sqrt(cmd[0] / kf) - w[0]) * al
+            wc = self.omega_command
+            d = (wc[0] - w[0]) * al
             w[0] += d
             wd[0] = d / dt
             x[0] = kf * w[0] * w[0]
-            d = (math.sqrt(cmd[1] / kf) - w[1]) * al
+            d = (wc[1] - w[1]) * al
             w[1] += d
             wd[1] = d / dt
             x[1] = kf * w[1] * w[1]

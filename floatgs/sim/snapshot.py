@@ -48,10 +48,10 @@ def vehicle_state(sim: Simulation, ref: Reference | None, out: ControlOutput | N
     else:
         ref_pos, ref_q = st.position, st.quat_wxyz
     alloc = out.allocation if out is not None else None
-    soc, volts = meter.soc, meter.voltage_v
     hw = sim.hardware
-    if hw is not None and hw.build.battery is not None:  # the realism plant's pack sets the thrust: report it
-        soc, volts = hw.charge, hw.voltage_v
+    # the realism plant's pack (when it has one) sets the thrust: report it
+    pack = hw.pack if hw is not None and hw.pack is not None else meter.pack
+    soc, volts = pack.charge, pack.voltage_v
     modes = sim.controller.modes
     return VehicleState(
         time_s=sim.time_s, position_m=st.position, velocity_m_s=st.velocity,
