@@ -10,6 +10,7 @@ now with the last d seconds of gyro.
 
 from __future__ import annotations
 
+import functools
 import math
 from collections import deque
 
@@ -20,8 +21,10 @@ from floatgs.airframe.params import AirframeParams
 from floatgs.control.so3 import Quat, Vec3, quat4, quat_mul, quat_normalize, quat_to_mat
 
 
+@functools.lru_cache(maxsize=64)
 def kalman_gains(period_s: float, accel_noise: float, bias_noise: float, pos_noise: float) -> Vec3:
-    """Steady-state gain of x = (p, v, b), x⁺ = F x + G a, measured p every `period_s`."""
+    """Steady-state gain of x = (p, v, b), x⁺ = F x + G a, measured p every `period_s` (a Riccati solve of
+    ~30 ms: kept for the next simulation with the same sensors, as a sweep or a reset builds)."""
     T = period_s
     F = np.array([[1.0, T, 0.5 * T * T], [0.0, 1.0, T], [0.0, 0.0, 1.0]])
     G = np.array([[0.5 * T * T], [T], [0.0]])
