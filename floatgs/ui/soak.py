@@ -122,8 +122,11 @@ class Pilot(threading.Thread):
             raise ValueError(f"{label}: no option {option!r} in {offered}")
         self.client.set_value(label, option, "ButtonGroup")
 
-    def _status(self) -> str:
-        return self.client.markdown_containing("t = ") or ""
+    def _shows_armed(self, armed: bool) -> bool:
+        """The Arming buttons mark the state the drone is in ("✓ Armed" / "✓ Disarmed")."""
+        w = self.client.find("Arming", "ButtonGroup")
+        shown = "✓ Armed" if armed else "✓ Disarmed"
+        return w is not None and shown in [str(o) for o in w.props.get("options", ())]
 
     def _wait(self, pred: Any, timeout_s: float) -> bool:
         t_end = time.monotonic() + timeout_s
@@ -141,12 +144,12 @@ class Pilot(threading.Thread):
             if shown is None or shown.value != scene or self.cycles == 0 and scene != "empty":
                 self._do("scene switch", c.set_value, "Scene", scene, "Dropdown")
                 time.sleep(1.0)  # the new vehicle is built, then shown disarmed
-                self._wait(lambda: "disarmed" in self._status(), 60.0)
+                self._wait(lambda: self._shows_armed(False), 60.0)
             arming = c.find("Arming", "ButtonGroup")
             if arming is not None and "Arm" in arming.props.get("options", ()):
                 self._do("arm", self._press, "Arming", "Arm")
                 self._do("confirm arm", c.click, "Confirm arm")
-            self._wait(lambda: "**ARMED**" in self._status(), 10.0)
+            self._wait(lambda: self._shows_armed(True), 10.0)
             self._do("mission select", c.set_value, "Mission", BIMODAL if scene == "empty" else SCENE_MISSION)
             time.sleep(0.3)
             self._do("record on", c.set_value, "Record", "Start recording")
