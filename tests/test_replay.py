@@ -203,8 +203,9 @@ def test_a_recording_cut_by_a_kill_replays_what_was_written(tmp_path):
     assert len(log) == 9 and log.rows[-1, 3] == 8.0
 
 
-def _px4_tlog(path) -> list[tuple[float, tuple[float, float, float]]]:
-    """A tlog as QGroundControl would keep it from a PX4 quadrotor: heartbeats, attitude, local position."""
+def _px4_tlog(path, autopilot: str = "PX4") -> list[tuple[float, tuple[float, float, float]]]:
+    """A tlog as QGroundControl would keep it from a PX4 (OFFBOARD) or ArduPilot (GUIDED) quadrotor:
+    heartbeats, attitude, local position."""
     from pymavlink.dialects.v20 import common as mav
 
     from floatgs.link.tlog import TlogWriter
@@ -212,13 +213,15 @@ def _px4_tlog(path) -> list[tuple[float, tuple[float, float, float]]]:
     link = mav.MAVLink(None, srcSystem=1, srcComponent=1)
     w = TlogWriter(path)
     t0, truth = 1.7e9, []
-    px4_offboard = (6 << 16)  # PX4 main mode OFFBOARD in custom_mode
+    # PX4: main mode OFFBOARD (6) in custom_mode's third byte; ArduCopter: mode number GUIDED (4).
+    kind, custom_mode = ((mav.MAV_AUTOPILOT_PX4, 6 << 16) if autopilot == "PX4"
+                         else (mav.MAV_AUTOPILOT_ARDUPILOTMEGA, 4))
     for k in range(200):
         t = t0 + 0.02 * k
         if k % 25 == 0:
-            w.write(link.heartbeat_encode(mav.MAV_TYPE_QUADROTOR, mav.MAV_AUTOPILOT_PX4,
+            w.write(link.heartbeat_encode(mav.MAV_TYPE_QUADROTOR, kind,
                                           mav.MAV_MODE_FLAG_SAFETY_ARMED | mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
-                                          px4_offboard, mav.MAV_STATE_ACTIVE).pack(link), t)
+                                          custom_mode, mav.MAV_STATE_ACTIVE).pack(link), t)
         w.write(link.attitude_quaternion_encode(int(20 * k), 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0).pack(link), t)
         x, y, z = 0.01 * k, 0.5, -1.0 - 0.002 * k
         w.write(link.local_position_ned_encode(int(20 * k), x, y, z, 0.5, 0.0, -0.1).pack(link), t)
@@ -227,19 +230,20 @@ def _px4_tlog(path) -> list[tuple[float, tuple[float, float, float]]]:
     return truth
 
 
-def test_a_px4_tlog_replays_with_what_it_has(tmp_path, station):
+@pytest.mark.parametrize(("autopilot", "mode"), [("PX4", "OFFBOARD"), ("ArduPilot", "GUIDED")])
+def test_a_px4_or_ardupilot_tlog_replays_with_what_it_has(tmp_path, station, autopilot, mode):
     path = tmp_path / "px4.tlog"
-    truth = _px4_tlog(path)
+    truth = _px4_tlog(path, autopilot)
     replay = open_replay(station, path)
     log = replay.log
-    assert not log.float_component and "PX4" in log.note
+    assert not log.float_component and autopilot.upper() in log.note.upper()  # "ARDUPILOTMEGA": the MAVLink name
     for f in SCRUB_FRACTIONS:
         ts = f * log.duration_s
         replay.seek(ts)
         expected = [p for t, p in truth if t <= ts + 1e-9][-1]
         assert replay.state().position_m == pytest.approx(expected, abs=1e-5)
     s = replay.state()
-    assert s.armed and s.autopilot_mode and not s.float_component and s.actuators.f1_n == 0.0
+    assert s.armed and mode in s.autopilot_mode and not s.float_component and s.actuators.f1_n == 0.0
     pilot = ViserClient(station.url)
     try:
         status = wait_until(lambda: pilot.markdown_containing("**Replay**"), what="the status line")
