@@ -20,11 +20,11 @@ from collections.abc import Callable
 from dataclasses import replace
 from typing import Any
 
-from floatgs.control.so3 import rpy_to_quat
-from floatgs.link import frames, protocol
+from floatgs.link import protocol
 from floatgs.link.codec import Endpoint, mavlink, parse_url
 from floatgs.link.commander import CommandSender
 from floatgs.link.params_client import ParamClient
+from floatgs.link.setpoint_messages import attitude_target, position_target
 from floatgs.link.signing import key_from_passphrase
 from floatgs.link.telemetry import TelemetryDecoder
 from floatgs.link.tlog import open_session
@@ -244,21 +244,9 @@ class MavlinkVehicle(FlightCommands):
             return
         mav = mavlink()
         t_ms = int(time.monotonic() * 1000) & 0xFFFFFFFF
-        n, e, dn = frames.enu_to_ned(sp.position_m)
-        vel = frames.enu_to_ned(sp.velocity_m_s) if sp.velocity_m_s is not None else (0.0, 0.0, 0.0)
-        acc = frames.enu_to_ned(sp.acceleration_m_s2) if sp.acceleration_m_s2 is not None else (0.0, 0.0, 0.0)
-        mask = protocol.TRAJECTORY_TYPE_MASK
-        if sp.velocity_m_s is None:
-            mask |= protocol.POS_IGNORE_VEL
-        if sp.acceleration_m_s2 is None:
-            mask |= protocol.POS_IGNORE_ACC
-        yaw = frames.yaw_enu_to_ned(sp.attitude_rpy_rad[2])
-        ep.send(mav.MAVLink_set_position_target_local_ned_message(
-            t_ms, target[0], target[1], protocol.MAV_FRAME_LOCAL_NED, mask, n, e, dn, *vel, *acc, yaw, 0))
+        ep.send(position_target(mav, sp, target, t_ms))
         if float_target is not None and d.flight_mode.value == "fa":
-            q = frames.quat_enu_flu_to_ned_frd(rpy_to_quat(*sp.attitude_rpy_rad))
-            ep.send(mav.MAVLink_set_attitude_target_message(t_ms, float_target[0], float_target[1],
-                                                            protocol.ATTITUDE_TYPE_MASK, q, 0, 0, 0, 0))
+            ep.send(attitude_target(mav, sp, float_target, t_ms))
         self.setpoints_sent += 1
 
     # -- the I/O loop --------------------------------------------------------------------------------
