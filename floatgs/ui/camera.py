@@ -86,6 +86,7 @@ class CameraDirector:
         self._views: dict[int, str] = {}
         self._sent: dict[int, deque[Vec]] = {}
         self._settle_until: dict[int, float] = {}
+        self._heard: set[int] = set()  # browsers whose camera has reported at least once
         self.chase_dir = (0.0, 1.0)  # looking along +y at first: the workspaces' long axis is x
         self.on_user_moved = on_user_moved
         self._follow_sent: tuple[Vec, Vec] | None = None  # the (eye, target) last sent to the Follow cameras
@@ -104,6 +105,7 @@ class CameraDirector:
         with self._lock:
             for d in (self._clients, self._views, self._sent, self._settle_until):
                 d.pop(client_id, None)
+            self._heard.discard(client_id)
 
     def view_of(self, client_id: int) -> str:
         with self._lock:
@@ -162,6 +164,10 @@ class CameraDirector:
         cid = client.client_id
         pos = tuple(float(v) for v in camera.position)
         with self._lock:
+            if cid not in self._heard:  # its first report: the page's own initial camera, however late
+                self._heard.add(cid)  # it loaded (a slow browser), not the user; settling starts now
+                self._settle_until[cid] = time.monotonic() + SETTLE_S
+                return
             if self._views.get(cid) != "Follow" or not self._sent.get(cid):
                 return
             if time.monotonic() < self._settle_until.get(cid, 0.0):
