@@ -18,6 +18,7 @@ from typing import Any
 
 import numpy as np
 
+from floatgs.control.so3 import vec3
 from floatgs.ui.limits import Workspace
 
 CLEARANCE_M = 0.2  # from the scene's geometry (the hull reaches 0.19 m from its CoM)
@@ -133,8 +134,8 @@ def detour_path(start: tuple[float, ...], via: tuple[float, ...], goal: tuple[fl
     def leg(a: tuple[float, ...], b: tuple[float, ...]) -> float:
         return max(1.0, math.dist(a, b) / speed_m_s)
 
-    points = [(tuple(start), 0.0), (tuple(via), leg(start, via)), (tuple(goal), leg(via, goal))]
-    return WaypointPath([Waypoint(p, tuple(rpy_deg), move_s, 0.0, mode) for p, move_s in points])
+    points = [(vec3(start), 0.0), (vec3(via), leg(start, via)), (vec3(goal), leg(via, goal))]
+    return WaypointPath([Waypoint(p, vec3(rpy_deg), move_s, 0.0, mode) for p, move_s in points])
 
 
 def _centres(start_xy: tuple[float, float], workspace: Workspace, half_extent: np.ndarray) -> list[tuple[float, float]]:
