@@ -231,24 +231,24 @@ def test_kill_9_of_the_server_loses_at_most_the_last_second_of_its_tlog(tmp_path
     from pymavlink import mavutil
 
     port = free_udp_port()
-    with running_sitl(f"udpout:127.0.0.1:{port}") as (sim_vehicle, _server), \
-            serve_subprocess(tmp_path, "--scene", "empty") as (proc, url):
+    with serve_subprocess(tmp_path, "--scene", "empty") as (proc, url):
         client = ViserClient(url)
         client.set_value("Source", "MAVLink", "Dropdown")
         wait_until(lambda: client.find("Link", "ButtonGroup").props.get("visible"), what="the Connect button")
         client.set_value("Connection", f"udpin:127.0.0.1:{port}", "Text")
         client.set_value("Link", "Connect", "ButtonGroup")
-        wait_until(lambda: "**MAVLink**" in (client.markdown_containing("t = ") or ""), timeout_s=60,
-                   what="the MAVLink vehicle in the status line")
-        tlogs = tmp_path / "tlogs"
-        wait_until(lambda: tlogs.is_dir() and any(p.stat().st_size > 5000 for p in tlogs.iterdir()), timeout_s=60,
-                   what="the ground station's tlog")
-        # The server shows telemetry it has just received (and logged): a new time in the status line.
-        t0 = status_time_s(client)
-        wait_until(lambda: status_time_s(client) not in (None, t0), what="fresh telemetry")
-        seen_at = time.time()
-        os.kill(proc.pid, signal.SIGKILL)
-        proc.wait(timeout=10)
+        wait_until(lambda: client.markdown_containing(f"opened udpin:127.0.0.1:{port}"), timeout_s=60,
+                   what="the ground station listening")  # its socket is bound: the vehicle may talk now
+        with running_sitl(f"udpout:127.0.0.1:{port}"):
+            tlogs = tmp_path / "tlogs"
+            wait_until(lambda: tlogs.is_dir() and any(p.stat().st_size > 2000 for p in tlogs.iterdir()),
+                       timeout_s=60, what="the ground station's tlog")
+            # The server shows telemetry it has just received (and logged): a new time in the status line.
+            t0 = status_time_s(client)
+            wait_until(lambda: status_time_s(client) not in (None, t0), what="fresh telemetry")
+            seen_at = time.time()
+            os.kill(proc.pid, signal.SIGKILL)
+            proc.wait(timeout=10)
         client.close()
     (path,) = (tmp_path / "tlogs").iterdir()
     log = mavutil.mavlink_connection(str(path), robust_parsing=False)
