@@ -17,6 +17,7 @@ from link_support import UdpRelay, running_sitl, wait_until  # noqa: E402
 from floatgs.ui.app import GroundStation  # noqa: E402
 from floatgs.ui.browser import chromium, drone_pose, free_port, labelled, open_page, slider_thumb  # noqa: E402
 from floatgs.ui.commands import vehicle_sources  # noqa: E402
+from floatgs.ui.viser_shim import widget_id  # noqa: E402
 from floatgs.vehicle import FlightMode  # noqa: E402
 
 
@@ -32,7 +33,7 @@ def _input_of(page, handle):
 
 def _row_input(page, handle):
     """The input in the row labelled for `handle` (viser's text and number inputs carry no id of theirs)."""
-    label = page.locator(f'label[for="{handle._impl.uuid}"]')
+    label = page.locator(f'label[for="{widget_id(handle)}"]')
     return page.locator("div.mantine-Flex-root", has=label).locator("input").first
 
 
@@ -164,7 +165,7 @@ def test_ui_flies_the_px4_persona_by_its_modes(tmp_path, monkeypatch, request):
                 page.get_by_role("button", name="Go", exact=True).click()
                 page.get_by_text("follows it in OFFBOARD").first.wait_for(timeout=10000)  # streaming, not flying
                 assert sim.state().position_m[2] < 0.2
-                page.locator(f'[id="{panels.link_panel.mode._impl.uuid}"]').click()  # the input carries the id
+                page.locator(f'[id="{widget_id(panels.link_panel.mode)}"]').click()  # the input carries the id
                 page.get_by_role("option", name="OFFBOARD", exact=True).click()
                 assert wait_until(lambda: panels.link_panel.mode.value == "OFFBOARD", 5)
                 page.get_by_role("button", name="Set mode", exact=True).click()

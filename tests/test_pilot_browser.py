@@ -14,7 +14,7 @@ pytest.importorskip("playwright.sync_api", reason="the browser tests need the Py
 if shutil.which("chromium") is None and not __import__("os").path.exists("/usr/bin/chromium"):
     pytest.skip("the browser tests need Debian's chromium (.ci/run installs it)", allow_module_level=True)
 
-from ui_support import browser_station_fixtures, wait_until  # noqa: E402
+from ui_support import airborne, browser_station_fixtures, wait_until, widget_in_page  # noqa: E402
 
 from floatgs.ui.missions import FIGURE8_FA  # noqa: E402
 from floatgs.vehicle import FlightMode  # noqa: E402
@@ -23,17 +23,7 @@ station, browser, page = browser_station_fixtures("empty")
 
 
 def _slider(page, handle):
-    return page.locator(f'[id="{handle._impl.uuid}"]').get_by_role("slider")
-
-
-def _airborne(page, station) -> None:
-    """Take off from the Flight folder unless it is flying (each test can run on its own)."""
-    if station.vehicle.state().armed and station.vehicle.state().position_m[2] > 0.6:
-        return
-    page.get_by_role("button", name="Take off", exact=True).click()
-    if not station.vehicle.state().armed:
-        page.get_by_role("button", name="Confirm take off").click()
-    wait_until(lambda: station.vehicle.state().position_m[2] > 0.6, 20.0, "flying")
+    return widget_in_page(page, handle).get_by_role("slider")
 
 
 def test_the_holder_sees_take_control_quiet_and_the_status_says_each_thing_once(page, station):
@@ -68,7 +58,7 @@ def test_take_off_asks_arms_and_climbs_then_land_disarms(page, station):
 
 
 def test_emergency_stop_says_what_it_does_and_disarms_after_confirmation(page, station):
-    _airborne(page, station)
+    airborne(page, station)
     page.get_by_role("button", name="Emergency stop").click()
     page.get_by_text("the drone falls").first.wait_for(timeout=5000)  # a clear statement of what it does
     time.sleep(0.3)
@@ -79,7 +69,7 @@ def test_emergency_stop_says_what_it_does_and_disarms_after_confirmation(page, s
 
 
 def test_one_toast_per_cause(page, station):
-    _airborne(page, station)
+    airborne(page, station)
     roll = _slider(page, station.panels.att[0])
     for _ in range(4):  # drag past the tilt limit again and again
         roll.focus()
@@ -94,7 +84,7 @@ def test_one_toast_per_cause(page, station):
 
 
 def test_ua_to_fa_starts_level(page, station):
-    _airborne(page, station)
+    airborne(page, station)
     roll = _slider(page, station.panels.att[0])
     roll.focus()
     page.keyboard.press("End")  # rolled as far as the servos hold
@@ -127,7 +117,7 @@ def _in_centre_third(camera, point) -> bool:
 
 
 def test_follow_camera_keeps_the_drone_in_the_centre_third_during_a_figure8(page, station):
-    _airborne(page, station)
+    airborne(page, station)
     page.get_by_role("button", name="Follow", exact=True).click()
     station.panels.mission_panel.mission.value = FIGURE8_FA  # the mission picked (the dropdown is shared)
     page.get_by_role("button", name="Start", exact=True).click()
@@ -148,7 +138,7 @@ def test_follow_camera_keeps_the_drone_in_the_centre_third_during_a_figure8(page
 
 def test_space_holds_and_the_help_lists_the_shortcuts(page, station):
     if not station.missions.running(station.caps):
-        _airborne(page, station)
+        airborne(page, station)
         station.panels.mission_panel.mission.value = FIGURE8_FA
         page.get_by_role("button", name="Start", exact=True).click()
         wait_until(lambda: station.missions.running(station.caps), 10.0, "the mission")

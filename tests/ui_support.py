@@ -100,7 +100,47 @@ def joined_client(station: Any, url: str, timeout_s: float = 30.0) -> tuple[Any,
 
 def send_update(client: Any, handle: Any, **updates: Any) -> None:
     """A raw GUI update of the server-side widget `handle`, as a (possibly hostile) browser sends it."""
-    client.send({"type": "GuiUpdateMessage", "uuid": handle._impl.uuid, "updates": updates})
+    from floatgs.ui.viser_shim import widget_id
+
+    client.send({"type": "GuiUpdateMessage", "uuid": widget_id(handle), "updates": updates})
+
+
+UI_TIMEOUT_MS = 30_000  # generous: the browser tests share two cores with whatever else runs
+
+
+def widget_in_page(page: Any, handle: Any) -> Any:
+    """The page's element of the server-side widget `handle` (viser puts the widget's id on it)."""
+    from floatgs.ui.viser_shim import widget_id
+
+    return page.locator(f'[id="{widget_id(handle)}"]')
+
+
+def arm_in_page(page: Any, station: Any) -> None:
+    """Press Arm and confirm in the modal, as the user does; returns once the vehicle is armed."""
+    page.get_by_role("button", name="Arm", exact=True).click()
+    page.get_by_role("button", name="Confirm arm").click(timeout=UI_TIMEOUT_MS)
+    wait_until(lambda: station.vehicle.state().armed, 30.0, "armed")
+
+
+def airborne(page: Any, station: Any) -> None:
+    """Take off from the Flight folder (confirming the arming it asks for) unless it is flying."""
+    if station.vehicle.state().armed and station.vehicle.state().position_m[2] > 0.6:
+        return
+    page.get_by_role("button", name="Take off", exact=True).click()
+    if not station.vehicle.state().armed:
+        page.get_by_role("button", name="Confirm take off").click(timeout=UI_TIMEOUT_MS)
+    wait_until(lambda: station.vehicle.state().position_m[2] > 0.6, 60.0, "flying")
+
+
+def fresh_vehicle(station: Any, scene: str) -> None:
+    """Back to a new simulated vehicle in `scene` (disarmed on the floor, fully actuated, not paused, no
+    mission), the sliders on it and the Source dropdown on Simulation: what a test starts from."""
+    from floatgs.ui.viser_shim import set_value
+
+    if station.source != "Simulation":
+        station.use_vehicle(station.sources.simulated(station.scene_spec), "Simulation")
+    set_value(station.panels.source, "Simulation")
+    station.switch_scene(scene)  # a new SimulatedVehicle, the sliders synced to it
 
 
 def browser_station_fixtures(scene: str, width: int = 1280, height: int = 800,

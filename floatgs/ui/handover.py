@@ -10,10 +10,9 @@ from __future__ import annotations
 import threading
 from typing import TYPE_CHECKING, Any
 
-from viser import _messages
-
 from floatgs.ui.notifier import notify
 from floatgs.ui.ownership import Handover, Request
+from floatgs.ui.viser_shim import messages, send_to, widget_id
 
 if TYPE_CHECKING:
     from floatgs.ui.panels import Panels
@@ -34,8 +33,8 @@ class HandoverUI:
         holds control (pressing it would change nothing), the primary colour otherwise. Sent to that
         browser alone: the shared widget's own props (what other browsers get) stay as they are."""
         button = self.panels.take_control
-        client._websock_connection.queue_message(_messages.GuiUpdateMessage(
-            button._impl.uuid, {"color": "gray" if holds_control else None,
+        send_to(client, messages.GuiUpdateMessage(
+            widget_id(button), {"color": "gray" if holds_control else None,
                                 "hint": "You hold control." if holds_control else None}))
 
     def on_take_control(self, event: Any) -> None:

@@ -11,7 +11,9 @@ The rest of `floatgs.ui` uses viser's public handles only. What is here, and why
 - the message classes, and the literal types of a hotkey and its modifier, live in `viser._messages`,
   and the one type every widget with a value (inputs and buttons) shares is `_GuiInputHandle`;
 - viser declares a widget's `value` setter after another method, which type checkers read as a
-  read-only property: `set_value` is the one assignment the checker is told to trust.
+  read-only property: `set_value` is the one assignment the checker is told to trust;
+- a widget's id (what viser's messages and the page's DOM name it by) is not public: `widget_id`;
+- an upload button's file is stored by viser's upload handler only: `store_upload` does the same.
 tests/test_ui_security.py and tests/test_loop_events.py exercise each of these against the installed viser.
 """
 
@@ -34,6 +36,17 @@ Handler = Callable[[int, Any], Coroutine[Any, Any, None]]  # (client id, message
 def set_value(handle: Widget[T], value: T) -> None:
     """`handle.value = value` (sent to the browsers, callbacks run) for the type checker's sake."""
     handle.value = value  # type: ignore[misc]  # a real setter; see the module's docstring
+
+
+def widget_id(handle: Any) -> str:
+    """The id viser gives a widget: the `uuid` of its messages and the `id` of its element in the page."""
+    return handle._impl.uuid
+
+
+def store_upload(handle: viser.GuiUploadButtonHandle, file: viser.UploadedFile) -> None:
+    """Store `file` as the upload button's value, as viser does when a browser's upload completes
+    (without calling the button's callbacks)."""
+    handle._impl.value = file
 
 
 def wrap_server_messages(server: viser.ViserServer, wrap: Callable[[Handler], Handler]) -> None:
