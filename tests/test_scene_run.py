@@ -1,5 +1,6 @@
 """A scene's mission flown live by the simulated vehicle (as the ground station flies it) is judged by
-the scene kind's own metrics: the same figures and pass / fail as `floatgs scene NAME --json`."""
+the scene kind's own metrics: the same figures and pass / fail as `floatgs scene NAME --json`; the
+vehicle counts its contacts with the scene (the pot) for the pilot's alerts."""
 
 from __future__ import annotations
 
@@ -46,5 +47,22 @@ def test_a_stopped_scene_mission_and_other_missions_are_not_judged():
         vehicle.start_mission(Hold((-1.2, 0.0, 1.0), (0.0, 0.0, 0.0)), "hold")
         vehicle.run_for(0.2)
         assert vehicle.scene_run is None
+    finally:
+        vehicle.close()
+
+
+def test_flying_into_the_pot_counts_contacts_with_the_pot():
+    from floatgs.scene import load_scene
+    from floatgs.vehicle import Setpoint
+
+    pot = load_scene("watering").params.pot_center_m
+    vehicle = SimulatedVehicle(scene="watering", armed=True)
+    try:
+        vehicle.run_for(1.0)
+        assert vehicle.scene_contacts() == {}  # hovering at the start touches nothing
+        vehicle.set_setpoint(Setpoint((pot[0], pot[1], pot[2] + 0.05), (0.0, 0.0, 0.0)))  # into the flowers
+        vehicle.run_for(12.0)
+        assert vehicle.scene_contacts().get("the pot", 0) > 0
+        assert Capabilities.of(vehicle).contacts is vehicle
     finally:
         vehicle.close()
