@@ -285,19 +285,21 @@ def test_floatgs_replay_command(tmp_path):
 def test_a_log_uploaded_from_the_browser_replays(tmp_path, station):
     from types import SimpleNamespace
 
-    from viser._gui_handles import UploadedFile
+    from viser import UploadedFile
+
+    from floatgs.ui.viser_shim import store_upload
 
     path = tmp_path / "px4.tlog"
     truth = _px4_tlog(path)
     panel = station.panels.replay_panel
-    panel.upload._impl.value = UploadedFile("flight <img src=x>.tlog", path.read_bytes())  # what viser hands over
+    store_upload(panel.upload, UploadedFile("flight <img src=x>.tlog", path.read_bytes()))  # what viser hands over
     panel._on_upload(SimpleNamespace(client=None))
     replay = station.vehicle
     assert station.source == "Replay" and replay.log.source == "flight <img src=x>.tlog"
     assert "&lt;img" in panel.info.content and "<img" not in panel.info.content  # the name is shown as text
     replay.seek(replay.log.duration_s)
     assert replay.state().position_m == pytest.approx(truth[-1][1], abs=1e-5)
-    panel.upload._impl.value = UploadedFile("notes.txt", b"hello")
+    store_upload(panel.upload, UploadedFile("notes.txt", b"hello"))
     with pytest.raises(ValueError, match="notes.txt"):
         panel._on_upload(SimpleNamespace(client=None))
     station.vehicle.arm()
