@@ -111,8 +111,8 @@ def test_a_flipping_attitude_setpoint_is_clamped_and_a_flip_disarms():
                 ep.send(mavlink().MAVLink_set_attitude_target_message(0, 1, 1, protocol.ATTITUDE_TYPE_MASK, q,
                                                                       0, 0, 0, 0))
                 time.sleep(0.05)
-        assert server.attitude_clamped >= 20
-        roll_limit = math.degrees(server.tilt.max_tilt_rad(0.0)) + 3.0
+        assert server.setpoints.attitude_clamped >= 20
+        roll_limit = math.degrees(server.setpoints.tilt.max_tilt_rad(0.0)) + 3.0
         assert abs(math.degrees(sim.state().rpy_rad[0])) < roll_limit and sim.state().armed  # clamped, flying
         # tipped over anyway (a collision): the vehicle stops its motors by itself
         sim.sim.reset((0.0, 0.0, 1.2), rpy=(math.radians(120.0), 0.0, 0.0), airborne=True)

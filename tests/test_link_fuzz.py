@@ -81,7 +81,7 @@ def test_fuzz_vehicle_endpoint_while_hovering():
         assert gcs.arm().accepted
         assert gcs.set_setpoint(Setpoint((0.0, 0.0, 0.5))).accepted
         assert wait_until(lambda: math.dist(sim.state().position_m, (0, 0, 0.5)) < 0.03, 6)
-        commands, setpoints = list(server.commands), server.setpoints_received
+        commands, setpoints = list(server.commands), server.setpoints.received
         got = _blast(port, seed=1, received=lambda: server.endpoint.datagrams)
         assert got >= 0.98 * N_DATAGRAMS  # the parser really saw them
         assert server.endpoint.bad_packets > 0.5 * N_DATAGRAMS
@@ -89,7 +89,7 @@ def test_fuzz_vehicle_endpoint_while_hovering():
         assert st.armed and st.mode.value == "fa" and not server.failsafe.active
         assert math.dist(st.position_m, (0, 0, 0.5)) < 0.05
         assert server.commands == commands
-        assert server.setpoints_received >= setpoints  # only the ground station's own stream
+        assert server.setpoints.received >= setpoints  # only the ground station's own stream
         assert gcs.link_status()["connected"]
         assert gcs.kill().accepted  # still answering (in the air only a forced disarm stops it)
 

@@ -51,11 +51,11 @@ def test_commands_setpoints_and_telemetry_rates():
         assert not sim.state().armed and sim.state().mode.value == "fa"
 
         # setpoints while disarmed are ignored
-        ignored = server.setpoints_ignored
+        ignored = server.setpoints.ignored
         ep.send(mav.MAVLink_set_position_target_local_ned_message(
             0, 1, 1, protocol.MAV_FRAME_LOCAL_NED, protocol.POSITION_TYPE_MASK, 0, 0, -1.0, 0, 0, 0, 0, 0, 0, 0, 0))
-        assert wait_until(lambda: server.setpoints_ignored > ignored, 1)
-        assert server.setpoints_received == 0
+        assert wait_until(lambda: server.setpoints.ignored > ignored, 1)
+        assert server.setpoints.received == 0
 
         # the bare control code a user may type in a generic ground station sets UA
         assert _command(ep, protocol.MAV_CMD_DO_SET_MODE, 1.0, 2.0) == mav.MAV_RESULT_ACCEPTED
@@ -64,16 +64,16 @@ def test_commands_setpoints_and_telemetry_rates():
         # armed: a LOCAL_NED setpoint is flown; other frames and other systems' setpoints are not
         assert _command(ep, protocol.MAV_CMD_COMPONENT_ARM_DISARM, 1.0) == mav.MAV_RESULT_ACCEPTED
         assert wait_until(lambda: sim.state().armed, 1)
-        ignored = server.setpoints_ignored
+        ignored = server.setpoints.ignored
         ep.send(mav.MAVLink_set_position_target_local_ned_message(
             0, 1, 1, 8, protocol.POSITION_TYPE_MASK, 0, 0, -1.0, 0, 0, 0, 0, 0, 0, 0, 0))  # BODY_NED
-        assert wait_until(lambda: server.setpoints_ignored > ignored, 1)
+        assert wait_until(lambda: server.setpoints.ignored > ignored, 1)
         ep.send(mav.MAVLink_set_position_target_local_ned_message(
             0, 7, 1, protocol.MAV_FRAME_LOCAL_NED, protocol.POSITION_TYPE_MASK, 0, 0, -1.0, 0, 0, 0, 0, 0, 0, 0, 0))
         ep.send(mav.MAVLink_set_position_target_local_ned_message(
             0, 1, 1, protocol.MAV_FRAME_LOCAL_NED, protocol.POSITION_TYPE_MASK, 0.2, 0.1, -0.5, 0, 0, 0, 0, 0, 0,
             0, 0))
-        assert wait_until(lambda: server.setpoints_received == 1, 1)
+        assert wait_until(lambda: server.setpoints.received == 1, 1)
         assert wait_until(lambda: sim.state().position_m[2] > 0.4, 4)
         x, y, _ = sim.state().position_m
         assert x > 0.05 and y > 0.1  # north 0.2 → ENU y; east 0.1 → ENU x

@@ -101,7 +101,7 @@ def setpoint_latency_ms(samples: int = 200) -> tuple[float, float]:
         arrived.setdefault(round(sp.position_m[2], 6), t)
         got.set()
 
-    server.setpoint_listeners.append(on_setpoint)
+    server.setpoints.listeners.append(on_setpoint)
     vehicle.start()
     server.start()
     latencies = []

@@ -107,7 +107,7 @@ def run_sitl(args: argparse.Namespace) -> int:
     print_result({"url": args.connect, "seconds": round(time.monotonic() - t0, 2), "armed": st.armed,
                   "mode": st.mode.value, "position_m": [round(v, 3) for v in st.position_m],
                   "gcs_heartbeats": server.gcs_heartbeats, "commands": len(server.commands),
-                  "setpoints_received": server.setpoints_received, "setpoints_ignored": server.setpoints_ignored,
+                  "setpoints_received": server.setpoints.received, "setpoints_ignored": server.setpoints.ignored,
                   "bad_packets": server.endpoint.bad_packets, "failsafes": server.failsafe.triggered,
                   "autopilot": args.autopilot, "autopilot_mode": server.persona.reported_mode(),
                   "crashes": server.crashes}, args.json)

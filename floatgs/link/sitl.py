@@ -5,12 +5,12 @@ is autopilot-specific (heartbeat, modes, arming and takeoff rules, its parameter
 (floatgs.link.personas). Two threads: the link thread sends the telemetry that is due, waits for
 input until the next message is due, decodes and acts on what arrived; the failsafe thread runs the
 link-loss failsafe and the crash check on its own clock, so neither depends on the link's I/O (a
-link thread that dies is a lost link). A malformed or unexpected packet is counted and dropped.
+link thread that dies is a lost link). A malformed or unexpected packet is counted and dropped. The
+setpoints a ground station streams are taken in by `floatgs.link.offboard`.
 """
 
 from __future__ import annotations
 
-import collections
 import logging
 import math
 import threading
@@ -20,23 +20,22 @@ from typing import Any
 
 from floatgs.airframe.geometry import standing_height_m
 from floatgs.airframe.params import AirframeParams, load_airframe
-from floatgs.control.so3 import quat_to_rpy
 from floatgs.control.tilt import TiltLimiter
-from floatgs.link import frames, protocol
+from floatgs.link import protocol
 from floatgs.link import sitl_telemetry as tm
 from floatgs.link.battery import battery_report
 from floatgs.link.codec import Endpoint, mavlink
 from floatgs.link.config import SitlConfig, load_sitl_config
 from floatgs.link.failsafe import Failsafe
+from floatgs.link.offboard import OffboardSetpoints
 from floatgs.link.param_server import ParamServer
 from floatgs.link.personas import persona_class
 from floatgs.link.signing import key_from_passphrase
 from floatgs.parameters import ParamSpec, ParamTable
-from floatgs.vehicle import Setpoint, VehicleState
+from floatgs.vehicle import VehicleState
 
 log = logging.getLogger("floatgs.link")
 _CONTROLLERS = {protocol.MAV_TYPE_GCS, protocol.MAV_TYPE_ONBOARD_CONTROLLER}  # heartbeats that keep the link up
-_POS_LIMIT_M = 1000.0
 CRASH_TILT_RAD = math.radians(70.0)  # armed and tilted past this: crashed or flipped → motors off
 
 
@@ -59,24 +58,15 @@ class SitlServer:
         self.endpoint = Endpoint(url, system_id, self.component_id, key, tlog_path, signing_state=signing_state)
         params = airframe or load_airframe()  # the airframe `vehicle` flies: its limits and standing height
         self.standing_height_m = standing_height_m(params)
-        self.tilt = TiltLimiter(params)
         self.thrust_max_n = params.rotors.thrust_max_n
         self.servo_limit_rad = math.radians(params.surfaces.servo_limit_deg)
         self.pack = params.power  # the vehicle's pack: cells and capacity for BATTERY_STATUS
         self.last_gcs_heartbeat_s = -math.inf
-        self.last_setpoint_s = -math.inf
-        self._setpoint_times: collections.deque[float] = collections.deque(maxlen=64)
         self.gcs_heartbeats = 0
-        self.setpoints_received = 0
-        self.setpoints_ignored = 0
-        self.attitude_clamped = 0
         self.crashes = 0
         self.commands: list[tuple[int, int]] = []  # (command, MAV_RESULT) in order
-        self.setpoint_listeners: list[Callable[[Setpoint, float], None]] = []  # f(setpoint, perf_counter time)
-        self._sp_pos: tuple[float, float, float] | None = None
-        self._sp_yaw: float | None = None
-        self._sp_rpy: tuple[float, float, float] | None = None
-        self._sp_rpy_s = -math.inf
+        self.setpoints = OffboardSetpoints(vehicle, TiltLimiter(params), self._setpoints_allowed,
+                                           self.persona.fc_component == self.persona.float_component)
         self._last_text = ""
         self._hb_soon: float | None = None
         self._lock = threading.RLock()  # the link and failsafe threads act on the vehicle one at a time
@@ -290,9 +280,9 @@ class SitlServer:
                 self.last_gcs_heartbeat_s = now  # a command proves the link as well as a heartbeat
                 self._command(msg, comp)
             elif mtype == "SET_POSITION_TARGET_LOCAL_NED" and comp == self.persona.fc_component:
-                self._position_target(msg, now)
+                self.setpoints.position_target(msg, now)
             elif mtype == "SET_ATTITUDE_TARGET" and comp == self.persona.float_component:
-                self._attitude_target(msg, now)
+                self.setpoints.attitude_target(msg, now)
             elif mtype.startswith("PARAM") and comp in self.params:
                 self.params[comp].handle(msg)
         elif mtype == "SET_MODE" and msg.target_system == self.system_id:
@@ -333,62 +323,18 @@ class SitlServer:
                 s[0] = math.inf  # -1: stop sending it
         return self.mav.MAV_RESULT_ACCEPTED
 
-    def setpoint_rate_hz(self, window_s: float) -> float:
-        """Setpoints per second over the last `window_s` (PX4 enters OFFBOARD only on a live stream)."""
-        now = time.monotonic()
-        return sum(1 for t in self._setpoint_times if now - t <= window_s) / window_s
-
-    def _position_target(self, msg: Any, now: float) -> None:
-        mask = msg.type_mask
-        values = (msg.x, msg.y, msg.z, msg.yaw)
-        if (msg.coordinate_frame != protocol.MAV_FRAME_LOCAL_NED or mask & 7
-                or not all(math.isfinite(v) and abs(v) < _POS_LIMIT_M for v in values)):
-            self.setpoints_ignored += 1
-            return
-        self._setpoint_times.append(now)
-        self.last_setpoint_s = now
-        self._sp_pos = frames.ned_to_enu((msg.x, msg.y, msg.z))
-        self._sp_yaw = None if mask & protocol.POS_IGNORE_YAW else frames.yaw_ned_to_enu(msg.yaw)
-        self._apply_setpoint(now)
-
-    def _attitude_target(self, msg: Any, now: float) -> None:
-        q = tuple(msg.q)
-        norm = math.sqrt(sum(c * c for c in q)) if all(math.isfinite(c) for c in q) else math.nan
-        if msg.type_mask & protocol.ATT_IGNORE_ATTITUDE or not 0.9 < norm < 1.1:
-            self.setpoints_ignored += 1
-            return
-        roll, pitch, yaw = quat_to_rpy(frames.quat_ned_frd_to_enu_flu(q))
-        roll, pitch, clamped = self.tilt.clamp(roll, pitch)  # never more tilt than the servos can hold
-        self.attitude_clamped += clamped
-        self._sp_rpy = (roll, pitch, yaw)
-        self._sp_rpy_s = now
-        if self.persona.fc_component == self.persona.float_component:
-            self._apply_setpoint(now)
-
-    def _apply_setpoint(self, now: float) -> None:
-        st = self.vehicle.state()
-        if not st.armed or not self.persona.accepts_setpoints():
-            self.setpoints_ignored += 1
-            return
+    def _setpoints_allowed(self, now: float) -> bool:
+        """Setpoints fly the vehicle in the persona's setpoint mode; one over a live link ends a failsafe
+        (for a persona that takes them then)."""
+        if not self.persona.accepts_setpoints():
+            return False
         if self.failsafe.active:
             if not self.failsafe.link_ok(now, self.last_gcs_heartbeat_s):
-                self.setpoints_ignored += 1
-                return
+                return False
             self.failsafe.resume()
             self._status("failsafe cleared: following setpoints")
             self._heartbeat_soon(0.0)
-        pos = self._sp_pos if self._sp_pos is not None else st.position_m
-        yaw = self._sp_yaw if self._sp_yaw is not None else st.rpy_rad[2]
-        if self._sp_rpy is not None and now - self._sp_rpy_s < 1.0:
-            rpy = (self._sp_rpy[0], self._sp_rpy[1], yaw)
-        else:
-            rpy = (0.0, 0.0, yaw)
-        sp = Setpoint(pos, rpy)
-        self.vehicle.set_setpoint(sp)
-        self.setpoints_received += 1
-        t = time.perf_counter()
-        for listener in self.setpoint_listeners:
-            listener(sp, t)
+        return True
 
 
 def _tilt_rad(q: tuple[float, float, float, float]) -> float:

@@ -54,7 +54,7 @@ class Px4Persona(Persona):
         return self._mode_named(sub << 24 | main << 16)
 
     def enter(self, name: str, st: VehicleState) -> int:
-        if name == "OFFBOARD" and self.server.setpoint_rate_hz(1.0) <= STREAM_MIN_HZ:
+        if name == "OFFBOARD" and self.server.setpoints.rate_hz(1.0) <= STREAM_MIN_HZ:
             self.server.say("Switching to OFFBOARD is not available: no setpoint stream",
                             self.mav.MAV_SEVERITY_CRITICAL)
             return self.mav.MAV_RESULT_TEMPORARILY_REJECTED
@@ -75,7 +75,7 @@ class Px4Persona(Persona):
         return self.mav.MAV_RESULT_ACCEPTED if r.accepted else self.mav.MAV_RESULT_FAILED
 
     def tick(self, now: float, st: VehicleState) -> None:
-        if self.mode == "OFFBOARD" and st.armed and now - self.server.last_setpoint_s > self.offboard_loss_s:
+        if self.mode == "OFFBOARD" and st.armed and now - self.server.setpoints.last_s > self.offboard_loss_s:
             fallback = OBL_ACTIONS.get(self.offboard_loss_action, "POSCTL")
             self.server.say(f"Offboard lost: no setpoint for {self.offboard_loss_s:g} s, switching to {fallback}",
                             self.mav.MAV_SEVERITY_WARNING)
