@@ -55,12 +55,15 @@ TRAIL_HZ = 10.0
 class VehicleSources:
     """Where the ground station's vehicles come from; each returns a vehicle that is already running.
 
-    `simulated(spec)`: a simulated drone in scene `spec` (None: a floor only), disarmed.
+    `simulated(spec, realism)`: a simulated drone in scene `spec` (None: a floor only), its plant on
+    the realism profile named `realism` (one of `realisms`), disarmed.
     `mavlink(url, signing_passphrase)`: the vehicle behind a MAVLink connection string.
+    `realisms`: the realism profiles the simulation offers, the first the one to start on.
     """
 
-    simulated: Callable[[SceneSpec | None], Vehicle]
+    simulated: Callable[[SceneSpec | None, str], Vehicle]
     mavlink: Callable[[str, str | None], Vehicle]
+    realisms: tuple[str, ...] = ("ideal",)
 
 
 def available_scenes() -> list[str]:
@@ -119,7 +122,8 @@ class GroundStation:
         self.scene_spec = scene_spec(self.scene_name)
         self.standing_height_m = standing_height_m(self.params)  # the CoM's height on the floor
         self.workspace = scene_workspace(self.scene_spec, self.standing_height_m)
-        self.caps = Capabilities.of(sources.simulated(self.scene_spec))
+        self.realism = sources.realisms[0]  # the simulated plant's realism profile
+        self.caps = Capabilities.of(sources.simulated(self.scene_spec, self.realism))
         self._vehicle_lock = threading.RLock()
         self._view_lock = threading.RLock()  # the render thread's frame vs. clearing the views from a callback
         self._stop = threading.Event()
@@ -194,10 +198,20 @@ class GroundStation:
             raise ValueError(f"scene: unknown scene {inert(scene, 80)!r}; known: {', '.join(known)}")
         spec = scene_spec(scene)
         if self.source == "Simulation":
-            self.use_vehicle(self.sources.simulated(spec), "Simulation")
+            self.use_vehicle(self.sources.simulated(spec, self.realism), "Simulation")
         self.scene_name, self.scene_spec = scene, spec
         self.workspace = scene_workspace(spec, self.standing_height_m)
         self._show_scene()
+
+    def switch_realism(self, realism: str) -> None:
+        """Simulate the plant on the realism profile `realism` (one of `sources.realisms`): with the
+        simulation as source, a new SimulatedVehicle in the same scene, as a scene switch makes."""
+        known = self.sources.realisms
+        if realism not in known:
+            raise ValueError(f"realism: unknown profile {inert(realism, 80)!r}; known: {', '.join(known)}")
+        if self.source == "Simulation":
+            self.use_vehicle(self.sources.simulated(self.scene_spec, realism), "Simulation")
+        self.realism = realism
 
     def _show_scene(self) -> None:
         with self._view_lock:

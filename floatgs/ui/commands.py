@@ -55,19 +55,20 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def vehicle_sources(tlog_dir: str | None = "tlogs", realism: str = "ideal") -> VehicleSources:
-    """The simulated FLOAT (started, paced to real time, its plant on the realism profile `realism`:
-    "ideal", "hardware" or a TOML) and MAVLink vehicles (each session recorded as
-    `tlog_dir`/floatgs-*.tlog; None: not recorded)."""
+    """The simulated FLOAT (started, paced to real time, its plant on a realism profile: "ideal",
+    "hardware", and `realism` too when it is a TOML of one's own; `realism` first, the one to start on)
+    and MAVLink vehicles (each session recorded as `tlog_dir`/floatgs-*.tlog; None: not recorded)."""
     from floatgs.airframe.realism import load_realism
     from floatgs.ui.app import VehicleSources
 
-    profile = load_realism(realism)  # a bad profile fails here, before a server starts
+    names = [realism] + [n for n in ("ideal", "hardware") if n != realism]
+    profiles = {name: load_realism(name) for name in names}  # a bad profile fails here, before a server starts
 
-    def simulated(spec: SceneSpec | None) -> Vehicle:
+    def simulated(spec: SceneSpec | None, realism_name: str) -> Vehicle:
         from floatgs.sim.simulation import SimConfig
         from floatgs.sim.vehicle import SimulatedVehicle
 
-        vehicle = SimulatedVehicle(config=SimConfig(realism=profile), scene=spec)
+        vehicle = SimulatedVehicle(config=SimConfig(realism=profiles[realism_name]), scene=spec)
         vehicle.start()
         return vehicle
 
@@ -76,7 +77,7 @@ def vehicle_sources(tlog_dir: str | None = "tlogs", realism: str = "ideal") -> V
 
         return MavlinkVehicle(url, signing_passphrase=signing_passphrase, tlog_dir=tlog_dir)
 
-    return VehicleSources(simulated, mavlink)
+    return VehicleSources(simulated, mavlink, tuple(names))
 
 
 def access_from(args: argparse.Namespace) -> Access:

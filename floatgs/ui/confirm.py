@@ -35,3 +35,15 @@ def ask(client: Any, title: str, text_md: str, confirm_label: str, on_confirm: C
 
 def armed_switch_text(what: str, airborne: bool) -> str:
     return ARMED_SWITCH_TEXT.format(what=what, flying=" and flying" if airborne else "")
+
+
+def switch_after_asking(event: Any, armed: bool, airborne: bool, title: str, what: str | None,
+                        switch: Callable[[Any], None], revert: Callable[[], None],
+                        guard: Callable[[Callable[[Any], None]], Callable[[Any], None]]) -> None:
+    """`switch(event)` now, or, with the drone armed and `what` (the switch's sentence) given, once the
+    pilot confirms in a modal titled `title` (Cancel: `revert()`)."""
+    if armed and what is not None:
+        ask(event.client, title, armed_switch_text(what, airborne), "Switch anyway", switch, on_cancel=revert,
+            guard=guard)
+        return
+    switch(event)

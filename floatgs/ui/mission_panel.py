@@ -6,9 +6,10 @@ from __future__ import annotations
 import time
 from typing import TYPE_CHECKING, Any
 
-from floatgs.ui.confirm import armed_switch_text, ask
+from floatgs.ui.confirm import switch_after_asking
 from floatgs.ui.missions import MISSIONS, SCENE_MISSION, build_mission
 from floatgs.ui.notifier import notify
+from floatgs.ui.realism_control import RealismControl
 from floatgs.ui.text import plain
 from floatgs.ui.viser_shim import set_value
 
@@ -35,6 +36,7 @@ class MissionPanel:
             self.scene = gui.add_dropdown("Scene", names, initial_value=names[0],
                                           hint="Switching builds a new simulated drone in that scene.")
             self.scene_info = gui.add_markdown("")
+            self.realism = RealismControl(panels)
         with gui.add_folder("Recording", order=7):
             self.record = gui.add_button_group("Record", ("Start recording", "Stop", "Download CSV"))
             self.record_info = gui.add_markdown("Not recording.")
@@ -120,14 +122,9 @@ class MissionPanel:
         if name == self.station.scene_name:
             return
         state = self.station.vehicle.state()
-        if state.armed:
-            what = f"Switching to the {name} scene" if self.station.source == "Simulation" else None
-            if what is not None:
-                ask(event.client, "Switch scene while armed?", armed_switch_text(what, state.position_m[2] > 0.2),
-                    "Switch anyway", lambda ev: self._switch_scene(ev, name), on_cancel=self._revert_scene,
-                    guard=self.panels.guard)
-                return
-        self._switch_scene(event, name)
+        what = f"Switching to the {name} scene" if self.station.source == "Simulation" else None
+        switch_after_asking(event, state.armed, state.position_m[2] > 0.2, "Switch scene while armed?", what,
+                            lambda ev: self._switch_scene(ev, name), self._revert_scene, self.panels.guard)
 
     def _switch_scene(self, event: Any, name: str) -> None:
         if self.paused:
