@@ -84,6 +84,26 @@ def test_gap_passes_on_the_hardware_profile():
     assert r["passed"] and r["traversed"] and r["penetrations"] == 0
 
 
+@pytest.mark.parametrize("seed", [0, 1])
+def test_curtain_passes_on_the_hardware_profile(seed):
+    from floatgs.experiments.scene_curtain import CurtainConfig, run_curtain
+    from floatgs.scene import load_scene
+
+    r = run_curtain(CurtainConfig(station=False, realism="hardware", seed=seed))
+    assert r["hooked"] and r["pull_m"] >= load_scene("curtain").criteria.min_pull_m  # 0.28 m
+    assert r["in_workspace"] and r["passed"]
+
+
+def test_watering_passes_on_the_hardware_profile():
+    from floatgs.experiments.scene_watering import WateringConfig, run_watering
+    from floatgs.scene import load_scene
+
+    crit = load_scene("watering").criteria
+    r = run_watering(WateringConfig(realism="hardware", seed=1))
+    assert r["in_pot_fraction"] >= crit.min_in_pot_fraction and r["pos_err_rmse_m"] <= crit.max_pos_err_rmse_m
+    assert r["passed"]
+
+
 def test_sim_to_paper_table_has_the_papers_values_and_both_controllers():
     from floatgs.experiments.sim_to_paper import markdown, sim_to_paper
 
