@@ -1,6 +1,7 @@
 """The pilot's view in every scene, in a headless browser: a figure-8 stays inside the workspace
 (sampled poses, as the vehicle reports them and as the browser draws them), and "Go to" through the
-gap's wall is refused with the reason; touching the wall raises one alert."""
+gap's wall is refused with the reason; touching the wall raises one alert; the scene mission ends with
+the verdict `floatgs scene` prints."""
 
 from __future__ import annotations
 
@@ -13,31 +14,15 @@ pytest.importorskip("playwright.sync_api", reason="the browser tests need the Py
 if shutil.which("chromium") is None and not __import__("os").path.exists("/usr/bin/chromium"):
     pytest.skip("the browser tests need Debian's chromium (.ci/run installs it)", allow_module_level=True)
 
-from ui_support import wait_until  # noqa: E402
+from ui_support import browser_station_fixtures, wait_until  # noqa: E402
 
-from floatgs.ui.app import GroundStation  # noqa: E402
-from floatgs.ui.browser import chromium, drone_pose, free_port, open_page  # noqa: E402
-from floatgs.ui.commands import vehicle_sources  # noqa: E402
+from floatgs.ui.browser import drone_pose  # noqa: E402
 from floatgs.ui.missions import FIGURE8_UA  # noqa: E402
 
 TRACKING_M = 0.1  # the drone may lag its reference by this much at the edge of the box
 
 
-@pytest.fixture(scope="module")
-def station():
-    st = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene="gap")
-    st.start()
-    yield st
-    st.stop()
-
-
-@pytest.fixture(scope="module")
-def page(station):
-    with chromium() as browser:
-        p = open_page(browser, station.url, width=1280, height=800)
-        wait_until(lambda: station.ownership.holder is not None, what="control")
-        yield p
-        p.close()
+station, browser, page = browser_station_fixtures("gap")
 
 
 def _take_off(page, station) -> None:
@@ -77,6 +62,21 @@ def test_touching_the_wall_raises_one_alert_in_the_state_bar(page, station):
     assert titles.count("Contact: the wall") == 1, titles
     station.vehicle.set_setpoint(Setpoint((-1.2, 0.0, 1.1), (0.0, 0.0, 0.0)))  # back clear of the wall
     wait_until(lambda: station.vehicle.state().position_m[0] < -0.8, 30.0, "back on the start side")
+
+
+def test_the_scene_mission_ends_with_the_headless_commands_verdict(page, station):
+    from floatgs.ui.missions import SCENE_MISSION
+
+    if not station.vehicle.state().armed:
+        _take_off(page, station)
+    station.panels.mission_panel.mission.value = SCENE_MISSION
+    page.get_by_role("button", name="Start", exact=True).click()
+    page.get_by_text("Scene mission PASSED").first.wait_for(timeout=180000)  # flown at real time, then judged
+    result = station.caps.results.scene_result()
+    assert result["passed"] is True and result["traversed"] is True and result["penetrations"] == 0
+    panel = page.get_by_text("Last scene mission: PASSED").first
+    panel.wait_for(timeout=10000)
+    page.get_by_role("cell", name="min_clearance_m").first.wait_for(timeout=5000)  # the command's keys
 
 
 @pytest.mark.parametrize("scene", ["gap", "watering", "curtain"])
