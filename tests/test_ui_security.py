@@ -19,6 +19,7 @@ from floatgs.ui.app import GroundStation
 from floatgs.ui.browser import free_port
 from floatgs.ui.commands import vehicle_sources
 from floatgs.ui.security import Access, Role
+from floatgs.ui.viser_shim import widget_id
 from floatgs.ui.wsclient import ViserClient
 
 
@@ -234,7 +235,7 @@ def test_uploads_only_to_an_upload_button_from_the_holder_and_bounded(station, p
     watcher = Client(station, station.url)
     try:
         def start(client, size: int, parts: int, target=upload, transfer: str = "t1") -> None:
-            client.send({"type": "FileTransferStartUpload", "source_component_uuid": target._impl.uuid,
+            client.send({"type": "FileTransferStartUpload", "source_component_uuid": widget_id(target),
                          "transfer_uuid": transfer, "filename": "../../etc/x.tlog", "mime_type": "",
                          "part_count": parts,
                          "size_bytes": size})
@@ -244,7 +245,7 @@ def test_uploads_only_to_an_upload_button_from_the_holder_and_bounded(station, p
         start(pilot, 10, 5)  # parts that do not add up
         start(pilot, 10, 1, target=station.panels.arm)
         start(watcher, 10, 1, transfer="t2")  # no control
-        pilot.send({"type": "FileTransferPart", "source_component_uuid": upload._impl.uuid, "transfer_uuid": "t9",
+        pilot.send({"type": "FileTransferPart", "source_component_uuid": widget_id(upload), "transfer_uuid": "t9",
                     "part_index": 0, "content": b"x" * 10})  # never started
         expected = ("at most 256 MiB", "do not make", "upload button only", "holds control", "did not start")
 
