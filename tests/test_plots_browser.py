@@ -50,3 +50,28 @@ def test_a_chart_given_a_new_range_still_shows_its_window():
             page.close()
     finally:
         station.stop()
+
+
+def test_software_webgl_draws_the_3d_view_at_half_resolution_unless_the_address_says_otherwise():
+    station = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene="empty")
+    station.start()
+    try:
+        with chromium() as browser:
+            for suffix, dpr in (("", 0.5), ("?fixedDpr=1", 1.0)):
+                page = open_page(browser, station.url + suffix, width=1280, height=800)
+                renderer = page.evaluate("""() => { const gl = document.createElement('canvas').getContext('webgl');
+                    const i = gl.getExtension('WEBGL_debug_renderer_info');
+                    return i ? gl.getParameter(i.UNMASKED_RENDERER_WEBGL) : ''; }""")
+                assert "swiftshader" in renderer.lower() or "llvmpipe" in renderer.lower(), renderer
+                assert page.evaluate("() => parseFloat(new URLSearchParams(location.search).get('fixedDpr'))") == dpr
+
+                def canvas_scale(page=page, dpr=dpr) -> float | None:  # the 3-D view: the largest canvas
+                    s = page.evaluate("""() => { const cs = [...document.querySelectorAll('canvas')]
+                        .filter(c => c.width > 0).sort((a, b) => b.clientWidth - a.clientWidth);
+                        return cs.length ? cs[0].width / cs[0].clientWidth : null; }""")
+                    return s if s is not None and s == pytest.approx(dpr, abs=0.02) else None
+
+                wait_until(canvas_scale, 30.0, f"the 3-D view drawn at {dpr}× the window's resolution")
+                page.close()
+    finally:
+        station.stop()

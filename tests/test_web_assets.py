@@ -14,7 +14,7 @@ from floatgs.control.so3 import quat_axis_angle, quat_mul
 from floatgs.resources import data_dir
 from floatgs.ui.drone_model import ROTORS, VANES, build_drone_glb, drone_parts, model_path
 from floatgs.ui.glb import read_glb, write_glb
-from floatgs.ui.web_assets import PAGE_ICON, page_with_icon
+from floatgs.ui.web_assets import PAGE_ICON, PAGE_SCRIPT, page_with_icon
 from floatgs.vehicle import Actuators, VehicleState
 
 PARTS = {"hull", "hull_rims", *ROTORS, *(v[0] for v in VANES)}
@@ -88,6 +88,7 @@ def test_the_page_icon_is_replaced_by_ours():
     page = b'<html><head>\n<link\n rel="icon"\n href="data:image/svg+xml,abc"\n/>\n<title>x</title></head></html>'
     out = page_with_icon(page)
     assert b"data:image/svg+xml" not in out and out.count(b'rel="icon"') == 1 and PAGE_ICON in out
+    assert out.index(PAGE_SCRIPT) < out.index(b"<title>")  # before any script of viser's
 
 
 def _get(url: str, **headers: str):
@@ -108,9 +109,10 @@ def test_the_station_serves_the_favicon_logo_and_model_behind_the_token():
     try:
         status, headers, body = _get(station.url, **{"Accept-Encoding": "gzip"})
         assert status == 200 and PAGE_ICON in body and body.count(b'rel="icon"') == 1
+        assert body.index(PAGE_SCRIPT) == body.index(b"<script")  # before viser's own script
         assert headers["X-Frame-Options"] == "DENY" and int(headers["Content-Length"]) == len(body)
         for name, mime in (("favicon.svg", "image/svg+xml"), ("logo.svg", "image/svg+xml"),
-                           ("float_drone.glb", "model/gltf-binary")):
+                           ("float_drone.glb", "model/gltf-binary"), ("software_dpr.js", "text/javascript")):
             status, headers, body = _get(station.url + name)
             assert status == 200 and headers["Content-Type"] == mime, name
             assert body == (data_dir("web_assets") / name).read_bytes()

@@ -3,8 +3,9 @@
 `serve_web_assets(inner)` wraps viser's HTTP handler (a websockets `process_request` hook; the
 access gate of `floatgs.ui.security` runs before it, so these files need the token like the page):
 a request for one of `SERVED` gets that file; the page itself (`/`, `/index.html`) is viser's with
-its icon link replaced by `favicon.svg` (relative: the page lives under `/<token>/`). Anything else
-goes to viser.
+its icon link replaced by `favicon.svg` (relative: the page lives under `/<token>/`) and
+`software_dpr.js` run before viser's script (half resolution on a software WebGL renderer). Anything
+else goes to viser.
 """
 
 from __future__ import annotations
@@ -18,15 +19,17 @@ from urllib.parse import urlsplit
 
 from floatgs.resources import data_dir
 
-SERVED = {"favicon.svg": "image/svg+xml", "logo.svg": "image/svg+xml", "float_drone.glb": "model/gltf-binary"}
+SERVED = {"favicon.svg": "image/svg+xml", "logo.svg": "image/svg+xml", "float_drone.glb": "model/gltf-binary",
+          "software_dpr.js": "text/javascript"}
 PAGE_PATHS = ("", "index.html")
 ICON_LINK = re.compile(rb"<link\s+rel=\"icon\"[^>]*>", re.S)
 PAGE_ICON = b'<link rel="icon" type="image/svg+xml" href="favicon.svg" />'
+PAGE_SCRIPT = b'<script src="software_dpr.js"></script>'  # classic, not a module: runs before viser's
 
 
 def page_with_icon(html: bytes) -> bytes:
-    """The page with every icon link dropped and ours put first in <head>."""
-    return ICON_LINK.sub(b"", html).replace(b"<head>", b"<head>\n    " + PAGE_ICON, 1)
+    """The page with every icon link dropped, and ours and our resolution script first in <head>."""
+    return ICON_LINK.sub(b"", html).replace(b"<head>", b"<head>\n    " + PAGE_ICON + b"\n    " + PAGE_SCRIPT, 1)
 
 
 def serve_web_assets(inner: Callable | None) -> Callable:
