@@ -19,7 +19,7 @@ from link_support import free_udp_port, raw_client, wait_until  # noqa: E402
 from floatgs.link.codec import mavlink  # noqa: E402
 from floatgs.link.vehicle import MavlinkVehicle  # noqa: E402
 from floatgs.ui.app import GroundStation  # noqa: E402
-from floatgs.ui.browser import chromium, free_port, open_page  # noqa: E402
+from floatgs.ui.browser import chromium, free_port, labelled, open_page  # noqa: E402
 from floatgs.ui.commands import vehicle_sources  # noqa: E402
 
 HOSTILE = (
@@ -70,7 +70,7 @@ def test_html_from_the_vehicle_and_the_user_stays_text(tmp_path, monkeypatch):
                 page.screenshot(path=os.path.join(os.environ["FLOATGS_SHOTS"], "hostile_statustext.png"))
 
             # HTML typed as a connection string comes back in the error notification as text
-            page.get_by_role("combobox").first.click()
+            labelled(page, "Source").click()
             page.get_by_role("option", name="MAVLink").click()
             mine = station.panels.fields.of(station.ownership.holder)
             box = page.locator("input.mantine-TextInput-input").filter(visible=True).first

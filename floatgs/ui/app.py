@@ -209,9 +209,10 @@ class GroundStation:
         known = self.sources.realisms
         if realism not in known:
             raise ValueError(f"realism: unknown profile {inert(realism, 80)!r}; known: {', '.join(known)}")
-        if self.source == "Simulation":
-            self.use_vehicle(self.sources.simulated(self.scene_spec, realism), "Simulation")
-        self.realism = realism
+        vehicle = self.sources.simulated(self.scene_spec, realism) if self.source == "Simulation" else None
+        self.realism = realism  # before the vehicle is shown: whoever sees the new drone sees its profile
+        if vehicle is not None:
+            self.use_vehicle(vehicle, "Simulation")
 
     def _show_scene(self) -> None:
         with self._view_lock:

@@ -226,12 +226,17 @@ class Panels:
         if self.source.options != options:
             self.source.options = options
         set_value(self.source, value)
+        self._show_link_widgets(value == "MAVLink")
+
+    def _show_link_widgets(self, visible: bool) -> None:
+        """The connection and signing-key fields, Connect and the Link folder: shown for MAVLink."""
+        self.fields.show_link(visible)
+        for w in (self.connect, self.link):
+            w.visible = visible
 
     def _on_source(self, event: Any) -> None:
         mav = self.source.value == "MAVLink"
-        self.fields.show_link(mav)
-        for w in (self.connect, self.link):
-            w.visible = mav
+        self._show_link_widgets(mav)
         if self.source.value == "Simulation" and self.station.source == REPLAY:
             self.replay_panel.close()
             notify(event.client, "Replay closed", "Back to the simulated drone.", "blue")
