@@ -97,13 +97,18 @@ def test_nan_in_the_simulated_state_disarms_and_says_what(station, pilot, where)
     wait_until(lambda: station.vehicle.state().armed, what="re-arming after the fault")
 
 
-def test_scene_switch_mid_mission_while_recording_and_paused(station, pilot):
+def _fly_a_recorded_mission(station, pilot) -> None:
+    """Armed, a mission running and a recording with samples in it."""
     arm(pilot)
     wait_until(lambda: station.vehicle.state().armed, what="armed")
     pilot.set_value("Run", "Start")
     wait_until(lambda: station.missions.running(station.caps), what="the mission to start")
     pilot.set_value("Record", "Start recording")
     wait_until(lambda: len(station.recorder) > 20, what="samples recorded")
+
+
+def test_scene_switch_mid_mission_while_recording_and_paused(station, pilot):
+    _fly_a_recorded_mission(station, pilot)
     pilot.set_value("Run", "Pause")
     wait_until(lambda: station.panels.mission_panel.paused, what="paused")
     old = station.vehicle
@@ -125,12 +130,7 @@ def test_vehicle_switch_mid_mission_while_recording(station, pilot):
     pause and the recording end with the simulated vehicle, and the file is whole."""
     from link_support import free_udp_port
 
-    arm(pilot)
-    wait_until(lambda: station.vehicle.state().armed, what="armed")
-    pilot.set_value("Run", "Start")
-    wait_until(lambda: station.missions.running(station.caps), what="the mission to start")
-    pilot.set_value("Record", "Start recording")
-    wait_until(lambda: len(station.recorder) > 20, what="samples recorded")
+    _fly_a_recorded_mission(station, pilot)
     old = station.vehicle
     pilot.set_value("Source", "MAVLink", "Dropdown")
     wait_until(lambda: pilot.find("Link", "ButtonGroup").props.get("visible"), what="the Connect button")
