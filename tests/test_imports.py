@@ -103,3 +103,11 @@ def test_the_ui_never_imports_the_simulation_the_link_or_pybullet():
             continue
         mods = _imports(ast.parse(path.read_text()), _module_name(path), path.name == "__init__.py")
         assert not any(m == "pybullet" or m.startswith("pybullet.") for m in mods), path.name
+
+
+def test_the_simulation_never_imports_the_experiments_or_the_ui():
+    graph = import_graph()
+    for name, targets in graph.items():
+        if name.startswith("floatgs.sim"):
+            bad = sorted(t for t in targets if t.startswith(("floatgs.experiments", "floatgs.ui")))
+            assert not bad, f"{name} imports {bad}"

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from floatgs.airframe.params import AirframeParams
 
 
@@ -27,3 +29,16 @@ def standing_height_m(params: AirframeParams) -> float:
     """CoM height of the drone standing upright on a floor at z = 0: the hull is centred on the CoM,
     so it is half the hull height."""
     return 0.5 * params.body.hull_height_m
+
+
+def near_hull(points_body_m: np.ndarray, params: AirframeParams, margin_m: float) -> np.ndarray:
+    """Which points (N, 3, body frame, metres from the CoM) lie within `margin_m` of the hull: inside
+    the hull (`hull_outline` extruded over its height) grown by the margin on every side,
+        |z| ≤ h/2 + m,  |x| ≤ d/2 + m,  |y| ≤ w/2 + m,  √(x² + y²) ≤ D/2 + m
+    (d, w, D, h the hull's depth, width, circumscribed diameter and height). The grown box's corners
+    reach up to m·(√2 − 1) further than the true offset surface: a conservative test."""
+    b, m = params.body, margin_m
+    q = np.asarray(points_body_m, dtype=float).reshape(-1, 3)
+    x, y, z = np.abs(q[:, 0]), np.abs(q[:, 1]), np.abs(q[:, 2])
+    return ((z <= 0.5 * b.hull_height_m + m) & (x <= 0.5 * b.hull_depth_m + m) & (y <= 0.5 * b.hull_width_m + m)
+            & (x * x + y * y <= (0.5 * b.hull_diameter_m + m) ** 2))

@@ -24,13 +24,14 @@ from typing import Any
 import numpy as np
 import pybullet as p
 
+from floatgs.airframe.params import AirframeParams
 from floatgs.airframe.realism import load_realism
 from floatgs.airframe.wake import hexarotor_jets, plane_flux, tilted_quad_jets
 from floatgs.constants import GRAVITY_M_S2
 from floatgs.control.trajectories import Hold
 from floatgs.control.waypoints import WaypointPath
 from floatgs.experiments.scene_output import scene_plot
-from floatgs.experiments.tracking import Progress, fly, with_power
+from floatgs.experiments.tracking import Progress, TrackingLog, fly, with_power
 from floatgs.scene import SceneSpec, load_scene
 from floatgs.sim.scenes.curtain import CurtainWorld
 from floatgs.sim.simulation import SimConfig, Simulation
@@ -86,6 +87,26 @@ def curtain_flux(spec: SceneSpec, jets: list, rho: float):
                       rho)
 
 
+def curtain_metrics(spec: SceneSpec, log: TrackingLog, world: CurtainWorld, plant: AirframeParams,
+                    mode: str) -> dict[str, Any]:
+    """The curtain mission's figures and its pass / fail from the flight's log and the cloth's world:
+    `passed` when the cloth was pulled at least `min_pull_m` out of its plane (mean of the hooked
+    nodes) and, if the criteria require it, hooked. `cloth_contacts` counts the hull's touches of the
+    cloth (free nodes within its margin, summed over cloth steps), `in_workspace` whether the drone
+    stayed in the scene's workspace (2 cm slack). (`mode` does not change the verdict.)"""
+    ws_lo, ws_hi = np.asarray(spec.workspace_min_m), np.asarray(spec.workspace_max_m)
+    crit = spec.criteria
+    out: dict[str, Any] = {
+        "hooked": bool(world.hooked), "hooked_nodes": int(len(world.hooked_nodes)), "pull_m": float(world.pull_m),
+        "cloth_contacts": int(world.cloth_contacts),
+        "in_workspace": bool(np.all((log.p >= ws_lo - 0.02) & (log.p <= ws_hi + 0.02))),
+        "max_tilt_deg": float(np.max(log.tilt_deg)),
+        **with_power(log, plant).power,
+    }
+    out["passed"] = bool(out["pull_m"] >= crit.min_pull_m and (out["hooked"] or not crit.require_hooked))
+    return out
+
+
 def run_mission(spec: SceneSpec, sim_config: SimConfig, progress: bool) -> dict[str, Any]:
     traj = WaypointPath(spec.waypoints)
     with Simulation(config=sim_config, start_position=spec.start_position_m) as sim:
@@ -96,20 +117,15 @@ def run_mission(spec: SceneSpec, sim_config: SimConfig, progress: bool) -> dict[
         def extra() -> float:
             if "pulled" not in frames and sim.time_s >= t_pull:
                 frames["pulled"] = world.positions.copy()
-            return float(len(world.anchors))
+            return world.log_value()
 
         log = fly(sim, traj, world=world, progress=Progress(traj.duration_s, progress, label="curtain"),
-                        sample_extra=extra)
+                  sample_extra=extra)
         frames["end"] = world.positions.copy()
         world.close()
-    ws_lo, ws_hi = np.asarray(spec.workspace_min_m), np.asarray(spec.workspace_max_m)
-    inside = bool(np.all((log.p >= ws_lo - 0.02) & (log.p <= ws_hi + 0.02)))
-    return {"hooked": bool(world.hooked), "hooked_nodes": int(len(world.hooked_nodes)),
-            "pull_m": float(world.pull_m), "in_workspace": inside,
-            "max_tilt_deg": float(np.max(log.tilt_deg)),
-            "mission_sim_s": float(traj.duration_s), "mission_flight_wall_s": log.wall_s,
-            "mission_flight_cpu_s": log.cpu_s, **with_power(log, sim.plant).power,
-            "_log": log, "_frames": frames, "_faces": world.faces}
+        metrics = curtain_metrics(spec, log, world, sim.plant, "fa")
+    return {**metrics, "mission_sim_s": float(traj.duration_s), "mission_flight_wall_s": log.wall_s,
+            "mission_flight_cpu_s": log.cpu_s, "_log": log, "_frames": frames, "_faces": world.faces}
 
 
 def run_station(spec: SceneSpec, vehicle: str, sim_config: SimConfig, settle_s: float, measure_s: float,
@@ -190,9 +206,6 @@ def run_curtain(config: CurtainConfig = CurtainConfig()) -> dict[str, Any]:
         result.update({k: v for k, v in station.items() if not k.startswith("_")})
     result["sim_s"] = sim_s
     result["wall_s"] = time.perf_counter() - wall0
-    if mission:
-        crit = spec.criteria
-        result["passed"] = bool(result["pull_m"] >= crit.min_pull_m and (result["hooked"] or not crit.require_hooked))
     if config.out_dir:
         result["png"] = scene_plot(spec, config.out_dir, f"curtain_{config.vehicle}.png", mission, station, result)
     return result

@@ -22,10 +22,10 @@ from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.airframe.power import PowerMeter
 from floatgs.control.controller import ControlOutput
 from floatgs.control.trajectories import Reference, SetpointFilter
-from floatgs.experiments.scene_run import SceneRun, is_scene_mission
 from floatgs.parameters import ParamSpec
 from floatgs.scene import SceneSpec, load_scene
 from floatgs.sim.guidance import GUIDANCE_MODES, HOLD, LAND, RETURN, SETPOINT, Guidance
+from floatgs.sim.scene_run import SceneRun, is_scene_mission
 from floatgs.sim.scenes import build_scene, scene_airframe
 from floatgs.sim.simulation import SimConfig, Simulation
 from floatgs.sim.snapshot import nonfinite_field, vehicle_state
@@ -224,7 +224,7 @@ class SimulatedVehicle:
         if self.mission is None:
             self.scene_run = None
             if self._mission_done:
-                result = run.result(self.sim, self.scene_world)
+                result = run.result(self.sim)
                 with self._lock:
                     self._scene_result = result
 
@@ -287,7 +287,7 @@ class SimulatedVehicle:
             self.filter.set_target(start.position, start.rpy)
             self.mission, self.mission_name, self._mission_t0 = traj, name, None
             self._mission_done = False
-            self.scene_run = SceneRun(self.scene, traj, sim.control_dt) \
+            self.scene_run = SceneRun(self.scene, self.scene_world, traj, sim.control_dt) \
                 if self.scene is not None and is_scene_mission(traj, self.scene) else None
             self.status_text = f"{name}: flying to start"
         elif kind == "stop_mission":
@@ -371,7 +371,7 @@ class SimulatedVehicle:
                 self._mission_t0 = self.sim.time_s
                 self.status_text = f"{self.mission_name}: running"
                 if self.scene_run is not None:
-                    self.scene_run.begin(self.sim, self.scene_world)
+                    self.scene_run.begin(self.sim)
             return ref
         t = self.sim.time_s - self._mission_t0
         self._mission_time = t

@@ -56,6 +56,11 @@ class SceneWorld:
     def update(self, sim: Any, mission: Any, t_mission: float | None) -> None:
         """Once per control tick, after the physics (mission events: hooks, pouring)."""
 
+    def log_value(self) -> float:
+        """The one figure of the scene's state a flight logs each control tick (the flight log's
+        `extra` column, which the kind's metrics read: the watering can's flow); 0 by default."""
+        return 0.0
+
     def snapshot(self) -> dict[str, np.ndarray]:
         """Copies of the moving things, world metres (keys cloth_vertices, cloth_faces, water_drops)."""
         return {}

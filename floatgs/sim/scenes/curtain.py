@@ -11,6 +11,9 @@ rotor wake as drag on every cloth node.
   is anchored to the drone's maximal-coordinates proxy with `createSoftBodyAnchor`, the pivot given
   in the body frame where the node is; "release" removes those anchors. Engagement is by distance
   on `getMeshData` (soft bodies report no contact points).
+- Contact: soft bodies report no contact points either, so a touch of the cloth by the hull is
+  found by distance too: after every cloth step, the nodes (not hooked: the hooks' grasp is meant)
+  within `CLOTH_MARGIN_M` (the cloth's collision margin) of the hull (`near_hull`) are counted.
 - Wake: once per control tick the jets are computed from the drone (FLOAT's deflected jet, or a
   replacement `jets_override`: the tilted quadrotor / hexarotor of the comparison); at every cloth
   step each node gets F_i = ½ρ Cd A_i (u_rel·n_i)|u_rel·n_i| n_i with u_rel = u_wake − v_node, n_i
@@ -28,6 +31,7 @@ from typing import Any
 import numpy as np
 import pybullet as p
 
+from floatgs.airframe.geometry import near_hull
 from floatgs.airframe.wake import Jet, jet_velocity, normal_drag
 from floatgs.constants import GRAVITY_M_S2
 from floatgs.control.waypoints import WaypointPath
@@ -36,6 +40,7 @@ from floatgs.sim.drone_body import create_drone_body
 from floatgs.sim.scenes.base import SceneWorld, add_static_geometry, float_jets
 
 MIN_FORCE_N = 1e-6
+CLOTH_MARGIN_M = 0.01  # the cloth's collision margin; a node this close to the hull touches it
 CLOTH_SOLVER_ITERATIONS = 10  # rigid-body solver iterations in this world (the cloth has its own)
 
 
@@ -124,8 +129,8 @@ class CurtainWorld(SceneWorld):
         try:
             self.cloth = p.loadSoftBody(
                 path, basePosition=tuple(rest[0]), mass=c.mass_kg, useNeoHookean=0, useBendingSprings=1,
-                useMassSpring=1, useSelfCollision=0, frictionCoeff=0.5, useFaceContact=0, collisionMargin=0.01,
-                physicsClientId=cc)
+                useMassSpring=1, useSelfCollision=0, frictionCoeff=0.5, useFaceContact=0,
+                collisionMargin=CLOTH_MARGIN_M, physicsClientId=cc)
         finally:
             os.unlink(path)
         self.rest = self._mesh()
@@ -148,6 +153,7 @@ class CurtainWorld(SceneWorld):
         self.hooked_nodes: np.ndarray = np.zeros(0, dtype=np.int64)
         self.hooked = False
         self.pull_m = 0.0
+        self.cloth_contacts = 0  # free cloth nodes within CLOTH_MARGIN_M of the hull, summed over cloth steps
         self._hook_rest = np.zeros((0, 3))
         self.force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)  # cloth on the drone, world
         self.torque_nm: tuple[float, float, float] = (0.0, 0.0, 0.0)  # body frame
@@ -228,11 +234,30 @@ class CurtainWorld(SceneWorld):
             elif not want and self.anchors:
                 self.release(sim)
         self._tick += 1
-        if not self.shared and self._tick % self.every == 0:
-            self._step_cloth(sim)
+        if self.shared or self._tick % self.every == 0:
+            if not self.shared:
+                self._step_cloth(sim)
+            self.cloth_contacts += self.hull_touches(sim)
         if self.anchors:
             d = self._hook_rest[:, 0] - self.positions[self.hooked_nodes, 0]  # away from the plane (−x)
             self.pull_m = max(self.pull_m, float(np.mean(d)))
+
+    def hull_touches(self, sim: Any) -> int:
+        """How many cloth nodes, the hooked ones aside, are within `CLOTH_MARGIN_M` of the hull now:
+        the nodes in the body frame, q = Rᵀ(p − c), tested by `near_hull`."""
+        st = sim.true_state()
+        R = np.asarray(st.R).reshape(3, 3)
+        near = near_hull((self.positions - np.asarray(st.position)) @ R, sim.plant, CLOTH_MARGIN_M)
+        if self.anchors:
+            near[self.hooked_nodes] = False
+        return int(np.count_nonzero(near))
+
+    def log_value(self) -> float:
+        """How many cloth nodes the hooks hold now (0: not hooked)."""
+        return float(len(self.anchors))
+
+    def contacts(self) -> dict[str, int]:
+        return {"the curtain": self.cloth_contacts} if self.cloth_contacts else {}
 
     def hook_tips(self, sim: Any) -> np.ndarray:
         st = sim.true_state()
@@ -269,7 +294,7 @@ class CurtainWorld(SceneWorld):
 
     def reset(self) -> None:
         self.release(self.sim)
-        self.hooked, self.pull_m = False, 0.0
+        self.hooked, self.pull_m, self.cloth_contacts = False, 0.0, 0
         # the cloth itself keeps its state (PyBullet cannot reset soft-body nodes in place)
 
     def deflection_m(self) -> float:

@@ -85,6 +85,10 @@ class WateringWorld(SceneWorld):
     def pouring(self) -> bool:
         return self.flow_kg_s > 0.0
 
+    def log_value(self) -> float:
+        """The spout's flow this tick, kg/s (> 0: pouring)."""
+        return self.flow_kg_s
+
     def contacts(self) -> dict[str, int]:
         return {"the pot": self.pot_contacts} if self.pot_contacts else {}
 
