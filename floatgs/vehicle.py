@@ -340,8 +340,10 @@ class SceneContacts(Protocol):
     """Counts its contacts with the scene it flies in."""
 
     def scene_contacts(self) -> dict[str, int]:
-        """Per thing touched ("the wall", "the pot", ...), the penetration points (contact distance
-        < 0) summed over the control ticks since the scene was built or reset; empty: none so far."""
+        """Per thing touched ("the wall", "the pot", "the curtain", ...), its contact points summed over
+        the control ticks since the scene was built or reset: for rigid things the penetration points
+        (contact distance < 0), for the curtain's cloth the nodes within its margin of the hull (the
+        hooks' grasp aside); empty: none so far."""
 
 
 @runtime_checkable

@@ -147,7 +147,7 @@ class PilotView:
         seen = st.caps.contacts.scene_contacts() if st.caps.contacts is not None else {}
         for cause in new_contacts(self.contacts, seen):
             if cause not in self._contact_until:  # a new touch; while it goes on, the banner line counts
-                self.broadcast(f"Contact: {cause}", f"The drone touched {cause} ({seen[cause]} penetration "
+                self.broadcast(f"Contact: {cause}", f"The drone touched {cause} ({seen[cause]} contact "
                                "points). Move it clear, or Land.", "red", 8.0)
             self._contact_until[cause] = now + CONTACT_ALERT_S
         self.contacts = seen
@@ -157,7 +157,7 @@ class PilotView:
                 del self._contact_until[cause]
                 self.alerts.pop(key, None)
             else:
-                self.alerts[key] = f"CONTACT with {cause}: {seen.get(cause, 0)} penetration points so far."
+                self.alerts[key] = f"CONTACT with {cause}: {seen.get(cause, 0)} contact points so far."
 
     def watch_result(self) -> None:
         """A scene mission just ended judged: its verdict in the Missions panel and to every browser."""

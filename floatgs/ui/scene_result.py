@@ -9,7 +9,8 @@ from typing import Any
 
 from floatgs.ui.text import plain
 
-SHOWN_FIRST = ("traversed", "reached", "penetrations", "touched", "min_clearance_m", "pos_err_rmse_m")
+SHOWN_FIRST = ("traversed", "reached", "hooked", "pull_m", "in_pot_fraction", "poured_kg", "penetrations", "touched",
+               "cloth_contacts", "pot_contacts", "min_clearance_m", "pos_err_rmse_m")
 NOT_FIGURES = ("passed", "scene", "mode", "kind", "png")
 
 

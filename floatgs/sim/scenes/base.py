@@ -67,8 +67,9 @@ class SceneWorld:
 
     def contacts(self) -> dict[str, int]:
         """The drone's contacts with the scene so far, per thing touched ("the wall", "the pot"...):
-        penetration points (contact distance < 0) summed over the control ticks. Empty: none, or a
-        scene that does not count them."""
+        contact points summed over the control ticks (penetration points, contact distance < 0, for
+        rigid things; the cloth's nodes touching the hull for the curtain). Empty: none, or a scene
+        that does not count them."""
         return {}
 
     def reset(self) -> None:
