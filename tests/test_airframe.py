@@ -149,3 +149,21 @@ def test_airframe_values_have_bounds_that_keep_the_simulation_finite(override, k
     with pytest.raises(ConfigError) as exc:
         load_airframe(overrides=override)
     assert exc.value.key == key, str(exc.value)
+
+
+def test_near_hull_takes_the_points_within_the_margin_of_the_hull():
+    from floatgs.airframe.geometry import near_hull
+
+    params = load_airframe()
+    b = params.body
+    front, side, top = 0.5 * b.hull_depth_m, 0.5 * b.hull_width_m, 0.5 * b.hull_height_m
+    points = np.array([
+        [front + 0.005, 0.0, 0.0],  # 5 mm in front of the hull's front face
+        [front + 0.02, 0.0, 0.0],  # 2 cm in front
+        [0.0, -side - 0.008, 0.1],  # 8 mm beside it
+        [0.0, 0.0, top + 0.012],  # 12 mm above it
+        [front, side, 0.0],  # the box's corner, cut off by the circumscribed circle
+        [0.0, 0.0, 0.0],  # inside
+    ])
+    assert near_hull(points, params, 0.01).tolist() == [True, False, True, False, False, True]
+    assert near_hull(points, params, 0.0).tolist() == [False, False, False, False, False, True]
