@@ -14,6 +14,7 @@ from floatgs.control.so3 import quat_axis_angle, quat_mul
 from floatgs.resources import data_dir
 from floatgs.ui.drone_model import ROTORS, VANES, build_drone_glb, drone_parts, model_path
 from floatgs.ui.glb import read_glb, write_glb
+from floatgs.ui.viser_shim import ZOOM_TO_CURSOR_JS
 from floatgs.ui.web_assets import PAGE_ICON, PAGE_SCRIPT, page_with_icon
 from floatgs.vehicle import Actuators, VehicleState
 
@@ -111,11 +112,13 @@ def test_the_station_serves_the_favicon_logo_and_model_behind_the_token():
         assert status == 200 and PAGE_ICON in body and body.count(b'rel="icon"') == 1
         assert body.index(PAGE_SCRIPT) == body.index(b"<script")  # before viser's own script
         assert headers["X-Frame-Options"] == "DENY" and int(headers["Content-Length"]) == len(body)
+        made = {"zoom_to_cursor.js": ZOOM_TO_CURSOR_JS}  # made by the viser shim, not a file
         for name, mime in (("favicon.svg", "image/svg+xml"), ("logo.svg", "image/svg+xml"),
-                           ("float_drone.glb", "model/gltf-binary"), ("software_dpr.js", "text/javascript")):
+                           ("float_drone.glb", "model/gltf-binary"), ("software_dpr.js", "text/javascript"),
+                           ("zoom_to_cursor.js", "text/javascript")):
             status, headers, body = _get(station.url + name)
             assert status == 200 and headers["Content-Type"] == mime, name
-            assert body == (data_dir("web_assets") / name).read_bytes()
+            assert body == (made[name] if name in made else (data_dir("web_assets") / name).read_bytes())
             assert headers["X-Frame-Options"] == "DENY"
             assert "frame-ancestors 'none'" in headers["Content-Security-Policy"]
             assert _get(f"{station.base_url}/{name}")[0] == 403  # no token, no file

@@ -5,9 +5,9 @@ and the workspace. `CameraDirector` keeps one view per browser and moves that br
 the render thread (Follow every frame it is called, Top / Side / reset once). A browser in Follow
 whose user drags the view is switched to Free (the drag wins, and the user is told).
 
-viser 1.1.1's camera controls dolly toward the orbit target only (its `CameraControls` does not set
-camera-controls' `dollyToCursor`, and the server API has no option for it), so the wheel cannot zoom
-toward the cursor; Follow keeps the drone at the target instead.
+The wheel zooms toward the cursor in every view (camera-controls' `dollyToCursor`, set in the page by
+`floatgs.ui.viser_shim.ZOOM_TO_CURSOR_JS`); in Follow the next chase update puts the drone back at
+the look-at point, and a zoom that moves the eye `USER_MOVED_M` switches to Free, as a drag does.
 """
 
 from __future__ import annotations

@@ -91,5 +91,6 @@ class HelpPanel:
         with tab_container:
             gui.add_markdown("**Keyboard shortcuts** (not while typing in a box; Ctrl+K lists them too)\n\n"
                              "| Key | Does | |\n|---|---|---|\n" + rows +
-                             "\n| W A S D Q E, arrows | Move the camera | viser's own (3-D view focused) |")
+                             "\n| W A S D Q E, arrows | Move the camera | viser's own (3-D view focused) |"
+                             "\n| Mouse wheel | Zoom | towards the point under the cursor |")
             gui.add_markdown(COLOURS_MD)

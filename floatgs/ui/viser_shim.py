@@ -13,8 +13,14 @@ The rest of `floatgs.ui` uses viser's public handles only. What is here, and why
 - viser declares a widget's `value` setter after another method, which type checkers read as a
   read-only property: `set_value` is the one assignment the checker is told to trust;
 - a widget's id (what viser's messages and the page's DOM name it by) is not public: `widget_id`;
-- an upload button's file is stored by viser's upload handler only: `store_upload` does the same.
-tests/test_ui_security.py and tests/test_loop_events.py exercise each of these against the installed viser.
+- an upload button's file is stored by viser's upload handler only: `store_upload` does the same;
+- viser's client drives the 3-D view with drei's `CameraControls` (camera-controls 3.1) and sets no
+  `dollyToCursor`, so the wheel zooms towards the view's centre; viser has no setting for it, and its
+  client bundle is built in. The page reaches the controls where viser's client puts its viewer state
+  for its own browser tests, `window.__viserMutable.cameraControl`: `ZOOM_TO_CURSOR_JS`, served as a
+  page script, sets `dollyToCursor` there (and again if viser re-creates the controls).
+tests/test_ui_security.py, tests/test_loop_events.py and tests/test_zoom_browser.py exercise each of
+these against the installed viser.
 """
 
 from __future__ import annotations
@@ -30,6 +36,17 @@ HotkeyKey = messages.HotkeyKey
 KeyModifier = messages.KeyModifier
 
 T = TypeVar("T")
+
+CLIENT_CAMERA_CONTROLS = "window.__viserMutable?.cameraControl"  # in the page: viser's camera controls
+ZOOM_TO_CURSOR_JS = f"""// floatgs: the mouse wheel zooms towards the point under the cursor, as in a sim viewer
+// (camera-controls' dollyToCursor on viser's camera controls; see floatgs/ui/viser_shim.py).
+(function () {{
+  setInterval(function () {{
+    var controls = {CLIENT_CAMERA_CONTROLS};
+    if (controls && controls.dollyToCursor !== true) controls.dollyToCursor = true;
+  }}, 250);
+}})();
+""".encode()
 Handler = Callable[[int, Any], Coroutine[Any, Any, None]]  # (client id, message), awaited by viser
 
 

@@ -3,9 +3,10 @@
 `serve_web_assets(inner)` wraps viser's HTTP handler (a websockets `process_request` hook; the
 access gate of `floatgs.ui.security` runs before it, so these files need the token like the page):
 a request for one of `SERVED` gets that file; the page itself (`/`, `/index.html`) is viser's with
-its icon link replaced by `favicon.svg` (relative: the page lives under `/<token>/`) and
-`software_dpr.js` run before viser's script (half resolution on a software WebGL renderer). Anything
-else goes to viser.
+its icon link replaced by `favicon.svg` (relative: the page lives under `/<token>/`),
+`software_dpr.js` run before viser's script (half resolution on a software WebGL renderer) and
+`zoom_to_cursor.js` (the wheel zooms towards the cursor; made by `floatgs.ui.viser_shim`, which
+knows viser's client). Anything else goes to viser.
 """
 
 from __future__ import annotations
@@ -18,17 +19,20 @@ from typing import Any
 from urllib.parse import urlsplit
 
 from floatgs.resources import data_dir
+from floatgs.ui.viser_shim import ZOOM_TO_CURSOR_JS
 
 SERVED = {"favicon.svg": "image/svg+xml", "logo.svg": "image/svg+xml", "float_drone.glb": "model/gltf-binary",
-          "software_dpr.js": "text/javascript"}
+          "software_dpr.js": "text/javascript", "zoom_to_cursor.js": "text/javascript"}
+MADE = {"zoom_to_cursor.js": ZOOM_TO_CURSOR_JS}  # served from here, not from web_assets/
 PAGE_PATHS = ("", "index.html")
 ICON_LINK = re.compile(rb"<link\s+rel=\"icon\"[^>]*>", re.S)
 PAGE_ICON = b'<link rel="icon" type="image/svg+xml" href="favicon.svg" />'
-PAGE_SCRIPT = b'<script src="software_dpr.js"></script>'  # classic, not a module: runs before viser's
+PAGE_SCRIPT = (b'<script src="software_dpr.js"></script>'  # classic, not modules: run before viser's
+               b'<script src="zoom_to_cursor.js"></script>')
 
 
 def page_with_icon(html: bytes) -> bytes:
-    """The page with every icon link dropped, and ours and our resolution script first in <head>."""
+    """The page with every icon link dropped, and ours and our page scripts first in <head>."""
     return ICON_LINK.sub(b"", html).replace(b"<head>", b"<head>\n    " + PAGE_ICON + b"\n    " + PAGE_SCRIPT, 1)
 
 
@@ -37,7 +41,7 @@ def serve_web_assets(inner: Callable | None) -> Callable:
     from websockets.datastructures import Headers
     from websockets.http11 import Response
 
-    files = {name: (data_dir("web_assets") / name).read_bytes() for name in SERVED}
+    files = {name: MADE[name] if name in MADE else (data_dir("web_assets") / name).read_bytes() for name in SERVED}
 
     def hook(connection: Any, request: Any) -> Any:
         if request.headers.get("Upgrade", "").lower() == "websocket":
