@@ -154,6 +154,8 @@ class CurtainWorld(SceneWorld):
         self.hooked = False
         self.pull_m = 0.0
         self.cloth_contacts = 0  # free cloth nodes within CLOTH_MARGIN_M of the hull, summed over cloth steps
+        b = sim.plant.body  # the hull's circumscribed sphere, grown by the margin
+        self._reach2_m2 = (float(np.hypot(0.5 * b.hull_diameter_m, 0.5 * b.hull_height_m)) + CLOTH_MARGIN_M) ** 2
         self._hook_rest = np.zeros((0, 3))
         self.force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)  # cloth on the drone, world
         self.torque_nm: tuple[float, float, float] = (0.0, 0.0, 0.0)  # body frame
@@ -243,14 +245,18 @@ class CurtainWorld(SceneWorld):
             self.pull_m = max(self.pull_m, float(np.mean(d)))
 
     def hull_touches(self, sim: Any) -> int:
-        """How many cloth nodes, the hooked ones aside, are within `CLOTH_MARGIN_M` of the hull now:
-        the nodes in the body frame, q = Rᵀ(p − c), tested by `near_hull`."""
-        st = sim.true_state()
-        R = np.asarray(st.R).reshape(3, 3)
-        near = near_hull((self.positions - np.asarray(st.position)) @ R, sim.plant, CLOTH_MARGIN_M)
+        """How many cloth nodes, the hooked ones aside, are within `CLOTH_MARGIN_M` of the hull now: those
+        inside the hull's circumscribed sphere (grown by the margin) first, then in the body frame,
+        q = Rᵀ(p − c), tested by `near_hull`."""
+        st = sim.last_state or sim.true_state()
+        d = self.positions - np.asarray(st.position)
+        close = np.flatnonzero(np.einsum("ij,ij->i", d, d) < self._reach2_m2)  # within the hull's sphere first
         if self.anchors:
-            near[self.hooked_nodes] = False
-        return int(np.count_nonzero(near))
+            close = np.setdiff1d(close, self.hooked_nodes, assume_unique=True)
+        if not len(close):
+            return 0
+        R = np.asarray(st.R).reshape(3, 3)
+        return int(np.count_nonzero(near_hull(d[close] @ R, sim.plant, CLOTH_MARGIN_M)))
 
     def log_value(self) -> float:
         """How many cloth nodes the hooks hold now (0: not hooked)."""
