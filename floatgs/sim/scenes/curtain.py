@@ -12,8 +12,10 @@ rotor wake as drag on every cloth node.
   in the body frame where the node is; "release" removes those anchors. Engagement is by distance
   on `getMeshData` (soft bodies report no contact points).
 - Contact: soft bodies report no contact points either, so a touch of the cloth by the hull is
-  found by distance too: after every cloth step, the nodes (not hooked: the hooks' grasp is meant)
-  within `CLOTH_MARGIN_M` (the cloth's collision margin) of the hull (`near_hull`) are counted.
+  found by distance too: `CONTACT_CHECK_HZ` times a second, right after a cloth step, the nodes (not
+  hooked: the hooks' grasp is meant) within `CLOTH_MARGIN_M` (the cloth's collision margin) of the
+  hull (`near_hull`) are counted (at every cloth step the check would cost ≈ 7 % of the curtain's
+  simulation time; a touch lasts longer than 20 ms).
 - Wake: once per control tick the jets are computed from the drone (FLOAT's deflected jet, or a
   replacement `jets_override`: the tilted quadrotor / hexarotor of the comparison); at every cloth
   step each node gets F_i = ½ρ Cd A_i (u_rel·n_i)|u_rel·n_i| n_i with u_rel = u_wake − v_node, n_i
@@ -41,6 +43,7 @@ from floatgs.sim.scenes.base import SceneWorld, add_static_geometry, float_jets
 
 MIN_FORCE_N = 1e-6
 CLOTH_MARGIN_M = 0.01  # the cloth's collision margin; a node this close to the hull touches it
+CONTACT_CHECK_HZ = 50.0  # the hull's touches of the cloth are counted this often (right after a cloth step)
 CLOTH_SOLVER_ITERATIONS = 10  # rigid-body solver iterations in this world (the cloth has its own)
 
 
@@ -153,7 +156,8 @@ class CurtainWorld(SceneWorld):
         self.hooked_nodes: np.ndarray = np.zeros(0, dtype=np.int64)
         self.hooked = False
         self.pull_m = 0.0
-        self.cloth_contacts = 0  # free cloth nodes within CLOTH_MARGIN_M of the hull, summed over cloth steps
+        self.cloth_contacts = 0  # free cloth nodes within CLOTH_MARGIN_M of the hull, summed over the checks
+        self.contact_every = self.every * max(1, int(round(1.0 / (CONTACT_CHECK_HZ * self.every * sim.control_dt))))
         b = sim.plant.body  # the hull's circumscribed sphere, grown by the margin
         self._reach2_m2 = (float(np.hypot(0.5 * b.hull_diameter_m, 0.5 * b.hull_height_m)) + CLOTH_MARGIN_M) ** 2
         self._hook_rest = np.zeros((0, 3))
@@ -236,9 +240,9 @@ class CurtainWorld(SceneWorld):
             elif not want and self.anchors:
                 self.release(sim)
         self._tick += 1
-        if self.shared or self._tick % self.every == 0:
-            if not self.shared:
-                self._step_cloth(sim)
+        if not self.shared and self._tick % self.every == 0:
+            self._step_cloth(sim)
+        if self._tick % self.contact_every == 0:
             self.cloth_contacts += self.hull_touches(sim)
         if self.anchors:
             d = self._hook_rest[:, 0] - self.positions[self.hooked_nodes, 0]  # away from the plane (−x)
@@ -250,9 +254,10 @@ class CurtainWorld(SceneWorld):
         q = Rᵀ(p − c), tested by `near_hull`."""
         st = sim.last_state or sim.true_state()
         d = self.positions - np.asarray(st.position)
-        close = np.flatnonzero(np.einsum("ij,ij->i", d, d) < self._reach2_m2)  # within the hull's sphere first
+        inside = np.einsum("ij,ij->i", d, d) < self._reach2_m2  # within the hull's sphere first
         if self.anchors:
-            close = np.setdiff1d(close, self.hooked_nodes, assume_unique=True)
+            inside[self.hooked_nodes] = False
+        close = np.flatnonzero(inside)
         if not len(close):
             return 0
         R = np.asarray(st.R).reshape(3, 3)
