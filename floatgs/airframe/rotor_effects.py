@@ -42,34 +42,34 @@ def crossflow_incidence(u_normal_m_s: float, wake_speed_m_s: float) -> float:
     return math.atan2(u_normal_m_s, wake_speed_m_s) if wake_speed_m_s > 0.0 else 0.0
 
 
-def vane_incidences(bx: float, by: float, wx: float, wy: float, v1_m_s: float, v2_m_s: float, l1_m: float,
-                    l2_m: float) -> tuple[float, float, float, float]:
-    """The four vanes' incidence shifts (θ1, θ2, δ1, δ2) for the body's airspeed (bx, by) and rates
-    (wx, wy) in the body frame: Δα = atan(u_n / V) with the air relative to a vane at height z,
-    u = −(v + ω × (0, 0, z)), projected on the vane's lift direction; upper vanes (z = l1) in the
-    upper jet V1, lower vanes (z = −l2) in the combined jet V2."""
+def airspeed_effects(coefficient_n_s_m: float, hover_thrust_n: float, bx: float, by: float, wx: float,
+                     wy: float, z1_m: float, f1_n: float, z2_m: float, f2_n: float, v1_m_s: float, v2_m_s: float,
+                     l1_m: float, l2_m: float) -> tuple[float, float, float, float, float, float, float, float]:
+    """What the body's airspeed (bx, by) and rates (wx, wy), body frame, do to the rotors and the vanes,
+    in one pass: (F_x, F_y, τ_x, τ_y, Δθ1, Δθ2, Δδ1, Δδ2).
+
+    Rotor H-forces (`h_force`) at each hub's lateral airspeed v + ω × (0, 0, z), hubs at z1 (thrust
+    f1) and z2 (thrust f2), summed, with their moment about the CoM, τ = Σ z (−F_y, F_x). A zero
+    coefficient: no H-force.
+
+    The vanes' incidence shifts (`crossflow_incidence`), Δα = atan(u_n / V), with the air relative to
+    a vane at height z, u = −(v + ω × (0, 0, z)), projected on the vane's lift direction
+    (`VANE_DIRECTIONS`): upper vanes (z = l1) in the upper jet V1, lower vanes (z = −l2) in the
+    combined jet V2. A jet speed ≤ 0: no shift.
+
+    One function for both (inlined, plain floats): the plant and the controller each run it once a
+    control tick.
+    """
+    c1, c2 = -coefficient_n_s_m * f1_n / hover_thrust_n, -coefficient_n_s_m * f2_n / hover_thrust_n
+    hx1, hy1 = c1 * (bx + wy * z1_m), c1 * (by - wx * z1_m)
+    hx2, hy2 = c2 * (bx + wy * z2_m), c2 * (by - wx * z2_m)
     ux1, uy1 = -(bx + wy * l1_m), -(by - wx * l1_m)
     ux2, uy2 = -(bx - wy * l2_m), -(by + wx * l2_m)
-    # `crossflow_incidence` inlined (this runs twice a control tick)
     atan2 = math.atan2
     up, lo = v1_m_s > 0.0, v2_m_s > 0.0
-    return (atan2(S2 * (uy1 - ux1), v1_m_s) if up else 0.0, atan2(S2 * (uy2 - ux2), v2_m_s) if lo else 0.0,
+    return (hx1 + hx2, hy1 + hy2, -z1_m * hy1 - z2_m * hy2, z1_m * hx1 + z2_m * hx2,
+            atan2(S2 * (uy1 - ux1), v1_m_s) if up else 0.0, atan2(S2 * (uy2 - ux2), v2_m_s) if lo else 0.0,
             atan2(S2 * (ux1 + uy1), v1_m_s) if up else 0.0, atan2(S2 * (ux2 + uy2), v2_m_s) if lo else 0.0)
-
-
-def hub_h_forces(coefficient_n_s_m: float, hover_thrust_n: float, bx: float, by: float, wx: float, wy: float,
-                 hubs: tuple[tuple[float, float], ...]) -> tuple[float, float, float, float]:
-    """Sum of the rotors' H-forces (`h_force`, at each hub's lateral airspeed v + ω × (0, 0, z)) and
-    their moment about the CoM: (F_x, F_y, τ_x, τ_y) in the body frame; `hubs` are (z, thrust) pairs."""
-    fx = fy = tx = ty = 0.0
-    for z, f in hubs:  # `h_force` inlined (this runs twice a control tick)
-        c = -coefficient_n_s_m * f / hover_thrust_n
-        hx, hy = c * (bx + wy * z), c * (by - wx * z)
-        fx += hx
-        fy += hy
-        tx -= z * hy
-        ty += z * hx
-    return fx, fy, tx, ty
 
 
 def stalled_lift(q: float, angle_rad: float, stall_rad: float, post_stall_ratio: float,

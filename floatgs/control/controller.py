@@ -11,7 +11,7 @@ import math
 from typing import NamedTuple
 
 from floatgs.airframe.params import AirframeParams
-from floatgs.airframe.rotor_effects import hub_h_forces, vane_incidences
+from floatgs.airframe.rotor_effects import airspeed_effects
 from floatgs.airframe.wrench import Allocation, Allocator, _new_allocation
 from floatgs.constants import GRAVITY_M_S2
 from floatgs.control.attitude import rate_command, rate_torque
@@ -74,7 +74,8 @@ class FlightController:
         self.crossflow_ratio = g.vane_crossflow_ratio
         self.hub_z = g.rotor_hub_z_m
         r = params.rotors
-        self.wake_k = math.sqrt(2.0 / (r.air_density_kg_m3 * r.disk_area_m2))
+        self.jet_k = self.crossflow_ratio * math.sqrt(2.0 / (r.air_density_kg_m3 * r.disk_area_m2))
+        self._models_air = self.rotor_drag > 0.0 or self.crossflow_ratio > 0.0
         self.hover_f = 0.5 * self.mass * GRAVITY_M_S2
         self.modes = ModeManager(mode, g.mode_blend_s)
         self.reset()
@@ -92,26 +93,23 @@ class FlightController:
         """Actuator values that hold a level hover."""
         return self.allocator.allocate(0.0, 0.0, self.mass * GRAVITY_M_S2, 0.0, 0.0, 0.0).u
 
-    def _cancel_h_force(self, force: Vec3, R: Mat3, v: Vec3, omega: Vec3) -> tuple[Vec3, Vec3]:
-        """The world force plus what cancels the rotors' predicted H-forces (`hub_h_forces` at the
-        estimated airspeed, still air assumed, the last allocation's thrusts), and their moment."""
-        u = self._last_alloc.u if self._last_alloc is not None else (self.hover_f, self.hover_f)
+    def _predicted_airspeed_effects(self, R: Mat3, v: Vec3, omega: Vec3) -> tuple[float, ...]:
+        """The rotors' H-forces and moment and the vanes' crossflow incidences it predicts
+        (`airspeed_effects` at the estimated airspeed, still air assumed, with the last allocation's
+        thrusts): (F_x, F_y, τ_x, τ_y) body, then Δθ1, Δθ2, Δδ1, Δδ2."""
+        f1, f2 = self._last_alloc.u[:2] if self._last_alloc is not None else (self.hover_f, self.hover_f)
         bx, by = R[0] * v[0] + R[3] * v[1] + R[6] * v[2], R[1] * v[0] + R[4] * v[1] + R[7] * v[2]  # Rᵀ v, x y
-        hx, hy, tx, ty = hub_h_forces(self.rotor_drag, self.hover_f, bx, by, omega[0], omega[1],
-                                      ((self.hub_z[0], u[0]), (self.hub_z[1], u[1])))
-        return ((force[0] - R[0] * hx - R[1] * hy, force[1] - R[3] * hx - R[4] * hy, force[2] - R[6] * hx - R[7] * hy),
-                (tx, ty, 0.0))
-
-    def _cancel_crossflow(self, alloc: Allocation, R: Mat3, v: Vec3, omega: Vec3) -> Allocation:
-        """Each vane's command less its predicted crossflow incidence (`vane_incidences`), so the
-        vane meets the jet at the angle the allocation wanted."""
-        f1, f2, a, b, c, d = alloc.u
-        bx, by = R[0] * v[0] + R[3] * v[1] + R[6] * v[2], R[1] * v[0] + R[4] * v[1] + R[7] * v[2]  # Rᵀ v, x y
-        k, al = self.crossflow_ratio * self.wake_k, self.allocator
+        k, al = self.jet_k, self.allocator
         f12 = f1 + f2
-        i1, i2, i3, i4 = vane_incidences(bx, by, omega[0], omega[1], k * math.sqrt(f1) if f1 > 0.0 else 0.0,
-                                         k * math.sqrt(f12) if f12 > 0.0 else 0.0, al.l1, al.l2)
-        lim = al.limit_rad
+        return airspeed_effects(self.rotor_drag, self.hover_f, bx, by, omega[0], omega[1], self.hub_z[0], f1,
+                                self.hub_z[1], f2, k * math.sqrt(f1) if f1 > 0.0 else 0.0,
+                                k * math.sqrt(f12) if f12 > 0.0 else 0.0, al.l1, al.l2)
+
+    def _less_incidence(self, alloc: Allocation, i1: float, i2: float, i3: float, i4: float) -> Allocation:
+        """Each vane's command less its predicted crossflow incidence, so the vane meets the jet at the
+        angle the allocation wanted (clipped to the servo range)."""
+        f1, f2, a, b, c, d = alloc.u
+        lim = self.allocator.limit_rad
         a, b, c, d = a - i1, b - i2, c - i3, d - i4
         u = (f1, f2, lim if a > lim else -lim if a < -lim else a, lim if b > lim else -lim if b < -lim else b,
              lim if c > lim else -lim if c < -lim else c, lim if d > lim else -lim if d < -lim else d)
@@ -149,8 +147,10 @@ class FlightController:
             pi[2] = lim if z > lim else -lim if z < -lim else z
         force = position_force(p, v, pr, ref.velocity, ref.acceleration, pi, self.kp, self.kv, self.ki,
                                self.drag_per_kg, self.mass)
-        if self.rotor_drag > 0.0:
-            force, h_torque = self._cancel_h_force(force, R, v, omega)
+        if self._models_air:  # cancel the predicted H-forces (world force) and, below, their moment
+            hx, hy, htx, hty, i1, i2, i3, i4 = self._predicted_airspeed_effects(R, v, omega)
+            force = (force[0] - R[0] * hx - R[1] * hy, force[1] - R[3] * hx - R[4] * hy,
+                     force[2] - R[6] * hx - R[7] * hy)
 
         # -- attitude reference: the user's (FA) or from flatness (UA), blended while switching
         if w_ua < 1.0:
@@ -196,8 +196,8 @@ class FlightController:
                    tau[2] - kd[2] * (omega[2] - prev[2]) / dt)
             self._prev_omega = omega
 
-        if self.rotor_drag > 0.0:
-            tau = (tau[0] - h_torque[0], tau[1] - h_torque[1], tau[2])
+        if self._models_air:
+            tau = (tau[0] - htx, tau[1] - hty, tau[2])
         alloc = self.allocator.allocate(thrust[0], thrust[1], thrust[2], tau[0], tau[1], tau[2])
         if alloc.lateral_scale < 1.0 and R[8] > 0.3:
             # The servos cannot give all the lateral force: keep the height, let the position drift.
@@ -207,7 +207,7 @@ class FlightController:
             thrust = (thrust[0], thrust[1], tz)
             alloc = self.allocator.allocate(thrust[0], thrust[1], tz, tau[0], tau[1], tau[2])
         if self.crossflow_ratio > 0.0:
-            alloc = self._cancel_crossflow(alloc, R, v, omega)
+            alloc = self._less_incidence(alloc, i1, i2, i3, i4)
         self._last_alloc = alloc
         # acceleration this command asks for, in the world (estimator input): R (k Tx, k Ty, Tz) / m
         k = alloc.lateral_scale / self.mass

@@ -25,7 +25,7 @@ from floatgs.airframe.hw_wrench import HardwareWrenchConstants, hardware_wrench
 from floatgs.airframe.params import AirframeParams
 from floatgs.airframe.power import coaxial_power_w
 from floatgs.airframe.realism import Battery, GroundEffect, Imu, Mocap, ParameterDraws, RealismProfile, Turbulence
-from floatgs.airframe.rotor_effects import ground_effect_ratio, hub_h_forces, vane_incidences
+from floatgs.airframe.rotor_effects import airspeed_effects, ground_effect_ratio
 from floatgs.constants import GRAVITY_M_S2
 from floatgs.sim.sensors import normal_rows
 
@@ -35,6 +35,7 @@ if TYPE_CHECKING:
 S2 = math.sqrt(0.5)
 ZERO3 = (0.0, 0.0, 0.0)
 LINK = p.LINK_FRAME
+TURBULENCE_TICKS = 10  # control ticks per gust update (20 ms at 500 Hz)
 
 
 def draw_plant(params: AirframeParams, draws: ParameterDraws, rng: np.random.Generator) -> AirframeParams:
@@ -211,13 +212,20 @@ class HardwarePlant:
         self.turb_noise = normal_rows(build.rng("turbulence"), 3) if self.turb is not None else None
         self.wind = [0.0, 0.0, 0.0]
         self._turb_ticks = 0
-        self._turb_ab = (1.0, 0.0)
+        # rotor drag and vane crossflow, both functions of the airspeed (`airspeed_effects`)
+        self.airspeed_effects = build.rotor_drag_n_s_m > 0.0 or build.crossflow_ratio > 0.0
+        self.jet_k = build.crossflow_ratio * self.wake_k  # jet speed at a vane per √N of thrust
+        self.lower_kept = 1.0 - build.lower_thrust_loss
         bat = build.battery
         pw = plant.power
         # the pack on the profile's discharge curve; the rotors' load κ (T₁^{3/2} + T₂^{3/2}) / (M η √(2ρA))
         # (`coaxial_power_w`) as one constant times T^{3/2}
         self.pack = Pack(pw.cells, pw.capacity_mah, pw.internal_resistance_ohm, bat.charge_points,
                          bat.cell_voltage_points_v, bat.start_charge) if bat is not None else None
+        # the pack's thrust scale (V / V_ref)², renewed as it discharges (`_discharge`; 1: no battery effect)
+        self.reference_voltage_v = bat.reference_voltage_v if bat is not None else 1.0
+        pack = self.pack
+        self.battery_scale = thrust_scale(pack.voltage_v, self.reference_voltage_v) if pack is not None else 1.0
         self.rotor_power_k = float(coaxial_power_w(1.0, 0.0, r.radius_m, r.air_density_kg_m3, pw))
         self.avionics_w = pw.avionics_w
         self.power_w = 0.0
@@ -238,6 +246,7 @@ class HardwarePlant:
         load = self.rotor_power_k * ((f1_n if f1_n > 0.0 else 0.0) ** 1.5 + (f2_n if f2_n > 0.0 else 0.0) ** 1.5)
         self.power_w = load + self.avionics_w
         pack.step(self.power_w, dt_s)
+        self.battery_scale = thrust_scale(pack.voltage_v, self.reference_voltage_v)
 
     def tick(self, v: tuple[float, float, float], R: tuple[float, ...], omega: tuple[float, float, float],
              z_m: float) -> None:
@@ -246,52 +255,46 @@ class HardwarePlant:
         t, noise = self.turb, self.turb_noise
         if t is not None and noise is not None:
             self._turb_ticks -= 1
-            if self._turb_ticks <= 0:  # the filter's time scale L/V follows the airspeed every 20 ms
-                self._turb_ticks = 10
+            if self._turb_ticks <= 0:
+                # the gust advances every TURBULENCE_TICKS control ticks (its spectrum ends well below
+                # that rate), the filter's time scale L/V following the airspeed
+                self._turb_ticks = TURBULENCE_TICKS
                 speed = math.sqrt((v[0] - w[0]) ** 2 + (v[1] - w[1]) ** 2 + (v[2] - w[2]) ** 2)
-                self._turb_ab = dryden_coefficients(t.sigma_m_s, t.length_scale_m,
-                                                    max(speed, t.min_airspeed_m_s), self.dt)
-            a, b = self._turb_ab
-            n = noise()
-            w[0], w[1], w[2] = a * w[0] + b * n[0], a * w[1] + b * n[1], a * w[2] + b * n[2]
+                a, b = dryden_coefficients(t.sigma_m_s, t.length_scale_m, max(speed, t.min_airspeed_m_s),
+                                           TURBULENCE_TICKS * self.dt)
+                n = noise()
+                w[0], w[1], w[2] = a * w[0] + b * n[0], a * w[1] + b * n[1], a * w[2] + b * n[2]
         ax, ay, az = v[0] - w[0], v[1] - w[1], v[2] - w[2]  # airspeed, world
         bx = R[0] * ax + R[3] * ay + R[6] * az  # body
         by = R[1] * ax + R[4] * ay + R[7] * az
         bz = R[2] * ax + R[5] * ay + R[8] * az
         c = -self.drag * math.sqrt(ax * ax + ay * ay + az * az)
-        fx, fy, fz = c * bx, c * by, c * bz
-        tx = ty = 0.0
-        # thrust scales: battery voltage, then each rotor's ground effect
-        s1 = s2 = 1.0
-        bat, pack = self.build.battery, self.pack
-        if bat is not None and pack is not None:
-            s1 = s2 = thrust_scale(pack.voltage_v, bat.reference_voltage_v)
+        # thrust scales: battery voltage (`_discharge`), then each rotor's ground effect
+        s1 = s2 = self.battery_scale
         ge = self.ground
         if ge is not None:
             s1 *= ground_effect_ratio(z_m + R[8] * self.z_upper, self.radius, ge.min_height_over_radius)
             s2 *= ground_effect_ratio(z_m + R[8] * self.z_lower, self.radius, ge.min_height_over_radius)
         self.scales = (s1, s2)
         u = self.actuators.state
-        f1, f2 = s1 * u[0], s2 * u[1] * (1.0 - self.consts.lower_thrust_loss)
-        wx, wy = omega[0], omega[1]
-        k = self.build.rotor_drag_n_s_m
-        if k > 0.0:
-            hx, hy, tx, ty = hub_h_forces(k, self.hover_f, bx, by, wx, wy, ((self.z_upper, f1), (self.z_lower, f2)))
-            fx += hx
-            fy += hy
-        ratio = self.build.crossflow_ratio
-        if ratio > 0.0:
-            c1 = self.consts
-            v1 = ratio * self.wake_k * math.sqrt(max(f1, 0.0))
-            v2 = ratio * self.wake_k * math.sqrt(max(f1 + f2, 0.0))
-            self.incidence = vane_incidences(bx, by, wx, wy, v1, v2, c1.l1, c1.l2)
-        self.force = (fx, fy, fz)
-        self.torque = (tx, ty, 0.0)
-        if bat is not None:
+        f1, f2 = s1 * u[0], s2 * u[1] * self.lower_kept
+        if self.airspeed_effects:
+            k, jet = self.build.rotor_drag_n_s_m, self.jet_k
+            v1 = jet * math.sqrt(f1) if f1 > 0.0 else 0.0
+            v2 = jet * math.sqrt(f1 + f2) if f1 + f2 > 0.0 else 0.0
+            hx, hy, tx, ty, i1, i2, i3, i4 = airspeed_effects(k, self.hover_f, bx, by, omega[0], omega[1],
+                                                              self.z_upper, f1, self.z_lower, f2, v1, v2,
+                                                              self.consts.l1, self.consts.l2)
+            self.force = (c * bx + hx, c * by + hy, c * bz)
+            self.torque = (tx, ty, 0.0)
+            self.incidence = (i1, i2, i3, i4)
+        else:
+            self.force = (c * bx, c * by, c * bz)
+        if self.pack is not None:
             self._ticks += 1
             if self._ticks >= self.battery_every:
                 self._ticks = 0
-                self._discharge(f1, f2 / (1.0 - self.consts.lower_thrust_loss), self.battery_every * self.dt)
+                self._discharge(f1, f2 / self.lower_kept, self.battery_every * self.dt)
 
     def actuator_wrench(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
         """The hardware wrench of the actuators' present state with this tick's held scales and
