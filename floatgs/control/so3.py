@@ -97,6 +97,15 @@ def quat_mul(a: Quat, b: Quat) -> Quat:
             aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw)
 
 
+def quat_rotate(q: Quat, v: Vec3) -> Vec3:
+    """v rotated by the unit quaternion q = (w, u): v' = v + w t + u × t, t = 2 u × v
+    (the same as quat_to_mat(q) v, without the matrix)."""
+    w, x, y, z = q
+    vx, vy, vz = v
+    tx, ty, tz = 2.0 * (y * vz - z * vy), 2.0 * (z * vx - x * vz), 2.0 * (x * vy - y * vx)
+    return (vx + w * tx + y * tz - z * ty, vy + w * ty + z * tx - x * tz, vz + w * tz + x * ty - y * tx)
+
+
 def quat_exp(rx: float, ry: float, rz: float) -> Quat:
     """Rotation vector → quaternion."""
     angle = math.sqrt(rx * rx + ry * ry + rz * rz)

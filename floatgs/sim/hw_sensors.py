@@ -87,6 +87,23 @@ class HardwareMocap:
         self.tick = 0
 
 
+def imu_error_rows(rng: np.random.Generator, gyro_bias: Vec3, walk_per_tick: float, gyro_sigma: float,
+                   accel_bias: Vec3, accel_sigma: float, block: int = 4096) -> Callable[[], list[float]]:
+    """A function returning each tick's sensor errors, drawn ahead in blocks of `block` ticks:
+    (gyro bias b_n + σ_g n, accelerometer bias + σ_a n'), six plain floats, with the gyro bias a random
+    walk b_n = b_{n−1} + σ_w √dt n'' summed over the block at once (np.cumsum)."""
+    def blocks() -> Iterator[list[list[float]]]:
+        bias = np.array(gyro_bias, dtype=float)
+        acc = np.array(accel_bias, dtype=float)
+        while True:
+            n = rng.standard_normal((block, 9))
+            path = bias + np.cumsum(walk_per_tick * n[:, 6:9], axis=0)
+            bias = path[-1]
+            yield np.hstack((path + gyro_sigma * n[:, 0:3], acc + accel_sigma * n[:, 3:6])).tolist()
+
+    return itertools.chain.from_iterable(blocks()).__next__
+
+
 class HardwareImu:
     """`sample(omega_body)` as `Gyro`, and `accelerometer(specific_force_body)`; `rotor_speeds`
     returns the two rotors' speeds (rad/s), which set the vibration's frequencies."""
@@ -94,25 +111,24 @@ class HardwareImu:
     def __init__(self, params: SensorParams, imu: Imu, control_dt_s: float, rng: np.random.Generator,
                  rotor_speeds: Callable[[], list[float]]) -> None:
         self.dt = control_dt_s
-        self.sigma = params.gyro_noise_rad_s
-        self.bias = [float(b) for b in rng.standard_normal(3) * imu.gyro_bias_sigma_rad_s]
-        self.walk = imu.gyro_random_walk_rad_s2_sqrt_hz * math.sqrt(control_dt_s)
-        self.vib = imu.vibration_rad_s
-        self.dirs = (_unit(rng), _unit(rng))
+        bias = tuple(float(b) for b in rng.standard_normal(3) * imu.gyro_bias_sigma_rad_s)
+        v = imu.vibration_rad_s
+        # each rotor's vibration: amplitude times a random direction (per seed)
+        self.dirs = tuple(tuple(v * c for c in _unit(rng)) for _ in range(2))
         self.phase = [float(x) for x in rng.random(2) * 2.0 * math.pi]
-        self.acc_sigma = imu.accel_noise_m_s2
-        self.acc_bias = [float(b) for b in rng.standard_normal(3) * imu.accel_bias_sigma_m_s2]
-        self.acc_vib = imu.accel_vibration_m_s2
-        self.acc_dirs = (_unit(rng), _unit(rng))
+        acc_bias = tuple(float(b) for b in rng.standard_normal(3) * imu.accel_bias_sigma_m_s2)
+        va = imu.accel_vibration_m_s2
+        self.acc_dirs = tuple(tuple(va * c for c in _unit(rng)) for _ in range(2))
         self.rotor_speeds = rotor_speeds
-        self.noise = normal_rows(rng, 9)
+        self.errors = imu_error_rows(rng, bias, imu.gyro_random_walk_rad_s2_sqrt_hz * math.sqrt(control_dt_s),
+                                     params.gyro_noise_rad_s, acc_bias, imu.accel_noise_m_s2)
         self.delay = int(round(imu.filter_delay_s / control_dt_s))
         self.queue: deque[Vec3] = deque()
-        self._n: list[float] = [0.0] * 9
+        self._e: list[float] = [0.0] * 6
         self._sin = (0.0, 0.0)
 
     def sample(self, omega_body: Vec3) -> Vec3:
-        n = self._n = self.noise()
+        e = self._e = self.errors()
         w = self.rotor_speeds()
         ph, dt = self.phase, self.dt
         p0, p1 = ph[0] + w[0] * dt, ph[1] + w[1] * dt
@@ -123,13 +139,9 @@ class HardwareImu:
         ph[0], ph[1] = p0, p1
         s1, s2 = math.sin(p0), math.sin(p1)
         self._sin = (s1, s2)
-        b, rw, s, v = self.bias, self.walk, self.sigma, self.vib
         (ax, ay, az), (bx, by, bz) = self.dirs
-        b0, b1, b2 = b[0] + rw * n[6], b[1] + rw * n[7], b[2] + rw * n[8]
-        b[0], b[1], b[2] = b0, b1, b2
-        g = (omega_body[0] + b0 + v * (ax * s1 + bx * s2) + s * n[0],
-             omega_body[1] + b1 + v * (ay * s1 + by * s2) + s * n[1],
-             omega_body[2] + b2 + v * (az * s1 + bz * s2) + s * n[2])
+        g = (omega_body[0] + e[0] + ax * s1 + bx * s2, omega_body[1] + e[1] + ay * s1 + by * s2,
+             omega_body[2] + e[2] + az * s1 + bz * s2)
         if not self.delay:
             return g
         q = self.queue
@@ -137,10 +149,8 @@ class HardwareImu:
         return q.popleft() if len(q) > self.delay else q[0]
 
     def accelerometer(self, specific_force_body: Vec3) -> Vec3:
-        """Specific force (body) as measured this tick (call after `sample`, which draws the noise)."""
-        n, (s1, s2), b, s, v = self._n, self._sin, self.acc_bias, self.acc_sigma, self.acc_vib
+        """Specific force (body) as measured this tick (call after `sample`, which draws the errors)."""
+        e, (s1, s2) = self._e, self._sin
         (ax, ay, az), (bx, by, bz) = self.acc_dirs
         f = specific_force_body
-        return (f[0] + b[0] + v * (ax * s1 + bx * s2) + s * n[3],
-                f[1] + b[1] + v * (ay * s1 + by * s2) + s * n[4],
-                f[2] + b[2] + v * (az * s1 + bz * s2) + s * n[5])
+        return (f[0] + e[3] + ax * s1 + bx * s2, f[1] + e[4] + ay * s1 + by * s2, f[2] + e[5] + az * s1 + bz * s2)

@@ -24,7 +24,7 @@ from floatgs.constants import GRAVITY_M_S2
 from floatgs.control.controller import ControlOutput
 from floatgs.control.estimator import StateEstimator
 from floatgs.control.registry import CONTROLLERS
-from floatgs.control.so3 import Quat, Vec3, quat_to_mat, rpy_to_quat
+from floatgs.control.so3 import Quat, Vec3, quat_rotate, rpy_to_quat
 from floatgs.control.trajectories import Reference
 from floatgs.records import record_maker
 from floatgs.sim.drone_body import create_drone_body
@@ -252,11 +252,10 @@ class Simulation:
         v, pv, R, k = st.velocity, self._prev_velocity, st.R, 1.0 / self.control_dt
         self._prev_velocity = v
         ax, ay, az = (v[0] - pv[0]) * k, (v[1] - pv[1]) * k, (v[2] - pv[2]) * k + GRAVITY_M_S2
-        f = imu.accelerometer((R[0] * ax + R[3] * ay + R[6] * az, R[1] * ax + R[4] * ay + R[7] * az,
-                                    R[2] * ax + R[5] * ay + R[8] * az))
-        E = quat_to_mat(*q)
-        return (E[0] * f[0] + E[1] * f[1] + E[2] * f[2], E[3] * f[0] + E[4] * f[1] + E[5] * f[2],
-                E[6] * f[0] + E[7] * f[1] + E[8] * f[2] - GRAVITY_M_S2)
+        fx, fy, fz = quat_rotate(q, imu.accelerometer((R[0] * ax + R[3] * ay + R[6] * az,
+                                                       R[1] * ax + R[4] * ay + R[7] * az,
+                                                       R[2] * ax + R[5] * ay + R[8] * az)))
+        return fx, fy, fz - GRAVITY_M_S2
 
     def close(self) -> None:
         if self._owns_client and self.client is not None:
