@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from floatgs.airframe.actuators import clamp_command
 from floatgs.airframe.params import AirframeParams
-from floatgs.airframe.servo_effects import deadband, frame_ticks
+from floatgs.airframe.servo_effects import frame_ticks
 
 
 @dataclass(frozen=True)
@@ -101,10 +101,14 @@ class HardwareActuators:
         tgt, sh = self.target, self.shaft
         self.ticks += 1
         if self.ticks >= self.frame:  # a PWM frame: the commands (plus zero offsets) through the deadband
-            self.ticks = 0
-            off, band = self.offsets, self.band
-            for i in (0, 1, 2, 3):
-                tgt[i] = deadband(tgt[i], cmd[i + 2] + off[i], band)
+            self.ticks = 0  # (`deadband`, inlined)
+            (o0, o1, o2, o3), band = self.offsets, self.band
+            c0, c1, c2, c3 = cmd[2] + o0, cmd[3] + o1, cmd[4] + o2, cmd[5] + o3
+            t0, t1, t2, t3 = tgt
+            tgt[0] = c0 if abs(c0 - t0) > band else t0
+            tgt[1] = c1 if abs(c1 - t1) > band else t1
+            tgt[2] = c2 if abs(c2 - t2) > band else t2
+            tgt[3] = c3 if abs(c3 - t3) > band else t3
         g, mx, h = self.servo_gain, self.servo_step_max, 0.5 * self.play
         d0, d1, d2, d3 = (tgt[0] - sh[0]) * g, (tgt[1] - sh[1]) * g, (tgt[2] - sh[2]) * g, (tgt[3] - sh[3]) * g
         s0 = sh[0] + (mx if d0 > mx else -mx if d0 < -mx else d0)
