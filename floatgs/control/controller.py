@@ -18,12 +18,16 @@ from floatgs.control.attitude import rate_command, rate_torque
 from floatgs.control.flatness import flat_attitude
 from floatgs.control.modes import ModeManager
 from floatgs.control.position import body_force, position_force
-from floatgs.control.so3 import Mat3, Quat, Vec3, mat_to_quat, quat_slerp, quat_to_mat, rpy_to_mat
+from floatgs.control.so3 import Mat3, Quat, Vec3, mat_to_quat, quat_log, quat_mul, quat_slerp, quat_to_mat, rpy_to_mat
 from floatgs.control.trajectories import Reference
 from floatgs.records import record_maker
 from floatgs.vehicle import FlightMode
 
 ZERO3 = (0.0, 0.0, 0.0)
+# The predicted H-forces and crossflow incidences are renewed every this many control ticks (4 ms at
+# 500 Hz): they follow the airspeed and body rates, and what they feed can follow no faster (a servo
+# takes a command once per 5 ms PWM frame, the rotors lag by tens of ms).
+AIRSPEED_EFFECTS_TICKS = 2
 
 
 class ControlOutput(NamedTuple):
@@ -88,6 +92,8 @@ class FlightController:
         self._fa_R: Mat3 = rpy_to_mat(0.0, 0.0, 0.0)
         self._prev_omega: Vec3 | None = None
         self._omega_f = [0.0, 0.0, 0.0]
+        self._air_ticks = 0  # ticks until the airspeed effects are predicted again
+        self._air: tuple[float, ...] = (0.0,) * 8
 
     def hover_trim(self) -> tuple[float, ...]:
         """Actuator values that hold a level hover."""
@@ -148,7 +154,11 @@ class FlightController:
         force = position_force(p, v, pr, ref.velocity, ref.acceleration, pi, self.kp, self.kv, self.ki,
                                self.drag_per_kg, self.mass)
         if self._models_air:  # cancel the predicted H-forces (world force) and, below, their moment
-            hx, hy, htx, hty, i1, i2, i3, i4 = self._predicted_airspeed_effects(R, v, omega)
+            self._air_ticks -= 1
+            if self._air_ticks <= 0:
+                self._air_ticks = AIRSPEED_EFFECTS_TICKS
+                self._air = self._predicted_airspeed_effects(R, v, omega)
+            hx, hy, htx, hty, i1, i2, i3, i4 = self._air
             force = (force[0] - R[0] * hx - R[1] * hy, force[1] - R[3] * hx - R[4] * hy,
                      force[2] - R[6] * hx - R[7] * hy)
 
@@ -171,11 +181,17 @@ class FlightController:
         elif w_ua >= 1.0:
             R_r, w_r, a_r = R_ua, w_u, a_u
         else:
-            qr = quat_slerp(mat_to_quat(R_fa), mat_to_quat(R_ua), w_ua)
-            R_r = quat_to_mat(*qr)
+            q_fa, q_ua = mat_to_quat(R_fa), mat_to_quat(R_ua)
+            R_r = quat_to_mat(*quat_slerp(q_fa, q_ua, w_ua))
+            # the slerp R_r = R_fa exp(s r^), r = log(q_faᵀ q_ua), itself turns at ṡ r and accelerates at s̈ r
+            # (about r, so in R_r's frame too): without it the attitude lags the blend by ≈ ṡ|r|/K_R
+            rx, ry, rz = quat_log(quat_mul((q_fa[0], -q_fa[1], -q_fa[2], -q_fa[3]), q_ua))
+            ds, dds = self.modes.weight_rates()
             k = 1.0 - w_ua
-            w_r = (k * w_fa[0] + w_ua * w_u[0], k * w_fa[1] + w_ua * w_u[1], k * w_fa[2] + w_ua * w_u[2])
-            a_r = (k * a_fa[0] + w_ua * a_u[0], k * a_fa[1] + w_ua * a_u[1], k * a_fa[2] + w_ua * a_u[2])
+            w_r = (k * w_fa[0] + w_ua * w_u[0] + ds * rx, k * w_fa[1] + w_ua * w_u[1] + ds * ry,
+                   k * w_fa[2] + w_ua * w_u[2] + ds * rz)
+            a_r = (k * a_fa[0] + w_ua * a_u[0] + dds * rx, k * a_fa[1] + w_ua * a_u[1] + dds * ry,
+                   k * a_fa[2] + w_ua * a_u[2] + dds * rz)
 
         thrust = body_force(force, R, omega, self.lookahead, 1.0 - w_ua)
 

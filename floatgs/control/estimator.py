@@ -18,7 +18,7 @@ import numpy as np
 import scipy.linalg
 
 from floatgs.airframe.params import AirframeParams
-from floatgs.control.so3 import Quat, Vec3, quat4, quat_mul, quat_normalize, quat_to_mat
+from floatgs.control.so3 import Quat, Vec3, quat4, quat_mul, quat_normalize, quat_rotate
 
 
 @functools.lru_cache(maxsize=64)
@@ -136,11 +136,11 @@ class StateEstimator:
                 # Mahony's integral term: a residual that persists is a gyro bias; in the body frame,
                 # b ← b − k_b Rᵀ (2 r) (the estimate runs ahead of the mocap where the gyro reads high)
                 kb2 = 2.0 * self.gyro_bias_gain * (1.0 if rw >= 0.0 else -1.0)
-                m = quat_to_mat(w, x, y, z)
+                bx, by, bz = quat_rotate((w, -x, -y, -z), (rx, ry, rz))  # Rᵀ r
                 gb = self.gyro_bias
-                gb[0] -= kb2 * (m[0] * rx + m[3] * ry + m[6] * rz)
-                gb[1] -= kb2 * (m[1] * rx + m[4] * ry + m[7] * rz)
-                gb[2] -= kb2 * (m[2] * rx + m[5] * ry + m[8] * rz)
+                gb[0] -= kb2 * bx
+                gb[1] -= kb2 * by
+                gb[2] -= kb2 * bz
         kdt = self.latency_ticks * dt
         dt2 = dt * dt
         hb = 0.5 * kdt * kdt

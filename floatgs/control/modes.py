@@ -39,6 +39,15 @@ class ModeManager:
         b = self.b
         return b * b * (3.0 - 2.0 * b)
 
+    def weight_rates(self) -> tuple[float, float]:
+        """The UA weight's first and second time derivatives, s = 3b² − 2b³ with ḃ = ±1/blend_s:
+        ṡ = 6 b (1 − b) ḃ, s̈ = 6 (1 − 2b) ḃ² (both 0 outside a switch)."""
+        b = self.b
+        if b == self.target:
+            return 0.0, 0.0
+        db = (1.0 if self.target > b else -1.0) / self.blend_s
+        return 6.0 * b * (1.0 - b) * db, 6.0 * (1.0 - 2.0 * b) * db * db
+
     @property
     def switching(self) -> bool:
         return 0.0 < self.b < 1.0

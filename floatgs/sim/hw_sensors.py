@@ -46,11 +46,11 @@ class HardwareMocap:
         self.latency_s = mocap.latency_s + mocap.latency_spread_s * (2.0 * float(rng.random()) - 1.0)
         self.jitter_s = mocap.jitter_s
         self.every = max(1, int(round(1.0 / (params.mocap_rate_hz * control_dt_s))))
-        self.pos_sigma = params.mocap_position_noise_m
-        self.att_sigma = math.radians(params.mocap_attitude_noise_deg)
+        s, h = params.mocap_position_noise_m, 0.5 * math.radians(params.mocap_attitude_noise_deg)
         self.p_drop, self.p_out = mocap.dropout_probability, mocap.outlier_probability
         self.out_pos, self.out_att = mocap.outlier_position_m, math.radians(mocap.outlier_attitude_deg)
-        self.noise = normal_rows(rng, 12)
+        # per sample: position noise (m), half the attitude noise angle (rad), then the outlier's two directions
+        self.noise = normal_rows(rng, 12, scale=(s, s, s, h, h, h) + (1.0,) * 6)
         self.uniform = uniform_rows(rng, 3)
         longest = int(math.ceil((self.latency_s + self.jitter_s) / control_dt_s)) + 2
         self.buffer: deque[tuple[Vec3, Quat]] = deque(maxlen=longest)
@@ -70,9 +70,8 @@ class HardwareMocap:
             return None
         (px, py, pz), q = buf[-1 - k]
         n = self.noise()
-        s, a = self.pos_sigma, self.att_sigma
-        px, py, pz = px + n[0] * s, py + n[1] * s, pz + n[2] * s
-        hx, hy, hz = 0.5 * n[3] * a, 0.5 * n[4] * a, 0.5 * n[5] * a
+        px, py, pz = px + n[0], py + n[1], pz + n[2]
+        hx, hy, hz = n[3], n[4], n[5]
         if u_out < self.p_out:
             # a jump of out_pos along a random direction and a rotation of out_att about a random axis
             d = math.sqrt(n[6] * n[6] + n[7] * n[7] + n[8] * n[8]) or 1.0

@@ -5,7 +5,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections import deque
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from typing import Protocol
 
 import numpy as np
@@ -14,14 +14,19 @@ from floatgs.airframe.params import SensorParams
 from floatgs.control.so3 import Quat, Vec3, quat_mul, quat_normalize
 
 
-def normal_rows(rng: np.random.Generator, width: int, block: int = 4096) -> Callable[[], list[float]]:
-    """A function returning the next row of `width` standard normal draws as plain floats.
+def normal_rows(rng: np.random.Generator, width: int, block: int = 4096,
+                scale: Sequence[float] | None = None) -> Callable[[], list[float]]:
+    """A function returning the next row of `width` standard normal draws as plain floats (each
+    column times its `scale`, if given).
 
     Rows are drawn ahead in blocks and handed out by a C-level iterator: one call per sample costs
     a quarter of a Python method's in the control loop."""
+    k = None if scale is None else np.asarray(scale, dtype=float)
+
     def blocks() -> Iterator[list[list[float]]]:
         while True:
-            yield rng.standard_normal((block, width)).tolist()
+            n = rng.standard_normal((block, width))
+            yield (n if k is None else n * k).tolist()
 
     return itertools.chain.from_iterable(blocks()).__next__
 
