@@ -10,7 +10,7 @@ from floatgs.control.attitude import attitude_error, rate_command
 from floatgs.control.estimator import StateEstimator
 from floatgs.control.flatness import flat_attitude
 from floatgs.control.modes import ModeManager
-from floatgs.control.so3 import mat_T_mul, quat_exp, quat_mul, quat_to_mat, rpy_to_mat
+from floatgs.control.so3 import mat_T_mul, quat_exp, quat_mul, quat_normalize, quat_rotate, quat_to_mat, rpy_to_mat
 from floatgs.control.trajectories import AttitudeSine, Figure8, SetpointFilter, bimodal_figure8
 from floatgs.vehicle import FlightMode
 
@@ -165,6 +165,32 @@ def test_mode_manager_blends_monotonically_over_blend_time():
     assert w[0] > 0 and w[-1] == 1.0 and all(b >= a for a, b in zip(w, w[1:], strict=False))
     assert w[98] < 1.0 and w[100] == 1.0
     assert max(np.diff(w)) < 0.016  # smoothstep: ≤ 1.5 × the linear rate
+
+
+def test_mode_manager_weight_rates_are_the_derivatives_of_the_weight():
+    dt = 0.001
+    for target in (FlightMode.UNDERACTUATED, FlightMode.FULLY_ACTUATED):
+        mm = ModeManager(FlightMode.UNDERACTUATED if target is FlightMode.FULLY_ACTUATED else FlightMode.FULLY_ACTUATED,
+                         blend_s=0.8)
+        mm.request(target)
+        w, rates = [], []
+        for _ in range(900):
+            w.append(mm.step(dt))
+            rates.append(mm.weight_rates())
+        ds, dds = np.array(rates).T
+        inside = slice(5, 790)  # the blend lasts 800 steps; away from its ends
+        assert np.allclose(ds[inside], np.gradient(w, dt)[inside], atol=2e-3)
+        assert np.allclose(dds[inside], np.gradient(ds, dt)[inside], atol=0.02)
+        assert abs(ds).max() == pytest.approx(1.5 / 0.8, rel=1e-3)  # smoothstep peaks at 1.5 × the linear rate
+        assert ds[-1] == dds[-1] == 0.0  # after the switch
+
+
+def test_quat_rotate_is_the_matrix_product():
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        q = quat_normalize(tuple(rng.standard_normal(4)))
+        v = tuple(rng.standard_normal(3))
+        assert np.allclose(quat_rotate(q, v), np.array(quat_to_mat(*q)).reshape(3, 3) @ v, atol=1e-12)
 
 
 def test_setpoint_filter_is_smooth_and_reaches_target():

@@ -12,6 +12,8 @@ from floatgs.airframe.hw_wrench import HardwareWrenchConstants, hardware_wrench
 from floatgs.airframe.params import load_airframe
 from floatgs.airframe.realism import load_realism
 from floatgs.airframe.rotor_effects import (
+    VANE_DIRECTIONS,
+    airspeed_effects,
     coaxial_lower_thrust,
     crossflow_incidence,
     ground_effect_ratio,
@@ -36,6 +38,24 @@ def test_h_force_is_proportional_to_thrust_and_lateral_speed():
     assert h_force(0.12, 9.34, 4.67, 0.0, -2.0) == pytest.approx((0.0, 0.48))  # twice the thrust, 2 m/s
     # the profile's two rotors at hover: 0.24 N per m/s, inside the 0.15–0.35 of a 1 kg coaxial
     assert 2 * HW.rotor_drag.coefficient_n_s_m == pytest.approx(0.24)
+
+
+def test_airspeed_effects_sum_the_h_forces_and_shift_each_vane():
+    # body moving at (0.8, -0.5) m/s, rolling and pitching; hubs 0.12 m and 0.01 m above the CoM
+    bx, by, wx, wy, k, hover = 0.8, -0.5, 0.6, -0.4, 0.12, 4.67
+    (z1, f1), (z2, f2), (v1, v2), (l1, l2) = (0.12, 5.0), (0.01, 4.2), (16.0, 20.0), (0.05, 0.06)
+    fx, fy, tx, ty, *inc = airspeed_effects(k, hover, bx, by, wx, wy, z1, f1, z2, f2, v1, v2, l1, l2)
+    h1 = h_force(k, f1, hover, bx + wy * z1, by - wx * z1)  # each hub's velocity v + ω × (0, 0, z)
+    h2 = h_force(k, f2, hover, bx + wy * z2, by - wx * z2)
+    assert (fx, fy) == pytest.approx((h1[0] + h2[0], h1[1] + h2[1]))
+    assert (tx, ty) == pytest.approx((-z1 * h1[1] - z2 * h2[1], z1 * h1[0] + z2 * h2[0]))  # Σ (0, 0, z) × F
+    for i, (z, v) in enumerate(((l1, v1), (-l2, v2), (l1, v1), (-l2, v2))):  # θ1, θ2, δ1, δ2
+        ux, uy = -(bx + wy * z), -(by - wx * z)  # the air past the vane
+        dx, dy = VANE_DIRECTIONS[i]
+        assert inc[i] == pytest.approx(crossflow_incidence(dx * ux + dy * uy, v))
+    # each effect off on its own: no H-force, or no incidence
+    assert airspeed_effects(0.0, hover, bx, by, wx, wy, z1, f1, z2, f2, v1, v2, l1, l2)[:4] == (0.0,) * 4
+    assert airspeed_effects(k, hover, bx, by, wx, wy, z1, f1, z2, f2, 0.0, 0.0, l1, l2)[4:] == (0.0,) * 4
 
 
 def test_crossflow_incidence_from_momentum_theory():
