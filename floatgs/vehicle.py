@@ -22,6 +22,7 @@ from floatgs.control.so3 import quat_to_rpy
 if TYPE_CHECKING:
     import numpy as np
 
+    from floatgs.airframe.params import AirframeParams
     from floatgs.control.trajectories import Reference
 
 
@@ -354,6 +355,16 @@ class SceneResults(Protocol):
         this flight); None before one ended."""
 
 
+@runtime_checkable
+class KnownAirframe(Protocol):
+    """A vehicle that says which airframe its flight controller allocates for: with a realism
+    profile that is the profile's (e.g. the servo range cut below the vanes' stall), so limits
+    computed from it (the tilt the servos can hold) are the ones this vehicle flies."""
+
+    @property
+    def airframe(self) -> AirframeParams: ...
+
+
 @dataclass(frozen=True)
 class Capabilities:
     """One vehicle and what it can do beyond `Vehicle`, checked once: each optional field is the
@@ -367,6 +378,7 @@ class Capabilities:
     contacts: SceneContacts | None = None
     results: SceneResults | None = None
     link: LinkStatus | None = None
+    airframe: KnownAirframe | None = None
 
     @classmethod
     def of(cls, vehicle: Vehicle) -> Capabilities:
@@ -377,4 +389,5 @@ class Capabilities:
                    snapshots=vehicle if isinstance(vehicle, SceneSnapshots) else None,
                    contacts=vehicle if isinstance(vehicle, SceneContacts) else None,
                    results=vehicle if isinstance(vehicle, SceneResults) else None,
-                   link=vehicle if isinstance(vehicle, LinkStatus) else None)
+                   link=vehicle if isinstance(vehicle, LinkStatus) else None,
+                   airframe=vehicle if isinstance(vehicle, KnownAirframe) else None)

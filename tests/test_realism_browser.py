@@ -3,6 +3,7 @@ through the vehicle factory, as a scene switch does (asking first while armed)."
 
 from __future__ import annotations
 
+import math
 import shutil
 import time
 
@@ -45,6 +46,10 @@ def test_realism_selector_rebuilds_the_simulated_drone(station, tmp_path):
         assert station.realism == "hardware" and v.sim.hardware is not None  # the hardware plant
         assert v.scene is not None and v.scene.name == "gap" and not v.state().armed  # same scene, disarmed
         page.get_by_text("a new simulated drone is ready").first.wait_for(timeout=10000)
+        # the setpoint note now gives the tilt this plant's stall-limited servos can hold
+        hw_tilt = f"{math.degrees(station.tilt.max_tilt_rad(0.0)):.1f}° in roll or pitch"
+        assert station.tilt.max_tilt_rad(0.0) < math.radians(22.0)
+        page.get_by_text(hw_tilt).first.wait_for(timeout=10000)
         page.screenshot(path=str(tmp_path / "realism.png"))
 
         assert v.arm().accepted

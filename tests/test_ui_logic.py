@@ -117,6 +117,37 @@ def test_tilt_clamp_keeps_the_direction_and_reports_it(tilt):
         TiltLimiter(margin=0.5)
 
 
+def test_the_tilt_note_is_the_vehicles_own_limit(tilt):
+    # the hardware profile cuts the servo range below the vanes' stall: the vehicle says so through
+    # its airframe, and the note (and the clamp) use that, not the station's airframe
+    from floatgs.airframe.realism import load_realism
+    from floatgs.sim.simulation import SimConfig
+    from floatgs.sim.vehicle import SimulatedVehicle
+    from floatgs.ui.panels import tilt_note
+    from floatgs.vehicle import Capabilities
+
+    airframe = load_airframe()
+    stall = load_realism("hardware").vane_stall
+    for realism in ("ideal", "hardware"):
+        v = SimulatedVehicle(config=SimConfig(realism=load_realism(realism)))
+        try:
+            caps = Capabilities.of(v)
+            assert caps.airframe is v
+            own = TiltLimiter(caps.airframe.airframe)
+        finally:
+            v.close()
+        lim = math.degrees(own.max_tilt_rad(0.0))
+        note = tilt_note(own, airframe)
+        assert f"{lim:.1f}° in roll or pitch" in note
+        if realism == "ideal":
+            assert lim == pytest.approx(math.degrees(tilt.max_tilt_rad(0.0))) and "airframe's allocation" in note
+        else:
+            usable = stall.stall_angle_deg - stall.allocator_margin_deg
+            assert own.params.surfaces.servo_limit_deg == pytest.approx(usable)
+            assert 18.0 < lim < math.degrees(tilt.max_tilt_rad(0.0)) - 2.0  # ≈ 20.5° against the airframe's ≈ 24.6°
+            assert f"used to {usable:.0f}°" in note and "stall" in note
+
+
 @pytest.mark.parametrize("text, message", [
     ("1, 2", "expected 3 comma-separated numbers"),
     ("1, x, 3", r"Go to\[1\]: 'x' is not a number"),

@@ -110,7 +110,6 @@ class GroundStation:
         self.sources = sources
         self.access = access or Access.create()
         self.params = params or load_airframe()
-        self.tilt = TiltLimiter(self.params)
         self.ownership = ControlOwnership()
         self.missions = MissionControl()
         self.recorder = Recorder(recordings_dir)
@@ -124,6 +123,7 @@ class GroundStation:
         self.workspace = scene_workspace(self.scene_spec, self.standing_height_m)
         self.realism = sources.realisms[0]  # the simulated plant's realism profile
         self.caps = Capabilities.of(sources.simulated(self.scene_spec, self.realism))
+        self.tilt = self._tilt_limiter(self.caps)
         self._vehicle_lock = threading.RLock()
         self._view_lock = threading.RLock()  # the render thread's frame vs. clearing the views from a callback
         self._stop = threading.Event()
@@ -236,14 +236,21 @@ class GroundStation:
         self.server.initial_camera.look_at = vec3(target)
         self.pilot.frame_drone()
 
+    def _tilt_limiter(self, caps: Capabilities) -> TiltLimiter:
+        """The tilt the servos can hold, from the airframe the vehicle's controller allocates for (a
+        realism profile's stall-limited servo range), or the station's airframe when it does not say."""
+        return TiltLimiter(caps.airframe.airframe if caps.airframe is not None else self.params)
+
     def use_vehicle(self, vehicle: Vehicle, source: str, address: str = "") -> None:
         """Make the (running) `vehicle` current, its capabilities checked once, and close the previous
         one; `address`: where it is (a MAVLink connection string, the log replayed), for the views."""
         caps = Capabilities.of(vehicle)
         if self.recorder.recording:  # one recording is one vehicle's flight: ended before the next one shows
             self.recorder.stop("recording ended: the vehicle changed")
+        tilt = self._tilt_limiter(caps)
         with self._vehicle_lock:
             old, self.caps, self.source, self.address = self.caps, caps, source, address
+            self.tilt = tilt
         if self.missions.streamer:
             self.missions.stop(old)
         try:
@@ -252,6 +259,7 @@ class GroundStation:
             log.exception("closing the previous vehicle failed")
         self.panels.mission_panel.paused = False
         self.panels.show_source()
+        self.panels.tilt_changed()
         self.clear_views()
         self.pilot.vehicle_changed()
         return_freed_memory()

@@ -1,6 +1,7 @@
 """What the sliders may ask for: workspace box, feasible static tilt, and parsing typed input.
 
-The tilt limit is the airframe's (`floatgs.control.tilt.TiltLimiter`, re-exported here).
+The tilt limit is an airframe's (`floatgs.control.tilt.TiltLimiter`, re-exported here): the station builds it
+from the airframe the vehicle's controller allocates for (`floatgs.vehicle.KnownAirframe`).
 """
 
 from __future__ import annotations

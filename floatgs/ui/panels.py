@@ -25,7 +25,7 @@ from floatgs.ui.client_fields import ClientFields
 from floatgs.ui.confirm import armed_switch_text, ask
 from floatgs.ui.handover import HandoverUI
 from floatgs.ui.help_panel import HelpPanel
-from floatgs.ui.limits import parse_vector
+from floatgs.ui.limits import TiltLimiter, parse_vector
 from floatgs.ui.link_panel import LinkPanel
 from floatgs.ui.mission_panel import MissionPanel
 from floatgs.ui.notifier import notify
@@ -39,6 +39,7 @@ from floatgs.ui.workspace_fit import detour, detour_path, straight_path_problem
 from floatgs.vehicle import ControlModes, FlightMode, Setpoint
 
 if TYPE_CHECKING:
+    from floatgs.airframe.params import AirframeParams
     from floatgs.ui.app import GroundStation
 
 log = logging.getLogger("floatgs.ui")
@@ -58,6 +59,18 @@ def link_status_text(status: dict) -> str:
     return (f"Link: **{ok}**, heartbeat {status.get('heartbeat_age_s', float('nan')):.1f} s ago, "
             f"loss {status.get('packet_loss_pct', float('nan')):.0f} %, "
             f"{plain(status.get('autopilot', '') or 'no autopilot')} {plain(status.get('message', ''))}")
+
+
+def tilt_note(tilt: TiltLimiter, airframe: AirframeParams) -> str:
+    """The setpoint panel's note: the tilt `tilt` lets the servos hold, and why it is less than the
+    airframe's when the vehicle's servo range is cut (a realism profile's vane stall)."""
+    lim = math.degrees(tilt.max_tilt_rad(0.0))
+    diag = math.degrees(tilt.max_tilt_rad(math.pi / 4))
+    servo, full = tilt.params.surfaces.servo_limit_deg, airframe.surfaces.servo_limit_deg
+    why = (f"its vanes used to {servo:.0f}° of the airframe's {full:.0f}°, below their stall"
+           if servo < full - 1e-9 else "the airframe's allocation")
+    return (f"Tilt the servos can hold: {lim:.1f}° in roll or pitch, {diag:.1f}° along a diagonal "
+            f"(this vehicle: {why}; 20 % reserve). Beyond that the value is clamped.")
 
 
 class Panels:
@@ -103,10 +116,7 @@ class Panels:
             lim = math.degrees(station.tilt.max_tilt_rad(0.0))
             self.att = [gui.add_slider(f"{a} (deg)", -r, r, 0.5, 0.0)
                         for a, r in (("roll", round(lim + 5)), ("pitch", round(lim + 5)), ("yaw", 180))]
-            diag = math.degrees(station.tilt.max_tilt_rad(math.pi / 4))
-            self.tilt_note = gui.add_markdown(
-                f"Tilt the servos can hold: {lim:.1f}° in roll or pitch, {diag:.1f}° along a diagonal "
-                "(from the airframe's allocation, 20 % reserve). Beyond that the value is clamped.")
+            self.tilt_note = gui.add_markdown(tilt_note(station.tilt, station.params))
             self.setpoint_buttons = gui.add_button_group("Setpoint", ("Go", "Hold here"))
         self.fields = ClientFields(vehicle_folder, self.source.order + 0.3,
                                    setpoint_folder, self.setpoint_buttons.order - 0.5)
@@ -461,6 +471,15 @@ class Panels:
             else:
                 self.station.vehicle.set_setpoint(sp)
         self.set_sliders(sp)
+
+    def tilt_changed(self) -> None:
+        """The vehicle changed: its tilt limit in the note and the roll / pitch sliders' range."""
+        st = self.station
+        self.tilt_note.content = tilt_note(st.tilt, st.params)
+        r = round(math.degrees(st.tilt.max_tilt_rad(0.0)) + 5)
+        for s in self.att[:2]:
+            s.min, s.max = -r, r
+            set_value(s, min(max(s.value, -r), r))
 
     def scene_changed(self) -> None:
         ws = self.station.workspace
