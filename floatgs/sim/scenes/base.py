@@ -56,14 +56,20 @@ class SceneWorld:
     def update(self, sim: Any, mission: Any, t_mission: float | None) -> None:
         """Once per control tick, after the physics (mission events: hooks, pouring)."""
 
+    def log_value(self) -> float:
+        """The one figure of the scene's state a flight logs each control tick (the flight log's
+        `extra` column, which the kind's metrics read: the watering can's flow); 0 by default."""
+        return 0.0
+
     def snapshot(self) -> dict[str, np.ndarray]:
         """Copies of the moving things, world metres (keys cloth_vertices, cloth_faces, water_drops)."""
         return {}
 
     def contacts(self) -> dict[str, int]:
         """The drone's contacts with the scene so far, per thing touched ("the wall", "the pot"...):
-        penetration points (contact distance < 0) summed over the control ticks. Empty: none, or a
-        scene that does not count them."""
+        contact points summed over the control ticks (penetration points, contact distance < 0, for
+        rigid things; the cloth's nodes touching the hull for the curtain). Empty: none, or a scene
+        that does not count them."""
         return {}
 
     def reset(self) -> None:
