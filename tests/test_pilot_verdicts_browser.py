@@ -49,7 +49,7 @@ def test_the_scene_mission_ends_with_its_verdict(page, station, scene):
 def test_touching_the_curtain_raises_the_contact_alert(page, station):
     from floatgs.vehicle import Setpoint
 
-    station.switch_scene("curtain")  # a fresh cloth (the mission's hooks never let go of it: see the report)
+    station.switch_scene("curtain")  # a fresh drone and cloth, at rest
     _take_off(page, station)
     plane_x = station.scene_spec.params.plane_x_m
     # Past the UI's workspace, as another ground station or a script could: the hull into the cloth.

@@ -176,3 +176,27 @@ def test_curtain_shared_world_hooks_the_drone_itself():
         assert world.hooked and len(world.anchors) >= 2
         assert world.pull_m > 0.02  # the hooked nodes follow the drone back
         assert world.deflection_m() < 0.5
+
+
+def test_the_curtain_lets_go_when_the_hooks_release():
+    """Pull, push back, release, back off 14.5 cm: the hooked nodes stay at the curtain's plane (a
+    soft-body anchor the classic world cannot remove would drag them along with the drone)."""
+    from floatgs.control.waypoints import WaypointPath
+    from floatgs.experiments.tracking import fly
+    from floatgs.sim.scenes.curtain import CurtainWorld
+    from floatgs.sim.simulation import Simulation
+
+    spec = load_scene("curtain")
+    path = WaypointPath(spec.waypoints)
+    with Simulation(start_position=spec.start_position_m) as sim:
+        world = CurtainWorld(sim, spec)
+        try:
+            fly(sim, path, world=world)
+            assert world.hooked and not world.anchors and world.pull_m >= spec.criteria.min_pull_m
+            drone_x = sim.true_state().position[0]
+            tips_x = world.hook_tips(sim)[:, 0]
+            nodes_x = world.positions[world.hooked_nodes, 0]
+        finally:
+            world.close()
+    assert drone_x < spec.params.plane_x_m - 0.25 and tips_x.max() < spec.params.plane_x_m - 0.1  # backed off
+    assert nodes_x.min() > spec.params.plane_x_m - 0.03, nodes_x  # the cloth hangs back in its plane

@@ -7,10 +7,14 @@ rotor wake as drag on every cloth node.
   row is anchored to the world (the rail). The classic world ignores the spring parameters of
   `loadSoftBody` and keeps Bullet's default cloth material (near-inextensible links, bending
   constraints), so none are given.
-- Hooks: when the mission asks for them ("engage"), every node within `hook_engage_m` of a hook tip
-  is anchored to the drone's maximal-coordinates proxy with `createSoftBodyAnchor`, the pivot given
-  in the body frame where the node is; "release" removes those anchors. Engagement is by distance
-  on `getMeshData` (soft bodies report no contact points).
+- Hooks: when the mission asks for them ("engage"), a hook tip (a body of `HOOK_MASS_KG`, no
+  collision shape) is put at each hook's place and held to the drone's maximal-coordinates proxy by
+  a fixed constraint, and every node within `hook_engage_m` of it is anchored to it with
+  `createSoftBodyAnchor`, the pivot given in the tip's frame where the node is; "release" removes the
+  fixed constraints. (The classic world cannot remove a soft-body anchor: `removeConstraint` drops
+  its id but the node stays held, so anchoring the nodes to the proxy itself would never let go. The
+  released tips stay in the cloth, 2 g each.) Engagement is by distance on `getMeshData` (soft
+  bodies report no contact points).
 - Contact: soft bodies report no contact points either, so a touch of the cloth by the hull is
   found by distance too: `CONTACT_CHECK_HZ` times a second, right after a cloth step, the nodes (not
   hooked: the hooks' grasp is meant) within `CLOTH_MARGIN_M` (the cloth's collision margin) of the
@@ -43,6 +47,7 @@ from floatgs.sim.scenes.base import SceneWorld, add_static_geometry, float_jets
 
 MIN_FORCE_N = 1e-6
 CLOTH_MARGIN_M = 0.01  # the cloth's collision margin; a node this close to the hull touches it
+HOOK_MASS_KG = 0.002  # a hook's tip, left in the cloth when released
 CONTACT_CHECK_HZ = 50.0  # the hull's touches of the cloth are counted this often (right after a cloth step)
 CLOTH_SOLVER_ITERATIONS = 10  # rigid-body solver iterations in this world (the cloth has its own)
 
@@ -152,7 +157,7 @@ class CurtainWorld(SceneWorld):
         self.jets: list[Jet] = []
         self.jets_override: Callable[[Any], list[Jet]] | None = None
         self.positions = self.rest.copy()
-        self.anchors: list[int] = []
+        self.anchors: list[int] = []  # the hooks' fixed constraints to the drone, while engaged
         self.hooked_nodes: np.ndarray = np.zeros(0, dtype=np.int64)
         self.hooked = False
         self.pull_m = 0.0
@@ -265,7 +270,7 @@ class CurtainWorld(SceneWorld):
 
     def log_value(self) -> float:
         """How many cloth nodes the hooks hold now (0: not hooked)."""
-        return float(len(self.anchors))
+        return float(len(self.hooked_nodes)) if self.anchors else 0.0
 
     def contacts(self) -> dict[str, int]:
         return {"the curtain": self.cloth_contacts} if self.cloth_contacts else {}
@@ -276,26 +281,36 @@ class CurtainWorld(SceneWorld):
         return np.asarray(st.position) + np.asarray(self.c.hooks_body_m) @ R.T
 
     def engage(self, sim: Any) -> int:
-        """Anchor the nodes near each hook tip to the drone; returns how many were taken."""
-        tips = self.hook_tips(sim)
-        d = np.linalg.norm(self.positions[:, None, :] - tips[None, :, :], axis=2)
-        nodes = np.flatnonzero((d < self.c.hook_engage_m).any(axis=1))
-        nodes = nodes[nodes >= self.c.nodes_y]  # not the rail row
+        """Hold the nodes near each hook tip to the drone (through the tip's body); returns how many
+        were taken."""
         cid = self.cc
         st = sim.true_state()
-        pos, orn = st.position, (st.quat_wxyz[1], st.quat_wxyz[2], st.quat_wxyz[3], st.quat_wxyz[0])
-        inv_p, inv_o = p.invertTransform(pos, orn)
-        for k in nodes.tolist():
-            # the pivot is given in the body frame (PyBullet's default (0,0,0) would pull the node to the CoM)
-            local, _ = p.multiplyTransforms(inv_p, inv_o, self.positions[k].tolist(), (0.0, 0.0, 0.0, 1.0))
-            self.anchors.append(p.createSoftBodyAnchor(self.cloth, k, self.proxy, -1, local, physicsClientId=cid))
-        if len(nodes):
+        orn = (st.quat_wxyz[1], st.quat_wxyz[2], st.quat_wxyz[3], st.quat_wxyz[0])
+        taken: list[int] = []
+        for tip_body_m, tip in zip(self.c.hooks_body_m, self.hook_tips(sim), strict=True):
+            near = np.flatnonzero(np.linalg.norm(self.positions - tip, axis=1) < self.c.hook_engage_m)
+            nodes = [k for k in near.tolist() if k >= self.c.nodes_y and k not in taken]  # not the rail row
+            if not nodes:
+                continue
+            hook = p.createMultiBody(HOOK_MASS_KG, -1, basePosition=tip.tolist(), baseOrientation=orn,
+                                     useMaximalCoordinates=True, physicsClientId=cid)
+            self.anchors.append(p.createConstraint(self.proxy, -1, hook, -1, p.JOINT_FIXED, (0.0, 0.0, 0.0),
+                                                   parentFramePosition=tip_body_m,
+                                                   childFramePosition=(0.0, 0.0, 0.0), physicsClientId=cid))
+            inv_p, inv_o = p.invertTransform(tip.tolist(), orn)
+            for k in nodes:
+                # the pivot in the tip's frame (PyBullet's default (0,0,0) would pull the node onto the tip)
+                local, _ = p.multiplyTransforms(inv_p, inv_o, self.positions[k].tolist(), (0.0, 0.0, 0.0, 1.0))
+                p.createSoftBodyAnchor(self.cloth, k, hook, -1, local, physicsClientId=cid)
+            taken.extend(nodes)
+        if taken:
             self.hooked = True
-            self.hooked_nodes = nodes
-            self._hook_rest = self.positions[nodes].copy()
-        return len(nodes)
+            self.hooked_nodes = np.array(sorted(taken), dtype=np.int64)
+            self._hook_rest = self.positions[self.hooked_nodes].copy()
+        return len(taken)
 
     def release(self, sim: Any) -> None:
+        """Let go: the hooks' tips are no longer held to the drone."""
         for a in self.anchors:
             p.removeConstraint(a, physicsClientId=self.cc)
         self.anchors = []
