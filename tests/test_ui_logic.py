@@ -145,7 +145,7 @@ def test_the_tilt_note_is_the_vehicles_own_limit(tilt):
             usable = stall.stall_angle_deg - stall.allocator_margin_deg
             assert own.params.surfaces.servo_limit_deg == pytest.approx(usable)
             assert 18.0 < lim < math.degrees(tilt.max_tilt_rad(0.0)) - 2.0  # ≈ 20.5° against the airframe's ≈ 24.6°
-            assert f"used to {usable:.0f}°" in note and "stall" in note
+            assert f"held to {usable:.0f}°" in note and "stall" in note
 
 
 @pytest.mark.parametrize("text, message", [

@@ -67,7 +67,7 @@ def tilt_note(tilt: TiltLimiter, airframe: AirframeParams) -> str:
     lim = math.degrees(tilt.max_tilt_rad(0.0))
     diag = math.degrees(tilt.max_tilt_rad(math.pi / 4))
     servo, full = tilt.params.surfaces.servo_limit_deg, airframe.surfaces.servo_limit_deg
-    why = (f"its vanes used to {servo:.0f}° of the airframe's {full:.0f}°, below their stall"
+    why = (f"servo range held to {servo:.0f}° of the airframe's {full:.0f}°, below the vanes' stall"
            if servo < full - 1e-9 else "the airframe's allocation")
     return (f"Tilt the servos can hold: {lim:.1f}° in roll or pitch, {diag:.1f}° along a diagonal "
             f"(this vehicle: {why}; 20 % reserve). Beyond that the value is clamped.")
