@@ -26,6 +26,8 @@ def test_short_soak_keeps_memory_bounded_and_the_pilot_flying():
     acts = r["soak_pilot_actions"]
     assert acts.get("scene switch", 0) >= 1 and acts.get("record on", 0) >= 2, acts
     assert acts.get("mission start", 0) >= 2, acts
+    # A switch counts once the server said its new drone was ready: missions ran in two scenes.
+    assert set(r["soak_missions_flown"]) >= {"empty", "gap"}, r["soak_missions_flown"]
     assert r["soak_watcher_sessions"] >= 6  # the watchers left and came back each period
     assert r["soak_ws_frames_hz_min"] > 0.0  # every watcher session was served
     assert r["soak_rss_growth_mb"] <= 50.0, r

@@ -143,6 +143,38 @@ def test_paced_loop_runs_in_real_time_thread():
         v.close()
 
 
+def test_paced_loop_catches_up_a_stall_of_the_host():
+    """A stall shorter than `CATCH_UP_S` (here the loop's own thread blocked 0.6 s once, as a busy host
+    or a long GIL-holding call does) is caught up: simulated time rejoins the wall clock instead of
+    staying behind by the stall."""
+    import time
+
+    v = SimulatedVehicle(start_position=(0.0, 0.0, 1.0), armed=True)
+    stalled: list[float] = []
+
+    def stall_once(vehicle: SimulatedVehicle) -> None:
+        if not stalled and vehicle.sim.time_s >= 0.5:
+            stalled.append(vehicle.sim.time_s)
+            time.sleep(0.6)
+
+    v.listeners.append(stall_once)
+    try:
+        t0 = time.monotonic()
+        v.start()
+        lag_s = []
+        deadline = t0 + 60.0
+        while time.monotonic() < deadline:
+            time.sleep(0.05)
+            if stalled and time.monotonic() - t0 > stalled[0] + 0.7:
+                lag_s.append((time.monotonic() - t0) - v.state().time_s)
+                if lag_s[-1] < 0.15 or len(lag_s) > 40:
+                    break
+        assert stalled, "the loop never reached 0.5 s"
+        assert min(lag_s) < 0.15, lag_s  # dropping the stall would leave it ≥ 0.6 s behind
+    finally:
+        v.close()
+
+
 def test_cli_experiment_json_is_the_last_stdout_line(tmp_path):
     out = subprocess.run([sys.executable, "-m", "floatgs.cli", "experiment", "attitude", "--json", "--out",
                           str(tmp_path)], capture_output=True, text=True, timeout=300, check=True)

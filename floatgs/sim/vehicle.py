@@ -48,6 +48,10 @@ class SimulatedVehicle:
     """An in-process simulated FLOAT drone. Implements `floatgs.vehicle.Vehicle`."""
 
     SNAPSHOT_EVERY = 5  # control ticks between snapshots (100 Hz at 500 Hz control)
+    # The paced loop catches up a stall of the host (another process, a long call of a thread holding
+    # the GIL) up to this far behind the wall clock, free-running for a moment; further behind (a machine
+    # too slow for the scene), it drops the lost time and paces from there.
+    CATCH_UP_S = 1.0
 
     def __init__(self, params: AirframeParams | None = None, config: SimConfig = SimConfig(),
                  start_position: tuple[float, float, float] | None = None,
@@ -444,7 +448,7 @@ class SimulatedVehicle:
             ahead = (self.sim.time_s - sim0) - (time.perf_counter() - wall0)
             if ahead > 0.002:
                 time.sleep(ahead)
-            elif ahead < -0.25:  # too far behind (slow machine): do not try to catch up
+            elif ahead < -self.CATCH_UP_S:
                 wall0, sim0 = time.perf_counter(), self.sim.time_s
             if self._tick % 50 == 0:
                 now = time.perf_counter()

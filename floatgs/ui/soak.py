@@ -2,9 +2,10 @@
 
 `floatgs serve` runs in its own process (so its memory and CPU are its own), paced to real time. One
 pilot — a websocket client pressing the same widgets a browser would (`floatgs.ui.wsclient`) — flies
-missions in a loop: per cycle a scene (empty, gap, curtain, watering in turn), arm, a mission (the
-bi-modal figure-8 in the empty world, the scene's own mission elsewhere), a control-mode switch
-mid-mission, recording on for the mission and off after it. K watchers connect after a baseline
+missions in a loop: per cycle a scene (empty, gap, curtain, watering in turn; a switch counts when the
+server says the new drone is ready, after the disarm shows), arm, a mission (the bi-modal figure-8 in
+the empty world, the scene's own mission elsewhere), a control-mode switch mid-mission, recording on
+for the mission and off after it. K watchers connect after a baseline
 decode every frame the server sends (no browser: its rendering cost on a small host would hide the
 server's); each minute they are away for 15 s (the baseline) and connect anew for 45 s, so the
 server's cost with and without them is compared over the same mix of pilot activity, and joining
@@ -14,6 +15,7 @@ Figures:
 - `soak_rtf_median`, `soak_rtf_min`: simulated / wall time over 10 s wall windows, the simulated time
   read from the status line the pilot receives ("t = … s", 0.1 s resolution: ±1 % per window);
   a window in which the scene changed (the clock restarts) counts only its unbroken part.
+- `soak_missions_flown`: per scene, the missions the pilot saw running.
 - `soak_rss_growth_mb`: the server's resident memory at the end minus after the first pilot cycle
   (every scene, mission and recording has been through once); `soak_rss_start_mb`, `_end_mb`, `_max_mb`.
 - `soak_ws_frames_hz`: websocket frames per second a watcher received (median over every watcher
@@ -99,6 +101,8 @@ class Pilot(threading.Thread):
         self.actions: dict[str, int] = {}
         self.errors: list[str] = []
         self.first_cycle_time: float | None = None  # monotonic time the first cycle through every scene ended
+        self.scene = SCENES[0]  # the scene the server starts in (`serve --scene empty`)
+        self.missions_flown: dict[str, int] = {}  # per scene, the missions seen running
 
     def _do(self, what: str, fn: Any, *args: Any) -> None:
         try:
@@ -122,6 +126,28 @@ class Pilot(threading.Thread):
             raise ValueError(f"{label}: no option {option!r} in {offered}")
         self.client.set_value(label, option, "ButtonGroup")
 
+    def _choose(self, label: str, option: str) -> None:
+        """Pick `option` of the dropdown `label`; refused (as the server would) if it is not offered."""
+        w = self.client.wait_for(label, "Dropdown")
+        offered = [str(o) for o in w.props.get("options", ())]
+        if option not in offered:
+            raise ValueError(f"{label}: no option {option!r} in {offered}")
+        self.client.set_value(label, option, "Dropdown")
+
+    def _switch_scene(self, scene: str) -> None:
+        """Switch to `scene` once the drone shows disarmed (armed, the UI would ask first) and wait for
+        the server to say the new drone is ready: a switch that did not happen is an error."""
+        c = self.client
+        if not self._wait(lambda: self._shows_armed(False), 15.0):
+            raise RuntimeError("the drone still shows armed 15 s after the disarm")
+        ready = len(c.notified("Scene"))
+        self._choose("Scene", scene)
+        if not self._wait(lambda: any(body.startswith(f"{scene}:") for _, body, _ in c.notified("Scene")[ready:]),
+                          60.0):
+            raise RuntimeError(f"no new drone in the {scene} scene after 60 s (dialogs open: "
+                               f"{sorted(c.modals.values())})")
+        self.scene = scene
+
     def _shows_armed(self, armed: bool) -> bool:
         """The Arming buttons mark the state the drone is in ("✓ Armed" / "✓ Disarmed")."""
         w = self.client.find("Arming", "ButtonGroup")
@@ -140,27 +166,25 @@ class Pilot(threading.Thread):
         c = self.client
         while not self.stop_event.is_set():
             scene = SCENES[self.cycles % len(SCENES)]
-            shown = c.find("Scene", "Dropdown")
-            if shown is None or shown.value != scene or self.cycles == 0 and scene != "empty":
-                self._do("scene switch", c.set_value, "Scene", scene, "Dropdown")
-                time.sleep(1.0)  # the new vehicle is built, then shown disarmed
-                self._wait(lambda: self._shows_armed(False), 60.0)
+            if scene != self.scene:
+                self._do("scene switch", self._switch_scene, scene)
             arming = c.find("Arming", "ButtonGroup")
             if arming is not None and "Arm" in arming.props.get("options", ()):
                 self._do("arm", self._press, "Arming", "Arm")
                 self._do("confirm arm", c.click, "Confirm arm")
             self._wait(lambda: self._shows_armed(True), 10.0)
-            self._do("mission select", c.set_value, "Mission", BIMODAL if scene == "empty" else SCENE_MISSION)
+            self._do("mission select", self._choose, "Mission", BIMODAL if self.scene == "empty" else SCENE_MISSION)
             time.sleep(0.3)
             self._do("record on", c.set_value, "Record", "Start recording")
             self._do("mission start", c.set_value, "Run", "Start")
-            self._wait(lambda: "Running" in (c.markdown_containing("Running") or ""), 10.0)
+            if self._wait(lambda: "Running" in (c.markdown_containing("Running") or ""), 10.0):
+                self.missions_flown[self.scene] = self.missions_flown.get(self.scene, 0) + 1
             t_mission = time.monotonic()
             switched = False
             while not self.stop_event.is_set() and time.monotonic() - t_mission < MISSION_MAX_S:
                 if not c.markdown_containing("Running"):
                     break
-                if not switched and time.monotonic() - t_mission > 8.0 and scene != "empty":
+                if not switched and time.monotonic() - t_mission > 8.0 and self.scene != "empty":
                     self._do("mode switch", self._press, "Flight mode", "Underactuated")
                     time.sleep(3.0)
                     self._do("mode switch", self._press, "Flight mode", "Fully-actuated")
@@ -275,6 +299,7 @@ def soak_bench(minutes: float = 30.0, viewers: int = 5, min_cycles: int = 0) -> 
         "server_cpu_per_viewer": (view_cores - base_cores) / viewers if viewers else float("nan"),
         "soak_watcher_sessions": len(frames_hz),
         "soak_pilot_cycles": pilot.cycles, "soak_pilot_actions": dict(pilot.actions),
+        "soak_missions_flown": dict(pilot.missions_flown),
         "soak_pilot_errors": pilot.errors[-5:], "soak_watcher_errors": watcher_errors[-5:],
         "soak_ui_error_toasts": sum(pilot_client.notification_counts[t] for t in ERROR_TOASTS),
         "soak_host_load": f"{load0:.2f} → {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores",
