@@ -118,45 +118,40 @@ def test_camera_views_frame_the_drone_or_the_workspace():
 
 class _Camera:
     def __init__(self) -> None:
-        self.placed = 0
-        self.up_direction = self.look_at = None
+        self.up_direction = None
 
     def on_update(self, _cb) -> None:
         pass
-
-    def __setattr__(self, name, value) -> None:
-        if name == "position":
-            self.placed += 1
-        object.__setattr__(self, name, value)
 
 
 class _Watcher:
     def __init__(self, client_id: int) -> None:
         self.client_id, self.camera = client_id, _Camera()
-
-    def atomic(self):
-        import contextlib
-
-        return contextlib.nullcontext()
+        self.placed = 0
 
 
-def test_a_follow_camera_is_sent_only_what_moved():
+def test_a_follow_camera_is_sent_only_what_moved(monkeypatch):
+    from floatgs.ui import camera
     from floatgs.ui.camera import CameraDirector
 
+    def aim(client, eye_m, target_m) -> None:
+        client.placed += 1
+
+    monkeypatch.setattr(camera, "aim_camera", aim)
     ws = Workspace((-1.6, -1.0, 0.146), (1.6, 1.0, 2.0))
     director, watchers = CameraDirector(), [_Watcher(i) for i in range(3)]
     for w in watchers:
         director.add_client(w)
     for _ in range(20):  # at rest: one pose, sent once
         director.update((0.0, 0.0, 0.2), (0.0, 0.0, 0.0), ws)
-    assert [w.camera.placed for w in watchers] == [1, 1, 1]
+    assert [w.placed for w in watchers] == [1, 1, 1]
     for k in range(1, 6):  # moving: every update
         director.update((0.01 * k, 0.0, 0.2), (0.0, 0.0, 0.0), ws)
-    assert [w.camera.placed for w in watchers] == [6, 6, 6]
+    assert [w.placed for w in watchers] == [6, 6, 6]
     director.set_view(watchers[0], "Top", (0.05, 0.0, 0.2), ws)
     director.set_view(watchers[0], "Follow", (0.05, 0.0, 0.2), ws)  # back in Follow: placed at once
     director.update((0.05, 0.0, 0.2), (0.0, 0.0, 0.0), ws)  # and the others see the same again, harmless
-    assert watchers[0].camera.placed == 9 and watchers[1].camera.placed == 7
+    assert watchers[0].placed == 9 and watchers[1].placed == 7
 
 
 def test_chase_direction_turns_toward_the_motion_and_holds_when_still():

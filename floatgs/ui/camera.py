@@ -20,6 +20,7 @@ from collections.abc import Callable
 from typing import Any
 
 from floatgs.ui.limits import Workspace
+from floatgs.ui.viser_shim import aim_camera
 
 VIEWS = ("Follow", "Top", "Side", "Free")
 FOLLOW_DISTANCE_M = 1.9  # behind the drone (horizontal)
@@ -154,9 +155,7 @@ class CameraDirector:
                 return
             sent.append(eye)
         try:
-            with client.atomic():  # two messages (z stays up: set once when the browser came)
-                client.camera.position = eye
-                client.camera.look_at = target
+            aim_camera(client, eye, target)  # z stays up: set once when the browser came
         except Exception:  # the client is going away
             self.remove_client(client.client_id)
 

@@ -19,8 +19,13 @@ The rest of `floatgs.ui` uses viser's public handles only. What is here, and why
   client bundle is built in. The page reaches the controls where viser's client puts its viewer state
   for its own browser tests, `window.__viserMutable.cameraControl`: `ZOOM_TO_CURSOR_JS`, served as a
   page script, sets `dollyToCursor` there (and again if viser re-creates the controls).
-tests/test_ui_security.py, tests/test_loop_events.py and tests/test_zoom_browser.py exercise each of
-these against the installed viser.
+- viser's `camera.position` and `camera.look_at` setters each recompute the camera's orientation
+  with numpy rotation maths (≈ 0.7 ms for one move); the Follow cameras, moved 25 times a second in
+  every browser, spent a quarter of the server's Python time there (`py-spy record --gil` over a soak
+  with five watchers). `aim_camera` sends the two messages those setters send last; the browser
+  resolves the orientation itself and reports its pose back, which updates viser's camera handle.
+tests/test_ui_security.py, tests/test_loop_events.py, tests/test_zoom_browser.py and
+tests/test_pilot_browser.py exercise each of these against the installed viser.
 """
 
 from __future__ import annotations
@@ -116,3 +121,11 @@ def command_handle(gui: viser.GuiApi, uuid: str) -> viser.CommandHandle | None:
 def send_to(client: viser.ClientHandle, message: messages.Message) -> None:
     """Queue `message` to one client only."""
     client._websock_connection.queue_message(message)
+
+
+def aim_camera(client: viser.ClientHandle, eye_m: tuple[float, float, float],
+               target_m: tuple[float, float, float]) -> None:
+    """Put one browser's camera at `eye_m` looking at `target_m` (applied in one frame)."""
+    with client.atomic():
+        send_to(client, messages.SetCameraPositionMessage((float(eye_m[0]), float(eye_m[1]), float(eye_m[2]))))
+        send_to(client, messages.SetCameraLookAtMessage((float(target_m[0]), float(target_m[1]), float(target_m[2]))))
