@@ -6,7 +6,8 @@
 import sys
 
 from floatgs.control.trajectories import bimodal_figure8
-from floatgs.experiments.tracking import fly, rmse
+from floatgs.experiments.tracking import fly
+from floatgs.sim.flight_log import rmse
 from floatgs.sim.simulation import SimConfig, Simulation
 
 

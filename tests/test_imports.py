@@ -111,3 +111,17 @@ def test_the_simulation_never_imports_the_experiments_or_the_ui():
         if name.startswith("floatgs.sim"):
             bad = sorted(t for t in targets if t.startswith(("floatgs.experiments", "floatgs.ui")))
             assert not bad, f"{name} imports {bad}"
+
+
+def test_every_scene_kinds_metrics_lives_outside_the_experiments_and_the_ui():
+    """The live scene mission (`floatgs.sim.scene_run`) resolves the kind's `metrics` name at run time:
+    a name in `floatgs.experiments` or `floatgs.ui` would have the simulation call into them."""
+    from floatgs.scene_kinds import KINDS
+    from floatgs.scene_parts import resolve
+
+    named = {name: kind.metrics for name, kind in KINDS.items() if kind.metrics}
+    assert named, "no scene kind names a metrics function"
+    for name, path in named.items():
+        module = path.partition(":")[0]
+        assert not module.startswith(("floatgs.experiments", "floatgs.ui")), f"scene kind {name!r}: metrics={path!r}"
+        assert callable(resolve(path)), f"scene kind {name!r}: metrics={path!r} does not resolve to a function"

@@ -74,6 +74,21 @@ def test_arm_take_off_fly_to_a_tilted_setpoint_and_switch_modes(vehicle):
     assert not vehicle.state().armed and vehicle.state().position_m[2] < 0.3  # motors off: it falls
 
 
+def test_status_says_a_setpoint_after_a_take_off_is_flown(vehicle):
+    vehicle.arm()
+    vehicle.takeoff(1.0)
+    vehicle.run_for(0.5)
+    assert vehicle.status_text == "taking off to 1 m"
+    vehicle.set_setpoint(Setpoint((0.4, 0.2, 0.8)))
+    vehicle.run_for(0.1)
+    assert vehicle.status_text == "flying to setpoint (0.40, 0.20, 0.80) m"
+    vehicle.disarm()
+    vehicle.run_for(0.1)
+    vehicle.set_setpoint(Setpoint((0.0, 0.0, 1.0)))
+    vehicle.run_for(0.1)
+    assert vehicle.status_text == "disarmed"  # a setpoint does not fly a disarmed drone
+
+
 @pytest.mark.parametrize("bad", [
     dict(position_m=(math.nan, 0.0, 1.0)),
     dict(position_m=(0.0, math.inf, 1.0)),

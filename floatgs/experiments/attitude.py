@@ -8,7 +8,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from floatgs.control.trajectories import AttitudeSine
-from floatgs.experiments.tracking import TrackingLog, rmse, run_tracking_experiment
+from floatgs.experiments.tracking import run_tracking_experiment
+from floatgs.sim.flight_log import TrackingLog, rmse
 
 
 @dataclass(frozen=True)

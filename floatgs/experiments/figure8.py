@@ -9,7 +9,8 @@ from typing import Any
 import numpy as np
 
 from floatgs.control.trajectories import bimodal_figure8
-from floatgs.experiments.tracking import TrackingLog, rmse, run_tracking_experiment
+from floatgs.experiments.tracking import run_tracking_experiment
+from floatgs.sim.flight_log import TrackingLog, rmse
 
 
 @dataclass(frozen=True)

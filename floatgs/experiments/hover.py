@@ -10,7 +10,8 @@ import numpy as np
 
 from floatgs.airframe.params import flight_airframes
 from floatgs.control.trajectories import Hold
-from floatgs.experiments.tracking import fly, power_metrics
+from floatgs.experiments.tracking import fly
+from floatgs.sim.flight_log import power_metrics
 from floatgs.sim.simulation import SimConfig, Simulation
 from floatgs.vehicle import FlightMode
 

@@ -24,16 +24,15 @@ from typing import Any
 import numpy as np
 import pybullet as p
 
-from floatgs.airframe.params import AirframeParams
 from floatgs.airframe.realism import load_realism
 from floatgs.airframe.wake import hexarotor_jets, plane_flux, tilted_quad_jets
 from floatgs.constants import GRAVITY_M_S2
 from floatgs.control.trajectories import Hold
 from floatgs.control.waypoints import WaypointPath
 from floatgs.experiments.scene_output import scene_plot
-from floatgs.experiments.tracking import Progress, TrackingLog, fly, with_power
+from floatgs.experiments.tracking import Progress, fly, with_power
 from floatgs.scene import SceneSpec, load_scene
-from floatgs.sim.scenes.curtain import CurtainWorld
+from floatgs.sim.scenes.curtain import CurtainWorld, curtain_metrics
 from floatgs.sim.simulation import SimConfig, Simulation
 from floatgs.vehicle import FlightMode
 
@@ -85,26 +84,6 @@ def curtain_flux(spec: SceneSpec, jets: list, rho: float):
     return plane_flux(jets, (c.plane_x_m, c.center_y_m, c.rail_z_m - 0.5 * c.height_m), (1.0, 0.0, 0.0),
                       (0.0, 1.0, 0.0), (-0.5 * c.width_m, 0.5 * c.width_m), (-0.5 * c.height_m, 0.5 * c.height_m),
                       rho)
-
-
-def curtain_metrics(spec: SceneSpec, log: TrackingLog, world: CurtainWorld, plant: AirframeParams,
-                    mode: str) -> dict[str, Any]:
-    """The curtain mission's figures and its pass / fail from the flight's log and the cloth's world:
-    `passed` when the cloth was pulled at least `min_pull_m` out of its plane (mean of the hooked
-    nodes) and, if the criteria require it, hooked. `cloth_contacts` counts the hull's touches of the
-    cloth (free nodes within its margin, summed over cloth steps), `in_workspace` whether the drone
-    stayed in the scene's workspace (2 cm slack). (`mode` does not change the verdict.)"""
-    ws_lo, ws_hi = np.asarray(spec.workspace_min_m), np.asarray(spec.workspace_max_m)
-    crit = spec.criteria
-    out: dict[str, Any] = {
-        "hooked": bool(world.hooked), "hooked_nodes": int(len(world.hooked_nodes)), "pull_m": float(world.pull_m),
-        "cloth_contacts": int(world.cloth_contacts),
-        "in_workspace": bool(np.all((log.p >= ws_lo - 0.02) & (log.p <= ws_hi + 0.02))),
-        "max_tilt_deg": float(np.max(log.tilt_deg)),
-        **with_power(log, plant).power,
-    }
-    out["passed"] = bool(out["pull_m"] >= crit.min_pull_m and (out["hooked"] or not crit.require_hooked))
-    return out
 
 
 def run_mission(spec: SceneSpec, sim_config: SimConfig, progress: bool) -> dict[str, Any]:

@@ -7,24 +7,18 @@ drone ends within `final_tolerance_m` of the last waypoint, upright.
 
 from __future__ import annotations
 
-import math
 import time
 from dataclasses import dataclass
 from typing import Any
 
-import numpy as np
-
-from floatgs.airframe.params import AirframeParams
 from floatgs.airframe.realism import load_realism
 from floatgs.control.waypoints import WaypointPath
 from floatgs.experiments.scene_output import scene_plot
-from floatgs.experiments.tracking import Progress, TrackingLog, fly, rmse, with_power
-from floatgs.scene import SceneSpec, load_scene
+from floatgs.experiments.tracking import Progress, fly
+from floatgs.scene import load_scene
 from floatgs.scene_parts import MODES
-from floatgs.sim.scenes.static import StaticWorld
+from floatgs.sim.scenes.static import StaticWorld, static_metrics
 from floatgs.sim.simulation import SimConfig, Simulation
-
-MAX_TILT_DEG = 60.0  # beyond this at the end the drone has tumbled
 
 
 @dataclass(frozen=True)
@@ -39,31 +33,6 @@ class StaticConfig:
     def __post_init__(self) -> None:
         if self.mode not in ("", *MODES):
             raise ValueError(f"mode: must be one of {', '.join(MODES)} or empty, got {self.mode!r}")
-
-
-def static_metrics(spec: SceneSpec, log: TrackingLog, world: StaticWorld, plant: AirframeParams,
-                   mode: str) -> dict[str, Any]:
-    """The course's figures and its pass / fail from the flight's log and the world's contact counts:
-    `passed` when the last waypoint is reached (within the tolerance, upright) with at most the
-    allowed penetrations. (`mode` does not change the verdict here.)"""
-    final_error = math.dist(log.p[-1], spec.waypoints[-1].position_m)
-    crit = spec.criteria
-    out: dict[str, Any] = {
-        "penetrations": int(world.penetrations),
-        "contact_ticks": int(world.contact_ticks),
-        "max_penetration_depth_m": float(world.max_depth_m),
-        "touched": ", ".join(sorted(world.touched)),
-        "min_clearance_m": float(world.min_clearance_m),
-        "closest_obstacle": world.closest,
-        "final_error_m": final_error,
-        "max_tilt_deg": float(np.max(log.tilt_deg)),
-        "pos_err_rmse_m": rmse(log.pos_error),
-        "pos_err_max_m": float(np.max(np.linalg.norm(log.pos_error, axis=1))),
-        **with_power(log, plant).power,
-    }
-    out["reached"] = bool(final_error <= crit.final_tolerance_m and float(log.tilt_deg[-1]) < MAX_TILT_DEG)
-    out["passed"] = bool(out["reached"] and out["penetrations"] <= crit.max_penetrations)
-    return out
 
 
 def run_static(config: StaticConfig = StaticConfig()) -> dict[str, Any]:

@@ -1,8 +1,8 @@
 """The watering mission: fly to the pot, tilt-hover so the can pours, level out, fly away.
 
-Metrics (`watering_metrics`, also what the ground station's live mission is judged by): poured_kg,
-in_pot_fraction (of the water that landed), pos_err_rmse_m while water flows (the drone's mass is
-changing then), contacts with the pot and the mass change itself.
+Metrics (`floatgs.sim.scenes.watering.watering_metrics`, also what the ground station's live mission
+is judged by): poured_kg, in_pot_fraction (of the water that landed), pos_err_rmse_m while water
+flows (the drone's mass is changing then), contacts with the pot and the mass change itself.
 """
 
 from __future__ import annotations
@@ -13,14 +13,14 @@ from typing import Any
 
 import numpy as np
 
-from floatgs.airframe.params import AirframeParams, load_airframe
+from floatgs.airframe.params import load_airframe
 from floatgs.airframe.realism import load_realism
 from floatgs.control.waypoints import WaypointPath
 from floatgs.experiments.scene_output import scene_plot
-from floatgs.experiments.tracking import Progress, TrackingLog, fly, rmse, with_power
-from floatgs.scene import SceneSpec, load_scene
+from floatgs.experiments.tracking import Progress, fly
+from floatgs.scene import load_scene
 from floatgs.sim.scenes import scene_airframe
-from floatgs.sim.scenes.watering import WateringWorld
+from floatgs.sim.scenes.watering import WateringWorld, watering_metrics
 from floatgs.sim.simulation import SimConfig, Simulation
 
 
@@ -33,33 +33,6 @@ class WateringConfig:
     wake: bool = True  # wake drag on the drops
     out_dir: str | None = None
     progress: bool = False
-
-
-def watering_metrics(spec: SceneSpec, log: TrackingLog, world: WateringWorld, plant: AirframeParams,
-                     mode: str) -> dict[str, Any]:
-    """The watering mission's figures and its pass / fail from the flight's log (its `extra` column the
-    spout's flow, kg/s) and the world's water: `passed` when some water was poured, at least
-    `min_in_pot_fraction` of what landed is in the pot, and the position error's RMSE while pouring
-    is at most `max_pos_err_rmse_m`. (`mode` does not change the verdict.)"""
-    pouring = log.extra > 0.0
-    crit = spec.criteria
-    out: dict[str, Any] = {
-        "poured_kg": float(world.poured_kg),
-        "landed_kg": float(world.landed_kg),
-        "in_pot_fraction": float(world.in_pot_fraction),
-        "pos_err_rmse_m": rmse(log.pos_error[pouring]),
-        "pos_err_max_pour_m": float(np.max(np.linalg.norm(log.pos_error[pouring], axis=1))) if pouring.any()
-        else float("nan"),
-        "pour_s": float(pouring.sum() * world.sim.control_dt),
-        "pot_contacts": int(world.pot_contacts),
-        "mass_start_kg": float(world.dry_mass_kg + spec.params.water_kg),
-        "mass_end_kg": float(world.dry_mass_kg + world.water_kg),
-        "drops_in_flight_end": int(len(world.pos)),
-        **with_power(log, plant).power,
-    }
-    out["passed"] = bool(out["in_pot_fraction"] >= crit.min_in_pot_fraction
-                         and out["pos_err_rmse_m"] <= crit.max_pos_err_rmse_m and out["poured_kg"] > 0)
-    return out
 
 
 def run_watering(config: WateringConfig = WateringConfig()) -> dict[str, Any]:

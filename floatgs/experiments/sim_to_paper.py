@@ -21,7 +21,8 @@ from floatgs.airframe.realism import load_realism
 from floatgs.control.trajectories import AttitudeSine, bimodal_figure8
 from floatgs.experiments.attitude import attitude_metrics
 from floatgs.experiments.figure8 import figure8_metrics
-from floatgs.experiments.tracking import TrackingLog, fly, rmse, settle
+from floatgs.experiments.tracking import fly, settle
+from floatgs.sim.flight_log import TrackingLog, rmse
 from floatgs.sim.simulation import SimConfig, Simulation
 
 # (metric, label, unit scale, paper value, band the paper controller is calibrated to)

@@ -4,7 +4,6 @@ experiments report."""
 from __future__ import annotations
 
 import gc
-import math
 import sys
 import time
 from collections.abc import Callable, Iterator
@@ -14,12 +13,11 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from floatgs.airframe.params import AirframeParams, flight_airframes
-from floatgs.airframe.power import energy_j, flight_power_w, flight_soc
+from floatgs.airframe.params import flight_airframes
 from floatgs.airframe.realism import load_realism
 from floatgs.control.trajectories import Hold
 from floatgs.records import PackedRows
-from floatgs.sim.flight_log import TrackingLog, log_of, log_rows, pack_tick
+from floatgs.sim.flight_log import TrackingLog, log_of, log_rows, pack_tick, with_power
 from floatgs.sim.simulation import SimConfig, Simulation
 
 
@@ -137,24 +135,6 @@ class TrackingConfig(Protocol):
     def controller(self) -> str: ...  # "full" or "paper"
 
 
-def power_metrics(t_s: np.ndarray, u: np.ndarray, plant: AirframeParams) -> tuple[np.ndarray, dict[str, float]]:
-    """Electrical power per sample of a flight (rotors, servos, avionics) and its mean, energy and the
-    battery's state of charge at the end (from a full pack)."""
-    r = plant.rotors
-    power = flight_power_w(t_s, u, r.radius_m, r.air_density_kg_m3, plant.power)
-    soc = flight_soc(t_s, power, plant.power)
-    return power, {"mean_power_w": float(np.mean(power)) if len(power) else math.nan,
-                   "energy_wh": energy_j(t_s, power) / 3600.0,
-                   "battery_soc_end": float(soc[-1]) if len(soc) else 1.0}
-
-
-def with_power(log: TrackingLog, plant: AirframeParams) -> TrackingLog:
-    """`log` with its power per row and power figures filled in (kept out of `fly`: the battery's state
-    of charge is integrated row by row, which the flight's speed figures must not count)."""
-    log.power_w, log.power = power_metrics(log.t, log.u, plant)
-    return log
-
-
 def run_tracking_experiment(name: str, trajectory: Any, config: TrackingConfig,
                             metrics: Callable[[TrackingLog], dict[str, float]],
                             plot: Callable[[TrackingLog, dict[str, Any], Path], Path]) -> dict[str, Any]:
@@ -183,11 +163,3 @@ def run_tracking_experiment(name: str, trajectory: Any, config: TrackingConfig,
         result["csv"] = str(log.write_csv(out / f"{name}.csv"))
         result["png"] = str(plot(log, result, out / f"{name}.png"))
     return result
-
-
-def rmse(err: np.ndarray) -> float:
-    """sqrt(mean ‖e‖²) over the samples (rows)."""
-    if len(err) == 0:
-        return math.nan
-    e = err.reshape(len(err), -1)
-    return float(np.sqrt(np.mean(np.sum(e * e, axis=1))))

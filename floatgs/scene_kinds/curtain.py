@@ -85,7 +85,7 @@ KIND = SceneKind(
     runner="floatgs.experiments.scene_curtain:run_curtain",
     config="floatgs.experiments.scene_curtain:CurtainConfig",
     plot="floatgs.experiments.scene_plots:plot_curtain",
-    metrics="floatgs.experiments.scene_curtain:curtain_metrics",
+    metrics="floatgs.sim.scenes.curtain:curtain_metrics",
     modes=("fa",), vehicles=("float", "quad", "hex"),
     compare="floatgs.experiments.scene_curtain:compare_curtain",
     bench=BenchCase("curtain", {"station": False}, "mission_sim_s", "mission_flight_wall_s", "mission_flight_cpu_s"),

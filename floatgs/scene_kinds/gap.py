@@ -73,6 +73,6 @@ KIND = SceneKind(
     name="gap", params=GapParams, criteria=GapCriteria, geometry=gap_wall_boxes,
     world="floatgs.sim.scenes.gap:GapWorld",
     runner="floatgs.experiments.scene_gap:run_gap", config="floatgs.experiments.scene_gap:GapConfig",
-    plot="floatgs.experiments.scene_plots:plot_gap", metrics="floatgs.experiments.scene_gap:gap_metrics",
+    plot="floatgs.experiments.scene_plots:plot_gap", metrics="floatgs.sim.scenes.gap:gap_metrics",
     bench=BenchCase("gap", with_setup=True),
 )

@@ -28,5 +28,5 @@ KIND = SceneKind(
     runner="floatgs.experiments.scene_static:run_static",
     config="floatgs.experiments.scene_static:StaticConfig",
     plot="floatgs.experiments.scene_plots:plot_static",
-    metrics="floatgs.experiments.scene_static:static_metrics",
+    metrics="floatgs.sim.scenes.static:static_metrics",
 )

@@ -71,6 +71,6 @@ KIND = SceneKind(
     runner="floatgs.experiments.scene_watering:run_watering",
     config="floatgs.experiments.scene_watering:WateringConfig",
     plot="floatgs.experiments.scene_plots:plot_watering",
-    metrics="floatgs.experiments.scene_watering:watering_metrics",
+    metrics="floatgs.sim.scenes.watering:watering_metrics",
     bench=BenchCase("watering"),
 )

@@ -13,6 +13,8 @@ from typing import Any
 
 import numpy as np
 
+from floatgs.airframe.params import AirframeParams
+from floatgs.airframe.power import energy_j, flight_power_w, flight_soc
 from floatgs.records import PackedRows
 from floatgs.sim.simulation import Simulation
 
@@ -115,3 +117,29 @@ def log_of(rows: PackedRows, n: int | None = None) -> TrackingLog:
     """The `TrackingLog` of the first `n` rows (all by default) of a buffer filled by `pack_tick`."""
     columns: dict[str, Any] = {k: v[:n] for k, v in rows.columns().items()}  # one array per field
     return TrackingLog(**columns)
+
+
+def power_metrics(t_s: np.ndarray, u: np.ndarray, plant: AirframeParams) -> tuple[np.ndarray, dict[str, float]]:
+    """Electrical power per sample of a flight (rotors, servos, avionics) and its mean, energy and the
+    battery's state of charge at the end (from a full pack)."""
+    r = plant.rotors
+    power = flight_power_w(t_s, u, r.radius_m, r.air_density_kg_m3, plant.power)
+    soc = flight_soc(t_s, power, plant.power)
+    return power, {"mean_power_w": float(np.mean(power)) if len(power) else math.nan,
+                   "energy_wh": energy_j(t_s, power) / 3600.0,
+                   "battery_soc_end": float(soc[-1]) if len(soc) else 1.0}
+
+
+def with_power(log: TrackingLog, plant: AirframeParams) -> TrackingLog:
+    """`log` with its power per row and power figures filled in (kept out of `fly`: the battery's state
+    of charge is integrated row by row, which the flight's speed figures must not count)."""
+    log.power_w, log.power = power_metrics(log.t, log.u, plant)
+    return log
+
+
+def rmse(err: np.ndarray) -> float:
+    """sqrt(mean ‖e‖²) over the samples (rows)."""
+    if len(err) == 0:
+        return math.nan
+    e = err.reshape(len(err), -1)
+    return float(np.sqrt(np.mean(np.sum(e * e, axis=1))))

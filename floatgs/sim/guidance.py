@@ -33,6 +33,13 @@ class Guidance:
         filt.set_target((position_m[0], position_m[1], self.home_m[2] + height_m), (0.0, 0.0, yaw_rad))
         return f"taking off to {height_m:g} m"
 
+    def setpoint(self, position_m: tuple, rpy_rad: tuple, filt: Any) -> str:
+        """Fly to a setpoint sent straight to the vehicle (SETPOINT mode): the filter's new target."""
+        self.mode = SETPOINT
+        filt.set_target(tuple(position_m), tuple(rpy_rad))
+        x, y, z = position_m
+        return f"flying to setpoint ({x:.2f}, {y:.2f}, {z:.2f}) m"
+
     def enter(self, mode: str, position_m: tuple, yaw_rad: float, filt: Any) -> str:
         """HOLD / LAND where it is, RETURN above home first, SETPOINT keeps the target."""
         self.mode = mode

@@ -283,8 +283,9 @@ class SimulatedVehicle:
             self._guide(kind, arg)
         elif kind == "setpoint":
             self.mission = None
-            self.guidance.mode = SETPOINT
-            self.filter.set_target(arg.position_m, arg.attitude_rpy_rad)
+            text = self.guidance.setpoint(arg.position_m, arg.attitude_rpy_rad, self.filter)
+            if sim.armed:  # disarmed it stays "disarmed" (arming holds where the drone is)
+                self.status_text = text
         elif kind == "mission":
             traj, name = arg
             start = traj.sample(0.0)

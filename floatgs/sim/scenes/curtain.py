@@ -38,11 +38,13 @@ import numpy as np
 import pybullet as p
 
 from floatgs.airframe.geometry import near_hull
+from floatgs.airframe.params import AirframeParams
 from floatgs.airframe.wake import Jet, jet_velocity, normal_drag
 from floatgs.constants import GRAVITY_M_S2
 from floatgs.control.waypoints import WaypointPath
 from floatgs.scene import SceneSpec
 from floatgs.sim.drone_body import create_drone_body
+from floatgs.sim.flight_log import TrackingLog, with_power
 from floatgs.sim.scenes.base import SceneWorld, add_static_geometry, float_jets
 
 MIN_FORCE_N = 1e-6
@@ -326,3 +328,23 @@ class CurtainWorld(SceneWorld):
     def deflection_m(self) -> float:
         """Largest node displacement along the curtain normal from the rest grid."""
         return float(np.max(np.abs(self.positions[:, 0] - self.rest[:, 0])))
+
+
+def curtain_metrics(spec: SceneSpec, log: TrackingLog, world: CurtainWorld, plant: AirframeParams,
+                    mode: str) -> dict[str, Any]:
+    """The curtain mission's figures and its pass / fail from the flight's log and the cloth's world:
+    `passed` when the cloth was pulled at least `min_pull_m` out of its plane (mean of the hooked
+    nodes) and, if the criteria require it, hooked. `cloth_contacts` counts the hull's touches of the
+    cloth (free nodes within its margin, summed over cloth steps), `in_workspace` whether the drone
+    stayed in the scene's workspace (2 cm slack). (`mode` does not change the verdict.)"""
+    ws_lo, ws_hi = np.asarray(spec.workspace_min_m), np.asarray(spec.workspace_max_m)
+    crit = spec.criteria
+    out: dict[str, Any] = {
+        "hooked": bool(world.hooked), "hooked_nodes": int(len(world.hooked_nodes)), "pull_m": float(world.pull_m),
+        "cloth_contacts": int(world.cloth_contacts),
+        "in_workspace": bool(np.all((log.p >= ws_lo - 0.02) & (log.p <= ws_hi + 0.02))),
+        "max_tilt_deg": float(np.max(log.tilt_deg)),
+        **with_power(log, plant).power,
+    }
+    out["passed"] = bool(out["pull_m"] >= crit.min_pull_m and (out["hooked"] or not crit.require_hooked))
+    return out

@@ -22,9 +22,11 @@ from typing import Any
 import numpy as np
 import pybullet as p
 
+from floatgs.airframe.params import AirframeParams
 from floatgs.airframe.wake import jet_velocity, sphere_drag_accel
 from floatgs.constants import GRAVITY_M_S2, WATER_DENSITY_KG_M3
 from floatgs.scene import Cylinder, SceneSpec
+from floatgs.sim.flight_log import TrackingLog, rmse, with_power
 from floatgs.sim.scenes.base import SceneWorld, add_static_geometry, float_jets
 
 G_WORLD_M_S2 = np.array([0.0, 0.0, -GRAVITY_M_S2])
@@ -163,3 +165,30 @@ class WateringWorld(SceneWorld):
 
     def snapshot(self) -> dict[str, np.ndarray]:
         return {"water_drops": self.pos.copy()}
+
+
+def watering_metrics(spec: SceneSpec, log: TrackingLog, world: WateringWorld, plant: AirframeParams,
+                     mode: str) -> dict[str, Any]:
+    """The watering mission's figures and its pass / fail from the flight's log (its `extra` column the
+    spout's flow, kg/s) and the world's water: `passed` when some water was poured, at least
+    `min_in_pot_fraction` of what landed is in the pot, and the position error's RMSE while pouring
+    is at most `max_pos_err_rmse_m`. (`mode` does not change the verdict.)"""
+    pouring = log.extra > 0.0
+    crit = spec.criteria
+    out: dict[str, Any] = {
+        "poured_kg": float(world.poured_kg),
+        "landed_kg": float(world.landed_kg),
+        "in_pot_fraction": float(world.in_pot_fraction),
+        "pos_err_rmse_m": rmse(log.pos_error[pouring]),
+        "pos_err_max_pour_m": float(np.max(np.linalg.norm(log.pos_error[pouring], axis=1))) if pouring.any()
+        else float("nan"),
+        "pour_s": float(pouring.sum() * world.sim.control_dt),
+        "pot_contacts": int(world.pot_contacts),
+        "mass_start_kg": float(world.dry_mass_kg + spec.params.water_kg),
+        "mass_end_kg": float(world.dry_mass_kg + world.water_kg),
+        "drops_in_flight_end": int(len(world.pos)),
+        **with_power(log, plant).power,
+    }
+    out["passed"] = bool(out["in_pot_fraction"] >= crit.min_in_pot_fraction
+                         and out["pos_err_rmse_m"] <= crit.max_pos_err_rmse_m and out["poured_kg"] > 0)
+    return out
