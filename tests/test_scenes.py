@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 
 import numpy as np
+import pybullet as p
 import pytest
 
 from floatgs.cli import main
@@ -200,3 +201,35 @@ def test_the_curtain_lets_go_when_the_hooks_release():
             world.close()
     assert drone_x < spec.params.plane_x_m - 0.25 and tips_x.max() < spec.params.plane_x_m - 0.1  # backed off
     assert nodes_x.min() > spec.params.plane_x_m - 0.03, nodes_x  # the cloth hangs back in its plane
+
+
+def test_curtain_missions_flown_again_in_one_world_do_not_pile_up_hook_tips():
+    """Three missions in one world, each from a reset (as the live mission starts): the cloth's world
+    holds the same bodies after each (the cloth, the proxy and this mission's tips; the old tips go
+    with the old cloth) and every mission pulls the fresh cloth as far as its criterion asks."""
+    from floatgs.control.waypoints import WaypointPath
+    from floatgs.experiments.tracking import fly
+    from floatgs.sim.scenes.curtain import CurtainWorld
+    from floatgs.sim.simulation import Simulation
+
+    spec = load_scene("curtain")
+    path = WaypointPath(spec.waypoints)
+    with Simulation(start_position=spec.start_position_m) as sim:
+        world = CurtainWorld(sim, spec)
+        try:
+            at_rest = p.getNumBodies(physicsClientId=world.cc)
+            after, pulls = [], []
+            for _ in range(3):
+                sim.reset(spec.start_position_m)
+                world.reset()
+                assert p.getNumBodies(physicsClientId=world.cc) == at_rest
+                assert world.deflection_m() == 0.0 and not world.hooked and world.pull_m == 0.0
+                fly(sim, path, world=world)
+                assert world.hooked and not world.anchors
+                after.append(p.getNumBodies(physicsClientId=world.cc))
+                pulls.append(world.pull_m)
+        finally:
+            world.close()
+    assert after == [at_rest + len(spec.params.hooks_body_m)] * 3
+    assert min(pulls) >= spec.criteria.min_pull_m, pulls
+    assert max(pulls) - min(pulls) < 0.01, pulls  # each mission meets the same cloth

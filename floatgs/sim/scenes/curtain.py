@@ -13,7 +13,9 @@ rotor wake as drag on every cloth node.
   `createSoftBodyAnchor`, the pivot given in the tip's frame where the node is; "release" removes the
   fixed constraints. (The classic world cannot remove a soft-body anchor: `removeConstraint` drops
   its id but the node stays held, so anchoring the nodes to the proxy itself would never let go. The
-  released tips stay in the cloth, 2 g each.) Engagement is by distance on `getMeshData` (soft
+  released tips stay in the cloth, 2 g each, until the world is reset: a reset (every scene mission
+  starts with one, as a headless run starts from a fresh world) removes the cloth and its tips and
+  loads a fresh cloth, so missions flown again do not pile tips up.) Engagement is by distance on `getMeshData` (soft
   bodies report no contact points).
 - Contact: soft bodies report no contact points either, so a touch of the cloth by the hull is
   found by distance too: `CONTACT_CHECK_HZ` times a second, right after a cloth step, the nodes (not
@@ -129,7 +131,32 @@ class CurtainWorld(SceneWorld):
         p.setPhysicsEngineParameter(numSolverIterations=CLOTH_SOLVER_ITERATIONS, physicsClientId=cc)
         self.mass = sim.plant.body.mass_kg
         self.inertia = sim.plant.body.inertia_kg_m2
-        rest, self.faces = cloth_grid(c)
+        self._rest_grid, self.faces = cloth_grid(c)
+        self.tips: list[int] = []  # the hook tips' bodies in the cloth (engaged or released)
+        self._load_cloth()
+        self.areas = node_areas(c)
+        self.color_rgb = np.asarray(c.cloth_color_rgb, dtype=float)
+        self.rho = sim.plant.rotors.air_density_kg_m3
+        self.wake_on = wake
+        self.jets: list[Jet] = []
+        self.jets_override: Callable[[Any], list[Jet]] | None = None
+        self.anchors: list[int] = []  # the hooks' fixed constraints to the drone, while engaged
+        self.hooked_nodes: np.ndarray = np.zeros(0, dtype=np.int64)
+        self.hooked = False
+        self.pull_m = 0.0
+        self.cloth_contacts = 0  # free cloth nodes within CLOTH_MARGIN_M of the hull, summed over the checks
+        self.contact_every = self.every * max(1, int(round(1.0 / (CONTACT_CHECK_HZ * self.every * sim.control_dt))))
+        b = sim.plant.body  # the hull's circumscribed sphere, grown by the margin
+        self._reach2_m2 = (float(np.hypot(0.5 * b.hull_diameter_m, 0.5 * b.hull_height_m)) + CLOTH_MARGIN_M) ** 2
+        self._hook_rest = np.zeros((0, 3))
+        self.force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)  # cloth on the drone, world
+        self.torque_nm: tuple[float, float, float] = (0.0, 0.0, 0.0)  # body frame
+        sim.physics_hooks.append(self._shared_step if self.shared else self._apply_coupling)
+
+    def _load_cloth(self) -> None:
+        """A fresh cloth at rest, its top row anchored to the rail."""
+        c, cc = self.c, self.cc
+        rest = self._rest_grid
         fd, path = tempfile.mkstemp(suffix=".obj", prefix="floatgs_cloth_")
         with os.fdopen(fd, "w") as fh:  # vertices relative to the top-left node (the base position)
             for v in rest - rest[0]:
@@ -147,31 +174,13 @@ class CurtainWorld(SceneWorld):
         self.n_nodes = len(self.rest)
         if self.n_nodes != c.nodes_y * c.nodes_z:
             raise RuntimeError(f"cloth: PyBullet made {self.n_nodes} nodes, expected {c.nodes_y * c.nodes_z}")
-        if self.shared and getattr(sim, "ground_body", None) is not None:
+        if self.shared and getattr(self.sim, "ground_body", None) is not None:
             # Bullet's soft-rigid margin against the floor 10 cm below the hem crumples its corners
-            p.setCollisionFilterPair(self.cloth, sim.ground_body, -1, -1, 0, physicsClientId=cc)
+            p.setCollisionFilterPair(self.cloth, self.sim.ground_body, -1, -1, 0, physicsClientId=cc)
         for k in range(c.nodes_y):  # the top row hangs on the rail
             p.createSoftBodyAnchor(self.cloth, k, -1, -1, physicsClientId=cc)
-        self.areas = node_areas(c)
-        self.color_rgb = np.asarray(c.cloth_color_rgb, dtype=float)
-        self.rho = sim.plant.rotors.air_density_kg_m3
-        self.wake_on = wake
-        self.jets: list[Jet] = []
-        self.jets_override: Callable[[Any], list[Jet]] | None = None
         self.positions = self.rest.copy()
-        self.anchors: list[int] = []  # the hooks' fixed constraints to the drone, while engaged
-        self.hooked_nodes: np.ndarray = np.zeros(0, dtype=np.int64)
-        self.hooked = False
-        self.pull_m = 0.0
-        self.cloth_contacts = 0  # free cloth nodes within CLOTH_MARGIN_M of the hull, summed over the checks
-        self.contact_every = self.every * max(1, int(round(1.0 / (CONTACT_CHECK_HZ * self.every * sim.control_dt))))
-        b = sim.plant.body  # the hull's circumscribed sphere, grown by the margin
-        self._reach2_m2 = (float(np.hypot(0.5 * b.hull_diameter_m, 0.5 * b.hull_height_m)) + CLOTH_MARGIN_M) ** 2
-        self._hook_rest = np.zeros((0, 3))
-        self.force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)  # cloth on the drone, world
-        self.torque_nm: tuple[float, float, float] = (0.0, 0.0, 0.0)  # body frame
         self._prev = self.rest.copy()
-        sim.physics_hooks.append(self._shared_step if self.shared else self._apply_coupling)
 
     def close(self) -> None:
         if self.cc is not None and not self.shared:
@@ -296,6 +305,7 @@ class CurtainWorld(SceneWorld):
                 continue
             hook = p.createMultiBody(HOOK_MASS_KG, -1, basePosition=tip.tolist(), baseOrientation=orn,
                                      useMaximalCoordinates=True, physicsClientId=cid)
+            self.tips.append(hook)
             self.anchors.append(p.createConstraint(self.proxy, -1, hook, -1, p.JOINT_FIXED, (0.0, 0.0, 0.0),
                                                    parentFramePosition=tip_body_m,
                                                    childFramePosition=(0.0, 0.0, 0.0), physicsClientId=cid))
@@ -321,9 +331,25 @@ class CurtainWorld(SceneWorld):
         return {"cloth_vertices": self.positions.copy(), "cloth_faces": self.faces, "cloth_color_rgb": self.color_rgb}
 
     def reset(self) -> None:
+        """A fresh start (a mission leaving its start point, the vehicle's Reset): the hooks let go
+        and, if they ever took the cloth, the cloth is loaded anew, its tips removed with it."""
         self.release(self.sim)
         self.hooked, self.pull_m, self.cloth_contacts = False, 0.0, 0
-        # the cloth itself keeps its state (PyBullet cannot reset soft-body nodes in place)
+        self.hooked_nodes = np.zeros(0, dtype=np.int64)
+        self._hook_rest = np.zeros((0, 3))
+        if self.tips:
+            self._renew_cloth()
+
+    def _renew_cloth(self) -> None:
+        """Remove the cloth, then the hook tips anchored in it (in this order: a soft-body anchor cannot
+        be removed, and a tip removed first would leave its nodes anchored to a deleted body), and load
+        a fresh cloth. (PyBullet cannot reset a soft body's nodes in place.)"""
+        p.removeBody(self.cloth, physicsClientId=self.cc)
+        for tip in self.tips:
+            p.removeBody(tip, physicsClientId=self.cc)
+        self.tips = []
+        self._load_cloth()
+        self.force_n, self.torque_nm = (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)
 
     def deflection_m(self) -> float:
         """Largest node displacement along the curtain normal from the rest grid."""
