@@ -20,9 +20,9 @@ rotor wake as drag on every cloth node.
   hooked: the hooks' grasp is meant) within `CLOTH_MARGIN_M` (the cloth's collision margin) of the
   hull (`near_hull`) are counted (at every cloth step the check would cost ≈ 7 % of the curtain's
   simulation time; a touch lasts longer than 20 ms).
-- Wake: once per control tick the jets are computed from the drone (FLOAT's deflected jet, or a
-  replacement `jets_override`: the tilted quadrotor / hexarotor of the comparison); at every cloth
-  step each node gets F_i = ½ρ Cd A_i (u_rel·n_i)|u_rel·n_i| n_i with u_rel = u_wake − v_node, n_i
+- Wake: before every cloth step (in the shared world, every control tick) the jets are computed from
+  the drone (FLOAT's deflected jet, or a replacement `jets_override`: the tilted quadrotor / hexarotor
+  of the comparison), and each node gets F_i = ½ρ Cd A_i (u_rel·n_i)|u_rel·n_i| n_i with u_rel = u_wake − v_node, n_i
   the local cloth normal and A_i the node's share of the cloth area. Forces below 1 µN (a 5000th of
   a node's weight) are not sent to PyBullet; each call costs ≈ 1 µs.
 """
@@ -234,10 +234,7 @@ class CurtainWorld(SceneWorld):
         self.positions = self._mesh()
 
     def update(self, sim: Any, mission: Any, t_mission: float | None) -> None:
-        """Once per control tick: mission hooks, the wake's jets, then one cloth step."""
-        if self.wake_on:
-            self.jets = self.jets_override(sim) if self.jets_override is not None else (
-                float_jets(sim) if sim.armed else [])
+        """Once per control tick: mission hooks, then, when the cloth steps, the wake's jets and the step."""
         if isinstance(mission, WaypointPath) and t_mission is not None:  # a scene mission: its hook events
             want = mission.active(t_mission, "engage", "release")
             if want and not self.anchors:
@@ -245,7 +242,11 @@ class CurtainWorld(SceneWorld):
             elif not want and self.anchors:
                 self.release(sim)
         self._tick += 1
-        if not self.shared and self._tick % self.every == 0:
+        step_cloth = not self.shared and self._tick % self.every == 0
+        if self.wake_on and (self.shared or step_cloth):  # the jets are read by the drag only
+            self.jets = self.jets_override(sim) if self.jets_override is not None else (
+                float_jets(sim) if sim.armed else [])
+        if step_cloth:
             self._step_cloth(sim)
         if self._tick % self.contact_every == 0:
             self.cloth_contacts += self.hull_touches(sim)
