@@ -86,8 +86,8 @@ class HardwareMocap:
         self.tick = 0
 
 
-def imu_error_rows(rng: np.random.Generator, gyro_bias: Vec3, walk_per_tick: float, gyro_sigma: float,
-                   accel_bias: Vec3, accel_sigma: float, block: int = 4096) -> Callable[[], list[float]]:
+def imu_error_rows(rng: np.random.Generator, gyro_bias: tuple[float, ...], walk_per_tick: float, gyro_sigma: float,
+                   accel_bias: tuple[float, ...], accel_sigma: float, block: int = 4096) -> Callable[[], list[float]]:
     """A function returning each tick's sensor errors, drawn ahead in blocks of `block` ticks:
     (gyro bias b_n + σ_g n, accelerometer bias + σ_a n'), six plain floats, with the gyro bias a random
     walk b_n = b_{n−1} + σ_w √dt n'' summed over the block at once (np.cumsum)."""
