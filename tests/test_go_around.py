@@ -37,9 +37,9 @@ def test_go_to_past_the_pillar_flies_round_it_without_contact():
         vehicle.arm()
         wait_until(lambda: vehicle.state().armed, 10.0, "armed")
         start, goal = (0.2, -0.1, 0.9), (0.8, -0.1, 0.9)
-        station.panels.command_setpoint(None, start, (0.0, 0.0, 0.0), None)
+        station.panels.setpoint.command_setpoint(None, start, (0.0, 0.0, 0.0), None)
         wait_until(lambda: math.dist(vehicle.state().position_m, start) < 0.03, 60.0, "at the start")
-        station.panels.command_setpoint(None, goal, (0.0, 0.0, 0.0), None)  # straight: through the pillar
+        station.panels.setpoint.command_setpoint(None, goal, (0.0, 0.0, 0.0), None)  # straight: through the pillar
         assert station.missions.running(station.caps) == "go around"
         closest = [math.inf]
 

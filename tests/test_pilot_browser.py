@@ -50,7 +50,8 @@ def test_take_off_asks_arms_and_climbs_then_land_disarms(page, station):
     # 0.8 m above the floor where it stood: the CoM its standing height higher
     target = station.standing_height_m + 0.8
     wait_until(lambda: abs(station.vehicle.state().position_m[2] - target) < 0.03, 20.0, "the drone at 0.8 m")
-    assert station.panels.last_setpoint.position_m[2] == pytest.approx(target)  # the sliders show where it goes
+    # the sliders show where it goes
+    assert station.panels.setpoint.last_setpoint.position_m[2] == pytest.approx(target)
     page.locator(".fgs-state-bar", has_text="ARMED").first.wait_for(timeout=5000)
     page.get_by_role("button", name="Land", exact=True).click()
     wait_until(lambda: not station.vehicle.state().armed, 30.0, "landed and disarmed")
@@ -70,7 +71,7 @@ def test_emergency_stop_says_what_it_does_and_disarms_after_confirmation(page, s
 
 def test_one_toast_per_cause(page, station):
     airborne(page, station)
-    roll = _slider(page, station.panels.att[0])
+    roll = _slider(page, station.panels.setpoint.att[0])
     for _ in range(4):  # drag past the tilt limit again and again
         roll.focus()
         page.keyboard.press("End")
@@ -85,7 +86,7 @@ def test_one_toast_per_cause(page, station):
 
 def test_ua_to_fa_starts_level(page, station):
     airborne(page, station)
-    roll = _slider(page, station.panels.att[0])
+    roll = _slider(page, station.panels.setpoint.att[0])
     roll.focus()
     page.keyboard.press("End")  # rolled as far as the servos hold
     wait_until(lambda: math.degrees(station.vehicle.state().rpy_rad[0]) > 10.0, 10.0, "rolled")
@@ -94,7 +95,7 @@ def test_ua_to_fa_starts_level(page, station):
     page.get_by_role("button", name="Fully-actuated", exact=True).click()
     wait_until(lambda: station.vehicle.state().mode == FlightMode.FULLY_ACTUATED, 10.0, "FA")
     time.sleep(2.0)
-    assert station.panels.att[0].value == 0.0
+    assert station.panels.setpoint.att[0].value == 0.0
     assert abs(math.degrees(station.vehicle.state().rpy_rad[0])) < 2.0  # level, not the roll kept in the slider
 
 

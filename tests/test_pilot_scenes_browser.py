@@ -34,7 +34,7 @@ def _take_off(page, station) -> None:
 
 def test_go_to_through_the_wall_is_refused(page, station):
     _take_off(page, station)
-    before = station.panels.last_setpoint
+    before = station.panels.setpoint.last_setpoint
     box = page.locator("input.mantine-TextInput-input").filter(visible=True).last
     box.fill("1.2, 0, 1")
     box.press("Enter")
@@ -43,7 +43,7 @@ def test_go_to_through_the_wall_is_refused(page, station):
     page.get_by_role("button", name="Go", exact=True).click()
     page.get_by_text("Setpoint refused").first.wait_for(timeout=10000)
     page.get_by_text("wall").first.wait_for(timeout=5000)
-    assert station.panels.last_setpoint == before  # nothing was sent
+    assert station.panels.setpoint.last_setpoint == before  # nothing was sent
     time.sleep(1.0)
     assert station.vehicle.state().position_m[0] < -0.5  # still on its side of the wall
 

@@ -89,9 +89,9 @@ def test_position_slider_flies_the_drone_there(page, station):
     z_slider.focus()
     for _ in range(60):  # +0.60 m in 0.01 m steps; the browser sends at most one change per 50 ms
         page.keyboard.press("ArrowRight")
-    wait_until(lambda: station.panels.last_setpoint.position_m[2] == pytest.approx(
+    wait_until(lambda: station.panels.setpoint.last_setpoint.position_m[2] == pytest.approx(
         station.standing_height_m + 0.60, abs=0.02), 30.0, "the z setpoint 0.60 m above the floor")
-    target = station.panels.last_setpoint.position_m[2]
+    target = station.panels.setpoint.last_setpoint.position_m[2]
     wait_until(lambda: abs(station.vehicle.state().position_m[2] - target) < 0.03, 60.0, "the drone at the z setpoint")
     pose = drone_pose(page)  # and the browser shows it there
     assert pose["position"][2] == pytest.approx(target, abs=0.05)
@@ -117,7 +117,7 @@ def test_infeasible_tilt_is_clamped_and_user_told(page, station):
     page.keyboard.press("End")  # the slider's maximum is beyond what the servos hold
     page.get_by_text("Setpoint clamped").first.wait_for(timeout=UI_TIMEOUT_MS)
     limit = station.tilt.max_tilt_rad(0.0)
-    sent = station.panels.last_setpoint.attitude_rpy_rad[0]
+    sent = station.panels.setpoint.last_setpoint.attitude_rpy_rad[0]
     assert sent == pytest.approx(limit, abs=math.radians(0.3))
 
 
@@ -125,18 +125,18 @@ def test_bad_typed_input_is_refused_or_clamped(page, station):
     arm_in_page(page, station)
     box = page.locator("input.mantine-TextInput-input").filter(visible=True).last  # "Go to x, y, z"
     assert box.input_value() == station.panels.fields.of(station.ownership.holder).goto.value
-    before = station.panels.last_setpoint
+    before = station.panels.setpoint.last_setpoint
     box.fill("nan, 0, 1")
     page.get_by_role("button", name="Go", exact=True).click()
     page.get_by_text("must be finite").first.wait_for(timeout=UI_TIMEOUT_MS)
-    assert station.panels.last_setpoint == before  # nothing was sent
+    assert station.panels.setpoint.last_setpoint == before  # nothing was sent
     box.fill("0, 0, 99")
     page.get_by_role("button", name="Go", exact=True).click()
     page.get_by_text("z clamped to the workspace").first.wait_for(timeout=UI_TIMEOUT_MS)
-    assert station.panels.last_setpoint.position_m[2] == station.workspace.max_m[2]
+    assert station.panels.setpoint.last_setpoint.position_m[2] == station.workspace.max_m[2]
     box.fill("0, 0, 0.8")
     page.get_by_role("button", name="Go", exact=True).click()
-    wait_until(lambda: station.panels.last_setpoint.position_m[2] == pytest.approx(0.8), what="setpoint 0.8")
+    wait_until(lambda: station.panels.setpoint.last_setpoint.position_m[2] == pytest.approx(0.8), what="setpoint 0.8")
     assert all(math.isfinite(v) for v in station.vehicle.state().position_m)
 
 
@@ -182,11 +182,11 @@ def test_second_page_cannot_command(page, station, browser):
         other.get_by_text("Command refused").first.wait_for(timeout=UI_TIMEOUT_MS)
         time.sleep(0.3)
         assert station.vehicle.state().mode == mode_before
-        z_before = station.panels.last_setpoint.position_m[2]
+        z_before = station.panels.setpoint.last_setpoint.position_m[2]
         slider(other, station, "z").focus()
         other.keyboard.press("ArrowRight")
         time.sleep(0.5)
-        assert station.panels.last_setpoint.position_m[2] == z_before
+        assert station.panels.setpoint.last_setpoint.position_m[2] == z_before
         # Asking for control asks the holder, who may keep it ...
         other.get_by_role("button", name="Take control").click()
         page.get_by_role("button", name="Keep control").click()
@@ -283,4 +283,4 @@ def test_scene_selector_builds_a_new_simulated_vehicle(page, station):
     page.get_by_text("Inclined gap").first.wait_for(timeout=UI_TIMEOUT_MS)
     assert page.evaluate("() => Object.keys(window.__viserMutable.nodePoseData)"
                          ".some(n => n.startsWith('/world/scene/'))")
-    assert station.panels.pos[0].min == station.workspace.min_m[0]
+    assert station.panels.setpoint.pos[0].min == station.workspace.min_m[0]

@@ -123,7 +123,7 @@ def test_the_tilt_note_is_the_vehicles_own_limit(tilt):
     from floatgs.airframe.realism import load_realism
     from floatgs.sim.simulation import SimConfig
     from floatgs.sim.vehicle import SimulatedVehicle
-    from floatgs.ui.panels import tilt_note
+    from floatgs.ui.setpoint_panel import tilt_note
     from floatgs.vehicle import Capabilities
 
     airframe = load_airframe()

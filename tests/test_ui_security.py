@@ -195,7 +195,7 @@ def test_only_value_may_change_even_for_the_holder(station, pilot, updates):
 ])
 def test_out_of_range_or_mistyped_values_are_dropped(station, pilot, widget, value):
     panels = station.panels
-    handle = {"z": panels.pos[2], "scene": panels.mission_panel.scene, "arm": panels.arm,
+    handle = {"z": panels.setpoint.pos[2], "scene": panels.mission_panel.scene, "arm": panels.arm,
               "trails": panels.mission_panel.trails}[widget]
     before = handle.value
     n = len(station.filter.dropped)

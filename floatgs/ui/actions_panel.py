@@ -61,7 +61,7 @@ class ActionsPanel:
             self.hold(event.client)
 
     def hold(self, client: Any) -> None:
-        self.panels.sync_sliders_to_vehicle(hold=True)
+        self.panels.setpoint.sync_sliders_to_vehicle(hold=True)
         notify(client, "Holding", "Mission stopped; holding the current position and yaw.",
                                   "blue")
 
@@ -117,7 +117,7 @@ class ActionsPanel:
             state = st.vehicle.state()
             x, y, _ = state.position_m
             z = st.standing_height_m + height
-            self.panels.set_sliders(Setpoint((x, y, z), (0.0, 0.0, state.rpy_rad[2])))
+            self.panels.setpoint.set_sliders(Setpoint((x, y, z), (0.0, 0.0, state.rpy_rad[2])))
         notify(client, "Take off" if result.accepted else "Take off refused",
                                   result.message, "green" if result.accepted else "red")
 

@@ -259,7 +259,7 @@ class GroundStation:
             log.exception("closing the previous vehicle failed")
         self.panels.mission_panel.paused = False
         self.panels.show_source()
-        self.panels.tilt_changed()
+        self.panels.setpoint.tilt_changed()
         self.clear_views()
         self.pilot.vehicle_changed()
         return_freed_memory()

@@ -88,7 +88,7 @@ class MissionPanel:
                    "green" if result.accepted else "red")
         elif which == "Stop":
             st.missions.stop(caps)
-            self.panels.sync_sliders_to_vehicle(hold=False)
+            self.panels.setpoint.sync_sliders_to_vehicle(hold=False)
             notify(client, "Mission", "Stopped: holding here.", "blue", 3)
         elif which in ("Pause", "Resume"):
             self.set_paused(client, which == "Pause")
@@ -105,7 +105,7 @@ class MissionPanel:
             caps.reset.reset((sx, sy, st.standing_height_m))  # on the floor: the simulated drone disarms
             st.clear_views()
             time.sleep(0.05)  # let the loop apply it before the sliders read the pose
-            self.panels.sync_sliders_to_vehicle(hold=False)
+            self.panels.setpoint.sync_sliders_to_vehicle(hold=False)
             notify(client, "Reset", "The drone is back on the floor at the scene's start, disarmed.", "blue",
                    4)
 

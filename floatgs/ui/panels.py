@@ -1,15 +1,16 @@
-"""The control panel: status, control ownership, vehicle source, arming, mode and setpoint sliders.
+"""The control panel: status, control ownership, vehicle source, arming and mode; it builds the
+other folders (`ActionsPanel`, `SetpointPanel`, `MissionPanel`, ...) and the plot drawer.
 
 Every callback goes through `guard`: a programmatic change (no client) is ignored, a client that
 does not hold control is refused with a notification (and shared widgets snap back), and an
 exception becomes a red notification while the loop goes on. Callbacks only call `Vehicle`
-methods (which enqueue). Missions, scenes, recording and view options: `floatgs.ui.mission_panel`.
+methods (which enqueue). Setpoints: `floatgs.ui.setpoint_panel`; missions, scenes, recording and view
+options: `floatgs.ui.mission_panel`.
 """
 
 from __future__ import annotations
 
 import logging
-import math
 import threading
 import time
 from collections.abc import Callable
@@ -18,14 +19,12 @@ from typing import TYPE_CHECKING, Any
 
 import viser
 
-from floatgs.control.so3 import quat_to_rpy
 from floatgs.scene import EMPTY_SCENE
 from floatgs.ui.actions_panel import ActionsPanel
 from floatgs.ui.client_fields import ClientFields
 from floatgs.ui.confirm import armed_switch_text, ask
 from floatgs.ui.handover import HandoverUI
 from floatgs.ui.help_panel import HelpPanel
-from floatgs.ui.limits import TiltLimiter, parse_vector
 from floatgs.ui.link_panel import LinkPanel
 from floatgs.ui.mission_panel import MissionPanel
 from floatgs.ui.notifier import notify
@@ -33,13 +32,12 @@ from floatgs.ui.params_panel import ParamsPanel
 from floatgs.ui.plots import LivePlots
 from floatgs.ui.replay import REPLAY, ReplayPanel
 from floatgs.ui.security import Role
+from floatgs.ui.setpoint_panel import UA_HINT, SetpointPanel
 from floatgs.ui.text import inert, plain
 from floatgs.ui.viser_shim import set_value
-from floatgs.ui.workspace_fit import detour, detour_path, straight_path_problem
-from floatgs.vehicle import ControlModes, FlightMode, Setpoint
+from floatgs.vehicle import ControlModes, FlightMode
 
 if TYPE_CHECKING:
-    from floatgs.airframe.params import AirframeParams
     from floatgs.ui.app import GroundStation
 
 log = logging.getLogger("floatgs.ui")
@@ -49,7 +47,6 @@ SOURCES = ("Simulation", "MAVLink")  # the Source dropdown's choices; "Replay: F
 ACTIVE = "✓ "  # marks the active option of a button group (Arm / Disarm, FA / UA)
 MAIN_PANEL_PX, PLOT_PANEL_PX = 340, 400
 NO_FLOAT_HINT = "FA / UA: no FLOAT controller reports on this link (it is a FLOAT command, not an autopilot mode)."
-UA_HINT = "Underactuated: roll and pitch follow from the thrust direction, so their sliders are off."
 
 
 def link_status_text(status: dict) -> str:
@@ -61,28 +58,14 @@ def link_status_text(status: dict) -> str:
             f"{plain(status.get('autopilot', '') or 'no autopilot')} {plain(status.get('message', ''))}")
 
 
-def tilt_note(tilt: TiltLimiter, airframe: AirframeParams) -> str:
-    """The setpoint panel's note: the tilt `tilt` lets the servos hold, and why it is less than the
-    airframe's when the vehicle's servo range is cut (a realism profile's vane stall)."""
-    lim = math.degrees(tilt.max_tilt_rad(0.0))
-    diag = math.degrees(tilt.max_tilt_rad(math.pi / 4))
-    servo, full = tilt.params.surfaces.servo_limit_deg, airframe.surfaces.servo_limit_deg
-    why = (f"servo range held to {servo:.0f}° of the airframe's {full:.0f}°, below the vanes' stall"
-           if servo < full - 1e-9 else "the airframe's allocation")
-    return (f"Tilt the servos can hold: {lim:.1f}° in roll or pitch, {diag:.1f}° along a diagonal "
-            f"(this vehicle: {why}; 20 % reserve). Beyond that the value is clamped.")
-
-
 class Panels:
     """Builds the GUI of one `GroundStation` (server-scoped, shared by all browsers)."""
 
     def __init__(self, station: GroundStation) -> None:
         self.station = station
-        self.last_setpoint: Setpoint | None = None
         gui = station.server.gui
         self.gui = gui
         self.control_labels: dict[int, Any] = {}
-        self.setpoint_lock = threading.Lock()
         # Commands and a client's leaving are serialised: a command that was allowed has finished (and
         # a leaving holder's mission is then stopped) or it is refused because the holder has left.
         self.command_lock = threading.RLock()
@@ -108,18 +91,9 @@ class Panels:
                                              hint="Switchable in flight; the switch is blended over ~1 s.")
             self.mode_hint = gui.add_markdown("", visible=False)
             self.mode_hint.content = UA_HINT
-        setpoint_folder = gui.add_folder("Setpoint", order=4)
-        with setpoint_folder:
-            lo, hi = station.workspace.min_m, station.workspace.max_m
-            self.pos = [gui.add_slider(f"{a} (m)", lo[i], hi[i], 0.01, min(max(0.0, lo[i]), hi[i]))
-                        for i, a in enumerate("xyz")]
-            lim = math.degrees(station.tilt.max_tilt_rad(0.0))
-            self.att = [gui.add_slider(f"{a} (deg)", -r, r, 0.5, 0.0)
-                        for a, r in (("roll", round(lim + 5)), ("pitch", round(lim + 5)), ("yaw", 180))]
-            self.tilt_note = gui.add_markdown(tilt_note(station.tilt, station.params))
-            self.setpoint_buttons = gui.add_button_group("Setpoint", ("Go", "Hold here"))
+        self.setpoint = SetpointPanel(self, order=4)
         self.fields = ClientFields(vehicle_folder, self.source.order + 0.3,
-                                   setpoint_folder, self.setpoint_buttons.order - 0.5)
+                                   self.setpoint.folder, self.setpoint.buttons.order - 0.5)
         self.mission_panel = MissionPanel(self)
         self.replay_panel = ReplayPanel(self)
         self.link_panel = LinkPanel(self, order=2.5)
@@ -139,9 +113,6 @@ class Panels:
         self.connect.on_click(self.guard(self._on_connect))
         self.arm.on_click(self.guard(self._on_arm))
         self.mode.on_click(self.guard(self._on_mode))
-        for s in (*self.pos, *self.att):
-            s.on_update(self.guard(self._on_slider, revert=self.sync_sliders))
-        self.setpoint_buttons.on_click(self.guard(self._on_setpoint_button))
         self.shown_mode: FlightMode | None = None
 
     # -- plumbing --------------------------------------------------------------------------------
@@ -322,7 +293,7 @@ class Panels:
                 log.warning("arm by client %s cancelled: it no longer holds control", ev.client_id)
                 return
             if arming and result.accepted:
-                self.sync_sliders_to_vehicle(hold=True)
+                self.setpoint.sync_sliders_to_vehicle(hold=True)
             title = ("Armed" if arming else "Disarmed") if result.accepted else \
                 ("Arm refused" if arming else "Disarm refused")
             notify(ev.client, title, result.message, "green" if result.accepted else "red")
@@ -342,14 +313,8 @@ class Panels:
         self.station.pilot.watch.expect_mode(mode, time.monotonic())
         result = vehicle.set_control_mode(mode)
         self.show_mode(mode)
-        if mode == FlightMode.FULLY_ACTUATED:  # start level: the roll and pitch kept in the sliders were not flown
-            for s in self.att[:2]:
-                set_value(s, 0.0)
-            if vehicle.state().armed and result.accepted:
-                sp = self.last_setpoint
-                if sp is not None and self.station.missions.running(self.station.caps) is None:
-                    self.command_setpoint(event.client, sp.position_m,
-                                          (0.0, 0.0, math.degrees(sp.attitude_rpy_rad[2])), None)
+        if mode == FlightMode.FULLY_ACTUATED and result.accepted:
+            self.setpoint.level(event.client)
         notify(event.client, "Mode", f"{self.mode.value}: {result.message}", "blue" if result.accepted else "red", 3)
 
     def show_active(self, state: Any) -> None:
@@ -367,125 +332,12 @@ class Panels:
             return
         self.shown_mode = mode
         ua = mode == FlightMode.UNDERACTUATED
-        for s in self.att[:2]:
-            s.disabled = ua
-            s.hint = UA_HINT if ua else None
+        self.setpoint.show_mode(ua)
         self.mode_hint.content = UA_HINT
         self.mode_hint.visible = ua
 
-    def _on_slider(self, event: Any) -> None:
-        with self.setpoint_lock:  # callbacks run in a thread pool: the last one to run reads the newest values
-            self.command_setpoint(event.client, tuple(s.value for s in self.pos),
-                                  tuple(s.value for s in self.att), event.target.update_timestamp)
-
-    def _on_setpoint_button(self, event: Any) -> None:
-        if self.setpoint_buttons.value == "Hold here":
-            self.sync_sliders_to_vehicle(hold=True)
-            notify(event.client, "Holding", "Holding the current position and yaw.", "blue", 3)
-            return
-        xyz = parse_vector(self.fields.of(event.client_id).goto.value, 3, "Go to")
-        self.command_setpoint(event.client, xyz, tuple(s.value for s in self.att), None)
-
-    def command_setpoint(self, client: Any, position_m: tuple, rpy_deg: tuple, arrival: float | None) -> None:
-        """Clamp to the workspace and the feasible tilt, tell the user what changed, send, sync sliders."""
-        st = self.station
-        if not st.vehicle.state().armed:
-            notify(client, "Disarmed", "Arm the drone first; the setpoint was not sent.", "yellow")
-            self.sync_sliders()
-            return
-        pos, axes = st.workspace.clamp(position_m)
-        roll, pitch, yaw = (math.radians(float(a)) for a in rpy_deg)
-        messages = [f"{', '.join(axes)} clamped to the workspace"] if axes else []
-        if st.vehicle.state().mode != FlightMode.UNDERACTUATED:
-            r2, p2, clamped = st.tilt.clamp(roll, pitch)
-            if clamped:
-                messages.append(f"tilt {math.degrees(math.hypot(roll, pitch)):.1f}° is more than the servos can "
-                                f"hold: clamped to roll {math.degrees(r2):.1f}°, pitch {math.degrees(p2):.1f}°")
-                roll, pitch = r2, p2
-        else:
-            roll = pitch = 0.0
-        sp = Setpoint(pos, (roll, pitch, math.remainder(yaw, 2 * math.pi)))
-        here = st.vehicle.state().position_m
-        blocked = straight_path_problem(st.scene_spec, here, pos)
-        if blocked is not None:  # it would fly into the scene: Go plans around it, a slider is refused
-            self.go_around(client, here, sp, blocked, planned=arrival is None)
-            return
-        if st.missions.running(st.caps) is not None:
-            st.missions.stop(st.caps)
-        if arrival is not None:
-            st.last_slider = (arrival, sp)
-            if st.slider_probe is not None:  # `floatgs bench --ui` times arrival → applied in the loop
-                st.slider_probe(arrival, sp.position_m)
-        result = st.vehicle.set_setpoint(sp)
-        if result is not None and not result.accepted:  # e.g. a MAVLink vehicle whose link is down
-            notify(client, "Setpoint not sent", result.message, "red", 3.0)
-        elif result is not None and arrival is None and result.message != "setpoint":  # e.g. PX4 not in OFFBOARD
-            notify(client, "Setpoint", result.message, "blue", 6.0)
-        self.last_setpoint = sp
-        if messages or arrival is None:  # echoing every slider value back would fight a moving slider
-            self.sync_sliders()
-        if messages:
-            notify(client, "Setpoint clamped", "; ".join(messages), "yellow")
-
-    def go_around(self, client: Any, here: tuple, sp: Setpoint, blocked: str, planned: bool) -> None:
-        """A move whose straight path is blocked: with `planned` (Go), fly round by the free side or
-        over (`detour`) when there is a way inside the workspace; else refuse it, saying why."""
-        st = self.station
-        via = detour(st.scene_spec, st.workspace, here, sp.position_m) if planned else None
-        if via is None:
-            how = ("no way round it inside the workspace either; go in steps, or fly the scene mission to "
-                   "cross it" if planned else "press Go (Setpoint folder) to plan a way around it")
-            notify(client, "Setpoint refused", f"Not sent: {blocked}; {how}.", "red", 6.0)
-            self.sync_sliders()
-            return
-        mode = "ua" if st.vehicle.state().mode == FlightMode.UNDERACTUATED else "fa"
-        rpy_deg = tuple(math.degrees(a) for a in sp.attitude_rpy_rad)
-        result = st.missions.start(st.caps, detour_path(here, via, sp.position_m, rpy_deg, mode), "go around")
-        self.last_setpoint = sp
-        self.sync_sliders()
-        notify(client, "Going around" if result.accepted else "Go around refused",
-               f"{blocked}: flying via ({via[0]:.2f}, {via[1]:.2f}, {via[2]:.2f}) instead." if result.accepted
-               else result.message, "blue" if result.accepted else "red", 6.0)
-
-    # -- keeping the shared widgets in step --------------------------------------------------------
-    def set_sliders(self, sp: Setpoint) -> None:
-        self.last_setpoint = sp
-        self.sync_sliders()
-
-    def sync_sliders(self) -> None:
-        sp = self.last_setpoint
-        if sp is None:
-            return
-        for s, v in zip(self.pos, sp.position_m, strict=True):
-            set_value(s, min(max(round(v, 2), s.min), s.max))
-        for s, v in zip(self.att, sp.attitude_rpy_rad, strict=True):
-            set_value(s, min(max(round(math.degrees(v) * 2) / 2, s.min), s.max))
-
-    def sync_sliders_to_vehicle(self, hold: bool) -> None:
-        """Sliders (and with `hold` the vehicle's setpoint) to where the drone is now, level, same yaw."""
-        st = self.station.vehicle.state()
-        sp = Setpoint(self.station.workspace.clamp(st.position_m)[0], (0.0, 0.0, st.rpy_rad[2]))
-        if hold:
-            if self.station.missions.running(self.station.caps) is not None:
-                self.station.missions.stop(self.station.caps)
-            else:
-                self.station.vehicle.set_setpoint(sp)
-        self.set_sliders(sp)
-
-    def tilt_changed(self) -> None:
-        """The vehicle changed: its tilt limit in the note and the roll / pitch sliders' range."""
-        st = self.station
-        self.tilt_note.content = tilt_note(st.tilt, st.params)
-        r = round(math.degrees(st.tilt.max_tilt_rad(0.0)) + 5)
-        for s in self.att[:2]:
-            s.min, s.max = -r, r
-            set_value(s, min(max(s.value, -r), r))
-
     def scene_changed(self) -> None:
-        ws = self.station.workspace
-        for i, s in enumerate(self.pos):
-            s.min, s.max = ws.min_m[i], ws.max_m[i]
-        self.sync_sliders_to_vehicle(hold=False)
+        self.setpoint.scene_changed()
         self.mission_panel.scene_changed()
 
     def refresh(self, state: Any) -> None:
@@ -504,10 +356,7 @@ class Panels:
                 f"{plain(state.status_text) or '–'}")
         if text != self.status.content:
             self.status.content = text
-        if st.missions.running(st.caps) is not None and state.armed:  # the sliders follow the mission's reference
-            ref_rpy = quat_to_rpy(state.reference_quaternion_wxyz)
-            self.last_setpoint = Setpoint(st.workspace.clamp(state.reference_position_m)[0], ref_rpy)
-            self.sync_sliders()
+        self.setpoint.follow_reference(state)
         if st.caps.link is not None:
             self.link.content = link_status_text(st.caps.link.link_status())
         if self.mode.visible != state.float_component:  # FA / UA only with a FLOAT controller on the vehicle
