@@ -177,6 +177,15 @@ def test_curtain_shared_world_hooks_the_drone_itself():
         assert world.hooked and len(world.anchors) >= 2
         assert world.pull_m > 0.02  # the hooked nodes follow the drone back
         assert world.deflection_m() < 0.5
+        bodies, tips = p.getNumBodies(physicsClientId=sim.client), len(world.anchors)
+        sim.reset(spec.start_position_m)
+        world.reset()  # a fresh cloth in the drone's world, the tips gone with the old one
+        assert p.getNumBodies(physicsClientId=sim.client) == bodies - tips
+        assert not world.anchors and world.deflection_m() == 0.0 and len(sim.physics_hooks) == hooks
+        rest = world.positions.copy()
+        fly(sim, WaypointPath(spec.waypoints[:1]), world=world, duration_s=0.2)
+        moved = float(np.max(np.linalg.norm(world.positions - rest, axis=1)))
+        assert 0.0 < moved < 0.05  # the new cloth is stepped with the drone's world, and hangs
 
 
 def test_the_curtain_lets_go_when_the_hooks_release():
