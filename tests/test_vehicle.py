@@ -79,9 +79,16 @@ def test_status_says_a_setpoint_after_a_take_off_is_flown(vehicle):
     vehicle.takeoff(1.0)
     vehicle.run_for(0.5)
     assert vehicle.status_text == "taking off to 1 m"
+    for _ in range(40):  # at its height, it says so (not "taking off" for ever)
+        vehicle.run_for(0.25)
+        if vehicle.status_text != "taking off to 1 m":
+            break
+    assert vehicle.status_text == "took off: holding 1 m up", vehicle.status_text
     vehicle.set_setpoint(Setpoint((0.4, 0.2, 0.8)))
     vehicle.run_for(0.1)
     assert vehicle.status_text == "flying to setpoint (0.40, 0.20, 0.80) m"
+    vehicle.run_for(6.0)
+    assert vehicle.status_text == "at setpoint (0.40, 0.20, 0.80) m"
     vehicle.disarm()
     vehicle.run_for(0.1)
     vehicle.set_setpoint(Setpoint((0.0, 0.0, 1.0)))

@@ -23,6 +23,7 @@ class Guidance:
         self.mode = HOLD
         self.home_m = tuple(home_m)
         self.standing_height_m = standing_height_m
+        self._goal: tuple[tuple[float, ...], str] | None = None  # a take-off's or setpoint's target, what to say there
 
     def armed(self, position_m: tuple[float, float, float]) -> None:
         """Armed here: this is home, and it holds where it is until a setpoint comes."""
@@ -30,7 +31,9 @@ class Guidance:
 
     def takeoff(self, height_m: float, position_m: tuple, yaw_rad: float, filt: Any) -> str:
         self.mode = SETPOINT
-        filt.set_target((position_m[0], position_m[1], self.home_m[2] + height_m), (0.0, 0.0, yaw_rad))
+        target = (position_m[0], position_m[1], self.home_m[2] + height_m)
+        filt.set_target(target, (0.0, 0.0, yaw_rad))
+        self._goal = target, f"took off: holding {height_m:g} m up"
         return f"taking off to {height_m:g} m"
 
     def setpoint(self, position_m: tuple, rpy_rad: tuple, filt: Any) -> str:
@@ -38,11 +41,14 @@ class Guidance:
         self.mode = SETPOINT
         filt.set_target(tuple(position_m), tuple(rpy_rad))
         x, y, z = position_m
-        return f"flying to setpoint ({x:.2f}, {y:.2f}, {z:.2f}) m"
+        where = f"({x:.2f}, {y:.2f}, {z:.2f}) m"
+        self._goal = tuple(position_m), f"at setpoint {where}"
+        return f"flying to setpoint {where}"
 
     def enter(self, mode: str, position_m: tuple, yaw_rad: float, filt: Any) -> str:
         """HOLD / LAND where it is, RETURN above home first, SETPOINT keeps the target."""
         self.mode = mode
+        self._goal = None
         if mode == HOLD:
             filt.reset(tuple(position_m), (0.0, 0.0, yaw_rad))
         elif mode == LAND:
@@ -53,9 +59,17 @@ class Guidance:
         return _TEXT[mode]
 
     def step(self, position_m: tuple, velocity_m_s: tuple, yaw_rad: float, filt: Any) -> tuple[str, bool]:
-        """(status text or '', disarm now): RETURN lands once above home, LAND disarms once down."""
+        """(status text or '', disarm now): RETURN lands once above home, LAND disarms once down, a
+        take-off or setpoint says so once it is reached."""
         speed = math.hypot(*velocity_m_s)
-        if self.mode == RETURN:
+        if self.mode == SETPOINT and self._goal is not None:
+            target, arrived = self._goal
+            if list(target) != list(filt.target_p):  # a mission (or a reset) moved the target since
+                self._goal = None
+            elif math.dist(position_m, target) < ARRIVED_M and speed < ARRIVED_SPEED_M_S:
+                self._goal = None
+                return arrived, False
+        elif self.mode == RETURN:
             if math.dist(position_m[:2], self.home_m[:2]) < ARRIVED_M and speed < ARRIVED_SPEED_M_S:
                 self.mode = LAND
                 self._land_here(position_m, yaw_rad, filt)
