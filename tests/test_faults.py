@@ -265,8 +265,9 @@ def test_ctrl_c_during_a_recording_leaves_a_whole_file(tmp_path):
         time.sleep(2.0)
         t_seen = wait_until(lambda: status_time_s(client), what="the status line's time")
         proc.send_signal(signal.SIGINT)
-        assert proc.wait(timeout=30) in (0, 130)
+        rc = proc.wait(timeout=40)  # past `STOP_GRACE_S` the server prints every thread's traceback and exits
         client.close()
+        assert rc in (0, 130), proc.stdout.read()[-6000:]
     (path,) = (tmp_path / "recordings").iterdir()
     text = path.read_text()
     assert text.endswith("\n")
@@ -299,3 +300,29 @@ def test_kill_9_of_the_sitl_loses_at_most_the_last_second_of_its_tlog(tmp_path):
     while (msg := log.recv_match()) is not None:
         last, n = msg._timestamp, n + 1
     assert n > 20 and last >= killed_at - 1.0, f"last packet {killed_at - last:.2f} s before the kill"
+
+
+def test_ctrl_c_ends_the_server_even_when_a_part_of_its_stop_hangs(tmp_path):
+    """Past `STOP_GRACE_S` a stop that never returns is named (every thread's traceback) and the process
+    exits: Ctrl-C never leaves a ground station running."""
+    import subprocess
+    import sys
+
+    from ui_support import REPO
+
+    script = tmp_path / "hung_stop.py"
+    script.write_text(
+        "import threading\n"
+        "import floatgs.ui.commands as c\n"
+        "c.STOP_GRACE_S = 1.0\n"
+        "class HungStation:\n"
+        "    url = watch_url = 'http://127.0.0.1:1/'\n"
+        "    def start(self): pass\n"
+        "    def stop(self): threading.Event().wait()  # a join that never returns\n"
+        "c._serve(HungStation(), 'a hung stop')\n")
+    proc = subprocess.Popen([sys.executable, str(script)], cwd=tmp_path, env=dict(os.environ, PYTHONPATH=str(REPO)),
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert "ground station" in proc.stdout.readline()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    assert proc.returncode != 0 and "Timeout" in err and "in stop" in err, err

@@ -9,6 +9,7 @@ floatgs.ui that imports the simulation and the MAVLink link; the rest of the UI 
 from __future__ import annotations
 
 import argparse
+import faulthandler
 import sys
 import time
 from pathlib import Path
@@ -144,6 +145,12 @@ def run_replay(args: argparse.Namespace) -> int:
     return _serve(station, f"replaying {replay.log.source}, {replay.log.duration_s:.1f} s")
 
 
+# Ctrl-C always ends the server: the station's own stop is bounded (≈ 16 s at worst: the render thread,
+# the vehicle's loop and viser each joined with a timeout); past this, every thread's traceback is
+# printed and the process exits, so a part that never returns is named instead of hanging the shell.
+STOP_GRACE_S = 25.0
+
+
 def _serve(station: GroundStation, what: str) -> int:
     station.start()
     print(f"floatgs ground station: {station.url}  (the pilot link; {what}; Ctrl-C to stop)\n"
@@ -152,4 +159,5 @@ def _serve(station: GroundStation, what: str) -> int:
         while True:
             time.sleep(1.0)
     finally:
+        faulthandler.dump_traceback_later(STOP_GRACE_S, exit=True)
         station.stop()
