@@ -140,10 +140,14 @@ class Pilot(threading.Thread):
         c = self.client
         if not self._wait(lambda: self._shows_armed(False), 15.0):
             raise RuntimeError("the drone still shows armed 15 s after the disarm")
-        ready = len(c.notified("Scene"))
+        ready = c.notification_counts["Scene"]  # toasts shown since connecting (the kept list is bounded)
+
+        def new_drone() -> bool:
+            shown = c.notified("Scene")
+            return c.notification_counts["Scene"] > ready and bool(shown) and shown[-1][1].startswith(f"{scene}:")
+
         self._choose("Scene", scene)
-        if not self._wait(lambda: any(body.startswith(f"{scene}:") for _, body, _ in c.notified("Scene")[ready:]),
-                          60.0):
+        if not self._wait(new_drone, 60.0):
             raise RuntimeError(f"no new drone in the {scene} scene after 60 s (dialogs open: "
                                f"{sorted(c.modals.values())})")
         self.scene = scene
