@@ -308,7 +308,7 @@ def test_ctrl_c_ends_the_server_even_when_a_part_of_its_stop_hangs(tmp_path):
     import subprocess
     import sys
 
-    from ui_support import REPO
+    from ui_support import REPO, sigint_as_in_a_terminal
 
     script = tmp_path / "hung_stop.py"
     script.write_text(
@@ -321,8 +321,11 @@ def test_ctrl_c_ends_the_server_even_when_a_part_of_its_stop_hangs(tmp_path):
         "    def stop(self): threading.Event().wait()  # a join that never returns\n"
         "c._serve(HungStation(), 'a hung stop')\n")
     proc = subprocess.Popen([sys.executable, str(script)], cwd=tmp_path, env=dict(os.environ, PYTHONPATH=str(REPO)),
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=sigint_as_in_a_terminal)
     assert "ground station" in proc.stdout.readline()
+    assert "watch-only link" in proc.stdout.readline()  # both lines out: it waits in its loop
+    time.sleep(0.5)
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=30)
     assert proc.returncode != 0 and "Timeout" in err and "in stop" in err, err

@@ -6,6 +6,7 @@ from __future__ import annotations
 import contextlib
 import os
 import re
+import signal
 import subprocess
 import sys
 import time
@@ -26,6 +27,12 @@ def wait_until(pred: Callable[[], Any], timeout_s: float = 30.0, what: str = "co
     raise AssertionError(f"timed out after {timeout_s:.0f} s waiting for {what}")
 
 
+def sigint_as_in_a_terminal() -> None:
+    """For a child the tests send Ctrl-C: SIGINT's default action, as in a terminal (a suite started
+    from a background shell passes SIGINT on ignored, and Python then never raises KeyboardInterrupt)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 @contextlib.contextmanager
 def serve_subprocess(cwd: Path, *args: str) -> Iterator[tuple[subprocess.Popen, str]]:
     """`floatgs serve` on a free port in its own process (cwd `cwd`); yields (process, URL)."""
@@ -33,7 +40,8 @@ def serve_subprocess(cwd: Path, *args: str) -> Iterator[tuple[subprocess.Popen, 
 
     env = dict(os.environ, PYTHONPATH=str(REPO), PYTHONUNBUFFERED="1")
     proc = subprocess.Popen([sys.executable, "-m", "floatgs.cli", "serve", "--port", str(free_port()), *args],
-                            cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+                            cwd=cwd, env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            preexec_fn=sigint_as_in_a_terminal)
     try:
         url = None
         deadline = time.monotonic() + 120.0
