@@ -14,7 +14,7 @@ pytest.importorskip("playwright.sync_api", reason="the browser tests need the Py
 if shutil.which("chromium") is None and not __import__("os").path.exists("/usr/bin/chromium"):
     pytest.skip("the browser tests need Debian's chromium (.ci/run installs it)", allow_module_level=True)
 
-from ui_support import browser_station_fixtures, wait_until  # noqa: E402
+from ui_support import airborne, browser_station_fixtures, wait_until  # noqa: E402
 
 from floatgs.ui.browser import drone_pose  # noqa: E402
 from floatgs.ui.missions import FIGURE8_UA  # noqa: E402
@@ -25,15 +25,8 @@ TRACKING_M = 0.1  # the drone may lag its reference by this much at the edge of 
 station, browser, page = browser_station_fixtures("gap")
 
 
-def _take_off(page, station) -> None:
-    page.get_by_role("button", name="Take off", exact=True).click()
-    if not station.vehicle.state().armed:
-        page.get_by_role("button", name="Confirm take off").click()
-    wait_until(lambda: station.vehicle.state().position_m[2] > 0.8, 30.0, "flying")
-
-
 def test_go_to_through_the_wall_is_refused(page, station):
-    _take_off(page, station)
+    airborne(page, station)
     before = station.panels.setpoint.last_setpoint
     box = page.locator("input.mantine-TextInput-input").filter(visible=True).last
     box.fill("1.2, 0, 1")
@@ -52,7 +45,7 @@ def test_touching_the_wall_raises_one_alert_in_the_state_bar(page, station):
     from floatgs.vehicle import Setpoint
 
     if not station.vehicle.state().armed:
-        _take_off(page, station)
+        airborne(page, station)
     # Past the UI's refusal, as another ground station or a script could: into the left panel.
     station.vehicle.set_setpoint(Setpoint((0.3, -0.5, 0.9), (0.0, 0.0, 0.0)))
     page.locator(".fgs-banner", has_text="CONTACT with the wall").first.wait_for(timeout=30000)
@@ -68,7 +61,7 @@ def test_the_scene_mission_ends_with_the_headless_commands_verdict(page, station
     from floatgs.ui.missions import SCENE_MISSION
 
     if not station.vehicle.state().armed:
-        _take_off(page, station)
+        airborne(page, station)
     station.panels.mission_panel.mission.value = SCENE_MISSION
     page.get_by_role("button", name="Start", exact=True).click()
     page.get_by_text("Scene mission PASSED").first.wait_for(timeout=180000)  # flown at real time, then judged
@@ -83,7 +76,7 @@ def test_the_scene_mission_ends_with_the_headless_commands_verdict(page, station
 def test_a_figure8_stays_inside_the_workspace(page, station, scene):
     if station.scene_name != scene:
         station.switch_scene(scene)  # (the scene selector itself is tested elsewhere)
-    _take_off(page, station)
+    airborne(page, station)
     station.panels.mission_panel.mission.value = FIGURE8_UA
     page.get_by_role("button", name="Start", exact=True).click()
     wait_until(lambda: station.missions.running(station.caps), 10.0, "the mission")

@@ -12,19 +12,12 @@ pytest.importorskip("playwright.sync_api", reason="the browser tests need the Py
 if shutil.which("chromium") is None and not __import__("os").path.exists("/usr/bin/chromium"):
     pytest.skip("the browser tests need Debian's chromium (.ci/run installs it)", allow_module_level=True)
 
-from ui_support import browser_station_fixtures, wait_until  # noqa: E402
+from ui_support import airborne, browser_station_fixtures  # noqa: E402
 
 station, browser, page = browser_station_fixtures("watering")
 
 FIGURES = {"watering": ("in_pot_fraction", "poured_kg", "pot_contacts"),
            "curtain": ("hooked", "pull_m", "cloth_contacts")}
-
-
-def _take_off(page, station) -> None:
-    page.get_by_role("button", name="Take off", exact=True).click()
-    if not station.vehicle.state().armed:
-        page.get_by_role("button", name="Confirm take off").click()
-    wait_until(lambda: station.vehicle.state().position_m[2] > 0.8, 30.0, "flying")
 
 
 @pytest.mark.parametrize("scene", ["watering", "curtain"])
@@ -33,7 +26,7 @@ def test_the_scene_mission_ends_with_its_verdict(page, station, scene):
 
     if station.scene_name != scene:
         station.switch_scene(scene)  # (the scene selector itself is tested elsewhere)
-    _take_off(page, station)
+    airborne(page, station)
     station.panels.mission_panel.mission.value = SCENE_MISSION
     page.get_by_role("button", name="Start", exact=True).click()
     page.get_by_text("Scene mission PASSED").first.wait_for(timeout=240000)  # flown at real time, then judged
@@ -50,7 +43,7 @@ def test_touching_the_curtain_raises_the_contact_alert(page, station):
     from floatgs.vehicle import Setpoint
 
     station.switch_scene("curtain")  # a fresh drone and cloth, at rest
-    _take_off(page, station)
+    airborne(page, station)
     plane_x = station.scene_spec.params.plane_x_m
     # Past the UI's workspace, as another ground station or a script could: the hull into the cloth.
     station.vehicle.set_setpoint(Setpoint((plane_x, 0.0, 1.0), (0.0, 0.0, 0.0)))
