@@ -21,7 +21,7 @@ import pybullet as p
 from floatgs.airframe.air import dryden_coefficients
 from floatgs.airframe.battery import Pack, thrust_scale
 from floatgs.airframe.hw_actuators import HardwareActuators, MotorSpec, ServoSpec
-from floatgs.airframe.hw_wrench import HardwareWrenchConstants, hardware_wrench
+from floatgs.airframe.hw_wrench import HardwareWrenchConstants, hardware_wrench, substep_wrench, wrench_terms
 from floatgs.airframe.params import AirframeParams
 from floatgs.airframe.power import coaxial_power_w
 from floatgs.airframe.realism import Battery, GroundEffect, Imu, Mocap, ParameterDraws, RealismProfile, Turbulence
@@ -212,9 +212,11 @@ class HardwarePlant:
         self.turb_noise = normal_rows(build.rng("turbulence"), 3) if self.turb is not None else None
         self.wind = [0.0, 0.0, 0.0]
         self._turb_ticks = 0
-        # rotor drag and vane crossflow, both functions of the airspeed (`airspeed_effects`)
-        self.airspeed_effects = build.rotor_drag_n_s_m > 0.0 or build.crossflow_ratio > 0.0
-        self.jet_k = build.crossflow_ratio * self.wake_k  # jet speed at a vane per √N of thrust
+        # rotor drag and vane crossflow, both functions of the airspeed (`airspeed_effects`): its constants
+        # (the jet speed at a vane per √N of thrust second), or None when both are off
+        self._air = ((build.rotor_drag_n_s_m, build.crossflow_ratio * self.wake_k, self.hover_f, self.z_upper,
+                      self.z_lower, s.l1_m, s.l2_m)
+                     if build.rotor_drag_n_s_m > 0.0 or build.crossflow_ratio > 0.0 else None)
         self.lower_kept = 1.0 - build.lower_thrust_loss
         bat = build.battery
         pw = plant.power
@@ -236,6 +238,8 @@ class HardwarePlant:
         self.torque = (0.0, 0.0, 0.0)
         self.scales = (1.0, 1.0)
         self.incidence = (0.0, 0.0, 0.0, 0.0)
+        self.held = (1.0, 1.0) + self.incidence + self.force + self.torque  # `substep_wrench`'s held terms
+        self.terms = wrench_terms(self.consts)
 
     def _discharge(self, f1_n: float, f2_n: float, dt_s: float) -> None:
         """Advance the pack over `dt_s` under the rotors' load (the airframe's power model) and the
@@ -250,14 +254,16 @@ class HardwarePlant:
 
     def tick(self, v: tuple[float, float, float], R: tuple[float, ...], omega: tuple[float, float, float],
              z_m: float) -> None:
-        """Compute the held quantities from the true state at the start of a control tick."""
+        """Compute the held quantities from the true state at the start of a control tick: `scales`,
+        `incidence`, the air's body `force` and `torque`, and all of them as `held` (`substep_wrench`'s)."""
         w = self.wind
-        t, noise = self.turb, self.turb_noise
-        if t is not None and noise is not None:
+        noise = self.turb_noise
+        if noise is not None:
             self._turb_ticks -= 1
             if self._turb_ticks <= 0:
                 # the gust advances every TURBULENCE_TICKS control ticks (its spectrum ends well below
                 # that rate), the filter's time scale L/V following the airspeed
+                t = self.turb
                 self._turb_ticks = TURBULENCE_TICKS
                 speed = math.sqrt((v[0] - w[0]) ** 2 + (v[1] - w[1]) ** 2 + (v[2] - w[2]) ** 2)
                 a, b = dryden_coefficients(t.sigma_m_s, t.length_scale_m, max(speed, t.min_airspeed_m_s),
@@ -278,18 +284,19 @@ class HardwarePlant:
         self.scales = (s1, s2)
         u = self.actuators.state
         f1, f2 = s1 * u[0], s2 * u[1] * self.lower_kept
-        if self.airspeed_effects:
-            k, jet = self.build.rotor_drag_n_s_m, self.jet_k
+        air = self._air
+        if air is not None:
+            k, jet, hover_f, z1, z2, l1, l2 = air
             v1 = jet * math.sqrt(f1) if f1 > 0.0 else 0.0
             v2 = jet * math.sqrt(f1 + f2) if f1 + f2 > 0.0 else 0.0
-            hx, hy, tx, ty, i1, i2, i3, i4 = airspeed_effects(k, self.hover_f, bx, by, omega[0], omega[1],
-                                                              self.z_upper, f1, self.z_lower, f2, v1, v2,
-                                                              self.consts.l1, self.consts.l2)
-            self.force = (c * bx + hx, c * by + hy, c * bz)
-            self.torque = (tx, ty, 0.0)
-            self.incidence = (i1, i2, i3, i4)
+            hx, hy, tx, ty, i1, i2, i3, i4 = airspeed_effects(k, hover_f, bx, by, omega[0], omega[1],
+                                                              z1, f1, z2, f2, v1, v2, l1, l2)
+            fx, fy, fz = c * bx + hx, c * by + hy, c * bz
+            self.force, self.torque, self.incidence = (fx, fy, fz), (tx, ty, 0.0), (i1, i2, i3, i4)
+            self.held = (s1, s2, i1, i2, i3, i4, fx, fy, fz, tx, ty, 0.0)
         else:
-            self.force = (c * bx, c * by, c * bz)
+            self.force = force = (c * bx, c * by, c * bz)
+            self.held = (s1, s2) + self.incidence + force + self.torque
         if self.pack is not None:
             self._ticks += 1
             if self._ticks >= self.battery_every:
@@ -305,19 +312,17 @@ class HardwarePlant:
 
     def advance(self, sim: Simulation, st: TrueState) -> None:
         """The control tick's physics substeps: the held aerodynamics plus each step's hardware wrench
-        (the actuators' state, the rotors' inertia on yaw), then the scene's hooks."""
+        (`substep_wrench` of the actuators' new state, the rotors' inertia on yaw), then the scene's
+        hooks."""
         self.tick(st.velocity, st.R, st.omega_body, st.position[2])
-        act, consts, cid, body = self.actuators, self.consts, sim.client, sim.body
-        (gx, gy, gz), (hx, hy, hz) = self.force, self.torque
-        s1, s2 = self.scales
-        inc, jr, wd = self.incidence, self.build.rotor_inertia_kg_m2, act.omega_dot
+        act, held, terms, cid, body = self.actuators, self.held, self.terms, sim.client, sim.body
+        step, wd, jr, wrench = act.step, act.omega_dot, self.build.rotor_inertia_kg_m2, substep_wrench
+        apply_force, apply_torque, step_physics = p.applyExternalForce, p.applyExternalTorque, p.stepSimulation
         hooks = sim.physics_hooks
         for _ in range(sim.substeps):
-            u = act.step()
-            (fx, fy, fz), (tx, ty, tz) = hardware_wrench(u[0], u[1], u[2], u[3], u[4], u[5], s1, s2, inc,
-                                                         jr * (wd[0] - wd[1]), consts)
-            p.applyExternalForce(body, -1, (fx + gx, fy + gy, fz + gz), ZERO3, LINK, cid)
-            p.applyExternalTorque(body, -1, (tx + hx, ty + hy, tz + hz), LINK, cid)
-            p.stepSimulation(cid)
+            force, torque = wrench(step(), held, terms, jr * (wd[0] - wd[1]))  # step() first: Ω̇ of this step
+            apply_force(body, -1, force, ZERO3, LINK, cid)
+            apply_torque(body, -1, torque, LINK, cid)
+            step_physics(cid)
             for hook in hooks:
                 hook(sim)
