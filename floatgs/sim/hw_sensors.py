@@ -18,6 +18,7 @@ import numpy as np
 
 from floatgs.airframe.params import SensorParams
 from floatgs.airframe.realism import Imu, Mocap
+from floatgs.constants import GRAVITY_M_S2
 from floatgs.control.so3 import Quat, Vec3, quat_mul, quat_normalize
 from floatgs.sim.sensors import normal_rows
 
@@ -104,7 +105,7 @@ def imu_error_rows(rng: np.random.Generator, gyro_bias: tuple[float, ...], walk_
 
 
 class HardwareImu:
-    """`sample(omega_body)` as `Gyro`, and `accelerometer(specific_force_body)`; `rotor_speeds`
+    """`sample(omega_body)` as `Gyro`, then the accelerometer's `acceleration`; `rotor_speeds`
     returns the two rotors' speeds (rad/s), which set the vibration's frequencies."""
 
     def __init__(self, params: SensorParams, imu: Imu, control_dt_s: float, rng: np.random.Generator,
@@ -125,6 +126,7 @@ class HardwareImu:
         self.queue: deque[Vec3] = deque()
         self._e: list[float] = [0.0] * 6
         self._sin = (0.0, 0.0)
+        self.reset()
 
     def sample(self, omega_body: Vec3) -> Vec3:
         e = self._e = self.errors()
@@ -147,9 +149,25 @@ class HardwareImu:
         q.append(g)
         return q.popleft() if len(q) > self.delay else q[0]
 
-    def accelerometer(self, specific_force_body: Vec3) -> Vec3:
-        """Specific force (body) as measured this tick (call after `sample`, which draws the errors)."""
+    def reset(self) -> None:
+        """Forget the last velocity (the drone was placed): the next acceleration differences from rest."""
+        self._velocity = (0.0, 0.0, 0.0)
+
+    def acceleration(self, velocity: Vec3, R: tuple[float, ...], q_estimated: Quat) -> Vec3:
+        """The acceleration the estimator integrates, from the accelerometer (call after `sample`, which
+        draws this tick's errors): the true acceleration a = Δv/dt (world, over the control tick), its
+        specific force f = Rᵀ(a + g) plus bias, rotor-synchronous vibration and noise, rotated back to
+        the world by the estimated attitude, less g: q f q* − g."""
+        pv, k = self._velocity, 1.0 / self.dt
+        self._velocity = velocity
+        ax, ay = (velocity[0] - pv[0]) * k, (velocity[1] - pv[1]) * k
+        az = (velocity[2] - pv[2]) * k + GRAVITY_M_S2
         e, (s1, s2) = self._e, self._sin
-        (ax, ay, az), (bx, by, bz) = self.acc_dirs
-        f = specific_force_body
-        return (f[0] + e[3] + ax * s1 + bx * s2, f[1] + e[4] + ay * s1 + by * s2, f[2] + e[5] + az * s1 + bz * s2)
+        (vx, vy, vz), (ux, uy, uz) = self.acc_dirs
+        fx = R[0] * ax + R[3] * ay + R[6] * az + e[3] + vx * s1 + ux * s2  # body, as measured
+        fy = R[1] * ax + R[4] * ay + R[7] * az + e[4] + vy * s1 + uy * s2
+        fz = R[2] * ax + R[5] * ay + R[8] * az + e[5] + vz * s1 + uz * s2
+        w, x, y, z = q_estimated  # `quat_rotate`, inlined
+        tx, ty, tz = 2.0 * (y * fz - z * fy), 2.0 * (z * fx - x * fz), 2.0 * (x * fy - y * fx)
+        return (fx + w * tx + y * tz - z * ty, fy + w * ty + z * tx - x * tz,
+                fz + w * tz + x * ty - y * tx - GRAVITY_M_S2)

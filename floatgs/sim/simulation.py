@@ -24,7 +24,7 @@ from floatgs.constants import GRAVITY_M_S2
 from floatgs.control.controller import ControlOutput
 from floatgs.control.estimator import StateEstimator
 from floatgs.control.registry import CONTROLLERS
-from floatgs.control.so3 import Quat, Vec3, quat_rotate, rpy_to_quat
+from floatgs.control.so3 import Quat, Vec3, rpy_to_quat
 from floatgs.control.trajectories import Reference
 from floatgs.records import record_maker
 from floatgs.sim.drone_body import create_drone_body
@@ -119,7 +119,6 @@ class Simulation:
             if build.imu is not None:
                 self.gyro = self.imu = HardwareImu(truth, build.imu, self.control_dt, build.rng("imu"),
                                                    lambda: hw_actuators.omega)
-        self._prev_velocity: Vec3 = ZERO3
         s, r = self.plant.surfaces, self.plant.rotors
         self._wrench_consts = (s.kcs_per_rad, s.l1_m, s.l2_m, r.km_over_kf_m, s.flat_plate)
         self._drag = self.plant.body.drag_coefficient_n_s2_m2
@@ -152,7 +151,8 @@ class Simulation:
         self.estimator.reset(position, (w, x, y, z))
         self.mocap.reset()
         self.actuators.reset(self.controller.hover_trim() if airborne else None)
-        self._prev_velocity = ZERO3
+        if self.imu is not None:
+            self.imu.reset()
 
     def set_plant_mass(self, mass_kg: float) -> None:
         """Change the body's mass (a payload poured out); the controller is not told.
@@ -204,12 +204,12 @@ class Simulation:
             out = self.controller.update(pos, vel, q, gyro, ref)
             if self.sensors_on:
                 imu = self.imu
-                self.estimator.record_input(out.accel_world if imu is None else self._imu_accel(st, q, imu))
+                self.estimator.record_input(out.accel_world if imu is None else imu.acceleration(st.velocity, st.R, q))
             self.actuators.set_command(out.allocation.u)
         else:
             if self.sensors_on:
                 imu = self.imu
-                self.estimator.record_input(ZERO3 if imu is None else self._imu_accel(st, q, imu))
+                self.estimator.record_input(ZERO3 if imu is None else imu.acceleration(st.velocity, st.R, q))
             self.actuators.set_command((0.0,) * 6)
         self.last_output = out
         return out
@@ -245,17 +245,6 @@ class Simulation:
         u = self.actuators.state
         kcs, l1, l2, kmkf, flat = self._wrench_consts
         return body_wrench(u[0], u[1], u[2], u[3], u[4], u[5], kcs, l1, l2, kmkf, flat)
-
-    def _imu_accel(self, st: TrueState, q: Quat, imu: HardwareImu) -> Vec3:
-        """The accelerometer's specific force, rotated to the world by the estimated attitude, plus g:
-        the acceleration the estimator integrates (instead of the commanded one)."""
-        v, pv, R, k = st.velocity, self._prev_velocity, st.R, 1.0 / self.control_dt
-        self._prev_velocity = v
-        ax, ay, az = (v[0] - pv[0]) * k, (v[1] - pv[1]) * k, (v[2] - pv[2]) * k + GRAVITY_M_S2
-        fx, fy, fz = quat_rotate(q, imu.accelerometer((R[0] * ax + R[3] * ay + R[6] * az,
-                                                       R[1] * ax + R[4] * ay + R[7] * az,
-                                                       R[2] * ax + R[5] * ay + R[8] * az)))
-        return fx, fy, fz - GRAVITY_M_S2
 
     def close(self) -> None:
         if self._owns_client and self.client is not None:
