@@ -36,6 +36,11 @@ S2 = math.sqrt(0.5)
 ZERO3 = (0.0, 0.0, 0.0)
 LINK = p.LINK_FRAME
 TURBULENCE_TICKS = 10  # control ticks per gust update (20 ms at 500 Hz)
+# The rotors' H-forces and the vanes' crossflow incidences (`airspeed_effects`) are renewed every this
+# many control ticks (4 ms at 500 Hz), as the flight controller predicts them: they follow the airspeed
+# (≈ 1 % change in 4 ms at the figure-8's accelerations), the body rates and the rotors' thrusts (a
+# 30 ms lag), all much slower than that; the body drag and the thrust scales are renewed every tick.
+AIRSPEED_EFFECTS_TICKS = 2
 
 
 def draw_plant(params: AirframeParams, draws: ParameterDraws, rng: np.random.Generator) -> AirframeParams:
@@ -212,6 +217,8 @@ class HardwarePlant:
         self.turb_noise = normal_rows(build.rng("turbulence"), 3) if self.turb is not None else None
         self.wind = [0.0, 0.0, 0.0]
         self._turb_ticks = 0
+        self._air_ticks = 0  # ticks until the airspeed effects are renewed (AIRSPEED_EFFECTS_TICKS)
+        self._airspeed: tuple[float, ...] = (0.0,) * 8
         # rotor drag and vane crossflow, both functions of the airspeed (`airspeed_effects`): its constants
         # (the jet speed at a vane per √N of thrust second), or None when both are off
         self._air = ((build.rotor_drag_n_s_m, build.crossflow_ratio * self.wake_k, self.hover_f, self.z_upper,
@@ -286,11 +293,15 @@ class HardwarePlant:
         f1, f2 = s1 * u[0], s2 * u[1] * self.lower_kept
         air = self._air
         if air is not None:
-            k, jet, hover_f, z1, z2, l1, l2 = air
-            v1 = jet * math.sqrt(f1) if f1 > 0.0 else 0.0
-            v2 = jet * math.sqrt(f1 + f2) if f1 + f2 > 0.0 else 0.0
-            hx, hy, tx, ty, i1, i2, i3, i4 = airspeed_effects(k, hover_f, bx, by, omega[0], omega[1],
-                                                              z1, f1, z2, f2, v1, v2, l1, l2)
+            self._air_ticks -= 1
+            if self._air_ticks <= 0:
+                self._air_ticks = AIRSPEED_EFFECTS_TICKS
+                k, jet, hover_f, z1, z2, l1, l2 = air
+                v1 = jet * math.sqrt(f1) if f1 > 0.0 else 0.0
+                v2 = jet * math.sqrt(f1 + f2) if f1 + f2 > 0.0 else 0.0
+                self._airspeed = airspeed_effects(k, hover_f, bx, by, omega[0], omega[1], z1, f1, z2, f2, v1, v2,
+                                                  l1, l2)
+            hx, hy, tx, ty, i1, i2, i3, i4 = self._airspeed
             fx, fy, fz = c * bx + hx, c * by + hy, c * bz
             self.force, self.torque, self.incidence = (fx, fy, fz), (tx, ty, 0.0), (i1, i2, i3, i4)
             self.held = (s1, s2, i1, i2, i3, i4, fx, fy, fz, tx, ty, 0.0)
