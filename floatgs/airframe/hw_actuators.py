@@ -53,6 +53,8 @@ class HardwareActuators:
         self.offsets = servos.zero_offsets_rad
         self.frame = frame_ticks(servos.frame_period_s, dt_s) if servos.frame_period_s > 0 else 1
         self.frame_phase = servos.frame_phase % self.frame
+        self._step_consts = (self.motor_alpha, dt_s, self.kf, self.servo_gain, self.servo_step_max, 0.5 * self.play,
+                             self.band, self.frame)
         self.reset()
 
     def reset(self, u: tuple[float, ...] | None = None) -> None:
@@ -76,11 +78,11 @@ class HardwareActuators:
             self.omega_command = (math.sqrt(self.command[0] / kf), math.sqrt(self.command[1] / kf))
 
     def step(self) -> list[float]:
-        """Advance one physics step; returns the actuator state (the live list). Unrolled: it runs
-        twice a control tick (the loops and the per-servo calls of `backlash`/`deadband` cost more
-        than the arithmetic)."""
-        x, cmd, al, dt = self.state, self.command, self.motor_alpha, self.dt_s
-        w, wd, kf = self.omega, self.omega_dot, self.kf
+        """Advance one physics step; returns the actuator state (the live list). Unrolled, its
+        constants in one tuple: it runs twice a control tick (the loops and the per-servo calls of
+        `backlash`/`deadband` cost more than the arithmetic)."""
+        x, cmd, w, wd = self.state, self.command, self.omega, self.omega_dot
+        al, dt, kf, g, mx, h, band, frame = self._step_consts
         if self.speed_lag:
             wc = self.omega_command
             d = (wc[0] - w[0]) * al
@@ -99,30 +101,29 @@ class HardwareActuators:
             wd[0], wd[1] = (n0 - w[0]) / dt, (n1 - w[1]) / dt
             w[0], w[1] = n0, n1
         tgt, sh = self.target, self.shaft
-        self.ticks += 1
-        if self.ticks >= self.frame:  # a PWM frame: the commands (plus zero offsets) through the deadband
-            self.ticks = 0  # (`deadband`, inlined)
-            (o0, o1, o2, o3), band = self.offsets, self.band
+        ticks = self.ticks + 1
+        if ticks >= frame:  # a PWM frame: the commands (plus zero offsets) through the deadband
+            ticks = 0  # (`deadband`, inlined)
+            o0, o1, o2, o3 = self.offsets
             c0, c1, c2, c3 = cmd[2] + o0, cmd[3] + o1, cmd[4] + o2, cmd[5] + o3
             t0, t1, t2, t3 = tgt
             tgt[0] = c0 if abs(c0 - t0) > band else t0
             tgt[1] = c1 if abs(c1 - t1) > band else t1
             tgt[2] = c2 if abs(c2 - t2) > band else t2
             tgt[3] = c3 if abs(c3 - t3) > band else t3
-        g, mx, h = self.servo_gain, self.servo_step_max, 0.5 * self.play
-        d0, d1, d2, d3 = (tgt[0] - sh[0]) * g, (tgt[1] - sh[1]) * g, (tgt[2] - sh[2]) * g, (tgt[3] - sh[3]) * g
-        s0 = sh[0] + (mx if d0 > mx else -mx if d0 < -mx else d0)
-        s1 = sh[1] + (mx if d1 > mx else -mx if d1 < -mx else d1)
-        s2 = sh[2] + (mx if d2 > mx else -mx if d2 < -mx else d2)
-        s3 = sh[3] + (mx if d3 > mx else -mx if d3 < -mx else d3)
+        self.ticks = ticks
+        t0, t1, t2, t3 = tgt
+        s0, s1, s2, s3 = sh
+        d0, d1, d2, d3 = (t0 - s0) * g, (t1 - s1) * g, (t2 - s2) * g, (t3 - s3) * g
+        s0 += mx if d0 > mx else -mx if d0 < -mx else d0
+        s1 += mx if d1 > mx else -mx if d1 < -mx else d1
+        s2 += mx if d2 > mx else -mx if d2 < -mx else d2
+        s3 += mx if d3 > mx else -mx if d3 < -mx else d3
         sh[0], sh[1], sh[2], sh[3] = s0, s1, s2, s3
         # backlash: the vane follows the shaft only across the play (see `backlash`)
-        v = x[2]
-        x[2] = s0 - h if v < s0 - h else s0 + h if v > s0 + h else v
-        v = x[3]
-        x[3] = s1 - h if v < s1 - h else s1 + h if v > s1 + h else v
-        v = x[4]
-        x[4] = s2 - h if v < s2 - h else s2 + h if v > s2 + h else v
-        v = x[5]
-        x[5] = s3 - h if v < s3 - h else s3 + h if v > s3 + h else v
+        _, _, v0, v1, v2, v3 = x
+        x[2] = s0 - h if v0 < s0 - h else s0 + h if v0 > s0 + h else v0
+        x[3] = s1 - h if v1 < s1 - h else s1 + h if v1 > s1 + h else v1
+        x[4] = s2 - h if v2 < s2 - h else s2 + h if v2 > s2 + h else v2
+        x[5] = s3 - h if v3 < s3 - h else s3 + h if v3 > s3 + h else v3
         return x
