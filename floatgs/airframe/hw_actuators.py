@@ -36,7 +36,7 @@ class MotorSpec:
 
 class HardwareActuators:
     """Same contract as `ActuatorModel` (set_command, step → live state list, reset, state), plus the
-    rotor speeds `omega` (rad/s) and their rates `omega_dot` (rad/s²) of the last step."""
+    rotor speeds `omega` (rad/s, one live list) and their rates `omega_dot` (rad/s²) of the last step."""
 
     def __init__(self, params: AirframeParams, dt_s: float, motors: MotorSpec, servos: ServoSpec) -> None:
         r, s = params.rotors, params.surfaces
@@ -53,6 +53,7 @@ class HardwareActuators:
         self.offsets = servos.zero_offsets_rad
         self.frame = frame_ticks(servos.frame_period_s, dt_s) if servos.frame_period_s > 0 else 1
         self.frame_phase = servos.frame_phase % self.frame
+        self.omega = [0.0, 0.0]
         self._step_consts = (self.motor_alpha, dt_s, self.kf, self.servo_gain, self.servo_step_max, 0.5 * self.play,
                              self.band, self.frame)
         self.reset()
@@ -62,7 +63,8 @@ class HardwareActuators:
         self.state = list(values)
         self.command = list(values)
         self.omega_command = (math.sqrt(max(values[0], 0.0) / self.kf), math.sqrt(max(values[1], 0.0) / self.kf))
-        self.omega = [math.sqrt(max(values[0], 0.0) / self.kf), math.sqrt(max(values[1], 0.0) / self.kf)]
+        # in place: `omega` is a live list its readers keep (the IMU's vibration follows it)
+        self.omega[:] = (math.sqrt(max(values[0], 0.0) / self.kf), math.sqrt(max(values[1], 0.0) / self.kf))
         self.omega_dot = [0.0, 0.0]
         # servo internals: target (after frame and deadband), shaft angle; the vane angle is state[2:]
         self.target = [values[i + 2] + self.offsets[i] for i in range(4)]

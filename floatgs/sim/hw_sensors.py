@@ -12,7 +12,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections import deque
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 
 import numpy as np
 
@@ -105,11 +105,12 @@ def imu_error_rows(rng: np.random.Generator, gyro_bias: tuple[float, ...], walk_
 
 
 class HardwareImu:
-    """`sample(omega_body)` as `Gyro`, then the accelerometer's `acceleration`; `rotor_speeds`
-    returns the two rotors' speeds (rad/s), which set the vibration's frequencies."""
+    """`sample(omega_body)` as `Gyro`, then the accelerometer's `acceleration`; `rotor_speeds` holds
+    the two rotors' speeds (rad/s, a live sequence the actuators update), which set the vibration's
+    frequencies."""
 
     def __init__(self, params: SensorParams, imu: Imu, control_dt_s: float, rng: np.random.Generator,
-                 rotor_speeds: Callable[[], list[float]]) -> None:
+                 rotor_speeds: Sequence[float]) -> None:
         self.dt = control_dt_s
         bias = tuple(float(b) for b in rng.standard_normal(3) * imu.gyro_bias_sigma_rad_s)
         v = imu.vibration_rad_s
@@ -130,7 +131,7 @@ class HardwareImu:
 
     def sample(self, omega_body: Vec3) -> Vec3:
         e = self._e = self.errors()
-        w = self.rotor_speeds()
+        w = self.rotor_speeds
         ph, dt = self.phase, self.dt
         p0, p1 = ph[0] + w[0] * dt, ph[1] + w[1] * dt
         if p0 > 6.283185307179586:

@@ -118,7 +118,7 @@ class Simulation:
                 self.mocap = HardwareMocap(truth, build.mocap, self.control_dt, build.rng("mocap"))
             if build.imu is not None:
                 self.gyro = self.imu = HardwareImu(truth, build.imu, self.control_dt, build.rng("imu"),
-                                                   lambda: hw_actuators.omega)
+                                                   hw_actuators.omega)
         s, r = self.plant.surfaces, self.plant.rotors
         self._wrench_consts = (s.kcs_per_rad, s.l1_m, s.l2_m, r.km_over_kf_m, s.flat_plate)
         self._drag = self.plant.body.drag_coefficient_n_s2_m2
