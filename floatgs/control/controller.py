@@ -73,6 +73,7 @@ class FlightController:
         self._use_kd = any(self.kdw)
         self.gyro_alpha = tuple(1.0 - math.exp(-2.0 * math.pi * hz * control_dt_s) for hz in g.gyro_cutoff_hz)
         self.allocator = Allocator(params)
+        self._vane_limit_rad = self.allocator.limit_rad
         # what the controller models of the rotors' H-force and the vanes' crossflow (0: nothing)
         self.rotor_drag = g.rotor_drag_n_s_m
         self.crossflow_ratio = g.vane_crossflow_ratio
@@ -114,12 +115,13 @@ class FlightController:
     def _less_incidence(self, alloc: Allocation, i1: float, i2: float, i3: float, i4: float) -> Allocation:
         """Each vane's command less its predicted crossflow incidence, so the vane meets the jet at the
         angle the allocation wanted (clipped to the servo range)."""
-        f1, f2, a, b, c, d = alloc.u
-        lim = self.allocator.limit_rad
+        (f1, f2, a, b, c, d), scale, saturated, saturation = alloc
+        lim = self._vane_limit_rad
         a, b, c, d = a - i1, b - i2, c - i3, d - i4
-        u = (f1, f2, lim if a > lim else -lim if a < -lim else a, lim if b > lim else -lim if b < -lim else b,
-             lim if c > lim else -lim if c < -lim else c, lim if d > lim else -lim if d < -lim else d)
-        return _new_allocation((u, alloc.lateral_scale, alloc.saturated, alloc.saturation))
+        return _new_allocation(((f1, f2, lim if a > lim else -lim if a < -lim else a,
+                                 lim if b > lim else -lim if b < -lim else b,
+                                 lim if c > lim else -lim if c < -lim else c,
+                                 lim if d > lim else -lim if d < -lim else d), scale, saturated, saturation))
 
     def _begin_tick(self, omega: Vec3, q: Quat, ref: Reference) -> tuple[Vec3, Mat3, float]:
         """What every tick starts with: the low-passed gyro rates, R of the estimated attitude, and the
