@@ -110,8 +110,9 @@ class StateEstimator:
         a = az + b[2]
         p[2] += v[2] * dt + a * hdt
         v[2] += a * dt
-        if mocap is not None and self._gated(mocap):
-            pm, qm = mocap
+        accepted = self._accepted(mocap) if mocap is not None else None
+        if accepted is not None:
+            pm, (w, x, y, z), (rw, rx, ry, rz) = accepted
             kp, kv, kb = self.gains
             r = pm[0] - p[0]
             p[0] += kp * r
@@ -126,10 +127,6 @@ class StateEstimator:
             v[2] += kv * r
             b[2] += kb * r
             c = self.correction
-            w, x, y, z = quat_mul(c, self._delayed_chain())
-            # residual in the world frame, r = qm ⊗ q⁻¹; its vector part is sin(angle/2) along the axis,
-            # the half rotation vector to third order in the milliradian residuals of a mocap sample
-            rw, rx, ry, rz = quat_mul(qm, (w, -x, -y, -z))
             k = self.attitude_gain if rw >= 0.0 else -self.attitude_gain  # the short way round
             self.correction = quat_normalize(quat_mul((1.0, k * rx, k * ry, k * rz), c))
             if self.gyro_bias_gain:
@@ -154,23 +151,26 @@ class StateEstimator:
                 (v[0] + dt * s1[0] + kdt * b[0], v[1] + dt * s1[1] + kdt * b[1], v[2] + dt * s1[2] + kdt * b[2]),
                 quat_mul(self.correction, self.gyro_chain))
 
-    def _gated(self, mocap: tuple[Vec3, Quat]) -> bool:
-        """Whether a sample passes the innovation gate (position residual ≤ gate_m, attitude residual
-        ≤ gate_deg); after RELOCK_SAMPLES rejections in a row it passes anyway."""
+    def _accepted(self, mocap: tuple[Vec3, Quat]) -> tuple[Vec3, Quat, Quat] | None:
+        """The sample's position, the delayed attitude q = C ⊗ G_{n−k} and the sample's attitude
+        residual in the world frame, r = qm ⊗ q⁻¹ (its vector part is sin(angle/2) along the axis, the
+        half rotation vector to third order in the milliradian residuals of a mocap sample), if the
+        sample passes the innovation gate (position residual ≤ gate_m, attitude residual ≤ gate_deg);
+        None if it does not. After RELOCK_SAMPLES rejections in a row a sample passes anyway. The
+        update goes on with the same q and r: they are computed once."""
         (mx, my, mz), qm = mocap
         p = self.p
         dx, dy, dz = mx - p[0], my - p[1], mz - p[2]
-        ok = dx * dx + dy * dy + dz * dz <= self.gate_m * self.gate_m
-        if ok:
-            w, x, y, z = quat_mul(self.correction, self._delayed_chain())
-            rw, rx, ry, rz = quat_mul(qm, (w, -x, -y, -z))
-            ok = rx * rx + ry * ry + rz * rz <= self.gate_sin_half * self.gate_sin_half
-        if ok or self.rejected >= self.RELOCK_SAMPLES:
+        q = w, x, y, z = quat_mul(self.correction, self._delayed_chain())
+        r = quat_mul(qm, (w, -x, -y, -z))
+        if ((dx * dx + dy * dy + dz * dz <= self.gate_m * self.gate_m
+             and r[1] * r[1] + r[2] * r[2] + r[3] * r[3] <= self.gate_sin_half * self.gate_sin_half)
+                or self.rejected >= self.RELOCK_SAMPLES):
             self.rejected = 0
-            return True
+            return mocap[0], q, r
         self.rejected += 1
         self.rejected_total += 1
-        return False
+        return None
 
     def record_input(self, accel_world: Vec3) -> None:
         """Store this tick's commanded acceleration (world) and gyro, and slide the latency window."""
