@@ -7,6 +7,7 @@ Each function states its equation and where its constants come from; the realism
 from __future__ import annotations
 
 import math
+from math import atan2
 
 S2 = math.sqrt(0.5)
 # Lift directions of the four vanes in the body xy plane: θ1, θ2 push along (−1, 1)/√2, δ1, δ2 along (1, 1)/√2.
@@ -65,7 +66,6 @@ def airspeed_effects(coefficient_n_s_m: float, hover_thrust_n: float, bx: float,
     hx2, hy2 = c2 * (bx + wy * z2_m), c2 * (by - wx * z2_m)
     ux1, uy1 = -(bx + wy * l1_m), -(by - wx * l1_m)
     ux2, uy2 = -(bx - wy * l2_m), -(by + wx * l2_m)
-    atan2 = math.atan2
     up, lo = v1_m_s > 0.0, v2_m_s > 0.0
     return (hx1 + hx2, hy1 + hy2, -z1_m * hy1 - z2_m * hy2, z1_m * hx1 + z2_m * hx2,
             atan2(S2 * (uy1 - ux1), v1_m_s) if up else 0.0, atan2(S2 * (uy2 - ux2), v2_m_s) if lo else 0.0,

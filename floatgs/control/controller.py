@@ -82,6 +82,8 @@ class FlightController:
         self.jet_k = self.crossflow_ratio * math.sqrt(2.0 / (r.air_density_kg_m3 * r.disk_area_m2))
         self._models_air = self.rotor_drag > 0.0 or self.crossflow_ratio > 0.0
         self.hover_f = 0.5 * self.mass * GRAVITY_M_S2
+        self._air_consts = (self.rotor_drag, self.hover_f, self.hub_z[0], self.hub_z[1], self.jet_k,
+                            self.allocator.l1, self.allocator.l2)
         self.modes = ModeManager(mode, g.mode_blend_s)
         self.reset()
 
@@ -104,13 +106,14 @@ class FlightController:
         """The rotors' H-forces and moment and the vanes' crossflow incidences it predicts
         (`airspeed_effects` at the estimated airspeed, still air assumed, with the last allocation's
         thrusts): (F_x, F_y, τ_x, τ_y) body, then Δθ1, Δθ2, Δδ1, Δδ2."""
-        f1, f2 = self._last_alloc.u[:2] if self._last_alloc is not None else (self.hover_f, self.hover_f)
+        last = self._last_alloc
+        k, hover_f, z1, z2, jet, l1, l2 = self._air_consts
+        f1, f2 = (last.u[0], last.u[1]) if last is not None else (hover_f, hover_f)
         bx, by = R[0] * v[0] + R[3] * v[1] + R[6] * v[2], R[1] * v[0] + R[4] * v[1] + R[7] * v[2]  # Rᵀ v, x y
-        k, al = self.jet_k, self.allocator
         f12 = f1 + f2
-        return airspeed_effects(self.rotor_drag, self.hover_f, bx, by, omega[0], omega[1], self.hub_z[0], f1,
-                                self.hub_z[1], f2, k * math.sqrt(f1) if f1 > 0.0 else 0.0,
-                                k * math.sqrt(f12) if f12 > 0.0 else 0.0, al.l1, al.l2)
+        return airspeed_effects(k, hover_f, bx, by, omega[0], omega[1], z1, f1, z2, f2,
+                                jet * math.sqrt(f1) if f1 > 0.0 else 0.0, jet * math.sqrt(f12) if f12 > 0.0 else 0.0,
+                                l1, l2)
 
     def _less_incidence(self, alloc: Allocation, i1: float, i2: float, i3: float, i4: float) -> Allocation:
         """Each vane's command less its predicted crossflow incidence, so the vane meets the jet at the

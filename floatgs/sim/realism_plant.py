@@ -241,11 +241,8 @@ class HardwarePlant:
         self.battery_every = max(1, int(round(bat.update_period_s / control_dt_s))) if bat is not None else 0
         self._ticks = 0
         # held over the substeps: extra body force and torque, thrust scales, incidence shifts
-        self.force = (0.0, 0.0, 0.0)
-        self.torque = (0.0, 0.0, 0.0)
-        self.scales = (1.0, 1.0)
-        self.incidence = (0.0, 0.0, 0.0, 0.0)
-        self.held = (1.0, 1.0) + self.incidence + self.force + self.torque  # `substep_wrench`'s held terms
+        # (s1, s2, Δθ1, Δθ2, Δδ1, Δδ2, force, torque): `substep_wrench`'s held terms (`scales`, ...)
+        self.held: tuple[float, ...] = (1.0, 1.0) + (0.0,) * 10
         self.terms = wrench_terms(self.consts)
 
     def _discharge(self, f1_n: float, f2_n: float, dt_s: float) -> None:
@@ -261,8 +258,8 @@ class HardwarePlant:
 
     def tick(self, v: tuple[float, float, float], R: tuple[float, ...], omega: tuple[float, float, float],
              z_m: float) -> None:
-        """Compute the held quantities from the true state at the start of a control tick: `scales`,
-        `incidence`, the air's body `force` and `torque`, and all of them as `held` (`substep_wrench`'s)."""
+        """Compute the held quantities from the true state at the start of a control tick, as `held`
+        (`substep_wrench`'s; read as `scales`, `incidence`, the air's body `force` and `torque`)."""
         w = self.wind
         noise = self.turb_noise
         if noise is not None:
@@ -288,7 +285,6 @@ class HardwarePlant:
         if ge is not None:
             s1 *= ground_effect_ratio(z_m + R[8] * self.z_upper, self.radius, ge.min_height_over_radius)
             s2 *= ground_effect_ratio(z_m + R[8] * self.z_lower, self.radius, ge.min_height_over_radius)
-        self.scales = (s1, s2)
         u = self.actuators.state
         f1, f2 = s1 * u[0], s2 * u[1] * self.lower_kept
         air = self._air
@@ -302,17 +298,37 @@ class HardwarePlant:
                 self._airspeed = airspeed_effects(k, hover_f, bx, by, omega[0], omega[1], z1, f1, z2, f2, v1, v2,
                                                   l1, l2)
             hx, hy, tx, ty, i1, i2, i3, i4 = self._airspeed
-            fx, fy, fz = c * bx + hx, c * by + hy, c * bz
-            self.force, self.torque, self.incidence = (fx, fy, fz), (tx, ty, 0.0), (i1, i2, i3, i4)
-            self.held = (s1, s2, i1, i2, i3, i4, fx, fy, fz, tx, ty, 0.0)
+            self.held = (s1, s2, i1, i2, i3, i4, c * bx + hx, c * by + hy, c * bz, tx, ty, 0.0)
         else:
-            self.force = force = (c * bx, c * by, c * bz)
-            self.held = (s1, s2) + self.incidence + force + self.torque
+            self.held = (s1, s2, 0.0, 0.0, 0.0, 0.0, c * bx, c * by, c * bz, 0.0, 0.0, 0.0)
         if self.pack is not None:
             self._ticks += 1
             if self._ticks >= self.battery_every:
                 self._ticks = 0
                 self._discharge(f1, f2 / self.lower_kept, self.battery_every * self.dt)
+
+    @property
+    def scales(self) -> tuple[float, float]:
+        """This tick's thrust scales s1, s2 (battery, ground effect)."""
+        return self.held[0], self.held[1]
+
+    @property
+    def incidence(self) -> tuple[float, float, float, float]:
+        """This tick's crossflow incidence shifts Δθ1, Δθ2, Δδ1, Δδ2 (rad)."""
+        h = self.held
+        return h[2], h[3], h[4], h[5]
+
+    @property
+    def force(self) -> tuple[float, float, float]:
+        """The air's body force held over this tick: body drag and the rotors' H-forces (N)."""
+        h = self.held
+        return h[6], h[7], h[8]
+
+    @property
+    def torque(self) -> tuple[float, float, float]:
+        """The H-forces' moment about the CoM held over this tick (N m)."""
+        h = self.held
+        return h[9], h[10], h[11]
 
     def actuator_wrench(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
         """The hardware wrench of the actuators' present state with this tick's held scales and
