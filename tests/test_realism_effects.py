@@ -8,7 +8,7 @@ import pytest
 from floatgs.airframe.air import dryden_coefficients, dryden_step
 from floatgs.airframe.battery import cell_voltage, thrust_scale
 from floatgs.airframe.hw_actuators import HardwareActuators, MotorSpec, ServoSpec
-from floatgs.airframe.hw_wrench import HardwareWrenchConstants, hardware_wrench
+from floatgs.airframe.hw_wrench import HardwareWrenchConstants, hardware_wrench, substep_wrench
 from floatgs.airframe.params import load_airframe
 from floatgs.airframe.realism import load_realism
 from floatgs.airframe.rotor_effects import (
@@ -250,6 +250,33 @@ def test_plant_h_force_and_crossflow_oppose_the_motion():
     assert fx == pytest.approx(0.0, abs=1e-9)
 
 
+def test_plant_renews_the_h_force_every_airspeed_tick_and_the_drag_every_tick():
+    from floatgs.sim.realism_plant import AIRSPEED_EFFECTS_TICKS
+
+    assert AIRSPEED_EFFECTS_TICKS == 2
+    plant = _plant_with(rotor_drag=True)
+    c, k = P.body.drag_coefficient_n_s2_m2, 2 * HW.rotor_drag.coefficient_n_s_m
+    (fx, _, _), _ = _held_wrench(plant, v=(1.0, 0.0, 0.0))
+    assert fx == pytest.approx(-c * 1.0 - k * 1.0)
+    (fx, _, _), _ = _held_wrench(plant, v=(2.0, 0.0, 0.0))  # the H-force held from 1 m/s, the drag new
+    assert fx == pytest.approx(-c * 4.0 - k * 1.0)
+    (fx, _, _), _ = _held_wrench(plant, v=(2.0, 0.0, 0.0))  # renewed
+    assert fx == pytest.approx(-c * 4.0 - k * 2.0)
+
+
+def test_substep_wrench_is_the_actuators_wrench_plus_the_held_air():
+    plant = _plant_with(rotor_drag=True, vane_crossflow=True, coaxial=True, swirl=True, vane_stall=True)
+    level = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0)
+    plant.tick((1.0, -0.5, 0.2), level, (0.1, -0.2, 0.0), 1.0)
+    (gx, gy, gz), (hx, hy, hz) = plant.force, plant.torque
+    assert gx < 0.0 < gy and hx != 0.0 and all(i != 0.0 for i in plant.incidence)
+    u = (5.0, 4.0, 0.5, -0.1, 0.05, 0.0)  # θ1 past the 24° stall
+    (fx, fy, fz), (tx, ty, tz) = substep_wrench(u, plant.held, plant.terms, 0.01)
+    (ax, ay, az), (bx, by, bz) = hardware_wrench(*u, *plant.scales, plant.incidence, 0.01, plant.consts)
+    assert (fx, fy, fz) == pytest.approx((ax + gx, ay + gy, az + gz), rel=1e-12)
+    assert (tx, ty, tz) == pytest.approx((bx + hx, by + hy, bz + hz), rel=1e-12)
+
+
 def test_plant_ground_effect_and_battery_scale_the_thrust():
     (_, _, fz_high), _ = _held_wrench(_plant_with(ground_effect=True), z=2.0)
     (_, _, fz_low), _ = _held_wrench(_plant_with(ground_effect=True), z=0.0762 - 0.010)  # hubs at R, 0.1862 m
@@ -269,3 +296,33 @@ def test_plant_ground_effect_and_battery_scale_the_thrust():
     assert plant.pack.voltage_v == pytest.approx(ocv - current * pw.internal_resistance_ohm, abs=0.01)
     (_, _, fz2), _ = _held_wrench(plant)
     assert fz2 == pytest.approx(fz * (plant.pack.voltage_v / ocv) ** 2, rel=1e-6)
+
+
+def test_imu_acceleration_is_the_velocity_change_seen_through_the_estimated_attitude():
+    import dataclasses
+
+    from floatgs.constants import GRAVITY_M_S2
+    from floatgs.control.so3 import quat_rotate, quat_to_mat, rpy_to_quat
+    from floatgs.sim.hw_sensors import HardwareImu
+
+    quiet = dataclasses.replace(HW.imu, gyro_bias_sigma_rad_s=0.0, gyro_random_walk_rad_s2_sqrt_hz=0.0,
+                                accel_noise_m_s2=0.0, accel_bias_sigma_m_s2=0.0, accel_vibration_m_s2=0.0)
+    imu = HardwareImu(dataclasses.replace(P.sensors, gyro_noise_rad_s=0.0), quiet, 0.002, np.random.default_rng(0),
+                      [1200.0, 1200.0])
+    q = rpy_to_quat(0.3, -0.2, 1.0)
+    R = quat_to_mat(*q)
+    imu.sample((0.0, 0.0, 0.0))
+    assert imu.acceleration((0.0, 0.0, 0.0), R, q) == pytest.approx((0.0, 0.0, 0.0), abs=1e-12)  # hover: 0
+    imu.sample((0.0, 0.0, 0.0))
+    assert imu.acceleration((0.002, 0.0, -0.004), R, q) == pytest.approx((1.0, 0.0, -2.0), abs=1e-9)
+    # an attitude estimate 0.1 rad off in yaw turns the measured specific force with it
+    q_est = rpy_to_quat(0.3, -0.2, 1.1)
+    imu.sample((0.0, 0.0, 0.0))
+    got = imu.acceleration((0.002, 0.0, -0.004), R, q_est)
+    g = GRAVITY_M_S2
+    body = [sum(R[3 * i + j] * a for i, a in enumerate((0.0, 0.0, g))) for j in range(3)]  # Rᵀ(a + g), a = 0
+    want = quat_rotate(q_est, tuple(body))
+    assert got == pytest.approx((want[0], want[1], want[2] - g), abs=1e-9)
+    imu.reset()  # placed: the next difference is from rest
+    imu.sample((0.0, 0.0, 0.0))
+    assert imu.acceleration((0.002, 0.0, 0.0), R, q) == pytest.approx((1.0, 0.0, 0.0), abs=1e-9)
