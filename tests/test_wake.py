@@ -145,3 +145,22 @@ def test_spout_head_and_flow():
     h = spout_head_m(R, can, spout, 0.02)
     assert h == pytest.approx((0.02 - 0.04) * math.cos(a) + 0.17 * math.sin(a))
     assert spout_flow_m3_s(h, 0.006, 0.6) == pytest.approx(0.6 * math.pi * 0.006**2 / 4 * math.sqrt(2 * 9.81 * h))
+
+
+def test_cloth_grid_normals_of_a_bent_sheet():
+    """The normals of a sheet bent into a cylinder z² + x² = r² (axis along y) point away from its axis,
+    and they equal the central-difference normals numpy's own gradient gives."""
+    from floatgs.sim.scenes.curtain import grid_neighbours, grid_normals
+
+    ny, nz, r = 7, 9, 0.8
+    ang = np.linspace(-0.6, 0.6, nz)[::-1]  # rows go down
+    y = np.linspace(-0.5, 0.5, ny)
+    A, Y = np.meshgrid(ang, y, indexing="ij")
+    P = np.stack([r * np.cos(A), Y, r * np.sin(A)], axis=-1).reshape(-1, 3)
+    n = grid_normals(P, grid_neighbours(ny, nz))
+    radial = P * np.array([1.0, 0.0, 1.0]) / r
+    assert np.allclose(np.linalg.norm(n, axis=1), 1.0)
+    assert np.all(np.einsum("ij,ij->i", n, radial) > 0.99)
+    G = P.reshape(nz, ny, 3)
+    ref = np.cross(np.gradient(G, axis=0), np.gradient(G, axis=1)).reshape(-1, 3)
+    assert np.allclose(n, ref / np.linalg.norm(ref, axis=1, keepdims=True), atol=1e-12)

@@ -34,6 +34,7 @@ from __future__ import annotations
 import os
 import tempfile
 from collections.abc import Callable
+from itertools import chain
 from typing import Any
 
 import numpy as np
@@ -82,13 +83,26 @@ def node_areas(c: Any) -> np.ndarray:
     return np.outer(wz, wy).ravel()
 
 
-def grid_normals(P: np.ndarray, ny: int, nz: int) -> np.ndarray:
-    """Unit normals of the deformed grid: ∂P/∂(column) × ∂P/∂(row), central differences."""
-    G = P.reshape(nz, ny, 3)
-    ty = np.gradient(G, axis=1)
-    tz = np.gradient(G, axis=0)
-    n = np.cross(tz, ty).reshape(-1, 3)  # +x for the rest grid (rows go down, columns +y)
-    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-12)
+def grid_neighbours(ny: int, nz: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Flat indices of each node's neighbours along the row (+y: right, left) and down the column
+    (down, up), the node itself standing in for a missing one at an edge."""
+    idx = np.arange(ny * nz).reshape(nz, ny)
+    cols, rows = np.arange(ny), np.arange(nz)
+    right, left = idx[:, np.minimum(cols + 1, ny - 1)], idx[:, np.maximum(cols - 1, 0)]
+    down, up = idx[np.minimum(rows + 1, nz - 1), :], idx[np.maximum(rows - 1, 0), :]
+    return right.ravel(), left.ravel(), down.ravel(), up.ravel()
+
+
+def grid_normals(P: np.ndarray, neighbours: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]) -> np.ndarray:
+    """Unit normals of the deformed grid, n ∝ t_z × t_y with t_y = P_right − P_left and t_z = P_down − P_up
+    (central differences, one-sided at the edges: the ½ of a central difference only scales a node's
+    normal, which is normalised). Worked on components (3, N): numpy's per-call cost, not the arithmetic,
+    is what 400 nodes pay, 250 times a second."""
+    right, left, down, up = neighbours
+    ty, tz = (P[right] - P[left]).T, (P[down] - P[up]).T
+    n = np.array((tz[1] * ty[2] - tz[2] * ty[1], tz[2] * ty[0] - tz[0] * ty[2], tz[0] * ty[1] - tz[1] * ty[0]))
+    n /= np.maximum(np.sqrt((n * n).sum(axis=0)), 1e-12)
+    return n.T  # +x for the rest grid (rows go down, columns +y)
 
 
 class CurtainWorld(SceneWorld):
@@ -132,6 +146,7 @@ class CurtainWorld(SceneWorld):
         self.mass = sim.plant.body.mass_kg
         self.inertia = sim.plant.body.inertia_kg_m2
         self._rest_grid, self.faces = cloth_grid(c)
+        self._neighbours = grid_neighbours(c.nodes_y, c.nodes_z)
         self.tips: list[int] = []  # the hook tips' bodies in the cloth (engaged or released)
         self._load_cloth()
         self.areas = node_areas(c)
@@ -191,8 +206,9 @@ class CurtainWorld(SceneWorld):
             self.cc = None
 
     def _mesh(self) -> np.ndarray:
-        _, verts = p.getMeshData(self.cloth, -1, flags=p.MESH_DATA_SIMULATION_MESH, physicsClientId=self.cc)
-        return np.asarray(verts, dtype=float)
+        n, verts = p.getMeshData(self.cloth, -1, flags=p.MESH_DATA_SIMULATION_MESH, physicsClientId=self.cc)
+        # a flat iterator: half the cost of np.asarray on PyBullet's tuple of 3-tuples
+        return np.fromiter(chain.from_iterable(verts), dtype=float, count=3 * n).reshape(n, 3)
 
     def _apply_coupling(self, sim: Any) -> None:
         """After each physics step of the drone's world: the cloth's force and torque for the next one."""
@@ -206,7 +222,7 @@ class CurtainWorld(SceneWorld):
         if not (self.wake_on and self.jets):
             return
         u = jet_velocity(P, self.jets, self.rho) - (P - self._prev) / dt
-        n = grid_normals(P, self.c.nodes_y, self.c.nodes_z)
+        n = grid_normals(P, self._neighbours)
         F = normal_drag(u, n, self.areas, self.rho, self.c.drag_cd)
         big = np.flatnonzero(np.abs(F).max(axis=1) > MIN_FORCE_N)
         apply, cloth, frame, cc = p.applyExternalForce, self.cloth, p.WORLD_FRAME, self.cc
