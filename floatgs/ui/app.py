@@ -2,7 +2,8 @@
 
 Flow: the vehicle's own loop owns the world; GUI callbacks (viser's thread pool) only call `Vehicle`
 methods, which enqueue; the render thread reads `vehicle.state()` snapshots and pushes the 3-D view
-at `RENDER_HZ` and the plots at `PLOT_HZ`, pacing itself so viser's sender is not starved. The
+at `RENDER_HZ` and the plots at `PLOT_HZ`, pacing itself so viser's sender is not starved, and
+slowing both down while a simulated vehicle cannot keep real time (`ViewRate`). The
 station never builds a vehicle: its command hands it `VehicleSources` (nothing in floatgs.ui but
 the command imports the simulation or the link).
 """
@@ -28,6 +29,7 @@ from floatgs.control.so3 import vec3
 from floatgs.control.tilt import TiltLimiter
 from floatgs.scene import EMPTY_SCENE, SceneSpec, list_scenes, load_scene
 from floatgs.ui.drone_view import DroneView
+from floatgs.ui.view_rate import ViewRate
 from floatgs.ui.history import TelemetryHistory
 from floatgs.ui.limits import Workspace
 from floatgs.ui.loop_events import bind_events_to_loop
@@ -46,6 +48,7 @@ from floatgs.vehicle import Capabilities, Setpoint, Vehicle, VehicleState
 log = logging.getLogger("floatgs.ui")
 
 RENDER_HZ = 50.0
+RENDER_MIN_HZ = 12.5  # what the view may slow down to while the simulation cannot keep real time
 PLOT_HZ = 20.0
 STATUS_HZ = 4.0
 TRAIL_HZ = 10.0
@@ -128,7 +131,9 @@ class GroundStation:
         self._view_lock = threading.RLock()  # the render thread's frame vs. clearing the views from a callback
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
-        self.stats = {"frames": 0, "plot_updates": 0, "render_ms_max": 0.0, "render_errors": 0}
+        self.stats = {"frames": 0, "plot_updates": 0, "render_ms_max": 0.0, "render_errors": 0,
+                      "render_hz": RENDER_HZ}
+        self.view_rate = ViewRate(RENDER_HZ, RENDER_MIN_HZ)
         self._last_error_notice = -math.inf
         self.rmse_sum_m2, self.rmse_n = 0.0, 0
         self.last_slider: tuple[float, Setpoint] | None = None  # (arrival time.time(), setpoint) of the last slider
@@ -298,20 +303,20 @@ class GroundStation:
         self.server.stop()
 
     def _render_loop(self) -> None:
-        period = 1.0 / RENDER_HZ
         t_next = time.perf_counter()
         next_plot = next_status = next_trail = t_next
         last = t_next
         while not self._stop.is_set():
             now = time.perf_counter()
             try:
+                self.stats["render_hz"] = self.view_rate.update(now, self.vehicle.state().real_time_factor)
                 self._render_frame(now - last, now >= next_trail)
                 if now >= next_trail:
                     next_trail = now + 1.0 / TRAIL_HZ
                 # Each batch of GUI updates in one atomic block: viser wakes its sender once for it,
                 # not once a message (every wake-up is a write to the event loop's pipe).
                 if now >= next_plot:
-                    next_plot = max(next_plot + 1.0 / PLOT_HZ, now)
+                    next_plot = max(next_plot + 1.0 / (PLOT_HZ * self.view_rate.scale), now)
                     with self.server.atomic():
                         if self.history.append(self.vehicle.state()) and self.panels.plots.update(self.history):
                             self.stats["plot_updates"] += 1
@@ -325,7 +330,7 @@ class GroundStation:
                 self._render_failed(exc)
             last = now
             self.stats["render_ms_max"] = max(self.stats["render_ms_max"], 1e3 * (time.perf_counter() - now))
-            t_next += period
+            t_next += 1.0 / self.view_rate.hz
             delay = t_next - time.perf_counter()
             if delay > 0:
                 time.sleep(delay)
