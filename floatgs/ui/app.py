@@ -29,7 +29,6 @@ from floatgs.control.so3 import vec3
 from floatgs.control.tilt import TiltLimiter
 from floatgs.scene import EMPTY_SCENE, SceneSpec, list_scenes, load_scene
 from floatgs.ui.drone_view import DroneView
-from floatgs.ui.view_rate import ViewRate
 from floatgs.ui.history import TelemetryHistory
 from floatgs.ui.limits import Workspace
 from floatgs.ui.loop_events import bind_events_to_loop
@@ -42,6 +41,7 @@ from floatgs.ui.recording import Recorder
 from floatgs.ui.scene_view import SceneView
 from floatgs.ui.security import Access, HandshakeGate, Role, drop_share_handlers, gated_server
 from floatgs.ui.text import inert
+from floatgs.ui.view_rate import ViewRate
 from floatgs.ui.web_assets import serve_web_assets
 from floatgs.vehicle import Capabilities, Setpoint, Vehicle, VehicleState
 
