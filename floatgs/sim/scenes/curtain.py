@@ -26,7 +26,7 @@ rotor wake as drag on every cloth node.
   the drone (FLOAT's deflected jet, or a replacement `jets_override`: the tilted quadrotor / hexarotor
   of the comparison), and each node gets F_i = ½ρ Cd A_i (u_rel·n_i)|u_rel·n_i| n_i with u_rel = u_wake − v_node, n_i
   the local cloth normal and A_i the node's share of the cloth area. Forces below 1 µN (a 5000th of
-  a node's weight) are not sent to PyBullet; each call costs ≈ 1 µs.
+  a node's weight) are not sent to PyBullet; each call costs ≈ 0.8 µs.
 """
 
 from __future__ import annotations
@@ -228,7 +228,7 @@ class CurtainWorld(SceneWorld):
         apply, cloth, frame, cc = p.applyExternalForce, self.cloth, p.WORLD_FRAME, self.cc
         zero = (0.0, 0.0, 0.0)
         for k, f in zip(big.tolist(), F[big].tolist(), strict=True):
-            apply(cloth, k, f, zero, frame, physicsClientId=cc)
+            apply(cloth, k, f, zero, frame, cc)  # the client positionally: a keyword costs 0.5 µs a call
 
     def _shared_step(self, sim: Any) -> None:
         """Shared world, after every physics step: read the cloth, drag for the next step."""
