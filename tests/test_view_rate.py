@@ -62,8 +62,13 @@ def test_the_station_slows_its_view_while_the_simulation_lags(tmp_path, monkeypa
         real_state = vehicle.state
         monkeypatch.setattr(vehicle, "state", lambda: dataclasses.replace(real_state(), real_time_factor=0.8))
         wait_until(lambda: st.stats["render_hz"] == RENDER_MIN_HZ, 30.0, "the view at its slowest")
-        frames0, t0 = st.stats["frames"], st.stats["plot_updates"]
+        st.recorder.start("slow-view")
+        frames0, t0, rows0 = st.stats["frames"], st.stats["plot_updates"], len(st.recorder)
         wait_until(lambda: st.stats["frames"] >= frames0 + 10, 30.0, "frames at the slow rate")
+        frames, rows = st.stats["frames"] - frames0, len(st.recorder) - rows0
         assert st.stats["plot_updates"] - t0 <= 10  # the plots slowed down with the view
+        # the recording keeps its own rate (RENDER_HZ, 4 × the slowest view's), not the view's
+        assert rows >= 2 * frames, (rows, frames)
+        st.recorder.stop()
         monkeypatch.setattr(vehicle, "state", real_state)
         wait_until(lambda: st.stats["render_hz"] == RENDER_HZ, 60.0, "the view back at its full rate")

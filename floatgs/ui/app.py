@@ -303,16 +303,24 @@ class GroundStation:
         self.server.stop()
 
     def _render_loop(self) -> None:
+        """Every 1/`RENDER_HZ`: the recording takes the vehicle's state; at the view's rate (`RENDER_HZ`
+        or less, `ViewRate`) the 3-D view and the plots are drawn; the status at `STATUS_HZ`."""
+        period = 1.0 / RENDER_HZ
         t_next = time.perf_counter()
-        next_plot = next_status = next_trail = t_next
+        next_frame = next_plot = next_status = next_trail = t_next
         last = t_next
         while not self._stop.is_set():
             now = time.perf_counter()
             try:
-                self.stats["render_hz"] = self.view_rate.update(now, self.vehicle.state().real_time_factor)
-                self._render_frame(now - last, now >= next_trail)
-                if now >= next_trail:
-                    next_trail = now + 1.0 / TRAIL_HZ
+                state = self.vehicle.state()
+                self.recorder.add(state)  # at the full rate, however slowly the view is drawn
+                self.stats["render_hz"] = hz = self.view_rate.update(now, state.real_time_factor)
+                if now >= next_frame:
+                    next_frame = max(next_frame + 1.0 / hz, now)
+                    self._render_frame(now - last, now >= next_trail)
+                    last = now
+                    if now >= next_trail:
+                        next_trail = now + 1.0 / TRAIL_HZ
                 # Each batch of GUI updates in one atomic block: viser wakes its sender once for it,
                 # not once a message (every wake-up is a write to the event loop's pipe).
                 if now >= next_plot:
@@ -328,9 +336,8 @@ class GroundStation:
                         self.panels.refresh(state)
             except Exception as exc:  # the view must keep going whatever one frame did
                 self._render_failed(exc)
-            last = now
             self.stats["render_ms_max"] = max(self.stats["render_ms_max"], 1e3 * (time.perf_counter() - now))
-            t_next += 1.0 / self.view_rate.hz
+            t_next += period
             delay = t_next - time.perf_counter()
             if delay > 0:
                 time.sleep(delay)
@@ -375,7 +382,6 @@ class GroundStation:
             self.pilot.frame(state)
             self.scene_view.update_reference(state, trail and self.show_trails)
             self.scene_view.update_snapshot(snap)
-        self.recorder.add(state)
         if state.armed and trail:
             err = math.dist(state.position_m, state.reference_position_m)
             if math.isfinite(err):

@@ -84,8 +84,9 @@ class Recorder:
             return self._t1 - self._t0 if self._t0 is not None and self._t1 is not None else 0.0
 
     def add(self, state: VehicleState) -> bool:
-        """Append a snapshot if recording and it is new; True if it was added. Called every render
-        frame: it also writes out what is pending once `flush_every_s` has passed."""
+        """Append a snapshot if recording and it is new; True if it was added. Called by the render
+        loop at its full rate (not the view's, which may slow down): it also writes out what is pending
+        once `flush_every_s` has passed."""
         if not self.recording:
             return False
         with self._lock:
