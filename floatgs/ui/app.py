@@ -2,7 +2,8 @@
 
 Flow: the vehicle's own loop owns the world; GUI callbacks (viser's thread pool) only call `Vehicle`
 methods, which enqueue; the render thread reads `vehicle.state()` snapshots and pushes the 3-D view
-at `RENDER_HZ` and the plots at `PLOT_HZ`, pacing itself so viser's sender is not starved. The
+at `RENDER_HZ` and the plots at `PLOT_HZ`, pacing itself so viser's sender is not starved, and
+slowing both down while a simulated vehicle cannot keep real time (`ViewRate`). The
 station never builds a vehicle: its command hands it `VehicleSources` (nothing in floatgs.ui but
 the command imports the simulation or the link).
 """
@@ -40,12 +41,14 @@ from floatgs.ui.recording import Recorder
 from floatgs.ui.scene_view import SceneView
 from floatgs.ui.security import Access, HandshakeGate, Role, drop_share_handlers, gated_server
 from floatgs.ui.text import inert
+from floatgs.ui.view_rate import ViewRate
 from floatgs.ui.web_assets import serve_web_assets
 from floatgs.vehicle import Capabilities, Setpoint, Vehicle, VehicleState
 
 log = logging.getLogger("floatgs.ui")
 
 RENDER_HZ = 50.0
+RENDER_MIN_HZ = 12.5  # what the view may slow down to while the simulation cannot keep real time
 PLOT_HZ = 20.0
 STATUS_HZ = 4.0
 TRAIL_HZ = 10.0
@@ -128,7 +131,9 @@ class GroundStation:
         self._view_lock = threading.RLock()  # the render thread's frame vs. clearing the views from a callback
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
-        self.stats = {"frames": 0, "plot_updates": 0, "render_ms_max": 0.0, "render_errors": 0}
+        self.stats = {"frames": 0, "plot_updates": 0, "render_ms_max": 0.0, "render_errors": 0,
+                      "render_hz": RENDER_HZ}
+        self.view_rate = ViewRate(RENDER_HZ, RENDER_MIN_HZ)
         self._last_error_notice = -math.inf
         self.rmse_sum_m2, self.rmse_n = 0.0, 0
         self.last_slider: tuple[float, Setpoint] | None = None  # (arrival time.time(), setpoint) of the last slider
@@ -298,20 +303,28 @@ class GroundStation:
         self.server.stop()
 
     def _render_loop(self) -> None:
+        """Every 1/`RENDER_HZ`: the recording takes the vehicle's state; at the view's rate (`RENDER_HZ`
+        or less, `ViewRate`) the 3-D view and the plots are drawn; the status at `STATUS_HZ`."""
         period = 1.0 / RENDER_HZ
         t_next = time.perf_counter()
-        next_plot = next_status = next_trail = t_next
+        next_frame = next_plot = next_status = next_trail = t_next
         last = t_next
         while not self._stop.is_set():
             now = time.perf_counter()
             try:
-                self._render_frame(now - last, now >= next_trail)
-                if now >= next_trail:
-                    next_trail = now + 1.0 / TRAIL_HZ
+                state = self.vehicle.state()
+                self.recorder.add(state)  # at the full rate, however slowly the view is drawn
+                self.stats["render_hz"] = hz = self.view_rate.update(now, state.real_time_factor)
+                if now >= next_frame:
+                    next_frame = max(next_frame + 1.0 / hz, now)
+                    self._render_frame(now - last, now >= next_trail)
+                    last = now
+                    if now >= next_trail:
+                        next_trail = now + 1.0 / TRAIL_HZ
                 # Each batch of GUI updates in one atomic block: viser wakes its sender once for it,
                 # not once a message (every wake-up is a write to the event loop's pipe).
                 if now >= next_plot:
-                    next_plot = max(next_plot + 1.0 / PLOT_HZ, now)
+                    next_plot = max(next_plot + 1.0 / (PLOT_HZ * self.view_rate.scale), now)
                     with self.server.atomic():
                         if self.history.append(self.vehicle.state()) and self.panels.plots.update(self.history):
                             self.stats["plot_updates"] += 1
@@ -323,7 +336,6 @@ class GroundStation:
                         self.panels.refresh(state)
             except Exception as exc:  # the view must keep going whatever one frame did
                 self._render_failed(exc)
-            last = now
             self.stats["render_ms_max"] = max(self.stats["render_ms_max"], 1e3 * (time.perf_counter() - now))
             t_next += period
             delay = t_next - time.perf_counter()
@@ -370,7 +382,6 @@ class GroundStation:
             self.pilot.frame(state)
             self.scene_view.update_reference(state, trail and self.show_trails)
             self.scene_view.update_snapshot(snap)
-        self.recorder.add(state)
         if state.armed and trail:
             err = math.dist(state.position_m, state.reference_position_m)
             if math.isfinite(err):
