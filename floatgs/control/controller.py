@@ -73,6 +73,7 @@ class FlightController:
         self._use_kd = any(self.kdw)
         self.gyro_alpha = tuple(1.0 - math.exp(-2.0 * math.pi * hz * control_dt_s) for hz in g.gyro_cutoff_hz)
         self.allocator = Allocator(params)
+        self._vane_limit_rad = self.allocator.limit_rad
         # what the controller models of the rotors' H-force and the vanes' crossflow (0: nothing)
         self.rotor_drag = g.rotor_drag_n_s_m
         self.crossflow_ratio = g.vane_crossflow_ratio
@@ -81,6 +82,8 @@ class FlightController:
         self.jet_k = self.crossflow_ratio * math.sqrt(2.0 / (r.air_density_kg_m3 * r.disk_area_m2))
         self._models_air = self.rotor_drag > 0.0 or self.crossflow_ratio > 0.0
         self.hover_f = 0.5 * self.mass * GRAVITY_M_S2
+        self._air_consts = (self.rotor_drag, self.hover_f, self.hub_z[0], self.hub_z[1], self.jet_k,
+                            self.allocator.l1, self.allocator.l2)
         self.modes = ModeManager(mode, g.mode_blend_s)
         self.reset()
 
@@ -103,23 +106,25 @@ class FlightController:
         """The rotors' H-forces and moment and the vanes' crossflow incidences it predicts
         (`airspeed_effects` at the estimated airspeed, still air assumed, with the last allocation's
         thrusts): (F_x, F_y, τ_x, τ_y) body, then Δθ1, Δθ2, Δδ1, Δδ2."""
-        f1, f2 = self._last_alloc.u[:2] if self._last_alloc is not None else (self.hover_f, self.hover_f)
+        last = self._last_alloc
+        k, hover_f, z1, z2, jet, l1, l2 = self._air_consts
+        f1, f2 = (last.u[0], last.u[1]) if last is not None else (hover_f, hover_f)
         bx, by = R[0] * v[0] + R[3] * v[1] + R[6] * v[2], R[1] * v[0] + R[4] * v[1] + R[7] * v[2]  # Rᵀ v, x y
-        k, al = self.jet_k, self.allocator
         f12 = f1 + f2
-        return airspeed_effects(self.rotor_drag, self.hover_f, bx, by, omega[0], omega[1], self.hub_z[0], f1,
-                                self.hub_z[1], f2, k * math.sqrt(f1) if f1 > 0.0 else 0.0,
-                                k * math.sqrt(f12) if f12 > 0.0 else 0.0, al.l1, al.l2)
+        return airspeed_effects(k, hover_f, bx, by, omega[0], omega[1], z1, f1, z2, f2,
+                                jet * math.sqrt(f1) if f1 > 0.0 else 0.0, jet * math.sqrt(f12) if f12 > 0.0 else 0.0,
+                                l1, l2)
 
     def _less_incidence(self, alloc: Allocation, i1: float, i2: float, i3: float, i4: float) -> Allocation:
         """Each vane's command less its predicted crossflow incidence, so the vane meets the jet at the
         angle the allocation wanted (clipped to the servo range)."""
-        f1, f2, a, b, c, d = alloc.u
-        lim = self.allocator.limit_rad
+        (f1, f2, a, b, c, d), scale, saturated, saturation = alloc
+        lim = self._vane_limit_rad
         a, b, c, d = a - i1, b - i2, c - i3, d - i4
-        u = (f1, f2, lim if a > lim else -lim if a < -lim else a, lim if b > lim else -lim if b < -lim else b,
-             lim if c > lim else -lim if c < -lim else c, lim if d > lim else -lim if d < -lim else d)
-        return _new_allocation((u, alloc.lateral_scale, alloc.saturated, alloc.saturation))
+        return _new_allocation(((f1, f2, lim if a > lim else -lim if a < -lim else a,
+                                 lim if b > lim else -lim if b < -lim else b,
+                                 lim if c > lim else -lim if c < -lim else c,
+                                 lim if d > lim else -lim if d < -lim else d), scale, saturated, saturation))
 
     def _begin_tick(self, omega: Vec3, q: Quat, ref: Reference) -> tuple[Vec3, Mat3, float]:
         """What every tick starts with: the low-passed gyro rates, R of the estimated attitude, and the

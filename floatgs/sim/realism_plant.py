@@ -21,7 +21,7 @@ import pybullet as p
 from floatgs.airframe.air import dryden_coefficients
 from floatgs.airframe.battery import Pack, thrust_scale
 from floatgs.airframe.hw_actuators import HardwareActuators, MotorSpec, ServoSpec
-from floatgs.airframe.hw_wrench import HardwareWrenchConstants, hardware_wrench
+from floatgs.airframe.hw_wrench import HardwareWrenchConstants, hardware_wrench, substep_wrench, wrench_terms
 from floatgs.airframe.params import AirframeParams
 from floatgs.airframe.power import coaxial_power_w
 from floatgs.airframe.realism import Battery, GroundEffect, Imu, Mocap, ParameterDraws, RealismProfile, Turbulence
@@ -36,6 +36,11 @@ S2 = math.sqrt(0.5)
 ZERO3 = (0.0, 0.0, 0.0)
 LINK = p.LINK_FRAME
 TURBULENCE_TICKS = 10  # control ticks per gust update (20 ms at 500 Hz)
+# The rotors' H-forces and the vanes' crossflow incidences (`airspeed_effects`) are renewed every this
+# many control ticks (4 ms at 500 Hz), as the flight controller predicts them: they follow the airspeed
+# (≈ 1 % change in 4 ms at the figure-8's accelerations), the body rates and the rotors' thrusts (a
+# 30 ms lag), all much slower than that; the body drag and the thrust scales are renewed every tick.
+AIRSPEED_EFFECTS_TICKS = 2
 
 
 def draw_plant(params: AirframeParams, draws: ParameterDraws, rng: np.random.Generator) -> AirframeParams:
@@ -212,9 +217,13 @@ class HardwarePlant:
         self.turb_noise = normal_rows(build.rng("turbulence"), 3) if self.turb is not None else None
         self.wind = [0.0, 0.0, 0.0]
         self._turb_ticks = 0
-        # rotor drag and vane crossflow, both functions of the airspeed (`airspeed_effects`)
-        self.airspeed_effects = build.rotor_drag_n_s_m > 0.0 or build.crossflow_ratio > 0.0
-        self.jet_k = build.crossflow_ratio * self.wake_k  # jet speed at a vane per √N of thrust
+        self._air_ticks = 0  # ticks until the airspeed effects are renewed (AIRSPEED_EFFECTS_TICKS)
+        self._airspeed: tuple[float, ...] = (0.0,) * 8
+        # rotor drag and vane crossflow, both functions of the airspeed (`airspeed_effects`): its constants
+        # (the jet speed at a vane per √N of thrust second), or None when both are off
+        self._air = ((build.rotor_drag_n_s_m, build.crossflow_ratio * self.wake_k, self.hover_f, self.z_upper,
+                      self.z_lower, s.l1_m, s.l2_m)
+                     if build.rotor_drag_n_s_m > 0.0 or build.crossflow_ratio > 0.0 else None)
         self.lower_kept = 1.0 - build.lower_thrust_loss
         bat = build.battery
         pw = plant.power
@@ -232,10 +241,9 @@ class HardwarePlant:
         self.battery_every = max(1, int(round(bat.update_period_s / control_dt_s))) if bat is not None else 0
         self._ticks = 0
         # held over the substeps: extra body force and torque, thrust scales, incidence shifts
-        self.force = (0.0, 0.0, 0.0)
-        self.torque = (0.0, 0.0, 0.0)
-        self.scales = (1.0, 1.0)
-        self.incidence = (0.0, 0.0, 0.0, 0.0)
+        # (s1, s2, Δθ1, Δθ2, Δδ1, Δδ2, force, torque): `substep_wrench`'s held terms (`scales`, ...)
+        self.held: tuple[float, ...] = (1.0, 1.0) + (0.0,) * 10
+        self.terms = wrench_terms(self.consts)
 
     def _discharge(self, f1_n: float, f2_n: float, dt_s: float) -> None:
         """Advance the pack over `dt_s` under the rotors' load (the airframe's power model) and the
@@ -250,14 +258,16 @@ class HardwarePlant:
 
     def tick(self, v: tuple[float, float, float], R: tuple[float, ...], omega: tuple[float, float, float],
              z_m: float) -> None:
-        """Compute the held quantities from the true state at the start of a control tick."""
+        """Compute the held quantities from the true state at the start of a control tick, as `held`
+        (`substep_wrench`'s; read as `scales`, `incidence`, the air's body `force` and `torque`)."""
         w = self.wind
-        t, noise = self.turb, self.turb_noise
-        if t is not None and noise is not None:
+        noise = self.turb_noise
+        if noise is not None:
             self._turb_ticks -= 1
             if self._turb_ticks <= 0:
                 # the gust advances every TURBULENCE_TICKS control ticks (its spectrum ends well below
                 # that rate), the filter's time scale L/V following the airspeed
+                t = self.turb
                 self._turb_ticks = TURBULENCE_TICKS
                 speed = math.sqrt((v[0] - w[0]) ** 2 + (v[1] - w[1]) ** 2 + (v[2] - w[2]) ** 2)
                 a, b = dryden_coefficients(t.sigma_m_s, t.length_scale_m, max(speed, t.min_airspeed_m_s),
@@ -275,26 +285,50 @@ class HardwarePlant:
         if ge is not None:
             s1 *= ground_effect_ratio(z_m + R[8] * self.z_upper, self.radius, ge.min_height_over_radius)
             s2 *= ground_effect_ratio(z_m + R[8] * self.z_lower, self.radius, ge.min_height_over_radius)
-        self.scales = (s1, s2)
         u = self.actuators.state
         f1, f2 = s1 * u[0], s2 * u[1] * self.lower_kept
-        if self.airspeed_effects:
-            k, jet = self.build.rotor_drag_n_s_m, self.jet_k
-            v1 = jet * math.sqrt(f1) if f1 > 0.0 else 0.0
-            v2 = jet * math.sqrt(f1 + f2) if f1 + f2 > 0.0 else 0.0
-            hx, hy, tx, ty, i1, i2, i3, i4 = airspeed_effects(k, self.hover_f, bx, by, omega[0], omega[1],
-                                                              self.z_upper, f1, self.z_lower, f2, v1, v2,
-                                                              self.consts.l1, self.consts.l2)
-            self.force = (c * bx + hx, c * by + hy, c * bz)
-            self.torque = (tx, ty, 0.0)
-            self.incidence = (i1, i2, i3, i4)
+        air = self._air
+        if air is not None:
+            self._air_ticks -= 1
+            if self._air_ticks <= 0:
+                self._air_ticks = AIRSPEED_EFFECTS_TICKS
+                k, jet, hover_f, z1, z2, l1, l2 = air
+                v1 = jet * math.sqrt(f1) if f1 > 0.0 else 0.0
+                v2 = jet * math.sqrt(f1 + f2) if f1 + f2 > 0.0 else 0.0
+                self._airspeed = airspeed_effects(k, hover_f, bx, by, omega[0], omega[1], z1, f1, z2, f2, v1, v2,
+                                                  l1, l2)
+            hx, hy, tx, ty, i1, i2, i3, i4 = self._airspeed
+            self.held = (s1, s2, i1, i2, i3, i4, c * bx + hx, c * by + hy, c * bz, tx, ty, 0.0)
         else:
-            self.force = (c * bx, c * by, c * bz)
+            self.held = (s1, s2, 0.0, 0.0, 0.0, 0.0, c * bx, c * by, c * bz, 0.0, 0.0, 0.0)
         if self.pack is not None:
             self._ticks += 1
             if self._ticks >= self.battery_every:
                 self._ticks = 0
                 self._discharge(f1, f2 / self.lower_kept, self.battery_every * self.dt)
+
+    @property
+    def scales(self) -> tuple[float, float]:
+        """This tick's thrust scales s1, s2 (battery, ground effect)."""
+        return self.held[0], self.held[1]
+
+    @property
+    def incidence(self) -> tuple[float, float, float, float]:
+        """This tick's crossflow incidence shifts Δθ1, Δθ2, Δδ1, Δδ2 (rad)."""
+        h = self.held
+        return h[2], h[3], h[4], h[5]
+
+    @property
+    def force(self) -> tuple[float, float, float]:
+        """The air's body force held over this tick: body drag and the rotors' H-forces (N)."""
+        h = self.held
+        return h[6], h[7], h[8]
+
+    @property
+    def torque(self) -> tuple[float, float, float]:
+        """The H-forces' moment about the CoM held over this tick (N m)."""
+        h = self.held
+        return h[9], h[10], h[11]
 
     def actuator_wrench(self) -> tuple[tuple[float, float, float], tuple[float, float, float]]:
         """The hardware wrench of the actuators' present state with this tick's held scales and
@@ -305,19 +339,17 @@ class HardwarePlant:
 
     def advance(self, sim: Simulation, st: TrueState) -> None:
         """The control tick's physics substeps: the held aerodynamics plus each step's hardware wrench
-        (the actuators' state, the rotors' inertia on yaw), then the scene's hooks."""
+        (`substep_wrench` of the actuators' new state, the rotors' inertia on yaw), then the scene's
+        hooks."""
         self.tick(st.velocity, st.R, st.omega_body, st.position[2])
-        act, consts, cid, body = self.actuators, self.consts, sim.client, sim.body
-        (gx, gy, gz), (hx, hy, hz) = self.force, self.torque
-        s1, s2 = self.scales
-        inc, jr, wd = self.incidence, self.build.rotor_inertia_kg_m2, act.omega_dot
+        act, held, terms, cid, body = self.actuators, self.held, self.terms, sim.client, sim.body
+        step, wd, jr, wrench = act.step, act.omega_dot, self.build.rotor_inertia_kg_m2, substep_wrench
+        apply_force, apply_torque, step_physics = p.applyExternalForce, p.applyExternalTorque, p.stepSimulation
         hooks = sim.physics_hooks
         for _ in range(sim.substeps):
-            u = act.step()
-            (fx, fy, fz), (tx, ty, tz) = hardware_wrench(u[0], u[1], u[2], u[3], u[4], u[5], s1, s2, inc,
-                                                         jr * (wd[0] - wd[1]), consts)
-            p.applyExternalForce(body, -1, (fx + gx, fy + gy, fz + gz), ZERO3, LINK, cid)
-            p.applyExternalTorque(body, -1, (tx + hx, ty + hy, tz + hz), LINK, cid)
-            p.stepSimulation(cid)
+            force, torque = wrench(step(), held, terms, jr * (wd[0] - wd[1]))  # step() first: Ω̇ of this step
+            apply_force(body, -1, force, ZERO3, LINK, cid)
+            apply_torque(body, -1, torque, LINK, cid)
+            step_physics(cid)
             for hook in hooks:
                 hook(sim)
