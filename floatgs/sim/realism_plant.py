@@ -261,13 +261,12 @@ class HardwarePlant:
         """Compute the held quantities from the true state at the start of a control tick, as `held`
         (`substep_wrench`'s; read as `scales`, `incidence`, the air's body `force` and `torque`)."""
         w = self.wind
-        noise = self.turb_noise
-        if noise is not None:
+        t, noise = self.turb, self.turb_noise
+        if t is not None and noise is not None:
             self._turb_ticks -= 1
             if self._turb_ticks <= 0:
                 # the gust advances every TURBULENCE_TICKS control ticks (its spectrum ends well below
                 # that rate), the filter's time scale L/V following the airspeed
-                t = self.turb
                 self._turb_ticks = TURBULENCE_TICKS
                 speed = math.sqrt((v[0] - w[0]) ** 2 + (v[1] - w[1]) ** 2 + (v[2] - w[2]) ** 2)
                 a, b = dryden_coefficients(t.sigma_m_s, t.length_scale_m, max(speed, t.min_airspeed_m_s),
