@@ -312,7 +312,7 @@ class GroundStation:
         while not self._stop.is_set():
             now = time.perf_counter()
             try:
-                state = self.vehicle.state()
+                state = self.vehicle.state()  # this tick's snapshot, for the recording, plots and status
                 self.recorder.add(state)  # at the full rate, however slowly the view is drawn
                 self.stats["render_hz"] = hz = self.view_rate.update(now, state.real_time_factor)
                 if now >= next_frame:
@@ -326,11 +326,10 @@ class GroundStation:
                 if now >= next_plot:
                     next_plot = max(next_plot + 1.0 / (PLOT_HZ * self.view_rate.scale), now)
                     with self.server.atomic():
-                        if self.history.append(self.vehicle.state()) and self.panels.plots.update(self.history):
+                        if self.history.append(state) and self.panels.plots.update(self.history):
                             self.stats["plot_updates"] += 1
                 if now >= next_status:
                     next_status = now + 1.0 / STATUS_HZ
-                    state = self.vehicle.state()
                     self._watch_link(state)
                     with self.server.atomic():
                         self.panels.refresh(state)
