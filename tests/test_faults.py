@@ -235,6 +235,8 @@ def test_kill_9_of_the_server_loses_at_most_the_last_second_of_its_tlog(tmp_path
         client = ViserClient(url)
         client.set_value("Source", "MAVLink", "Dropdown")
         wait_until(lambda: client.find("Link", "ButtonGroup").props.get("visible"), what="the Connect button")
+        wait_until(lambda: (w := client.find("Connection", "Text")) is not None and w.props.get("visible"),
+                   what="the Connection field")  # what the user types into, shown
         client.set_value("Connection", f"udpin:127.0.0.1:{port}", "Text")
         client.set_value("Link", "Connect", "ButtonGroup")
         wait_until(lambda: client.markdown_containing(f"opened udpin:127.0.0.1:{port}"), timeout_s=60,

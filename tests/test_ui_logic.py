@@ -495,3 +495,39 @@ def test_asking_for_control_asks_the_holder_who_may_refuse_or_let_it_time_out():
     own.request(3)
     own.client_left(3)  # a requester that leaves takes its request with it
     assert own.request_pending is None
+
+
+def test_a_client_joining_while_the_source_switches_gets_the_fields_the_switch_shows():
+    """A browser whose fields are being made while the pilot picks MAVLink: its Connection field is
+    shown (it was left hidden, and what its user typed was dropped, when the switch ran between the
+    field's creation and its registration)."""
+    import contextlib
+    import threading
+
+    from floatgs.ui.client_fields import ClientFields
+
+    inside, switched = threading.Event(), threading.Event()
+
+    class Text:
+        def __init__(self, visible: bool) -> None:
+            self.visible = visible
+
+    class SlowGui:
+        def add_text(self, label: str, value: str, visible: bool = True, **_: object) -> Text:
+            if label == "Connection":
+                inside.set()
+                switched.wait(0.3)  # the switch runs now (or, under the lock, right after this add)
+            return Text(visible)
+
+    class Client:
+        client_id, gui = 7, SlowGui()
+
+    fields = ClientFields(contextlib.nullcontext(), 1.0, contextlib.nullcontext(), 2.0)
+    joining = threading.Thread(target=fields.add, args=(Client(),))
+    joining.start()
+    assert inside.wait(5.0)
+    switch = threading.Thread(target=lambda: (fields.show_link(True), switched.set()))
+    switch.start()
+    joining.join(5.0)
+    switch.join(5.0)
+    assert fields.of(7).connection.visible and fields.of(7).passphrase.visible

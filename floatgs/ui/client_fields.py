@@ -34,18 +34,21 @@ class ClientFields:
 
     def add(self, client: Any) -> Fields:
         gui = client.gui
-        with self.vehicle_folder:
-            connection = gui.add_text("Connection", DEFAULT_CONNECTION, visible=self.link_visible,
-                                      order=self.link_order,
-                                      hint="pymavlink connection string of the drone (or of `floatgs sitl`)")
-            passphrase = gui.add_text("Signing key", "", visible=self.link_visible, order=self.link_order + 0.01,
-                                      hint="MAVLink 2 signing passphrase; empty: unsigned. Only this browser "
-                                           "sees what you type.")
-        with self.setpoint_folder:
-            goto = gui.add_text("Go to x, y, z (m)", DEFAULT_GOTO, order=self.goto_order,
-                                hint="Type a position and press Go")
-        fields = Fields(connection, passphrase, goto)
+        # Under the lock: a source switch meanwhile either finds these fields or is found by them (a
+        # client joining as the pilot picks MAVLink would otherwise get fields hidden for good).
         with self._lock:
+            with self.vehicle_folder:
+                connection = gui.add_text("Connection", DEFAULT_CONNECTION, visible=self.link_visible,
+                                          order=self.link_order,
+                                          hint="pymavlink connection string of the drone (or of `floatgs sitl`)")
+                passphrase = gui.add_text("Signing key", "", visible=self.link_visible,
+                                          order=self.link_order + 0.01,
+                                          hint="MAVLink 2 signing passphrase; empty: unsigned. Only this browser "
+                                               "sees what you type.")
+            with self.setpoint_folder:
+                goto = gui.add_text("Go to x, y, z (m)", DEFAULT_GOTO, order=self.goto_order,
+                                    hint="Type a position and press Go")
+            fields = Fields(connection, passphrase, goto)
             self._fields[client.client_id] = fields
         return fields
 
@@ -63,11 +66,10 @@ class ClientFields:
 
     def show_link(self, visible: bool) -> None:
         """Show or hide every client's connection and signing-key fields (the source changed)."""
-        self.link_visible = visible
         with self._lock:
-            all_fields = list(self._fields.values())
-        for f in all_fields:
-            try:
-                f.connection.visible = f.passphrase.visible = visible
-            except Exception:  # the client may be going away
-                pass
+            self.link_visible = visible
+            for f in self._fields.values():
+                try:
+                    f.connection.visible = f.passphrase.visible = visible
+                except Exception:  # the client may be going away
+                    pass
