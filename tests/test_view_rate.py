@@ -10,7 +10,7 @@ import pytest
 from ui_support import running_station, wait_until
 
 from floatgs.ui.app import RENDER_HZ, RENDER_MIN_HZ
-from floatgs.ui.view_rate import DECIDE_EVERY_S, RECOVER_S, STEP_DOWN, ViewRate
+from floatgs.ui.view_rate import DECIDE_EVERY_S, RECOVER_S, ViewRate
 
 
 def _feed(rate: ViewRate, rtf: float, seconds: float, t0: float = 0.0) -> float:
@@ -21,13 +21,19 @@ def _feed(rate: ViewRate, rtf: float, seconds: float, t0: float = 0.0) -> float:
     return t
 
 
-def test_the_rate_falls_at_once_when_the_simulation_lags_and_stops_at_the_floor():
+def test_the_rate_falls_to_the_floor_at_once_when_the_simulation_lags():
     rate = ViewRate(50.0, 12.5)
-    assert rate.update(0.0, 0.9) == pytest.approx(50.0 * STEP_DOWN)
-    assert rate.update(0.5, 0.9) == pytest.approx(50.0 * STEP_DOWN)  # one decision a second
+    assert rate.update(0.0, 0.9) == 12.5
+    assert rate.scale == pytest.approx(0.25)
     _feed(rate, 0.5, 20.0, 1.0)
     assert rate.hz == 12.5
-    assert rate.scale == pytest.approx(0.25)
+
+
+def test_a_lag_while_climbing_back_sends_the_rate_to_the_floor_again():
+    rate = ViewRate(50.0, 12.5)
+    t = _feed(rate, 1.0, 20.0, _feed(rate, 0.5, 2.0))
+    assert 12.5 < rate.hz
+    assert rate.update(t + DECIDE_EVERY_S, 0.97) == 12.5
 
 
 def test_the_rate_comes_back_only_after_a_steady_real_time():

@@ -7,12 +7,15 @@ simulated at 0.9× real time flies a different flight from the one the pilot com
 at 25 frames a second only looks less smooth. So the render thread asks `ViewRate` once a second
 how fast to draw, from the real-time factor the vehicle reports:
 
-- below `LAGGING_RTF` the rate falls by `STEP_DOWN` (down to `min_hz`) at once;
+- below `LAGGING_RTF` the rate falls to `min_hz` at once: the load that made the simulation lag (a
+  heavy phase of the world, browsers joining) is here now, and a fall by steps would keep it lagging
+  for the seconds the steps take;
 - at `KEEPING_RTF` or above for `RECOVER_S` seconds in a row it rises by `STEP_UP` (up to `max_hz`);
 - a vehicle that reports no real-time factor (a real drone over MAVLink: NaN) is drawn at `max_hz`.
 
 The rise is slower than the fall and waits for a steady real-time factor, so the rate settles just
-below what the host can carry instead of swinging between the two ends.
+below what the host can carry instead of swinging between the two ends: a lag sends it back to the
+floor, and it climbs again from there.
 """
 
 from __future__ import annotations
@@ -21,7 +24,6 @@ import math
 
 LAGGING_RTF = 0.985  # the vehicle's loop (its RTF over the last 2 s) has fallen behind real time
 KEEPING_RTF = 0.995
-STEP_DOWN = 0.7
 STEP_UP = 1.25
 RECOVER_S = 2.0
 DECIDE_EVERY_S = 1.0
@@ -52,7 +54,7 @@ class ViewRate:
             return self.hz
         self._next_decision_s = now_s + DECIDE_EVERY_S
         if real_time_factor < LAGGING_RTF:
-            self.hz = max(self.min_hz, self.hz * STEP_DOWN)
+            self.hz = self.min_hz
             self._keeping_since_s = None
         elif real_time_factor >= KEEPING_RTF:
             if self._keeping_since_s is None:
