@@ -13,9 +13,9 @@ how fast to draw, from the real-time factor the vehicle reports:
 - at `KEEPING_RTF` or above for `RECOVER_S` seconds in a row it rises by `STEP_UP` (up to `max_hz`);
 - a vehicle that reports no real-time factor (a real drone over MAVLink: NaN) is drawn at `max_hz`.
 
-The rise is slower than the fall and waits for a steady real-time factor, so the rate settles just
-below what the host can carry instead of swinging between the two ends: a lag sends it back to the
-floor, and it climbs again from there.
+The rise is slow and waits for a steady real-time factor; a lag on the way up sends the rate back to
+the floor, and it climbs again from there. So a load that comes and goes (the cloth's heavy phase, a
+browser joining) costs the view its smoothness for a while rather than the simulation its real time.
 """
 
 from __future__ import annotations
