@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-from floatgs.ui.soak import rtf_windows, soak_bench
+from floatgs.ui.soak import rss_drift_mb, rtf_windows, soak_bench
 
 
 def test_rtf_windows_leave_out_a_restarted_clock():
@@ -14,6 +14,22 @@ def test_rtf_windows_leave_out_a_restarted_clock():
     rtfs = rtf_windows(samples)
     assert len(rtfs) == 3 and all(abs(r - 1.0) < 1e-9 for r in rtfs)
     assert rtf_windows([(0.5 * i, 0.25 * i) for i in range(41)]) == [0.5, 0.5]
+
+
+def test_rss_drift_compares_whole_tours_of_the_scenes():
+    tour_s = 240.0  # each tour: the memory 60 MB higher while the heavy scene is loaded
+
+    def rss(leak_mb_per_tour: float) -> list[tuple[float, float]]:
+        return [(t, 130.0 + 60.0 * ((t % tour_s) > 0.75 * tour_s) + leak_mb_per_tour * t / tour_s)
+                for t in (0.5 * i for i in range(int(7.9 * tour_s / 0.5)))]
+
+    ends = [tour_s * (k + 1) for k in range(7)]
+    steady = rss(0.0)  # ends inside the heavy scene: its last sample is 60 MB over its first tour's
+    assert steady[-1][1] - steady[int(tour_s / 0.5)][1] == 60.0
+    assert rss_drift_mb(steady, ends, steady[int(tour_s / 0.5)][1]) == 0.0
+    leaking = rss(2.0)  # 2 MB a tour: 5 tours from the second to the last
+    assert abs(rss_drift_mb(leaking, ends, 0.0) - 10.0) < 0.1
+    assert rss_drift_mb(leaking, ends[:2], 150.0) == leaking[-1][1] - 150.0  # too few tours: end − warm
 
 
 def test_short_soak_keeps_memory_bounded_and_the_pilot_flying():

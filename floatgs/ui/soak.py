@@ -16,8 +16,11 @@ Figures:
   read from the status line the pilot receives ("t = … s", 0.1 s resolution: ±1 % per window);
   a window in which the scene changed (the clock restarts) counts only its unbroken part.
 - `soak_missions_flown`: per scene, the missions the pilot saw running.
-- `soak_rss_growth_mb`: the server's resident memory at the end minus after the first pilot cycle
-  (every scene, mission and recording has been through once); `soak_rss_start_mb`, `_end_mb`, `_max_mb`.
+- `soak_rss_growth_mb`: how much the server's resident memory drifted up over the soak. The memory
+  swings with the scene (the cloth, the water, a recording), so the figure compares like with like:
+  the median over the pilot's last whole tour of the scenes minus the median over its second (the
+  first warms every scene, mission and recording up). With fewer than three tours: the memory at the
+  end minus after the first tour. `soak_rss_start_mb` (after the first tour), `_end_mb`, `_max_mb`.
 - `soak_ws_frames_hz`: websocket frames per second a watcher received (median over every watcher
   session; `_min` the lowest).
 - `server_cpu_per_viewer`: (the server's CPU with the watchers − without them) / K, in cores, from the
@@ -100,7 +103,7 @@ class Pilot(threading.Thread):
         self.cycles = 0
         self.actions: dict[str, int] = {}
         self.errors: list[str] = []
-        self.first_cycle_time: float | None = None  # monotonic time the first cycle through every scene ended
+        self.tour_ends: list[float] = []  # monotonic times the pilot's tours through every scene ended
         self.scene = SCENES[0]  # the scene the server starts in (`serve --scene empty`)
         self.missions_flown: dict[str, int] = {}  # per scene, the missions seen running
 
@@ -199,8 +202,8 @@ class Pilot(threading.Thread):
             self._do("disarm", self._press, "Arming", "Disarm")  # a scene switch wants a disarmed drone
             self._do("confirm disarm", c.click, "Confirm disarm")
             self.cycles += 1
-            if self.cycles == len(SCENES):
-                self.first_cycle_time = time.monotonic()
+            if self.cycles % len(SCENES) == 0:
+                self.tour_ends.append(time.monotonic())
 
 
 ERROR_TOASTS = ("Error", "View error")  # what the UI shows when a callback or a render frame failed
@@ -284,7 +287,8 @@ def soak_bench(minutes: float = 30.0, viewers: int = 5, min_cycles: int = 0) -> 
                 proc.wait(timeout=10)
             if proc.stdout is not None:
                 proc.stdout.close()
-    rss_warm = next((r for t, r in rss if t >= _first_cycle_time(pilot, t0, rss)), rss[0][1])
+    warm_t = pilot.tour_ends[0] if pilot.tour_ends else t0 + 0.2 * (rss[-1][0] - t0)  # else a fifth in
+    rss_warm = next((r for t, r in rss if t >= warm_t), rss[0][1])
     on = [(w, c) for connected, w, c in phases if connected]
     off = [(w, c) for connected, w, c in phases if not connected]
     base_cores = sum(c for _, c in off) / sum(w for w, _ in off) if off else float("nan")
@@ -296,7 +300,7 @@ def soak_bench(minutes: float = 30.0, viewers: int = 5, min_cycles: int = 0) -> 
         "soak_rtf_min": min(rtfs) if rtfs else float("nan"),
         "soak_rtf_windows": len(rtfs),
         "soak_rss_start_mb": rss_warm, "soak_rss_end_mb": rss[-1][1], "soak_rss_max_mb": max(r for _, r in rss),
-        "soak_rss_growth_mb": rss[-1][1] - rss_warm,
+        "soak_rss_growth_mb": rss_drift_mb(rss, pilot.tour_ends, rss_warm),
         "soak_ws_frames_hz": statistics.median(frames_hz) if frames_hz else float("nan"),
         "soak_ws_frames_hz_min": min(frames_hz) if frames_hz else float("nan"),
         "server_cpu_cores_baseline": base_cores, "server_cpu_cores_viewers": view_cores,
@@ -311,11 +315,17 @@ def soak_bench(minutes: float = 30.0, viewers: int = 5, min_cycles: int = 0) -> 
     }
 
 
-def _first_cycle_time(pilot: Pilot, t0: float, rss: list[tuple[float, float]]) -> float:
-    """When the first pilot cycle (every scene once) ended; without one, a fifth into the run."""
-    if pilot.first_cycle_time is not None:
-        return pilot.first_cycle_time
-    return t0 + 0.2 * (rss[-1][0] - t0)
+def rss_drift_mb(rss: list[tuple[float, float]], tour_ends: list[float], rss_warm: float) -> float:
+    """Median resident memory (MB) over the last whole tour of the scenes minus that over the second
+    tour (`tour_ends`: when each tour ended); with fewer than three tours, the last sample minus
+    `rss_warm`."""
+    if len(tour_ends) < 3:
+        return rss[-1][1] - rss_warm
+
+    def median_between(t0: float, t1: float) -> float:
+        return statistics.median(r for t, r in rss if t0 <= t < t1)
+
+    return median_between(tour_ends[-2], tour_ends[-1]) - median_between(tour_ends[0], tour_ends[1])
 
 
 def _served_url(proc: subprocess.Popen) -> str:
