@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import time
 
 import pytest
 from ui_support import running_station, wait_until
@@ -79,33 +78,3 @@ def test_the_station_slows_its_view_while_the_simulation_lags(tmp_path, monkeypa
         st.recorder.stop()
         monkeypatch.setattr(vehicle, "state", real_state)
         wait_until(lambda: st.stats["render_hz"] == RENDER_HZ, 60.0, "the view back at its full rate")
-
-
-def test_the_status_and_the_plots_go_to_each_browser_with_a_frame(tmp_path, monkeypatch):
-    """At the slowest view (12.5 frames a second) a browser gets about one websocket message a frame:
-    the plots (5 a second then) and the status (4) ride in a frame's message instead of adding their
-    own (≈ 21 a second), and they still come at their rates."""
-    from floatgs.ui.soak import status_time_s
-    from floatgs.ui.wsclient import ViserClient
-
-    with running_station(tmp_path) as st:
-        vehicle = st.vehicle
-        real_state = vehicle.state
-        monkeypatch.setattr(vehicle, "state", lambda: dataclasses.replace(real_state(), real_time_factor=0.8))
-        wait_until(lambda: st.stats["render_hz"] == RENDER_MIN_HZ, 30.0, "the view at its slowest")
-        client = ViserClient(st.url)
-        try:
-            client.wait_for("Arming")
-            time.sleep(1.0)  # past the initial state
-            frames0, plots0, t_sim0 = client.frames, st.stats["plot_updates"], status_time_s(client)
-            t0 = time.monotonic()
-            time.sleep(4.0)
-            dt = time.monotonic() - t0
-            frames_hz = (client.frames - frames0) / dt
-            plots_hz = (st.stats["plot_updates"] - plots0) / dt
-            t_sim = status_time_s(client)
-        finally:
-            client.close()
-        assert frames_hz <= RENDER_MIN_HZ + 2.0, f"{frames_hz:.1f} messages a second at {RENDER_MIN_HZ} frames"
-        assert plots_hz >= 3.0, f"plots at {plots_hz:.1f} Hz"
-        assert t_sim0 is not None and t_sim is not None and t_sim >= t_sim0 + 3.0  # the status kept coming

@@ -304,8 +304,7 @@ class GroundStation:
 
     def _render_loop(self) -> None:
         """Every 1/`RENDER_HZ`: the recording takes the vehicle's state; at the view's rate (`RENDER_HZ`
-        or less, `ViewRate`) the 3-D view is drawn, with the plots when due (`PLOT_HZ`, slowed with the
-        view) and the status (`STATUS_HZ`)."""
+        or less, `ViewRate`) the 3-D view and the plots are drawn; the status at `STATUS_HZ`."""
         period = 1.0 / RENDER_HZ
         t_next = time.perf_counter()
         next_frame = next_plot = next_status = next_trail = t_next
@@ -318,20 +317,22 @@ class GroundStation:
                 self.stats["render_hz"] = hz = self.view_rate.update(now, state.real_time_factor)
                 if now >= next_frame:
                     next_frame = max(next_frame + 1.0 / hz, now)
-                    # The status and the plots when due, and the frame, in one atomic block: viser
-                    # sends each browser one websocket message for it (its cost is per message and
-                    # browser). Each part fails alone: a frame that raises leaves the status going.
-                    with self.server.atomic():
-                        if now >= next_status:
-                            next_status = now + 1.0 / STATUS_HZ
-                            self._guarded(self._refresh_status, state)
-                        if now >= next_plot:
-                            next_plot = max(next_plot + 1.0 / (PLOT_HZ * self.view_rate.scale), now)
-                            self._guarded(self._update_plots, state)
-                        self._guarded(self._render_frame, now - last, now >= next_trail)
+                    self._render_frame(now - last, now >= next_trail)
                     last = now
                     if now >= next_trail:
                         next_trail = now + 1.0 / TRAIL_HZ
+                # Each batch of GUI updates in one atomic block: viser wakes its sender once for it,
+                # not once a message (every wake-up is a write to the event loop's pipe).
+                if now >= next_plot:
+                    next_plot = max(next_plot + 1.0 / (PLOT_HZ * self.view_rate.scale), now)
+                    with self.server.atomic():
+                        if self.history.append(state) and self.panels.plots.update(self.history):
+                            self.stats["plot_updates"] += 1
+                if now >= next_status:
+                    next_status = now + 1.0 / STATUS_HZ
+                    self._watch_link(state)
+                    with self.server.atomic():
+                        self.panels.refresh(state)
             except Exception as exc:  # the view must keep going whatever one frame did
                 self._render_failed(exc)
             self.stats["render_ms_max"] = max(self.stats["render_ms_max"], 1e3 * (time.perf_counter() - now))
@@ -341,20 +342,6 @@ class GroundStation:
                 time.sleep(delay)
             else:
                 t_next = time.perf_counter()
-
-    def _guarded(self, part: Callable[..., None], *args: object) -> None:
-        try:
-            part(*args)
-        except Exception as exc:  # the view must keep going whatever one part of a frame did
-            self._render_failed(exc)
-
-    def _refresh_status(self, state: VehicleState) -> None:
-        self._watch_link(state)
-        self.panels.refresh(state)
-
-    def _update_plots(self, state: VehicleState) -> None:
-        if self.history.append(state) and self.panels.plots.update(self.history):
-            self.stats["plot_updates"] += 1
 
     def notify_all(self, title: str, body: str) -> None:
         """A notification to every browser (from the render thread: a client may be leaving); its text
