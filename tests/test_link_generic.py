@@ -157,3 +157,20 @@ def test_setpoint_stream_on_the_wire():
         tail = [m for m in msgs if m.get_type().startswith("SET_")]
         assert len(tail) <= 2 * 20 * 2.1  # at most what was streamed before the 2 s timeout
         assert not any(m.get_type().startswith("SET_") for m in pump(0.5, heartbeat=None))
+
+
+def test_state_and_link_status_agree_the_moment_the_link_is_lost():
+    """The loss is one update: no window in which link_status() says lost and state() still says live."""
+    relay = UdpRelay()
+    try:
+        with running_sitl(f"udpout:127.0.0.1:{relay.vehicle_port}"), \
+                MavlinkVehicle(f"udpin:127.0.0.1:{relay.gcs_port}") as gcs:
+            assert wait_until(lambda: gcs.link_status()["connected"] and gcs.state().link_ok, 5)
+            # freeze the published telemetry (still counted as fresh) so only the loss itself can update state()
+            gcs._publish = lambda now: setattr(gcs, "_published_s", time.monotonic())
+            relay.cut = True
+            assert wait_until(lambda: not gcs.link_status()["connected"], 4)
+            state = gcs.state()
+            assert not state.link_ok and "link lost" in state.status_text
+    finally:
+        relay.close()

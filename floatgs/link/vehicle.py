@@ -279,10 +279,7 @@ class MavlinkVehicle(FlightCommands):
         except BaseException as exc:  # noqa: BLE001 - whatever killed it, the link now reads as lost
             self._dead = f"{type(exc).__name__}: {exc}"
             log.exception("MAVLink I/O thread died")
-            with self._lock:
-                self._connected, self._in_control = False, False
-                self._message = self._dead_message()
-                self._state = replace(self._state, link_ok=False, status_text=self._message)
+            self._declare_lost(self._dead_message())
 
     def _run(self) -> None:
         next_hb = next_sp = next_status = 0.0
@@ -368,12 +365,16 @@ class MavlinkVehicle(FlightCommands):
             self._set_message("connected" if self.link_losses == 0 else
                               "link restored; send a setpoint to take control again")
         elif not alive and self._connected:
-            with self._lock:
-                self._connected, self._in_control = False, False
             self.link_losses += 1
             if self._endpoint is not None:
                 self._endpoint.lock_peer(None)  # the vehicle may come back from another port
-            self._set_message(f"link lost: no heartbeat for {age:.1f} s; setpoints stopped, reconnecting")
+            self._declare_lost(f"link lost: no heartbeat for {age:.1f} s; setpoints stopped, reconnecting")
+
+    def _declare_lost(self, message: str) -> None:
+        # One update under the lock: state() and link_status() never disagree on whether the link is up.
+        with self._lock:
+            self._connected, self._in_control, self._message = False, False, message
+            self._state = replace(self._state, link_ok=False, status_text=message)
 
     def _set_message(self, text: str) -> None:
         with self._lock:
