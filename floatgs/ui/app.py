@@ -28,6 +28,7 @@ from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.control.so3 import vec3
 from floatgs.control.tilt import TiltLimiter
 from floatgs.scene import EMPTY_SCENE, SceneSpec, list_scenes, load_scene
+from floatgs.ui.backlog_replay import replay_held_messages_only
 from floatgs.ui.drone_view import DroneView
 from floatgs.ui.history import TelemetryHistory
 from floatgs.ui.limits import Workspace
@@ -148,6 +149,7 @@ class GroundStation:
                                             verbose=False)
         drop_share_handlers(self.server)
         bind_events_to_loop(self.server)
+        replay_held_messages_only(self.server)
         self.filter = MessageFilter(self.server, self.gate, self.ownership)
         self.filter.install()
         self.host, self.port = host, self.server.get_port()

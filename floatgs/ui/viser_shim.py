@@ -7,7 +7,8 @@ The rest of `floatgs.ui` uses viser's public handles only. What is here, and why
   server here, and only here;
 - viser's message buffers set their asyncio events from any thread (`floatgs.ui.loop_events` binds
   them to the loop): that needs the broadcast buffer and a connect hook that runs before a browser's
-  message producers start;
+  message producers start; with the same two, `floatgs.ui.backlog_replay` gives each buffer a window
+  loop that sends a joining browser the held messages without stepping through every id ever issued;
 - the message classes, and the literal types of a hotkey and its modifier, live in `viser._messages`,
   and the one type every widget with a value (inputs and buttons) shares is `_GuiInputHandle`;
 - viser declares a widget's `value` setter after another method, which type checkers read as a
