@@ -8,9 +8,9 @@ import asyncio
 
 from ui_support import running_station, status_time_s, wait_until
 from viser._messages import SetPositionMessage, SetSceneNodeVisibilityMessage
-from viser.infra._async_message_buffer import AsyncMessageBuffer
 
 from floatgs.ui.backlog_replay import next_window, use_held_message_windows
+from floatgs.ui.viser_shim import new_message_buffer
 from floatgs.ui.wsclient import ViserClient
 
 
@@ -24,7 +24,7 @@ class CountingDict(dict):
         return super().get(key, default)
 
 
-def _fill(buffer: AsyncMessageBuffer, nodes: int, updates: int) -> None:
+def _fill(buffer, nodes: int, updates: int) -> None:
     """`nodes` scene nodes moved `updates` times each (viser keeps the newest pose of each), with an
     echo of client 7's own change and a visibility message per node."""
     for n in range(nodes):
@@ -37,7 +37,7 @@ def _fill(buffer: AsyncMessageBuffer, nodes: int, updates: int) -> None:
     buffer.push(echo)
 
 
-def _drain(buffer: AsyncMessageBuffer, client_id: int, marker, *, between=None) -> list[list]:
+def _drain(buffer, client_id: int, marker, *, between=None) -> list[list]:
     """Every window the generator yields until it has nothing left to send (`between` runs once,
     after the first window)."""
     async def run() -> list[list]:
@@ -66,7 +66,7 @@ def _both(persistent: bool, client_id: int, *, nodes=100, updates=30, between=No
     for ours in (False, True):
         loop = asyncio.new_event_loop()
         try:
-            buffer = AsyncMessageBuffer(loop, persistent_messages=persistent)
+            buffer = new_message_buffer(loop, persistent)
             if ours:
                 use_held_message_windows(buffer)
             _fill(buffer, nodes, updates)
@@ -105,7 +105,7 @@ def test_messages_pushed_during_the_backlog_and_in_an_atomic_block_match_viser()
 def test_a_join_visits_the_held_messages_not_every_id_ever_issued():
     loop = asyncio.new_event_loop()
     try:
-        buffer = AsyncMessageBuffer(loop, persistent_messages=True)
+        buffer = new_message_buffer(loop, True)
         buffer.message_from_id = CountingDict()
         use_held_message_windows(buffer)
         _fill(buffer, nodes=50, updates=2000)  # 100 000 ids issued, 101 held
@@ -121,7 +121,7 @@ def test_a_join_visits_the_held_messages_not_every_id_ever_issued():
 def test_next_window_stops_at_the_window_size_and_at_an_open_atomic_block():
     loop = asyncio.new_event_loop()
     try:
-        buffer = AsyncMessageBuffer(loop, persistent_messages=True)
+        buffer = new_message_buffer(loop, True)
         _fill(buffer, nodes=100, updates=5)  # 201 held
         upto = buffer.message_counter - 1
         window, last = next_window(buffer, 3, -1, upto)

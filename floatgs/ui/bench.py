@@ -14,6 +14,10 @@
 - `ui_render_hz`: frames the 3-D view rendered per second (the ceiling of `ui_pose_hz`).
 - `ui_ws_frames_hz`: websocket messages the browser received per second (what the server delivers;
   `ui_render_hz` below it means the browser's renderer, software WebGL here, is the limit).
+- `ui_join_backlog_ms`: server side, the time one joining browser's window loop takes to gather the
+  backlog of a broadcast buffer that holds `JOIN_HELD` messages after `JOIN_ISSUED` ids were issued
+  (about 25 minutes of flying with watchers); `ui_join_backlog_viser_ms` is the same with viser's own
+  loop (it steps through every id), and `ui_join_backlog_speedup` their ratio in this run.
 - `slider_to_setpoint_ms`: server side, from the moment viser decoded a slider change (the
   handle's `update_timestamp`) to the control tick in which the simulation loop applied the new
   setpoint (a loop listener sees the setpoint filter's target change); median over `SLIDER_MOVES`
@@ -32,6 +36,7 @@ from floatgs.control.trajectories import SetpointFilter
 
 DURATION_S = 60.0
 SLIDER_MOVES = 30
+JOIN_ISSUED, JOIN_HELD = 1_000_000, 260
 VIEWPORT = (1280, 800)  # the browser window; the 3-D canvas is what the docked panels leave of it
 
 JS_COUNTERS = """() => {
@@ -138,9 +143,43 @@ def ui_bench() -> dict[str, Any]:
         "slider_to_setpoint_ms_p95": _p95(latencies),
         "ui_render_hz": statistics.median(t[2] for t in thirds),
         "ui_ws_frames_hz": statistics.median(t[3] for t in thirds),
+        **join_backlog_figures(),
         "ui_bench_scene": station.scene_name,
         "ui_bench_viewport": f"{VIEWPORT[0]}x{VIEWPORT[1]}",
     }
+
+
+def join_backlog_figures() -> dict[str, float]:
+    """`ui_join_backlog_ms` (ours), `ui_join_backlog_viser_ms` and their ratio: median of 5 joins each."""
+    import asyncio
+
+    from floatgs.ui import viser_shim
+    from floatgs.ui.backlog_replay import use_held_message_windows
+
+    def backlog_ms(buffer: Any) -> float:
+        async def join() -> float:
+            gen = buffer.window_generator(1)
+            t0, sent = time.perf_counter(), 0
+            while sent < JOIN_HELD:
+                sent += len(await gen.__anext__())
+            dt = time.perf_counter() - t0
+            await gen.aclose()
+            return 1e3 * dt
+        return statistics.median(buffer.event_loop.run_until_complete(join()) for _ in range(5))
+
+    out = {}
+    loop = asyncio.new_event_loop()
+    try:
+        buffer = viser_shim.new_message_buffer(loop, persistent=True)
+        for i in range(JOIN_ISSUED):  # the newest pose of JOIN_HELD nodes survives
+            buffer.push(viser_shim.messages.SetPositionMessage(f"/n{i % JOIN_HELD}", (float(i), 0.0, 0.0)))
+        out["ui_join_backlog_viser_ms"] = backlog_ms(buffer)
+        use_held_message_windows(buffer)
+        out["ui_join_backlog_ms"] = backlog_ms(buffer)
+    finally:
+        loop.close()
+    out["ui_join_backlog_speedup"] = out["ui_join_backlog_viser_ms"] / out["ui_join_backlog_ms"]
+    return out
 
 
 def _p95(values: list[float]) -> float:

@@ -98,6 +98,13 @@ def broadcast_buffer(server: viser.ViserServer) -> Any:
     return server._websock_server._broadcast_buffer
 
 
+def new_message_buffer(loop: Any, persistent: bool) -> Any:
+    """A viser message buffer of the kind a server keeps (the broadcast one is persistent)."""
+    from viser.infra._async_message_buffer import AsyncMessageBuffer
+
+    return AsyncMessageBuffer(loop, persistent_messages=persistent)
+
+
 def live_socket(server: viser.ViserServer, client_id: int) -> Any:
     """The websocket of a connected client (what the handshake gate saw), or None."""
     return server._websock_server._live_connections.get(client_id)
