@@ -99,7 +99,7 @@ def use_held_message_windows(buffer: Any) -> None:
                     ) -> AsyncGenerator[list[Any], None]:
         return _window_loop(buffer, client_id, backlog_last_id, backlog_done_message)
 
-    buffer._window_loop = window_loop
+    viser_shim.replace_window_loop(buffer, window_loop)
 
 
 def replay_held_messages_only(server: viser.ViserServer) -> None:

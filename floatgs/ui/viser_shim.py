@@ -98,6 +98,12 @@ def broadcast_buffer(server: viser.ViserServer) -> Any:
     return server._websock_server._broadcast_buffer
 
 
+def replace_window_loop(buffer: Any, window_loop: Callable[..., Any]) -> None:
+    """Make `buffer.window_generator` iterate `window_loop(client_id, backlog_last_id, backlog_done_message)`
+    (viser's own is the buffer's private `_window_loop`)."""
+    buffer._window_loop = window_loop
+
+
 def new_message_buffer(loop: Any, persistent: bool) -> Any:
     """A viser message buffer of the kind a server keeps (the broadcast one is persistent)."""
     from viser.infra._async_message_buffer import AsyncMessageBuffer
