@@ -55,7 +55,8 @@ def test_lossy_link_reports_loss_and_commands_still_get_through():
     try:
         with running_sitl(f"udpout:127.0.0.1:{relay.vehicle_port}") as (sim, server), \
                 MavlinkVehicle(f"udpin:127.0.0.1:{relay.gcs_port}", command_retries=6) as gcs:
-            assert wait_until(lambda: gcs.link_status()["connected"], 5)
+            # ~1 s when idle; once in a full CI run it took over 5 s (the status says why, if ever again)
+            assert wait_until(lambda: gcs.link_status()["connected"], 10), gcs.link_status()
             assert wait_until(lambda: 5.0 < gcs.link_status()["packet_loss_pct"] < 15.0, 4), gcs.link_status()
             results = [gcs.set_control_mode("ua"), gcs.arm(), gcs.disarm(), gcs.set_control_mode("fa")]
             assert all(r.accepted for r in results), results
