@@ -103,9 +103,10 @@ def use_held_message_windows(buffer: Any) -> None:
 
 
 def replay_held_messages_only(server: viser.ViserServer) -> None:
-    """From now on, every connecting browser's buffer and the broadcast buffer replay held ids only."""
+    """The broadcast buffer, and from now on every connecting browser's own, replay held ids only."""
+    use_held_message_windows(viser_shim.broadcast_buffer(server))  # before the URL is out: no browser yet
+
     def on_connect(connection: Any) -> None:  # on the loop thread, before the browser's producers start
-        use_held_message_windows(viser_shim.broadcast_buffer(server))
         use_held_message_windows(connection.get_message_buffer())
 
     viser_shim.on_socket_connect(server, on_connect)
