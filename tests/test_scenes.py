@@ -170,18 +170,18 @@ def test_curtain_shared_world_hooks_the_drone_itself():
     path = WaypointPath(spec.waypoints[:3])  # approach, engage, start pulling
     with Simulation(start_position=spec.start_position_m) as sim:
         world = CurtainWorld(sim, spec)
-        assert world.cc == sim.client and world.proxy == sim.body
+        assert world.cloth.client == sim.client and world.cloth.holder == sim.body
         hooks = len(sim.physics_hooks)
         fly(sim, path, world=world, duration_s=path.event_time("engage") + 1.5)
         assert len(sim.physics_hooks) == hooks
-        assert world.hooked and len(world.anchors) >= 2
+        assert world.hooked and world.hooks_held >= 2
         assert world.pull_m > 0.02  # the hooked nodes follow the drone back
         assert world.deflection_m() < 0.5
-        bodies, tips = p.getNumBodies(physicsClientId=sim.client), len(world.anchors)
+        bodies, tips = p.getNumBodies(physicsClientId=sim.client), world.hooks_held
         sim.reset(spec.start_position_m)
         world.reset()  # a fresh cloth in the drone's world, the tips gone with the old one
         assert p.getNumBodies(physicsClientId=sim.client) == bodies - tips
-        assert not world.anchors and world.deflection_m() == 0.0 and len(sim.physics_hooks) == hooks
+        assert not world.hooks_held and world.deflection_m() == 0.0 and len(sim.physics_hooks) == hooks
         rest = world.positions.copy()
         fly(sim, WaypointPath(spec.waypoints[:1]), world=world, duration_s=0.2)
         moved = float(np.max(np.linalg.norm(world.positions - rest, axis=1)))
@@ -202,7 +202,7 @@ def test_the_curtain_lets_go_when_the_hooks_release():
         world = CurtainWorld(sim, spec)
         try:
             fly(sim, path, world=world)
-            assert world.hooked and not world.anchors and world.pull_m >= spec.criteria.min_pull_m
+            assert world.hooked and not world.hooks_held and world.pull_m >= spec.criteria.min_pull_m
             drone_x = sim.true_state().position[0]
             tips_x = world.hook_tips(sim)[:, 0]
             nodes_x = world.positions[world.hooked_nodes, 0]
@@ -226,16 +226,16 @@ def test_curtain_missions_flown_again_in_one_world_do_not_pile_up_hook_tips():
     with Simulation(start_position=spec.start_position_m) as sim:
         world = CurtainWorld(sim, spec)
         try:
-            at_rest = p.getNumBodies(physicsClientId=world.cc)
+            at_rest = world.cloth_world_bodies()
             after, pulls = [], []
             for _ in range(3):
                 sim.reset(spec.start_position_m)
                 world.reset()
-                assert p.getNumBodies(physicsClientId=world.cc) == at_rest
+                assert world.cloth_world_bodies() == at_rest
                 assert world.deflection_m() == 0.0 and not world.hooked and world.pull_m == 0.0
                 fly(sim, path, world=world)
-                assert world.hooked and not world.anchors
-                after.append(p.getNumBodies(physicsClientId=world.cc))
+                assert world.hooked and not world.hooks_held
+                after.append(world.cloth_world_bodies())
                 pulls.append(world.pull_m)
         finally:
             world.close()

@@ -150,7 +150,7 @@ def test_spout_head_and_flow():
 def test_cloth_grid_normals_of_a_bent_sheet():
     """The normals of a sheet bent into a cylinder z² + x² = r² (axis along y) point away from its axis,
     and they equal the central-difference normals numpy's own gradient gives."""
-    from floatgs.sim.scenes.curtain import grid_neighbours, grid_normals
+    from floatgs.sim.scenes.cloth import grid_neighbours, grid_normals
 
     ny, nz, r = 7, 9, 0.8
     ang = np.linspace(-0.6, 0.6, nz)[::-1]  # rows go down

@@ -105,7 +105,7 @@ class SimulatedVehicle:
         self._last_good_position = start_position
         self.faults = 0  # NaN / inf states caught (each disarmed the drone)
         if spec is not None:
-            self.scene_world = build_scene(self.sim, spec)
+            self.scene_world = build_scene(self.sim, spec, concurrent=True)  # its loop runs beside the UI's
         self._refresh_snapshot(None)
 
     @property

@@ -47,11 +47,17 @@ def add_compound(client: int, geometry: Sequence[Box]) -> int:
 
 
 class SceneWorld:
-    """A scene built into a simulation. Subclasses add their bodies, hooks and metrics."""
+    """A scene built into a simulation. Subclasses add their bodies, hooks and metrics.
 
-    def __init__(self, sim: Any, spec: SceneSpec) -> None:
+    `concurrent`: the simulation runs in a thread beside others that need the GIL (the ground
+    station's live vehicle), so a world with heavy work of its own (the curtain's cloth) does it in a
+    process of its own. Headless runs leave it off: there a process costs its round trips and frees
+    nothing. The figures are the same either way."""
+
+    def __init__(self, sim: Any, spec: SceneSpec, concurrent: bool = False) -> None:
         self.sim = sim
         self.spec = spec
+        self.concurrent = concurrent
 
     def update(self, sim: Any, mission: Any, t_mission: float | None) -> None:
         """Once per control tick, after the physics (mission events: hooks, pouring)."""

@@ -18,8 +18,8 @@ NEAR_M = 0.3  # contacts and clearance are queried only while the CoM is this cl
 
 
 class GapWorld(SceneWorld):
-    def __init__(self, sim: Any, spec: SceneSpec) -> None:
-        super().__init__(sim, spec)
+    def __init__(self, sim: Any, spec: SceneSpec, concurrent: bool = False) -> None:
+        super().__init__(sim, spec, concurrent)
         wall = [g for g in spec.geometry if isinstance(g, Box) and g.name.startswith("wall_")]
         other = [g for g in spec.geometry if g not in wall]
         self.wall = add_compound(sim.client, wall)

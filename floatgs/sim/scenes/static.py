@@ -19,8 +19,8 @@ MAX_TILT_DEG = 60.0  # beyond this at the end the drone has tumbled
 
 
 class StaticWorld(SceneWorld):
-    def __init__(self, sim: Any, spec: SceneSpec) -> None:
-        super().__init__(sim, spec)
+    def __init__(self, sim: Any, spec: SceneSpec, concurrent: bool = False) -> None:
+        super().__init__(sim, spec, concurrent)
         self.bodies = add_static_geometry(sim.client, spec.geometry)
         self.names = {body: name for name, body in self.bodies.items()}
         self.reset()

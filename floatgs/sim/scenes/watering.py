@@ -50,8 +50,8 @@ def spout_flow_m3_s(head_m: float, diameter_m: float, cd: float) -> float:
 
 
 class WateringWorld(SceneWorld):
-    def __init__(self, sim: Any, spec: SceneSpec, wake: bool = True) -> None:
-        super().__init__(sim, spec)
+    def __init__(self, sim: Any, spec: SceneSpec, wake: bool = True, concurrent: bool = False) -> None:
+        super().__init__(sim, spec, concurrent)
         w = self.w = spec.params
         self.bodies = add_static_geometry(sim.client, spec.geometry)
         self.pot_ids = {self.bodies[n] for n in POT_BODIES if n in self.bodies}
