@@ -214,6 +214,7 @@ def core_bench(realism: str | None = None) -> dict[str, Any]:
 PROVIDERS: list[tuple[str | None, str]] = [
     (None, "floatgs.bench:core_bench"),
     (None, "floatgs.experiments.scene_bench:scene_bench"),
+    (None, "floatgs.experiments.scene_curtain:cloth_process_bench"),
     ("link", "floatgs.link.bench:link_bench"),
     ("ui", "floatgs.ui.bench:ui_bench"),
     ("sweep", "floatgs.sweep.bench:sweep_bench"),

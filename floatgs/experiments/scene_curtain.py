@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import resource
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -235,3 +236,40 @@ def compare_table(rows: dict[str, dict[str, Any]]) -> str:
         lines.append(f"| {names[v]} | {r['mdot_plus_kg_s']:.3f} | {r['pi_plus_n']:.3f} | "
                      f"{100 * r['wake_deflection_m']:.2f} | {r['pi_plus_n'] / fl['pi_plus_n']:.2f}× |")
     return "\n".join(lines) + "\n"
+
+
+LOOP_BENCH_S = 8.0  # the mission's first seconds: the approach, the hooks taking the cloth, the pull begun
+
+
+def cloth_process_bench() -> dict[str, Any]:
+    """`floatgs bench` figures of where the curtain's cloth steps: the mission's first `LOOP_BENCH_S`
+    flown with the cloth's world in this process and in a process of its own (`concurrent`, as the
+    ground station's live vehicle has it). `curtain_loop_user_cpu_ms_per_sim_s_*`: the flying thread's
+    user CPU milliseconds per simulated second, the interpreter's time the loop takes from the UI's
+    threads (the child's CPU is not in it, nor the kernel's for the socket round trips, spent with
+    the GIL released: `curtain_loop_system_cpu_ms_per_sim_s_*`); `curtain_cloth_process_loop_user_cpu_ratio`
+    the second over the first; `curtain_cloth_process_rtf` and `curtain_in_process_rtf` the flights'
+    real-time factors unpaced (the round trips cost there); `curtain_cloth_process_same_pull` whether
+    both pulled the cloth as far, to the last bit."""
+    spec = load_scene("curtain")
+    traj = WaypointPath(spec.waypoints)
+    out: dict[str, Any] = {}
+    pulls = []
+    for name, concurrent in (("in_process", False), ("cloth_process", True)):
+        with Simulation(start_position=spec.start_position_m) as sim:
+            world = CurtainWorld(sim, spec, concurrent=concurrent)
+            try:
+                before = resource.getrusage(resource.RUSAGE_THREAD)
+                log = fly(sim, traj, world=world, duration_s=LOOP_BENCH_S)
+                after = resource.getrusage(resource.RUSAGE_THREAD)
+                pulls.append(world.pull_m)
+            finally:
+                world.close()
+        ms = 1000.0 / LOOP_BENCH_S
+        out[f"curtain_loop_user_cpu_ms_per_sim_s_{name}"] = ms * (after.ru_utime - before.ru_utime)
+        out[f"curtain_loop_system_cpu_ms_per_sim_s_{name}"] = ms * (after.ru_stime - before.ru_stime)
+        out[f"curtain_{name}_rtf"] = LOOP_BENCH_S / log.wall_s
+    out["curtain_cloth_process_loop_user_cpu_ratio"] = (out["curtain_loop_user_cpu_ms_per_sim_s_cloth_process"]
+                                                        / out["curtain_loop_user_cpu_ms_per_sim_s_in_process"])
+    out["curtain_cloth_process_same_pull"] = pulls[0] == pulls[1] > 0.0
+    return out
