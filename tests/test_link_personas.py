@@ -156,6 +156,30 @@ def test_px4_offboard_needs_a_stream_and_falls_back_when_it_stops():
         relay.close()
 
 
+def test_a_confirmed_mode_is_the_mode_state_reports_even_when_publication_lags():
+    """The I/O thread decodes a heartbeat before it publishes the state; a confirmation read from the
+    decoder could answer "confirmed" while state() still showed the old mode (seen in CI)."""
+    relay = UdpRelay()
+    try:
+        with running_sitl(f"udpout:127.0.0.1:{relay.vehicle_port}", autopilot="ardupilot") as (sim, server), \
+                MavlinkVehicle(f"udpin:127.0.0.1:{relay.gcs_port}") as gcs:
+            assert wait_until(lambda: gcs.link_status()["connected"] and gcs.state().autopilot_mode == "STABILIZE",
+                              30)
+            publish = gcs._publish
+
+            def late_publish(now: float) -> None:
+                time.sleep(0.15)  # a busy host: the state shows up 150 ms after the heartbeat is decoded
+                publish(now)
+
+            gcs._publish = late_publish
+            for mode in ("LOITER", "ALT_HOLD", "STABILIZE"):
+                r = gcs.set_autopilot_mode(mode)
+                assert r.accepted and "confirmed" in r.message, r.message
+                assert gcs.state().autopilot_mode == mode == server.persona.reported_mode()
+    finally:
+        relay.close()
+
+
 def test_fa_ua_is_refused_without_a_float_component_and_a_stray_component_does_not_steal_the_link():
     from floatgs.link.telemetry import TelemetryDecoder
 

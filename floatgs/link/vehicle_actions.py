@@ -58,8 +58,8 @@ class FlightCommands(ABC):
         return kind.modes.names() if kind is not None else ()
 
     def set_autopilot_mode(self, name: str) -> CommandResult:
-        """DO_SET_MODE encoded for this autopilot, to the flight controller; accepted once the
-        heartbeat reports the mode (a refusal, or a mode that never shows up, is reported as such)."""
+        """DO_SET_MODE encoded for this autopilot, to the flight controller; accepted once `state()`
+        reports the mode from the heartbeat (a refusal, or a mode that never shows up, is reported as such)."""
         kind = self.decoder.autopilot_kind
         if kind is None:
             return CommandResult(False, f"mode {name!r}: unknown autopilot {self.decoder.autopilot_name()!r}; "
@@ -70,13 +70,15 @@ class FlightCommands(ABC):
             return CommandResult(False, str(exc))
         p1, p2, p3 = kind.modes.command_params(mode, self.decoder.custom_mode)
         result = self._command(protocol.MAV_CMD_DO_SET_MODE, (p1, p2, p3), f"mode {mode}",
-                               lambda: self.decoder.autopilot_mode() == mode)
+                               lambda: self.state().autopilot_mode == mode)
         if not result.accepted:
             return result
-        return self._confirm(lambda: self.decoder.autopilot_mode() == mode, f"mode {mode}",
-                             lambda: f"accepted, but the vehicle still reports {self.decoder.autopilot_mode()}")
+        return self._confirm(lambda: self.state().autopilot_mode == mode, f"mode {mode}",
+                             lambda: f"accepted, but the vehicle still reports {self.state().autopilot_mode}")
 
     def _confirm(self, done: Any, label: str, failure: Any) -> CommandResult:
+        """Wait for `done()`, which reads `state()`, not the decoder: the I/O thread publishes a heartbeat's
+        mode a moment after decoding it, and "confirmed" means the caller's next `state()` shows it."""
         deadline = time.monotonic() + self.mode_confirm_s
         while not done() and time.monotonic() < deadline:
             time.sleep(0.01)
@@ -93,12 +95,12 @@ class FlightCommands(ABC):
                                         "command to the FLOAT onboard computer, not an autopilot mode)")
         code = protocol.CONTROL_CODES[m]
         result = self._command(protocol.MAV_CMD_FLOAT_SET_CONTROL_MODE, (float(code),), m.value.upper(),
-                               lambda: self.decoder.flight_mode is m, component=target)
+                               lambda: self.state().mode is m, component=target)
         if not result.accepted:
             return result
-        return self._confirm(lambda: self.decoder.flight_mode is m, m.value.upper(),
+        return self._confirm(lambda: self.state().mode is m, m.value.upper(),
                              lambda: f"accepted, but the FLOAT controller still reports "
-                                     f"{self.decoder.flight_mode.value.upper()}")
+                                     f"{self.state().mode.value.upper()}")
 
     # -- FlightActions ---------------------------------------------------------------------------------
     def takeoff(self, height_m: float) -> CommandResult:
