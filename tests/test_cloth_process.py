@@ -88,3 +88,53 @@ def test_a_cloth_process_killed_mid_mission_is_a_fault_the_vehicle_survives():
         assert v.scene_snapshot()["cloth_vertices"].shape == (400, 3)
     finally:
         v.close()
+
+
+def test_a_cloth_step_has_a_whole_control_tick_and_its_force_drives_the_next():
+    """The cloth's step starts after a tick's physics and is finished only before the drone's physics
+    step `FORCE_LAG_PHYSICS_STEPS` later, the next tick's first: its process steps while the loop flies a
+    whole tick. From there on, every drone step gets that step's force, until the next one's is due."""
+    from floatgs.control.trajectories import Hold
+    from floatgs.sim.scenes.curtain import FORCE_LAG_PHYSICS_STEPS, CurtainWorld
+
+    spec = load_scene("curtain")
+    with Simulation(start_position=(0.345, 0.0, 1.0)) as sim:
+        world = CurtainWorld(sim, spec)
+        try:
+            assert world.force_lag == FORCE_LAG_PHYSICS_STEPS == sim.substeps == 2 and world.every == 2
+            steps_done, events, applied = [0], [], []
+            cloth = world.cloth
+
+            def start_step(*args):
+                events.append(("start", steps_done[0]))
+                Cloth.start_step(cloth, *args)
+
+            def finish_step():
+                events.append(("finish", steps_done[0]))
+                out = Cloth.finish_step(cloth)
+                events.append(("force", out.force_n))
+                return out
+
+            cloth.start_step, cloth.finish_step = start_step, finish_step
+
+            def drone_step(s: Simulation) -> None:  # after the coupling hook: what this drone step gets
+                applied.append(world.force_n)
+                steps_done[0] += 1
+
+            sim.physics_hooks.append(drone_step)
+            sim.armed = True
+            ref = Hold((0.345, 0.0, 1.0)).sample(0.0)
+            world.engage(sim)
+            for _ in range(40):
+                sim.step(ref)
+                world.update(sim, None, None)
+        finally:
+            world.close()
+    starts = [n for kind, n in events if kind == "start"]
+    finishes = [n for kind, n in events if kind == "finish"]
+    forces = [f for kind, f in events if kind == "force"]
+    assert len(starts) == 20 and len(finishes) == 19
+    assert all(f - s == FORCE_LAG_PHYSICS_STEPS for s, f in zip(starts, finishes, strict=False))  # a tick between
+    assert any(f != (0.0, 0.0, 0.0) for f in forces)  # hooked: the cloth pulls
+    for f, nxt, force in zip(finishes, finishes[1:], forces, strict=False):  # from one finish to the next
+        assert applied[f:nxt] == [force] * (nxt - f), f

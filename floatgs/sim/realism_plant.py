@@ -338,17 +338,17 @@ class HardwarePlant:
 
     def advance(self, sim: Simulation, st: TrueState) -> None:
         """The control tick's physics substeps: the held aerodynamics plus each step's hardware wrench
-        (`substep_wrench` of the actuators' new state, the rotors' inertia on yaw), then the scene's
-        hooks."""
+        (`substep_wrench` of the actuators' new state, the rotors' inertia on yaw), the scene's hooks
+        (its forces for the step) first."""
         self.tick(st.velocity, st.R, st.omega_body, st.position[2])
         act, held, terms, cid, body = self.actuators, self.held, self.terms, sim.client, sim.body
         step, wd, jr, wrench = act.step, act.omega_dot, self.build.rotor_inertia_kg_m2, substep_wrench
         apply_force, apply_torque, step_physics = p.applyExternalForce, p.applyExternalTorque, p.stepSimulation
         hooks = sim.physics_hooks
         for _ in range(sim.substeps):
+            for hook in hooks:
+                hook(sim)
             force, torque = wrench(step(), held, terms, jr * (wd[0] - wd[1]))  # step() first: Ω̇ of this step
             apply_force(body, -1, force, ZERO3, LINK, cid)
             apply_torque(body, -1, torque, LINK, cid)
             step_physics(cid)
-            for hook in hooks:
-                hook(sim)

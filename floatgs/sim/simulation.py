@@ -126,7 +126,7 @@ class Simulation:
         self.armed = True
         self.last_output: ControlOutput | None = None
         self.last_state: TrueState | None = None  # true state at the start of the last step
-        self.physics_hooks: list[Callable[[Simulation], None]] = []  # called after every physics step
+        self.physics_hooks: list[Callable[[Simulation], None]] = []  # called before every physics step
         self.reset(start_position, start_rpy, mode)
 
     # -- state -------------------------------------------------------------------------------------
@@ -177,10 +177,10 @@ class Simulation:
             drag_b = self._drag_body(st)
             hooks = self.physics_hooks
             for _ in range(self.substeps):
+                for hook in hooks:  # the scene's forces for this step
+                    hook(self)
                 force, torque = self._advance_actuators()
                 self._advance_physics(force, torque, drag_b)
-                for hook in hooks:  # scene forces
-                    hook(self)
         self.time_s += self.control_dt
         return out
 

@@ -2,10 +2,10 @@
 
 `build_scene(sim, spec, **options)` returns a `SceneWorld` of the class the scene's kind names in the
 registry (`floatgs.scene_kinds`): the bodies it made, `update(sim, mission, t)` called once per
-control tick (contacts, hooks, pouring), per-physics-step forces registered in `sim.physics_hooks`
-(cloth wake drag, water particles), and `snapshot()` — copies of the moving things (cloth
-vertices/faces, water drops) for the UI. `scene_airframe` adds a scene's payload (the watering can)
-to the airframe the controller is told about.
+control tick (contacts, hooks, pouring), per-physics-step forces registered in `sim.physics_hooks`,
+called before each physics step (cloth wake drag and the cloth's pull), and `snapshot()` — copies of
+the moving things (cloth vertices/faces, water drops) for the UI. `scene_airframe` adds a scene's
+payload (the watering can) to the airframe the controller is told about.
 """
 
 from __future__ import annotations

@@ -12,8 +12,10 @@
   `removeConstraint` drops its id but the node stays held, so anchoring the nodes to the drone itself
   would never let go. Released tips stay in the cloth, 2 g each, until `renew` loads a fresh cloth.)
 - Wake: each node gets F_i = ½ρ Cd A_i (u_rel·n_i)|u_rel·n_i| n_i with u_rel = u_wake − v_node, n_i
-  the local cloth normal and A_i the node's share of the cloth area. Forces below 1 µN (a 5000th of a
-  node's weight) are not sent to PyBullet; each call costs ≈ 0.8 µs.
+  the local cloth normal and A_i the node's share of the cloth area. Forces below 10 µN (a 600th of a
+  node's weight: under 0.1 mm/s in a cloth step) are not sent to PyBullet, whose call costs 1–2 µs a
+  node: in the curtain's mission a median of 41 nodes a step get one instead of 177, and the pull
+  moves by 0.04 mm.
 
 A `Cloth` lives either in the drone's own world (the body its hooks hold to is the drone) or in a
 world of its own with a proxy of the drone (`Cloth.own_world`, stepped by `step`), which
@@ -40,7 +42,7 @@ from floatgs.sim.process_host import ProcessHosted
 
 Vec3 = tuple[float, float, float]
 
-MIN_FORCE_N = 1e-6
+MIN_FORCE_N = 1e-5
 CLOTH_MARGIN_M = 0.01  # the cloth's collision margin; a node this close to the hull touches it
 HOOK_MASS_KG = 0.002  # a hook's tip, left in the cloth when released
 CLOTH_SOLVER_ITERATIONS = 10  # rigid-body solver iterations in the cloth's world (the cloth has its own)
@@ -223,7 +225,7 @@ class Cloth:
 
     def apply_drag(self, jets: Sequence[Jet], dt: float) -> None:
         """Wake drag on every node from its relative velocity to the wake, the velocity from the last
-        two reads `dt` apart (forces below 1 µN skipped)."""
+        two reads `dt` apart (forces below `MIN_FORCE_N` skipped)."""
         if not jets:
             return
         P = self.positions

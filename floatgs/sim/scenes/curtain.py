@@ -46,6 +46,13 @@ from floatgs.sim.scenes.cloth import (
 )
 
 CONTACT_CHECK_HZ = 50.0  # the hull's touches of the cloth are counted this often (right after a cloth step)
+# A cloth step's force acts on the drone from the physics step this many drone steps after the cloth
+# step started (at most one fewer than a cloth step spans): 2 of the 4 at 250 Hz, the next control
+# tick's first, so the cloth's process steps through a whole tick of the loop, its sleep included, and
+# not through one physics step. A lag of 1 and of 2 fly the mission alike (pull within 0.1 mm, on the
+# hardware profile too); 3 already loses 4 cm of pull on the hardware profile, and at 4 the cloth and
+# the drone step side by side, one cloth step apart, which diverges.
+FORCE_LAG_PHYSICS_STEPS = 2
 
 
 def drone_motion(sim: Any) -> DroneMotion:
@@ -62,15 +69,16 @@ class CurtainWorld(SceneWorld):
     The cloth's world holds the cloth and a proxy of the drone. At `cloth_rate_hz` the proxy is put at
     the drone's true pose and velocity, the wake drag applied and the cloth's world stepped
     (`Cloth.step`); the cloth's force and torque on the drone are applied to the real drone until the
-    next cloth step through `sim.physics_hooks`. The step is started after the drone's physics and
-    finished when the drone's next physics step needs its force (or anything needs the cloth). With
-    `concurrent` (the ground station's live vehicle) the cloth's world is in a process of its own
-    (`ClothProcess`) and steps meanwhile on the other core: PyBullet holds the GIL while it steps,
-    which took the core the UI's threads share with the simulation. The figures are the same either
-    way; headless, where nothing else needs the GIL, the round trips would only cost.
+    next cloth step's are, through `sim.physics_hooks`. The step is started after the drone's physics
+    and finished before the drone's physics step `force_lag` steps later, which its force is applied
+    to (or when anything needs the cloth first). With `concurrent` (the ground station's live
+    vehicle) the cloth's world is in a process of its own (`ClothProcess`) and steps meanwhile on the
+    other core: PyBullet holds the GIL while it steps, which took the core the UI's threads share with
+    the simulation. The figures are the same either way; headless, where nothing else needs the GIL,
+    the round trips would only cost.
     With `shared_world` (scene file or argument) the cloth lives in the drone's own world instead:
     stepped with every physics step, hooks anchored on the drone body itself, drag applied through
-    `sim.physics_hooks` after every step. That is the plainer model, but the classic soft-body solver
+    `sim.physics_hooks` before every step. That is the plainer model, but the classic soft-body solver
     (20 iterations, not settable from Python) then costs ≈ 0.45 ms per 1 ms physics step and the
     curtain runs at ≈ 1× real time on this machine, below the 1.5× the UI needs.
     """
@@ -92,6 +100,8 @@ class CurtainWorld(SceneWorld):
             self.every = max(1, int(round(1.0 / (c.cloth_rate_hz * sim.control_dt))))
             self.dt = self.every * sim.control_dt
             self.cloth = self._new_cloth_world()
+        self.force_lag = max(1, min(FORCE_LAG_PHYSICS_STEPS, self.every * sim.substeps - 1))
+        self._since_start = 0  # the drone's physics steps since the cloth step in progress started
         self._positions = self.rest = self.cloth.positions
         self.n_nodes = len(self.rest)
         self.faces = cloth_grid(c)[1]
@@ -130,16 +140,20 @@ class CurtainWorld(SceneWorld):
         self.cloth.close()
 
     def _apply_coupling(self, sim: Any) -> None:
-        """After each physics step of the drone's world: the cloth's force and torque for the next one
-        (the cloth's step, started after the drone's last, finished now that it is needed)."""
-        self._finish_step()
+        """Before each physics step of the drone's world: the cloth's force and torque on it (the cloth
+        step in progress finished first once `force_lag` of the drone's steps have passed since it started)."""
+        if self._stepping:
+            if self._since_start >= self.force_lag:
+                self._finish_step()
+            self._since_start += 1
         if self.force_n[0] or self.force_n[1] or self.force_n[2]:
             pos = sim.last_state.position if sim.last_state is not None else (0.0, 0.0, 0.0)
             p.applyExternalForce(sim.body, -1, self.force_n, pos, p.WORLD_FRAME, physicsClientId=sim.client)
             p.applyExternalTorque(sim.body, -1, self.torque_nm, p.LINK_FRAME, physicsClientId=sim.client)
 
     def _shared_step(self, sim: Any) -> None:
-        """Shared world, after every physics step: read the cloth, drag for the next step."""
+        """Shared world, before every physics step: read the cloth as the last step left it, its drag
+        for this one."""
         cloth = self._in_sim
         cloth.read()
         self._positions = cloth.positions
@@ -148,8 +162,9 @@ class CurtainWorld(SceneWorld):
     def _start_step(self, sim: Any) -> None:
         """The cloth's world steps from the drone's motion now (`Cloth.step`); it is finished when the
         drone's next physics step needs its force, or anything else needs the cloth."""
+        self._finish_step()
         self.cloth.start_step(drone_motion(sim), self.jets if self.wake_on else [], self.dt)
-        self._stepping = True
+        self._stepping, self._since_start = True, 0
         self._touch_check = (sim.last_state or sim.true_state()) if self._tick % self.contact_every == 0 else None
 
     def _finish_step(self) -> None:
@@ -170,7 +185,6 @@ class CurtainWorld(SceneWorld):
     def update(self, sim: Any, mission: Any, t_mission: float | None) -> None:
         """Once per control tick: mission hooks, then, when the cloth steps, the wake's jets and the
         step's start (in the shared world, the touches and the pull)."""
-        self._finish_step()
         if isinstance(mission, WaypointPath) and t_mission is not None:  # a scene mission: its hook events
             want = mission.active(t_mission, "engage", "release")
             if want and not self.hooks_held:
