@@ -160,8 +160,8 @@ class CurtainWorld(SceneWorld):
         cloth.apply_drag(self.jets if self.wake_on else [], self.dt)
 
     def _start_step(self, sim: Any) -> None:
-        """The cloth's world steps from the drone's motion now (`Cloth.step`); it is finished when the
-        drone's next physics step needs its force, or anything else needs the cloth."""
+        """The cloth's world steps from the drone's motion now (`Cloth.step`); it is finished before the
+        drone's physics step `force_lag` steps on (`_apply_coupling`), or when anything needs the cloth."""
         self._finish_step()
         self.cloth.start_step(drone_motion(sim), self.jets if self.wake_on else [], self.dt)
         self._stepping, self._since_start = True, 0
