@@ -5,15 +5,26 @@ from __future__ import annotations
 
 import math
 
-from floatgs.ui.soak import rss_drift_mb, rtf_windows, soak_bench
+from floatgs.ui.soak import rate_over, rss_drift_mb, rtf_windows, scenes_between, soak_bench
 
 
 def test_rtf_windows_leave_out_a_restarted_clock():
     samples = [(0.5 * i, 0.5 * i) for i in range(41)]  # 20 s at real time
     samples += [(20.5 + 0.5 * i, 0.5 * i) for i in range(21)]  # a new vehicle: its clock starts at 0
-    rtfs = rtf_windows(samples)
-    assert len(rtfs) == 3 and all(abs(r - 1.0) < 1e-9 for r in rtfs)
-    assert rtf_windows([(0.5 * i, 0.25 * i) for i in range(41)]) == [0.5, 0.5]
+    windows = rtf_windows(samples)
+    assert len(windows) == 3 and all(abs(w.rtf - 1.0) < 1e-9 for w in windows)
+    assert [w.rtf for w in rtf_windows([(0.5 * i, 0.25 * i) for i in range(41)])] == [0.5, 0.5]
+    assert [(w.start_s, w.end_s) for w in windows[:2]] == [(0.0, 10.0), (10.0, 20.0)]
+
+
+def test_a_window_carries_the_host_steal_and_the_scenes_of_its_span():
+    steal = [(0.5 * i, 0.05 * i if i < 20 else 1.0 + 0.5 * (i - 20)) for i in range(41)]  # 0.1, then 1 core
+    assert abs(rate_over(steal, 0.0, 10.0) - 0.1) < 1e-9
+    assert abs(rate_over(steal, 10.0, 20.0) - 1.0) < 1e-9
+    assert math.isnan(rate_over(steal, 30.0, 40.0))  # past the last sample: no span to rate
+    scenes = [(0.0, "empty"), (5.0, "empty"), (9.0, "gap"), (14.0, "gap"), (19.0, "curtain")]
+    assert scenes_between(scenes, 6.0, 12.0) == ["empty", "gap"]
+    assert scenes_between(scenes, 10.0, 20.0) == ["gap", "curtain"]
 
 
 def test_rss_drift_compares_whole_tours_of_the_scenes():

@@ -28,6 +28,13 @@ Figures:
 - `soak_host_load`: the host's 1-minute load average at the start and the end (the host is shared);
   `soak_host_other_cores`: the cores busy on the host meanwhile with anything but the server and this
   bench (its pilot and watchers) — near 0 on an idle host; more, and the RTF figures are the host's.
+- `soak_host_steal_cores`: the cores' worth of time the hypervisor gave to other machines while this
+  one's wanted to run (/proc/stat's steal), over the soak. On a virtual machine whose physical cores
+  are shared, steal comes with load: a loop that sleeps between 4 ms ticks wakes on a core that was
+  given away, so a slow window may be the host's and not the server's. Each window's own steal is
+  kept beside its RTF: `soak_rtf_low_windows` lists the windows below `LOW_RTF` (RTF, scene, steal,
+  when), and `soak_rtf_min_quiet_host` is the lowest RTF over the windows in which the host stole
+  less than `QUIET_STEAL_CORES`.
 """
 
 from __future__ import annotations
@@ -40,8 +47,9 @@ import sys
 import tempfile
 import threading
 import time
+from bisect import bisect_left
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 from floatgs.ui.wsclient import ViserClient
 
@@ -52,6 +60,8 @@ BIMODAL = "Figure-8, bi-modal (FA → UA → FA)"
 SCENE_MISSION = "Scene mission"
 MISSION_MAX_S = 45.0  # then the next cycle, whatever the mission is doing
 CYCLE_S = 60.0  # watchers away for the first quarter of each minute (the baseline), connected the rest
+LOW_RTF = 0.97  # windows below this are listed with their scene and the host's steal
+QUIET_STEAL_CORES = 0.1  # a window in which the hypervisor took less than this is the server's own
 
 
 def _proc_cpu_s(pid: int) -> float:
@@ -60,10 +70,13 @@ def _proc_cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def _host_busy_s() -> float:
-    """CPU seconds every core of the host has spent busy since boot (/proc/stat: all but idle and iowait)."""
-    fields = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:8]]
-    return (sum(fields) - fields[3] - fields[4]) / os.sysconf("SC_CLK_TCK")
+def _host_cpu_s() -> tuple[float, float]:
+    """CPU seconds, summed over the host's cores since boot, (busy, stolen): /proc/stat's user, nice,
+    system, irq and softirq; and its steal, the time the hypervisor ran another machine while this one
+    had work to run."""
+    fields = [int(v) for v in Path("/proc/stat").read_text().split("\n", 1)[0].split()[1:9]]
+    hz = os.sysconf("SC_CLK_TCK")
+    return (sum(fields[:7]) - fields[3] - fields[4]) / hz, fields[7] / hz
 
 
 def _proc_rss_mb(pid: int) -> float:
@@ -76,10 +89,16 @@ def status_time_s(client: ViserClient) -> float | None:
     return float(m.group(1)) if m else None
 
 
-def rtf_windows(samples: list[tuple[float, float]], window_s: float = WINDOW_S) -> list[float]:
+class RtfWindow(NamedTuple):
+    rtf: float
+    start_s: float  # wall (monotonic) times of its first and last samples
+    end_s: float
+
+
+def rtf_windows(samples: list[tuple[float, float]], window_s: float = WINDOW_S) -> list[RtfWindow]:
     """Real-time factors over consecutive `window_s` wall windows of (wall, simulated) samples; a step
     back or a jump of the simulated clock (a new vehicle) is left out with its wall time."""
-    out: list[float] = []
+    out: list[RtfWindow] = []
     sim = wall = 0.0
     start = samples[0][0] if samples else 0.0
     for (w0, s0), (w1, s1) in zip(samples, samples[1:], strict=False):
@@ -88,10 +107,25 @@ def rtf_windows(samples: list[tuple[float, float]], window_s: float = WINDOW_S) 
             sim, wall = sim + ds, wall + dw
         if w1 - start >= window_s:
             if wall >= 0.5 * window_s:
-                out.append(sim / wall)
+                out.append(RtfWindow(sim / wall, start, w1))
             sim = wall = 0.0
             start = w1
     return out
+
+
+def rate_over(series: list[tuple[float, float]], t0: float, t1: float) -> float:
+    """The rate of change of a cumulative (time, value) series between its samples nearest after `t0`
+    and `t1` (e.g. cores stolen from CPU seconds); NaN when they are the same sample."""
+    times = [t for t, _ in series]
+    i, j = (min(bisect_left(times, t), len(series) - 1) for t in (t0, t1))
+    return (series[j][1] - series[i][1]) / (times[j] - times[i]) if j > i else float("nan")
+
+
+def scenes_between(scenes: list[tuple[float, str]], t0: float, t1: float) -> list[str]:
+    """The scenes a (time, scene) series shows from `t0` to `t1`, in order, each once."""
+    before = [s for t, s in scenes if t < t0][-1:]
+    shown = before + [s for t, s in scenes if t0 <= t <= t1]
+    return [s for k, s in enumerate(shown) if k == 0 or s != shown[k - 1]]
 
 
 class Pilot(threading.Thread):
@@ -221,7 +255,7 @@ def soak_bench(minutes: float = 30.0, viewers: int = 5, min_cycles: int = 0) -> 
     total_s = 60.0 * minutes
     period_s = min(CYCLE_S, total_s / 4.0)
     load0 = os.getloadavg()[0]
-    host0, own0, wall_start = _host_busy_s(), _proc_cpu_s(os.getpid()), time.monotonic()
+    (host0, steal0), own0, wall_start = _host_cpu_s(), _proc_cpu_s(os.getpid()), time.monotonic()
     with tempfile.TemporaryDirectory(prefix="floatgs-soak-") as tmp:
         proc = subprocess.Popen([sys.executable, "-m", "floatgs.cli", "serve", "--port", str(free_port()),
                                  "--scene", "empty", "--recordings", str(Path(tmp) / "recordings")],
@@ -230,6 +264,8 @@ def soak_bench(minutes: float = 30.0, viewers: int = 5, min_cycles: int = 0) -> 
         stop = threading.Event()
         samples: list[tuple[float, float]] = []
         rss: list[tuple[float, float]] = []
+        steal: list[tuple[float, float]] = []  # (wall, the host's stolen CPU seconds since boot)
+        scenes: list[tuple[float, str]] = []  # (wall, the scene the pilot is in)
         phases: list[tuple[bool, float, float]] = []  # (watchers connected, wall s, server CPU s)
         frames_hz: list[float] = []
         watcher_errors: list[str] = []
@@ -249,6 +285,8 @@ def soak_bench(minutes: float = 30.0, viewers: int = 5, min_cycles: int = 0) -> 
                     if t is not None:
                         samples.append((now, t))
                     rss.append((now, _proc_rss_mb(proc.pid)))
+                    steal.append((now, _host_cpu_s()[1]))
+                    scenes.append((now, pilot.scene))
                     time.sleep(min(SAMPLE_S, max(0.0, t_end - now)))
 
             k = 0
@@ -275,8 +313,10 @@ def soak_bench(minutes: float = 30.0, viewers: int = 5, min_cycles: int = 0) -> 
         finally:
             stop.set()
             server_cpu_s = _proc_cpu_s(proc.pid) if proc.poll() is None else float("nan")
-            others_cores = (_host_busy_s() - host0 - server_cpu_s - (_proc_cpu_s(os.getpid()) - own0)) \
-                / (time.monotonic() - wall_start)
+            host1, steal1 = _host_cpu_s()
+            wall_s = time.monotonic() - wall_start
+            others_cores = (host1 - host0 - server_cpu_s - (_proc_cpu_s(os.getpid()) - own0)) / wall_s
+            steal_cores = (steal1 - steal0) / wall_s
             for c in clients:
                 c.close()
             proc.terminate()
@@ -293,12 +333,20 @@ def soak_bench(minutes: float = 30.0, viewers: int = 5, min_cycles: int = 0) -> 
     off = [(w, c) for connected, w, c in phases if not connected]
     base_cores = sum(c for _, c in off) / sum(w for w, _ in off) if off else float("nan")
     view_cores = sum(c for _, c in on) / sum(w for w, _ in on) if on else float("nan")
-    rtfs = rtf_windows(samples)
+    windows = rtf_windows(samples)
+    rtfs = [w.rtf for w in windows]
+    window_steal = [rate_over(steal, w.start_s, w.end_s) for w in windows]
+    quiet = [w.rtf for w, st in zip(windows, window_steal, strict=True) if st < QUIET_STEAL_CORES]
+    low = [{"rtf": round(w.rtf, 4), "scenes": scenes_between(scenes, w.start_s, w.end_s),
+            "steal_cores": round(st, 3), "at_s": round(w.end_s - t0, 1)}
+           for w, st in zip(windows, window_steal, strict=True) if w.rtf < LOW_RTF]
     return {
         "soak_minutes": minutes, "soak_viewers": viewers,
         "soak_rtf_median": statistics.median(rtfs) if rtfs else float("nan"),
         "soak_rtf_min": min(rtfs) if rtfs else float("nan"),
         "soak_rtf_windows": len(rtfs),
+        "soak_rtf_min_quiet_host": min(quiet) if quiet else float("nan"), "soak_rtf_quiet_windows": len(quiet),
+        "soak_rtf_low_windows": low,
         "soak_rss_start_mb": rss_warm, "soak_rss_end_mb": rss[-1][1], "soak_rss_max_mb": max(r for _, r in rss),
         "soak_rss_growth_mb": rss_drift_mb(rss, pilot.tour_ends, rss_warm),
         "soak_ws_frames_hz": statistics.median(frames_hz) if frames_hz else float("nan"),
@@ -312,6 +360,7 @@ def soak_bench(minutes: float = 30.0, viewers: int = 5, min_cycles: int = 0) -> 
         "soak_ui_error_toasts": sum(pilot_client.notification_counts[t] for t in ERROR_TOASTS),
         "soak_host_load": f"{load0:.2f} → {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores",
         "soak_host_other_cores": others_cores,
+        "soak_host_steal_cores": steal_cores,
     }
 
 
