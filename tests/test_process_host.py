@@ -91,3 +91,42 @@ def test_the_child_ends_when_its_parent_is_killed(tmp_path):
         assert _gone(child, 10.0), f"the child {child} outlived its killed parent"
     finally:
         parent.kill()
+
+
+def _child_cpu_s(pid: int) -> float:
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="a child polls only beside another core")
+def test_a_polling_child_answers_as_before_and_blocks_once_no_call_comes():
+    host = ProcessHosted("tally", Tally, spin_s=0.2)
+    try:
+        assert [host.call("add", 1.0) for _ in range(3)] == [1.0, 2.0, 3.0]
+        host.submit("add", 0.5)
+        assert host.result() == 3.5
+        time.sleep(0.1)  # within its poll: the child keeps its core
+        c0 = _child_cpu_s(host.pid)
+        time.sleep(0.5)  # past it: blocked on the socket, the child takes no CPU
+        idle_cpu_s = _child_cpu_s(host.pid) - c0
+        assert idle_cpu_s < 0.2, f"the child used {idle_cpu_s:.2f} s of CPU in 0.5 s with no call"
+        assert host.call("add", 1.0) == 4.5  # and a call after the block is answered
+    finally:
+        host.close()
+    with pytest.raises(ValueError, match=r"tally: spin_s must be a duration ≥ 0 s, got -1"):
+        ProcessHosted("tally", Tally, spin_s=-1.0)
+
+
+@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="a child polls only beside another core")
+def test_a_polling_child_keeps_its_core_between_calls_and_one_that_does_not_poll_leaves_it():
+    used = {}
+    for spin_s in (0.0, 0.5):
+        host = ProcessHosted("tally", Tally, spin_s=spin_s)
+        try:
+            host.call("add", 1.0)
+            c0 = _child_cpu_s(host.pid)
+            time.sleep(0.3)
+            used[spin_s] = _child_cpu_s(host.pid) - c0
+        finally:
+            host.close()
+    assert used[0.0] < 0.05 and used[0.5] > 0.15, used

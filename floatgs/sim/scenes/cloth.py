@@ -46,6 +46,9 @@ MIN_FORCE_N = 1e-5
 CLOTH_MARGIN_M = 0.01  # the cloth's collision margin; a node this close to the hull touches it
 HOOK_MASS_KG = 0.002  # a hook's tip, left in the cloth when released
 CLOTH_SOLVER_ITERATIONS = 10  # rigid-body solver iterations in the cloth's world (the cloth has its own)
+# A `ClothProcess` polls this long for its next step before it blocks: steps come every 4 ms while the
+# drone flies, and a core idling between them is the host's to steal (`floatgs.sim.process_host`).
+CLOTH_SPIN_S = 0.02
 
 
 def cloth_grid(c: Any) -> tuple[np.ndarray, np.ndarray]:
@@ -352,7 +355,7 @@ class ClothProcess:
     """
 
     def __init__(self, c: Any, plant: AirframeParams, drone: DroneMotion, dt: float) -> None:
-        self._host = ProcessHosted("cloth world", Cloth.own_world, c, plant, drone, dt)
+        self._host = ProcessHosted("cloth world", Cloth.own_world, c, plant, drone, dt, spin_s=CLOTH_SPIN_S)
         self.positions: np.ndarray = self._host.call("node_positions")
 
     def start_step(self, drone: DroneMotion, jets: Sequence[Jet], dt: float) -> None:
