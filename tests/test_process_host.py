@@ -98,8 +98,13 @@ def _child_cpu_s(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="a child polls only beside another core")
-def test_a_polling_child_answers_as_before_and_blocks_once_no_call_comes():
+@pytest.fixture
+def two_cores(monkeypatch):
+    """This process given two cores, as polling needs (on a one-core machine it is turned off)."""
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1})
+
+
+def test_a_polling_child_answers_as_before_and_blocks_once_no_call_comes(two_cores):
     host = ProcessHosted("tally", Tally, spin_s=0.2)
     try:
         assert [host.call("add", 1.0) for _ in range(3)] == [1.0, 2.0, 3.0]
@@ -117,8 +122,7 @@ def test_a_polling_child_answers_as_before_and_blocks_once_no_call_comes():
         ProcessHosted("tally", Tally, spin_s=-1.0)
 
 
-@pytest.mark.skipif(len(os.sched_getaffinity(0)) < 2, reason="a child polls only beside another core")
-def test_a_polling_child_keeps_its_core_between_calls_and_one_that_does_not_poll_leaves_it():
+def test_a_polling_child_keeps_its_core_between_calls_and_one_that_does_not_poll_leaves_it(two_cores):
     used = {}
     for spin_s in (0.0, 0.5):
         host = ProcessHosted("tally", Tally, spin_s=spin_s)
@@ -130,3 +134,12 @@ def test_a_polling_child_keeps_its_core_between_calls_and_one_that_does_not_poll
         finally:
             host.close()
     assert used[0.0] < 0.05 and used[0.5] > 0.15, used
+
+
+def test_a_process_given_one_core_never_polls(monkeypatch):
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0})
+    host = ProcessHosted("tally", Tally, spin_s=0.5)
+    try:
+        assert host.spin_s == 0.0 and host.call("add", 1.0) == 1.0
+    finally:
+        host.close()
