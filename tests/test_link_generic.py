@@ -133,9 +133,17 @@ def test_setpoint_stream_on_the_wire():
         assert gcs.link_status()["connected"] and gcs.state().armed
         assert gcs.set_setpoint(Setpoint((1.0, 2.0, 3.0), (0.1, -0.2, 0.3))).accepted
         msgs = pump(1.5)
-        pos = [m for m in msgs if m.get_type() == "SET_POSITION_TARGET_LOCAL_NED"]
-        att = [m for m in msgs if m.get_type() == "SET_ATTITUDE_TARGET"]
+        stream = [m for m in msgs if m.get_type().startswith("SET_")]
+        # each tick sends the pair position then attitude; the window may cut a pair at either end
+        if stream and stream[0].get_type() == "SET_ATTITUDE_TARGET":
+            stream = stream[1:]
+        if stream and stream[-1].get_type() == "SET_POSITION_TARGET_LOCAL_NED":
+            stream = stream[:-1]
+        pos, att = stream[0::2], stream[1::2]
+        assert {m.get_type() for m in pos} == {"SET_POSITION_TARGET_LOCAL_NED"}
+        assert {m.get_type() for m in att} == {"SET_ATTITUDE_TARGET"}
         assert len(pos) == len(att) >= 20
+        assert all(p.time_boot_ms == a.time_boot_ms for p, a in zip(pos, att))  # one tick, one pair
         p = pos[-1]
         assert (p.target_system, p.target_component, p.coordinate_frame, p.type_mask) == (1, 1, 1, 2552)
         assert (p.x, p.y, p.z) == pytest.approx((2.0, 1.0, -3.0)) and p.yaw == pytest.approx(math.pi / 2 - 0.3)
