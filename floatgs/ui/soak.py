@@ -24,10 +24,13 @@ Figures:
 - `soak_ws_frames_hz`: websocket frames per second a watcher received (median over every watcher
   session; `_min` the lowest).
 - `server_cpu_per_viewer`: (the server's CPU with the watchers − without them) / K, in cores, from the
-  server process's CPU time; `server_cpu_cores_*` are the totals.
+  server process's CPU time; `server_cpu_cores_*` are the totals. `server_children_cores`: the
+  processes the server started (the curtain's cloth, polling for its next step while the drone flies),
+  over the soak.
 - `soak_host_load`: the host's 1-minute load average at the start and the end (the host is shared);
-  `soak_host_other_cores`: the cores busy on the host meanwhile with anything but the server and this
-  bench (its pilot and watchers) — near 0 on an idle host; more, and the RTF figures are the host's.
+  `soak_host_other_cores`: the cores busy on the host meanwhile with anything but the server, its
+  children and this bench (its pilot and watchers) — near 0 on an idle host; more, and the RTF
+  figures are the host's.
 - `soak_host_steal_cores`: the cores' worth of time the hypervisor gave to other machines while this
   one's wanted to run (/proc/stat's steal), over the soak. On a virtual machine whose physical cores
   are shared, steal comes with load: a loop that sleeps between 4 ms ticks wakes on a core that was
@@ -68,6 +71,20 @@ def _proc_cpu_s(pid: int) -> float:
     """User + system CPU seconds of process `pid` (all its threads)."""
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _children_cpu_s(pid: int) -> float:
+    """CPU seconds of every process `pid` started (the curtain's cloth process): those it has reaped
+    (its cutime + cstime) and those alive, with their own children."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    total = (int(fields[13]) + int(fields[14])) / os.sysconf("SC_CLK_TCK")
+    for children in Path(f"/proc/{pid}/task").glob("*/children"):
+        for child in children.read_text().split():
+            try:
+                total += _proc_cpu_s(int(child)) + _children_cpu_s(int(child))
+            except FileNotFoundError:  # gone since the list was read: its time is in the reaped share
+                continue
+    return total
 
 
 def _host_cpu_s() -> tuple[float, float]:
@@ -256,6 +273,7 @@ def soak_bench(minutes: float = 30.0, viewers: int = 5, min_cycles: int = 0) -> 
     period_s = min(CYCLE_S, total_s / 4.0)
     load0 = os.getloadavg()[0]
     (host0, steal0), own0, wall_start = _host_cpu_s(), _proc_cpu_s(os.getpid()), time.monotonic()
+    kids_s = float("nan")
     with tempfile.TemporaryDirectory(prefix="floatgs-soak-") as tmp:
         proc = subprocess.Popen([sys.executable, "-m", "floatgs.cli", "serve", "--port", str(free_port()),
                                  "--scene", "empty", "--recordings", str(Path(tmp) / "recordings")],
@@ -312,10 +330,13 @@ def soak_bench(minutes: float = 30.0, viewers: int = 5, min_cycles: int = 0) -> 
                     end = min(t0 + (k + 1) * period_s, t0 + 4 * total_s)
         finally:
             stop.set()
-            server_cpu_s = _proc_cpu_s(proc.pid) if proc.poll() is None else float("nan")
+            if proc.poll() is None:
+                server_cpu_s, kids_s = _proc_cpu_s(proc.pid), _children_cpu_s(proc.pid)
+            else:
+                server_cpu_s = float("nan")
             host1, steal1 = _host_cpu_s()
             wall_s = time.monotonic() - wall_start
-            others_cores = (host1 - host0 - server_cpu_s - (_proc_cpu_s(os.getpid()) - own0)) / wall_s
+            others_cores = (host1 - host0 - server_cpu_s - kids_s - (_proc_cpu_s(os.getpid()) - own0)) / wall_s
             steal_cores = (steal1 - steal0) / wall_s
             for c in clients:
                 c.close()
@@ -353,6 +374,7 @@ def soak_bench(minutes: float = 30.0, viewers: int = 5, min_cycles: int = 0) -> 
         "soak_ws_frames_hz_min": min(frames_hz) if frames_hz else float("nan"),
         "server_cpu_cores_baseline": base_cores, "server_cpu_cores_viewers": view_cores,
         "server_cpu_per_viewer": (view_cores - base_cores) / viewers if viewers else float("nan"),
+        "server_children_cores": kids_s / wall_s,
         "soak_watcher_sessions": len(frames_hz),
         "soak_pilot_cycles": pilot.cycles, "soak_pilot_actions": dict(pilot.actions),
         "soak_missions_flown": dict(pilot.missions_flown),
