@@ -143,7 +143,7 @@ def test_setpoint_stream_on_the_wire():
         assert {m.get_type() for m in pos} == {"SET_POSITION_TARGET_LOCAL_NED"}
         assert {m.get_type() for m in att} == {"SET_ATTITUDE_TARGET"}
         assert len(pos) == len(att) >= 20
-        assert all(p.time_boot_ms == a.time_boot_ms for p, a in zip(pos, att))  # one tick, one pair
+        assert all(p.time_boot_ms == a.time_boot_ms for p, a in zip(pos, att, strict=True))  # one tick, one pair
         p = pos[-1]
         assert (p.target_system, p.target_component, p.coordinate_frame, p.type_mask) == (1, 1, 1, 2552)
         assert (p.x, p.y, p.z) == pytest.approx((2.0, 1.0, -3.0)) and p.yaw == pytest.approx(math.pi / 2 - 0.3)

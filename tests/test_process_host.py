@@ -12,6 +12,7 @@ import pytest
 from hosted_support import Tally
 
 from floatgs.sim.process_host import HostedCallError, ProcessHosted
+from floatgs.ui.soak import process_cpu_s
 
 
 def _gone(pid: int, within_s: float) -> bool:
@@ -93,11 +94,6 @@ def test_the_child_ends_when_its_parent_is_killed(tmp_path):
         parent.kill()
 
 
-def _child_cpu_s(pid: int) -> float:
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
-
-
 @pytest.fixture
 def two_cores(monkeypatch):
     """This process given two cores, as polling needs (on a one-core machine it is turned off)."""
@@ -111,9 +107,9 @@ def test_a_polling_child_answers_as_before_and_blocks_once_no_call_comes(two_cor
         host.submit("add", 0.5)
         assert host.result() == 3.5
         time.sleep(0.1)  # within its poll: the child keeps its core
-        c0 = _child_cpu_s(host.pid)
+        c0 = process_cpu_s(host.pid)
         time.sleep(0.5)  # past it: blocked on the socket, the child takes no CPU
-        idle_cpu_s = _child_cpu_s(host.pid) - c0
+        idle_cpu_s = process_cpu_s(host.pid) - c0
         assert idle_cpu_s < 0.2, f"the child used {idle_cpu_s:.2f} s of CPU in 0.5 s with no call"
         assert host.call("add", 1.0) == 4.5  # and a call after the block is answered
     finally:
@@ -128,9 +124,9 @@ def test_a_polling_child_keeps_its_core_between_calls_and_one_that_does_not_poll
         host = ProcessHosted("tally", Tally, spin_s=spin_s)
         try:
             host.call("add", 1.0)
-            c0 = _child_cpu_s(host.pid)
+            c0 = process_cpu_s(host.pid)
             time.sleep(0.3)
-            used[spin_s] = _child_cpu_s(host.pid) - c0
+            used[spin_s] = process_cpu_s(host.pid) - c0
         finally:
             host.close()
     assert used[0.0] < 0.05 and used[0.5] > 0.15, used

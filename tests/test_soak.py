@@ -9,7 +9,7 @@ import subprocess
 import sys
 import time
 
-from floatgs.ui.soak import _children_cpu_s, rate_over, rss_drift_mb, rtf_windows, scenes_between, soak_bench
+from floatgs.ui.soak import children_cpu_s, rate_over, rss_drift_mb, rtf_windows, scenes_between, soak_bench
 
 
 def test_rtf_windows_leave_out_a_restarted_clock():
@@ -33,19 +33,19 @@ def test_a_window_carries_the_host_steal_and_the_scenes_of_its_span():
 
 def test_a_child_s_cpu_counts_while_it_runs_and_once_it_is_reaped():
     """The server's children (the cloth's process) are counted with it, alive or gone."""
-    before = _children_cpu_s(os.getpid())
+    before = children_cpu_s(os.getpid())
     burn = "import time\nt = time.process_time()\nwhile time.process_time() - t < 0.4: pass\ntime.sleep(30)"
     child = subprocess.Popen([sys.executable, "-c", burn])
     try:
         deadline = time.monotonic() + 20
-        while _children_cpu_s(os.getpid()) - before < 0.35 and time.monotonic() < deadline:
+        while children_cpu_s(os.getpid()) - before < 0.35 and time.monotonic() < deadline:
             time.sleep(0.05)
-        alive = _children_cpu_s(os.getpid()) - before
+        alive = children_cpu_s(os.getpid()) - before
         assert 0.35 <= alive < 5.0
     finally:
         child.kill()
         child.wait()
-    reaped = _children_cpu_s(os.getpid()) - before
+    reaped = children_cpu_s(os.getpid()) - before
     assert reaped >= alive - 0.02  # its time moved to the reaped share, none of it lost
 
 

@@ -67,13 +67,13 @@ LOW_RTF = 0.97  # windows below this are listed with their scene and the host's 
 QUIET_STEAL_CORES = 0.1  # a window in which the hypervisor took less than this is the server's own
 
 
-def _proc_cpu_s(pid: int) -> float:
+def process_cpu_s(pid: int) -> float:
     """User + system CPU seconds of process `pid` (all its threads)."""
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
-def _children_cpu_s(pid: int) -> float:
+def children_cpu_s(pid: int) -> float:
     """CPU seconds of every process `pid` started (the curtain's cloth process): those it has reaped
     (its cutime + cstime) and those alive, with their own children."""
     fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
@@ -81,7 +81,7 @@ def _children_cpu_s(pid: int) -> float:
     for children in Path(f"/proc/{pid}/task").glob("*/children"):
         for child in children.read_text().split():
             try:
-                total += _proc_cpu_s(int(child)) + _children_cpu_s(int(child))
+                total += process_cpu_s(int(child)) + children_cpu_s(int(child))
             except FileNotFoundError:  # gone since the list was read: its time is in the reaped share
                 continue
     return total
@@ -272,7 +272,7 @@ def soak_bench(minutes: float = 30.0, viewers: int = 5, min_cycles: int = 0) -> 
     total_s = 60.0 * minutes
     period_s = min(CYCLE_S, total_s / 4.0)
     load0 = os.getloadavg()[0]
-    (host0, steal0), own0, wall_start = _host_cpu_s(), _proc_cpu_s(os.getpid()), time.monotonic()
+    (host0, steal0), own0, wall_start = _host_cpu_s(), process_cpu_s(os.getpid()), time.monotonic()
     kids_s = float("nan")
     with tempfile.TemporaryDirectory(prefix="floatgs-soak-") as tmp:
         proc = subprocess.Popen([sys.executable, "-m", "floatgs.cli", "serve", "--port", str(free_port()),
@@ -315,7 +315,7 @@ def soak_bench(minutes: float = 30.0, viewers: int = 5, min_cycles: int = 0) -> 
                     t_end = min(t0 + (k + ends_at) * period_s, end)
                     if time.monotonic() >= t_end:
                         continue
-                    cpu0, wall0 = _proc_cpu_s(proc.pid), time.monotonic()
+                    cpu0, wall0 = process_cpu_s(proc.pid), time.monotonic()
                     watchers = [ViserClient(url) for _ in range(viewers)] if connected else []
                     f0 = [w.frames for w in watchers]
                     sample_until(t_end)
@@ -324,19 +324,19 @@ def soak_bench(minutes: float = 30.0, viewers: int = 5, min_cycles: int = 0) -> 
                     watcher_errors += [w.error for w in watchers if w.closed.is_set()]
                     for w in watchers:
                         w.close()
-                    phases.append((connected, time.monotonic() - wall0, _proc_cpu_s(proc.pid) - cpu0))
+                    phases.append((connected, time.monotonic() - wall0, process_cpu_s(proc.pid) - cpu0))
                 k += 1
                 if pilot.cycles < min_cycles and time.monotonic() >= end and end < t0 + 4 * total_s:
                     end = min(t0 + (k + 1) * period_s, t0 + 4 * total_s)
         finally:
             stop.set()
             if proc.poll() is None:
-                server_cpu_s, kids_s = _proc_cpu_s(proc.pid), _children_cpu_s(proc.pid)
+                server_cpu_s, kids_s = process_cpu_s(proc.pid), children_cpu_s(proc.pid)
             else:
                 server_cpu_s = float("nan")
             host1, steal1 = _host_cpu_s()
             wall_s = time.monotonic() - wall_start
-            others_cores = (host1 - host0 - server_cpu_s - kids_s - (_proc_cpu_s(os.getpid()) - own0)) / wall_s
+            others_cores = (host1 - host0 - server_cpu_s - kids_s - (process_cpu_s(os.getpid()) - own0)) / wall_s
             steal_cores = (steal1 - steal0) / wall_s
             for c in clients:
                 c.close()
