@@ -6,10 +6,11 @@ from __future__ import annotations
 
 import asyncio
 
-from ui_support import running_station, status_time_s, wait_until
+from ui_support import running_station, wait_until
 from viser._messages import SetPositionMessage, SetSceneNodeVisibilityMessage
 
 from floatgs.ui.backlog_replay import next_window, use_held_message_windows
+from floatgs.ui.soak import status_time_s
 from floatgs.ui.viser_shim import new_message_buffer
 from floatgs.ui.wsclient import ViserClient
 

@@ -10,10 +10,11 @@ import time
 
 import pytest
 from link_support import UdpRelay, running_sitl
-from ui_support import arm, running_station, serve_subprocess, status_time_s, wait_until
+from ui_support import arm, running_station, serve_subprocess, wait_until
 
 from floatgs.replay.csvlog import CSV_COLUMNS, read_csv
 from floatgs.ui.missions import FIGURE8_FA
+from floatgs.ui.soak import status_time_s
 from floatgs.ui.wsclient import ViserClient
 
 

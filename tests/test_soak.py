@@ -9,7 +9,18 @@ import subprocess
 import sys
 import time
 
-from floatgs.ui.soak import children_cpu_s, rate_over, rss_drift_mb, rtf_windows, scenes_between, soak_bench
+from ui_support import running_station, wait_until
+
+from floatgs.ui.soak import (
+    children_cpu_s,
+    rate_over,
+    rss_drift_mb,
+    rtf_windows,
+    scenes_between,
+    soak_bench,
+    status_sample,
+)
+from floatgs.ui.wsclient import ViserClient
 
 
 def test_rtf_windows_leave_out_a_restarted_clock():
@@ -47,6 +58,27 @@ def test_a_child_s_cpu_counts_while_it_runs_and_once_it_is_reaped():
         child.wait()
     reaped = children_cpu_s(os.getpid()) - before
     assert reaped >= alive - 0.02  # its time moved to the reaped share, none of it lost
+
+
+def test_a_status_reading_is_timed_by_its_arrival_not_by_when_it_is_read(tmp_path):
+    """The RTF's samples pair the simulated time with when the server sent it, not a quarter second later."""
+    with running_station(tmp_path) as station:
+        client = ViserClient(station.watch_url)
+        try:
+            assert wait_until(lambda: status_sample(client) is not None, 20)
+            seen: list[tuple[float, float, float]] = []  # (first read, arrival, simulated)
+            t_end = time.monotonic() + 3.0
+            while time.monotonic() < t_end:
+                sample = status_sample(client)
+                if sample is not None and (not seen or sample[1] != seen[-1][2]):
+                    seen.append((time.monotonic(), *sample))
+                time.sleep(0.002)
+            changes = seen[1:]  # the first was there before the loop looked
+            assert len(changes) >= 6  # the line comes at 4 Hz
+            assert all(0.0 <= read - arrived < 0.05 for read, arrived, _ in changes)
+            assert all(b[1] > a[1] and b[2] > a[2] for a, b in zip(changes, changes[1:], strict=False))
+        finally:
+            client.close()
 
 
 def test_rss_drift_compares_whole_tours_of_the_scenes():

@@ -77,12 +77,6 @@ def running_station(tmp_path: Path, scene: str = "empty") -> Iterator[Any]:
         station.stop()
 
 
-def status_time_s(client: Any) -> float | None:
-    """The simulated time the status line shows ('t = 12.3 s'), or None."""
-    text = client.markdown_containing("t = ")
-    m = re.search(r"t = (-?[0-9.]+) s", text or "")
-    return float(m.group(1)) if m else None
-
 
 def arm(client: Any) -> None:
     """Press Arm and confirm in the modal, as the user does."""

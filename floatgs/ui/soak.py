@@ -13,7 +13,9 @@ and leaving is soaked too.
 
 Figures:
 - `soak_rtf_median`, `soak_rtf_min`: simulated / wall time over 10 s wall windows, the simulated time
-  read from the status line the pilot receives ("t = … s", 0.1 s resolution: ±1 % per window);
+  read from the status line the pilot receives ("t = … s", 0.1 s resolution: ±1 % per window),
+  each reading timed by when its frame arrived (the server sends the line at 4 Hz: timed by when
+  it is read, a reading could be a quarter of a second old, ±2.5 % per window);
   a window in which the scene changed (the clock restarts) counts only its unbroken part.
 - `soak_missions_flown`: per scene, the missions the pilot saw running.
 - `soak_rss_growth_mb`: how much the server's resident memory drifted up over the soak. The memory
@@ -102,8 +104,16 @@ def _proc_rss_mb(pid: int) -> float:
 
 
 def status_time_s(client: ViserClient) -> float | None:
-    m = re.search(r"t = (-?[0-9.]+) s", client.markdown_containing("t = ") or "")
-    return float(m.group(1)) if m else None
+    """The simulated time the status line shows ('t = 12.3 s'), or None."""
+    sample = status_sample(client)
+    return sample[1] if sample else None
+
+
+def status_sample(client: ViserClient) -> tuple[float, float] | None:
+    """(when it arrived, monotonic s; the simulated time it shows, s) of the status line, or None."""
+    found = client.markdown_received_containing("t = ")
+    m = re.search(r"t = (-?[0-9.]+) s", found[0]) if found else None
+    return (found[1], float(m.group(1))) if found and m else None
 
 
 class RtfWindow(NamedTuple):
@@ -299,9 +309,9 @@ def soak_bench(minutes: float = 30.0, viewers: int = 5, min_cycles: int = 0) -> 
             def sample_until(t_end: float) -> None:
                 while time.monotonic() < t_end:
                     now = time.monotonic()
-                    t = status_time_s(pilot_client)
-                    if t is not None:
-                        samples.append((now, t))
+                    sample = status_sample(pilot_client)
+                    if sample is not None and (not samples or sample[0] > samples[-1][0]):
+                        samples.append(sample)
                     rss.append((now, _proc_rss_mb(proc.pid)))
                     steal.append((now, _host_cpu_s()[1]))
                     scenes.append((now, pilot.scene))

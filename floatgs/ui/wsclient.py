@@ -33,6 +33,7 @@ class Widget:
     container: str
     props: dict[str, Any] = field(default_factory=dict)
     value: Any = None
+    received_s: float = 0.0  # monotonic time the frame that last created or updated it arrived
 
 
 def decode_frame(frame: bytes) -> list[dict[str, Any]]:
@@ -87,23 +88,25 @@ class ViserClient:
             for frame in self._ws:
                 if isinstance(frame, str):
                     continue
+                received_s = time.monotonic()
                 messages = decode_frame(frame)
                 with self._lock:
                     self.frames += 1
                     self.bytes += len(frame)
                     self.messages += len(messages)
                     for m in messages:
-                        self._apply(m)
+                        self._apply(m, received_s)
         except Exception as exc:  # the connection closed or broke: the reader says so
             self.error = f"{type(exc).__name__}: {exc}"
         finally:
             self.closed.set()
 
-    def _apply(self, m: dict[str, Any]) -> None:
+    def _apply(self, m: dict[str, Any], received_s: float) -> None:
         kind = m.get("type", "")
         if kind == "GuiUpdateMessage":
             w = self.widgets.get(m["uuid"])
             if w is not None:
+                w.received_s = received_s
                 for k, v in m["updates"].items():
                     if k == "value":
                         w.value = v
@@ -124,7 +127,8 @@ class ViserClient:
                 and "uuid" in m:
             props = dict(m["props"])
             self.widgets[m["uuid"]] = Widget(m["uuid"], kind[3:-7], str(props.get("label") or ""),
-                                             str(m.get("container_uuid", "")), props, m.get("value"))
+                                             str(m.get("container_uuid", "")), props, m.get("value"),
+                                             received_s)
 
     # -- reading the mirrored GUI --------------------------------------------------------------------
     def find(self, label: str, kind: str | None = None) -> Widget | None:
@@ -147,14 +151,24 @@ class ViserClient:
         raise TimeoutError(f"viser client: no widget {label!r} after {timeout_s:.0f} s")
 
     def markdowns(self) -> list[str]:
+        return [text for text, _ in self._markdowns_received()]
+
+    def _markdowns_received(self) -> list[tuple[str, float]]:
         with self._lock:
-            return [str(w.props.get("_markdown", "")) for w in self.widgets.values() if w.kind == "Markdown"]
+            return [(str(w.props.get("_markdown", "")), w.received_s)
+                    for w in self.widgets.values() if w.kind == "Markdown"]
 
     def markdown_containing(self, text: str) -> str | None:
         """The first markdown whose text, as the browser shows it (backslash escapes and HTML entities
         of `floatgs.ui.text.plain` resolved), contains `text`; returned as shown."""
-        shown = (html.unescape(re.sub(r"\\(.)", r"\1", m)) for m in self.markdowns())
-        return next((m for m in shown if text in m), None)
+        found = self.markdown_received_containing(text)
+        return found[0] if found else None
+
+    def markdown_received_containing(self, text: str) -> tuple[str, float] | None:
+        """`markdown_containing` with the monotonic time its last update arrived: when the server
+        sent what it shows, to within the link's latency."""
+        shown = ((html.unescape(re.sub(r"\\(.)", r"\1", m)), t) for m, t in self._markdowns_received())
+        return next(((m, t) for m, t in shown if text in m), None)
 
     def notified(self, title: str) -> list[tuple[str, str, str]]:
         with self._lock:
