@@ -132,6 +132,30 @@ def test_a_polling_child_keeps_its_core_between_calls_and_one_that_does_not_poll
     assert used[0.0] < 0.05 and used[0.5] > 0.15, used
 
 
+def test_a_polling_child_gives_its_core_to_any_process_that_wants_it(monkeypatch):
+    """It polls so that its core does not halt, not to keep it: on one core with a busy process, it
+    leaves that process nearly all of it."""
+    cpu = min(os.sched_getaffinity(0))
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1})
+    host = ProcessHosted("tally", Tally, spin_s=10.0)
+    busy = "import time\nt = time.monotonic() + 10\nwhile time.monotonic() < t: pass"
+    burner = subprocess.Popen([sys.executable, "-c", busy])
+    try:
+        os.sched_setaffinity(host.pid, {cpu})
+        os.sched_setaffinity(burner.pid, {cpu})
+        host.call("add", 1.0)  # the child now polls for 10 s
+        time.sleep(0.2)
+        c0, b0 = process_cpu_s(host.pid), process_cpu_s(burner.pid)
+        time.sleep(1.0)
+        child_s, burner_s = process_cpu_s(host.pid) - c0, process_cpu_s(burner.pid) - b0
+    finally:
+        burner.kill()
+        burner.wait()
+        host.close()
+    assert child_s + burner_s > 0.3, (child_s, burner_s)  # the core was shared, and busy
+    assert burner_s / (child_s + burner_s) > 0.8, f"the polling child took {child_s:.2f} s of {burner_s:.2f}"
+
+
 def test_a_process_given_one_core_never_polls(monkeypatch):
     monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0})
     host = ProcessHosted("tally", Tally, spin_s=0.5)

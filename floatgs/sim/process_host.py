@@ -16,7 +16,10 @@ On a virtual machine whose physical cores are shared, a core that idles between 
 milliseconds apart halts, is given to another machine, and wakes late: the hypervisor's steal. The
 curtain's cloth, stepped 250 times a second, had 0.8 of the host's 2 cores stolen while it flew and
 its loop waited 0.68 s a second for the cloth; polling, the steal fell to 0.01–0.07 and the curtain
-kept real time. An object left without calls for `spin_s` costs nothing: the child then blocks.
+kept real time. Polling, the child yields its core to any other thread that wants it (sharing one
+core with a busy process, it leaves that process 99 % of it), so the core never halts and is never
+taken from the simulation. An object left without calls for `spin_s` costs nothing: the child then
+blocks.
 """
 
 from __future__ import annotations
@@ -41,11 +44,11 @@ class HostedCallError(RuntimeError):
 
 
 def _next_request(conn: Connection, spin_s: float) -> Any:
-    """The next request, polled for up to `spin_s` (the core kept busy), then waited for."""
+    """The next request, polled for up to `spin_s` (the core kept from halting), then waited for."""
     if spin_s > 0.0:
         t_end = time.perf_counter() + spin_s
         while not conn.poll(0) and time.perf_counter() < t_end:
-            pass
+            os.sched_yield()  # the core stays awake, but any other thread that wants it has it
     return conn.recv()
 
 
