@@ -30,7 +30,8 @@ def test_fly_takes_off_goes_holds_and_lands(autopilot, capsys):
         steps = [s["step"] for s in out["steps"]]
         assert steps == ["arm", "takeoff", "climb", "goto", "follow", "arrive", "hold", "land", "landed"]
         hold = next(s for s in out["steps"] if s["step"] == "hold")
-        assert hold["max_error_m"] < 0.10
+        # the hold starts at arrival (within 10 cm, not yet settled): held if it never strayed farther
+        assert hold["ok"] and hold["max_error_m"] <= 0.10, hold  # the figure rounded to 0.1 mm
         assert out["armed"] is False and out["position_m"][2] < 0.25
         assert math.hypot(out["position_m"][0] - 0.5, out["position_m"][1] + 0.3) < 0.15
         assert not sim.state().armed
