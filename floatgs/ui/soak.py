@@ -69,17 +69,22 @@ LOW_RTF = 0.97  # windows below this are listed with their scene and the host's 
 QUIET_STEAL_CORES = 0.1  # a window in which the hypervisor took less than this is the server's own
 
 
+def _stat_cpu_s(pid: int) -> tuple[float, float]:
+    """/proc/PID/stat's CPU seconds: (its own user + system, its reaped children's)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    hz = os.sysconf("SC_CLK_TCK")
+    return (int(fields[11]) + int(fields[12])) / hz, (int(fields[13]) + int(fields[14])) / hz
+
+
 def process_cpu_s(pid: int) -> float:
     """User + system CPU seconds of process `pid` (all its threads)."""
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    return _stat_cpu_s(pid)[0]
 
 
 def children_cpu_s(pid: int) -> float:
     """CPU seconds of every process `pid` started (the curtain's cloth process): those it has reaped
     (its cutime + cstime) and those alive, with their own children."""
-    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
-    total = (int(fields[13]) + int(fields[14])) / os.sysconf("SC_CLK_TCK")
+    total = _stat_cpu_s(pid)[1]
     for children in Path(f"/proc/{pid}/task").glob("*/children"):
         for child in children.read_text().split():
             try:
