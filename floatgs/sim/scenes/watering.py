@@ -155,7 +155,8 @@ class WateringWorld(SceneWorld):
             self.landed_kg += self.mass[i]
             if inside:
                 self.in_pot_kg += self.mass[i]
-            self.landings.append((*hit[3], inside))
+            x, y, z = hit[3]
+            self.landings.append((float(x), float(y), float(z), bool(inside)))
         keep &= new[:, 2] > -0.5  # fell off the world (no floor)
         self.pos, self.vel, self.mass = new[keep], vel[keep], self.mass[keep]
 
