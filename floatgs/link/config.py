@@ -24,6 +24,7 @@ class TelemetryRates:
     named_values_hz: float
     battery_status_hz: float
     sys_status_hz: float
+    extended_sys_state_hz: float
 
     def validate(self) -> None:
         for f in fields(self):

@@ -18,7 +18,7 @@ from typing import Any
 from floatgs.control.so3 import quat_to_rpy
 from floatgs.control.tilt import TiltLimiter
 from floatgs.link import frames, protocol
-from floatgs.vehicle import Setpoint
+from floatgs.vehicle import Setpoint, VehicleState
 
 POSITION_LIMIT_M = 1000.0  # a coordinate beyond this is a bad packet, not a place to fly to
 ATTITUDE_FRESH_S = 1.0
@@ -29,9 +29,10 @@ class OffboardSetpoints:
     now (its mode, the failsafe); with `attitude_flies`, an attitude target alone is applied (the
     flight controller and the FLOAT controller are one component)."""
 
-    def __init__(self, vehicle: Any, tilt: TiltLimiter, allowed: Callable[[float], bool],
-                 attitude_flies: bool) -> None:
+    def __init__(self, vehicle: Any, state: Callable[[], VehicleState], tilt: TiltLimiter,
+                 allowed: Callable[[float], bool], attitude_flies: bool) -> None:
         self.vehicle = vehicle
+        self.state = state  # the vehicle as the flight controller knows it
         self.tilt = tilt
         self.allowed = allowed
         self.attitude_flies = attitude_flies
@@ -82,7 +83,7 @@ class OffboardSetpoints:
 
     def apply(self, now: float) -> None:
         """Fly the latest position, yaw and (fresh) attitude; the vehicle's own where one is missing."""
-        st = self.vehicle.state()
+        st = self.state()
         if not st.armed or not self.allowed(now):
             self.ignored += 1
             return

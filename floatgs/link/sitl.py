@@ -65,7 +65,7 @@ class SitlServer:
         self.gcs_heartbeats = 0
         self.crashes = 0
         self.commands: list[tuple[int, int]] = []  # (command, MAV_RESULT) in order
-        self.setpoints = OffboardSetpoints(vehicle, TiltLimiter(params), self._setpoints_allowed,
+        self.setpoints = OffboardSetpoints(vehicle, self.vehicle_state, TiltLimiter(params), self._setpoints_allowed,
                                            self.persona.fc_component == self.persona.float_component)
         self._last_text = ""
         self._hb_soon: float | None = None
@@ -122,7 +122,12 @@ class SitlServer:
             [1.0 / r.sys_status_hz, 0.0,
              lambda st: tm.sys_status(mav, battery_report(st, self.pack), self.endpoint.packet_loss_pct(),
                                       self.endpoint.bad_packets), fc, 1],
+            [1.0 / r.extended_sys_state_hz, 0.0, lambda st: tm.extended_sys_state(mav, self.persona.landed_state(st)),
+             fc, protocol.MSG_ID_EXTENDED_SYS_STATE],
         ]
+        for stream in self._streams:
+            if stream[4] in self.persona.streams_on_request:
+                stream[0] = stream[1] = math.inf  # sent once a SET_MESSAGE_INTERVAL asks for it
 
     # -- lifecycle -----------------------------------------------------------------------------------
     def start(self) -> None:
@@ -144,6 +149,11 @@ class SitlServer:
         self.stop()
         self.endpoint.close()
 
+    def vehicle_state(self) -> VehicleState:
+        """The vehicle as its firmware knows it: an arm or disarm the persona accepted holds from that
+        moment, before the simulated vehicle's loop has applied it."""
+        return self.persona.seen(self.vehicle.state())
+
     @property
     def gcs_connected(self) -> bool:
         return self.link_alive and self.failsafe.link_ok(time.monotonic(), self.last_gcs_heartbeat_s)
@@ -163,7 +173,7 @@ class SitlServer:
         """The link loop (returns when stopped)."""
         while not self._stop.is_set():
             now = time.monotonic()
-            st = self.vehicle.state()
+            st = self.vehicle_state()
             self._send_due(now, st)
             for server in self.params.values():
                 server.pump()
@@ -228,7 +238,7 @@ class SitlServer:
         while not self._stop.wait(0.02):
             try:
                 with self._lock:
-                    self._failsafe_step(time.monotonic(), self.vehicle.state())
+                    self._failsafe_step(time.monotonic(), self.vehicle_state())
             except Exception:  # noqa: BLE001 - the failsafe must keep running
                 log.exception("SITL failsafe step failed")
 
@@ -286,17 +296,19 @@ class SitlServer:
             elif mtype.startswith("PARAM") and comp in self.params:
                 self.params[comp].handle(msg)
         elif mtype == "SET_MODE" and msg.target_system == self.system_id:
-            self._run_command(protocol.MAV_CMD_DO_SET_MODE, float(msg.base_mode), float(msg.custom_mode))
+            params = self.persona.set_mode_as_command(msg.base_mode, msg.custom_mode)
+            result = self._run_command(protocol.MAV_CMD_DO_SET_MODE, *params)
+            self._acknowledge(self.persona.set_mode_ack_command, result, msg, self.persona.fc_component)
 
     def _run_command(self, command: int, *params: float) -> int:
         p = list(params) + [0.0] * (7 - len(params))
         fake = self.mav.MAVLink_command_long_message(self.system_id, self.component_id, command, 0, *p)
-        return self.persona.command(fake, self.vehicle.state())
+        return self.persona.command(fake, self.vehicle_state())
 
     def _command(self, msg: Any, comp: int) -> None:
         mav = self.mav
         cmd = msg.command
-        st = self.vehicle.state()
+        st = self.vehicle_state()
         if cmd == protocol.MAV_CMD_SET_MESSAGE_INTERVAL and comp == self.persona.fc_component:
             result = self._message_interval(msg.param1, msg.param2)
         elif comp == self.persona.fc_component:
@@ -305,10 +317,14 @@ class SitlServer:
             result = self.persona.float_command(msg)
         if result == mav.MAV_RESULT_ACCEPTED and cmd != protocol.MAV_CMD_SET_MESSAGE_INTERVAL:
             self._heartbeat_soon()
-        self.commands.append((cmd, result))
+        self._acknowledge(cmd, result, msg, comp)
+
+    def _acknowledge(self, command: int, result: int, msg: Any, comp: int) -> None:
+        """COMMAND_ACK from component `comp` to the sender of `msg`."""
+        self.commands.append((command, result))
         del self.commands[:-100]
-        self.endpoint.send(mav.MAVLink_command_ack_message(cmd, result, 0, 0, msg.get_srcSystem(),
-                                                           msg.get_srcComponent()), comp)
+        self.endpoint.send(self.mav.MAVLink_command_ack_message(command, result, 0, 0, msg.get_srcSystem(),
+                                                                msg.get_srcComponent()), comp)
         if self.endpoint.signing_store is not None:
             self.endpoint.signing_store.save()  # a command seen is never accepted again, restart or not
 
@@ -319,6 +335,7 @@ class SitlServer:
         for s in streams:
             if interval_us > 0:
                 s[0] = max(0.002, interval_us * 1e-6)
+                s[1] = min(s[1], time.monotonic() + s[0])  # a stream that was off starts again
             elif interval_us < 0:
                 s[0] = math.inf  # -1: stop sending it
         return self.mav.MAV_RESULT_ACCEPTED
@@ -326,7 +343,7 @@ class SitlServer:
     def _setpoints_allowed(self, now: float) -> bool:
         """Setpoints fly the vehicle in the persona's setpoint mode; one over a live link ends a failsafe
         (for a persona that takes them then)."""
-        if not self.persona.accepts_setpoints():
+        if not self.persona.accepts_setpoints(self.vehicle_state()):
             return False
         if self.failsafe.active:
             if not self.failsafe.link_ok(now, self.last_gcs_heartbeat_s):

@@ -101,5 +101,9 @@ def saturation(mav: Any, st: VehicleState) -> Any:
     return mav.MAVLink_named_value_int_message(_ms(st), protocol.NAME_SATURATION.encode(), bits)
 
 
+def extended_sys_state(mav: Any, landed_state: int) -> Any:
+    return mav.MAVLink_extended_sys_state_message(mav.MAV_VTOL_STATE_UNDEFINED, landed_state)
+
+
 def statustext(mav: Any, text: str, severity: int) -> Any:
     return mav.MAVLink_statustext_message(severity, text.encode("utf-8")[:50], 0, 0)

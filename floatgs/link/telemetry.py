@@ -153,12 +153,13 @@ class TelemetryDecoder:
         self._last_quat_s = -math.inf
         self.have_position = False
         self.have_attitude = False
+        self.landed_state = protocol.MAV_LANDED_STATE_UNDEFINED  # EXTENDED_SYS_STATE, if the vehicle sends it
         self._handlers = {
             "HEARTBEAT": self._heartbeat, "ATTITUDE_QUATERNION": self._attitude_quaternion,
             "ATTITUDE": self._attitude, "LOCAL_POSITION_NED": self._local_position,
             "BATTERY_STATUS": self._battery_status, "SYS_STATUS": self._sys_status,
             "STATUSTEXT": self._statustext, "POSITION_TARGET_LOCAL_NED": self._position_target,
-            "ATTITUDE_TARGET": self._attitude_target,
+            "ATTITUDE_TARGET": self._attitude_target, "EXTENDED_SYS_STATE": self._extended_sys_state,
         }
         self._float_handlers = {
             "SERVO_OUTPUT_RAW": self._servo_output_raw, "ACTUATOR_OUTPUT_STATUS": self._actuator_output,
@@ -251,6 +252,9 @@ class TelemetryDecoder:
         self._vel = frames.ned_to_enu((msg.vx, msg.vy, msg.vz))
         self.have_position = True
 
+    def _extended_sys_state(self, msg: Any, now_s: float) -> None:
+        self.landed_state = int(msg.landed_state)
+
     def _position_target(self, msg: Any, now_s: float) -> None:
         _finite(msg.x, msg.y, msg.z)
         if not msg.type_mask & (protocol.POS_IGNORE_X | protocol.POS_IGNORE_Y | protocol.POS_IGNORE_Z):
@@ -330,6 +334,14 @@ class TelemetryDecoder:
     def autopilot_kind(self) -> autopilots.Autopilot | None:
         """The flight controller's autopilot as the registry knows it (None: unknown or not yet heard)."""
         return autopilots.detect(self.autopilot, self.mav_type, self.custom_mode) if self.heartbeats else None
+
+    def airborne(self, home_m: tuple[float, float, float] | None, climb_m: float) -> bool:
+        """In the air as the vehicle itself says (EXTENDED_SYS_STATE.landed_state taking off, in the air or
+        landing); from one that does not send it, `climb_m` above where it was armed (`home_m`)."""
+        if self.landed_state != protocol.MAV_LANDED_STATE_UNDEFINED:
+            return self.landed_state in (protocol.MAV_LANDED_STATE_IN_AIR, protocol.MAV_LANDED_STATE_TAKEOFF,
+                                         protocol.MAV_LANDED_STATE_LANDING)
+        return home_m is not None and self._pos[2] - home_m[2] > climb_m
 
     def autopilot_mode(self) -> str:
         """The flight controller's mode by name ('' before its first heartbeat)."""

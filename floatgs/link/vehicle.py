@@ -35,8 +35,10 @@ GCS_SYSTEM_ID = 255
 GCS_COMPONENT_ID = 190  # MAV_COMP_ID_MISSIONPLANNER
 log = logging.getLogger("floatgs.link")
 # Stream rates asked of the flight controller once it is found (SET_MESSAGE_INTERVAL): message id → Hz.
-STREAM_RATES_HZ = {31: 50.0, 32: 50.0, 1: 2.0, 147: 2.0}  # ATTITUDE_QUATERNION, LOCAL_POSITION_NED, SYS_STATUS,
-#                                                          BATTERY_STATUS
+# ATTITUDE_QUATERNION, LOCAL_POSITION_NED, SYS_STATUS, BATTERY_STATUS, EXTENDED_SYS_STATE (ArduCopter sends the
+# last only when asked: its landed state says when a take-off has left the ground).
+STREAM_RATES_HZ = {31: 50.0, 32: 50.0, 1: 2.0, 147: 2.0, protocol.MSG_ID_EXTENDED_SYS_STATE: 4.0}
+AIRBORNE_CLIMB_M = 0.2  # without a landed state: this far above the arming point (at most half the take-off)
 
 
 class MavlinkVehicle(FlightCommands):
@@ -72,6 +74,7 @@ class MavlinkVehicle(FlightCommands):
                                         "vehicle_detected": False, "autopilot": "", "message": "connecting"}
         self._setpoint: Setpoint | None = None
         self._in_control = False
+        self._until_airborne: float | None = None  # a take-off's climb (m) before which the stream is held back
         self._stream_since = math.inf  # when the current setpoint stream started (monotonic)
         self._connected = False
         self._message = "connecting"
@@ -122,7 +125,7 @@ class MavlinkVehicle(FlightCommands):
         result = self._command(protocol.MAV_CMD_COMPONENT_ARM_DISARM, (1.0,), "arm", lambda: self.state().armed)
         if result.accepted:
             with self._lock:  # hold where it is until the user commands a setpoint
-                self._setpoint, self._in_control = None, False
+                self._setpoint, self._in_control, self._until_airborne = None, False, None
             st = self.state()
             self.home_m = st.position_m
         return result
@@ -147,6 +150,10 @@ class MavlinkVehicle(FlightCommands):
             if not self._in_control:
                 self._stream_since = time.monotonic()
             self._setpoint, self._in_control = setpoint, True
+            held = self._until_airborne is not None
+        if held:
+            return CommandResult(True, "setpoint held until the take-off has left the ground (a position target "
+                                       "sent while landed would cancel it)")
         self._send_setpoint(setpoint)  # now, for latency; the I/O loop repeats it at the stream rate
         kind = self.decoder.autopilot_kind
         mode = self.decoder.autopilot_mode()
@@ -185,7 +192,7 @@ class MavlinkVehicle(FlightCommands):
         if system_id not in self.vehicles_seen():
             return CommandResult(False, f"vehicle {system_id}: not heard on this link")
         with self._lock:
-            self._setpoint, self._in_control = None, False
+            self._setpoint, self._in_control, self._until_airborne = None, False, None
             self.decoder.wanted_system = system_id
             self.decoder.target = self.decoder.float_target = None
             self.decoder.heartbeats = 0
@@ -226,14 +233,38 @@ class MavlinkVehicle(FlightCommands):
             if not self._in_control:
                 self._stream_since = time.monotonic()
             self._setpoint, self._in_control = setpoint, True
-        self._send_setpoint(setpoint)
+            held = self._until_airborne is not None
+        if not held:
+            self._send_setpoint(setpoint)
+
+    def _stream_once_airborne(self, setpoint: Setpoint, climb_m: float) -> None:
+        """Stream `setpoint` (or whatever the user sets meanwhile) only once the take-off has left the
+        ground: ArduCopter in GUIDED flies a position target while landed by staying on the ground, which
+        ends the take-off (and disarms it DISARM_DELAY later). The I/O loop releases it."""
+        with self._lock:
+            self._setpoint, self._in_control = setpoint, True
+            self._until_airborne = min(AIRBORNE_CLIMB_M, 0.5 * climb_m)
 
     def _stop_stream(self) -> Setpoint | None:
         """Stop streaming; the setpoint that was streamed, if any."""
         with self._lock:
             previous = self._setpoint if self._in_control else None
-            self._setpoint, self._in_control = None, False
+            self._setpoint, self._in_control, self._until_airborne = None, False, None
         return previous
+
+    def _release_after_takeoff(self, now: float) -> None:
+        """I/O loop: start the held-back stream once the vehicle is airborne; drop it if it disarmed first."""
+        with self._lock:
+            climb_m = self._until_airborne
+        if climb_m is None:
+            return
+        if not self.decoder.armed:
+            with self._lock:
+                self._setpoint, self._in_control, self._until_airborne = None, False, None
+            self._set_message("the take-off ended before it left the ground (disarmed); setpoints dropped")
+        elif self.decoder.airborne(self.home_m, climb_m):
+            with self._lock:
+                self._until_airborne, self._stream_since = None, now
 
     def _send_setpoint(self, sp: Setpoint) -> None:
         """One SET_POSITION_TARGET_LOCAL_NED (position, velocity, acceleration, yaw) to the flight
@@ -313,8 +344,10 @@ class MavlinkVehicle(FlightCommands):
                 self._watch_link(now)
                 if now >= next_sp:
                     next_sp = now + self.setpoint_period_s
+                    self._release_after_takeoff(now)
                     with self._lock:
-                        sp = self._setpoint if (self._in_control and self._connected and self.decoder.armed) else None
+                        streaming = self._in_control and self._connected and self._until_airborne is None
+                        sp = self._setpoint if streaming and self.decoder.armed else None
                     if sp is not None:
                         self._send_setpoint(sp)
                 if now >= next_status:
@@ -374,6 +407,7 @@ class MavlinkVehicle(FlightCommands):
         # One update under the lock: state() and link_status() never disagree on whether the link is up.
         with self._lock:
             self._connected, self._in_control, self._message = False, False, message
+            self._until_airborne = None
             self._state = replace(self._state, link_ok=False, status_text=message)
 
     def _set_message(self, text: str) -> None:

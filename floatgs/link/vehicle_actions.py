@@ -23,7 +23,8 @@ TAKEOFF_MAX_M = 10.0
 
 class FlightCommands(ABC):
     """Mixed into `MavlinkVehicle`, which provides `decoder`, `params`, `float_params`, `state()` and the
-    link primitives `_command`, `_stream`, `_stop_stream`, `_disarm`, `_separate_float_component`."""
+    link primitives `_command`, `_stream`, `_stream_once_airborne`, `_stop_stream`, `_disarm`,
+    `_separate_float_component`."""
 
     decoder: TelemetryDecoder
     params: ParamClient
@@ -42,6 +43,9 @@ class FlightCommands(ABC):
 
     @abstractmethod
     def _stream(self, setpoint: Setpoint) -> None: ...
+
+    @abstractmethod
+    def _stream_once_airborne(self, setpoint: Setpoint, climb_m: float) -> None: ...
 
     @abstractmethod
     def _stop_stream(self) -> Setpoint | None: ...
@@ -116,7 +120,7 @@ class FlightCommands(ABC):
             return CommandResult(False, "takeoff: disarmed; arm first")
         home = self.home_m or st.position_m
         target = Setpoint((st.position_m[0], st.position_m[1], home[2] + h), (0.0, 0.0, st.rpy_rad[2]))
-        if kind.takeoff_command:  # ArduCopter: GUIDED, NAV_TAKEOFF, then position targets hold it there
+        if kind.takeoff_command:  # ArduCopter: GUIDED, NAV_TAKEOFF; position targets only once it is airborne
             if self.decoder.autopilot_mode() != kind.setpoint_mode:
                 r = self.set_autopilot_mode(kind.setpoint_mode)
                 if not r.accepted:
@@ -124,8 +128,9 @@ class FlightCommands(ABC):
             r = self._command(protocol.MAV_CMD_NAV_TAKEOFF, (0, 0, 0, math.nan, 0, 0, h), "takeoff", lambda: True)
             if not r.accepted:
                 return r
-            self._stream(target)
-            return CommandResult(True, f"taking off to {h:g} m in {kind.setpoint_mode}")
+            self._stream_once_airborne(target, h)
+            return CommandResult(True, f"taking off to {h:g} m in {kind.setpoint_mode}; setpoints stream once "
+                                       "it has left the ground")
         self._stream(target)  # PX4 / FLOAT: the stream first, then the mode that follows it
         return self.follow_setpoints(f"taking off to {h:g} m")
 

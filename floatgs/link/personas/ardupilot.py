@@ -1,11 +1,17 @@
 """The ArduCopter persona, after ArduPilot's documentation (Copter flight modes, commands in Guided
-mode, parameters).
+mode, parameters) and what ArduCopter 4.5's own SITL does.
 
 - Heartbeat: autopilot MAV_AUTOPILOT_ARDUPILOTMEGA, custom_mode = the mode number; 1 Hz. A FLOAT
   onboard computer is a second component (191).
-- DO_SET_MODE: param2 is the mode number. GUIDED follows SET_POSITION_TARGET_LOCAL_NED (and holds
-  the last target); MAV_CMD_NAV_TAKEOFF is accepted in GUIDED, armed and on the ground (param7:
-  metres above home). Arming is refused in LAND, RTL and SMART_RTL.
+- DO_SET_MODE: param2 is the mode number. Arming is refused in LAND, RTL and SMART_RTL; an accepted
+  arm or disarm says "Arming motors" / "Disarming motors".
+- MAV_CMD_NAV_TAKEOFF is accepted in GUIDED, armed and landed (param7: metres above home), else FAILED.
+- GUIDED follows SET_POSITION_TARGET_LOCAL_NED in the air. While landed its position controller keeps
+  the vehicle on the ground ("disarmed or landed": ground handling), so a position target sent before a
+  take-off has left the ground ends that take-off and the vehicle stays down.
+- Armed and landed for DISARM_DELAY seconds (default 10; 0 never), it disarms itself.
+- EXTENDED_SYS_STATE (the landed state) is sent only once a ground station asks for it
+  (SET_MESSAGE_INTERVAL); taking off shows as MAV_LANDED_STATE_TAKEOFF.
 - A disarm in the air is denied unless forced (param2 = 21196).
 - Integer parameters are cast to float on the wire.
 """
@@ -18,9 +24,10 @@ from typing import Any
 from floatgs.link import autopilots, protocol
 from floatgs.link.personas.base import Persona, airborne
 from floatgs.parameters import ParamSpec
-from floatgs.vehicle import VehicleState
+from floatgs.vehicle import Setpoint, VehicleState
 
 HOLD, SETPOINT, LAND, RETURN = "HOLD", "SETPOINT", "LAND", "RETURN"
+DISARM_DELAY_S = 10  # ArduCopter's default DISARM_DELAY
 
 
 class ArduPilotPersona(Persona):
@@ -29,6 +36,15 @@ class ArduPilotPersona(Persona):
     # Without sticks (no RC in the SITL) the pilot modes hold position.
     guidance = {"STABILIZE": HOLD, "ALT_HOLD": HOLD, "LOITER": HOLD, "POSHOLD": HOLD, "BRAKE": HOLD,
                 "GUIDED": SETPOINT, "LAND": LAND, "RTL": RETURN, "SMART_RTL": RETURN}
+    streams_on_request = frozenset({protocol.MSG_ID_EXTENDED_SYS_STATE})
+    set_mode_ack_command = 11  # it acknowledges a SET_MODE message as "command" MAVLINK_MSG_ID_SET_MODE
+
+    def __init__(self, server: Any) -> None:
+        super().__init__(server)
+        self.disarm_delay_s = DISARM_DELAY_S
+        self._landed_armed_since: float | None = None
+        self._taking_off = False  # a NAV_TAKEOFF is climbing (until it reaches its height or is replaced)
+        self._takeoff_z: float | None = None
 
     def base_mode(self, st: VehicleState) -> int:
         base = super().base_mode(st) | 16  # MAV_MODE_FLAG_STABILIZE_ENABLED
@@ -39,14 +55,63 @@ class ArduPilotPersona(Persona):
             return f"Arm: Mode not armable ({self.mode})"
         return ""
 
+    def on_armed(self) -> None:
+        super().on_armed()
+        self._landed_armed_since = None
+        self.server.say("Arming motors")
+
+    def disarm(self, forced: bool) -> None:
+        super().disarm(forced)
+        self._taking_off = False
+        self.server.say("Disarming motors")
+
+    def enter(self, name: str, st: VehicleState) -> int:
+        self._taking_off = False
+        return super().enter(name, st)
+
     def takeoff(self, msg: Any, st: VehicleState) -> int:
         mav = self.mav
         height = msg.param7
-        on_floor = not airborne(st, self.server.standing_height_m)
-        if self.mode != "GUIDED" or not st.armed or not on_floor or not (math.isfinite(height) and height > 0):
+        landed = not airborne(st, self.server.standing_height_m)
+        if self.mode != "GUIDED" or not st.armed or not landed or not (math.isfinite(height) and height > 0):
             return mav.MAV_RESULT_FAILED
-        r = self.vehicle.takeoff(min(height, 10.0))
-        return mav.MAV_RESULT_ACCEPTED if r.accepted else mav.MAV_RESULT_FAILED
+        h = min(height, 10.0)
+        r = self.vehicle.takeoff(h)
+        if not r.accepted:
+            return mav.MAV_RESULT_FAILED
+        self._taking_off, self._takeoff_z = True, st.position_m[2] + h
+        return mav.MAV_RESULT_ACCEPTED
+
+    def landed_state(self, st: VehicleState) -> int:
+        state = super().landed_state(st)
+        if state == protocol.MAV_LANDED_STATE_IN_AIR and self._taking_off:
+            return protocol.MAV_LANDED_STATE_TAKEOFF
+        return state
+
+    def accepts_setpoints(self, st: VehicleState) -> bool:
+        if not super().accepts_setpoints(st):
+            return False
+        if st.armed and not airborne(st, self.server.standing_height_m):
+            # Landed: the target replaces a take-off that has not left the ground, and nothing lifts it off.
+            if self._taking_off:
+                self._taking_off = False
+                x, y, _ = st.position_m
+                self.vehicle.set_setpoint(Setpoint((x, y, self.server.standing_height_m), (0.0, 0.0, st.rpy_rad[2])))
+            return False
+        self._taking_off = False  # in the air, a position target takes over from the climb
+        return True
+
+    def tick(self, now: float, st: VehicleState) -> None:
+        if self._taking_off and self._takeoff_z is not None and st.position_m[2] > self._takeoff_z - 0.05:
+            self._taking_off = False  # reached its height: GUIDED holds there
+        if not st.armed or airborne(st, self.server.standing_height_m) or self.disarm_delay_s <= 0:
+            self._landed_armed_since = None
+            return
+        if self._landed_armed_since is None:
+            self._landed_armed_since = now
+        elif now - self._landed_armed_since >= self.disarm_delay_s:
+            self._landed_armed_since = None
+            self.disarm(forced=False)
 
     def parameters(self) -> list[ParamSpec]:
         speed = [100.0 * self.vehicle.get_parameter("FLT_SPEED_MAX").parameter.value]
@@ -55,5 +120,10 @@ class ArduPilotPersona(Persona):
             if self.vehicle.set_parameter("FLT_SPEED_MAX", v / 100.0).accepted:
                 speed[0] = v
 
+        def set_disarm_delay(v: float) -> None:
+            self.disarm_delay_s = int(v)
+
         return [ParamSpec("WPNAV_SPEED", lambda: speed[0], set_speed, 20.0, 500.0,
-                          "horizontal speed in GUIDED and RTL (the setpoint filter's limit), cm/s")]
+                          "horizontal speed in GUIDED and RTL (the setpoint filter's limit), cm/s"),
+                ParamSpec("DISARM_DELAY", lambda: self.disarm_delay_s, set_disarm_delay, 0, 127,
+                          "disarms itself after this long armed on the ground, s (0: never)", integer=True)]

@@ -8,6 +8,8 @@ set_setpoint), the way firmware would drive its controller.
 
 from __future__ import annotations
 
+import time
+from dataclasses import replace
 from typing import TYPE_CHECKING, Any, ClassVar
 
 from floatgs.link import protocol
@@ -20,6 +22,7 @@ if TYPE_CHECKING:
 
 AIRBORNE_HEIGHT_M = 0.05  # CoM this far above standing height, or
 AIRBORNE_SPEED_M_S = 0.3  # faster than this: in the air (a disarm must be forced)
+ARMING_SETTLES_S = 1.0  # an accepted arm / disarm not yet in the simulated vehicle's snapshot after this: dropped
 
 
 def airborne(st: VehicleState, standing_height_m: float) -> bool:
@@ -38,12 +41,36 @@ class Persona:
     immediate_heartbeat: ClassVar[bool] = False  # a heartbeat at once after a change (our FLOAT does; PX4 and
     #                                              ArduPilot keep their 1 Hz)
     guidance: ClassVar[dict[str, str]]  # autopilot mode → the simulated FLOAT's guidance mode
+    streams_on_request: ClassVar[frozenset[int]] = frozenset()  # message ids sent only once a GCS asks for them
+    # A SET_MODE message is answered by a COMMAND_ACK for this command (PX4 turns it into DO_SET_MODE).
+    set_mode_ack_command: ClassVar[int] = protocol.MAV_CMD_DO_SET_MODE
 
     def __init__(self, server: SitlServer) -> None:
         self.server = server
         self.vehicle = server.vehicle
         self.mav = server.mav
         self.mode = self.initial_mode
+        self._armed_as_commanded: tuple[bool, float] | None = None  # (armed, when) until the snapshot shows it
+
+    def seen(self, st: VehicleState) -> VehicleState:
+        """`st` with the arming state this firmware has set: an ACCEPTED arm means the very next message
+        finds it armed (the simulated vehicle applies it at its next tick)."""
+        commanded = self._armed_as_commanded
+        if commanded is None:
+            return st
+        armed, since = commanded
+        if st.armed == armed or time.monotonic() - since > ARMING_SETTLES_S:
+            self._armed_as_commanded = None
+            return st
+        return replace(st, armed=armed)
+
+    def landed_state(self, st: VehicleState) -> int:
+        """EXTENDED_SYS_STATE.landed_state (MAV_LANDED_STATE)."""
+        if not st.armed or not airborne(st, self.server.standing_height_m):
+            return protocol.MAV_LANDED_STATE_ON_GROUND
+        if self.reported_mode() == self.autopilot.land_mode:
+            return protocol.MAV_LANDED_STATE_LANDING
+        return protocol.MAV_LANDED_STATE_IN_AIR
 
     # -- identity ------------------------------------------------------------------------------------
     def reported_mode(self) -> str:
@@ -101,6 +128,7 @@ class Persona:
                 self.server.say(why, mav.MAV_SEVERITY_CRITICAL)
                 return mav.MAV_RESULT_DENIED
             self.vehicle.arm()
+            self._armed_as_commanded = (True, time.monotonic())
             self.server.failsafe.resume()
             self.on_armed()
             return mav.MAV_RESULT_ACCEPTED
@@ -110,13 +138,18 @@ class Persona:
                 self.server.say("Disarming denied: not landed; kill forces it",
                                 mav.MAV_SEVERITY_CRITICAL)
                 return mav.MAV_RESULT_DENIED
-            if forced:
-                self.vehicle.kill()
-                self.server.say("Motors killed: forced disarm", mav.MAV_SEVERITY_CRITICAL)
-            else:
-                self.vehicle.disarm()
+            self.disarm(forced)
             return mav.MAV_RESULT_ACCEPTED
         return mav.MAV_RESULT_DENIED
+
+    def disarm(self, forced: bool) -> None:
+        """Motors off (forced: wherever it is); from this moment the firmware reads as disarmed."""
+        if forced:
+            self.vehicle.kill()
+            self.server.say("Motors killed: forced disarm", self.mav.MAV_SEVERITY_CRITICAL)
+        else:
+            self.vehicle.disarm()
+        self._armed_as_commanded = (False, time.monotonic())
 
     def arming_denied(self, st: VehicleState) -> str:
         """Why arming is refused now ('' when it is allowed)."""
@@ -131,6 +164,10 @@ class Persona:
         if not int(p1) & protocol.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
             return None
         return self._mode_named(int(p2))
+
+    def set_mode_as_command(self, base_mode: int, custom_mode: int) -> tuple[float, float, float]:
+        """The DO_SET_MODE params a SET_MODE message stands for (param1 base mode, param2 the custom mode)."""
+        return float(base_mode), float(custom_mode), 0.0
 
     def _mode_named(self, custom: int) -> str | None:
         table = self.autopilot.modes
@@ -155,7 +192,8 @@ class Persona:
     def takeoff(self, msg: Any, st: VehicleState) -> int:
         return self.mav.MAV_RESULT_UNSUPPORTED
 
-    def accepts_setpoints(self) -> bool:
+    def accepts_setpoints(self, st: VehicleState) -> bool:
+        """Whether a setpoint arriving now flies the vehicle (`st`: as the firmware knows it)."""
         return self.mode == self.autopilot.setpoint_mode and not self.server.failsafe.active
 
     def tick(self, now: float, st: VehicleState) -> None:

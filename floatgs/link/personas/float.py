@@ -69,5 +69,5 @@ class FloatPersona(Persona):
             return self.enter(name, st)
         return mav.MAV_RESULT_ACCEPTED
 
-    def accepts_setpoints(self) -> bool:
+    def accepts_setpoints(self, st: VehicleState) -> bool:
         return True  # a setpoint over a live link takes over from HOLD / LAND / RETURN (and ends a failsafe)

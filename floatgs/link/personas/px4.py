@@ -53,6 +53,10 @@ class Px4Persona(Persona):
             return None
         return self._mode_named(sub << 24 | main << 16)
 
+    def set_mode_as_command(self, base_mode: int, custom_mode: int) -> tuple[float, float, float]:
+        """PX4's receiver reads SET_MODE's custom_mode as its union: main mode in bits 16-23, sub mode 24-31."""
+        return float(base_mode), float((custom_mode >> 16) & 0xFF), float((custom_mode >> 24) & 0xFF)
+
     def enter(self, name: str, st: VehicleState) -> int:
         if name == "OFFBOARD" and self.server.setpoints.rate_hz(1.0) <= STREAM_MIN_HZ:
             self.server.say("Switching to OFFBOARD is not available: no setpoint stream",
