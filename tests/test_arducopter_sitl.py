@@ -39,13 +39,14 @@ def _defaults(binary: Path) -> Path:
 
 
 def _listening(port: int) -> bool:
-    with socket.socket() as s:
-        return s.connect_ex(("127.0.0.1", port)) == 0
+    """A socket listens on TCP `port` (read from /proc: connecting to 5760 is what boots the SITL)."""
+    rows = Path("/proc/net/tcp").read_text().splitlines()[1:]
+    return any(r.split()[1].endswith(f":{port:04X}") and r.split()[3] == "0A" for r in rows)  # 0A: LISTEN
 
 
 @pytest.fixture
 def arducopter(tmp_path):
-    """A fresh ArduCopter SITL (quad, +), booted (SERIAL0 connected) and past its pre-arm checks."""
+    """A fresh ArduCopter SITL (quad, +), booted (SERIAL0 connected) and ready to fly GUIDED."""
     binary = Path(BIN)
     proc = subprocess.Popen([str(binary), "--model", "+", "--speedup", "1", "--defaults", str(_defaults(binary)),
                              "-I0"], cwd=tmp_path, stdout=open(tmp_path / "sitl.log", "w"), stderr=subprocess.STDOUT)
@@ -54,14 +55,20 @@ def arducopter(tmp_path):
         from floatgs.link.codec import mavutil
 
         boot = mavutil.mavlink_connection("tcp:127.0.0.1:5760", source_system=255, source_component=190)
-        prearm = 0x10000000  # MAV_SYS_STATUS_PREARM_CHECK: set in SYS_STATUS health once pre-arm checks pass
+        assert boot.wait_heartbeat(timeout=30) is not None, "no heartbeat from the SITL"
+        # Ready to fly GUIDED: pre-arm checks passed (SYS_STATUS health bit MAV_SYS_STATUS_PREARM_CHECK, asked
+        # for at 2 Hz) and the EKF navigating on GPS (its STATUSTEXT; ~40 s after boot at speedup 1).
+        boot.mav.command_long_send(1, 1, 511, 0, 1, 500_000, 0, 0, 0, 0, 0)  # SET_MESSAGE_INTERVAL SYS_STATUS
+        prearm, using_gps = False, False
         deadline = time.monotonic() + 120
-        ready = False
-        while not ready and time.monotonic() < deadline:
-            m = boot.recv_match(type="SYS_STATUS", blocking=True, timeout=2)
-            ready = m is not None and bool(m.onboard_control_sensors_health & prearm)
+        while not (prearm and using_gps) and time.monotonic() < deadline:
+            m = boot.recv_match(type=["SYS_STATUS", "STATUSTEXT"], blocking=True, timeout=2)
+            if m is not None and m.get_type() == "SYS_STATUS":
+                prearm = bool(m.onboard_control_sensors_health & 0x10000000)
+            elif m is not None:
+                using_gps = using_gps or "is using GPS" in m.text
         boot.close()
-        assert ready, "ArduCopter never passed its pre-arm checks"
+        assert prearm and using_gps, f"ArduCopter not ready to fly: pre-arm {prearm}, EKF on GPS {using_gps}"
         yield proc
     finally:
         proc.terminate()
@@ -75,12 +82,7 @@ def _fly(*args: str) -> dict:
 
 
 def test_floatgs_fly_takes_off_flies_holds_and_lands_a_real_arducopter(arducopter):
-    for _ in range(6):
-        result = _fly("--takeoff", "2", "--goto", "2,0,2", "--hold", "3", "--land", "--timeout", "40")
-        first = result["steps"][0] if result["steps"] else {"step": "", "ok": True}
-        if result["ok"] or first["step"] != "arm" or first["ok"]:
-            break
-        time.sleep(5)  # arming refused (the EKF not yet ready for GUIDED): as a user would, try again
+    result = _fly("--takeoff", "2", "--goto", "2,0,2", "--hold", "3", "--land", "--timeout", "40")
     steps = {s["step"]: s for s in result["steps"]}
     assert result["ok"], json.dumps(result["steps"], indent=1)
     assert [s["step"] for s in result["steps"]] == ["arm", "takeoff", "climb", "goto", "follow", "arrive", "hold",
