@@ -6,9 +6,12 @@ its websocket at the page's path with the query string cut off, so each tab carr
 without cookies; `/?token=<token>` redirects there). Every HTTP request and every websocket handshake must carry a
 token, loopback included — any web page the operator visits can reach 127.0.0.1. The pilot token may
 take control; the watch token (derived from it, so fixing one fixes both) only watches. The
-websocket also checks `Origin` against the `Host` it was served from (a page of another origin is
-refused even if it learnt the token), `Host` must name this machine when bound to loopback (DNS
-rebinding), and every response forbids framing (`frame-ancestors 'none'`, `X-Frame-Options: DENY`).
+`Host` of every request must be a name of this station (`HostNames`: a literal loopback address,
+exactly `localhost`, or what `--host` was given; DNS rebinding gives a page of an attacker's name
+the loopback address, not one of these names), an `Origin`, when sent, must be the page's own
+(`Host`'s scheme-less twin: a page of another origin is refused even if it learnt the token), and
+every response forbids framing (`frame-ancestors 'none'`, `X-Frame-Options: DENY`). These checks
+hold with `--no-auth` too. What is logged of a request never holds its token (`redacted_path`).
 
 viser has no hook for any of this, and its files are never patched: `gated_server` hands viser a
 wrapped `websockets.asyncio.server.serve` for the moment it starts its server, so the checks are in
@@ -22,7 +25,9 @@ import base64
 import dataclasses
 import hashlib
 import hmac
+import html
 import http
+import ipaddress
 import logging
 import secrets
 import threading
@@ -45,7 +50,9 @@ MIN_TOKEN_CHARS = 16
 # The browser only sends camera poses, widget values and upload parts (512 KiB each): a small frame
 # limit keeps a hostile socket from making the server buffer viser's default 50 MB per message.
 MAX_MESSAGE_BYTES = 1024 * 1024
-LOOPBACK_HOSTS = frozenset({"127.0.0.1", "localhost", "::1"})
+LOCALHOST = "localhost"
+TOKEN_REFUSALS = ("no token", "wrong token")
+WILDCARD_BINDS = frozenset({"", "0.0.0.0", "::"})  # "every address of this machine"
 SECURITY_HEADERS = {
     "Content-Security-Policy": "frame-ancestors 'none'",
     "X-Frame-Options": "DENY",
@@ -54,9 +61,9 @@ SECURITY_HEADERS = {
     "Cache-Control": "no-store",
 }
 REFUSED_PAGE = (
-    "<!doctype html><html><head><meta charset='utf-8'><title>floatgs: token needed</title></head>"
+    "<!doctype html><html><head><meta charset='utf-8'><title>floatgs: {title}</title></head>"
     "<body style='font-family:sans-serif;max-width:40em;margin:4em auto'>"
-    "<h1>This ground station needs its access token</h1>"
+    "<h1>{heading}</h1><p>{why}.</p>"
     "<p>Open the address that <code>floatgs serve</code> printed when it started: the token is part "
     "of it (<code>http://127.0.0.1:8080/&lt;token&gt;/</code>). The pilot link can fly the drone; the "
     "watch-only link can only watch.</p>"
@@ -69,8 +76,75 @@ class Role(Enum):
     WATCH = "watch"  # sees everything, commands nothing
 
 
+def ip_literal(name: str) -> ipaddress.IPv4Address | ipaddress.IPv6Address | None:
+    """The address `name` spells literally (dotted-quad IPv4, IPv6 with or without brackets, no zone),
+    else None: "127.1", "127.0.0.1.rebind.evil" and "127.attacker.example" are names, not addresses."""
+    if name.startswith("[") and name.endswith("]"):
+        name = name[1:-1]
+    if "%" in name:
+        return None
+    try:
+        return ipaddress.ip_address(name)
+    except ValueError:
+        return None
+
+
 def is_loopback(host: str) -> bool:
-    return host.strip("[]").lower() in LOOPBACK_HOSTS or host.startswith("127.")
+    """`host` is exactly `localhost` or a literal loopback address (127.0.0.0/8, ::1)."""
+    address = ip_literal(host)
+    return host.lower() == LOCALHOST if address is None else address.is_loopback
+
+
+def host_name(value: str) -> str | None:
+    """The name in a `Host` value or an origin's authority (`name`, `name:port`, `[v6]`, `[v6]:port`),
+    lower-cased, brackets dropped; None if it is not of that form."""
+    value = value.lower()
+    if value.startswith("["):
+        name, bracket, port = value[1:].partition("]")
+        if not bracket or ip_literal(name) is None or (port and not port.startswith(":")):
+            return None
+        port = port[1:]
+    else:
+        name, _, port = value.partition(":")
+    if not name or (port and not (port.isdigit() and 0 < int(port) < 65536)) or value.endswith(":"):
+        return None
+    return name
+
+
+@dataclass(frozen=True)
+class HostNames:
+    """The names a request may give in `Host` (and its `Origin`): literal loopback addresses, exactly
+    `localhost`, and the address the server was bound to (`--host`); bound to every address
+    (0.0.0.0, ::), any IP literal too (a DNS-rebinding page sends its own name, never an address)."""
+
+    bind_host: str
+
+    def accepts(self, name: str) -> bool:
+        if is_loopback(name):
+            return True
+        address, bound = ip_literal(name), self.bind_host.lower()
+        if bound in WILDCARD_BINDS:
+            return address is not None
+        bound_address = ip_literal(bound)
+        return name == bound if bound_address is None else address == bound_address
+
+
+def redacted_path(path: str) -> str:
+    """`path` as it may be logged: its first segment (where the token goes) and its query string
+    (`?token=`) hidden."""
+    parts = urlsplit(path)
+    segments = parts.path.split("/")
+    if len(segments) > 1 and segments[1]:
+        segments[1] = "<token>"
+    return "/".join(segments) + ("?<query>" if parts.query else "")
+
+
+def refused_page(why: str, token_missing: bool) -> bytes:
+    """The 403 page: what was wrong (`why` may quote the request: escaped)."""
+    heading = "This ground station needs its access token" if token_missing else \
+        "This ground station refused the request"
+    return REFUSED_PAGE.format(title="token needed" if token_missing else "refused", heading=heading,
+                               why=html.escape(why[:1].upper() + why[1:])).encode()
 
 
 def watch_token_for(pilot_token: str) -> str:
@@ -159,7 +233,7 @@ class HandshakeGate:
 
     def __init__(self, access: Access, bind_host: str) -> None:
         self.access = access
-        self.bind_loopback = is_loopback(bind_host)
+        self.names = HostNames(bind_host)
         self._roles: weakref.WeakKeyDictionary[Any, Role] = weakref.WeakKeyDictionary()
         self.refusals = 0
         self.installed = False
@@ -169,19 +243,20 @@ class HandshakeGate:
         first path segment; see `split_token`)."""
         headers = request.headers
         host = headers.get("Host", "")
-        hostname = urlsplit(f"//{host}").hostname or ""
-        if self.bind_loopback and not is_loopback(hostname):
-            return None, f"Host {host!r} is not this machine"
-        if headers.get("Upgrade", "").lower() == "websocket":
-            origin = headers.get("Origin")
-            if origin is not None and urlsplit(origin).netloc.lower() != host.lower():
-                return None, f"Origin {origin!r} is not {host!r}"
+        name = host_name(host)
+        if name is None or not self.names.accepts(name):
+            return None, f"Host {host[:100]!r} is not a name of this station ({self.accepted_names()})"
+        origin = headers.get("Origin")
+        if origin is not None:
+            parts = urlsplit(origin)
+            if parts.scheme not in ("http", "https") or parts.netloc.lower() != host.lower() or parts.path:
+                return None, f"Origin {origin[:100]!r} is not this page's own ({host!r})"
         token, _, query_token = split_token(request.path)
         role = self.access.role_of(token)
         if role is None and headers.get("Upgrade", "").lower() == "websocket":
             role = self.access.role_of(query_token)  # a program's websocket may pass ?token= instead
         if role is None:
-            return None, "no token" if token is None and query_token is None else "wrong token"
+            return None, TOKEN_REFUSALS[0] if token is None and query_token is None else TOKEN_REFUSALS[1]
         return role, ""
 
     def process_request(self, inner: Callable | None) -> Callable:
@@ -192,14 +267,14 @@ class HandshakeGate:
             role, why = self.verdict(request)
             _, rest, query_token = split_token(request.path)
             page = request.headers.get("Upgrade", "").lower() != "websocket"
-            if role is None and page and query_token is not None and self.access.role_of(query_token) is not None:
+            token_refused = why in TOKEN_REFUSALS  # (Host and Origin passed)
+            if token_refused and page and query_token is not None and self.access.role_of(query_token) is not None:
                 return Response(http.HTTPStatus.FOUND, "Found",  # /?token=… (Jupyter's form) → /<token>/
                                 Headers({"Location": f"/{query_token}/", "Content-Length": "0"}), b"")
             if role is None:
                 self.refusals += 1
-                log.warning("refused %s %s: %s", request.headers.get("Origin") or "a request",
-                            request.path.partition("?")[0], why)
-                body = REFUSED_PAGE.encode()
+                log.warning("refused %s: %s", redacted_path(request.path), why)
+                body = refused_page(why, token_refused)
                 return Response(http.HTTPStatus.FORBIDDEN, "Forbidden",
                                 Headers({"Content-Type": "text/html; charset=utf-8",
                                          "Content-Length": str(len(body))}), body)
@@ -218,6 +293,11 @@ class HandshakeGate:
                 response.headers[name] = value
             return response
         return hook
+
+    def accepted_names(self) -> str:
+        bound = self.names.bind_host
+        extra = "" if is_loopback(bound) else ", any IP address" if bound in WILDCARD_BINDS else f", {bound}"
+        return f"accepted: 127.x.y.z, [::1], localhost{extra}"
 
     def role(self, connection: Any) -> Role | None:
         return self._roles.get(connection)
