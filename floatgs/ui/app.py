@@ -28,6 +28,7 @@ from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.control.so3 import vec3
 from floatgs.control.tilt import TiltLimiter
 from floatgs.scene import EMPTY_SCENE, SceneSpec, list_scenes, load_scene
+from floatgs.ui import log_redaction
 from floatgs.ui.backlog_replay import replay_held_messages_only
 from floatgs.ui.drone_view import DroneView
 from floatgs.ui.history import TelemetryHistory
@@ -143,6 +144,7 @@ class GroundStation:
         self.show_trails = True
 
         self.gate = HandshakeGate(self.access, host)
+        self.redaction = log_redaction.install((self.access.pilot_token, self.access.watch_token))
         # viser prints its own box with the token-less address: the caller prints `url` instead.
         with gated_server(self.gate, serve_web_assets), contextlib.redirect_stdout(io.StringIO()):
             self.server = viser.ViserServer(host=host, port=port, label="floatgs — FLOAT ground station",
@@ -303,6 +305,7 @@ class GroundStation:
         with self._vehicle_lock:
             self.vehicle.close()
         self.server.stop()
+        log_redaction.uninstall(self.redaction)
 
     def _render_loop(self) -> None:
         """Every 1/`RENDER_HZ`: the recording takes the vehicle's state; at the view's rate (`RENDER_HZ`
