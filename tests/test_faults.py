@@ -88,7 +88,7 @@ def test_nan_in_the_simulated_state_disarms_and_says_what(station, pilot, where)
         p.resetBaseVelocity(sim.body, (math.nan, 0.0, 0.0), (0.0, 0.0, 0.0), physicsClientId=sim.client)
     else:
         sim.actuators.state[2] = math.inf
-    status = wait_until(lambda: pilot.markdown_containing("FAULT"), what="the fault in the status line")
+    status = wait_until(lambda: pilot.text_containing("FAULT"), what="the fault in the status line")
     assert "disarmed" in status and ("non-finite" in status or "failed" in status)
     state = station.vehicle.state()
     assert not state.armed and not station.missions.running(station.caps)
@@ -122,7 +122,7 @@ def test_scene_switch_mid_mission_while_recording_and_paused(station, pilot):
     assert not station.recorder.recording and "vehicle changed" in station.recorder.error
     log = read_csv(station.recorder.path)  # the file is whole: every row parses
     assert len(log) == len(station.recorder)
-    wait_until(lambda: "No mission running" in (pilot.markdown_containing("No mission") or ""), what="the panel")
+    wait_until(lambda: "No mission running" in (pilot.text_containing("No mission") or ""), what="the panel")
     frames_go_on(station, pilot)
 
 
@@ -197,8 +197,8 @@ def test_link_cut_mid_mission_stops_the_mission(station):
 
 
 def recorded_samples(client) -> int:
-    """The sample count the Recording panel shows ("**Recording**: 123 samples, ..."), 0 before."""
-    text = client.markdown_containing("**Recording**") or ""
+    """The sample count the Recording panel shows ("Recording: 123 samples, ..."), 0 before."""
+    text = client.text_containing("Recording: ") or ""
     return int(text.split(": ", 1)[1].split(" samples")[0]) if " samples" in text else 0
 
 
@@ -240,7 +240,7 @@ def test_kill_9_of_the_server_loses_at_most_the_last_second_of_its_tlog(tmp_path
                    what="the Connection field")  # what the user types into, shown
         client.set_value("Connection", f"udpin:127.0.0.1:{port}", "Text")
         client.set_value("Link", "Connect", "ButtonGroup")
-        wait_until(lambda: client.markdown_containing(f"opened udpin:127.0.0.1:{port}"), timeout_s=60,
+        wait_until(lambda: client.text_containing(f"opened udpin:127.0.0.1:{port}"), timeout_s=60,
                    what="the ground station listening")  # its socket is bound: the vehicle may talk now
         with running_sitl(f"udpout:127.0.0.1:{port}"):
             tlogs = tmp_path / "tlogs"

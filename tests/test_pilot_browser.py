@@ -32,7 +32,7 @@ def test_the_holder_sees_take_control_quiet_and_the_status_says_each_thing_once(
     wait_until(lambda: "gray" in (button.get_attribute("style") or "") + (button.get_attribute("class") or "")
                or "gray" in button.evaluate("b => getComputedStyle(b).getPropertyValue('--button-bg')"),
                10.0, "Take control shown grey to the holder")
-    status = page.locator("p", has_text="t = ").first
+    status = page.locator(".fgs-text", has_text="t = ").first
     wait_until(lambda: "disarmed" in status.inner_text(), 10.0, "the status line")
     assert status.inner_text().count("disarmed") == 1 and "RTF" not in status.inner_text()
 

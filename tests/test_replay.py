@@ -140,7 +140,7 @@ def test_the_ui_timeline_scrubs_and_play_advances(sitl_tlog, station):
         wait_until(lambda: replay.time_s > t + 0.5, what="playing")
         pilot.set_value("Playback", "Pause")
         wait_until(lambda: not replay.playing, what="paused")
-        status = wait_until(lambda: pilot.markdown_containing("**Replay**"), what="the status line")
+        status = wait_until(lambda: pilot.text_containing("Replay · mode"), what="the status line")
         assert "FA" in status or "UA" in status  # the mode shown as in flight
         pilot.set_value("Playback", "Close replay")
         wait_until(lambda: station.source == "Simulation", what="back to the simulation")
@@ -246,7 +246,7 @@ def test_a_px4_or_ardupilot_tlog_replays_with_what_it_has(tmp_path, station, aut
     assert s.armed and mode in s.autopilot_mode and not s.float_component and s.actuators.f1_n == 0.0
     pilot = ViserClient(station.url)
     try:
-        status = wait_until(lambda: pilot.markdown_containing("**Replay**"), what="the status line")
+        status = wait_until(lambda: pilot.text_containing("Replay · mode"), what="the status line")
         assert s.autopilot_mode in status and " FA" not in status
     finally:
         pilot.close()
@@ -276,9 +276,9 @@ def test_floatgs_replay_command(tmp_path):
         client = ViserClient(url)
         stack.callback(client.close)
         # (the 4 s log at 2× may be over by the time this client is in: it shows the replay either way)
-        assert wait_until(lambda: client.markdown_containing("Replaying **px4.tlog**"), what="the replay panel")
+        assert wait_until(lambda: client.text_containing("Replaying px4.tlog"), what="the replay panel")
         assert client.wait_for("Speed", "Dropdown").value == "2×"
-        status = wait_until(lambda: client.markdown_containing("t = "), what="the status line")
+        status = wait_until(lambda: client.text_containing("t = "), what="the status line")
         assert "OFFBOARD" in status and math.isfinite(float(status.split("t = ")[1].split(" s")[0]))
 
 

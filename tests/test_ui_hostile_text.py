@@ -1,9 +1,11 @@
 """Untrusted text is text, in a real browser: a hostile MAVLink vehicle (a bare pymavlink sender)
-puts HTML into STATUSTEXT, and a typed connection string carries HTML into an error. Nothing runs,
-no element is made, no button hides; the text is shown as typed."""
+puts HTML, links, e-mail addresses and images into STATUSTEXT, and a typed connection string carries
+HTML into an error. Nothing runs, no element is made (no link, no image), nothing is fetched, no
+button hides; the text is shown as typed."""
 
 from __future__ import annotations
 
+import http.server
 import os
 import shutil
 import threading
@@ -35,15 +37,79 @@ PROBE = """() => ({
 })"""
 
 
-def _hostile_vehicle(port: int, stop: threading.Event) -> None:
+def links(port: int) -> tuple[str, ...]:
+    """STATUSTEXTs (50 bytes at most) a markdown renderer would make links or images of; `port`: a
+    listener of the test's, which a rendered image would fetch from."""
+    return (f"see http://127.0.0.1:{port}/bare now", "mail me@evil.example please", "at www.evil.example",
+            "<https://evil.example/angle>", "[x](javascript:top.pwned=4)", f"![p](http://127.0.0.1:{port}/md.png)",
+            f"<img src=http://127.0.0.1:{port}/raw.png>", '<a href="https://evil.example">go</a>')
+
+
+LINK_PROBE = """(port) => {
+    const marks = ['evil.example', '127.0.0.1:' + port, 'javascript:', 'mailto:'];
+    const made = (el, url) => marks.some(m => (url || '').includes(m) || el.textContent.includes(m));
+    return {
+        links: [...document.querySelectorAll('a')].filter(a => made(a, a.getAttribute('href'))).length,
+        images: [...document.querySelectorAll('img, image, source')].filter(i => made(i, i.getAttribute('src'))).length,
+        pwned: window.pwned ?? null,
+    };
+}"""
+
+
+def _hostile_vehicle(port: int, stop: threading.Event, texts: tuple[str, ...] = HOSTILE) -> None:
     mav = mavlink()
     with raw_client(f"udpout:127.0.0.1:{port}", system_id=1) as ep:
         i = 0
         while not stop.is_set():
             ep.send(mav.MAVLink_heartbeat_message(2, 12, 1, 6 << 16, 4, 3))  # a PX4 quadrotor, disarmed
-            ep.send(mav.MAVLink_statustext_message(2, HOSTILE[i % len(HOSTILE)].encode()))
+            ep.send(mav.MAVLink_statustext_message(2, texts[i % len(texts)].encode()))
             i += 1
             stop.wait(0.4)
+
+
+class _Counting(http.server.BaseHTTPRequestHandler):
+    hits: list[str] = []
+
+    def do_GET(self) -> None:  # noqa: N802 - http.server's name
+        self.hits.append(self.path)
+        self.send_response(200)
+        self.send_header("Content-Type", "image/png")
+        self.end_headers()
+
+    def log_message(self, *args) -> None:
+        pass
+
+
+def test_links_emails_and_images_from_the_vehicle_stay_text(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # tlogs
+    listener = http.server.ThreadingHTTPServer(("127.0.0.1", 0), _Counting)
+    threading.Thread(target=listener.serve_forever, daemon=True).start()
+    texts = links(listener.server_address[1])
+    port, stop = free_udp_port(), threading.Event()
+    sender = threading.Thread(target=_hostile_vehicle, args=(port, stop, texts), daemon=True)
+    station = GroundStation(vehicle_sources(tlog_dir=None), port=free_port(), scene="empty")
+    station.start()
+    try:
+        sender.start()
+        station.use_vehicle(MavlinkVehicle(f"udpin:127.0.0.1:{port}", tlog_dir=None), "MAVLink")
+        assert wait_until(lambda: station.vehicle.link_status()["connected"], 10)
+        with chromium() as browser:
+            page = open_page(browser, station.url, width=1280, height=800)
+            status = page.locator(".fgs-text", has_text="t = ").first
+            for text in texts:  # each shown literally in the status line, and in the Link panel's messages
+                assert wait_until(lambda t=text: t in status.inner_text(), 20), (text, status.inner_text())
+            history = station.panels.link_panel.history
+            assert all(page.get_by_text(t).count() >= 1 for t in texts)
+            assert "javascript" in history.content  # (as text)
+            page.wait_for_timeout(1000)  # an image would have been fetched by now
+            assert page.evaluate(LINK_PROBE, listener.server_address[1]) == {"links": 0, "images": 0, "pwned": None}
+            assert _Counting.hits == []
+            if os.environ.get("FLOATGS_SHOTS"):
+                page.screenshot(path=os.path.join(os.environ["FLOATGS_SHOTS"], "hostile_links.png"))
+    finally:
+        stop.set()
+        station.stop()
+        listener.shutdown()
 
 
 def test_html_from_the_vehicle_and_the_user_stays_text(tmp_path, monkeypatch):

@@ -1,19 +1,37 @@
-"""Untrusted text is escaped before it reaches markdown or HTML."""
+"""Untrusted text is escaped before it reaches HTML: the panels made of a vehicle's words hold no
+markup but their own."""
 
-from floatgs.ui.text import plain
+import re
+
+from floatgs.ui.link_panel import history_html, rates_html
+from floatgs.ui.params_panel import describe
+from floatgs.ui.scene_result import result_html
+from floatgs.ui.text import html_text, inert, table_html
+from floatgs.vehicle import Parameter
+
+HOSTILE = ('<img src=x onerror=alert(2)> <iframe srcdoc="<script>alert(1)</script>"> <a href="http://evil">a</a> '
+           "![p](http://127.0.0.1:9/) [x](javascript:alert(3)) <https://evil.example> www.evil.example me@evil.example")
 
 
 def test_html_is_inert():
-    text = plain('<iframe srcdoc="<script>alert(1)</script>">')
-    assert "<" not in text and ">" not in text and '"' not in text
-    assert "&lt;iframe" in text
-
-
-def test_markdown_syntax_is_inert():
-    text = plain("![x](http://evil.example/a.png) **bold** [link](javascript:alert(1))")
-    assert "![" not in text and "](" not in text and "**" not in text
+    text = html_text(HOSTILE)
+    assert "<" not in text and ">" not in text and '"' not in text and "'" not in text
+    assert "&lt;iframe" in text and "![p](http://127.0.0.1:9/)" in text  # the words survive, as text
 
 
 def test_controls_dropped_and_length_bounded():
-    assert plain("a\x00b\x1b[31mc") == "ab\\[31mc"
-    assert len(plain("x" * 10_000, max_chars=50)) == 50
+    assert inert("a\x00b\x1b[31mc\nd") == "ab[31mc d"
+    assert len(html_text("x" * 10_000, max_chars=50)) == 50
+
+
+def test_panels_made_of_vehicle_text_hold_no_markup_but_their_own():
+    made = [history_html([(1.0, 2, HOSTILE), (2.0, 6, HOSTILE)]), rates_html({HOSTILE: 5.0}),
+            describe(Parameter(HOSTILE, 1.0, False, description=HOSTILE)),
+            result_html({"scene": HOSTILE, "mode": HOSTILE, "passed": False, "note": HOSTILE}),
+            table_html(("a", HOSTILE), [(HOSTILE, 1)])]
+    for html in made:
+        tags = set(re.findall(r"<\s*/?\s*([a-zA-Z]+)", html))
+        assert tags <= {"div", "b", "br", "table", "tr", "th", "td", "code"}, tags
+        assert 'href="' not in html and 'src="' not in html and "<a " not in html
+        assert "&lt;img src=x onerror=alert(2)&gt;" in html
+

@@ -2,8 +2,9 @@
 autopilot's modes by name, health (SYS_STATUS, arming refusals, battery), the STATUSTEXT history
 (newest first, errors highlighted) and a per-message rate inspector.
 
-Everything a vehicle says (autopilot names, mode names, STATUSTEXT) goes through `plain` before it
-reaches markdown. Callbacks only call the vehicle's typed capabilities.
+Everything a vehicle says (autopilot names, mode names, STATUSTEXT) is shown in HTML widgets through
+`html_text` (dropdown options through `inert`), never in markdown. Callbacks only call the vehicle's
+typed capabilities.
 """
 
 from __future__ import annotations
@@ -12,7 +13,7 @@ import math
 from typing import TYPE_CHECKING, Any
 
 from floatgs.ui.notifier import notify
-from floatgs.ui.text import plain
+from floatgs.ui.text import html_text, inert, table_html, text_block
 from floatgs.ui.viser_shim import set_value
 from floatgs.vehicle import AutopilotModes, LinkStatus, VehicleChoice
 
@@ -26,58 +27,57 @@ RATES_SHOWN = 20
 _DENIAL_WORDS = ("denied", "prearm", "pre-arm", "not armable", "refused")
 
 
-def components_text(status: dict) -> str:
+def components_html(status: dict) -> str:
     comps = status.get("components", [])
     if not comps:
-        return "Components: none detected yet"
+        return text_block("Components: none detected yet")
     lines = []
     for c in comps:
-        ids = f"({c['system_id']}:{c['component_id']})"
+        ids = html_text(f"({c['system_id']}:{c['component_id']})")
         if c["role"] == "flight controller":
-            lines.append(f"- flight controller: {plain(c['autopilot'])} {ids}")
+            lines.append(f"• flight controller: {html_text(c['autopilot'])} {ids}")
         elif c["role"] == "FLOAT onboard computer":
-            lines.append(f"- FLOAT onboard computer {ids}")
+            lines.append(f"• FLOAT onboard computer {ids}")
         else:
-            lines.append(f"- other: {plain(c['type'])} {ids}")
+            lines.append(f"• other: {html_text(c['type'])} {ids}")
     if not status.get("float_component"):
-        lines.append("- no FLOAT onboard computer: FA / UA is not available")
-    return "**Components**  \n" + "  \n".join(lines)
+        lines.append("• no FLOAT onboard computer: FA / UA is not available")
+    return text_block("<b>Components</b><br>" + "<br>".join(lines))
 
 
-def history_text(history: list) -> str:
+def history_html(history: list) -> str:
     """STATUSTEXT newest first; ERROR and worse in bold with their severity."""
     if not history:
-        return "**Messages**: none yet"
+        return text_block("<b>Messages</b>: none yet")
     rows = []
     for age_s, severity, text in history[:HISTORY_SHOWN]:
         name = SEVERITY[severity] if 0 <= severity < len(SEVERITY) else str(severity)
-        line = f"{age_s:.0f} s ago · {name} · {plain(text, 60)}"
-        rows.append(f"- **{line}**" if severity <= 3 else f"- {line}")
-    return "**Messages** (newest first)  \n" + "  \n".join(rows)
+        line = f"{age_s:.0f} s ago · {html_text(name)} · {html_text(text, 60)}"
+        rows.append(f"• <b>{line}</b>" if severity <= 3 else f"• {line}")
+    return text_block("<b>Messages</b> (newest first)<br>" + "<br>".join(rows))
 
 
-def health_text(status: dict, state: Any) -> str:
+def health_html(status: dict, state: Any) -> str:
     parts = []
     v, pct = status.get("battery_v", math.nan), status.get("battery_pct", math.nan)
     if math.isfinite(v) or math.isfinite(pct):
         parts.append("battery " + " · ".join(x for x in (f"{v:.2f} V" if math.isfinite(v) else "",
                                                          f"{pct:.0f} %" if math.isfinite(pct) else "") if x))
     bad = status.get("unhealthy_sensors", [])
-    parts.append("sensors **" + plain(", ".join(bad)) + " failing**" if bad else "sensors healthy")
+    parts.append("sensors <b>" + html_text(", ".join(bad)) + " failing</b>" if bad else "sensors healthy")
     denials = [t for _, _, t in status.get("status_history", []) if any(w in t.lower() for w in _DENIAL_WORDS)]
     if denials:
-        parts.append(f"last refusal: **{plain(denials[0], 60)}**")
+        parts.append(f"last refusal: <b>{html_text(denials[0], 60)}</b>")
     if status.get("tlog_warning"):
-        parts.append(plain(status["tlog_warning"], 120))
-    return "**Health**: " + " · ".join(parts)
+        parts.append(html_text(status["tlog_warning"], 120))
+    return text_block("<b>Health</b>: " + " · ".join(parts))
 
 
-def rates_text(rates: dict) -> str:
+def rates_html(rates: dict) -> str:
     if not rates:
-        return "**Message rates**: –"
+        return text_block("<b>Message rates</b>: –")
     top = sorted(rates.items(), key=lambda kv: -kv[1])[:RATES_SHOWN]
-    rows = "\n".join(f"| {plain(name)} | {hz:.1f} |" for name, hz in top)
-    return f"**Message rates**\n\n| message | Hz |\n|---|---|\n{rows}"
+    return text_block("<b>Message rates</b>" + table_html(("message", "Hz"), ((n, f"{hz:.1f}") for n, hz in top)))
 
 
 class LinkPanel:
@@ -88,15 +88,15 @@ class LinkPanel:
         gui = panels.gui
         self.folder = gui.add_folder("Link", order=order)
         with self.folder:
-            self.components = gui.add_markdown("")
+            self.components = gui.add_html("")
             self.vehicle_pick = gui.add_dropdown("Vehicle", (NO_MODE,), visible=False,
                                                  hint="Several vehicles speak on this link: pick the one to fly")
             self.mode = gui.add_dropdown("Autopilot mode", (NO_MODE,), hint="The modes of the vehicle seen, by name")
             self.set_mode = gui.add_button("Set mode")
-            self.health = gui.add_markdown("")
-            self.history = gui.add_markdown("")
+            self.health = gui.add_html("")
+            self.history = gui.add_html("")
             with gui.add_folder("Message rates", expand_by_default=False):
-                self.rates = gui.add_markdown("")
+                self.rates = gui.add_html("")
         self.set_mode.on_click(panels.guard(self._on_set_mode))
         self.vehicle_pick.on_update(panels.guard(self._on_pick))
         self._shown: dict[str, Any] = {}
@@ -140,20 +140,21 @@ class LinkPanel:
         self._shown["mode_now"] = state.autopilot_mode
         if isinstance(vehicle, LinkStatus):
             status = vehicle.link_status()
-            self._set("components", self.components, "content", components_text(status))
-            self._set("health", self.health, "content", health_text(status, state))
-            self._set("history", self.history, "content", history_text(status.get("status_history", [])))
-            self._set("rates", self.rates, "content", rates_text(status.get("message_rates_hz", {})))
+            self._set("components", self.components, "content", components_html(status))
+            self._set("health", self.health, "content", health_html(status, state))
+            self._set("history", self.history, "content", history_html(status.get("status_history", [])))
+            self._set("rates", self.rates, "content", rates_html(status.get("message_rates_hz", {})))
             seen = status.get("vehicles", {})
-            picks = tuple(f"{sid} {plain(ap)}" for sid, ap in sorted(seen.items()))
+            picks = tuple(f"{sid} {inert(ap, 60)}" for sid, ap in sorted(seen.items()))
             self._set("picks_visible", self.vehicle_pick, "visible", len(picks) > 1)
             if len(picks) > 1 and self._shown.get("picks") != picks:
                 self._shown["picks"] = picks
                 self.vehicle_pick.options = picks
         else:
-            self._set("components", self.components, "content",
-                      "**Components**: the in-process simulated FLOAT (flight controller and FLOAT controller)")
-            self._set("health", self.health, "content", f"**Health**: battery {state.battery_v:.2f} V"
-                      if math.isfinite(state.battery_v) else "**Health**: –")
-            self._set("history", self.history, "content", f"**Messages**: {plain(state.status_text)}")
+            self._set("components", self.components, "content", text_block(
+                "<b>Components</b>: the in-process simulated FLOAT (flight controller and FLOAT controller)"))
+            self._set("health", self.health, "content", text_block(f"<b>Health</b>: battery {state.battery_v:.2f} V"
+                      if math.isfinite(state.battery_v) else "<b>Health</b>: –"))
+            self._set("history", self.history, "content",
+                      text_block(f"<b>Messages</b>: {html_text(state.status_text)}"))
             self._set("rates", self.rates, "content", "")

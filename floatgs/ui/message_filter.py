@@ -207,7 +207,7 @@ class MessageFilter:
         with self._lock:
             self.dropped.append((client_id, type(message).__name__, why))
             del self.dropped[:-100]
-        log.info("dropped %s from client %s: %s", type(message).__name__, client_id, why)
+        log.info("dropped %s from client %s: %s", type(message).__name__, client_id, inert(why, 300))
         client = self.server.get_clients().get(client_id)
         if client is None or not isinstance(message, _messages.GuiUpdateMessage):
             return

@@ -10,8 +10,8 @@ from floatgs.ui.confirm import switch_after_asking
 from floatgs.ui.missions import MISSIONS, SCENE_MISSION, build_mission
 from floatgs.ui.notifier import notify
 from floatgs.ui.realism_control import RealismControl
-from floatgs.ui.scene_result import result_markdown
-from floatgs.ui.text import plain
+from floatgs.ui.scene_result import result_html
+from floatgs.ui.text import html_text, text_block
 from floatgs.ui.viser_shim import set_value
 
 if TYPE_CHECKING:
@@ -31,17 +31,17 @@ class MissionPanel:
                                                      "Pause freezes the simulation (then Resume); Reset puts "
                                                      "the drone back on the floor at the scene's start, "
                                                      "disarmed.")
-            self.progress = gui.add_markdown("No mission running.")
-            self.result = gui.add_markdown("", visible=False)
+            self.progress = gui.add_html(text_block("No mission running."))  # with the vehicle's words
+            self.result = gui.add_html("", visible=False)
         with gui.add_folder("Scene", order=6):
             names = self.station.scene_names
             self.scene = gui.add_dropdown("Scene", names, initial_value=names[0],
                                           hint="Switching builds a new simulated drone in that scene.")
-            self.scene_info = gui.add_markdown("")
+            self.scene_info = gui.add_html("")
             self.realism = RealismControl(panels)
         with gui.add_folder("Recording", order=7):
             self.record = gui.add_button_group("Record", ("Start recording", "Stop", "Download CSV"))
-            self.record_info = gui.add_markdown("Not recording.")
+            self.record_info = gui.add_html(text_block("Not recording."))
         with gui.add_folder("View", order=8, expand_by_default=False):
             self.trails = gui.add_checkbox("Trails (reference green, flown blue)", True)
             self.wake = gui.add_checkbox("Wake (rotor jet)", False)
@@ -173,30 +173,33 @@ class MissionPanel:
         if st.source != "Simulation":
             title = (f"Drawn: {title}. The MAVLink vehicle does not say which scene it flies in: pick "
                      "it here to draw it (drawing only; the vehicle is not changed).")
-        self.scene_info.content = (f"{plain(title)}  \nWorkspace x {lo[0]:.1f}…{hi[0]:.1f}, y {lo[1]:.1f}…{hi[1]:.1f}, "
-                                   f"z {lo[2]:.2f}…{hi[2]:.1f} m")
+        self.scene_info.content = text_block(f"{html_text(title)}<br>Workspace x {lo[0]:.1f}…{hi[0]:.1f}, "
+                                             f"y {lo[1]:.1f}…{hi[1]:.1f}, z {lo[2]:.2f}…{hi[2]:.1f} m")
         self.mission.options = MISSIONS if spec is not None else tuple(m for m in MISSIONS if m != SCENE_MISSION)
 
     def show_result(self, result: dict[str, Any] | None) -> None:
         """The last judged scene mission (None: hide it, e.g. a new vehicle)."""
-        self.result.content = "" if result is None else result_markdown(result)
+        self.result.content = "" if result is None else result_html(result)
         self.result.visible = result is not None
 
     def refresh(self, state: Any) -> None:
         st = self.station
         running = st.missions.running(st.caps)
         if running is not None:
-            text = f"Running: **{plain(running)}** — {plain(state.status_text)}"
+            text = f"Running: <b>{html_text(running)}</b> — {html_text(state.status_text)}"
         else:
             text = "No mission running."
         if self.paused:
-            text += " **Paused.**"
+            text += " <b>Paused.</b>"
+        text = text_block(text)
         if text != self.progress.content:
             self.progress.content = text
         rec = st.recorder
-        rtext = (f"{'**Recording**' if rec.recording else 'Stopped'}: {len(rec)} samples, {rec.duration_s:.1f} s"
-                 f" in {plain(rec.path.name if rec.path else '')}" if len(rec) or rec.recording else "Not recording.")
+        where = html_text(rec.path.name if rec.path else "")
+        rtext = (f"{'<b>Recording</b>' if rec.recording else 'Stopped'}: {len(rec)} samples, {rec.duration_s:.1f} s"
+                 f" in {where}" if len(rec) or rec.recording else "Not recording.")
         if rec.error:
-            rtext += f"  \n**{plain(rec.error)}**"
+            rtext += f"<br><b>{html_text(rec.error)}</b>"
+        rtext = text_block(rtext)
         if rtext != self.record_info.content:
             self.record_info.content = rtext

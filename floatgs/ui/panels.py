@@ -33,7 +33,7 @@ from floatgs.ui.plots import LivePlots
 from floatgs.ui.replay import REPLAY, ReplayPanel
 from floatgs.ui.security import Role
 from floatgs.ui.setpoint_panel import UA_HINT, SetpointPanel
-from floatgs.ui.text import inert, plain
+from floatgs.ui.text import html_text, inert, text_block
 from floatgs.ui.viser_shim import set_value
 from floatgs.vehicle import ControlModes, FlightMode
 
@@ -49,13 +49,14 @@ MAIN_PANEL_PX, PLOT_PANEL_PX = 340, 400
 NO_FLOAT_HINT = "FA / UA: no FLOAT controller reports on this link (it is a FLOAT command, not an autopilot mode)."
 
 
-def link_status_text(status: dict) -> str:
+def link_status_html(status: dict) -> str:
     if not status:
-        return ""
+        return text_block("")
     ok = "connected" if status.get("connected") else "not connected"
-    return (f"Link: **{ok}**, heartbeat {status.get('heartbeat_age_s', float('nan')):.1f} s ago, "
-            f"loss {status.get('packet_loss_pct', float('nan')):.0f} %, "
-            f"{plain(status.get('autopilot', '') or 'no autopilot')} {plain(status.get('message', ''))}")
+    return text_block(f"Link: <b>{ok}</b>, heartbeat {status.get('heartbeat_age_s', float('nan')):.1f} s ago, "
+                      f"loss {status.get('packet_loss_pct', float('nan')):.0f} %, "
+                      f"{html_text(status.get('autopilot', '') or 'no autopilot')} "
+                      f"{html_text(status.get('message', ''))}")
 
 
 class Panels:
@@ -73,7 +74,7 @@ class Panels:
         gui.main_panel.dock_left()
         gui.main_panel.set_width(MAIN_PANEL_PX)
 
-        self.status = gui.add_markdown("starting…", order=0)
+        self.status = gui.add_html(text_block("starting…"), order=0)  # the vehicle's words: HTML, not markdown
         self.control_folder = gui.add_folder("Control", order=1)
         with self.control_folder:
             self.take_control = gui.add_button("Take control", icon=viser.Icon.HAND_STOP, order=1.1)
@@ -83,7 +84,7 @@ class Panels:
             self.source = gui.add_dropdown("Source", SOURCES, initial_value="Simulation",
                                            hint="What the view shows: the simulated drone, a MAVLink vehicle or a log")
             self.connect = gui.add_button_group("Link", ("Connect", "Disconnect"), visible=False)
-            self.link = gui.add_markdown("", visible=False)
+            self.link = gui.add_html(text_block(""), visible=False)
             self.arm = gui.add_button_group("Arming", ("Arm", ACTIVE + "Disarmed"),
                                             hint="✓ marks the current state. Both ask for confirmation.")
         with gui.add_folder("Mode", order=3):
@@ -348,17 +349,17 @@ class Panels:
         st.pilot.refresh(state)
         self.show_active(state)
         # The vehicle's own words under the bar's chips: its clock and status text.
-        mode = plain(state.autopilot_mode) or "–"
+        mode = html_text(state.autopilot_mode) or "–"
         if state.float_component:
             mode += " · " + ("UA" if state.mode == FlightMode.UNDERACTUATED else "FA")
         # (armed / disarmed and the RTF are chips of the state bar; the status text often says "armed" too)
-        text = (f"**{st.source}** · mode **{mode}** · t = {state.time_s:.1f} s · "
-                f"{plain(state.status_text) or '–'}")
+        text = text_block(f"<b>{html_text(st.source)}</b> · mode <b>{mode}</b> · t = {state.time_s:.1f} s · "
+                          f"{html_text(state.status_text) or '–'}")
         if text != self.status.content:
             self.status.content = text
         self.setpoint.follow_reference(state)
         if st.caps.link is not None:
-            self.link.content = link_status_text(st.caps.link.link_status())
+            self.link.content = link_status_html(st.caps.link.link_status())
         if self.mode.visible != state.float_component:  # FA / UA only with a FLOAT controller on the vehicle
             self.mode.visible = state.float_component
             self.mode_hint.content = "" if state.float_component else NO_FLOAT_HINT

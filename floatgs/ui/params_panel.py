@@ -1,7 +1,7 @@
 """The parameter panel: fetch the vehicle's parameters, search them by name, read one, and set one
 after a confirmation. Only the value the vehicle reports back counts: a refused or out-of-range value
-is shown with the value the vehicle kept. Parameter names and descriptions come from the vehicle and
-go through `plain`."""
+is shown with the value the vehicle kept. Parameter names, values and descriptions come from the
+vehicle: shown in HTML widgets through `html_text` (the modal's title, plain text, through `inert`)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import threading
 from typing import TYPE_CHECKING, Any
 
 from floatgs.ui.notifier import notify
-from floatgs.ui.text import plain
+from floatgs.ui.text import html_text, inert, text_block
 from floatgs.ui.viser_shim import set_value
 from floatgs.vehicle import Parameter, Parameters
 
@@ -22,14 +22,15 @@ MATCHES_SHOWN = 60
 
 
 def describe(p: Parameter | None) -> str:
+    """The HTML widget's content for parameter `p`."""
     if p is None:
-        return "Pick a parameter."
+        return text_block("Pick a parameter.")
     bounds = ""
     if math.isfinite(p.min_value) or math.isfinite(p.max_value):
-        bounds = f" · range [{p.min_value:g}, {p.max_value:g}]"
+        bounds = html_text(f" · range [{p.min_value:g}, {p.max_value:g}]")
     kind = "integer" if p.integer else "real"
-    text = f"**{plain(p.name)}** = {p.value:g} ({kind}{bounds})"
-    return text + (f"  \n{plain(p.description, 200)}" if p.description else "")
+    text = f"<b>{html_text(p.name)}</b> = {html_text(f'{p.value:g}')} ({kind}{bounds})"
+    return text_block(text + (f"<br>{html_text(p.description, 200)}" if p.description else ""))
 
 
 class ParamsPanel:
@@ -40,10 +41,10 @@ class ParamsPanel:
         self._lock = threading.Lock()
         with gui.add_folder("Parameters", order=order, expand_by_default=False):
             self.fetch = gui.add_button("Fetch all")
-            self.summary = gui.add_markdown("Not fetched yet.")
+            self.summary = gui.add_html(text_block("Not fetched yet."))
             self.search = gui.add_text("Search", "", hint="Part of a parameter name")
             self.pick = gui.add_dropdown("Parameter", (NONE,))
-            self.info = gui.add_markdown(describe(None))
+            self.info = gui.add_html(describe(None))
             self.value = gui.add_number("New value", 0.0, step=0.001)
             self.buttons = gui.add_button_group("Value", ("Read", "Set…"))
         self.fetch.on_click(panels.guard(self._on_fetch))
@@ -58,13 +59,14 @@ class ParamsPanel:
     def _on_fetch(self, event: Any) -> None:
         vehicle = self._vehicle()
         if vehicle is None:
-            self.summary.content = "This vehicle has no parameters."
+            self.summary.content = text_block("This vehicle has no parameters.")
             return
-        self.summary.content = "Fetching…"
+        self.summary.content = text_block("Fetching…")
         listed = vehicle.fetch_parameters()
         with self._lock:
             self.params = {p.name: p for p in listed.parameters}
-        self.summary.content = ("" if listed.complete else "**incomplete**: ") + plain(listed.message)
+        incomplete = "" if listed.complete else "<b>incomplete</b>: "
+        self.summary.content = text_block(incomplete + html_text(listed.message))
         self._show_matches()
 
     def _on_search(self, event: Any) -> None:
@@ -119,9 +121,10 @@ class ParamsPanel:
             notify(event.client, "Out of range", why, "red", 8)
             return
         client = event.client
-        with client.gui.add_modal(f"Set {plain(name)}?") as modal:
+        with client.gui.add_modal(f"Set {inert(name, 60)}?") as modal:
             was = f"{current.value:g}" if current is not None else "?"
-            client.gui.add_markdown(f"**{plain(name)}**: {was} → **{value:g}**. The vehicle applies it at once.")
+            client.gui.add_html(text_block(f"<b>{html_text(name)}</b>: {html_text(was)} → <b>{value:g}</b>. "
+                                           "The vehicle applies it at once."))
             confirm = client.gui.add_button("Confirm set", color="red")
             cancel = client.gui.add_button("Cancel")
 

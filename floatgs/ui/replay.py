@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 from floatgs.replay.source import SPEEDS, LogPlayback, ReplayVehicle, read_log
 from floatgs.ui.notifier import notify
-from floatgs.ui.text import plain
+from floatgs.ui.text import html_text, text_block
 from floatgs.ui.viser_shim import set_value
 
 if TYPE_CHECKING:
@@ -64,7 +64,7 @@ class ReplayPanel:
         # While a log plays, its controls come first (under the status line); opening one is a folder below.
         self.folder = gui.add_folder("Replay", order=0.5, visible=False)
         with self.folder:
-            self.info = gui.add_markdown("")
+            self.info = gui.add_html("")  # the log's name and note
             self.playback = gui.add_button_group("Playback", ("Play", "Pause", "Close replay"))
             self.speed = gui.add_dropdown("Speed", tuple(f"{s:g}×" for s in SPEEDS), initial_value="1×")
             self.timeline = gui.add_slider("Timeline (s)", 0.0, 1.0, 0.1, 0.0)
@@ -130,9 +130,9 @@ class ReplayPanel:
         self.speed.options = tuple(dict.fromkeys((*self.speed.options, label)))
         set_value(self.speed, label)
         self.folder.visible = True
-        note = f"  \n{plain(log.note)}" if log.note else ""
-        self.info.content = (f"Replaying **{plain(log.source)}** ({log.kind}, {len(log)} samples, "
-                             f"{log.duration_s:.1f} s). Nothing is sent to any vehicle.{note}")
+        note = f"<br>{html_text(log.note)}" if log.note else ""
+        self.info.content = text_block(f"Replaying <b>{html_text(log.source)}</b> ({html_text(log.kind)}, {len(log)} "
+                                       f"samples, {log.duration_s:.1f} s). Nothing is sent to any vehicle.{note}")
         self._shown_log = log
 
     def _replay(self) -> LogPlayback:

@@ -116,7 +116,7 @@ def status_time_s(client: ViserClient) -> float | None:
 
 def status_sample(client: ViserClient) -> tuple[float, float] | None:
     """(when it arrived, monotonic s; the simulated time it shows, s) of the status line, or None."""
-    found = client.markdown_received_containing("t = ")
+    found = client.text_received_containing("t = ")
     m = re.search(r"t = (-?[0-9.]+) s", found[0]) if found else None
     return (found[1], float(m.group(1))) if found and m else None
 
@@ -250,12 +250,12 @@ class Pilot(threading.Thread):
             time.sleep(0.3)
             self._do("record on", c.set_value, "Record", "Start recording")
             self._do("mission start", c.set_value, "Run", "Start")
-            if self._wait(lambda: "Running" in (c.markdown_containing("Running") or ""), 10.0):
+            if self._wait(lambda: "Running" in (c.text_containing("Running") or ""), 10.0):
                 self.missions_flown[self.scene] = self.missions_flown.get(self.scene, 0) + 1
             t_mission = time.monotonic()
             switched = False
             while not self.stop_event.is_set() and time.monotonic() - t_mission < MISSION_MAX_S:
-                if not c.markdown_containing("Running"):
+                if not c.text_containing("Running"):
                     break
                 if not switched and time.monotonic() - t_mission > 8.0 and self.scene != "empty":
                     self._do("mode switch", self._press, "Flight mode", "Underactuated")

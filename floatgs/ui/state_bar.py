@@ -1,7 +1,7 @@
 """The pinned state bar: what the vehicle is doing, one colour-coded chip per fact, read at a glance.
 
 `chips(status, control)` is pure (a `StationStatus` in, `Chip`s out) so the wording and colours are
-tested without a browser; `bar_html` renders them (every text HTML-escaped: vehicle names and
+tested without a browser; `bar_html` renders them (every text through `html_text`: vehicle names and
 connection strings come from outside). `StateBar` gives each browser its own floating panel across
 the top of the 3-D view (the chips differ per browser only in "control"), refreshed by the render
 thread a few times a second and never scrolled away with the control panel.
@@ -12,7 +12,6 @@ that stopped arriving (the link is lost: the value shown is the last one receive
 
 from __future__ import annotations
 
-import html
 import math
 import threading
 from dataclasses import dataclass, field
@@ -20,6 +19,7 @@ from typing import Any
 
 import viser
 
+from floatgs.ui.text import html_text
 from floatgs.vehicle import FlightMode, VehicleState
 
 LEVEL_COLORS = {"ok": "#2b8a3e", "info": "#1971c2", "warn": "#e8590c", "alarm": "#c92a2a", "idle": "#868e96",
@@ -177,19 +177,19 @@ def chips(status: StationStatus, control: str) -> list[Chip]:
 def _chip_html(c: Chip) -> str:
     color = LEVEL_COLORS[c.level]
     deco = "text-decoration:line-through;" if c.level == "stale" else ""
-    return (f'<span class="fgs-chip fgs-{c.key}" data-level="{c.level}" title="{html.escape(c.tip)}" '
+    return (f'<span class="fgs-chip fgs-{c.key}" data-level="{c.level}" title="{html_text(c.tip)}" '
             f'style="display:inline-flex;flex-direction:column;justify-content:center;background:{color};'
             'color:#fff;border-radius:5px;padding:1px 7px;margin:2px 3px 2px 0;line-height:1.15;'
             'cursor:help;white-space:nowrap">'
-            f'<small style="font-size:10px;opacity:.85">{html.escape(c.label)}</small>'
-            f'<b style="font-size:12.5px;{deco}">{html.escape(c.text)}</b></span>')
+            f'<small style="font-size:10px;opacity:.85">{html_text(c.label)}</small>'
+            f'<b style="font-size:12.5px;{deco}">{html_text(c.text)}</b></span>')
 
 
 def bar_html(items: list[Chip], alerts: tuple[str, ...] = ()) -> str:
     """The bar: an optional red banner (one line per alert) above a wrapping row of chips."""
     banner = "".join(f'<div class="fgs-banner" style="background:#c92a2a;color:#fff;font-weight:700;'
                      f'padding:3px 8px;border-radius:5px;margin-bottom:3px;font-size:13px">'
-                     f'{html.escape(a)}</div>' for a in alerts)
+                     f'{html_text(a)}</div>' for a in alerts)
     return f'<div class="fgs-state-bar">{banner}<div style="display:flex;flex-wrap:wrap">' \
            f'{"".join(_chip_html(c) for c in items)}</div></div>'
 

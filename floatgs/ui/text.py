@@ -1,38 +1,34 @@
 """Untrusted text made safe for the web UI.
 
-viser renders markdown widgets with raw HTML enabled, so any text that did not come from this
-program — STATUSTEXT, vehicle and parameter names, connection strings, file names, error messages —
-must pass through `plain` before it is put into markdown. HTML metacharacters become entities (the
-browser shows them as text, nothing is parsed as a tag) and markdown punctuation is backslash-escaped
-(no link, image, emphasis or table can be formed); control characters are dropped.
+Text that did not come from this program — STATUSTEXT, vehicle, component, mode and parameter names
+and values, connection strings, file names, error messages, a replayed log's contents — is never
+put into markdown: viser renders markdown with GFM, which makes links of bare URLs, e-mail
+addresses and `www.` names after backslash escapes and entities are resolved, and renders raw HTML,
+so no escaping makes text inert there. It goes
 
-Notification titles and bodies are shown as text by viser's client (never parsed as HTML or
-markdown), so they take `inert`: the same length bound and control-character drop, no escaping
-(a backslash would be shown).
+- into HTML widgets (`gui.add_html`: viser sets their content as `innerHTML`, where escaped text is
+  only text — no tag, no link, no image, no autolink) through `html_text`, the one way untrusted
+  text reaches the page as HTML; `text_block` and `table_html` lay the program's own HTML out like
+  viser's markdown paragraphs and tables;
+- into places viser shows as plain text (notification titles and bodies, modal titles, dropdown
+  options) and into log lines through `inert`: bounded, control characters dropped (`html_text`
+  is `inert`, then escaped).
 """
 
 from __future__ import annotations
 
-_HTML = {"&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;", "'": "&#39;"}
-_MARKDOWN = set("\\`*_{}[]()#+-.!|~=:$^")
+import html
+from collections.abc import Iterable
 
-
-def plain(text: object, max_chars: int = 2000) -> str:
-    """`text` as inert markdown: shown literally, never interpreted as HTML or markdown syntax."""
-    out: list[str] = []
-    for ch in inert(text, max_chars):
-        if ch in _HTML:
-            out.append(_HTML[ch])
-        elif ch in _MARKDOWN:
-            out.append("\\" + ch)
-        else:
-            out.append(ch)
-    return "".join(out)
+# Laid out like viser's markdown widget (Mantine `Box px="sm" pb="xs"`, `Text size="sm"`)
+_BLOCK_STYLE = ("padding:0 var(--mantine-spacing-sm) var(--mantine-spacing-xs);font-size:var(--mantine-font-size-sm);"
+                "line-height:var(--mantine-line-height-sm);overflow-wrap:anywhere")
+_CELL_STYLE = "border:1px solid var(--mantine-color-default-border);padding:1px 6px;text-align:left"
 
 
 def inert(text: object, max_chars: int = 2000) -> str:
-    """`text` for a plain-text place (a notification): at most `max_chars`, tabs and newlines as
-    spaces, other control characters dropped."""
+    """`text` for a plain-text place (a notification, a log line): at most `max_chars`, tabs and
+    newlines as spaces, other control characters dropped."""
     out: list[str] = []
     for ch in str(text)[:max_chars]:
         if ch == "\n" or ch == "\t":
@@ -40,3 +36,23 @@ def inert(text: object, max_chars: int = 2000) -> str:
         elif ch.isprintable():
             out.append(ch)
     return "".join(out)
+
+
+def html_text(text: object, max_chars: int = 2000) -> str:
+    """`text` as HTML that the browser shows literally: `inert`, then every HTML metacharacter an
+    entity (quotes too: safe in an attribute)."""
+    return html.escape(inert(text, max_chars), quote=True)
+
+
+def text_block(inner_html: str) -> str:
+    """The content of an HTML widget: `inner_html` (the program's markup, untrusted parts through
+    `html_text`) in a paragraph styled like viser's markdown."""
+    return f'<div class="fgs-text" style="{_BLOCK_STYLE}">{inner_html}</div>'
+
+
+def table_html(header: Iterable[object], rows: Iterable[Iterable[object]]) -> str:
+    """A table of text cells, every cell through `html_text`."""
+    def row(cells: Iterable[object], tag: str) -> str:
+        return "<tr>" + "".join(f'<{tag} style="{_CELL_STYLE}">{html_text(c, 200)}</{tag}>' for c in cells) + "</tr>"
+    body = "".join(row(r, "td") for r in rows)
+    return f'<table style="border-collapse:collapse;margin-top:4px">{row(header, "th")}{body}</table>'

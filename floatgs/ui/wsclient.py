@@ -5,7 +5,7 @@ It speaks viser 1.1.1's wire protocol (read from its installed `viser.infra`): t
 followed by the raw binary buffers of numpy arrays, the msgpack holding `{"messages": [...]}`; client →
 server messages are plain msgpack dicts with a `type` (e.g. `GuiUpdateMessage` with `uuid` and
 `updates`). Every frame is decoded as a browser would (so the server's cost is measured, not the
-browser's), and the GUI is mirrored: widgets by label, markdown contents, notifications, modals.
+browser's), and the GUI is mirrored: widgets by label, markdown and HTML texts, notifications, modals.
 """
 
 from __future__ import annotations
@@ -23,6 +23,7 @@ import zstandard
 
 NOTIFICATIONS_KEPT = 50
 _CONTAINERS = ("Folder", "Form", "Panel", "TabGroup", "Markdown", "Html")
+_TAG = re.compile(r"<[^>]*>")
 
 
 @dataclass
@@ -151,24 +152,27 @@ class ViserClient:
         raise TimeoutError(f"viser client: no widget {label!r} after {timeout_s:.0f} s")
 
     def markdowns(self) -> list[str]:
-        return [text for text, _ in self._markdowns_received()]
-
-    def _markdowns_received(self) -> list[tuple[str, float]]:
+        """The markdown widgets' sources."""
         with self._lock:
-            return [(str(w.props.get("_markdown", "")), w.received_s)
-                    for w in self.widgets.values() if w.kind == "Markdown"]
+            return [str(w.props.get("_markdown", "")) for w in self.widgets.values() if w.kind == "Markdown"]
 
-    def markdown_containing(self, text: str) -> str | None:
-        """The first markdown whose text, as the browser shows it (backslash escapes and HTML entities
-        of `floatgs.ui.text.plain` resolved), contains `text`; returned as shown."""
-        found = self.markdown_received_containing(text)
+    def _texts_received(self) -> list[tuple[str, float]]:
+        """The text of every markdown and HTML widget (tags dropped, entities resolved: as the page
+        shows HTML; markdown as written), with when it last arrived."""
+        with self._lock:
+            return [(str(w.props.get("_markdown", "")) if w.kind == "Markdown"
+                     else html.unescape(_TAG.sub("", str(w.props.get("content", "")))), w.received_s)
+                    for w in self.widgets.values() if w.kind in ("Markdown", "Html")]
+
+    def text_containing(self, text: str) -> str | None:
+        """The first markdown or HTML widget whose text contains `text`; returned as shown."""
+        found = self.text_received_containing(text)
         return found[0] if found else None
 
-    def markdown_received_containing(self, text: str) -> tuple[str, float] | None:
-        """`markdown_containing` with the monotonic time its last update arrived: when the server
-        sent what it shows, to within the link's latency."""
-        shown = ((html.unescape(re.sub(r"\\(.)", r"\1", m)), t) for m, t in self._markdowns_received())
-        return next(((m, t) for m, t in shown if text in m), None)
+    def text_received_containing(self, text: str) -> tuple[str, float] | None:
+        """`text_containing` with the monotonic time its last update arrived: when the server sent
+        what it shows, to within the link's latency."""
+        return next(((m, t) for m, t in self._texts_received() if text in m), None)
 
     def notified(self, title: str) -> list[tuple[str, str, str]]:
         with self._lock:
