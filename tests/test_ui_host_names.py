@@ -101,6 +101,7 @@ def test_the_bound_name_is_accepted_and_the_rules_are_exact():
     bound = HostNames("groundstation.lan")
     assert bound.accepts("groundstation.lan") and bound.accepts("127.0.0.1") and bound.accepts("localhost")
     assert not bound.accepts("groundstation.lan.evil") and not bound.accepts("192.168.1.5")
+    assert bound.describe().endswith("localhost, groundstation.lan")  # what the 403 page lists
     assert HostNames("192.168.1.5").accepts("192.168.1.5") and not HostNames("192.168.1.5").accepts("192.168.1.6")
     anywhere = HostNames("0.0.0.0")  # every address: any IP literal, still no other name
     assert anywhere.accepts("192.168.1.6") and anywhere.accepts("fe80::1") and not anywhere.accepts("evil")

@@ -8,8 +8,8 @@ token, loopback included — any web page the operator visits can reach 127.0.0.
 take control; the watch token (derived from it, so fixing one fixes both) only watches. The
 `Host` of every request must be a name of this station (`HostNames`: a literal loopback address,
 exactly `localhost`, or what `--host` was given; DNS rebinding gives a page of an attacker's name
-the loopback address, not one of these names), an `Origin`, when sent, must be the page's own
-(`Host`'s scheme-less twin: a page of another origin is refused even if it learnt the token), and
+the loopback address, not one of these names), an `Origin`, when sent, must be the page's own,
+`http(s)://` + that `Host` (a page of another origin is refused even if it learnt the token), and
 every response forbids framing (`frame-ancestors 'none'`, `X-Frame-Options: DENY`). These checks
 hold with `--no-auth` too. What is logged of a request never holds its token (`redacted_path`).
 
@@ -128,6 +128,11 @@ class HostNames:
         bound_address = ip_literal(bound)
         return name == bound if bound_address is None else address == bound_address
 
+    def describe(self) -> str:
+        bound = self.bind_host.lower()
+        extra = "" if is_loopback(bound) else ", any IP address" if bound in WILDCARD_BINDS else f", {bound}"
+        return f"accepted: 127.x.y.z, [::1], localhost{extra}"
+
 
 def redacted_path(path: str) -> str:
     """`path` as it may be logged: its first segment (where the token goes) and its query string
@@ -245,7 +250,7 @@ class HandshakeGate:
         host = headers.get("Host", "")
         name = host_name(host)
         if name is None or not self.names.accepts(name):
-            return None, f"Host {host[:100]!r} is not a name of this station ({self.accepted_names()})"
+            return None, f"Host {host[:100]!r} is not a name of this station ({self.names.describe()})"
         origin = headers.get("Origin")
         if origin is not None:
             parts = urlsplit(origin)
@@ -293,11 +298,6 @@ class HandshakeGate:
                 response.headers[name] = value
             return response
         return hook
-
-    def accepted_names(self) -> str:
-        bound = self.names.bind_host
-        extra = "" if is_loopback(bound) else ", any IP address" if bound in WILDCARD_BINDS else f", {bound}"
-        return f"accepted: 127.x.y.z, [::1], localhost{extra}"
 
     def role(self, connection: Any) -> Role | None:
         return self._roles.get(connection)
