@@ -12,6 +12,7 @@ import importlib
 import statistics
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 from floatgs.cli import add_realism_argument
@@ -211,17 +212,28 @@ def core_bench(realism: str | None = None) -> dict[str, Any]:
     return out
 
 
-PROVIDERS: list[tuple[str | None, str]] = [
-    (None, "floatgs.bench:core_bench"),
-    (None, "floatgs.experiments.scene_bench:scene_bench"),
-    (None, "floatgs.experiments.scene_curtain:cloth_process_bench"),
-    ("link", "floatgs.link.bench:link_bench"),
-    ("ui", "floatgs.ui.bench:ui_bench"),
-    ("sweep", "floatgs.sweep.bench:sweep_bench"),
-    ("soak", "floatgs.ui.soak:soak_bench"),
+@dataclass(frozen=True)
+class Provider:
+    """One source of `floatgs bench` figures: `target` ("module:function") returns a dict of them."""
+
+    flag: str | None  # the command-line flag that asks for it; None: always (unless --only flags)
+    target: str
+    options: tuple[str, ...] = ()  # command-line options it takes, as keyword arguments
+
+    def run(self, args: argparse.Namespace) -> dict[str, Any]:
+        module, _, func = self.target.partition(":")
+        return dict(getattr(importlib.import_module(module), func)(**{o: getattr(args, o) for o in self.options}))
+
+
+PROVIDERS: list[Provider] = [
+    Provider(None, "floatgs.bench:core_bench", ("realism",)),
+    Provider(None, "floatgs.experiments.scene_bench:scene_bench", ("realism",)),
+    Provider(None, "floatgs.experiments.scene_curtain:cloth_process_bench"),
+    Provider("link", "floatgs.link.bench:link_bench"),
+    Provider("ui", "floatgs.ui.bench:ui_bench"),
+    Provider("sweep", "floatgs.sweep.bench:sweep_bench"),
+    Provider("soak", "floatgs.ui.soak:soak_bench", ("minutes", "viewers")),
 ]
-# Options a provider takes as keyword arguments (from the command line), by flag.
-PROVIDER_OPTIONS: dict[str, tuple[str, ...]] = {"": ("realism",), "soak": ("minutes", "viewers")}
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -243,13 +255,11 @@ def run(args: argparse.Namespace) -> int:
     from floatgs.cli import print_result
 
     result: dict[str, Any] = {}
-    for flag, provider in PROVIDERS:
-        if flag is None and args.only == "flags":
+    for provider in PROVIDERS:
+        if provider.flag is None and args.only == "flags":
             continue
-        if flag is not None and not getattr(args, flag, False):
+        if provider.flag is not None and not getattr(args, provider.flag, False):
             continue
-        module, _, func = provider.partition(":")
-        options = {name: getattr(args, name) for name in PROVIDER_OPTIONS.get(flag or "", ())}
-        result.update(getattr(importlib.import_module(module), func)(**options))
+        result.update(provider.run(args))
     print_result(result, args.json)
     return 0
