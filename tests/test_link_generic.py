@@ -65,6 +65,24 @@ def test_lossy_link_reports_loss_and_commands_still_get_through():
         relay.close()
 
 
+@pytest.mark.parametrize("autopilot", ["px4", "ardupilot"])
+def test_loss_is_counted_by_each_components_own_sequence(autopilot):
+    """Two components on the vehicle (flight controller 1:1, FLOAT computer 1:191), each numbering its own
+    packets as separate processes do: loopback reads 0 % loss, a relay dropping every 10th datagram ~10 %."""
+    relay = UdpRelay()
+    try:
+        with running_sitl(f"udpout:127.0.0.1:{relay.vehicle_port}", autopilot=autopilot), \
+                MavlinkVehicle(f"udpin:127.0.0.1:{relay.gcs_port}") as gcs:
+            assert wait_until(lambda: gcs.link_status()["connected"] and gcs.state().float_component, 15)
+            time.sleep(2.0)  # a window of the loss meter's own
+            lossless = gcs.link_status()["packet_loss_pct"]
+            relay.drop_every = 10
+            assert wait_until(lambda: 5.0 < gcs.link_status()["packet_loss_pct"] < 15.0, 8), gcs.link_status()
+        assert lossless == 0.0
+    finally:
+        relay.close()
+
+
 def test_decode_bench_path_decodes_everything():
     assert decode_rate(n=300) > 0  # raises if any of the 300 telemetry packets failed to decode
 

@@ -95,6 +95,7 @@ class Endpoint:
         self.conn = open_connection(url, source_system, source_component)
         self.mav = self.conn.mav
         self._send_lock = threading.Lock()
+        self._component_seq: dict[int, int] = {}  # the next sequence number of each other component we send as
         self.tlog: TlogWriter | None = None
         self.tlog_error = ""
         if tlog_path:
@@ -128,14 +129,17 @@ class Endpoint:
         """Pack and send one message (any thread), as `component_id` when given (a second component
         of this system)."""
         with self._send_lock:
-            if component_id is None:
+            if component_id is None or component_id == self.mav.srcComponent:
                 self.mav.send(msg)
-            else:
-                own, self.mav.srcComponent = self.mav.srcComponent, component_id
+            else:  # its own sequence, as a separate process on a real vehicle has (receivers count loss by it)
+                mav = self.mav
+                own = mav.srcComponent, mav.seq
+                mav.srcComponent, mav.seq = component_id, self._component_seq.get(component_id, 0)
                 try:
-                    self.mav.send(msg)
+                    mav.send(msg)
                 finally:
-                    self.mav.srcComponent = own
+                    self._component_seq[component_id] = mav.seq
+                    mav.srcComponent, mav.seq = own
             if self.tlog is not None:
                 self.tlog.write(msg.get_msgbuf())
 
