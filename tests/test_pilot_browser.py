@@ -58,6 +58,25 @@ def test_take_off_asks_arms_and_climbs_then_land_disarms(page, station):
     assert station.vehicle.state().position_m[2] < 0.2
 
 
+def test_a_normal_flight_raises_no_alarm(page, station, monkeypatch):
+    """Take off, Land, the vehicle's own disarm once down: every notification green or blue (information)."""
+    from floatgs.ui.notifier import Notifier
+
+    shown: list[tuple[str, str]] = []
+    notify = Notifier.notify
+
+    def recording(self, client, title, body, color="blue", seconds=5.0):
+        shown.append((title, color))
+        return notify(self, client, title, body, color, seconds)
+
+    monkeypatch.setattr(Notifier, "notify", recording)
+    airborne(page, station)
+    page.get_by_role("button", name="Land", exact=True).click()
+    wait_until(lambda: not station.vehicle.state().armed, 30.0, "landed and disarmed")
+    wait_until(lambda: ("Disarmed on the ground", "green") in shown, 5.0, "the disarm told as news")
+    assert all(color in ("green", "blue") for _, color in shown), shown
+
+
 def test_emergency_stop_says_what_it_does_and_disarms_after_confirmation(page, station):
     airborne(page, station)
     page.get_by_role("button", name="Emergency stop").click()

@@ -93,11 +93,48 @@ def test_watch_announces_what_nobody_here_asked_for():
     assert [e.title for e in events] == ["Mode changed by the vehicle"]
     w.expect_mode(FlightMode.FULLY_ACTUATED, 3.0)
     assert w.observe(VehicleState(time_s=12.0, armed=True), None, 3.5) == []
-    events = w.observe(VehicleState(time_s=0.2, armed=False), None, 20.0)  # a reboot: clock back, disarmed
+    w.observe(VehicleState(time_s=15.0, armed=True, position_m=(0.0, 0.0, 1.0)), None, 19.0)
+    events = w.observe(VehicleState(time_s=0.2, armed=False), None, 20.0)  # a reboot in the air: clock back, disarmed
     assert [e.title for e in events] == ["Vehicle restarted", "Disarmed by the vehicle"]
     w.observe(VehicleState(time_s=5.0, armed=True), None, 21.0)
     w.expect_restart(30.0)  # a Reset from here is not news
     assert [e.title for e in w.observe(VehicleState(time_s=0.1), None, 30.5)] == []
+
+
+def test_a_disarm_at_rest_on_the_ground_is_news_and_one_in_the_air_is_the_alarm():
+    w = VehicleWatch()
+    floor = (0.0, 0.0, 0.146)
+    w.observe(VehicleState(time_s=1.0, position_m=floor), None, 1.0)  # standing disarmed: this is the floor
+    w.expect_armed(True, 1.5)
+    w.observe(VehicleState(time_s=2.0, armed=True, position_m=floor), None, 2.0)
+    w.observe(VehicleState(time_s=9.0, armed=True, position_m=(0.3, 0.0, 1.2), velocity_m_s=(0.0, 0.0, -0.4)),
+              None, 9.0)
+    landed = (0.3, 0.0, 0.16)
+    w.observe(VehicleState(time_s=14.0, armed=True, position_m=landed, autopilot_mode="LAND"), None, 14.0)
+    events = w.observe(VehicleState(time_s=14.1, position_m=landed), None, 14.1)  # LAND's own disarm
+    assert [(e.title, e.color) for e in events] == [("Disarmed on the ground", "green")]
+    assert "LAND" in events[0].body and not events[0].stops_mission
+
+    w.expect_armed(True, 20.0)
+    w.observe(VehicleState(time_s=20.0, armed=True, position_m=landed), None, 20.0)
+    w.observe(VehicleState(time_s=25.0, armed=True, position_m=(0.3, 0.0, 1.0)), None, 25.0)  # hovering at 1 m
+    events = w.observe(VehicleState(time_s=25.1, position_m=(0.3, 0.0, 0.99)), None, 25.1)
+    assert [(e.title, e.color) for e in events] == [("Disarmed by the vehicle", "red")] and events[0].stops_mission
+    # a disarm while still moving on the way down is not "at rest": the alarm too
+    w.expect_armed(True, 30.0)
+    w.observe(VehicleState(time_s=30.0, armed=True, position_m=landed), None, 30.0)
+    w.observe(VehicleState(time_s=31.0, armed=True, position_m=(0.3, 0.0, 0.2), velocity_m_s=(0.0, 0.0, -1.0)),
+              None, 31.0)
+    assert [e.color for e in w.observe(VehicleState(time_s=31.1, position_m=landed), None, 31.1)] == ["red"]
+
+
+def test_a_mission_changing_fa_and_ua_is_not_news():
+    w = VehicleWatch()
+    w.observe(VehicleState(time_s=1.0, armed=True), None, 1.0)
+    ua = VehicleState(time_s=1.5, armed=True, mode=FlightMode.UNDERACTUATED)
+    assert w.observe(ua, None, 1.5, mission_running=True) == []
+    assert [e.title for e in w.observe(VehicleState(time_s=2.0, armed=True), None, 2.0)] == \
+        ["Mode changed by the vehicle"]
 
 
 def test_camera_views_frame_the_drone_or_the_workspace():

@@ -13,6 +13,7 @@ import math
 import time
 from typing import TYPE_CHECKING, Any
 
+from floatgs.replay.source import LogPlayback
 from floatgs.ui.camera import VIEWS, CameraDirector
 from floatgs.ui.markers import HeightMarkers
 from floatgs.ui.notifier import NOTIFIER, notify
@@ -183,7 +184,10 @@ class PilotView:
         now = time.monotonic()
         self.watch_contacts(now)
         self.watch_result()
-        for event in self.watch.observe(state, link, now):
+        # A replay's arming and restarts are the log's (its timeline shows them), never alarms here.
+        playback = isinstance(st.vehicle, LogPlayback)
+        mission = st.missions.running(st.caps) is not None
+        for event in [] if playback else self.watch.observe(state, link, now, mission_running=mission):
             if event.stops_mission and st.missions.running(st.caps) is not None:
                 st.missions.stop(st.caps)
             self.broadcast(event.title, event.body, event.color, None if event.sticky else 8.0)

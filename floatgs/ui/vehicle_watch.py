@@ -3,8 +3,10 @@
 `VehicleWatch.observe(state, link, now)` compares each snapshot with the previous one and with what the
 UI asked for (`expect_*`, called by the callbacks that send commands) and returns `Event`s: the first
 heartbeat ("Connected"), a lost or restored link, a disarm / arm / mode change nobody here requested,
-a restart (the vehicle's clock went back). Pure bookkeeping: no viser; the station turns events into
-notifications and the red banner.
+a restart (the vehicle's clock went back). A disarm on the ground, at rest where it last stood disarmed
+(a landing that ended, ArduCopter's DISARM_DELAY), is news but no alarm; a disarm anywhere else is red.
+A mode change while a mission runs is the mission's. Pure bookkeeping: no viser; the station turns
+events into notifications and the red banner.
 """
 
 from __future__ import annotations
@@ -18,6 +20,8 @@ from floatgs.vehicle import FlightMode, VehicleState
 EXPECT_S = 5.0  # how long a command's effect counts as requested
 NO_HEARTBEAT_S = 5.0  # after connecting, silence this long is reported
 RESTART_BACK_S = 1.0  # the vehicle clock going back by more than this is a restart
+ON_GROUND_M = 0.15  # within this of the height it last stood disarmed at, and
+AT_REST_M_S = 0.3  # slower than this: on the ground
 
 
 @dataclass(frozen=True)
@@ -46,6 +50,7 @@ class VehicleWatch:
         self._expect_armed: tuple[bool, float] | None = None
         self._expect_mode: tuple[FlightMode, float] | None = None
         self._expect_restart_until = -math.inf
+        self._ground_z: float | None = None  # the height it last stood at disarmed (the floor, as it reports it)
 
     # -- what the UI asked for -----------------------------------------------------------------------
     def expect_armed(self, armed: bool, now: float) -> None:
@@ -68,27 +73,46 @@ class VehicleWatch:
         return e is not None and e[0] == mode and now <= e[1]
 
     # -- what it did ---------------------------------------------------------------------------------
-    def observe(self, state: VehicleState, link: LinkInfo | None, now: float) -> list[Event]:
+    def on_ground(self, state: VehicleState) -> bool:
+        """At rest within ON_GROUND_M of where it last stood disarmed (unknown before it was seen disarmed)."""
+        speed = math.sqrt(sum(v * v for v in state.velocity_m_s))
+        return (self._ground_z is not None and abs(state.position_m[2] - self._ground_z) < ON_GROUND_M
+                and speed < AT_REST_M_S)
+
+    def observe(self, state: VehicleState, link: LinkInfo | None, now: float,
+                mission_running: bool = False) -> list[Event]:
         events: list[Event] = []
         if link is not None:
             events += self._link_events(link, now)
             if not link.connected:  # nothing below is news while no data arrives
                 return events
         prev, self.last = self.last, state
-        if prev is None:
-            return events
+        if prev is not None:
+            events += self._vehicle_events(prev, state, now, mission_running)
+        if not state.armed:
+            self._ground_z = state.position_m[2]
+        return events
+
+    def _vehicle_events(self, prev: VehicleState, state: VehicleState, now: float,
+                        mission_running: bool) -> list[Event]:
+        events: list[Event] = []
         if state.time_s < prev.time_s - RESTART_BACK_S and now > self._expect_restart_until:
             events.append(Event("Vehicle restarted", f"Its clock went back from {prev.time_s:.1f} s to "
                                 f"{state.time_s:.1f} s: it rebooted or was reset elsewhere; it is "
                                 f"{'ARMED' if state.armed else 'disarmed'}.", "red", stops_mission=True))
         if prev.armed and not state.armed and not self._requested_armed(False, now):
-            events.append(Event("Disarmed by the vehicle", "The vehicle disarmed without a command from here "
-                                "(failsafe, crash detection, another ground station or its pilot).", "red",
-                                stops_mission=True))
+            if self.on_ground(prev):
+                events.append(Event("Disarmed on the ground", "The vehicle disarmed itself at rest on the "
+                                    f"ground (mode {prev.autopilot_mode or 'unknown'}): a landing that ended, or "
+                                    "its own time-out for standing armed.", "green"))
+            else:
+                events.append(Event("Disarmed by the vehicle", "The vehicle disarmed off the ground without a "
+                                    "command from here (failsafe, crash detection, another ground station or "
+                                    "its pilot).", "red", stops_mission=True))
         elif not prev.armed and state.armed and not self._requested_armed(True, now):
             events.append(Event("Armed by the vehicle", "The vehicle armed without a command from here.",
                                 "yellow"))
-        if prev.mode != state.mode and not self._requested_mode(state.mode, now):
+        if prev.mode != state.mode and not self._requested_mode(state.mode, now) and not mission_running:
             name = "underactuated (UA)" if state.mode == FlightMode.UNDERACTUATED else "fully-actuated (FA)"
             events.append(Event("Mode changed by the vehicle", f"The vehicle switched to {name} without a "
                                 "command from here.", "yellow"))
