@@ -61,6 +61,13 @@ def test_state_bar_greys_vehicle_data_when_the_link_is_lost():
     assert c["link"].level == "ok" and "0.3 s" in c["link"].text and c["armed"].level == "idle"
 
 
+def test_rmse_is_the_flight_in_progress_only():
+    flying = chips(StationStatus("Simulation", "sim", "empty", VehicleState(armed=True), rmse_m=0.012), "yours")
+    down = chips(StationStatus("Simulation", "sim", "empty", VehicleState(armed=False), rmse_m=0.012), "yours")
+    assert [c.text for c in flying if c.key == "rmse"] == ["12 mm"]
+    assert [c.text for c in down if c.key == "rmse"] == ["–"]
+
+
 def test_state_bar_html_escapes_what_comes_from_outside():
     items = chips(StationStatus("MAVLink", "<img src=x onerror=alert(1)>", "empty", VehicleState()), "nobody")
     out = bar_html(items, ("LINK LOST <b>",))

@@ -149,3 +149,26 @@ def test_a_mission_runs_pauses_and_resets(vehicle):
     vehicle.run_for(0.2)
     st = vehicle.state()
     assert not st.armed and st.position_m[:2] == pytest.approx((1.0, 0.5), abs=0.01)
+
+
+def test_after_a_kill_or_a_reset_nothing_is_shown_as_flown(vehicle):
+    """Motors off by command: the guidance holds, the reference is the drone itself (no marker left in the
+    air); a landing's own disarm keeps LAND, as autopilots show it."""
+    vehicle.arm()
+    vehicle.set_setpoint(Setpoint((0.0, 0.0, 1.0)))
+    vehicle.run_for(4.0)
+    assert vehicle.state().reference_position_m[2] == pytest.approx(1.0, abs=0.01)
+    vehicle.kill()
+    vehicle.run_for(2.0)
+    st = vehicle.state()
+    assert not st.armed and st.autopilot_mode == "HOLD" and st.position_m[2] < vehicle.standing_height_m + 0.05
+    assert st.reference_position_m == st.position_m
+    vehicle.arm()
+    vehicle.set_setpoint(Setpoint((0.0, 0.0, 0.8)))
+    vehicle.run_for(3.0)
+    vehicle.land()
+    vehicle.run_for(6.0)
+    assert not vehicle.state().armed and vehicle.state().autopilot_mode == "LAND"
+    vehicle.reset()
+    vehicle.run_for(0.2)
+    assert vehicle.state().autopilot_mode == "HOLD"

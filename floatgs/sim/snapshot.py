@@ -40,9 +40,10 @@ def nonfinite_field(state: VehicleState, scene: dict[str, Any] | None = None) ->
 def vehicle_state(sim: Simulation, ref: Reference | None, out: ControlOutput | None, meter: PowerMeter,
                   real_time_factor: float, status_text: str, autopilot_mode: str) -> VehicleState:
     """The snapshot of `sim` after a tick that flew `ref` (None: holding where it is) with the controller's
-    output `out` (None while disarmed); the pack from `meter`, or the realism plant's own when it has one."""
+    output `out` (None while disarmed; the reference then is the drone itself); the pack from `meter`, or
+    the realism plant's own when it has one."""
     st = sim.true_state()
-    if ref is not None:
+    if ref is not None and sim.armed:  # disarmed, nothing is flown: the reference is where it is
         ref_pos = ref.position
         ref_q = mat_to_quat(out.reference_attitude) if out is not None else rpy_to_quat(*ref.rpy)
     else:

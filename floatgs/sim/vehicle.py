@@ -274,6 +274,7 @@ class SimulatedVehicle:
         elif kind == "disarm":
             sim.armed = False
             self.mission = None
+            self._stop_guiding()
             self.status_text = "disarmed"
         elif kind == "mode":
             sim.controller.modes.request(arg)
@@ -307,6 +308,8 @@ class SimulatedVehicle:
             sim.reset(pos, airborne=sim.armed)
             self.filter.reset(pos)
             self.mission = None
+            if not sim.armed:
+                self._stop_guiding()
             if self.scene_world is not None:
                 self.scene_world.reset()
             self.status_text = "reset"
@@ -354,6 +357,12 @@ class SimulatedVehicle:
             self._arm_requested = False
         if text:
             self.status_text = text
+
+    def _stop_guiding(self) -> None:
+        """Motors off by command (disarm, kill) or a reset to the floor: nothing is being flown, so the
+        guidance holds where the drone is (a landing's own disarm keeps LAND, as autopilots do)."""
+        st = self.sim.true_state()
+        self.guidance.enter(HOLD, st.position, self.state().rpy_rad[2], self.filter)
 
     def _set_speed(self, value: float) -> None:
         self.filter.vmax = float(value)

@@ -138,6 +138,7 @@ class GroundStation:
         self.view_rate = ViewRate(RENDER_HZ, RENDER_MIN_HZ)
         self._last_error_notice = -math.inf
         self.rmse_sum_m2, self.rmse_n = 0.0, 0
+        self._drew_armed = False  # the last frame drawn showed the vehicle armed
         self.last_slider: tuple[float, Setpoint] | None = None  # (arrival time.time(), setpoint) of the last slider
         # f(arrival, position) called before a slider setpoint is sent (`floatgs bench --ui`)
         self.slider_probe: Callable[[float, tuple[float, float, float]], None] | None = None
@@ -386,6 +387,9 @@ class GroundStation:
             self.pilot.frame(state)
             self.scene_view.update_reference(state, trail and self.show_trails)
             self.scene_view.update_snapshot(snap)
+        if state.armed and not self._drew_armed:
+            self.reset_rmse()  # a new flight: its own RMSE
+        self._drew_armed = state.armed
         if state.armed and trail:
             err = math.dist(state.position_m, state.reference_position_m)
             if math.isfinite(err):

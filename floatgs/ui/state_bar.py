@@ -168,7 +168,8 @@ def chips(status: StationStatus, control: str) -> list[Chip]:
             mtext = f"{m.name} · {m.phase}"
         out.append(Chip("mission", "mission", mtext, vlevel("info"), "The mission flying: progress, elapsed time "
                         "and time left. It flies to its start point first."))
-    rmse = "–" if not math.isfinite(status.rmse_m) else f"{1000 * status.rmse_m:.0f} mm"
+    flying = status.state.armed and math.isfinite(status.rmse_m)
+    rmse = f"{1000 * status.rmse_m:.0f} mm" if flying else "–"
     out.append(Chip("rmse", "RMSE", rmse, vlevel("info"), "RMSE: root-mean-square distance between the drone "
                     "and its reference (green marker) since the mission started or the drone was armed."))
     return out
