@@ -108,6 +108,7 @@ class PilotView:
         self.result = None
         self.station.panels.mission_panel.show_result(None)
         self.markers.set_stale(False)
+        self.frame_drone()  # the new vehicle is elsewhere: the cameras move there (not the user's doing)
 
     def link_info(self) -> LinkInfo | None:
         st = self.station
