@@ -18,6 +18,7 @@ os.environ["MAVLINK20"] = "1"  # before pymavlink picks its wire protocol
 
 from pymavlink import mavutil  # noqa: E402
 
+from floatgs.link.intake import UDP_RCVBUF_BYTES, Intake  # noqa: E402
 from floatgs.link.signing import SigningStore, apply_signing  # noqa: E402
 from floatgs.link.tlog import TlogWriter  # noqa: E402
 
@@ -27,6 +28,7 @@ mavutil.set_dialect(DIALECT)
 
 _NET_PREFIXES = ("udpin:", "udpout:", "udp:", "udpbcast:", "tcp:", "tcpin:")
 _HOSTPORT = re.compile(r"^[^:\s]+:(\d+)$")
+RECEIVE_BUDGET_S = 0.02  # one receive() reads at most this long: the I/O loop's heartbeat and checks still run
 URL_HELP = ("expected udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT, tcpin:HOST:PORT "
             "or a serial device such as /dev/ttyUSB0,57600")
 
@@ -113,6 +115,9 @@ class Endpoint:
         self.received = 0
         self.datagrams = 0
         self._udp = isinstance(self.conn, mavutil.mavudp)
+        self.intake = Intake()
+        if self._udp:
+            self.conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, UDP_RCVBUF_BYTES)
         self._tcp_client = isinstance(self.conn, mavutil.mavtcp)
         self._readable = False
         self.one_peer = one_peer and self._udp
@@ -156,41 +161,28 @@ class Endpoint:
         self._readable = bool(self.conn.select(timeout_s)) if timeout_s > 0 else False
 
     def receive(self) -> list[Any]:
-        """All messages that can be read now (BAD_DATA counted and dropped).
+        """The messages that can be read now, for at most `RECEIVE_BUDGET_S` (BAD_DATA counted and dropped).
 
         On UDP each datagram is parsed on its own and a partial packet at its end is dropped: a packet
-        never spans datagrams, so a truncated datagram cannot splice into the next one.
+        never spans datagrams, so a truncated datagram cannot splice into the next one. Past the
+        intake's budget datagrams are read and dropped unparsed (floatgs.link.intake).
         """
         out: list[Any] = []
         self._senders = {}
+        deadline = time.monotonic() + RECEIVE_BUDGET_S
         if self._udp:
-            for _ in range(1000):
+            while (now := time.monotonic()) < deadline:
                 got = self._recv_datagram()
                 if got is None:
                     break
                 data, addr = got
                 self.datagrams += 1
-                try:
-                    msgs = self.mav.parse_buffer(data) or []
-                except Exception:  # noqa: BLE001 - whatever the bytes, a bad datagram is only counted
-                    msgs = []
-                    self.bad_packets += 1
-                    self._reset_parser()
-                if self.mav.buf_len() > 0:
-                    self.bad_packets += 1
-                    self._reset_parser()
-                for msg in msgs:
-                    if self.one_peer and self.peer is not None and addr != self.peer:
-                        self.stray += 1
-                        if (msg.get_type() == "HEARTBEAT" and msg.autopilot != 8 and msg.type not in (6, 18, 26, 27)
-                                and len(self.stray_vehicles) < 32):  # a flight controller (not GCS, companion, ...)
-                            self.stray_vehicles[msg.get_srcSystem()] = (msg.autopilot, msg.type)
-                        continue
-                    self._senders[id(msg)] = addr
-                    self._accept(msg, out)
+                from_peer = not (self.one_peer and self.peer is not None and addr != self.peer)
+                if self.intake.admit(data, from_peer, now):
+                    self._parse_datagram(data, addr, from_peer, out)
             return out
         before = self.mav.total_bytes_received
-        for _ in range(1000):
+        while time.monotonic() < deadline:
             msg = self.conn.recv_msg()
             if msg is None:
                 break
@@ -198,6 +190,27 @@ class Endpoint:
         if self._tcp_client and self._readable and self.mav.total_bytes_received == before:
             raise ConnectionResetError(f"{self.url}: the peer closed the connection")  # readable, yet EOF
         return out
+
+    def _parse_datagram(self, data: bytes, addr: tuple[str, int], from_peer: bool, out: list[Any]) -> None:
+        try:
+            msgs = self.mav.parse_buffer(data) or []
+        except Exception:  # noqa: BLE001 - whatever the bytes, a bad datagram is only counted
+            msgs = []
+            self.bad_packets += 1
+            self._reset_parser()
+        if self.mav.buf_len() > 0:
+            self.bad_packets += 1
+            self._reset_parser()
+        self.intake.charge(len(msgs))
+        for msg in msgs:
+            if not from_peer:
+                self.stray += 1
+                if (msg.get_type() == "HEARTBEAT" and msg.autopilot != 8 and msg.type not in (6, 18, 26, 27)
+                        and len(self.stray_vehicles) < 32):  # a flight controller (not GCS, companion, ...)
+                    self.stray_vehicles[msg.get_srcSystem()] = (msg.autopilot, msg.type)
+                continue
+            self._senders[id(msg)] = addr
+            self._accept(msg, out)
 
     def _recv_datagram(self) -> tuple[bytes, tuple[str, int]] | None:
         """One datagram (possibly empty) and its sender, or None when none is waiting; keeps mavudp's

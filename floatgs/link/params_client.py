@@ -20,12 +20,16 @@ from floatgs.link.param_codec import decode_value, encode_value, float32, is_int
 from floatgs.vehicle import Parameter, ParamList, ParamResult
 
 READ_BATCH = 40  # missing indices asked for per round
+MAX_PARAMETERS = 8192  # names kept: several times any autopilot's table (ArduCopter ~1 400), so a vehicle
+#                        flooding PARAM_VALUEs of new names cannot grow the ground station's memory
 
 
 class ParamClient:
     def __init__(self, send: Callable[[Any], None], target: Callable[[], tuple[int, int] | None],
-                 bytewise: Callable[[], bool], timeout_s: float = 1.0, retries: int = 3) -> None:
-        self._send, self._target, self._bytewise = send, target, bytewise
+                 bytewise: Callable[[], bool], timeout_s: float = 1.0, retries: int = 3,
+                 warn: Callable[[str], None] = lambda text: None) -> None:
+        """`warn`: tells the pilot (once) that the vehicle reported more names than `MAX_PARAMETERS`."""
+        self._send, self._target, self._bytewise, self._warn = send, target, bytewise, warn
         self.timeout_s, self.retries = timeout_s, retries
         self._cond = threading.Condition()
         self._call = threading.Lock()
@@ -34,6 +38,7 @@ class ParamClient:
         self.count: int | None = None
         self._version = 0
         self._touched: dict[str, int] = {}  # name → the version its last PARAM_VALUE made
+        self.refused_names = 0  # PARAM_VALUEs of a new name past MAX_PARAMETERS (dropped)
 
     # -- from the I/O thread -------------------------------------------------------------------------
     def on_param_value(self, msg: Any) -> None:
@@ -43,6 +48,12 @@ class ParamClient:
         value = decode_value(msg.param_value, msg.param_type, self._bytewise())
         with self._cond:
             old = self.values.get(name)
+            if old is None and len(self.values) >= MAX_PARAMETERS:
+                self.refused_names += 1
+                if self.refused_names == 1:
+                    self._warn(f"the vehicle reports more than {MAX_PARAMETERS} parameter names; "
+                               "the ones past that are ignored")
+                return
             self.values[name] = Parameter(name, value, is_integer_type(msg.param_type),
                                           old.min_value if old else float("-inf"),
                                           old.max_value if old else float("inf"))

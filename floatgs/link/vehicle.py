@@ -5,9 +5,11 @@ One I/O thread owns the connection: it reads and decodes telemetry, sends HEARTB
 streams the setpoint at a fixed rate while the vehicle is armed and this ground station is in
 control, declares the link lost after `link_timeout_s` without a vehicle heartbeat (streaming
 stops, control is dropped) and reopens the port by itself (TCP, serial). A udpin port talks to the
-one vehicle it locked onto and ignores every other sender. If the thread ever dies, the link reads
-as lost. Commands run in the caller's thread: COMMAND_LONG to one component, then wait for that
-component's COMMAND_ACK, with a timeout and retries; they may block for a few seconds.
+one vehicle it locked onto and ignores every other sender; when the vehicle comes back from another
+address the pilot is told. A storm of messages is shed past a budget (floatgs.link.intake), never
+the vehicle's heartbeats. If the thread ever dies, the link reads as lost. Commands run in the
+caller's thread: COMMAND_LONG to one component, then wait for that component's COMMAND_ACK, with a
+timeout and retries; they may block for a few seconds.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from typing import Any
 from floatgs.link import protocol
 from floatgs.link.codec import Endpoint, mavlink, parse_url
 from floatgs.link.commander import CommandSender
+from floatgs.link.link_health import LinkHealth
 from floatgs.link.params_client import ParamClient
 from floatgs.link.setpoint_messages import attitude_target, position_target
 from floatgs.link.signing import key_from_passphrase
@@ -60,10 +63,11 @@ class MavlinkVehicle(FlightCommands):
         self.mode_confirm_s = mode_confirm_s
         self.system_id = system_id
         self.decoder = TelemetryDecoder(system_id=vehicle_system_id)
+        self.health = LinkHealth()
         self.params = ParamClient(self._send, lambda: self.decoder.target, self._bytewise,
-                                  timeout_s=command_timeout_s, retries=command_retries)
+                                  timeout_s=command_timeout_s, retries=command_retries, warn=self.health.warn)
         self.float_params = ParamClient(self._send, self._separate_float_component, lambda: False,
-                                        timeout_s=command_timeout_s, retries=command_retries)
+                                        timeout_s=command_timeout_s, retries=command_retries, warn=self.health.warn)
         self._endpoint: Endpoint | None = None
         self._lock = threading.Lock()  # guards the fields shared with callers below
         self.commands = CommandSender(command_timeout_s, command_retries)
@@ -77,7 +81,6 @@ class MavlinkVehicle(FlightCommands):
         self._message = "connecting"
         self._dead = ""  # why the I/O thread died, if it did
         self._published_s: float | None = None  # when the I/O thread last published a state
-        self._loss_marks: list[tuple[float, int, int]] = []
         self.home_m: tuple[float, float, float] | None = None
         self.setpoints_sent = 0
         self.link_losses = 0
@@ -297,6 +300,7 @@ class MavlinkVehicle(FlightCommands):
                 continue
             now = time.monotonic()
             try:
+                ep.intake.priority_source = self.decoder.target  # its heartbeats are never shed
                 ep.wait(max(0.0, min(next_hb, next_sp, next_status) - now))
                 for msg in ep.receive():
                     if self._handle(msg, ep):
@@ -335,10 +339,10 @@ class MavlinkVehicle(FlightCommands):
         src = (msg.get_srcSystem(), msg.get_srcComponent())
         from_fc = d.handle(msg)
         if had_target is None and d.target is not None:  # just found the vehicle: talk to it alone
-            ep.lock_peer(ep.sender_of(msg))
+            self._lock_peer(ep, msg)
             self._request_streams(ep)
         elif had_target is not None and d.target == src and ep.one_peer and ep.peer is None:
-            ep.lock_peer(ep.sender_of(msg))  # re-found after the port was reopened
+            self._lock_peer(ep, msg)  # re-found after a link loss or a reopened port
         mtype = msg.get_type()
         if mtype == "COMMAND_ACK" and (from_fc or src == d.float_target):
             self.commands.on_ack(msg, src)
@@ -347,6 +351,12 @@ class MavlinkVehicle(FlightCommands):
         elif mtype == "PARAM_VALUE" and src == self._separate_float_component():
             self.float_params.on_param_value(msg)
         return from_fc and mtype == "HEARTBEAT"
+
+    def _lock_peer(self, ep: Endpoint, msg: Any) -> None:
+        addr = ep.sender_of(msg)
+        ep.lock_peer(addr)
+        if ep.peer is not None:
+            self.health.peer_locked(addr, (msg.get_srcSystem(), msg.get_srcComponent()), ep.signed)
 
     def _request_streams(self, ep: Endpoint) -> None:
         target = self.decoder.target
@@ -380,25 +390,16 @@ class MavlinkVehicle(FlightCommands):
         with self._lock:
             self._message = text
 
-    def _packet_loss(self, now: float) -> float:
-        conn = self._endpoint.conn if self._endpoint is not None else None
-        if conn is None:
-            return 0.0
-        self._loss_marks.append((now, conn.mav_loss, conn.mav_count))
-        while len(self._loss_marks) > 2 and now - self._loss_marks[0][0] > 5.0:
-            self._loss_marks.pop(0)
-        _, loss0, count0 = self._loss_marks[0]
-        lost, got = conn.mav_loss - loss0, conn.mav_count - count0
-        return 100.0 * lost / (lost + got) if lost + got > 0 else 0.0
-
     def _publish(self, now: float) -> None:
         d = self.decoder
-        loss = self._packet_loss(now)
+        ep = self._endpoint
+        loss = self.health.packet_loss_pct(ep.conn if ep is not None else None, now)
+        if ep is not None:
+            self.health.shed(ep.intake.shed, now)
         with self._lock:
             connected, message = self._connected, self._message
         override = "" if connected or d.target is None else "link lost"
         state = d.vehicle_state(link_ok=connected, status_override=override)
-        ep = self._endpoint
         tlog_error = (ep.tlog.error if ep is not None and ep.tlog is not None else "") or self.tlog_warning
         status = {"connected": connected, "heartbeat_age_s": now - d.last_heartbeat_s, "packet_loss_pct": loss,
                   "vehicle_detected": d.target is not None, "autopilot": d.autopilot_name(), "message": message,
@@ -406,7 +407,10 @@ class MavlinkVehicle(FlightCommands):
                   "components": d.component_list(), "vehicles": self.vehicles_seen(),
                   "unhealthy_sensors": d.unhealthy_sensors(), "tlog_warning": tlog_error,
                   "stray_messages": ep.stray if ep is not None else 0,
-                  "status_history": [(now - t, sev, text) for t, sev, text in reversed(d.status_history)],
+                  **self.health.status(), "parameter_names_refused": self.params.refused_names
+                  + self.float_params.refused_names,
+                  "status_history": [(now - t, sev, text) for t, sev, text in
+                                     reversed(self.health.history(d.status_history))],
                   "message_rates_hz": d.rates.rates_hz(now), "battery_v": state.battery_v,
                   "battery_pct": d.battery_pct}
         with self._lock:

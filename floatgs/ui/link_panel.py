@@ -69,6 +69,8 @@ def health_text(status: dict, state: Any) -> str:
         parts.append(f"last refusal: **{plain(denials[0], 60)}**")
     if status.get("tlog_warning"):
         parts.append(plain(status["tlog_warning"], 120))
+    if status.get("link_warning"):  # the ground station's own, which a STATUSTEXT flood cannot push out of view
+        parts.append(f"**{plain(status['link_warning'], 200)}**")
     return "**Health**: " + " · ".join(parts)
 
 
