@@ -2,19 +2,23 @@
 
 key = SHA-256(passphrase as UTF-8), 32 bytes: the same derivation MAVProxy's `signing setup` and
 Mission Planner use, so a passphrase typed in any of them gives the same key. With a key set, an
-endpoint signs what it sends and drops unsigned, wrongly signed and replayed packets (pymavlink checks
-the signature and that each stream's 48-bit timestamp increases).
+endpoint signs what it sends and drops unsigned, wrongly signed and replayed packets: the signature
+must hold and each stream's 48-bit timestamp (10 µs units) must increase.
 """
 
 from __future__ import annotations
 
+import functools
 import hashlib
+import hmac
 import json
 import math
 import os
 import time
 from pathlib import Path
 from typing import Any
+
+NEW_STREAM_WINDOW = 6_000_000  # a stream not seen before may start up to one minute (10 µs units) behind us
 
 
 def key_from_passphrase(passphrase: str) -> bytes:
@@ -29,6 +33,26 @@ def apply_signing(conn: Any, key: bytes, link_id: int = 0) -> None:
     if len(key) != 32:
         raise ValueError(f"signing key: expected 32 bytes, got {len(key)}")
     conn.setup_signing(key, sign_outgoing=True, allow_unsigned_callback=None, link_id=link_id)
+    conn.mav.check_signature = functools.partial(check_signature, conn.mav.signing)
+
+
+def check_signature(signing: Any, msgbuf: bytearray, src_system: int, src_component: int) -> bool:
+    """Accept a signed packet: its signature first, then its stream's timestamp, which only a packet
+    that passed moves on. (pymavlink's own check records the timestamp before it checks the signature:
+    forged packets could then push a stream's timestamp to the end of time, so that the real sender is
+    refused for good, and add streams without end.)"""
+    link_id, stamp, signature = msgbuf[-13], int.from_bytes(msgbuf[-12:-6], "little"), bytes(msgbuf[-6:])
+    if not hmac.compare_digest(hashlib.sha256(signing.secret_key + bytes(msgbuf[:-6])).digest()[:6], signature):
+        return False
+    stream = (link_id, src_system, src_component)
+    last = signing.stream_timestamps.get(stream)
+    if last is not None and stamp <= last:
+        return False  # a replay (or older than one already taken)
+    if last is None and stamp + NEW_STREAM_WINDOW < signing.timestamp:
+        return False  # a new stream far in the past: a recording
+    signing.stream_timestamps[stream] = stamp
+    signing.timestamp = max(signing.timestamp, stamp)
+    return True
 
 
 class SigningStore:
@@ -37,8 +61,9 @@ class SigningStore:
     accepted timestamp is restored, so a packet captured before a restart is still a replay after it.
 
     File: JSON {"timestamp": T, "streams": [[link_id, system, component, T], ...]}, written atomically
-    (mode 0600) by `save` — call it after anything that must not be replayable (a command) and now and
-    then (`maybe_save`)."""
+    (mode 0600) by `save` — call it before acting on what was received, so that nothing acted on can be
+    replayed after a crash, and now and then (`maybe_save`) for our own timestamp. It survives the
+    process being killed; a power cut may lose the last writes (no fsync)."""
 
     SAVE_EVERY_S = 10.0
 

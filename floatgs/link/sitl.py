@@ -175,6 +175,8 @@ class SitlServer:
                 messages = self.endpoint.receive()
             except OSError:
                 messages = []
+            if messages and self.endpoint.signing_store is not None:
+                self.endpoint.signing_store.save()  # before acting: nothing acted on is accepted again, crash or not
             for msg in messages:
                 try:
                     with self._lock:
@@ -309,8 +311,6 @@ class SitlServer:
         del self.commands[:-100]
         self.endpoint.send(mav.MAVLink_command_ack_message(cmd, result, 0, 0, msg.get_srcSystem(),
                                                            msg.get_srcComponent()), comp)
-        if self.endpoint.signing_store is not None:
-            self.endpoint.signing_store.save()  # a command seen is never accepted again, restart or not
 
     def _message_interval(self, msg_id: float, interval_us: float) -> int:
         streams = [s for s in self._streams if s[4] == int(msg_id) and s[2] is not None]
