@@ -216,6 +216,7 @@ PROVIDERS: list[tuple[str | None, str]] = [
     (None, "floatgs.experiments.scene_bench:scene_bench"),
     (None, "floatgs.experiments.scene_curtain:cloth_process_bench"),
     ("link", "floatgs.link.bench:link_bench"),
+    ("link", "floatgs.link.bench:storm_bench"),
     ("ui", "floatgs.ui.bench:ui_bench"),
     ("sweep", "floatgs.sweep.bench:sweep_bench"),
     ("soak", "floatgs.ui.soak:soak_bench"),

@@ -1,12 +1,17 @@
 """`floatgs bench --link`: ground-station decoding throughput, setpoint latency, fetching 1 000
-parameters and confirming a mode change, over loopback UDP."""
+parameters and confirming a mode change, over loopback UDP; and what a storm of 400 000
+PARAM_VALUEs of new names costs the ground station (`storm_bench`)."""
 
 from __future__ import annotations
 
 import functools
+import json
 import math
+import os
 import socket
 import statistics
+import subprocess
+import sys
 import threading
 import time
 from typing import Any
@@ -208,3 +213,52 @@ def link_bench() -> dict[str, Any]:
     fetch = statistics.median(param_fetch_s() for _ in range(RUNS))
     return {"mavlink_decode_msgs_s": statistics.median(rates), "setpoint_latency_ms": median_ms,
             "setpoint_latency_p95_ms": p95_ms, "param_fetch_s": fetch, "mode_confirm_ms": mode_confirm_ms()}
+
+
+STORM_MESSAGES = 400_000
+
+
+def param_table_growth_mb(count: int = STORM_MESSAGES) -> tuple[float, int]:
+    """RSS growth, MB, and names kept, after `count` PARAM_VALUEs of distinct names reach the ground
+    station's parameter table one by one (every one parsed: the table's bound alone)."""
+    from floatgs.link.codec import mavlink
+    from floatgs.link.params_client import ParamClient
+    from floatgs.ui.soak import proc_rss_mb
+
+    client = ParamClient(lambda msg: None, lambda: (1, 1), lambda: False)
+    m = mavlink()
+    rss0 = proc_rss_mb(os.getpid())
+    for i in range(count):
+        client.on_param_value(m.MAVLink_param_value_message(f"S{i:012d}".encode(), float(i), 9, 65534, i % 65534))
+    return proc_rss_mb(os.getpid()) - rss0, len(client.values)
+
+
+def param_storm(count: int = STORM_MESSAGES) -> dict[str, Any]:
+    """A fake vehicle (floatgs.link.storm, its own process) floods a udpin ground station with `count`
+    PARAM_VALUEs of new names as fast as it can, its heartbeats going on: RSS growth, link losses, names
+    kept, datagrams shed (target: growth ≤ 100 MB, no link loss)."""
+    from floatgs.link.vehicle import MavlinkVehicle
+    from floatgs.ui.soak import proc_rss_mb
+
+    port = _free_port()
+    with MavlinkVehicle(f"udpin:127.0.0.1:{port}") as gcs:
+        rss0 = proc_rss_mb(os.getpid())  # with the link's modules loaded and its thread running
+        storm = subprocess.Popen([sys.executable, "-m", "floatgs.link.storm", str(port), "--count", str(count),
+                                  "--names", str(count)], stdout=subprocess.PIPE, text=True)
+        out, _ = storm.communicate(timeout=300)
+        time.sleep(0.5)  # what is queued is read
+        status = gcs.link_status()
+        if not status["vehicle_detected"]:
+            raise RuntimeError("storm bench: the ground station never saw the fake vehicle")
+        return {"sent": json.loads(out)["sent"], "rss_growth_mb": proc_rss_mb(os.getpid()) - rss0,
+                "link_losses": gcs.link_losses,
+                "names_kept": len(gcs.params.values), "shed": status["shed_messages"]}
+
+
+def storm_bench() -> dict[str, Any]:
+    storm = param_storm()
+    table_mb, table_names = param_table_growth_mb()
+    return {"param_storm_rss_growth_mb": storm["rss_growth_mb"], "param_storm_link_losses": storm["link_losses"],
+            "param_storm_names_kept": storm["names_kept"], "param_storm_shed": storm["shed"],
+            "param_storm_sent": storm["sent"], "param_table_400k_growth_mb": table_mb,
+            "param_table_400k_names": table_names}
