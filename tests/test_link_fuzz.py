@@ -11,10 +11,12 @@ from link_support import free_udp_port, running_sitl, wait_until
 
 from floatgs.link import protocol
 from floatgs.link.codec import mavlink
+from floatgs.link.intake import Intake
 from floatgs.link.vehicle import MavlinkVehicle
 from floatgs.vehicle import Setpoint
 
 N_DATAGRAMS = 100_000
+UNBOUNDED = 1e9  # messages/s: the intake's budget lifted, so that the parser sees every datagram (not shed)
 
 
 def _packets(system_id: int) -> list[bytes]:
@@ -82,6 +84,7 @@ def test_fuzz_vehicle_endpoint_while_hovering():
         assert gcs.set_setpoint(Setpoint((0.0, 0.0, 0.5))).accepted
         assert wait_until(lambda: math.dist(sim.state().position_m, (0, 0, 0.5)) < 0.03, 6)
         commands, setpoints = list(server.commands), server.setpoints.received
+        server.endpoint.intake = server.endpoint.stray_intake = Intake(rate_hz=UNBOUNDED)
         got = _blast(port, seed=1, received=lambda: server.endpoint.datagrams)
         assert got >= 0.98 * N_DATAGRAMS  # the parser really saw them
         assert server.endpoint.bad_packets > 0.5 * N_DATAGRAMS
@@ -101,6 +104,7 @@ def test_fuzz_ground_station_endpoint():
         assert wait_until(lambda: gcs.link_status()["connected"] and len(gcs.decoder.rates.counts) >= 12, 5)
         target = gcs.decoder.target
         types_before = set(gcs.decoder.rates.counts)
+        gcs._endpoint.intake = gcs._endpoint.stray_intake = Intake(rate_hz=UNBOUNDED)
         got = _blast(port, seed=2, received=lambda: gcs._endpoint.datagrams)
         assert got >= 0.98 * N_DATAGRAMS
         assert gcs._endpoint.bad_packets > 0.5 * N_DATAGRAMS

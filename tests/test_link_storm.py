@@ -11,7 +11,7 @@ import sys
 import time
 
 import pytest
-from link_support import free_udp_port, wait_until
+from link_support import free_udp_port, running_sitl, wait_until
 
 from floatgs.link.codec import mavlink
 from floatgs.link.intake import Intake, lone_packet_header
@@ -128,3 +128,21 @@ def test_the_pilot_is_told_when_the_vehicle_speaks_from_another_address(caplog):
         assert warning and old in warning[0] and "unsigned" in warning[0]
         assert any(new in r.getMessage() and old in r.getMessage() for r in caplog.records)
         assert "now speaks from" in health_text(status, None)  # in the Link panel, whatever STATUSTEXT follows
+
+
+def test_a_storm_from_another_address_does_not_shed_the_vehicles_telemetry():
+    port = free_udp_port()
+    with running_sitl(f"udpout:127.0.0.1:{port}"), MavlinkVehicle(f"udpin:127.0.0.1:{port}") as gcs:
+        assert wait_until(lambda: gcs.link_status()["connected"], 10)
+        storm = _storm(port, "--count", "300000", "--seconds", "20", "--also", "ATTITUDE")  # claims the ids too
+        try:
+            assert wait_until(lambda: gcs.link_status()["shed_messages"] > 10_000, 15)  # it is on
+            counts, t0 = gcs.decoder.rates.counts["LOCAL_POSITION_NED"], time.monotonic()
+            storm.wait(30)
+            during_s, got = time.monotonic() - t0, gcs.decoder.rates.counts["LOCAL_POSITION_NED"] - counts
+        finally:
+            storm.kill()
+            storm.wait()
+        assert got >= 10 * during_s  # sent at 50 Hz: the vehicle's own telemetry was read throughout
+        assert gcs.link_losses == 0 and gcs.link_status()["stray_messages"] > 0
+        assert len(gcs.params.values) == 0  # the storm's PARAM_VALUEs never reached the table

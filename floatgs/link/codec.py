@@ -18,7 +18,7 @@ os.environ["MAVLINK20"] = "1"  # before pymavlink picks its wire protocol
 
 from pymavlink import mavutil  # noqa: E402
 
-from floatgs.link.intake import UDP_RCVBUF_BYTES, Intake  # noqa: E402
+from floatgs.link.intake import STRAY_RATE_HZ, UDP_RCVBUF_BYTES, Intake  # noqa: E402
 from floatgs.link.signing import SigningStore, apply_signing  # noqa: E402
 from floatgs.link.tlog import TlogWriter  # noqa: E402
 
@@ -115,7 +115,8 @@ class Endpoint:
         self.received = 0
         self.datagrams = 0
         self._udp = isinstance(self.conn, mavutil.mavudp)
-        self.intake = Intake()
+        self.intake = Intake()  # what to parse of our peer's datagrams (all of them on a port of many peers)
+        self.stray_intake = Intake(STRAY_RATE_HZ, STRAY_RATE_HZ)  # ... of anyone else's
         if self._udp:
             self.conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, UDP_RCVBUF_BYTES)
         self._tcp_client = isinstance(self.conn, mavutil.mavtcp)
@@ -143,6 +144,11 @@ class Endpoint:
                     self.mav.srcComponent = own
             if self.tlog is not None:
                 self.tlog.write(msg.get_msgbuf())
+
+    @property
+    def shed(self) -> int:
+        """Datagrams read and dropped unparsed (floatgs.link.intake)."""
+        return self.intake.shed + self.stray_intake.shed
 
     def sender_of(self, msg: Any) -> tuple[str, int] | None:
         """The UDP address a message of the latest `receive()` came from (None off UDP)."""
@@ -178,7 +184,7 @@ class Endpoint:
                 data, addr = got
                 self.datagrams += 1
                 from_peer = not (self.one_peer and self.peer is not None and addr != self.peer)
-                if self.intake.admit(data, from_peer, now):
+                if (self.intake if from_peer else self.stray_intake).admit(data, from_peer, now):
                     self._parse_datagram(data, addr, from_peer, out)
             return out
         before = self.mav.total_bytes_received
@@ -201,7 +207,7 @@ class Endpoint:
         if self.mav.buf_len() > 0:
             self.bad_packets += 1
             self._reset_parser()
-        self.intake.charge(len(msgs))
+        (self.intake if from_peer else self.stray_intake).charge(len(msgs))
         for msg in msgs:
             if not from_peer:
                 self.stray += 1

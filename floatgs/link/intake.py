@@ -6,13 +6,15 @@ header costs about one. So a receiver parses every datagram while it keeps up, a
 it reads the rest without parsing them, counting them as shed — except a lone HEARTBEAT or
 COMMAND_ACK of the vehicle followed, which is always parsed. The socket is thus drained faster than
 a flood fills it, the kernel does not drop the heartbeats among the flood, and the link-loss check
-keeps seeing them (or their absence).
+keeps seeing them (or their absence). Datagrams from other senders than the one a port talks to
+have a budget of their own (`STRAY_RATE_HZ`), so a storm from elsewhere cannot shed the vehicle's.
 """
 
 from __future__ import annotations
 
 PARSE_RATE_HZ = 5000.0  # messages a second parsed beyond the priority ones (our SITL sends ~300)
 PARSE_BURST = 5000.0
+STRAY_RATE_HZ = 500.0  # the same from senders a one-peer port ignores: their storm spends their own budget
 PRIORITY_MESSAGES = frozenset({0, 77})  # HEARTBEAT (link-loss detection), COMMAND_ACK (commands)
 UDP_RCVBUF_BYTES = 4 << 20  # asked of the kernel (capped by net.core.rmem_max): bursts wait, not dropped
 _V2, _V1 = 0xFD, 0xFE

@@ -395,7 +395,7 @@ class MavlinkVehicle(FlightCommands):
         ep = self._endpoint
         loss = self.health.packet_loss_pct(ep.conn if ep is not None else None, now)
         if ep is not None:
-            self.health.shed(ep.intake.shed, now)
+            self.health.shed(ep.shed, now)
         with self._lock:
             connected, message = self._connected, self._message
         override = "" if connected or d.target is None else "link lost"
