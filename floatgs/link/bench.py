@@ -255,10 +255,32 @@ def param_storm(count: int = STORM_MESSAGES) -> dict[str, Any]:
                 "names_kept": len(gcs.params.values), "shed": status["shed_messages"]}
 
 
+def signing_save_ms(saves: int = 200) -> float:
+    """Median ms of one save of the SITL's signing state (a signed SITL saves before it acts on what it
+    received: this is added to a command's or setpoint's latency), in a temporary folder."""
+    import tempfile
+    from pathlib import Path
+    from types import SimpleNamespace
+
+    from floatgs.link.signing import SigningStore
+
+    signing = SimpleNamespace(timestamp=1, stream_timestamps={(0, 255, 190): 1 << 40, (0, 250, 1): 1 << 40})
+    with tempfile.TemporaryDirectory() as folder:
+        store = SigningStore(Path(folder) / "signing.json", SimpleNamespace(mav=SimpleNamespace(signing=signing)))
+        times = []
+        for _ in range(saves):
+            t0 = time.perf_counter()
+            store.save()
+            times.append(1000.0 * (time.perf_counter() - t0))
+    return statistics.median(times)
+
+
 def storm_bench() -> dict[str, Any]:
+    """The link under hostile input: a PARAM_VALUE storm, the parameter table's bound, the cost of
+    saving the signing state before acting."""
     storm = param_storm()
     table_mb, table_names = param_table_growth_mb()
-    return {"param_storm_rss_growth_mb": storm["rss_growth_mb"], "param_storm_link_losses": storm["link_losses"],
-            "param_storm_names_kept": storm["names_kept"], "param_storm_shed": storm["shed"],
-            "param_storm_sent": storm["sent"], "param_table_400k_growth_mb": table_mb,
-            "param_table_400k_names": table_names}
+    return {"signing_state_save_ms": signing_save_ms(), "param_storm_rss_growth_mb": storm["rss_growth_mb"],
+            "param_storm_link_losses": storm["link_losses"], "param_storm_names_kept": storm["names_kept"],
+            "param_storm_shed": storm["shed"], "param_storm_sent": storm["sent"],
+            "param_table_400k_growth_mb": table_mb, "param_table_400k_names": table_names}
