@@ -252,3 +252,14 @@ def test_new_contacts_are_the_causes_whose_count_rose():
     assert new_contacts({"the wall": 3}, {"the wall": 3}) == {}  # still touching nothing new
     assert new_contacts({"the wall": 3}, {"the wall": 5, "the pot": 1}) == {"the wall": 2, "the pot": 1}
     assert new_contacts({"the wall": 9}, {"the wall": 2}) == {"the wall": 2}  # reset, then touched again
+
+
+def test_watch_tells_the_pilot_once_when_the_vehicle_speaks_from_another_address():
+    w = VehicleWatch()
+    w.observe(VehicleState(), LinkInfo(True, 0.1, 0.0, True, peer="127.0.0.1:5000"), 1.0)
+    lost = w.observe(VehicleState(), LinkInfo(False, 2.5, 0.0, True, peer="127.0.0.1:5000"), 4.0)
+    assert [e.title for e in lost] == ["Link lost"]
+    events = w.observe(VehicleState(), LinkInfo(True, 0.1, 0.0, True, peer="127.0.0.1:6000", peer_changes=1), 5.0)
+    assert [e.title for e in events] == ["Link restored", "Vehicle address changed"]
+    assert "127.0.0.1:6000" in events[1].body and "signing" in events[1].body
+    assert w.observe(VehicleState(), LinkInfo(True, 0.1, 0.0, True, peer="127.0.0.1:6000", peer_changes=1), 6.0) == []

@@ -117,7 +117,8 @@ class PilotView:
                         heartbeat_age_s=float(status.get("heartbeat_age_s", math.inf)),
                         loss_pct=float(status.get("packet_loss_pct", 0.0)),
                         ever_connected=self.watch.ever_connected or bool(status.get("connected")),
-                        autopilot=str(status.get("autopilot", "")))
+                        autopilot=str(status.get("autopilot", "")), peer=str(status.get("peer", "")),
+                        peer_changes=int(status.get("peer_changes", 0)))
 
     def vehicle_label(self) -> str:
         st = self.station

@@ -50,6 +50,8 @@ class LinkInfo:
     loss_pct: float
     ever_connected: bool
     autopilot: str = ""
+    peer: str = ""  # the vehicle's address (udpin), and how often it changed
+    peer_changes: int = 0
 
 
 @dataclass(frozen=True)

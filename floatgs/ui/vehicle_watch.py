@@ -2,9 +2,9 @@
 
 `VehicleWatch.observe(state, link, now)` compares each snapshot with the previous one and with what the
 UI asked for (`expect_*`, called by the callbacks that send commands) and returns `Event`s: the first
-heartbeat ("Connected"), a lost or restored link, a disarm / arm / mode change nobody here requested,
-a restart (the vehicle's clock went back). Pure bookkeeping: no viser; the station turns events into
-notifications and the red banner.
+heartbeat ("Connected"), a lost or restored link, the vehicle speaking from another address, a
+disarm / arm / mode change nobody here requested, a restart (the vehicle's clock went back). Pure
+bookkeeping: no viser; the station turns events into notifications and the red banner.
 """
 
 from __future__ import annotations
@@ -43,6 +43,7 @@ class VehicleWatch:
         self.ever_connected = False
         self.link_up = False
         self.silence_reported = False
+        self.peer_changes = 0
         self._expect_armed: tuple[bool, float] | None = None
         self._expect_mode: tuple[FlightMode, float] | None = None
         self._expect_restart_until = -math.inf
@@ -113,4 +114,9 @@ class VehicleWatch:
             events.append(Event("No heartbeat", f"Nothing heard from the vehicle in {NO_HEARTBEAT_S:.0f} s: not "
                                 "connected. Check the connection string and that the vehicle is running; "
                                 "still listening.", "red", sticky=True))
+        if link.peer_changes > self.peer_changes:
+            self.peer_changes = link.peer_changes
+            events.append(Event("Vehicle address changed", f"The vehicle's packets now come from {link.peer}. "
+                                "Without signing anyone on the network can send with its ids: check that this "
+                                "is your vehicle.", "red"))
         return events
