@@ -151,6 +151,8 @@ def connect_report(url: str, seconds: float, signing_passphrase: str | None = No
             "vehicles": {str(k): a for k, a in d.systems().items()},
             "battery_pct": d.battery_pct if math.isfinite(d.battery_pct) else None,
             "unhealthy_sensors": d.unhealthy_sensors(),
+            "peer": status["peer"], "peer_changes": status["peer_changes"], "stray_messages": status["stray_messages"],
+            "shed_messages": status["shed_messages"], "link_warning": status["link_warning"],
         }
     return report
 
