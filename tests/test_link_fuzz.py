@@ -16,7 +16,13 @@ from floatgs.link.vehicle import MavlinkVehicle
 from floatgs.vehicle import Setpoint
 
 N_DATAGRAMS = 100_000
-UNBOUNDED = 1e9  # messages/s: the intake's budget lifted, so that the parser sees every datagram (not shed)
+
+
+class ParseAll(Intake):
+    """Never sheds: these tests are for the parser, so it sees every datagram (load shedding: test_link_storm)."""
+
+    def admit(self, data: bytes, from_peer: bool, now_s: float, behind: bool = False) -> bool:
+        return True
 
 
 def _packets(system_id: int) -> list[bytes]:
@@ -84,7 +90,7 @@ def test_fuzz_vehicle_endpoint_while_hovering():
         assert gcs.set_setpoint(Setpoint((0.0, 0.0, 0.5))).accepted
         assert wait_until(lambda: math.dist(sim.state().position_m, (0, 0, 0.5)) < 0.03, 6)
         commands, setpoints = list(server.commands), server.setpoints.received
-        server.endpoint.intake = server.endpoint.stray_intake = Intake(rate_hz=UNBOUNDED)
+        server.endpoint.intake = server.endpoint.stray_intake = ParseAll()
         got = _blast(port, seed=1, received=lambda: server.endpoint.datagrams)
         assert got >= 0.98 * N_DATAGRAMS  # the parser really saw them
         assert server.endpoint.bad_packets > 0.5 * N_DATAGRAMS
@@ -104,7 +110,7 @@ def test_fuzz_ground_station_endpoint():
         assert wait_until(lambda: gcs.link_status()["connected"] and len(gcs.decoder.rates.counts) >= 12, 5)
         target = gcs.decoder.target
         types_before = set(gcs.decoder.rates.counts)
-        gcs._endpoint.intake = gcs._endpoint.stray_intake = Intake(rate_hz=UNBOUNDED)
+        gcs._endpoint.intake = gcs._endpoint.stray_intake = ParseAll()
         got = _blast(port, seed=2, received=lambda: gcs._endpoint.datagrams)
         assert got >= 0.98 * N_DATAGRAMS
         assert gcs._endpoint.bad_packets > 0.5 * N_DATAGRAMS

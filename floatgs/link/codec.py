@@ -117,6 +117,7 @@ class Endpoint:
         self._udp = isinstance(self.conn, mavutil.mavudp)
         self.intake = Intake()  # what to parse of our peer's datagrams (all of them on a port of many peers)
         self.stray_intake = Intake(STRAY_RATE_HZ, STRAY_RATE_HZ)  # ... of anyone else's
+        self.behind = False  # the last receive() ran out of time with datagrams still coming
         if self._udp:
             self.conn.port.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, UDP_RCVBUF_BYTES)
         self._tcp_client = isinstance(self.conn, mavutil.mavtcp)
@@ -170,21 +171,23 @@ class Endpoint:
         """The messages that can be read now, for at most `RECEIVE_BUDGET_S` (BAD_DATA counted and dropped).
 
         On UDP each datagram is parsed on its own and a partial packet at its end is dropped: a packet
-        never spans datagrams, so a truncated datagram cannot splice into the next one. Past the
-        intake's budget datagrams are read and dropped unparsed (floatgs.link.intake).
+        never spans datagrams, so a truncated datagram cannot splice into the next one. Behind, or past
+        the intake's budget, datagrams are read and dropped unparsed (floatgs.link.intake).
         """
         out: list[Any] = []
         self._senders = {}
         deadline = time.monotonic() + RECEIVE_BUDGET_S
         if self._udp:
+            behind, self.behind = self.behind, True
             while (now := time.monotonic()) < deadline:
                 got = self._recv_datagram()
                 if got is None:
+                    self.behind = False  # caught up
                     break
                 data, addr = got
                 self.datagrams += 1
                 from_peer = not (self.one_peer and self.peer is not None and addr != self.peer)
-                if (self.intake if from_peer else self.stray_intake).admit(data, from_peer, now):
+                if (self.intake if from_peer else self.stray_intake).admit(data, from_peer, now, behind):
                     self._parse_datagram(data, addr, from_peer, out)
             return out
         before = self.mav.total_bytes_received

@@ -1,9 +1,10 @@
 """Load shedding on a UDP receive path: a storm of any message cannot starve heartbeat handling.
 
 Parsing a MAVLink packet in Python costs tens of microseconds; reading a datagram and looking at its
-header costs about one. So a receiver parses every datagram while it keeps up, and past a budget of
-`PARSE_RATE_HZ` messages a second (with a burst of `PARSE_BURST`, more than a full parameter list)
-it reads the rest without parsing them, counting them as shed — except a lone HEARTBEAT or
+header costs about one. So a receiver parses every datagram while it keeps up; when it falls behind
+(a read ran out of time with datagrams still coming, until one finds the socket empty) or past a budget
+of `PARSE_RATE_HZ` messages a second (with a burst of `PARSE_BURST`, more than a full parameter list)
+it reads datagrams without parsing them, counting them as shed — except a lone HEARTBEAT or
 COMMAND_ACK of the vehicle followed, which is always parsed. The socket is thus drained faster than
 a flood fills it, the kernel does not drop the heartbeats among the flood, and the link-loss check
 keeps seeing them (or their absence). Datagrams from other senders than the one a port talks to
@@ -47,12 +48,13 @@ class Intake:
         self.priority_source: tuple[int, int] | None = None
         self.shed = 0  # datagrams read and dropped unparsed
 
-    def admit(self, data: bytes, from_peer: bool, now_s: float) -> bool:
-        """Parse this datagram (True), or drop it unread (False, counted in `shed`)."""
+    def admit(self, data: bytes, from_peer: bool, now_s: float, behind: bool = False) -> bool:
+        """Parse this datagram (True), or drop it unread (False, counted in `shed`); `behind`: the
+        receiver is not keeping up (only priority messages are parsed then)."""
         if self._last_s is not None:
             self.tokens = min(self.burst, self.tokens + (now_s - self._last_s) * self.rate_hz)
         self._last_s = now_s
-        if self.tokens > 0:
+        if self.tokens > 0 and not behind:
             return True
         head = lone_packet_header(data)
         if (from_peer and head is not None and head[2] in PRIORITY_MESSAGES

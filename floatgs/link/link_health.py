@@ -63,8 +63,9 @@ class LinkHealth:
         if total > self._shed_seen:
             if not self._shedding:
                 self._shedding = True
-                self.warn(f"a message storm: messages past {PARSE_RATE_HZ:.0f}/s are dropped unread so that "
-                          "heartbeats and the link-loss check keep running; telemetry may lag")
+                self.warn(f"a message storm: messages past {PARSE_RATE_HZ:.0f}/s, or more than this computer "
+                          "keeps up with, are dropped unread so that heartbeats and the link-loss check keep "
+                          "running; telemetry may lag")
             self._shed_seen, self._shed_last_s = total, now_s
         elif self._shedding and now_s - self._shed_last_s > SHED_QUIET_S:
             self._shedding = False
