@@ -16,7 +16,7 @@ from link_support import free_udp_port, running_sitl, wait_until
 
 from floatgs.link import codec
 from floatgs.link.codec import mavlink
-from floatgs.link.intake import Intake, lone_packet_header
+from floatgs.link.intake import BEHIND_RATE_HZ, VEHICLE_PRIORITY_MESSAGES, Intake, lone_packet_header
 from floatgs.link.params_client import MAX_PARAMETERS, ParamClient
 from floatgs.link.vehicle import MavlinkVehicle
 from floatgs.ui.link_panel import health_text
@@ -54,8 +54,12 @@ def test_past_its_budget_the_intake_parses_only_the_vehicles_lone_heartbeats_and
     intake = Intake(rate_hz=1000.0, burst=10)
     intake.priority_source = (1, 1)
     now = 5.0
-    assert not intake.admit(flood, True, now, behind=True) and intake.admit(heartbeat, True, now, behind=True)
-    intake.shed = 0
+    behind = Intake()
+    for _ in range(int(BEHIND_RATE_HZ)):  # behind: the peer's datagrams within a small budget, nobody else's
+        assert behind.admit(flood, True, now, behind=True) and not behind.admit(flood, False, now, behind=True)
+        behind.charge(1)
+    assert not behind.admit(flood, True, now, behind=True) and behind.admit(heartbeat, True, now, behind=True)
+    assert behind.admit(flood, True, now) and behind.shed == BEHIND_RATE_HZ + 1  # caught up: all again
     for _ in range(10):
         assert intake.admit(flood, True, now)
         intake.charge(1)
@@ -65,6 +69,10 @@ def test_past_its_budget_the_intake_parses_only_the_vehicles_lone_heartbeats_and
     assert not intake.admit(heartbeat, False, now)  # from another address than the vehicle's
     assert not intake.admit(heartbeat + flood, True, now)  # a heartbeat carrying a flood
     assert intake.admit(flood, True, now + 0.002)  # the bucket refills at rate_hz
+    vehicle = Intake()
+    vehicle.priority_messages, vehicle.tokens = VEHICLE_PRIORITY_MESSAGES, 0  # its budget spent
+    arm = _packed(mavlink().MAVLink_command_long_message(1, 1, 400, 0, 1, 0, 0, 0, 0, 0, 0), system=255)
+    assert vehicle.admit(arm, True, now, behind=True) and not vehicle.admit(ack, True, now, behind=True)
     with pytest.raises(ValueError, match="rate_hz"):
         Intake(rate_hz=0.0)
 

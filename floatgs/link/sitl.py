@@ -27,6 +27,7 @@ from floatgs.link.battery import battery_report
 from floatgs.link.codec import Endpoint, mavlink
 from floatgs.link.config import SitlConfig, load_sitl_config
 from floatgs.link.failsafe import Failsafe
+from floatgs.link.intake import VEHICLE_PRIORITY_MESSAGES
 from floatgs.link.offboard import OffboardSetpoints
 from floatgs.link.param_server import ParamServer
 from floatgs.link.personas import persona_class
@@ -56,6 +57,7 @@ class SitlServer:
         self.persona = persona_class(autopilot)(self)
         self.component_id = self.persona.fc_component
         self.endpoint = Endpoint(url, system_id, self.component_id, key, tlog_path, signing_state=signing_state)
+        self.endpoint.intake.priority_messages = VEHICLE_PRIORITY_MESSAGES  # a storm sheds setpoints, not these
         params = airframe or load_airframe()  # the airframe `vehicle` flies: its limits and standing height
         self.standing_height_m = standing_height_m(params)
         self.thrust_max_n = params.rotors.thrust_max_n
