@@ -165,7 +165,9 @@ def test_the_pilot_is_told_when_the_vehicle_speaks_from_another_address(caplog):
 
 def test_a_storm_from_another_address_does_not_shed_the_vehicles_telemetry():
     port = free_udp_port()
-    with running_sitl(f"udpout:127.0.0.1:{port}"), MavlinkVehicle(f"udpin:127.0.0.1:{port}") as gcs:
+    # the simulated vehicle flies in this process, beside the storm: a longer link timeout than 2 s keeps a
+    # heavily loaded host's stalls apart from what is tested here (the vehicle's telemetry is still read)
+    with running_sitl(f"udpout:127.0.0.1:{port}"), MavlinkVehicle(f"udpin:127.0.0.1:{port}", link_timeout_s=5.0) as gcs:
         assert wait_until(lambda: gcs.link_status()["connected"], 10)
         storm = _storm(port, "--count", "300000", "--seconds", "20", "--also", "ATTITUDE")  # claims the ids too
         try:
