@@ -230,6 +230,7 @@ PROVIDERS: list[Provider] = [
     Provider(None, "floatgs.experiments.scene_bench:scene_bench", ("realism",)),
     Provider(None, "floatgs.experiments.scene_curtain:cloth_process_bench"),
     Provider("link", "floatgs.link.bench:link_bench"),
+    Provider("link", "floatgs.link.bench:storm_bench"),
     Provider("ui", "floatgs.ui.bench:ui_bench"),
     Provider("sweep", "floatgs.sweep.bench:sweep_bench"),
     Provider("soak", "floatgs.ui.soak:soak_bench", ("minutes", "viewers")),

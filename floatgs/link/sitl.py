@@ -27,6 +27,7 @@ from floatgs.link.battery import battery_report
 from floatgs.link.codec import Endpoint, mavlink
 from floatgs.link.config import SitlConfig, load_sitl_config
 from floatgs.link.failsafe import Failsafe
+from floatgs.link.intake import VEHICLE_PRIORITY_MESSAGES
 from floatgs.link.offboard import OffboardSetpoints
 from floatgs.link.param_server import ParamServer
 from floatgs.link.personas import persona_class
@@ -56,6 +57,7 @@ class SitlServer:
         self.persona = persona_class(autopilot)(self)
         self.component_id = self.persona.fc_component
         self.endpoint = Endpoint(url, system_id, self.component_id, key, tlog_path, signing_state=signing_state)
+        self.endpoint.intake.priority_messages = VEHICLE_PRIORITY_MESSAGES  # a storm sheds setpoints, not these
         params = airframe or load_airframe()  # the airframe `vehicle` flies: its limits and standing height
         self.standing_height_m = standing_height_m(params)
         self.thrust_max_n = params.rotors.thrust_max_n
@@ -185,6 +187,8 @@ class SitlServer:
                 messages = self.endpoint.receive()
             except OSError:
                 messages = []
+            if messages and self.endpoint.signing_store is not None:
+                self.endpoint.signing_store.save()  # before acting: nothing acted on is accepted again, crash or not
             for msg in messages:
                 try:
                     with self._lock:
@@ -325,8 +329,6 @@ class SitlServer:
         del self.commands[:-100]
         self.endpoint.send(self.mav.MAVLink_command_ack_message(command, result, 0, 0, msg.get_srcSystem(),
                                                                 msg.get_srcComponent()), comp)
-        if self.endpoint.signing_store is not None:
-            self.endpoint.signing_store.save()  # a command seen is never accepted again, restart or not
 
     def _message_interval(self, msg_id: float, interval_us: float) -> int:
         streams = [s for s in self._streams if s[4] == int(msg_id) and s[2] is not None]

@@ -70,6 +70,8 @@ def health_html(status: dict, state: Any) -> str:
         parts.append(f"last refusal: <b>{html_text(denials[0], 60)}</b>")
     if status.get("tlog_warning"):
         parts.append(html_text(status["tlog_warning"], 120))
+    if status.get("link_warning"):  # the ground station's own, which a STATUSTEXT flood cannot push out of view
+        parts.append(f"<b>{html_text(status['link_warning'], 200)}</b>")
     return text_block("<b>Health</b>: " + " · ".join(parts))
 
 
