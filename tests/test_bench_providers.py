@@ -40,4 +40,4 @@ def test_plain_bench_runs_the_always_providers_only(monkeypatch):
     assert called == [p.target for p in PROVIDERS if p.flag is None]
     called.clear()
     run(_parse("--link", "--only", "flags", "--json"))
-    assert called == ["floatgs.link.bench:link_bench"]
+    assert called == [p.target for p in PROVIDERS if p.flag == "link"] and "floatgs.link.bench:link_bench" in called

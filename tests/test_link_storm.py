@@ -19,7 +19,7 @@ from floatgs.link.codec import mavlink
 from floatgs.link.intake import BEHIND_RATE_HZ, VEHICLE_PRIORITY_MESSAGES, Intake, lone_packet_header
 from floatgs.link.params_client import MAX_PARAMETERS, ParamClient
 from floatgs.link.vehicle import MavlinkVehicle
-from floatgs.ui.link_panel import health_text
+from floatgs.ui.link_panel import health_html
 
 
 def _packed(msg, system=1, component=1) -> bytes:
@@ -160,7 +160,7 @@ def test_the_pilot_is_told_when_the_vehicle_speaks_from_another_address(caplog):
         warning = [t for _, severity, t in status["status_history"] if severity == 4 and new in t]
         assert warning and old in warning[0] and "unsigned" in warning[0]
         assert any(new in r.getMessage() and old in r.getMessage() for r in caplog.records)
-        assert "now speaks from" in health_text(status, None)  # in the Link panel, whatever STATUSTEXT follows
+        assert "now speaks from" in health_html(status, None)  # in the Link panel, whatever STATUSTEXT follows
 
 
 def test_a_storm_from_another_address_does_not_shed_the_vehicles_telemetry():
