@@ -120,6 +120,24 @@ class Actuators:
         return (self.f1_n, self.f2_n, self.theta1_rad, self.theta2_rad, self.delta1_rad, self.delta2_rad)
 
 
+# A pack's level as the vehicle judges it, in rising severity (MAVLink's MAV_BATTERY_CHARGE_STATE OK, LOW,
+# CRITICAL, EMERGENCY); a level never falls during a flight, only with a charged pack.
+BATTERY_OK, BATTERY_LOW, BATTERY_CRITICAL, BATTERY_EMERGENCY = "ok", "low", "critical", "emergency"
+BATTERY_LEVELS = (BATTERY_OK, BATTERY_LOW, BATTERY_CRITICAL, BATTERY_EMERGENCY)
+
+
+def battery_severity(level: str) -> int:
+    """The rank of `level` in BATTERY_LEVELS (-1 for "": not reported)."""
+    return BATTERY_LEVELS.index(level) if level in BATTERY_LEVELS else -1
+
+
+def battery_time_text(seconds: float) -> str:
+    """Time to empty as the pilot reads it: "3.4 min left at this draw" ("time left unknown": no draw)."""
+    if not math.isfinite(seconds):
+        return "time left unknown"
+    return f"{seconds / 60.0:.1f} min left at this draw"
+
+
 @dataclass(frozen=True)
 class VehicleState:
     """A snapshot of the vehicle, as the UI and the link see it."""
@@ -143,6 +161,8 @@ class VehicleState:
     battery_soc: float = float("nan")  # state of charge, 0..1
     power_w: float = float("nan")  # electrical power drawn (rotors, servos, avionics)
     energy_wh: float = float("nan")  # drawn since the start
+    battery_time_s: float = float("nan")  # time to empty at the present draw, s
+    battery_level: str = ""  # the vehicle's own verdict: one of BATTERY_LEVELS ("": not reported)
     real_time_factor: float = float("nan")
     link_ok: bool = True
     status_text: str = ""

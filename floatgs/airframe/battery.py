@@ -6,6 +6,7 @@ and the thrust it lets the rotors make (plain floats; every pack in the project 
                                       [power] cell_empty_v … cell_full_v (two points)
     P = (V_oc − I R) I  ⇒  I = (V_oc − √(V_oc² − 4 R P)) / 2R,   V = V_oc − I R
     SoC ← SoC − I dt / (3.6 C_mAh)
+    time left at the present draw t = 3.6 C_mAh SoC / I   (the charge left over the present current)
 
 Thrust at equal command follows the voltage, T = T_ref (V / V_ref)²: an ESC maps its command to a
 duty cycle, rotor speed follows the voltage and thrust Ω², so a 4S pack sagging from 16.4 V to 14.4 V
@@ -43,6 +44,13 @@ def battery_current_a(power_w: float, v_oc: float, internal_resistance_ohm: floa
     return (v_oc - math.sqrt(disc if disc > 0.0 else 0.0)) / (2.0 * internal_resistance_ohm)
 
 
+def time_remaining_s(charge: float, capacity_mah: float, current_a: float) -> float:
+    """Seconds until the pack is empty at the present current, 3.6 C_mAh SoC / I (NaN while it draws none)."""
+    if not current_a > 0.0:
+        return math.nan
+    return 3.6 * capacity_mah * max(charge, 0.0) / current_a
+
+
 class Pack:
     """A pack of `cells` cells in series: `step(power_w, dt_s)` drains it; `charge` (0..1),
     `voltage_v` (terminal, under the last load), `current_a`, `used_mah` and `energy_j` follow."""
@@ -52,6 +60,18 @@ class Pack:
                  charge: float = 1.0) -> None:
         self.cells, self.capacity_mah, self.resistance_ohm = cells, capacity_mah, internal_resistance_ohm
         self.points, self.volts = charge_points, cell_voltage_points_v
+        self.start_charge = self.charge = charge
+        self.current_a = 0.0
+        self.energy_j = 0.0
+        self.voltage_v = self.open_circuit_v()
+
+    @property
+    def time_remaining_s(self) -> float:
+        """Seconds to empty at the last current (NaN before any load)."""
+        return time_remaining_s(self.charge, self.capacity_mah, self.current_a)
+
+    def recharge(self, charge: float = 1.0) -> None:
+        """A freshly charged pack (Reset): at `charge`, nothing drawn yet."""
         self.start_charge = self.charge = charge
         self.current_a = 0.0
         self.energy_j = 0.0

@@ -228,6 +228,9 @@ class AirframeParams:
         if 2.0 * self.rotors.thrust_max_n < 1.1 * weight_n:
             raise ValueError(f"rotors.thrust_max_n: two rotors give {2 * self.rotors.thrust_max_n:g} N, less than "
                              f"1.1 × the weight ({weight_n:.3g} N): the drone cannot hover")
+        if self.power.pack_mass_kg >= self.body.mass_kg:
+            raise ValueError(f"power.pack_mass_kg: the pack ({self.power.pack_mass_kg:g} kg) is part of body.mass_kg "
+                             f"({self.body.mass_kg:g} kg, the whole drone) and must weigh less")
         if 2.0 * self.rotors.thrust_min_n >= weight_n:
             raise ValueError(f"rotors.thrust_min_n: the idle thrust of both rotors ({2 * self.rotors.thrust_min_n:g} "
                              f"N) lifts the weight ({weight_n:.3g} N): the armed drone could not stay down")

@@ -46,6 +46,9 @@ class PowerParams:
     avionics_w: float
     cells: int
     capacity_mah: float
+    pack_mass_kg: float  # part of the body's mass, not added to it
+    low_charge: float  # state of charge below which the FLOAT's pack is low: a warning
+    critical_charge: float  # below which it is critical: the FLOAT lands
     cell_full_v: float
     cell_empty_v: float
     internal_resistance_ohm: float
@@ -59,7 +62,10 @@ class PowerParams:
             raise ValueError(f"coaxial_factor: must be at least 1 (interference costs), got {self.coaxial_factor}")
         require_non_negative(servo_idle_w=self.servo_idle_w, servo_w_per_rad_s=self.servo_w_per_rad_s,
                              avionics_w=self.avionics_w, internal_resistance_ohm=self.internal_resistance_ohm)
-        require_positive(capacity_mah=self.capacity_mah)
+        require_positive(capacity_mah=self.capacity_mah, pack_mass_kg=self.pack_mass_kg)
+        if not 0.0 < self.critical_charge < self.low_charge < 1.0:
+            raise ValueError(f"critical_charge, low_charge: need 0 < critical_charge < low_charge < 1, got "
+                             f"{self.critical_charge} and {self.low_charge}")
         if self.cells < 1:
             raise ValueError(f"cells: must be at least 1, got {self.cells}")
         if not 0.0 < self.cell_empty_v < self.cell_full_v:
@@ -152,14 +158,21 @@ class PowerMeter:
     """The pack drained by a live flight: feed it the actuator state every so often.
 
     Power as `flight_power_w` (servo rates from the change since the last update), the airframe's
-    `pack`; disarmed, only the avionics draw."""
+    `pack` (starting at state of charge `charge`); disarmed, only the avionics draw."""
 
-    def __init__(self, p: PowerParams, radius_m: float, air_density_kg_m3: float) -> None:
+    def __init__(self, p: PowerParams, radius_m: float, air_density_kg_m3: float, charge: float = 1.0) -> None:
+        if not 0.0 <= charge <= 1.0:
+            raise ValueError(f"battery charge: a state of charge in [0, 1], got {charge}")
         self.p, self.radius_m, self.rho = p, radius_m, air_density_kg_m3
-        self.pack = pack(p)
+        self.pack = pack(p, charge)
         self.energy_wh = 0.0
         self.power_w = p.avionics_w
         self._servos: tuple[float, ...] | None = None
+
+    def recharge(self) -> None:
+        """A charged pack and the energy count from zero (a Reset starts a new flight)."""
+        self.pack.recharge()
+        self.energy_wh = 0.0
 
     @property
     def soc(self) -> float:

@@ -233,6 +233,7 @@ class HardwarePlant:
                          bat.cell_voltage_points_v, bat.start_charge) if bat is not None else None
         # the pack's thrust scale (V / V_ref)², renewed as it discharges (`_discharge`; 1: no battery effect)
         self.reference_voltage_v = bat.reference_voltage_v if bat is not None else 1.0
+        self.start_charge = bat.start_charge if bat is not None else 1.0
         pack = self.pack
         self.battery_scale = thrust_scale(pack.voltage_v, self.reference_voltage_v) if pack is not None else 1.0
         self.rotor_power_k = float(coaxial_power_w(1.0, 0.0, r.radius_m, r.air_density_kg_m3, pw))
@@ -244,6 +245,13 @@ class HardwarePlant:
         # (s1, s2, Δθ1, Δθ2, Δδ1, Δδ2, force, torque): `substep_wrench`'s held terms (`scales`, ...)
         self.held: tuple[float, ...] = (1.0, 1.0) + (0.0,) * 10
         self.terms = wrench_terms(self.consts)
+
+    def recharge(self) -> None:
+        """The pack back at the profile's start charge (a Reset), its thrust scale with it."""
+        pack = self.pack
+        if pack is not None:
+            pack.recharge(self.start_charge)
+            self.battery_scale = thrust_scale(pack.voltage_v, self.reference_voltage_v)
 
     def _discharge(self, f1_n: float, f2_n: float, dt_s: float) -> None:
         """Advance the pack over `dt_s` under the rotors' load (the airframe's power model) and the

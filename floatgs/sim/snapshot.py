@@ -8,6 +8,7 @@ from typing import Any
 
 import numpy as np
 
+from floatgs.airframe.battery import Pack
 from floatgs.airframe.power import PowerMeter
 from floatgs.control.controller import ControlOutput
 from floatgs.control.so3 import mat_to_quat, rpy_to_quat
@@ -37,10 +38,17 @@ def nonfinite_field(state: VehicleState, scene: dict[str, Any] | None = None) ->
     return ""
 
 
+def reported_pack(sim: Simulation, meter: PowerMeter) -> Pack:
+    """The pack the vehicle reports: the realism plant's (when it has one, it sets the thrust), else `meter`'s."""
+    hw = sim.hardware
+    return hw.pack if hw is not None and hw.pack is not None else meter.pack
+
+
 def vehicle_state(sim: Simulation, ref: Reference | None, out: ControlOutput | None, meter: PowerMeter,
-                  real_time_factor: float, status_text: str, autopilot_mode: str) -> VehicleState:
+                  real_time_factor: float, status_text: str, autopilot_mode: str,
+                  battery_level: str = "") -> VehicleState:
     """The snapshot of `sim` after a tick that flew `ref` (None: holding where it is) with the controller's
-    output `out` (None while disarmed); the pack from `meter`, or the realism plant's own when it has one."""
+    output `out` (None while disarmed); the pack is `reported_pack`'s, judged `battery_level`."""
     st = sim.true_state()
     if ref is not None:
         ref_pos = ref.position
@@ -48,9 +56,7 @@ def vehicle_state(sim: Simulation, ref: Reference | None, out: ControlOutput | N
     else:
         ref_pos, ref_q = st.position, st.quat_wxyz
     alloc = out.allocation if out is not None else None
-    hw = sim.hardware
-    # the realism plant's pack (when it has one) sets the thrust: report it
-    pack = hw.pack if hw is not None and hw.pack is not None else meter.pack
+    pack = reported_pack(sim, meter)
     soc, volts = pack.charge, pack.voltage_v
     modes = sim.controller.modes
     return VehicleState(
@@ -61,5 +67,6 @@ def vehicle_state(sim: Simulation, ref: Reference | None, out: ControlOutput | N
         mode=modes.mode, mode_blend=modes.b, armed=sim.armed,
         saturated=bool(alloc and alloc.saturated), saturation=alloc.saturation if alloc else "",
         battery_v=volts, battery_soc=soc, power_w=meter.power_w, energy_wh=meter.energy_wh,
+        battery_time_s=pack.time_remaining_s, battery_level=battery_level,
         real_time_factor=real_time_factor, link_ok=True, status_text=status_text,
         autopilot_mode=autopilot_mode, float_component=True)

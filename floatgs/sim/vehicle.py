@@ -28,9 +28,12 @@ from floatgs.sim.guidance import GUIDANCE_MODES, HOLD, LAND, RETURN, SETPOINT, G
 from floatgs.sim.scene_run import SceneRun, is_scene_mission
 from floatgs.sim.scenes import build_scene, scene_airframe
 from floatgs.sim.simulation import SimConfig, Simulation
-from floatgs.sim.snapshot import nonfinite_field, vehicle_state
+from floatgs.sim.snapshot import nonfinite_field, reported_pack, vehicle_state
 from floatgs.sim.vehicle_params import controller_parameters
 from floatgs.vehicle import (
+    BATTERY_CRITICAL,
+    BATTERY_LOW,
+    BATTERY_OK,
     CommandResult,
     FlightMode,
     ParamList,
@@ -38,6 +41,8 @@ from floatgs.vehicle import (
     Setpoint,
     Trajectory,
     VehicleState,
+    battery_severity,
+    battery_time_text,
     checked_setpoint,
 )
 
@@ -56,10 +61,14 @@ class SimulatedVehicle:
     def __init__(self, params: AirframeParams | None = None, config: SimConfig = SimConfig(),
                  start_position: tuple[float, float, float] | None = None,
                  armed: bool = False, sim: Simulation | None = None,
-                 scene: str | SceneSpec | None = None) -> None:
+                 scene: str | SceneSpec | None = None, battery_charge: float = 1.0,
+                 battery_failsafe: bool = True) -> None:
         """`start_position` None: standing on the floor at the origin, or in a scene at its start
         position (on the floor below it while disarmed). A scene's world is built into the simulation
-        and its payload (the watering can) added to the airframe."""
+        and its payload (the watering can) added to the airframe. The pack starts at state of charge
+        `battery_charge` (a Reset recharges it); with `battery_failsafe` the FLOAT warns at the
+        airframe's [power] low_charge and lands at critical_charge (off when another autopilot's
+        firmware, a SITL persona, keeps the pack's failsafe)."""
         spec = load_scene(scene) if isinstance(scene, str) else scene
         params = params or (sim.model if sim is not None else load_airframe())
         if spec is not None:
@@ -80,7 +89,9 @@ class SimulatedVehicle:
         self._lock = threading.Lock()
         self._snapshot = VehicleState()
         plant = self.sim.plant
-        self.power = PowerMeter(plant.power, plant.rotors.radius_m, plant.rotors.air_density_kg_m3)
+        self.power = PowerMeter(plant.power, plant.rotors.radius_m, plant.rotors.air_density_kg_m3, battery_charge)
+        self.battery_failsafe = battery_failsafe
+        self.battery_level = BATTERY_OK
         self._metered_s = self.sim.time_s
         self._tick = 0
         self._thread: threading.Thread | None = None
@@ -309,7 +320,36 @@ class SimulatedVehicle:
             self.mission = None
             if self.scene_world is not None:
                 self.scene_world.reset()
+            self._recharge()
             self.status_text = "reset"
+
+    def _recharge(self) -> None:
+        """A new flight: charged packs (the meter's and the realism plant's), the level back to OK."""
+        self.power.recharge()
+        if self.sim.hardware is not None:
+            self.sim.hardware.recharge()
+        self.battery_level = BATTERY_OK
+
+    def _watch_battery(self) -> None:
+        """The FLOAT's own battery monitor: the level rises with the charge used (it never falls in a
+        flight); low says so once, critical lands an armed drone (guidance LAND) and says why."""
+        pack = reported_pack(self.sim, self.power)
+        p = self.sim.model.power
+        soc = pack.charge
+        level = BATTERY_CRITICAL if soc < p.critical_charge else BATTERY_LOW if soc < p.low_charge else BATTERY_OK
+        if battery_severity(level) <= battery_severity(self.battery_level):
+            return
+        self.battery_level = level
+        if not self.battery_failsafe:
+            return
+        left = battery_time_text(pack.time_remaining_s)
+        if level == BATTERY_LOW:
+            self.status_text = f"battery low: {soc:.0%} left, {left}"
+        elif self.sim.armed:
+            self._guide("guidance", LAND)
+            self.status_text = f"failsafe: battery critical ({soc:.0%}, {left}), landing"
+        else:
+            self.status_text = f"battery critical: {soc:.0%} left"
 
     def _fault(self, what: str) -> None:
         """A NaN / inf or a failed step: disarm, stop the mission, put the drone (and the scene) back at
@@ -465,8 +505,9 @@ class SimulatedVehicle:
         meter = self.power
         meter.update(max(0.0, sim.time_s - self._metered_s), sim.actuators.state, sim.armed)
         self._metered_s = sim.time_s
+        self._watch_battery()
         snap = vehicle_state(sim, ref, out, meter, real_time_factor=self._rtf, status_text=self.status_text,
-                             autopilot_mode=self.guidance.mode)
+                             autopilot_mode=self.guidance.mode, battery_level=self.battery_level)
         scene_snap = self.scene_world.snapshot() if self.scene_world is not None else {}
         bad = nonfinite_field(snap, scene_snap)
         if bad:
