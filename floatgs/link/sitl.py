@@ -23,7 +23,7 @@ from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.control.tilt import TiltLimiter
 from floatgs.link import protocol
 from floatgs.link import sitl_telemetry as tm
-from floatgs.link.battery import battery_report
+from floatgs.link.battery import BatteryReport, battery_report
 from floatgs.link.codec import Endpoint, mavlink
 from floatgs.link.config import SitlConfig, load_sitl_config
 from floatgs.link.failsafe import Failsafe
@@ -54,6 +54,8 @@ class SitlServer:
         key = key_from_passphrase(signing_passphrase) if signing_passphrase is not None else None
         self.mav = mavlink()
         self.persona = persona_class(autopilot)(self)
+        # the pack's failsafe is the firmware's: the FLOAT's own, or the persona's (its parameters)
+        vehicle.battery_failsafe = self.persona.float_battery_failsafe
         self.component_id = self.persona.fc_component
         self.endpoint = Endpoint(url, system_id, self.component_id, key, tlog_path, signing_state=signing_state)
         params = airframe or load_airframe()  # the airframe `vehicle` flies: its limits and standing height
@@ -117,10 +119,10 @@ class SitlServer:
              lambda st: tm.servo_output_raw(mav, st, self.thrust_max_n, self.servo_limit_rad), fl, 36],
             [1.0 / r.named_values_hz, 0.0, lambda st: tm.mode_blend(mav, st), fl, 251],
             [1.0 / r.named_values_hz, 0.0, lambda st: tm.saturation(mav, st), fl, 252],
-            [1.0 / r.battery_status_hz, 0.0, lambda st: tm.battery_status(mav, battery_report(st, self.pack)),
+            [1.0 / r.battery_status_hz, 0.0, lambda st: tm.battery_status(mav, self.battery(st)),
              fc, 147],
             [1.0 / r.sys_status_hz, 0.0,
-             lambda st: tm.sys_status(mav, battery_report(st, self.pack), self.endpoint.packet_loss_pct(),
+             lambda st: tm.sys_status(mav, self.battery(st), self.endpoint.packet_loss_pct(),
                                       self.endpoint.bad_packets), fc, 1],
             [1.0 / r.extended_sys_state_hz, 0.0, lambda st: tm.extended_sys_state(mav, self.persona.landed_state(st)),
              fc, protocol.MSG_ID_EXTENDED_SYS_STATE],
@@ -153,6 +155,10 @@ class SitlServer:
         """The vehicle as its firmware knows it: an arm or disarm the persona accepted holds from that
         moment, before the simulated vehicle's loop has applied it."""
         return self.persona.seen(self.vehicle.state())
+
+    def battery(self, st: VehicleState) -> BatteryReport:
+        """The pack as this flight controller reports it, judged by its persona's thresholds."""
+        return battery_report(st, self.pack, self.persona.battery_level(st))
 
     @property
     def gcs_connected(self) -> bool:
@@ -218,8 +224,10 @@ class SitlServer:
                     self.endpoint.send(make(st), component)
         if st.status_text and st.status_text != self._last_text:
             self._last_text = st.status_text
-            critical = any(w in st.status_text.lower() for w in ("failsafe", "crash"))
-            self.say(st.status_text, self.mav.MAV_SEVERITY_CRITICAL if critical else None)
+            text = st.status_text.lower()
+            critical = any(w in text for w in ("failsafe", "crash"))
+            self.say(st.status_text, self.mav.MAV_SEVERITY_CRITICAL if critical
+                     else self.mav.MAV_SEVERITY_WARNING if text.startswith("battery") else None)
 
     def _status(self, text: str, once: Callable[[VehicleState], bool] | None = None) -> None:
         """Shown in the vehicle's next snapshot and sent as STATUSTEXT; with `once`, when the vehicle's

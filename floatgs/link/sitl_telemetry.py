@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 from floatgs.control.so3 import quat_to_rpy
@@ -69,7 +70,9 @@ def battery_status(mav: Any, b: BatteryReport) -> Any:
         return mav.MAVLink_battery_status_message(0, 1, 1, _INT16_MAX, b.cell_voltages_mv(), -1, -1, -1, -1)
     return mav.MAVLink_battery_status_message(
         0, 1, 1, _INT16_MAX, b.cell_voltages_mv(), int(round(b.current_a * 100.0)),
-        int(round(b.used_mah)), int(b.energy_j / 100.0), int(round(100.0 * b.remaining)))
+        int(round(b.used_mah)), int(b.energy_j / 100.0), int(round(100.0 * b.remaining)),
+        # time_remaining: 0 means "not provided" in MAVLink, so a known time is at least 1 s
+        max(1, int(round(b.time_remaining_s))) if math.isfinite(b.time_remaining_s) else 0, b.charge_state())
 
 
 def sys_status(mav: Any, b: BatteryReport, drop_rate_pct: float, errors_comm: int) -> Any:

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from floatgs.link import autopilots, frames, protocol
-from floatgs.vehicle import Actuators, FlightMode, VehicleState
+from floatgs.vehicle import BATTERY_LEVELS, Actuators, FlightMode, VehicleState
 
 _NOT_A_VEHICLE = {protocol.MAV_TYPE_GCS, 18, 26, 27}  # GCS, ONBOARD_CONTROLLER, GIMBAL, ADSB
 MAV_TYPE_ONBOARD_CONTROLLER = 18
@@ -146,6 +146,8 @@ class TelemetryDecoder:
         self._act = Actuators()
         self._cmd = Actuators()
         self._battery_v = math.nan
+        self._battery_time_s = math.nan  # BATTERY_STATUS.time_remaining
+        self._battery_level = ""  # BATTERY_STATUS.charge_state, as one of BATTERY_LEVELS
         self._current_a = math.nan
         self._blend: float | None = None
         self._saturation_bits = 0
@@ -297,6 +299,10 @@ class TelemetryDecoder:
             self._current_a = msg.current_battery * 0.01
         if 0 <= msg.battery_remaining <= 100:
             self.battery_pct = float(msg.battery_remaining)
+        # extension fields (MAVLink 2): 0 means not provided
+        self._battery_time_s = float(msg.time_remaining) if msg.time_remaining > 0 else math.nan
+        state = msg.charge_state
+        self._battery_level = BATTERY_LEVELS[state - 1] if 1 <= state <= len(BATTERY_LEVELS) else ""
 
     def _sys_status(self, msg: Any, now_s: float) -> None:
         if msg.voltage_battery not in (0, _UINT16_MAX) and math.isnan(self._battery_v):
@@ -396,4 +402,5 @@ class TelemetryDecoder:
             saturation=protocol.decode_saturation(self._saturation_bits),
             battery_v=self._battery_v, link_ok=link_ok, status_text=status_override or self._status,
             autopilot_mode=self.autopilot_mode(), float_component=self.float_component,
-            battery_soc=self.battery_pct / 100.0, power_w=self._battery_v * self._current_a)
+            battery_soc=self.battery_pct / 100.0, power_w=self._battery_v * self._current_a,
+            battery_time_s=self._battery_time_s, battery_level=self._battery_level)

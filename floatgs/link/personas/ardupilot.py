@@ -13,6 +13,14 @@ mode, parameters) and what ArduCopter 4.5's own SITL does.
 - EXTENDED_SYS_STATE (the landed state) is sent only once a ground station asks for it
   (SET_MESSAGE_INTERVAL); taking off shows as MAV_LANDED_STATE_TAKEOFF.
 - A disarm in the air is denied unless forced (param2 = 21196).
+- Battery failsafe (ArduPilot's two-stage battery failsafe): the pack's voltage below BATT_LOW_VOLT
+  (default 10.5 V; 0 off) for BATT_LOW_TIMER seconds (10), or the capacity left below BATT_LOW_MAH
+  (0 off), is low; BATT_CRT_VOLT / BATT_CRT_MAH (0 off by default) likewise critical. Each stage says
+  "Battery 1 is low|critical <V>V used <mAh> mAh" once and acts by BATT_FS_LOW_ACT / BATT_FS_CRT_ACT
+  (default 0: warning only): 1 LAND, 2 RTL, 3 SmartRTL or RTL, 4 SmartRTL or LAND, 5 terminate
+  (motors off), 6 DO_LAND_START or RTL (RTL here: no mission), 7 BRAKE or LAND. Armed on the ground
+  it disarms instead; disarmed it only warns. The default 10.5 V is a 3S pack's: the FLOAT's 4S pack
+  never sags that low, so out of the box the persona warns of nothing, as ArduCopter would.
 - Integer parameters are cast to float on the wire.
 """
 
@@ -24,15 +32,20 @@ from typing import Any
 from floatgs.link import autopilots, protocol
 from floatgs.link.personas.base import Persona, airborne
 from floatgs.parameters import ParamSpec
-from floatgs.vehicle import Setpoint, VehicleState
+from floatgs.vehicle import BATTERY_CRITICAL, BATTERY_LOW, BATTERY_OK, Setpoint, VehicleState, battery_severity
 
 HOLD, SETPOINT, LAND, RETURN = "HOLD", "SETPOINT", "LAND", "RETURN"
 DISARM_DELAY_S = 10  # ArduCopter's default DISARM_DELAY
+# BATT_FS_LOW_ACT / BATT_FS_CRT_ACT: what each value does here (None: warning only, "" terminate)
+FS_ACTIONS = {0: ("none", None), 1: ("Land", "LAND"), 2: ("RTL", "RTL"), 3: ("SmartRTL or RTL", "SMART_RTL"),
+              4: ("SmartRTL or Land", "SMART_RTL"), 5: ("Terminate", ""), 6: ("Auto DO_LAND_START or RTL", "RTL"),
+              7: ("Brake or Land", "BRAKE")}
 
 
 class ArduPilotPersona(Persona):
     autopilot = autopilots.ARDUPILOT
     initial_mode = "STABILIZE"
+    float_battery_failsafe = False  # its own battery failsafe, by its parameters
     # Without sticks (no RC in the SITL) the pilot modes hold position.
     guidance = {"STABILIZE": HOLD, "ALT_HOLD": HOLD, "LOITER": HOLD, "POSHOLD": HOLD, "BRAKE": HOLD,
                 "GUIDED": SETPOINT, "LAND": LAND, "RTL": RETURN, "SMART_RTL": RETURN}
@@ -45,6 +58,47 @@ class ArduPilotPersona(Persona):
         self._landed_armed_since: float | None = None
         self._taking_off = False  # a NAV_TAKEOFF is climbing (until it reaches its height or is replaced)
         self._takeoff_z: float | None = None
+        # BATT_LOW_VOLT, BATT_CRT_VOLT, BATT_LOW_MAH, BATT_CRT_MAH, BATT_LOW_TIMER, BATT_FS_LOW_ACT, BATT_FS_CRT_ACT
+        self.batt = {"LOW_VOLT": 10.5, "CRT_VOLT": 0.0, "LOW_MAH": 0.0, "CRT_MAH": 0.0, "LOW_TIMER": 10.0,
+                     "FS_LOW_ACT": 0.0, "FS_CRT_ACT": 0.0}
+        self._below_since: dict[str, float] = {}  # "LOW" / "CRT": since when the voltage is below it
+        self._battery = BATTERY_OK  # the stage reached (it falls only with a charged pack)
+
+    def battery_level(self, st: VehicleState) -> str:
+        return self._battery
+
+    def _stage_reached(self, stage: str, now: float, st: VehicleState) -> bool:
+        """The voltage below BATT_<stage>_VOLT for BATT_LOW_TIMER, or the capacity left below BATT_<stage>_MAH."""
+        volt, mah = self.batt[f"{stage}_VOLT"], self.batt[f"{stage}_MAH"]
+        left_mah = st.battery_soc * self.server.pack.capacity_mah
+        if mah > 0.0 and left_mah < mah:
+            return True
+        if not (volt > 0.0 and st.battery_v < volt):
+            self._below_since.pop(stage, None)
+            return False
+        since = self._below_since.setdefault(stage, now)
+        return now - since >= self.batt["LOW_TIMER"]
+
+    def _watch_battery(self, now: float, st: VehicleState) -> None:
+        if st.battery_soc >= 0.99:
+            self._battery = BATTERY_OK  # a charged pack (Reset)
+        low, crit = (self._stage_reached(s, now, st) for s in ("LOW", "CRT"))
+        level = BATTERY_CRITICAL if crit else BATTERY_LOW if low else BATTERY_OK
+        if battery_severity(level) <= battery_severity(self._battery):
+            return
+        self._battery = level
+        used = (1.0 - st.battery_soc) * self.server.pack.capacity_mah
+        self.server.say(f"Battery 1 is {level} {st.battery_v:.2f}V used {used:.0f} mAh",
+                        self.mav.MAV_SEVERITY_WARNING if level == BATTERY_LOW else self.mav.MAV_SEVERITY_CRITICAL)
+        _, mode = FS_ACTIONS.get(int(self.batt["FS_LOW_ACT" if level == BATTERY_LOW else "FS_CRT_ACT"]), ("", None))
+        if mode is None or not st.armed:
+            return
+        if mode == "":
+            self.disarm(forced=True)
+        elif not airborne(st, self.server.standing_height_m):
+            self.disarm(forced=False)  # landed: a failsafe disarms rather than flies
+        else:
+            self.battery_failsafe(mode, st)
 
     def base_mode(self, st: VehicleState) -> int:
         base = super().base_mode(st) | 16  # MAV_MODE_FLAG_STABILIZE_ENABLED
@@ -102,6 +156,7 @@ class ArduPilotPersona(Persona):
         return True
 
     def tick(self, now: float, st: VehicleState) -> None:
+        self._watch_battery(now, st)
         if self._taking_off and self._takeoff_z is not None and st.position_m[2] > self._takeoff_z - 0.05:
             self._taking_off = False  # reached its height: GUIDED holds there
         if not st.armed or airborne(st, self.server.standing_height_m) or self.disarm_delay_s <= 0:
@@ -123,7 +178,22 @@ class ArduPilotPersona(Persona):
         def set_disarm_delay(v: float) -> None:
             self.disarm_delay_s = int(v)
 
-        return [ParamSpec("WPNAV_SPEED", lambda: speed[0], set_speed, 20.0, 500.0,
+        def batt(key: str, hi: float, what: str, integer: bool = False) -> ParamSpec:
+            def put(v: float) -> None:
+                if integer and int(v) not in FS_ACTIONS:
+                    raise ValueError(f"BATT_{key}: one of {', '.join(map(str, FS_ACTIONS))}, got {v:g}")
+                self.batt[key] = float(v)
+            return ParamSpec(f"BATT_{key}", lambda: self.batt[key], put, 0.0, hi, what, integer=integer)
+
+        actions = ", ".join(f"{k} {name}" for k, (name, _) in FS_ACTIONS.items())
+        return [batt("LOW_VOLT", 100.0, "battery voltage below this for BATT_LOW_TIMER: low (V; 0 off)"),
+                batt("CRT_VOLT", 100.0, "battery voltage below this for BATT_LOW_TIMER: critical (V; 0 off)"),
+                batt("LOW_MAH", 100000.0, "capacity left below this: low (mAh; 0 off)"),
+                batt("CRT_MAH", 100000.0, "capacity left below this: critical (mAh; 0 off)"),
+                batt("LOW_TIMER", 120.0, "the voltage must stay below its threshold this long, s"),
+                batt("FS_LOW_ACT", 7, f"low battery action: {actions}", integer=True),
+                batt("FS_CRT_ACT", 7, f"critical battery action: {actions}", integer=True),
+                ParamSpec("WPNAV_SPEED", lambda: speed[0], set_speed, 20.0, 500.0,
                           "horizontal speed in GUIDED and RTL (the setpoint filter's limit), cm/s"),
                 ParamSpec("DISARM_DELAY", lambda: self.disarm_delay_s, set_disarm_delay, 0, 127,
                           "disarms itself after this long armed on the ground, s (0: never)", integer=True)]

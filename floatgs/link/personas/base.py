@@ -44,6 +44,9 @@ class Persona:
     streams_on_request: ClassVar[frozenset[int]] = frozenset()  # message ids sent only once a GCS asks for them
     # A SET_MODE message is answered by a COMMAND_ACK for this command (PX4 turns it into DO_SET_MODE).
     set_mode_ack_command: ClassVar[int] = protocol.MAV_CMD_DO_SET_MODE
+    # The simulated FLOAT's own battery failsafe (warn at low, land at critical) is this firmware's;
+    # PX4 and ArduPilot keep their own, by their parameters (`battery_level`, `tick`).
+    float_battery_failsafe: ClassVar[bool] = True
 
     def __init__(self, server: SitlServer) -> None:
         self.server = server
@@ -198,6 +201,16 @@ class Persona:
 
     def tick(self, now: float, st: VehicleState) -> None:
         """Called every loop: the autopilot's own time-outs."""
+
+    def battery_level(self, st: VehicleState) -> str:
+        """The pack's level as this firmware judges it (BATTERY_STATUS.charge_state): the FLOAT's own."""
+        return st.battery_level
+
+    def battery_failsafe(self, name: str, st: VehicleState) -> None:
+        """A battery failsafe's mode change to `name` (one of ours), from any mode, armed only."""
+        if st.armed and self.mode != name:
+            self.mode = name
+            self._drive(name)
 
     def parameters(self) -> list[ParamSpec]:
         """The autopilot's own parameters (served by the flight controller)."""

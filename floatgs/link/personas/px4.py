@@ -8,6 +8,10 @@
   setpoint for COM_OF_LOSS_T it falls back to the mode COM_OBL_RC_ACT names.
 - MAV_CMD_NAV_TAKEOFF: AUTO.TAKEOFF to MIS_TAKEOFF_ALT, then AUTO.LOITER.
 - A disarm in the air is denied unless forced (param2 = 21196).
+- Battery failsafe (PX4's battery level failsafe): the remaining charge below BAT_LOW_THR (0.15) is
+  low, below BAT_CRIT_THR (0.07) critical, below BAT_EMERGEN_THR (0.05) emergency; each level is said
+  once (STATUSTEXT) and sent as BATTERY_STATUS.charge_state. COM_LOW_BAT_ACT (default 0) picks the
+  action: 0 warning only, 2 AUTO.LAND at critical, 3 AUTO.RTL at critical and AUTO.LAND at emergency.
 - Integer parameters travel bytewise.
 """
 
@@ -19,16 +23,28 @@ from typing import Any
 from floatgs.link import autopilots, protocol
 from floatgs.link.personas.base import Persona
 from floatgs.parameters import ParamSpec
-from floatgs.vehicle import VehicleState
+from floatgs.vehicle import BATTERY_CRITICAL, BATTERY_EMERGENCY, BATTERY_LOW, BATTERY_OK, VehicleState, battery_severity
 
 HOLD, SETPOINT, LAND, RETURN = "HOLD", "SETPOINT", "LAND", "RETURN"
 OBL_ACTIONS = {0: "POSCTL", 1: "ALTCTL", 2: "MANUAL", 3: "AUTO.RTL", 4: "AUTO.LAND", 5: "AUTO.LOITER"}
 STREAM_MIN_HZ = 2.0
+LOW_BAT_ACTIONS = {0: "warning", 2: "land", 3: "return at critical, land at emergency"}  # COM_LOW_BAT_ACT
+# what PX4 says on reaching each level, by COM_LOW_BAT_ACT: (text, mode it switches to or None)
+BATTERY_WARNINGS = {
+    (BATTERY_LOW, 0): ("Low battery level! Return advised", None),
+    (BATTERY_CRITICAL, 0): ("Critical battery level! Land now", None),
+    (BATTERY_CRITICAL, 2): ("Critical battery level! Landing", "AUTO.LAND"),
+    (BATTERY_CRITICAL, 3): ("Critical battery level! Returning", "AUTO.RTL"),
+    (BATTERY_EMERGENCY, 0): ("Emergency battery level! Land immediately", None),
+    (BATTERY_EMERGENCY, 2): ("Emergency battery level! Landing", "AUTO.LAND"),
+    (BATTERY_EMERGENCY, 3): ("Emergency battery level! Landing", "AUTO.LAND"),
+}
 
 
 class Px4Persona(Persona):
     autopilot = autopilots.PX4
     initial_mode = "POSCTL"
+    float_battery_failsafe = False  # its own battery failsafe, by its parameters
     # Without sticks (no RC in the SITL) the manual modes hold position, as POSCTL does with centred sticks.
     guidance = {"MANUAL": HOLD, "STABILIZED": HOLD, "ALTCTL": HOLD, "POSCTL": HOLD, "AUTO.LOITER": HOLD,
                 "OFFBOARD": SETPOINT, "AUTO.TAKEOFF": SETPOINT, "AUTO.RTL": RETURN, "AUTO.LAND": LAND}
@@ -39,6 +55,32 @@ class Px4Persona(Persona):
         self.offboard_loss_action = 0  # COM_OBL_RC_ACT
         self.takeoff_alt_m = 1.0  # MIS_TAKEOFF_ALT
         self._takeoff_z: float | None = None
+        self.bat_low, self.bat_crit, self.bat_emergency = 0.15, 0.07, 0.05  # BAT_LOW_THR, _CRIT_THR, _EMERGEN_THR
+        self.low_bat_action = 0  # COM_LOW_BAT_ACT
+        self._battery = BATTERY_OK  # the level reached (it falls only with a charged pack)
+
+    def battery_level(self, st: VehicleState) -> str:
+        return self._battery
+
+    def _level(self, charge: float) -> str:
+        if not charge < self.bat_low:  # NaN (not reported) reads as OK
+            return BATTERY_OK
+        return (BATTERY_EMERGENCY if charge < self.bat_emergency else BATTERY_CRITICAL if charge < self.bat_crit
+                else BATTERY_LOW)
+
+    def _watch_battery(self, st: VehicleState) -> None:
+        level = self._level(st.battery_soc)
+        if battery_severity(level) <= battery_severity(self._battery):
+            if level == BATTERY_OK:
+                self._battery = level  # a charged pack (Reset)
+            return
+        self._battery = level
+        action = self.low_bat_action if level != BATTERY_LOW else 0
+        text, mode = BATTERY_WARNINGS[(level, action if (level, action) in BATTERY_WARNINGS else 0)]
+        mav = self.mav
+        self.server.say(text, mav.MAV_SEVERITY_WARNING if level == BATTERY_LOW else mav.MAV_SEVERITY_CRITICAL)
+        if mode is not None:
+            self.battery_failsafe(mode, st)
 
     def arming_denied(self, st: VehicleState) -> str:
         if self.mode in ("AUTO.LAND", "AUTO.RTL"):
@@ -79,6 +121,7 @@ class Px4Persona(Persona):
         return self.mav.MAV_RESULT_ACCEPTED if r.accepted else self.mav.MAV_RESULT_FAILED
 
     def tick(self, now: float, st: VehicleState) -> None:
+        self._watch_battery(st)
         if self.mode == "OFFBOARD" and st.armed and now - self.server.setpoints.last_s > self.offboard_loss_s:
             fallback = OBL_ACTIONS.get(self.offboard_loss_action, "POSCTL")
             self.server.say(f"Offboard lost: no setpoint for {self.offboard_loss_s:g} s, switching to {fallback}",
@@ -98,7 +141,24 @@ class Px4Persona(Persona):
         def set_alt(v: float) -> None:
             self.takeoff_alt_m = v
 
+        def setter(attr: str) -> Any:
+            return lambda v: setattr(self, attr, float(v))
+
+        def set_bat_action(v: float) -> None:
+            if int(v) not in LOW_BAT_ACTIONS:
+                raise ValueError(f"COM_LOW_BAT_ACT: one of {', '.join(map(str, LOW_BAT_ACTIONS))}, got {v:g}")
+            self.low_bat_action = int(v)
+
         return [
+            ParamSpec("BAT_LOW_THR", lambda: self.bat_low, setter("bat_low"), 0.12, 0.5,
+                      "remaining charge below this is low: a warning (fraction)"),
+            ParamSpec("BAT_CRIT_THR", lambda: self.bat_crit, setter("bat_crit"), 0.05, 0.5,
+                      "remaining charge below this is critical: COM_LOW_BAT_ACT acts (fraction)"),
+            ParamSpec("BAT_EMERGEN_THR", lambda: self.bat_emergency, setter("bat_emergency"), 0.03, 0.5,
+                      "remaining charge below this is an emergency (fraction)"),
+            ParamSpec("COM_LOW_BAT_ACT", lambda: self.low_bat_action, set_bat_action, 0, 3,
+                      "battery failsafe: " + ", ".join(f"{k} {v}" for k, v in LOW_BAT_ACTIONS.items()),
+                      integer=True),
             ParamSpec("COM_OF_LOSS_T", lambda: self.offboard_loss_s, set_loss, 0.0, 60.0,
                       "offboard lost after this long without a setpoint, s"),
             ParamSpec("COM_OBL_RC_ACT", lambda: self.offboard_loss_action, set_action, 0, 5,
