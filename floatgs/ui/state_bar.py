@@ -20,7 +20,7 @@ from typing import Any
 import viser
 
 from floatgs.ui.text import html_text
-from floatgs.vehicle import FlightMode, VehicleState
+from floatgs.vehicle import FlightMode, VehicleState, battery_severity
 
 LEVEL_COLORS = {"ok": "#2b8a3e", "info": "#1971c2", "warn": "#e8590c", "alarm": "#c92a2a", "idle": "#868e96",
                 "stale": "#adb5bd"}
@@ -142,15 +142,18 @@ def chips(status: StationStatus, control: str) -> list[Chip]:
                     "section."))
     v, pct = st.battery_v, 100.0 * st.battery_soc
     if math.isfinite(v) or math.isfinite(pct):
+        t_left = st.battery_time_s
         btext = " · ".join(t for t in (f"{v:.1f} V" if math.isfinite(v) else "",
                                        f"{pct:.0f} %" if math.isfinite(pct) else "– %",
-                                       f"{st.power_w:.0f} W" if math.isfinite(st.power_w) else "") if t)
-        blevel = ("alarm" if pct < BATTERY_ALARM_PCT else "warn" if pct < BATTERY_WARN_PCT else "ok") \
-            if math.isfinite(pct) else "info"
-        out.append(Chip("battery", "battery", btext, vlevel(blevel), "Battery voltage, charge left and the "
-                        "electrical power drawn, as the vehicle reports them; orange below "
-                        f"{BATTERY_WARN_PCT:.0f} %, red below "
-                        f"{BATTERY_ALARM_PCT:.0f} %."))
+                                       f"{st.power_w:.0f} W" if math.isfinite(st.power_w) else "",
+                                       f"{t_left / 60.0:.1f} min" if math.isfinite(t_left) else "",
+                                       st.battery_level.upper() if battery_severity(st.battery_level) > 0 else "")
+                          if t)
+        out.append(Chip("battery", "battery", btext, vlevel(battery_chip_level(st)), "Battery voltage, charge "
+                        "left, the electrical power drawn and the time to empty at that draw, as the vehicle "
+                        "reports them; orange when the vehicle says LOW, red at CRITICAL or EMERGENCY (a vehicle "
+                        f"that judges no level: orange below {BATTERY_WARN_PCT:.0f} %, red below "
+                        f"{BATTERY_ALARM_PCT:.0f} %)."))
     else:
         out.append(Chip("battery", "battery", "not reported", "idle", "This vehicle reports no battery."))
     sat = f"SATURATED · {st.saturation}" if st.saturated else "within limits"
@@ -172,6 +175,17 @@ def chips(status: StationStatus, control: str) -> list[Chip]:
     out.append(Chip("rmse", "RMSE", rmse, vlevel("info"), "RMSE: root-mean-square distance between the drone "
                     "and its reference (green marker) since the mission started or the drone was armed."))
     return out
+
+
+def battery_chip_level(st: VehicleState) -> str:
+    """The battery chip's level: the vehicle's own verdict when it gives one, else the charge left."""
+    rank = battery_severity(st.battery_level)
+    if rank >= 0:
+        return "alarm" if rank >= 2 else "warn" if rank == 1 else "ok"
+    pct = 100.0 * st.battery_soc
+    if not math.isfinite(pct):
+        return "info"
+    return "alarm" if pct < BATTERY_ALARM_PCT else "warn" if pct < BATTERY_WARN_PCT else "ok"
 
 
 def _chip_html(c: Chip) -> str:

@@ -5,8 +5,10 @@ UI asked for (`expect_*`, called by the callbacks that send commands) and return
 heartbeat ("Connected"), a lost or restored link, a disarm / arm / mode change nobody here requested,
 a restart (the vehicle's clock went back). A disarm on the ground, at rest where it last stood disarmed
 (a landing that ended, ArduCopter's DISARM_DELAY), is news but no alarm; a disarm anywhere else is red.
-A mode change while a mission runs is the mission's. Pure bookkeeping: no viser; the station turns
-events into notifications and the red banner.
+A mode change while a mission runs is the mission's. The battery: one warning per level the vehicle
+reports reaching (orange LOW, red CRITICAL / EMERGENCY, with the time left), and a mode change or
+disarm it makes with its battery low is told as its battery failsafe, with its own message. Pure
+bookkeeping: no viser; the station turns events into notifications and the red banner.
 """
 
 from __future__ import annotations
@@ -15,7 +17,7 @@ import math
 from dataclasses import dataclass
 
 from floatgs.ui.state_bar import LinkInfo
-from floatgs.vehicle import FlightMode, VehicleState
+from floatgs.vehicle import FlightMode, VehicleState, battery_severity, battery_time_text
 
 EXPECT_S = 5.0  # how long a command's effect counts as requested
 NO_HEARTBEAT_S = 5.0  # after connecting, silence this long is reported
@@ -51,6 +53,7 @@ class VehicleWatch:
         self._expect_mode: tuple[FlightMode, float] | None = None
         self._expect_restart_until = -math.inf
         self._ground_z: float | None = None  # the height it last stood at disarmed (the floor, as it reports it)
+        self._battery_rank = -1  # the highest battery level told (battery_severity); falls with a charged pack
 
     # -- what the UI asked for -----------------------------------------------------------------------
     def expect_armed(self, armed: bool, now: float) -> None:
@@ -100,11 +103,18 @@ class VehicleWatch:
             events.append(Event("Vehicle restarted", f"Its clock went back from {prev.time_s:.1f} s to "
                                 f"{state.time_s:.1f} s: it rebooted or was reset elsewhere; it is "
                                 f"{'ARMED' if state.armed else 'disarmed'}.", "red", stops_mission=True))
+        events += self._battery_events(prev, state, now)
+        battery_rank = battery_severity(state.battery_level)
+        said = f" Its message: \u201c{state.status_text}\u201d." if state.status_text else ""
         if prev.armed and not state.armed and not self._requested_armed(False, now):
             if self.on_ground(prev):
                 events.append(Event("Disarmed on the ground", "The vehicle disarmed itself at rest on the "
                                     f"ground (mode {prev.autopilot_mode or 'unknown'}): a landing that ended, or "
                                     "its own time-out for standing armed.", "green"))
+            elif battery_rank >= 2:
+                events.append(Event(f"Battery {state.battery_level}: motors off", "The vehicle stopped its "
+                                    f"motors off the ground, its battery {state.battery_level.upper()} (its battery "
+                                    f"failsafe).{said}", "red", stops_mission=True))
             else:
                 events.append(Event("Disarmed by the vehicle", "The vehicle disarmed off the ground without a "
                                     "command from here (failsafe, crash detection, another ground station or "
@@ -116,6 +126,25 @@ class VehicleWatch:
             name = "underactuated (UA)" if state.mode == FlightMode.UNDERACTUATED else "fully-actuated (FA)"
             events.append(Event("Mode changed by the vehicle", f"The vehicle switched to {name} without a "
                                 "command from here.", "yellow"))
+        return events
+
+    def _battery_events(self, prev: VehicleState, state: VehicleState, now: float) -> list[Event]:
+        """One warning per battery level reached; a mode the vehicle took by itself with its battery low."""
+        events: list[Event] = []
+        rank, level = battery_severity(state.battery_level), state.battery_level
+        if rank > self._battery_rank and rank >= 1:
+            pct = f"{100.0 * state.battery_soc:.0f} % left, " if math.isfinite(state.battery_soc) else ""
+            events.append(Event(f"Battery {level}", f"The vehicle reports its battery {level.upper()}: {pct}"
+                                f"{battery_time_text(state.battery_time_s)}." + ("" if rank >= 2 else
+                                " Land soon."), "orange" if rank == 1 else "red"))
+        self._battery_rank = rank if rank >= 0 else self._battery_rank
+        if (rank >= 1 and state.armed and prev.autopilot_mode != state.autopilot_mode and state.autopilot_mode
+                and prev.autopilot_mode):
+            said = f" Its message: \u201c{state.status_text}\u201d." if state.status_text else ""
+            events.append(Event(f"Battery {level}: {state.autopilot_mode}", f"The vehicle switched from "
+                                f"{prev.autopilot_mode} to {state.autopilot_mode} by itself, its battery "
+                                f"{level.upper()} (its battery failsafe).{said}", "orange" if rank == 1 else "red",
+                                stops_mission=True))
         return events
 
     def _link_events(self, link: LinkInfo, now: float) -> list[Event]:
