@@ -99,12 +99,13 @@ def decode_datagrams(datagrams: list[bytes]) -> list[Any]:
 
 
 @contextlib.contextmanager
-def running_sitl(url: str, **server_kwargs: Any) -> Iterator[tuple[Any, Any]]:
-    """A paced SimulatedVehicle behind a SitlServer on `url`, in this process; stopped afterwards."""
+def running_sitl(url: str, battery_charge: float = 1.0, **server_kwargs: Any) -> Iterator[tuple[Any, Any]]:
+    """A paced SimulatedVehicle (its pack at `battery_charge`) behind a SitlServer on `url`, in this
+    process; stopped afterwards."""
     from floatgs.link.sitl import SitlServer
     from floatgs.sim.vehicle import SimulatedVehicle
 
-    vehicle = SimulatedVehicle()
+    vehicle = SimulatedVehicle(battery_charge=battery_charge)
     server = SitlServer(vehicle, url, **server_kwargs)
     vehicle.start()
     server.start()

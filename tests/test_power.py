@@ -57,10 +57,16 @@ def test_battery_sag_and_state_of_charge():
     assert i == pytest.approx(18.466, abs=0.001)
     assert (16.8 - 0.03 * i) * i == pytest.approx(300.0)
     b = pack(P)
-    b.step(300.0, 36.0)  # 36 s at 18.466 A = 184.66 mAh of 1800
+    b.step(300.0, 36.0)  # 36 s at 18.466 A = 184.66 mAh of the paper's 2300 (Table I)
     assert b.current_a == pytest.approx(i) and b.voltage_v == pytest.approx(16.8 - 0.03 * i)
-    assert b.charge == pytest.approx(1.0 - 184.66 / 1800.0, abs=1e-5)
+    assert b.charge == pytest.approx(1.0 - 184.66 / 2300.0, abs=1e-5)
     assert b.used_mah == pytest.approx(184.66, abs=0.01) and b.energy_j == pytest.approx(300.0 * 36.0)
+    # time to empty at this current: 3.6 × 2300 × SoC / I
+    assert b.time_remaining_s == pytest.approx(3.6 * 2300.0 * b.charge / i)
+    b.recharge()
+    assert (b.charge, b.used_mah, b.energy_j, b.voltage_v) == (1.0, 0.0, 0.0, pytest.approx(16.8))
+    assert math.isnan(b.time_remaining_s)  # no draw yet: unknown, not infinite
+    b.step(300.0, 36.0)
     b.step(300.0, 1e5)  # far past empty: the charge stops at 0
     assert b.charge == 0.0
     assert battery_current_a(1e6, 16.8, 0.03) == pytest.approx(16.8 / 0.06)  # past the pack's maximum power

@@ -1,0 +1,140 @@
+"""The pack's warnings and failsafes: the simulated FLOAT's own (warn at low, land at critical), then the
+PX4 and ArduPilot personas by their documented parameters, each driven by a plain pymavlink client.
+A test starts the pack near empty (the vehicle's `battery_charge`) so that a few seconds drain it."""
+
+from __future__ import annotations
+
+import os
+import struct
+
+os.environ["MAVLINK20"] = "1"  # before pymavlink picks its wire protocol; BATTERY_STATUS's extensions need it
+
+import pytest  # noqa: E402
+from link_support import free_udp_port, running_sitl, wait_until  # noqa: E402
+from pymavlink import mavutil  # noqa: E402
+from test_link_persona_truths import Client  # noqa: E402
+
+from floatgs.sim.vehicle import SimulatedVehicle  # noqa: E402
+from floatgs.ui.state_bar import battery_chip_level  # noqa: E402
+from floatgs.ui.vehicle_watch import VehicleWatch  # noqa: E402
+from floatgs.vehicle import BATTERY_CRITICAL, BATTERY_OK  # noqa: E402
+
+MAV = mavutil.mavlink
+
+
+def _fly(vehicle: SimulatedVehicle, seconds: float, watch: VehicleWatch) -> list[str]:
+    """Step headless for `seconds`, observing each 0.1 s snapshot; the titles of what the pilot is told."""
+    titles = []
+    for i in range(int(seconds * 10)):
+        vehicle.run_for(0.1)
+        titles += [e.title for e in watch.observe(vehicle.state(), None, now=0.1 * i)]
+    return titles
+
+
+def test_float_warns_once_per_level_lands_at_critical_and_reset_recharges():
+    # low_charge 0.20, critical_charge 0.10 (the airframe file); 0.105 is low, a few seconds from critical
+    v = SimulatedVehicle(battery_charge=0.105)
+    watch = VehicleWatch()
+    v.arm()
+    v.run_for(0.1)
+    v.takeoff(1.0)
+    titles = _fly(v, 12.0, watch)
+    st = v.state()
+    assert titles.count("Battery low") == 1 and titles.count("Battery critical") == 1, titles
+    assert titles.index("Battery low") < titles.index("Battery critical")
+    assert "Battery critical: LAND" in titles  # what it did, with its message as the cause
+    assert "Disarmed by the vehicle" not in titles
+    assert st.battery_level == BATTERY_CRITICAL and not st.armed and st.position_m[2] < 0.2  # landed
+    assert battery_chip_level(st) == "alarm"
+    v.reset()
+    v.run_for(0.1)
+    st = v.state()
+    assert st.battery_soc == pytest.approx(1.0, abs=1e-4) and st.battery_level == BATTERY_OK
+    assert st.energy_wh < 0.01 and battery_chip_level(st) == "ok"
+
+
+def test_a_normal_flight_raises_no_battery_alarm():
+    v = SimulatedVehicle()
+    watch = VehicleWatch()
+    v.arm()
+    v.run_for(0.1)
+    v.takeoff(1.0)
+    titles = _fly(v, 8.0, watch)
+    st = v.state()
+    assert not [t for t in titles if t.startswith("Battery")] and st.battery_level == BATTERY_OK
+    # hovering at ≈ 18 A a full 2300 mAh pack lasts ≈ 7 min: the time left is charge over current
+    assert 300.0 < st.battery_time_s < 600.0
+    assert st.battery_time_s == pytest.approx(3.6 * 2300.0 * st.battery_soc / (st.power_w / st.battery_v), rel=0.05)
+
+
+def _px4_int(value: int) -> float:
+    """PX4 sends integer parameters bytewise: the int32's bytes read as a float."""
+    return struct.unpack("<f", struct.pack("<i", value))[0]
+
+
+def _texts(c: Client) -> list[str]:
+    return [m.text for m in c.seen if m.get_type() == "STATUSTEXT"]
+
+
+def _battery(c: Client) -> object:
+    m = c.wait("BATTERY_STATUS", 3)
+    assert m is not None, "no BATTERY_STATUS"
+    return m
+
+
+@pytest.mark.parametrize("action, first, then", [(3, "RETURN", "LAND"), (2, "LAND", "LAND"), (0, None, None)])
+def test_px4_battery_failsafe_by_com_low_bat_act(action, first, then):
+    port = free_udp_port()
+    with running_sitl(f"udpout:127.0.0.1:{port}", battery_charge=0.072, autopilot="px4") as (vehicle, _):
+        c = Client(port)
+        try:
+            c.heartbeat()
+            assert _battery(c).charge_state == MAV.MAV_BATTERY_CHARGE_STATE_LOW  # 0.072 < BAT_LOW_THR 0.15
+            for name, value in ((b"BAT_EMERGEN_THR", 0.065),):  # a quick emergency after the critical 0.07
+                c.mav.param_set_send(*c.target, name, value, MAV.MAV_PARAM_TYPE_REAL32)
+            c.mav.param_set_send(*c.target, b"COM_LOW_BAT_ACT", _px4_int(action), MAV.MAV_PARAM_TYPE_INT32)
+            assert c.wait("PARAM_VALUE", 3, lambda m: m.param_id == "COM_LOW_BAT_ACT") is not None
+            assert c.command(MAV.MAV_CMD_COMPONENT_ARM_DISARM, 1) == MAV.MAV_RESULT_ACCEPTED
+            assert c.command(MAV.MAV_CMD_NAV_TAKEOFF) == MAV.MAV_RESULT_ACCEPTED
+            modes: list[str] = []
+            c.keep_link(6.0, lambda: modes.append(vehicle.state().autopilot_mode))
+            texts = _texts(c)
+            assert texts.count("Low battery level! Return advised") == 1, texts
+            assert sum(t.startswith("Critical battery level!") for t in texts) == 1, texts
+            assert sum(t.startswith("Emergency battery level!") for t in texts) == 1, texts
+            assert _battery(c).charge_state == MAV.MAV_BATTERY_CHARGE_STATE_EMERGENCY
+            if first is None:  # warning only: it keeps flying where it was told
+                assert "RETURN" not in modes and "LAND" not in modes
+            else:
+                assert first in modes and modes[-1] == then
+        finally:
+            c.close()
+
+
+def test_ardupilot_low_battery_rtl_by_batt_fs_low_act():
+    port = free_udp_port()
+    with running_sitl(f"udpout:127.0.0.1:{port}", battery_charge=0.3, autopilot="ardupilot") as (vehicle, _):
+        c = Client(port)
+        try:
+            c.heartbeat()
+            # the default 10.5 V (a 3S pack's) never trips on this 4S pack: no warning
+            assert _battery(c).charge_state == MAV.MAV_BATTERY_CHARGE_STATE_OK
+            for name, value in ((b"BATT_LOW_VOLT", 15.0), (b"BATT_LOW_TIMER", 1.0), (b"BATT_FS_LOW_ACT", 2.0)):
+                c.mav.param_set_send(*c.target, name, value, MAV.MAV_PARAM_TYPE_REAL32)
+                assert c.wait("PARAM_VALUE", 3, lambda m, n=name: m.param_id == n.decode()) is not None
+            guided = c.command(MAV.MAV_CMD_DO_SET_MODE, MAV.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 4)
+            assert guided == MAV.MAV_RESULT_ACCEPTED
+            assert c.command(MAV.MAV_CMD_COMPONENT_ARM_DISARM, 1) == MAV.MAV_RESULT_ACCEPTED
+            assert c.command(MAV.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 1.0) == MAV.MAV_RESULT_ACCEPTED
+            # 0.3 × 0.7 + 3.5 = 3.71 V a cell at rest: 14.84 V, below 15.0 V; after BATT_LOW_TIMER it is low
+            assert wait_until(lambda: vehicle.state().autopilot_mode == "RETURN", 8.0)
+            c.keep_link(1.5)
+            texts = [t for t in _texts(c) if t.startswith("Battery 1 is")]
+            assert len(texts) == 1 and texts[0].startswith("Battery 1 is low "), texts
+            assert c.last_heartbeat.custom_mode == 6  # RTL
+            assert _battery(c).charge_state == MAV.MAV_BATTERY_CHARGE_STATE_LOW
+            # the failsafe is ArduPilot's: the simulated FLOAT's own monitor (0.3 > its low 0.2) says nothing
+            assert vehicle.state().battery_level == BATTERY_OK
+            assert not [t for t in _texts(c) if t.lower().startswith("battery low")]
+        finally:
+            c.close()
