@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import os
 import struct
+import time
+from dataclasses import replace
 
 os.environ["MAVLINK20"] = "1"  # before pymavlink picks its wire protocol; BATTERY_STATUS's extensions need it
 
@@ -17,7 +19,7 @@ from test_link_persona_truths import Client  # noqa: E402
 from floatgs.sim.vehicle import SimulatedVehicle  # noqa: E402
 from floatgs.ui.state_bar import battery_chip_level  # noqa: E402
 from floatgs.ui.vehicle_watch import VehicleWatch  # noqa: E402
-from floatgs.vehicle import BATTERY_CRITICAL, BATTERY_OK  # noqa: E402
+from floatgs.vehicle import BATTERY_CRITICAL, BATTERY_OK, VehicleState  # noqa: E402
 
 MAV = mavutil.mavlink
 
@@ -82,31 +84,43 @@ def _battery(c: Client) -> object:
     return m
 
 
-@pytest.mark.parametrize("action, first, then", [(3, "RETURN", "LAND"), (2, "LAND", "LAND"), (0, None, None)])
-def test_px4_battery_failsafe_by_com_low_bat_act(action, first, then):
+@pytest.mark.parametrize("action, delay_s, first, then", [(3, 0.0, "RETURN", "LAND"), (2, 0.0, "LAND", "LAND"),
+                                                     (2, 1.5, "LAND", "LAND"), (0, 0.0, None, None)])
+def test_px4_battery_failsafe_by_com_low_bat_act(action, delay_s, first, then):
     port = free_udp_port()
-    with running_sitl(f"udpout:127.0.0.1:{port}", battery_charge=0.072, autopilot="px4") as (vehicle, _):
+    with running_sitl(f"udpout:127.0.0.1:{port}", battery_charge=0.072, autopilot="px4") as (vehicle, server):
         c = Client(port)
         try:
             c.heartbeat()
-            assert _battery(c).charge_state == MAV.MAV_BATTERY_CHARGE_STATE_LOW  # 0.072 < BAT_LOW_THR 0.15
-            for name, value in ((b"BAT_EMERGEN_THR", 0.065),):  # a quick emergency after the critical 0.07
+            low = MAV.MAV_BATTERY_CHARGE_STATE_LOW  # 0.072 < BAT_LOW_THR 0.15
+            assert c.wait("BATTERY_STATUS", 3, lambda m: m.charge_state == low) is not None
+            # critical below 0.07 (the default), the emergency a moment later (≈ 0.4 s of hover), still in the air
+            for name, value in ((b"BAT_EMERGEN_THR", 0.069), (b"COM_FAIL_ACT_T", delay_s)):
                 c.mav.param_set_send(*c.target, name, value, MAV.MAV_PARAM_TYPE_REAL32)
+                assert c.wait("PARAM_VALUE", 3, lambda m, n=name: m.param_id == n.decode()) is not None
             c.mav.param_set_send(*c.target, b"COM_LOW_BAT_ACT", _px4_int(action), MAV.MAV_PARAM_TYPE_INT32)
             assert c.wait("PARAM_VALUE", 3, lambda m: m.param_id == "COM_LOW_BAT_ACT") is not None
             assert c.command(MAV.MAV_CMD_COMPONENT_ARM_DISARM, 1) == MAV.MAV_RESULT_ACCEPTED
             assert c.command(MAV.MAV_CMD_NAV_TAKEOFF) == MAV.MAV_RESULT_ACCEPTED
-            modes: list[str] = []
-            c.keep_link(6.0, lambda: modes.append(vehicle.state().autopilot_mode))
+            modes: list[tuple[float, str]] = []
+            c.keep_link(4.0 + 2.0 * delay_s, lambda: modes.append((time.monotonic(), vehicle.state().autopilot_mode)))
             texts = _texts(c)
             assert texts.count("Low battery level! Return advised") == 1, texts
             assert sum(t.startswith("Critical battery level!") for t in texts) == 1, texts
             assert sum(t.startswith("Emergency battery level!") for t in texts) == 1, texts
             assert _battery(c).charge_state == MAV.MAV_BATTERY_CHARGE_STATE_EMERGENCY
+            names = [m for _, m in modes]
             if first is None:  # warning only: it keeps flying where it was told
-                assert "RETURN" not in modes and "LAND" not in modes
-            else:
-                assert first in modes and modes[-1] == then
+                assert "RETURN" not in names and "LAND" not in names
+                return
+            assert first in names and names[-1] == then
+            critical_at = next(t for m, t in zip(c.seen, c.times, strict=True)
+                               if m.get_type() == "STATUSTEXT" and m.text.startswith("Critical battery level!"))
+            acted_at = next(t for t, m in modes if m == first)
+            # COM_FAIL_ACT_T: it holds that long before it acts (at once with 0)
+            assert acted_at - critical_at == pytest.approx(delay_s, abs=0.4)
+            if delay_s > 0:
+                assert server.persona.mode == "AUTO.LAND"
         finally:
             c.close()
 
@@ -138,3 +152,26 @@ def test_ardupilot_low_battery_rtl_by_batt_fs_low_act():
             assert not [t for t in _texts(c) if t.lower().startswith("battery low")]
         finally:
             c.close()
+
+
+def test_the_pilot_is_told_each_level_once_and_what_the_failsafe_did():
+    watch = VehicleWatch()
+    air = VehicleState(armed=True, position_m=(0.0, 0.0, 2.0), battery_soc=0.5, battery_level="ok",
+                       autopilot_mode="GUIDED")
+
+    def seen(**kw):
+        return watch.observe(replace(air, **kw), None, now=0.0)
+
+    assert seen() == []
+    low = seen(battery_soc=0.19, battery_level="low", battery_time_s=90.0)
+    assert [(e.title, e.color) for e in low] == [("Battery low", "orange")] and "1.5 min left" in low[0].body
+    assert seen(battery_soc=0.18, battery_level="low") == []  # once per level
+    crit = seen(battery_soc=0.09, battery_level="critical", autopilot_mode="LAND",
+                status_text="Battery 1 is critical 13.90V used 2093 mAh")
+    assert [(e.title, e.color) for e in crit] == [("Battery critical", "red"), ("Battery critical: LAND", "red")]
+    assert "Battery 1 is critical 13.90V" in crit[1].body and "GUIDED to LAND" in crit[1].body
+    off = seen(armed=False, battery_level="critical", autopilot_mode="LAND", status_text="Battery 1 is critical")
+    assert [e.title for e in off] == ["Battery critical: motors off"]  # its failsafe, not "disarmed by the vehicle"
+    # a charged pack (Reset): quiet, and the levels anew
+    assert seen(armed=False, position_m=(0.0, 0.0, 0.15), battery_soc=1.0, battery_level="ok") == []
+    assert [e.title for e in seen(armed=False, battery_soc=0.19, battery_level="low")] == ["Battery low"]

@@ -22,7 +22,9 @@ def _fake_vehicle_burst(ep, autopilot, mav_type, base_mode, custom_mode, seconds
         for _ in range(10):
             ep.send(mav.MAVLink_attitude_message(1000, 0.1, -0.2, 0.0, 0.01, 0.02, 0.03))  # NED: heading north
             ep.send(mav.MAVLink_local_position_ned_message(1000, 5.0, 2.0, -3.0, 1.0, 0.0, 0.0))
-            ep.send(mav.MAVLink_battery_status_message(0, 1, 1, 32767, [4000] * 3 + [65535] * 7, 500, 100, -1, 80))
+            # time_remaining 245 s, charge_state 2 (LOW)
+            ep.send(mav.MAVLink_battery_status_message(0, 1, 1, 32767, [4000] * 3 + [65535] * 7, 500, 100, -1, 80,
+                                                       245, 2))
             time.sleep(0.01)
 
 
@@ -46,6 +48,7 @@ def test_decodes_other_autopilots_generically(autopilot, mav_type, custom_mode, 
         assert st.body_rate_rad_s == pytest.approx((0.01, -0.02, -0.03))
         assert st.battery_v == pytest.approx(12.0) and st.mode is FlightMode.FULLY_ACTUATED
         assert st.power_w == pytest.approx(12.0 * 5.0)  # 3 cells of 4 V, current_battery 500 cA
+        assert st.battery_time_s == 245.0 and st.battery_level == "low"  # BATTERY_STATUS's extensions
         assert st.actuators.f1_n == 0.0  # actuator layout is FLOAT-only
 
 

@@ -46,6 +46,13 @@ def test_state_bar_names_every_fact_with_its_colour():
     assert _chips()["battery"].text == "not reported"
     assert _chips(state=VehicleState(battery_v=15.2, battery_soc=0.8, power_w=281.4))["battery"].text \
         == "15.2 V · 80 % · 281 W"
+    # the time to empty and the vehicle's own level, which sets the colour over the charge left
+    low = _chips(state=VehicleState(battery_v=14.6, battery_soc=0.35, power_w=280.0, battery_time_s=252.0,
+                                    battery_level="low"))["battery"]
+    assert (low.text, low.level) == ("14.6 V · 35 % · 280 W · 4.2 min · LOW", "warn")
+    crit = _chips(state=VehicleState(battery_soc=0.5, battery_level="critical"))["battery"]
+    assert crit.level == "alarm" and crit.text.endswith("CRITICAL")
+    assert _chips(state=VehicleState(battery_soc=0.12, battery_level="ok"))["battery"].level == "ok"
 
 
 def test_state_bar_greys_vehicle_data_when_the_link_is_lost():

@@ -11,7 +11,9 @@
 - Battery failsafe (PX4's battery level failsafe): the remaining charge below BAT_LOW_THR (0.15) is
   low, below BAT_CRIT_THR (0.07) critical, below BAT_EMERGEN_THR (0.05) emergency; each level is said
   once (STATUSTEXT) and sent as BATTERY_STATUS.charge_state. COM_LOW_BAT_ACT (default 0) picks the
-  action: 0 warning only, 2 AUTO.LAND at critical, 3 AUTO.RTL at critical and AUTO.LAND at emergency.
+  action: 0 warning only, 2 AUTO.LAND at critical, 3 AUTO.RTL at critical and AUTO.LAND at emergency;
+  the action waits COM_FAIL_ACT_T (5 s) in AUTO.LOITER first, and a mode the user picks meanwhile
+  cancels it.
 - Integer parameters travel bytewise.
 """
 
@@ -57,6 +59,8 @@ class Px4Persona(Persona):
         self._takeoff_z: float | None = None
         self.bat_low, self.bat_crit, self.bat_emergency = 0.15, 0.07, 0.05  # BAT_LOW_THR, _CRIT_THR, _EMERGEN_THR
         self.low_bat_action = 0  # COM_LOW_BAT_ACT
+        self.fail_action_delay_s = 5.0  # COM_FAIL_ACT_T
+        self._failsafe_due: tuple[str, float] | None = None  # (mode, when) the battery failsafe enters
         self._battery = BATTERY_OK  # the level reached (it falls only with a charged pack)
 
     def battery_level(self, st: VehicleState) -> str:
@@ -68,7 +72,7 @@ class Px4Persona(Persona):
         return (BATTERY_EMERGENCY if charge < self.bat_emergency else BATTERY_CRITICAL if charge < self.bat_crit
                 else BATTERY_LOW)
 
-    def _watch_battery(self, st: VehicleState) -> None:
+    def _watch_battery(self, now: float, st: VehicleState) -> None:
         level = self._level(st.battery_soc)
         if battery_severity(level) <= battery_severity(self._battery):
             if level == BATTERY_OK:
@@ -79,8 +83,19 @@ class Px4Persona(Persona):
         text, mode = BATTERY_WARNINGS[(level, action if (level, action) in BATTERY_WARNINGS else 0)]
         mav = self.mav
         self.server.say(text, mav.MAV_SEVERITY_WARNING if level == BATTERY_LOW else mav.MAV_SEVERITY_CRITICAL)
-        if mode is not None:
-            self.battery_failsafe(mode, st)
+        if mode is None or not st.armed:
+            return
+        if self._failsafe_due is not None and self._failsafe_due[0] == mode:
+            return  # the emergency asks for the landing already on its way
+        if self.fail_action_delay_s > 0.0:
+            self.battery_failsafe("AUTO.LOITER", st)  # hold while the user can still pick a mode
+        self._failsafe_due = (mode, now + self.fail_action_delay_s)
+
+    def _failsafe_step(self, now: float, st: VehicleState) -> None:
+        due = self._failsafe_due
+        if due is not None and now >= due[1]:
+            self._failsafe_due = None
+            self.battery_failsafe(due[0], st)
 
     def arming_denied(self, st: VehicleState) -> str:
         if self.mode in ("AUTO.LAND", "AUTO.RTL"):
@@ -100,6 +115,7 @@ class Px4Persona(Persona):
         return float(base_mode), float((custom_mode >> 16) & 0xFF), float((custom_mode >> 24) & 0xFF)
 
     def enter(self, name: str, st: VehicleState) -> int:
+        self._failsafe_due = None  # the user's mode: a pending battery action is cancelled
         if name == "OFFBOARD" and self.server.setpoints.rate_hz(1.0) <= STREAM_MIN_HZ:
             self.server.say("Switching to OFFBOARD is not available: no setpoint stream",
                             self.mav.MAV_SEVERITY_CRITICAL)
@@ -121,7 +137,8 @@ class Px4Persona(Persona):
         return self.mav.MAV_RESULT_ACCEPTED if r.accepted else self.mav.MAV_RESULT_FAILED
 
     def tick(self, now: float, st: VehicleState) -> None:
-        self._watch_battery(st)
+        self._watch_battery(now, st)
+        self._failsafe_step(now, st)
         if self.mode == "OFFBOARD" and st.armed and now - self.server.setpoints.last_s > self.offboard_loss_s:
             fallback = OBL_ACTIONS.get(self.offboard_loss_action, "POSCTL")
             self.server.say(f"Offboard lost: no setpoint for {self.offboard_loss_s:g} s, switching to {fallback}",
@@ -144,6 +161,9 @@ class Px4Persona(Persona):
         def setter(attr: str) -> Any:
             return lambda v: setattr(self, attr, float(v))
 
+        def set_fail_delay(v: float) -> None:
+            self.fail_action_delay_s = v
+
         def set_bat_action(v: float) -> None:
             if int(v) not in LOW_BAT_ACTIONS:
                 raise ValueError(f"COM_LOW_BAT_ACT: one of {', '.join(map(str, LOW_BAT_ACTIONS))}, got {v:g}")
@@ -159,6 +179,8 @@ class Px4Persona(Persona):
             ParamSpec("COM_LOW_BAT_ACT", lambda: self.low_bat_action, set_bat_action, 0, 3,
                       "battery failsafe: " + ", ".join(f"{k} {v}" for k, v in LOW_BAT_ACTIONS.items()),
                       integer=True),
+            ParamSpec("COM_FAIL_ACT_T", lambda: self.fail_action_delay_s, set_fail_delay, 0.0, 25.0,
+                      "a failsafe action waits this long in AUTO.LOITER first, s (0: at once)"),
             ParamSpec("COM_OF_LOSS_T", lambda: self.offboard_loss_s, set_loss, 0.0, 60.0,
                       "offboard lost after this long without a setpoint, s"),
             ParamSpec("COM_OBL_RC_ACT", lambda: self.offboard_loss_action, set_action, 0, 5,
