@@ -17,7 +17,7 @@ JUDGED = ("passed", "traversed", "penetrations", "contact_ticks", "min_clearance
 
 
 def test_the_gap_mission_flown_live_ends_with_the_headless_commands_figures():
-    vehicle = SimulatedVehicle(scene="gap", armed=True)
+    vehicle = SimulatedVehicle(scene="gap", armed=True, battery_charge=0.9)  # a pack flown before
     try:
         assert Capabilities.of(vehicle).results is vehicle
         mission = vehicle.scene_mission()
@@ -26,10 +26,15 @@ def test_the_gap_mission_flown_live_ends_with_the_headless_commands_figures():
         assert vehicle.scene_result() is None  # judged at its end only
         vehicle.run_for(0.5 * mission.duration_s + 2.0)
         live = vehicle.scene_result()
+        after = vehicle.state().battery_soc
     finally:
         vehicle.close()
     headless = run_gap(GapConfig())
     assert live is not None and live["scene"] == "gap" and live["mode"] == "fa"
+    # the charge left is the vehicle's pack's, as the state bar shows it (the state read later shows no
+    # more, up to its snapshot's few ticks of lag), not a full pack's as the headless command's: 0.1 less
+    assert after <= live["battery_soc_end"] + 1e-5
+    assert live["battery_soc_end"] == pytest.approx(headless["battery_soc_end"] - 0.1, abs=3e-3)
     for key in JUDGED:
         assert live[key] == pytest.approx(headless[key], rel=1e-3, abs=1e-5), key
     assert live["passed"] is True

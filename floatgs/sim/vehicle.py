@@ -240,6 +240,8 @@ class SimulatedVehicle:
             self.scene_run = None
             if self._mission_done:
                 result = run.result(self.sim)
+                if "battery_soc_end" in result:  # the pack this flight drew from (the state bar's), not a
+                    result["battery_soc_end"] = reported_pack(self.sim, self.power).charge  # full one's
                 with self._lock:
                     self._scene_result = result
 
