@@ -24,6 +24,7 @@ from floatgs.control.controller import ControlOutput
 from floatgs.control.trajectories import Reference, SetpointFilter
 from floatgs.parameters import ParamSpec
 from floatgs.scene import SceneSpec, load_scene
+from floatgs.sim.battery_watch import BatteryWatch
 from floatgs.sim.guidance import GUIDANCE_MODES, HOLD, LAND, RETURN, SETPOINT, Guidance
 from floatgs.sim.scene_run import SceneRun, is_scene_mission
 from floatgs.sim.scenes import build_scene, scene_airframe
@@ -31,9 +32,6 @@ from floatgs.sim.simulation import SimConfig, Simulation
 from floatgs.sim.snapshot import nonfinite_field, reported_pack, vehicle_state
 from floatgs.sim.vehicle_params import controller_parameters
 from floatgs.vehicle import (
-    BATTERY_CRITICAL,
-    BATTERY_LOW,
-    BATTERY_OK,
     CommandResult,
     FlightMode,
     ParamList,
@@ -41,8 +39,6 @@ from floatgs.vehicle import (
     Setpoint,
     Trajectory,
     VehicleState,
-    battery_severity,
-    battery_time_text,
     checked_setpoint,
 )
 
@@ -91,7 +87,7 @@ class SimulatedVehicle:
         plant = self.sim.plant
         self.power = PowerMeter(plant.power, plant.rotors.radius_m, plant.rotors.air_density_kg_m3, battery_charge)
         self.battery_failsafe = battery_failsafe
-        self.battery_level = BATTERY_OK
+        self.battery = BatteryWatch(plant.power)
         self._metered_s = self.sim.time_s
         self._tick = 0
         self._thread: threading.Thread | None = None
@@ -330,28 +326,17 @@ class SimulatedVehicle:
         self.power.recharge()
         if self.sim.hardware is not None:
             self.sim.hardware.recharge()
-        self.battery_level = BATTERY_OK
+        self.battery.recharge()
 
     def _watch_battery(self) -> None:
-        """The FLOAT's own battery monitor: the level rises with the charge used (it never falls in a
-        flight); low says so once, critical lands an armed drone (guidance LAND) and says why."""
-        pack = reported_pack(self.sim, self.power)
-        p = self.sim.model.power
-        soc = pack.charge
-        level = BATTERY_CRITICAL if soc < p.critical_charge else BATTERY_LOW if soc < p.low_charge else BATTERY_OK
-        if battery_severity(level) <= battery_severity(self.battery_level):
+        """The FLOAT's own battery monitor (`BatteryWatch`): it says each level reached; at critical it lands."""
+        said = self.battery.update(reported_pack(self.sim, self.power), self.sim.armed)
+        if said is None or not self.battery_failsafe:
             return
-        self.battery_level = level
-        if not self.battery_failsafe:
-            return
-        left = battery_time_text(pack.time_remaining_s)
-        if level == BATTERY_LOW:
-            self.status_text = f"battery low: {soc:.0%} left, {left}"
-        elif self.sim.armed:
+        text, land = said
+        if land:
             self._guide("guidance", LAND)
-            self.status_text = f"failsafe: battery critical ({soc:.0%}, {left}), landing"
-        else:
-            self.status_text = f"battery critical: {soc:.0%} left"
+        self.status_text = text
 
     def _fault(self, what: str) -> None:
         """A NaN / inf or a failed step: disarm, stop the mission, put the drone (and the scene) back at
@@ -509,7 +494,7 @@ class SimulatedVehicle:
         self._metered_s = sim.time_s
         self._watch_battery()
         snap = vehicle_state(sim, ref, out, meter, real_time_factor=self._rtf, status_text=self.status_text,
-                             autopilot_mode=self.guidance.mode, battery_level=self.battery_level)
+                             autopilot_mode=self.guidance.mode, battery_level=self.battery.level)
         scene_snap = self.scene_world.snapshot() if self.scene_world is not None else {}
         bad = nonfinite_field(snap, scene_snap)
         if bad:

@@ -207,8 +207,9 @@ class Persona:
         return st.battery_level
 
     def battery_failsafe(self, name: str, st: VehicleState) -> None:
-        """A battery failsafe's mode change to `name` (one of ours), from any mode, armed only."""
-        if st.armed and self.mode != name:
+        """A battery failsafe's mode change to `name` (one of ours), armed only; a vehicle already landing
+        goes on landing (neither PX4 nor ArduCopter turns a landing into a return)."""
+        if st.armed and self.mode != name and self.mode != self.autopilot.land_mode:
             self.mode = name
             self._drive(name)
 
