@@ -159,18 +159,25 @@ def test_the_pilot_is_told_each_level_once_and_what_the_failsafe_did():
     air = VehicleState(armed=True, position_m=(0.0, 0.0, 2.0), battery_soc=0.5, battery_level="ok",
                        autopilot_mode="GUIDED")
 
-    def seen(**kw):
-        return watch.observe(replace(air, **kw), None, now=0.0)
+    def seen(now=0.0, **kw):
+        return watch.observe(replace(air, **kw), None, now=now)
 
     assert seen() == []
     low = seen(battery_soc=0.19, battery_level="low", battery_time_s=90.0)
     assert [(e.title, e.color) for e in low] == [("Battery low", "orange")] and "1.5 min left" in low[0].body
     assert seen(battery_soc=0.18, battery_level="low") == []  # once per level
-    crit = seen(battery_soc=0.09, battery_level="critical", autopilot_mode="LAND",
-                status_text="Battery 1 is critical 13.90V used 2093 mAh")
-    assert [(e.title, e.color) for e in crit] == [("Battery critical", "red"), ("Battery critical: LAND", "red")]
-    assert "Battery 1 is critical 13.90V" in crit[1].body and "GUIDED to LAND" in crit[1].body
-    off = seen(armed=False, battery_level="critical", autopilot_mode="LAND", status_text="Battery 1 is critical")
+    # the pilot's own mode change with the battery low is no failsafe (a setpoint; a landing much later)
+    assert seen(battery_soc=0.18, battery_level="low", autopilot_mode="SETPOINT") == []
+    assert seen(100.0, battery_soc=0.17, battery_level="low", autopilot_mode="LAND") == []
+    assert seen(100.0, battery_soc=0.17, battery_level="low", autopilot_mode="GUIDED") == []
+    text = "Battery 1 is critical 13.90V used 2093 mAh"
+    rose = seen(110.0, battery_soc=0.09, battery_level="critical", status_text=text)
+    assert [(e.title, e.color) for e in rose] == [("Battery critical", "red")]
+    # its action a moment later (PX4 waits COM_FAIL_ACT_T), told with its battery message though it said more since
+    crit = seen(112.0, battery_soc=0.09, battery_level="critical", autopilot_mode="LAND", status_text="landing")
+    assert [(e.title, e.color) for e in crit] == [("Battery critical: LAND", "red")]
+    assert "Battery 1 is critical 13.90V" in crit[0].body and "GUIDED to LAND" in crit[0].body
+    off = seen(113.0, armed=False, battery_level="critical", autopilot_mode="LAND")
     assert [e.title for e in off] == ["Battery critical: motors off"]  # its failsafe, not "disarmed by the vehicle"
     # a charged pack (Reset): quiet, and the levels anew
     assert seen(armed=False, position_m=(0.0, 0.0, 0.15), battery_soc=1.0, battery_level="ok") == []

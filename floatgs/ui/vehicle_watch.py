@@ -24,6 +24,9 @@ NO_HEARTBEAT_S = 5.0  # after connecting, silence this long is reported
 RESTART_BACK_S = 1.0  # the vehicle clock going back by more than this is a restart
 ON_GROUND_M = 0.15  # within this of the height it last stood disarmed at, and
 AT_REST_M_S = 0.3  # slower than this: on the ground
+BATTERY_ACTION_S = 30.0  # a failsafe mode taken this soon after a battery level rose is its action (PX4 waits
+#                          up to COM_FAIL_ACT_T, at most 25 s); later, or to another mode, it is the pilot's
+FAILSAFE_MODE_WORDS = ("LAND", "RTL", "RETURN", "LOITER", "BRAKE", "HOLD")  # the modes a battery failsafe takes
 
 
 @dataclass(frozen=True)
@@ -54,6 +57,8 @@ class VehicleWatch:
         self._expect_restart_until = -math.inf
         self._ground_z: float | None = None  # the height it last stood at disarmed (the floor, as it reports it)
         self._battery_rank = -1  # the highest battery level told (battery_severity); falls with a charged pack
+        self._battery_rose_at = -math.inf  # when it last rose
+        self._battery_said = ""  # the vehicle's last message about its battery (STATUSTEXT)
 
     # -- what the UI asked for -----------------------------------------------------------------------
     def expect_armed(self, armed: bool, now: float) -> None:
@@ -105,7 +110,7 @@ class VehicleWatch:
                                 f"{'ARMED' if state.armed else 'disarmed'}.", "red", stops_mission=True))
         events += self._battery_events(prev, state, now)
         battery_rank = battery_severity(state.battery_level)
-        said = f" Its message: \u201c{state.status_text}\u201d." if state.status_text else ""
+        said = self._battery_message()
         if prev.armed and not state.armed and not self._requested_armed(False, now):
             if self.on_ground(prev):
                 events.append(Event("Disarmed on the ground", "The vehicle disarmed itself at rest on the "
@@ -132,20 +137,27 @@ class VehicleWatch:
         """One warning per battery level reached; a mode the vehicle took by itself with its battery low."""
         events: list[Event] = []
         rank, level = battery_severity(state.battery_level), state.battery_level
+        if "battery" in state.status_text.lower():
+            self._battery_said = state.status_text
         if rank > self._battery_rank and rank >= 1:
+            self._battery_rose_at = now
             pct = f"{100.0 * state.battery_soc:.0f} % left, " if math.isfinite(state.battery_soc) else ""
             events.append(Event(f"Battery {level}", f"The vehicle reports its battery {level.upper()}: {pct}"
                                 f"{battery_time_text(state.battery_time_s)}." + ("" if rank >= 2 else
                                 " Land soon."), "orange" if rank == 1 else "red"))
         self._battery_rank = rank if rank >= 0 else self._battery_rank
-        if (rank >= 1 and state.armed and prev.autopilot_mode != state.autopilot_mode and state.autopilot_mode
-                and prev.autopilot_mode):
-            said = f" Its message: \u201c{state.status_text}\u201d." if state.status_text else ""
+        mode = state.autopilot_mode.upper()
+        if (rank >= 1 and state.armed and prev.autopilot_mode and prev.autopilot_mode != state.autopilot_mode
+                and now - self._battery_rose_at <= BATTERY_ACTION_S and any(w in mode for w in FAILSAFE_MODE_WORDS)):
+            said = self._battery_message()
             events.append(Event(f"Battery {level}: {state.autopilot_mode}", f"The vehicle switched from "
                                 f"{prev.autopilot_mode} to {state.autopilot_mode} by itself, its battery "
                                 f"{level.upper()} (its battery failsafe).{said}", "orange" if rank == 1 else "red",
                                 stops_mission=True))
         return events
+
+    def _battery_message(self) -> str:
+        return f" Its message: \u201c{self._battery_said}\u201d." if self._battery_said else ""
 
     def _link_events(self, link: LinkInfo, now: float) -> list[Event]:
         events: list[Event] = []
