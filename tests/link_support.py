@@ -99,7 +99,7 @@ def decode_datagrams(datagrams: list[bytes]) -> list[Any]:
 
 
 @contextlib.contextmanager
-def running_sitl(url: str, battery_charge: float = 1.0, **server_kwargs: Any) -> Iterator[tuple[Any, Any]]:
+def running_sitl(url: str, battery_charge: float | None = None, **server_kwargs: Any) -> Iterator[tuple[Any, Any]]:
     """A paced SimulatedVehicle (its pack at `battery_charge`) behind a SitlServer on `url`, in this
     process; stopped afterwards."""
     from floatgs.link.sitl import SitlServer

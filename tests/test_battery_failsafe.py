@@ -182,3 +182,18 @@ def test_the_pilot_is_told_each_level_once_and_what_the_failsafe_did():
     # a charged pack (Reset): quiet, and the levels anew
     assert seen(armed=False, position_m=(0.0, 0.0, 0.15), battery_soc=1.0, battery_level="ok") == []
     assert [e.title for e in seen(armed=False, battery_soc=0.19, battery_level="low")] == ["Battery low"]
+
+
+def test_on_the_hardware_profile_the_reported_pack_starts_where_asked_and_reset_gives_its_take_off_charge():
+    from floatgs.airframe.realism import load_realism
+    from floatgs.sim.simulation import SimConfig
+
+    profile = load_realism("hardware")
+    v = SimulatedVehicle(config=SimConfig(realism=profile), battery_charge=0.15)  # its pack sets the thrust
+    v.run_for(0.1)
+    assert v.state().battery_soc == pytest.approx(0.15, abs=1e-4) and v.state().battery_level == "low"
+    v.reset()
+    v.run_for(0.1)
+    assert profile.battery.enabled
+    assert v.state().battery_soc == pytest.approx(profile.battery.start_charge, abs=1e-4)
+    assert v.state().battery_level == BATTERY_OK

@@ -246,11 +246,11 @@ class HardwarePlant:
         self.held: tuple[float, ...] = (1.0, 1.0) + (0.0,) * 10
         self.terms = wrench_terms(self.consts)
 
-    def recharge(self) -> None:
-        """The pack back at the profile's start charge (a Reset), its thrust scale with it."""
+    def recharge(self, charge: float | None = None) -> None:
+        """The pack at `charge` (None: the profile's start charge, as at a Reset), its thrust scale with it."""
         pack = self.pack
         if pack is not None:
-            pack.recharge(self.start_charge)
+            pack.recharge(self.start_charge if charge is None else charge)
             self.battery_scale = thrust_scale(pack.voltage_v, self.reference_voltage_v)
 
     def _discharge(self, f1_n: float, f2_n: float, dt_s: float) -> None:

@@ -57,14 +57,15 @@ class SimulatedVehicle:
     def __init__(self, params: AirframeParams | None = None, config: SimConfig = SimConfig(),
                  start_position: tuple[float, float, float] | None = None,
                  armed: bool = False, sim: Simulation | None = None,
-                 scene: str | SceneSpec | None = None, battery_charge: float = 1.0,
+                 scene: str | SceneSpec | None = None, battery_charge: float | None = None,
                  battery_failsafe: bool = True) -> None:
         """`start_position` None: standing on the floor at the origin, or in a scene at its start
         position (on the floor below it while disarmed). A scene's world is built into the simulation
         and its payload (the watering can) added to the airframe. The pack starts at state of charge
-        `battery_charge` (a Reset recharges it); with `battery_failsafe` the FLOAT warns at the
-        airframe's [power] low_charge and lands at critical_charge (off when another autopilot's
-        firmware, a SITL persona, keeps the pack's failsafe)."""
+        `battery_charge` (None: charged, or at the realism profile's take-off charge; a Reset
+        recharges it); with `battery_failsafe` the FLOAT warns at the airframe's [power] low_charge
+        and lands at critical_charge (off when another autopilot's firmware, a SITL persona, keeps the
+        pack's failsafe)."""
         spec = load_scene(scene) if isinstance(scene, str) else scene
         params = params or (sim.model if sim is not None else load_airframe())
         if spec is not None:
@@ -85,7 +86,10 @@ class SimulatedVehicle:
         self._lock = threading.Lock()
         self._snapshot = VehicleState()
         plant = self.sim.plant
-        self.power = PowerMeter(plant.power, plant.rotors.radius_m, plant.rotors.air_density_kg_m3, battery_charge)
+        self.power = PowerMeter(plant.power, plant.rotors.radius_m, plant.rotors.air_density_kg_m3,
+                                1.0 if battery_charge is None else battery_charge)
+        if battery_charge is not None and self.sim.hardware is not None:
+            self.sim.hardware.recharge(battery_charge)  # the pack that sets the thrust and is reported
         self.battery_failsafe = battery_failsafe
         self.battery = BatteryWatch(plant.power)
         self._metered_s = self.sim.time_s
