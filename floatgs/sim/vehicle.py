@@ -24,11 +24,12 @@ from floatgs.control.controller import ControlOutput
 from floatgs.control.trajectories import Reference, SetpointFilter
 from floatgs.parameters import ParamSpec
 from floatgs.scene import SceneSpec, load_scene
+from floatgs.sim.battery_watch import BatteryWatch
 from floatgs.sim.guidance import GUIDANCE_MODES, HOLD, LAND, RETURN, SETPOINT, Guidance
 from floatgs.sim.scene_run import SceneRun, is_scene_mission
 from floatgs.sim.scenes import build_scene, scene_airframe
 from floatgs.sim.simulation import SimConfig, Simulation
-from floatgs.sim.snapshot import nonfinite_field, vehicle_state
+from floatgs.sim.snapshot import nonfinite_field, reported_pack, vehicle_state
 from floatgs.sim.vehicle_params import controller_parameters
 from floatgs.vehicle import (
     CommandResult,
@@ -56,10 +57,15 @@ class SimulatedVehicle:
     def __init__(self, params: AirframeParams | None = None, config: SimConfig = SimConfig(),
                  start_position: tuple[float, float, float] | None = None,
                  armed: bool = False, sim: Simulation | None = None,
-                 scene: str | SceneSpec | None = None) -> None:
+                 scene: str | SceneSpec | None = None, battery_charge: float | None = None,
+                 battery_failsafe: bool = True) -> None:
         """`start_position` None: standing on the floor at the origin, or in a scene at its start
         position (on the floor below it while disarmed). A scene's world is built into the simulation
-        and its payload (the watering can) added to the airframe."""
+        and its payload (the watering can) added to the airframe. The pack starts at state of charge
+        `battery_charge` (None: charged, or at the realism profile's take-off charge; a Reset
+        recharges it); with `battery_failsafe` the FLOAT warns at the airframe's [power] low_charge
+        and lands at critical_charge (off when another autopilot's firmware, a SITL persona, keeps the
+        pack's failsafe)."""
         spec = load_scene(scene) if isinstance(scene, str) else scene
         params = params or (sim.model if sim is not None else load_airframe())
         if spec is not None:
@@ -80,7 +86,12 @@ class SimulatedVehicle:
         self._lock = threading.Lock()
         self._snapshot = VehicleState()
         plant = self.sim.plant
-        self.power = PowerMeter(plant.power, plant.rotors.radius_m, plant.rotors.air_density_kg_m3)
+        self.power = PowerMeter(plant.power, plant.rotors.radius_m, plant.rotors.air_density_kg_m3,
+                                1.0 if battery_charge is None else battery_charge)
+        if battery_charge is not None and self.sim.hardware is not None:
+            self.sim.hardware.recharge(battery_charge)  # the pack that sets the thrust and is reported
+        self.battery_failsafe = battery_failsafe
+        self.battery = BatteryWatch(plant.power)
         self._metered_s = self.sim.time_s
         self._tick = 0
         self._thread: threading.Thread | None = None
@@ -229,6 +240,8 @@ class SimulatedVehicle:
             self.scene_run = None
             if self._mission_done:
                 result = run.result(self.sim)
+                if "battery_soc_end" in result:  # the pack this flight drew from (the state bar's), not a
+                    result["battery_soc_end"] = reported_pack(self.sim, self.power).charge  # full one's
                 with self._lock:
                     self._scene_result = result
 
@@ -312,7 +325,25 @@ class SimulatedVehicle:
                 self._stop_guiding()
             if self.scene_world is not None:
                 self.scene_world.reset()
+            self._recharge()
             self.status_text = "reset"
+
+    def _recharge(self) -> None:
+        """A new flight: charged packs (the meter's and the realism plant's), the level back to OK."""
+        self.power.recharge()
+        if self.sim.hardware is not None:
+            self.sim.hardware.recharge()
+        self.battery.recharge()
+
+    def _watch_battery(self) -> None:
+        """The FLOAT's own battery monitor (`BatteryWatch`): it says each level reached; at critical it lands."""
+        said = self.battery.update(reported_pack(self.sim, self.power), self.sim.armed)
+        if said is None or not self.battery_failsafe:
+            return
+        text, land = said
+        if land:
+            self._guide("guidance", LAND)
+        self.status_text = text
 
     def _fault(self, what: str) -> None:
         """A NaN / inf or a failed step: disarm, stop the mission, put the drone (and the scene) back at
@@ -474,8 +505,9 @@ class SimulatedVehicle:
         meter = self.power
         meter.update(max(0.0, sim.time_s - self._metered_s), sim.actuators.state, sim.armed)
         self._metered_s = sim.time_s
+        self._watch_battery()
         snap = vehicle_state(sim, ref, out, meter, real_time_factor=self._rtf, status_text=self.status_text,
-                             autopilot_mode=self.guidance.mode)
+                             autopilot_mode=self.guidance.mode, battery_level=self.battery.level)
         scene_snap = self.scene_world.snapshot() if self.scene_world is not None else {}
         bad = nonfinite_field(snap, scene_snap)
         if bad:

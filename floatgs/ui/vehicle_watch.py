@@ -6,7 +6,10 @@ heartbeat ("Connected"), a lost or restored link, the vehicle speaking from anot
 disarm / arm / mode change nobody here requested, a restart (the vehicle's clock went back). A disarm on
 the ground, at rest where it last stood disarmed (a landing that ended, ArduCopter's DISARM_DELAY), is
 news but no alarm; a disarm anywhere else is red. A mode change while a mission runs is the mission's.
-Pure bookkeeping: no viser; the station turns events into notifications and the red banner.
+The battery: one warning per level the vehicle reports reaching (orange LOW, red CRITICAL / EMERGENCY,
+with the time left), and a mode change or disarm it makes with its battery low is told as its battery
+failsafe, with its own message. Pure bookkeeping: no viser; the station turns events into notifications
+and the red banner.
 """
 
 from __future__ import annotations
@@ -15,13 +18,16 @@ import math
 from dataclasses import dataclass
 
 from floatgs.ui.state_bar import LinkInfo
-from floatgs.vehicle import FlightMode, VehicleState
+from floatgs.vehicle import FlightMode, VehicleState, battery_severity, battery_time_text
 
 EXPECT_S = 5.0  # how long a command's effect counts as requested
 NO_HEARTBEAT_S = 5.0  # after connecting, silence this long is reported
 RESTART_BACK_S = 1.0  # the vehicle clock going back by more than this is a restart
 ON_GROUND_M = 0.15  # within this of the height it last stood disarmed at, and
 AT_REST_M_S = 0.3  # slower than this: on the ground
+BATTERY_ACTION_S = 30.0  # a failsafe mode taken this soon after a battery level rose is its action (PX4 waits
+#                          up to COM_FAIL_ACT_T, at most 25 s); later, or to another mode, it is the pilot's
+FAILSAFE_MODE_WORDS = ("LAND", "RTL", "RETURN", "LOITER", "BRAKE", "HOLD")  # the modes a battery failsafe takes
 
 
 @dataclass(frozen=True)
@@ -52,6 +58,9 @@ class VehicleWatch:
         self._expect_mode: tuple[FlightMode, float] | None = None
         self._expect_restart_until = -math.inf
         self._ground_z: float | None = None  # the height it last stood at disarmed (the floor, as it reports it)
+        self._battery_rank = -1  # the highest battery level told (battery_severity); falls with a charged pack
+        self._battery_rose_at = -math.inf  # when it last rose
+        self._battery_said = ""  # the vehicle's last message about its battery (STATUSTEXT)
 
     # -- what the UI asked for -----------------------------------------------------------------------
     def expect_armed(self, armed: bool, now: float) -> None:
@@ -101,11 +110,18 @@ class VehicleWatch:
             events.append(Event("Vehicle restarted", f"Its clock went back from {prev.time_s:.1f} s to "
                                 f"{state.time_s:.1f} s: it rebooted or was reset elsewhere; it is "
                                 f"{'ARMED' if state.armed else 'disarmed'}.", "red", stops_mission=True))
+        events += self._battery_events(prev, state, now)
+        battery_rank = battery_severity(state.battery_level)
+        said = self._battery_message()
         if prev.armed and not state.armed and not self._requested_armed(False, now):
             if self.on_ground(prev):
                 events.append(Event("Disarmed on the ground", "The vehicle disarmed itself at rest on the "
                                     f"ground (mode {prev.autopilot_mode or 'unknown'}): a landing that ended, or "
                                     "its own time-out for standing armed.", "green"))
+            elif battery_rank >= 2:
+                events.append(Event(f"Battery {state.battery_level}: motors off", "The vehicle stopped its "
+                                    f"motors off the ground, its battery {state.battery_level.upper()} (its battery "
+                                    f"failsafe).{said}", "red", stops_mission=True))
             else:
                 events.append(Event("Disarmed by the vehicle", "The vehicle disarmed off the ground without a "
                                     "command from here (failsafe, crash detection, another ground station or "
@@ -118,6 +134,32 @@ class VehicleWatch:
             events.append(Event("Mode changed by the vehicle", f"The vehicle switched to {name} without a "
                                 "command from here.", "yellow"))
         return events
+
+    def _battery_events(self, prev: VehicleState, state: VehicleState, now: float) -> list[Event]:
+        """One warning per battery level reached; a mode the vehicle took by itself with its battery low."""
+        events: list[Event] = []
+        rank, level = battery_severity(state.battery_level), state.battery_level
+        if "battery" in state.status_text.lower():
+            self._battery_said = state.status_text
+        if rank > self._battery_rank and rank >= 1:
+            self._battery_rose_at = now
+            pct = f"{100.0 * state.battery_soc:.0f} % left, " if math.isfinite(state.battery_soc) else ""
+            events.append(Event(f"Battery {level}", f"The vehicle reports its battery {level.upper()}: {pct}"
+                                f"{battery_time_text(state.battery_time_s)}." + ("" if rank >= 2 else
+                                " Land soon."), "orange" if rank == 1 else "red"))
+        self._battery_rank = rank if rank >= 0 else self._battery_rank
+        mode = state.autopilot_mode.upper()
+        if (rank >= 1 and state.armed and prev.autopilot_mode and prev.autopilot_mode != state.autopilot_mode
+                and now - self._battery_rose_at <= BATTERY_ACTION_S and any(w in mode for w in FAILSAFE_MODE_WORDS)):
+            said = self._battery_message()
+            events.append(Event(f"Battery {level}: {state.autopilot_mode}", f"The vehicle switched from "
+                                f"{prev.autopilot_mode} to {state.autopilot_mode} by itself, its battery "
+                                f"{level.upper()} (its battery failsafe).{said}", "orange" if rank == 1 else "red",
+                                stops_mission=True))
+        return events
+
+    def _battery_message(self) -> str:
+        return f" Its message: \u201c{self._battery_said}\u201d." if self._battery_said else ""
 
     def _link_events(self, link: LinkInfo, now: float) -> list[Event]:
         events: list[Event] = []
