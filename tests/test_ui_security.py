@@ -247,7 +247,7 @@ def test_uploads_only_to_an_upload_button_from_the_holder_and_bounded(station, p
         start(watcher, 10, 1, transfer="t2")  # no control
         pilot.send({"type": "FileTransferPart", "source_component_uuid": widget_id(upload), "transfer_uuid": "t9",
                     "part_index": 0, "content": b"x" * 10})  # never started
-        expected = ("at most 256 MiB", "do not make", "upload button only", "holds control", "did not start")
+        expected = ("at most 64 MiB", "do not make", "upload button only", "holds control", "did not start")
 
         def reasons() -> set[str]:
             whys = [d[2] for d in station.filter.dropped[n:]]

@@ -10,6 +10,7 @@ the vehicle's guidance or autopilot mode by name (HOLD, SETPOINT, OFFBOARD, …)
 from __future__ import annotations
 
 import csv
+import itertools
 import math
 from pathlib import Path
 
@@ -59,46 +60,64 @@ def numeric_row(s: VehicleState) -> np.ndarray:
     return np.array(f, dtype=float)
 
 
+def _row(fields: list[str], lineno: int, name_of_file: str) -> list[float]:
+    """The numbers of one data row (`NUMERIC_COLUMNS`); ValueError naming the line and column."""
+    values = []
+    for name, text in zip(NUMERIC_COLUMNS, fields, strict=False):
+        if name == "mode":
+            try:
+                values.append(1.0 if FlightMode.parse(text) is FlightMode.UNDERACTUATED else 0.0)
+            except ValueError as exc:
+                raise ValueError(f"{name_of_file}: line {lineno}: {str(exc)[:200]}") from None
+            continue
+        try:
+            v = float(text)
+        except ValueError:
+            raise ValueError(f"{name_of_file}: line {lineno}: {name} is not a number: {text[:40]!r}") from None
+        if not math.isfinite(v) and name != "mode_blend":
+            raise ValueError(f"{name_of_file}: line {lineno}: {name} is not finite: {text[:40]!r}")
+        values.append(v)
+    return values
+
+
 def read_csv(path: str | Path) -> FlightLog:
     """A recording CSV as a `FlightLog`. A last line cut short (the recorder was killed mid-write)
-    is dropped; any other bad row is a ValueError naming the file, line and column."""
+    is dropped; any other bad row is a ValueError naming the file, line and column.
+
+    Streamed in two passes, so memory holds the rows' numbers and little else (a 64 MiB CSV grows
+    the process by its ~45 MB of rows, not by Python objects for every field): the first counts the
+    whole lines, the second fills an array of exactly that many rows."""
     path = Path(path)
+    rows_n, cut_short = 0, False
     with open(path, newline="") as fh:
-        lines = fh.read().splitlines(keepends=True)
-    if not lines:
+        header_text = fh.readline()
+        for line in fh:
+            rows_n += 1
+            cut_short = not line.endswith("\n")
+    if not header_text:
         raise ValueError(f"{path.name}: empty file, not a floatgs recording")
-    header = tuple(next(csv.reader([lines[0]])))
+    header = tuple(next(csv.reader([header_text])))
     with_mode = header == CSV_COLUMNS  # else a recording from before the autopilot_mode column
     if header not in (CSV_COLUMNS, NUMERIC_COLUMNS):
         missing = [c for c in CSV_COLUMNS if c not in header]
         raise ValueError(f"{path.name}: not a floatgs recording CSV (missing columns: "
                          f"{', '.join(missing[:5]) or 'none, but in another order'})")
-    if lines[-1] and not lines[-1].endswith("\n"):
-        lines = lines[:-1]  # cut short by a kill: everything before it is whole
-    rows, modes = [], []
-    for lineno, fields in enumerate(csv.reader(lines[1:]), start=2):
-        if not fields:
-            continue
-        if len(fields) != len(header):
-            raise ValueError(f"{path.name}: line {lineno}: {len(fields)} values, expected {len(header)}")
-        values = []
-        modes.append(fields[-1] if with_mode else "")
-        for name, text in zip(NUMERIC_COLUMNS, fields, strict=False):
-            if name == "mode":
-                try:
-                    values.append(1.0 if FlightMode.parse(text) is FlightMode.UNDERACTUATED else 0.0)
-                except ValueError as exc:
-                    raise ValueError(f"{path.name}: line {lineno}: {exc}") from None
+    rows_n -= cut_short  # cut short by a kill: everything before it is whole
+    data = np.empty((rows_n, len(NUMERIC_COLUMNS)))
+    modes: list[str] = []
+    names: dict[str, str] = {}  # one string per mode name, not one per row
+    n = 0
+    with open(path, newline="") as fh:
+        fh.readline()
+        for lineno, fields in enumerate(csv.reader(itertools.islice(fh, rows_n)), start=2):
+            if not fields:
                 continue
-            try:
-                v = float(text)
-            except ValueError:
-                raise ValueError(f"{path.name}: line {lineno}: {name} is not a number: {text!r}") from None
-            if not math.isfinite(v) and name != "mode_blend":
-                raise ValueError(f"{path.name}: line {lineno}: {name} is not finite: {text!r}")
-            values.append(v)
-        rows.append(values)
-    if not rows:
+            if len(fields) != len(header):
+                raise ValueError(f"{path.name}: line {lineno}: {len(fields)} values, expected {len(header)}")
+            data[n] = _row(fields, lineno, path.name)
+            mode = fields[-1] if with_mode else ""
+            modes.append(names.setdefault(mode, mode))
+            n += 1
+    if n == 0:
         raise ValueError(f"{path.name}: the recording has no samples")
-    data = np.array(rows, dtype=float)
-    return FlightLog(source=path.name, kind="recording", rows=data, status=[""] * len(data), autopilot_modes=modes)
+    return FlightLog(source=path.name, kind="recording", rows=data[:n], status=[""] * n, autopilot_modes=modes)

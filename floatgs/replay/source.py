@@ -18,6 +18,9 @@ from floatgs.replay.flightlog import FlightLog
 from floatgs.vehicle import CommandResult, Setpoint, VehicleState, checked_setpoint
 
 SPEEDS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
+# The largest log replayed: a recording of ~45 minutes at 50 Hz. Its rows stay in memory (~0.7 of the
+# file's size for a CSV); a bigger file is refused before a byte of it is read.
+MAX_LOG_BYTES = 64 * 2**20
 REFUSED = "this is a replay of a log: nothing is sent to any vehicle"
 
 
@@ -42,20 +45,30 @@ class LogPlayback(Protocol):
     def set_speed(self, speed: float) -> None: ...
 
 
+def check_log_file(path: str | Path) -> Path:
+    """`path` if it may be replayed (a .tlog or .csv file of at most `MAX_LOG_BYTES`), judged from its
+    name and size alone (nothing of it is read); else a ValueError / FileNotFoundError naming it."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in (".tlog", ".csv"):
+        raise ValueError(f"{path.name}: cannot replay a {suffix or 'suffix-less'} file (a .tlog or a recording .csv)")
+    if not path.is_file():
+        raise FileNotFoundError(f"{path}: no such file")
+    size = path.stat().st_size
+    if size > MAX_LOG_BYTES:
+        raise ValueError(f"{path.name}: {size / 2**20:.0f} MiB; logs of at most {MAX_LOG_BYTES // 2**20} MiB "
+                         "are replayed (the rows are held in memory)")
+    return path
+
+
 def read_log(path: str | Path) -> FlightLog:
-    """A `.tlog` or a recording `.csv` by its suffix; ValueError naming the file otherwise."""
+    """A `.tlog` or a recording `.csv` by its suffix (`check_log_file` first); ValueError naming the
+    file otherwise."""
     from floatgs.replay.csvlog import read_csv
     from floatgs.replay.tlog_reader import read_tlog
 
-    path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix == ".tlog":
-        return read_tlog(path)
-    if suffix == ".csv":
-        if not path.is_file():
-            raise FileNotFoundError(f"{path}: no such file")
-        return read_csv(path)
-    raise ValueError(f"{path.name}: cannot replay a {suffix or 'suffix-less'} file (a .tlog or a recording .csv)")
+    path = check_log_file(path)
+    return read_tlog(path) if path.suffix.lower() == ".tlog" else read_csv(path)
 
 
 class ReplayVehicle:

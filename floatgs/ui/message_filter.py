@@ -22,12 +22,15 @@ from __future__ import annotations
 
 import logging
 import math
+import reprlib
 import threading
 import time
+from collections.abc import Callable
 from typing import Any
 
 import viser
 
+from floatgs.replay.source import MAX_LOG_BYTES
 from floatgs.ui import viser_shim
 from floatgs.ui.ownership import ControlOwnership
 from floatgs.ui.security import HandshakeGate, Role
@@ -38,7 +41,13 @@ from floatgs.ui.viser_shim import messages as _messages
 log = logging.getLogger("floatgs.ui")
 
 MAX_TEXT_CHARS = 500
-MAX_UPLOAD_BYTES = 256 * 1024 * 1024
+MAX_UPLOAD_BYTES = MAX_LOG_BYTES  # the one upload button opens a log
+MAX_REASON_CHARS = 200  # a refusal reason kept or told: never a hostile value's whole repr
+REASONS_KEPT = 100
+_SHOWN = reprlib.Repr()
+_SHOWN.maxstring = _SHOWN.maxother = 40
+_SHOWN.maxlist = _SHOWN.maxdict = _SHOWN.maxtuple = 4
+_SHOWN.maxlevel = 2
 UPLOAD_PART_BYTES = 512 * 1024  # viser's client sends uploads in parts of this size
 NOTIFY_EVERY_S = 2.0
 SERVER_MESSAGES = (_messages.GuiUpdateMessage, _messages.FileTransferStartUpload, _messages.FileTransferPart,
@@ -49,29 +58,34 @@ WATCH_ONLY = "This is a watch-only link: it cannot command the vehicle."
 BUTTONS = (viser.GuiButtonHandle, viser.GuiUploadButtonHandle, viser.GuiButtonGroupHandle)
 
 
+def shown(value: Any) -> str:
+    """A bounded repr of a value a client sent (a long one is cut, with "...")."""
+    return _SHOWN.repr(value)
+
+
 def _number_problem(value: Any, lo: float | None, hi: float | None) -> str | None:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-        return f"{value!r} is not a finite number"
+        return f"{shown(value)} is not a finite number"
     if (lo is not None and value < lo) or (hi is not None and value > hi):
-        return f"{value!r} is outside {lo}…{hi}"
+        return f"{shown(value)} is outside {lo}…{hi}"
     return None
 
 
 def value_problem(handle: Widget[Any], updates: dict) -> str | None:
     """Why this update of the widget `handle` must be dropped, or None if it may pass."""
     if set(updates) != {"value"}:
-        return f"only 'value' may change, not {sorted(map(str, updates))}"
+        return f"only 'value' may change, not {shown(sorted(map(str, updates)))}"
     value = updates["value"]
     if not handle.visible or handle.disabled:
         return "the widget is hidden or disabled"
     if isinstance(handle, viser.GuiButtonHandle):
-        return None if value is True else f"a button sends true, not {value!r}"
+        return None if value is True else f"a button sends true, not {shown(value)}"
     if isinstance(handle, viser.GuiSliderHandle | viser.GuiNumberHandle):
         return _number_problem(value, handle.min, handle.max)
     if isinstance(handle, viser.GuiDropdownHandle | viser.GuiButtonGroupHandle):
-        return None if isinstance(value, str) and value in handle.options else f"{value!r} is not an option"
+        return None if isinstance(value, str) and value in handle.options else f"{shown(value)} is not an option"
     if isinstance(handle, viser.GuiCheckboxHandle):
-        return None if isinstance(value, bool) else f"{value!r} is not true or false"
+        return None if isinstance(value, bool) else f"{shown(value)} is not true or false"
     if isinstance(handle, viser.GuiTextHandle):
         if not isinstance(value, str) or len(value) > MAX_TEXT_CHARS:
             return f"text must be a string of at most {MAX_TEXT_CHARS} characters"
@@ -101,6 +115,7 @@ class MessageFilter:
         self.gate = gate
         self.ownership = ownership
         self._open: list[Widget[Any]] = []  # shared widgets any pilot may use without control
+        self._upload_gates: list[tuple[Widget[Any], Callable[[], str | None]]] = []
         self._roles: dict[int, Role] = {}
         self._last_notice: dict[int, float] = {}
         self._uploads: dict[str, int] = {}  # transfer uuid -> the client that started it
@@ -115,6 +130,11 @@ class MessageFilter:
     def open_to_pilots(self, handle: Widget[Any]) -> None:
         """Let every pilot use this shared widget, with or without control (Take control)."""
         self._open.append(handle)
+
+    def refuse_uploads_when(self, handle: Widget[Any], why_not: Callable[[], str | None]) -> None:
+        """Refuse an upload to `handle` at its start, before any part of it is taken, while
+        `why_not()` gives a reason (opening a log while armed)."""
+        self._upload_gates.append((handle, why_not))
 
     def role(self, client_id: int) -> Role | None:
         with self._lock:
@@ -168,6 +188,8 @@ class MessageFilter:
             if why is None and handle is not None:
                 why = self._control_problem(client_id, role, handle)
             if why is None:
+                why = next((r for h, gate in self._upload_gates if h is handle and (r := gate()) is not None), None)
+            if why is None:
                 with self._lock:
                     self._uploads[message.transfer_uuid] = client_id
             return why
@@ -204,9 +226,10 @@ class MessageFilter:
     def _refused(self, client_id: int, message: Any, why: str) -> None:
         if why == "no such widget here":
             return
+        why = why[:MAX_REASON_CHARS]
         with self._lock:
             self.dropped.append((client_id, type(message).__name__, why))
-            del self.dropped[:-100]
+            del self.dropped[:-REASONS_KEPT]
         log.info("dropped %s from client %s: %s", type(message).__name__, client_id, why)
         client = self.server.get_clients().get(client_id)
         if client is None or not isinstance(message, _messages.GuiUpdateMessage):

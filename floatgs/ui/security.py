@@ -38,6 +38,7 @@ from urllib.parse import parse_qs, urlsplit
 import viser
 
 from floatgs.ui import viser_shim
+from floatgs.ui.budget import CLOSE_TRY_LATER, MAX_WATCHERS, TOO_MANY_WATCHERS, BudgetedConnection
 
 log = logging.getLogger("floatgs.ui")
 
@@ -163,6 +164,8 @@ class HandshakeGate:
         self._roles: weakref.WeakKeyDictionary[Any, Role] = weakref.WeakKeyDictionary()
         self.refusals = 0
         self.installed = False
+        self.watchers = 0  # watch-only websockets open now (`floatgs.ui.budget.MAX_WATCHERS` at most)
+        self.watchers_refused = 0
 
     def verdict(self, request: Any) -> tuple[Role | None, str]:
         """(role, "") for an accepted request, (None, why) for a refused one (the token is the
@@ -222,6 +225,23 @@ class HandshakeGate:
     def role(self, connection: Any) -> Role | None:
         return self._roles.get(connection)
 
+    def capped(self, ws_handler: Callable[[Any], Any]) -> Callable[[Any], Any]:
+        """`ws_handler` (viser's) for at most `MAX_WATCHERS` watch-only sockets at once; the one
+        beyond is closed, told why, before viser sends it anything (on the event loop: no race)."""
+        async def handler(connection: Any) -> None:
+            watcher = self.role(connection) is Role.WATCH
+            if watcher and self.watchers >= MAX_WATCHERS:
+                self.watchers_refused += 1
+                log.warning("refused a watch-only link: %s", TOO_MANY_WATCHERS)
+                await connection.close(CLOSE_TRY_LATER, TOO_MANY_WATCHERS)
+                return
+            self.watchers += watcher
+            try:
+                await ws_handler(connection)
+            finally:
+                self.watchers -= watcher
+        return handler
+
 
 _SERVE_LOCK = threading.Lock()
 
@@ -240,9 +260,10 @@ def gated_server(gate: HandshakeGate, handler: Callable[[Callable | None], Calla
         def serve(ws_handler: Any, *args: Any, process_request: Any = None, process_response: Any = None,
                   **kwargs: Any) -> Any:
             kwargs["max_size"] = MAX_MESSAGE_BYTES
+            kwargs["create_connection"] = BudgetedConnection  # each socket's message budget
             gate.installed = True
             inner = handler(process_request) if handler is not None else process_request
-            return original(ws_handler, *args, process_request=gate.process_request(inner),
+            return original(gate.capped(ws_handler), *args, process_request=gate.process_request(inner),
                             process_response=gate.process_response(process_response), **kwargs)
 
         setattr(ws_server, "serve", serve)  # noqa: B010 - patching the module viser calls, for this block only

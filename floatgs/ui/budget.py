@@ -1,0 +1,89 @@
+"""What one connection may cost the server: a message budget per websocket and a cap on watchers.
+
+Every message a browser sends is decoded and checked on viser's one event loop, the loop that also
+carries the pilot's Land and Emergency stop. A watch-only socket sending thousands of refused updates
+a second made the pilot's presses take over a second, and every watcher costs the server a copy of
+every frame. So:
+- each websocket spends from two token buckets, one of messages and one of bytes, refilled at a
+  steady rate up to a burst (a browser sends well under the rate: sliders at most 20 changes a second,
+  camera poses at the page's frame rate; an upload of the largest log fits in the byte burst). A
+  socket that overdraws either is closed with code 1008 and a reason saying which budget it exceeded
+  (the reason is all its client needs);
+- at most `MAX_WATCHERS` watch-only sockets are open at once: the next one is closed at once with
+  code 1013 ("try again later") and a reason saying so, before viser sends it anything.
+The pilot link is not capped: whoever holds its token can fly the drone anyway.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Any
+
+from websockets.asyncio.server import ServerConnection
+from websockets.typing import Data
+
+from floatgs.replay.source import MAX_LOG_BYTES
+
+MESSAGES_PER_S = 200.0
+MESSAGE_BURST = 400.0
+BYTES_PER_S = 4.0 * 2**20
+BYTE_BURST = float(MAX_LOG_BYTES + 4 * 2**20)  # an upload of the largest log that may be replayed
+MAX_WATCHERS = 8
+CLOSE_POLICY = 1008  # websocket close codes: policy violation,
+CLOSE_TRY_LATER = 1013  # and try again later
+OVER_MESSAGES = f"floatgs: over the message budget ({MESSAGES_PER_S:.0f} messages/s); closed"
+OVER_BYTES = f"floatgs: over the byte budget ({BYTES_PER_S / 2**20:.0f} MiB/s); closed"
+TOO_MANY_WATCHERS = f"floatgs: {MAX_WATCHERS} watch-only links are open already (the most there may be)"
+
+
+class TokenBucket:
+    """`rate_per_s` tokens a second, at most `burst` held; `spend` takes some if there are enough."""
+
+    def __init__(self, rate_per_s: float, burst: float, clock: Callable[[], float] = time.monotonic) -> None:
+        self.rate_per_s, self.burst, self._clock = rate_per_s, burst, clock
+        self._tokens, self._t = burst, clock()
+
+    def spend(self, amount: float) -> bool:
+        now = self._clock()
+        self._tokens = min(self.burst, self._tokens + (now - self._t) * self.rate_per_s)
+        self._t = now
+        if amount > self._tokens:
+            return False
+        self._tokens -= amount
+        return True
+
+
+class MessageBudget:
+    """The two buckets of one connection; `charge` says which one a message overdrew ("" if none)."""
+
+    def __init__(self, clock: Callable[[], float] = time.monotonic) -> None:
+        self.messages = TokenBucket(MESSAGES_PER_S, MESSAGE_BURST, clock)
+        self.bytes = TokenBucket(BYTES_PER_S, BYTE_BURST, clock)
+
+    def charge(self, size_bytes: int) -> str:
+        if not self.messages.spend(1.0):
+            return OVER_MESSAGES
+        if not self.bytes.spend(float(size_bytes)):
+            return OVER_BYTES
+        return ""
+
+
+class BudgetedConnection(ServerConnection):
+    """A websocket whose every received message is charged to its `MessageBudget`; overdrawn, it
+    is closed with the reason, and its reader sees the connection closed."""
+
+    dropped_for: str = ""  # why this connection was closed by its budget ("" if it was not)
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.budget = MessageBudget()
+
+    async def recv(self, decode: bool | None = None) -> Data:  # type: ignore[override]  # one for both overloads
+        data = await super().recv(decode)
+        why = self.budget.charge(len(data))
+        if not why:
+            return data
+        self.dropped_for = why
+        await self.close(CLOSE_POLICY, why)
+        return await super().recv(decode)  # raises ConnectionClosed: viser's reader ends
