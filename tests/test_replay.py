@@ -292,8 +292,12 @@ def test_a_log_uploaded_from_the_browser_replays(tmp_path, station):
     path = tmp_path / "px4.tlog"
     truth = _px4_tlog(path)
     panel = station.panels.replay_panel
+    holder = 10_001  # the pilot that uploads, holding control
+    station.ownership.take(holder)
     store_upload(panel.upload, UploadedFile("flight <img src=x>.tlog", path.read_bytes()))  # what viser hands over
-    panel._on_upload(SimpleNamespace(client=None))
+    done = station.panels.slow_lane.done
+    panel._on_upload(SimpleNamespace(client=None, client_id=holder))  # written and read on the slow lane
+    wait_until(lambda: station.panels.slow_lane.done > done, 30, "the upload to be read")
     replay = station.vehicle
     assert station.source == "Replay" and replay.log.source == "flight <img src=x>.tlog"
     assert "&lt;img" in panel.info.content and "<img" not in panel.info.content  # the name is shown as text
@@ -301,9 +305,10 @@ def test_a_log_uploaded_from_the_browser_replays(tmp_path, station):
     assert replay.state().position_m == pytest.approx(truth[-1][1], abs=1e-5)
     store_upload(panel.upload, UploadedFile("notes.txt", b"hello"))
     with pytest.raises(ValueError, match="notes.txt"):
-        panel._on_upload(SimpleNamespace(client=None))
+        panel._on_upload(SimpleNamespace(client=None, client_id=holder))
     station.vehicle.arm()
     assert station.vehicle is replay  # a refused upload left the replay as it was
+    station.ownership.client_left(holder)
 
 
 def test_the_source_dropdown_says_what_is_shown_and_goes_back(tmp_path, station):

@@ -3,11 +3,13 @@
 Built on `floatgs.vehicle.FlightActions` (the vehicle spells them for its autopilot). Take off on a
 disarmed drone asks first and arms; the Emergency stop always asks, saying what it does: the rotors
 stop at once and the drone falls. Every callback goes through the panels' `guard` (control
-ownership, errors as notifications).
+ownership, errors as notifications); Land, Hold and the Emergency stop are stop commands, run on the
+stop lane (`floatgs.ui.lanes`), never behind other work.
 """
 
 from __future__ import annotations
 
+import asyncio
 import time
 from typing import TYPE_CHECKING, Any
 
@@ -42,23 +44,24 @@ class ActionsPanel:
                                                      "stop any mission and hold the current position.")
             self.estop = gui.add_button("Emergency stop", color="red", icon=viser.Icon.ALERT_OCTAGON,
                                         hint="Motors off now: the drone falls. Asks for confirmation.")
-        self.buttons.on_click(guard(self._on_action))
-        self.estop.on_click(guard(self.ask_emergency_stop))
+        takeoff = guard(self.ask_takeoff)
+        stops = {"Land": guard(lambda ev: self.land(ev.client), stop=True),
+                 "Hold": guard(lambda ev: self.hold(ev.client), stop=True)}
+
+        async def on_action(event: Any) -> None:  # on viser's event loop: the press as it arrived
+            stop = stops.get(self.buttons.value)
+            if stop is not None:
+                await stop(event)
+            else:
+                asyncio.get_running_loop().run_in_executor(None, takeoff, event)
+        self.buttons.on_click(on_action)
+        self.estop.on_click(guard(self.ask_emergency_stop, stop=True))
 
     def _actions(self) -> FlightActions:
         vehicle = self.station.vehicle
         if not isinstance(vehicle, FlightActions):
             raise ValueError("this vehicle has no take-off, land or kill commands")
         return vehicle
-
-    def _on_action(self, event: Any) -> None:
-        which = self.buttons.value
-        if which == "Take off":
-            self.ask_takeoff(event)
-        elif which == "Land":
-            self.land(event.client)
-        else:
-            self.hold(event.client)
 
     def hold(self, client: Any) -> None:
         self.panels.setpoint.sync_sliders_to_vehicle(hold=True)
@@ -133,7 +136,7 @@ class ActionsPanel:
             modal.close()
             self.emergency_stop(ev.client)
 
-        confirm.on_click(self.panels.guard(do_confirm))
+        confirm.on_click(self.panels.guard(do_confirm, stop=True))
         cancel.on_click(lambda _ev: modal.close())
 
     def emergency_stop(self, client: Any) -> None:

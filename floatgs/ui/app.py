@@ -300,6 +300,8 @@ class GroundStation:
         if self.missions.streamer:
             self.missions.stop(self.caps)
         self.recorder.stop()
+        self.panels.stop_lane.close()
+        self.panels.slow_lane.close()
         with self._vehicle_lock:
             self.vehicle.close()
         self.server.stop()

@@ -26,6 +26,7 @@ class Shortcut:
     description: str
     action: Callable[[Any], None]  # called with the command event (event.client, event.client_id)
     needs_control: bool = True  # a command to the vehicle (the camera is each browser's own)
+    stop: bool = False  # a stop command: on the stop lane (`floatgs.ui.lanes`)
 
 
 KEY_NAMES = {"space": "Space"}
@@ -46,15 +47,15 @@ def shortcuts(panels: Panels) -> list[Shortcut]:
              for key, v in zip(keys, ("Follow", "Top", "Side", "Free"), strict=True)]
     return [
         Shortcut("space", None, "Hold", "Stop any mission and hold the current position.",
-                 lambda ev: actions.hold(ev.client)),
+                 lambda ev: actions.hold(ev.client), stop=True),
         Shortcut("T", None, "Take off", "Take off to the height in the Flight folder (asks first if disarmed).",
                  actions.ask_takeoff),
         Shortcut("L", None, "Land", "Descend where it is; it disarms on the floor.",
-                 lambda ev: actions.land(ev.client)),
+                 lambda ev: actions.land(ev.client), stop=True),
         Shortcut("P", None, "Pause / Resume", "Freeze or resume the simulation (or a streamed mission).",
                  lambda ev: missions.set_paused(ev.client, not missions.paused)),
         Shortcut("K", "shift", "Emergency stop", "Asks, then cuts the motors: the drone falls.",
-                 actions.ask_emergency_stop),
+                 actions.ask_emergency_stop, stop=True),
         *views,
     ]
 
@@ -86,7 +87,7 @@ class HelpPanel:
         self.items = shortcuts(panels)
         for s in self.items:
             cmd = gui.add_command(s.label, description=s.description, hotkey=s.key, modifier=s.modifier)
-            cmd.on_trigger(panels.guard(s.action, needs_control=s.needs_control))
+            cmd.on_trigger(panels.guard(s.action, needs_control=s.needs_control, stop=s.stop))
         rows = "\n".join(f"| **{key_name(s)}** | {s.label} | {s.description} |" for s in self.items)
         with tab_container:
             gui.add_markdown("**Keyboard shortcuts** (not while typing in a box; Ctrl+K lists them too)\n\n"

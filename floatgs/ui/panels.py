@@ -10,6 +10,7 @@ options: `floatgs.ui.mission_panel`.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import threading
 import time
@@ -25,6 +26,7 @@ from floatgs.ui.client_fields import ClientFields
 from floatgs.ui.confirm import armed_switch_text, ask
 from floatgs.ui.handover import HandoverUI
 from floatgs.ui.help_panel import HelpPanel
+from floatgs.ui.lanes import Lane
 from floatgs.ui.link_panel import LinkPanel
 from floatgs.ui.mission_panel import MissionPanel
 from floatgs.ui.notifier import notify
@@ -69,6 +71,8 @@ class Panels:
         # Commands and a client's leaving are serialised: a command that was allowed has finished (and
         # a leaving holder's mission is then stopped) or it is refused because the holder has left.
         self.command_lock = threading.RLock()
+        self.stop_lane = Lane("ui-stop")  # Land, Hold, Emergency stop, Disarm: behind nothing else
+        self.slow_lane = Lane("ui-slow")  # long work (a log's parse) off the command lock
         self.label_lock = threading.Lock()
         gui.main_panel.dock_left()
         gui.main_panel.set_width(MAIN_PANEL_PX)
@@ -111,19 +115,22 @@ class Panels:
         self.take_control.on_click(self.guard(self.handover.on_take_control, needs_control=False))
         self.source.on_update(self.guard(self._on_source))
         self.connect.on_click(self.guard(self._on_connect))
-        self.arm.on_click(self.guard(self._on_arm))
+        self.arm.on_click(self.guard(self._on_arm, stop=True))  # only asks: Disarm is a stop command
         self.mode.on_click(self.guard(self._on_mode))
         self.shown_mode: FlightMode | None = None
 
     # -- plumbing --------------------------------------------------------------------------------
     def guard(self, fn: Callable[[Any], None], needs_control: bool = True,
-              revert: Callable[[], None] | None = None) -> Callable[[Any], None]:
-        def callback(event: Any) -> None:
+              revert: Callable[[], None] | None = None, stop: bool = False) -> Callable[[Any], Any]:
+        """`fn` as a widget callback: ownership checked, failures told. `stop`: a stop command (Land,
+        Hold, Emergency stop, Disarm): a coroutine that only hands it to the stop lane, so it waits
+        neither for viser's thread pool nor for the command lock (`floatgs.ui.lanes`)."""
+        def run(event: Any) -> None:
             client = event.client
             if client is None:  # a value set by the server itself (slider sync)
                 return
             try:
-                with self.command_lock:
+                with contextlib.nullcontext() if stop else self.command_lock:
                     if needs_control:
                         verdict = self.station.ownership.check(event.client_id)
                         if not verdict.accepted:
@@ -140,7 +147,13 @@ class Panels:
                         revert()
                 except Exception:  # the client left meanwhile: the log has it
                     log.exception("telling the client about the failure failed")
-        return callback
+
+        if not stop:
+            return run
+
+        async def on_stop(event: Any) -> None:
+            self.stop_lane.submit(lambda: run(event))
+        return on_stop
 
     def client_connected(self, client: Any) -> None:
         pilot = self.station.filter.role(client.client_id) is Role.PILOT
@@ -298,7 +311,7 @@ class Panels:
                 ("Arm refused" if arming else "Disarm refused")
             notify(ev.client, title, result.message, "green" if result.accepted else "red")
 
-        confirm.on_click(self.guard(do_confirm))
+        confirm.on_click(self.guard(do_confirm, stop=not arming))
         cancel.on_click(lambda _ev: modal.close())
 
     def _on_mode(self, event: Any) -> None:

@@ -4,15 +4,19 @@ rotors, the trails and the plots, with play / pause, speed and a timeline to scr
 
 The log becomes the station's vehicle (`floatgs.replay.source.ReplayVehicle`, source "Replay"): the
 render loop draws it like any vehicle, and every command the panels send it is refused. Opening one
-is refused while an armed vehicle is being flown (it would replace it).
+is refused while an armed vehicle is being flown (it would replace it), before a byte of the file is
+read (an upload: before its first part is accepted), and the file is parsed on the slow lane
+(`floatgs.ui.lanes`), off the command lock: Land and Emergency stop never wait for it.
 """
 
 from __future__ import annotations
 
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from floatgs.replay.flightlog import FlightLog
 from floatgs.replay.source import SPEEDS, LogPlayback, ReplayVehicle, read_log
 from floatgs.ui.notifier import notify
 from floatgs.ui.text import plain
@@ -34,18 +38,34 @@ def scene_of(path: Path, known: list[str]) -> str | None:
     return parts[1] if len(parts) > 2 and parts[0] == "floatgs" and parts[1] in known else None
 
 
+def armed_refusal(station: GroundStation) -> str | None:
+    """Why no log may be opened now (an armed vehicle is being flown: the replay would replace it), or None."""
+    vehicle = station.vehicle
+    if not isinstance(vehicle, LogPlayback) and vehicle.state().armed:
+        return "the vehicle is armed: land and disarm it before opening a log (the replay replaces it)"
+    return None
+
+
 def open_replay(station: GroundStation, path: str | Path, scene: str | None = None,
                 display_name: str | None = None, speed: float = 1.0) -> ReplayVehicle:
     """Make the log at `path` the station's vehicle (paused at its start, at `speed`), draw its scene
-    and show the playback widgets."""
-    log = read_log(path)
+    and show the playback widgets. Refused while armed before a byte of it is read."""
+    why = armed_refusal(station)
+    if why is not None:
+        raise ValueError(why)
+    return show_log(station, read_log(path), scene, display_name, speed)
+
+
+def show_log(station: GroundStation, log: FlightLog, scene: str | None = None,
+             display_name: str | None = None, speed: float = 1.0) -> ReplayVehicle:
+    """`open_replay` of a log already read (armed is checked again: it may have armed meanwhile)."""
+    why = armed_refusal(station)
+    if why is not None:
+        raise ValueError(why)
     if display_name:
         log.source = display_name
-    vehicle = station.vehicle
-    if not isinstance(vehicle, LogPlayback) and vehicle.state().armed:
-        raise ValueError("the vehicle is armed: land and disarm it before opening a log (the replay replaces it)")
     names = station.scene_names
-    scene = scene or scene_of(Path(display_name or path), names) or station.scene_name
+    scene = scene or scene_of(Path(display_name or log.source), names) or station.scene_name
     if scene not in names:
         raise ValueError(f"scene: unknown scene {scene!r}; known: {', '.join(names)}")
     replay = ReplayVehicle(log)
@@ -74,6 +94,8 @@ class ReplayPanel:
             self.open = gui.add_button_group("Server's logs", ("Open", "Refresh list"))
             self.upload = gui.add_upload_button("Open a log from this computer", hint="a .tlog or a recording .csv")
             gui.add_markdown("Replays a flight in the view and the plots: nothing is sent to any vehicle.")
+        panels.station.filter.refuse_uploads_when(self.upload, lambda: armed_refusal(self.station))
+        self._opening = False  # a log is being read on the slow lane
         self.open.on_click(guard(self._on_open))
         self.upload.on_upload(guard(self._on_upload))
         self.playback.on_click(guard(self._on_playback))
@@ -104,7 +126,35 @@ class ReplayPanel:
             return
         if self.logs.value not in self._log_names():
             raise ValueError(f"{self.logs.value}: not one of the server's logs (press Refresh list)")
-        self._opened(event.client, open_replay(self.station, self.logs.value))
+        path = Path(self.logs.value)
+        self._open_later(event, lambda: read_log(path), path.name)
+
+    def _open_later(self, event: Any, read: Callable[[], FlightLog], name: str,
+                    display_name: str | None = None) -> None:
+        """Refuse now (armed, or another log still opening), else `read` the log on the slow lane and
+        show it under the command lock once read (if its client still holds control)."""
+        why = armed_refusal(self.station)
+        if why is not None:
+            raise ValueError(why)
+        if self._opening:
+            raise ValueError("another log is being opened: wait for it")
+        self._opening = True
+        client, client_id = event.client, event.client_id
+        self.notify(client, "Replay", f"Opening {name}…", "blue", 3.0)
+
+        def job() -> None:
+            try:
+                log = read()
+                with self.panels.command_lock:
+                    if not self.station.ownership.check(client_id).accepted:
+                        return  # it left, or lost control, while the log was read
+                    replay = show_log(self.station, log, display_name=display_name)
+                self._opened(client, replay)
+            except Exception as exc:
+                self.notify(client, "Replay refused", f"{type(exc).__name__}: {exc}", "red", 8.0)
+            finally:
+                self._opening = False
+        self.panels.slow_lane.submit(job)
 
     def _opened(self, client: Any, replay: ReplayVehicle) -> None:
         self.notify(client, "Replay", f"{replay.log.source}: press Play, or scrub the timeline.", "green")
@@ -114,11 +164,14 @@ class ReplayPanel:
         suffix = Path(up.name).suffix.lower()
         if suffix not in (".csv", ".tlog"):
             raise ValueError(f"{up.name}: cannot replay a {suffix or 'suffix-less'} file (a .tlog or a recording .csv)")
-        with tempfile.TemporaryDirectory() as d:
-            path = Path(d) / f"upload{suffix}"
-            path.write_bytes(up.content)
-            replay = open_replay(self.station, path, display_name=Path(up.name).name)
-        self._opened(event.client, replay)
+
+        def read() -> FlightLog:  # the file written and parsed on the slow lane
+            with tempfile.TemporaryDirectory() as d:
+                path = Path(d) / f"upload{suffix}"
+                path.write_bytes(up.content)
+                return read_log(path)
+        name = Path(up.name).name
+        self._open_later(event, read, name, display_name=name)
 
     def shown(self, replay: ReplayVehicle, speed: float = 1.0) -> None:
         """Show the playback widgets for `replay` (at `speed`)."""
