@@ -120,7 +120,8 @@ class MessageFilter:
         self._last_notice: dict[int, float] = {}
         self._uploads: dict[str, int] = {}  # transfer uuid -> the client that started it
         self._lock = threading.Lock()
-        self.dropped: list[tuple[int, str, str]] = []  # (client id, message type, why), newest last
+        self.dropped: list[tuple[int, str, str]] = []  # (client id, message type, why), the newest `REASONS_KEPT`
+        self.dropped_total = 0  # messages dropped since the start
 
     def install(self) -> None:
         viser_shim.wrap_server_messages(self.server, lambda inner: self._wrap(inner, None))
@@ -229,6 +230,7 @@ class MessageFilter:
         why = why[:MAX_REASON_CHARS]
         with self._lock:
             self.dropped.append((client_id, type(message).__name__, why))
+            self.dropped_total += 1
             del self.dropped[:-REASONS_KEPT]
         log.info("dropped %s from client %s: %s", type(message).__name__, client_id, why)
         client = self.server.get_clients().get(client_id)
