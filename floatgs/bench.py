@@ -219,6 +219,7 @@ PROVIDERS: list[tuple[str | None, str]] = [
     ("ui", "floatgs.ui.bench:ui_bench"),
     ("sweep", "floatgs.sweep.bench:sweep_bench"),
     ("soak", "floatgs.ui.soak:soak_bench"),
+    ("stop", "floatgs.ui.stop_bench:stop_bench"),
 ]
 # Options a provider takes as keyword arguments (from the command line), by flag.
 PROVIDER_OPTIONS: dict[str, tuple[str, ...]] = {"": ("realism",), "soak": ("minutes", "viewers")}
@@ -232,6 +233,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--sweep", action="store_true", help="also benchmark sweeps (pool and Ray, 1 and 2 workers)")
     p.add_argument("--soak", action="store_true",
                    help="also soak the web UI: a pilot flying missions in a loop with --viewers watchers")
+    p.add_argument("--stop", action="store_true",
+                   help="also time the UI's stop commands under a flood, 50 watchers and a log opening, "
+                        "and what refused updates and logs cost in memory")
     p.add_argument("--minutes", type=float, default=30.0, help="--soak: how long (default 30)")
     p.add_argument("--viewers", type=int, default=5, help="--soak: watching websocket clients (default 5)")
     add_realism_argument(p)

@@ -85,8 +85,10 @@ class HelpPanel:
     def __init__(self, panels: Panels, tab_container: Any) -> None:
         gui = panels.gui
         self.items = shortcuts(panels)
+        self.commands: dict[str, Any] = {}  # by label: what a browser's key press triggers
         for s in self.items:
             cmd = gui.add_command(s.label, description=s.description, hotkey=s.key, modifier=s.modifier)
+            self.commands[s.label] = cmd
             cmd.on_trigger(panels.guard(s.action, needs_control=s.needs_control, stop=s.stop))
         rows = "\n".join(f"| **{key_name(s)}** | {s.label} | {s.description} |" for s in self.items)
         with tab_container:

@@ -13,7 +13,9 @@ rebinding), and every response forbids framing (`frame-ancestors 'none'`, `X-Fra
 viser has no hook for any of this, and its files are never patched: `gated_server` hands viser a
 wrapped `websockets.asyncio.server.serve` for the moment it starts its server, so the checks are in
 place before the first byte is served, and `drop_share_handlers` removes viser's share-tunnel
-handlers (a `ShareUrlRequest` from any socket would publish the UI through a public tunnel).
+handlers (a `ShareUrlRequest` from any socket would publish the UI through a public tunnel). Each
+accepted websocket is a `floatgs.ui.budget.BudgetedConnection` (its message budget), and the
+watch-only ones are capped (`HandshakeGate.capped`).
 """
 
 from __future__ import annotations

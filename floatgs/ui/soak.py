@@ -103,7 +103,7 @@ def _host_cpu_s() -> tuple[float, float]:
     return (sum(fields[:7]) - fields[3] - fields[4]) / hz, fields[7] / hz
 
 
-def _proc_rss_mb(pid: int) -> float:
+def proc_rss_mb(pid: int) -> float:
     m = re.search(r"VmRSS:\s+(\d+) kB", Path(f"/proc/{pid}/status").read_text())
     return int(m.group(1)) / 1024.0 if m else float("nan")
 
@@ -317,7 +317,7 @@ def soak_bench(minutes: float = 30.0, viewers: int = 5, min_cycles: int = 0) -> 
                     sample = status_sample(pilot_client)
                     if sample is not None and (not samples or sample[0] > samples[-1][0]):
                         samples.append(sample)
-                    rss.append((now, _proc_rss_mb(proc.pid)))
+                    rss.append((now, proc_rss_mb(proc.pid)))
                     steal.append((now, _host_cpu_s()[1]))
                     scenes.append((now, pilot.scene))
                     time.sleep(min(SAMPLE_S, max(0.0, t_end - now)))
