@@ -13,7 +13,9 @@ import time
 import pytest
 from ui_support import arm, joined_client, running_station, send_update, wait_until
 
-from floatgs.replay.source import MAX_LOG_BYTES, check_log_file
+from floatgs.replay.csvlog import header_line, read_csv
+from floatgs.replay.limits import MAX_LOG_BYTES, MAX_LOG_ROWS
+from floatgs.replay.source import check_log_file
 from floatgs.ui import replay as ui_replay
 from floatgs.ui.budget import MAX_WATCHERS, MESSAGE_BURST, MESSAGES_PER_S, MessageBudget, TokenBucket
 from floatgs.ui.message_filter import MAX_REASON_CHARS
@@ -196,3 +198,16 @@ def test_a_log_over_the_cap_is_refused_by_its_size(tmp_path):
         fh.truncate(MAX_LOG_BYTES + 1)  # sparse: nothing written, nothing to read
     with pytest.raises(ValueError, match=f"at most {MAX_LOG_BYTES // 2**20} MiB"):
         check_log_file(big)
+
+
+def test_a_log_of_more_rows_than_the_cap_is_refused_before_its_rows_are_parsed(tmp_path, monkeypatch):
+    from floatgs.replay import csvlog
+
+    short = ",".join(["0"] * 36 + ["fa", "0", "0", "0", "HOLD"]) + "\n"  # the shortest row: most per MiB
+    path = tmp_path / "short_rows.csv"
+    path.write_text(header_line() + short * (MAX_LOG_ROWS + 1))
+    parsed = []
+    monkeypatch.setattr(csvlog, "_row", lambda *a: parsed.append(a))
+    with pytest.raises(ValueError, match=f"at most {MAX_LOG_ROWS} rows"):
+        read_csv(path)
+    assert parsed == []  # counted, not parsed: no row was held

@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from floatgs.replay.flightlog import FlightLog
+from floatgs.replay.limits import MAX_LOG_ROWS, too_many_rows
 from floatgs.vehicle import FlightMode, VehicleState
 
 CSV_COLUMNS = (
@@ -84,9 +85,9 @@ def read_csv(path: str | Path) -> FlightLog:
     """A recording CSV as a `FlightLog`. A last line cut short (the recorder was killed mid-write)
     is dropped; any other bad row is a ValueError naming the file, line and column.
 
-    Streamed in two passes, so memory holds the rows' numbers and little else (a 64 MiB CSV grows
-    the process by its ~45 MB of rows, not by Python objects for every field): the first counts the
-    whole lines, the second fills an array of exactly that many rows."""
+    Streamed in two passes, so memory holds the rows' numbers and little else (320 bytes a row, not
+    Python objects for every field): the first counts the whole lines (at most `MAX_LOG_ROWS`), the
+    second fills an array of exactly that many rows."""
     path = Path(path)
     rows_n, cut_short = 0, False
     with open(path, newline="") as fh:
@@ -103,6 +104,8 @@ def read_csv(path: str | Path) -> FlightLog:
         raise ValueError(f"{path.name}: not a floatgs recording CSV (missing columns: "
                          f"{', '.join(missing[:5]) or 'none, but in another order'})")
     rows_n -= cut_short  # cut short by a kill: everything before it is whole
+    if rows_n > MAX_LOG_ROWS:
+        raise too_many_rows(path.name, rows_n)
     data = np.empty((rows_n, len(NUMERIC_COLUMNS)))
     modes: list[str] = []
     names: dict[str, str] = {}  # one string per mode name, not one per row

@@ -15,12 +15,10 @@ from pathlib import Path
 from typing import Protocol, runtime_checkable
 
 from floatgs.replay.flightlog import FlightLog
+from floatgs.replay.limits import MAX_LOG_BYTES
 from floatgs.vehicle import CommandResult, Setpoint, VehicleState, checked_setpoint
 
 SPEEDS = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
-# The largest log replayed: a recording of ~45 minutes at 50 Hz. Its rows stay in memory (~0.7 of the
-# file's size for a CSV); a bigger file is refused before a byte of it is read.
-MAX_LOG_BYTES = 64 * 2**20
 REFUSED = "this is a replay of a log: nothing is sent to any vehicle"
 
 

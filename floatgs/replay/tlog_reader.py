@@ -10,13 +10,15 @@ are kept per row.
 
 from __future__ import annotations
 
+from array import array
 from pathlib import Path
 
 import numpy as np
 
 from floatgs.link.telemetry import TelemetryDecoder
-from floatgs.replay.csvlog import numeric_row
+from floatgs.replay.csvlog import NUMERIC_COLUMNS, numeric_row
 from floatgs.replay.flightlog import FlightLog
+from floatgs.replay.limits import MAX_LOG_ROWS, too_many_rows
 
 ATTITUDE_ROW_S = 0.02
 _ATTITUDE = ("ATTITUDE_QUATERNION", "ATTITUDE")
@@ -31,7 +33,9 @@ def read_tlog(path: str | Path) -> FlightLog:
         raise FileNotFoundError(f"{path}: no such file")
     log = mavutil.mavlink_connection(str(path), dialect="common", robust_parsing=True)
     decoder = TelemetryDecoder()
-    rows: list[np.ndarray] = []
+    values = array("d")  # the rows' numbers one after the other: 8 bytes each, no object per row
+    columns = len(NUMERIC_COLUMNS)
+    names: dict[str, str] = {}
     status: list[str] = []
     modes: list[str] = []
     t_first: float | None = None
@@ -41,7 +45,7 @@ def read_tlog(path: str | Path) -> FlightLog:
             try:
                 msg = log.recv_match()
             except Exception as exc:  # a record cut short at the end (killed mid-write) ends the log
-                if rows:
+                if values:
                     break
                 raise ValueError(f"{path.name}: not a readable tlog ({type(exc).__name__}: {exc})") from None
             if msg is None:
@@ -60,16 +64,19 @@ def read_tlog(path: str | Path) -> FlightLog:
             state = decoder.vehicle_state(link_ok=True)
             row = numeric_row(state)
             row[0] = t
-            rows.append(row)
-            modes.append(state.autopilot_mode)
+            if len(values) >= MAX_LOG_ROWS * columns:
+                raise too_many_rows(path.name, MAX_LOG_ROWS + 1)
+            values.extend(row)
+            modes.append(names.setdefault(state.autopilot_mode, state.autopilot_mode))  # one string a name
             status.append(state.status_text)
             last_row_t = t
     finally:
         log.close()
-    if not rows:
+    if not values:
         raise ValueError(f"{path.name}: no vehicle position in this tlog (LOCAL_POSITION_NED); nothing to replay")
     autopilot = decoder.autopilot_name()
     note = "" if decoder.is_float else (f"{autopilot or 'unknown'} autopilot, no FLOAT actuators in the log: "
                                          "the vanes and rotors are not shown moving")
-    return FlightLog(source=path.name, kind="tlog", rows=np.array(rows), status=status,
+    return FlightLog(source=path.name, kind="tlog", rows=np.frombuffer(values, dtype=float).reshape(-1, columns),
+                     status=status,
                      float_component=decoder.is_float, note=note, autopilot_modes=modes)

@@ -23,7 +23,7 @@ from typing import Any
 from websockets.asyncio.server import ServerConnection
 from websockets.typing import Data
 
-from floatgs.replay.source import MAX_LOG_BYTES
+from floatgs.replay.limits import MAX_LOG_BYTES
 
 MESSAGES_PER_S = 200.0
 MESSAGE_BURST = 400.0

@@ -30,7 +30,7 @@ from typing import Any
 
 import viser
 
-from floatgs.replay.source import MAX_LOG_BYTES
+from floatgs.replay.limits import MAX_LOG_BYTES
 from floatgs.ui import viser_shim
 from floatgs.ui.ownership import ControlOwnership
 from floatgs.ui.security import HandshakeGate, Role

@@ -35,7 +35,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
-from floatgs.replay.source import MAX_LOG_BYTES
+from floatgs.replay.limits import MAX_LOG_BYTES
 from floatgs.ui.budget import BYTES_PER_S
 
 SAMPLES = 100
@@ -64,6 +64,8 @@ def _flood(url: str, uuid: str, value: Any, msgs_per_s: float, seconds: float, c
                          additional_headers={"Origin": origin}, max_size=None, compression=None) as ws:
                 t_next = time.monotonic()
                 while time.monotonic() < t_end:
+                    if ws.protocol.close_rcvd is not None:  # told why and dropped: a new socket at once
+                        raise ConnectionError(ws.protocol.close_rcvd.reason)
                     for _ in range(batch):
                         ws.send(message)
                     t_next += batch / msgs_per_s
