@@ -7,6 +7,7 @@ figures are `floatgs bench --stop`'s."""
 
 from __future__ import annotations
 
+import collections
 import threading
 import time
 
@@ -96,12 +97,21 @@ def test_the_budget_refills_at_its_rate_up_to_its_burst():
     assert budget.charge(2**40).startswith("floatgs: over the byte budget")
 
 
-def test_a_flooding_watch_socket_is_dropped_with_the_reason_and_land_is_applied_meanwhile(station, armed):
+def test_a_flooding_watch_socket_is_dropped_with_the_reason_and_land_is_applied_meanwhile(station, armed,
+                                                                                         monkeypatch):
     lands = counted(station, "land")
+    by_client: dict[int, dict[int, object]] = collections.defaultdict(dict)  # messages refused, by client
+    refused_by_filter = station.filter._refused
+
+    def refusal_counted(client_id, message, why, told=True):  # each scope sees each message: counted once
+        by_client[client_id][id(message)] = message  # (kept: an id is not reused while its object lives)
+        return refused_by_filter(client_id, message, why, told)
+    monkeypatch.setattr(station.filter, "_refused", refusal_counted)
+    t_start = time.monotonic()  # the budget refills from the socket's start
     watcher = ViserClient(station.watch_url)
     watcher.wait_for("Arming")
     refused = {"type": "GuiUpdateMessage", "uuid": widget_id(station.panels.arm), "updates": {"value": "Disarm"}}
-    dropped_before, t_start = station.filter.dropped_total, time.monotonic()
+    dropped_before = station.filter.dropped_total
     sent = [0]
     flooding = threading.Thread(target=lambda: sent.__setitem__(0, flood(watcher, refused, 20 * int(MESSAGE_BURST))),
                                 daemon=True)
@@ -115,7 +125,7 @@ def test_a_flooding_watch_socket_is_dropped_with_the_reason_and_land_is_applied_
     assert "over the message budget" in watcher.error, watcher.error
     assert len(lands) == 1  # applied once, for the pilot's one press
     # the flood was cut at the budget's burst and what it refilled meanwhile, not taken whole
-    taken = station.filter.dropped_total - dropped_before
+    taken = max(len(m) for m in by_client.values())  # the watcher's
     assert taken <= MESSAGE_BURST + MESSAGES_PER_S * (t_closed - t_start) + 1
     assert taken < sent[0], (taken, sent[0])
     assert station.vehicle.state().autopilot_mode == "LAND"  # the pilot's land is what the vehicle did
@@ -174,7 +184,7 @@ def test_open_log_while_armed_is_refused_before_a_byte_is_read(station, armed, m
         reads.append(str(path))
         never.wait(60)
         raise OSError("never read")
-    monkeypatch.setattr(ui_replay, "read_log", read_that_blocks)
+    monkeypatch.setattr(ui_replay, "read_log_apart", read_that_blocks)
     panel = station.panels.replay_panel
     panel.logs.options = panel._log_names()
     armed.set_value("Log", str(log_file))
@@ -187,6 +197,8 @@ def test_open_log_while_armed_is_refused_before_a_byte_is_read(station, armed, m
     armed.send(upload)
     wait_until(lambda: any("armed" in d[2] for d in station.filter.dropped[-2:])
                and station.filter.dropped_total > dropped_before, 30, "the upload refused at its start")
+    wait_until(lambda: any(t == "Command refused" and "armed" in b for t, b, _ in armed.notifications), 30,
+               "the uploader told why")
     never.set()
     assert reads == []  # not opened, not a byte read
     assert station.source == "Simulation" and station.vehicle.state().armed
@@ -211,3 +223,21 @@ def test_a_log_of_more_rows_than_the_cap_is_refused_before_its_rows_are_parsed(t
     with pytest.raises(ValueError, match=f"at most {MAX_LOG_ROWS} rows"):
         read_csv(path)
     assert parsed == []  # counted, not parsed: no row was held
+
+
+def test_a_log_read_in_its_own_process_is_the_log_read_here(tmp_path):
+    import numpy as np
+
+    from floatgs.replay.reader_process import CHUNK_ROWS, read_log_apart
+    from floatgs.ui.stop_bench import write_csv_log
+
+    path = tmp_path / "floatgs_empty_apart.csv"
+    write_csv_log(path, 3 * CHUNK_ROWS * 450, bad_last_line=False)  # rows in more than one piece
+    here, apart = read_csv(path), read_log_apart(path)
+    assert len(here) > 2 * CHUNK_ROWS
+    assert np.array_equal(here.rows, apart.rows) and here.autopilot_modes == apart.autopilot_modes
+    assert (apart.source, apart.kind, apart.duration_s) == (here.source, here.kind, here.duration_s)
+    with open(path, "a") as fh:
+        fh.write("not,a,row\n")
+    with pytest.raises(ValueError, match=r"^floatgs_empty_apart.csv: line \d+: 3 values, expected 41$"):
+        read_log_apart(path)

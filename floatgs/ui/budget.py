@@ -30,6 +30,7 @@ MESSAGE_BURST = 400.0
 BYTES_PER_S = 4.0 * 2**20
 BYTE_BURST = float(MAX_LOG_BYTES + 4 * 2**20)  # an upload of the largest log that may be replayed
 MAX_WATCHERS = 8
+DROP_CLOSE_TIMEOUT_S = 0.5
 CLOSE_POLICY = 1008  # websocket close codes: policy violation,
 CLOSE_TRY_LATER = 1013  # and try again later
 OVER_MESSAGES = f"floatgs: over the message budget ({MESSAGES_PER_S:.0f} messages/s); closed"
@@ -85,5 +86,8 @@ class BudgetedConnection(ServerConnection):
         if not why:
             return data
         self.dropped_for = why
+        # Its data still queued ahead of its reply to the close would hold the closing handshake for
+        # websockets' 10 s: a dropped client gets a short one, then its TCP connection is cut.
+        self.close_timeout = DROP_CLOSE_TIMEOUT_S
         await self.close(CLOSE_POLICY, why)
         return await super().recv(decode)  # raises ConnectionClosed: viser's reader ends

@@ -107,6 +107,15 @@ def upload_problem(handle: Widget[Any] | None, message: Any) -> str | None:
     return None
 
 
+def _of_scope(message: Any, conn: Any) -> bool:
+    """Is `message` one the scope of `conn` (None: the shared one) tells its refusal of? Both scopes
+    see every message: a client's camera pose is the client scope's, an upload the shared one's, a
+    message of neither kind the shared one's."""
+    if conn is not None:
+        return isinstance(message, CLIENT_MESSAGES)
+    return isinstance(message, SERVER_MESSAGES) or not isinstance(message, CLIENT_MESSAGES)
+
+
 class MessageFilter:
     """Installed on one `viser.ViserServer` right after it starts (before any client can send)."""
 
@@ -121,7 +130,7 @@ class MessageFilter:
         self._uploads: dict[str, int] = {}  # transfer uuid -> the client that started it
         self._lock = threading.Lock()
         self.dropped: list[tuple[int, str, str]] = []  # (client id, message type, why), the newest `REASONS_KEPT`
-        self.dropped_total = 0  # messages dropped since the start
+        self.dropped_total = 0  # refusals since the start (a message both scopes refuse counts twice)
 
     def install(self) -> None:
         viser_shim.wrap_server_messages(self.server, lambda inner: self._wrap(inner, None))
@@ -167,7 +176,7 @@ class MessageFilter:
             if why is None:
                 await inner(client_id, message)
                 return
-            self._refused(client_id, message, why)
+            self._refused(client_id, message, why, told=_of_scope(message, conn))
         return handle
 
     # -- the rules -------------------------------------------------------------------------------
@@ -224,7 +233,9 @@ class MessageFilter:
         client = self.server.get_clients().get(client_id)
         return viser_shim.input_handle(client.gui, uuid) if client is not None else None
 
-    def _refused(self, client_id: int, message: Any, why: str) -> None:
+    def _refused(self, client_id: int, message: Any, why: str, told: bool = True) -> None:
+        """Note the drop; tell the client why (at most every `NOTIFY_EVERY_S`) unless not `told`: a
+        message of the other scope's kind (each scope sees every message)."""
         if why == "no such widget here":
             return
         why = why[:MAX_REASON_CHARS]
@@ -234,9 +245,10 @@ class MessageFilter:
             del self.dropped[:-REASONS_KEPT]
         log.info("dropped %s from client %s: %s", type(message).__name__, client_id, why)
         client = self.server.get_clients().get(client_id)
-        if client is None or not isinstance(message, _messages.GuiUpdateMessage):
+        if client is None or not told:
             return
-        handle = viser_shim.input_handle(self.server.gui, message.uuid)
+        handle = viser_shim.input_handle(self.server.gui, message.uuid) \
+            if isinstance(message, _messages.GuiUpdateMessage) else None
         if handle is not None and not isinstance(handle, BUTTONS):
             # the browser already shows the value it tried to set: send it the true one
             viser_shim.send_to(client, _messages.GuiUpdateMessage(message.uuid, {"value": handle.value}))

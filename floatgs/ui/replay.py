@@ -5,8 +5,9 @@ rotors, the trails and the plots, with play / pause, speed and a timeline to scr
 The log becomes the station's vehicle (`floatgs.replay.source.ReplayVehicle`, source "Replay"): the
 render loop draws it like any vehicle, and every command the panels send it is refused. Opening one
 is refused while an armed vehicle is being flown (it would replace it), before a byte of the file is
-read (an upload: before its first part is accepted), and the file is parsed on the slow lane
-(`floatgs.ui.lanes`), off the command lock: Land and Emergency stop never wait for it.
+read (an upload: before its first part is accepted), and the file is parsed in a process of its own
+(`floatgs.replay.reader_process`), waited for on the slow lane (`floatgs.ui.lanes`), off the command
+lock: Land and Emergency stop never wait for it.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from floatgs.replay.flightlog import FlightLog
+from floatgs.replay.reader_process import read_log_apart
 from floatgs.replay.source import SPEEDS, LogPlayback, ReplayVehicle, read_log
 from floatgs.ui.notifier import notify
 from floatgs.ui.text import plain
@@ -127,7 +129,7 @@ class ReplayPanel:
         if self.logs.value not in self._log_names():
             raise ValueError(f"{self.logs.value}: not one of the server's logs (press Refresh list)")
         path = Path(self.logs.value)
-        self._open_later(event, lambda: read_log(path), path.name)
+        self._open_later(event, lambda: read_log_apart(path), path.name)
 
     def _open_later(self, event: Any, read: Callable[[], FlightLog], name: str,
                     display_name: str | None = None) -> None:
@@ -169,7 +171,7 @@ class ReplayPanel:
             with tempfile.TemporaryDirectory() as d:
                 path = Path(d) / f"upload{suffix}"
                 path.write_bytes(up.content)
-                return read_log(path)
+                return read_log_apart(path)
         name = Path(up.name).name
         self._open_later(event, read, name, display_name=name)
 

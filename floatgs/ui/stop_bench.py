@@ -61,7 +61,8 @@ def _flood(url: str, uuid: str, value: Any, msgs_per_s: float, seconds: float, c
     while time.monotonic() < t_end:
         try:
             with connect(url.replace("http://", "ws://", 1), subprotocols=[Subprotocol(f"viser-v{viser.__version__}")],
-                         additional_headers={"Origin": origin}, max_size=None, compression=None) as ws:
+                         additional_headers={"Origin": origin}, max_size=None, compression=None,
+                         close_timeout=0.1) as ws:
                 t_next = time.monotonic()
                 while time.monotonic() < t_end:
                     if ws.protocol.close_rcvd is not None:  # told why and dropped: a new socket at once
@@ -174,11 +175,28 @@ def _percentiles(name: str, values: list[float]) -> dict[str, float]:
 
 # -- logs ---------------------------------------------------------------------------------------------
 def write_csv_log(path: Path, size_bytes: int, bad_last_line: bool) -> None:
-    """A recording CSV of about `size_bytes` (rows of a hovering drone), its last line bad if asked."""
-    from floatgs.replay.csvlog import csv_line, header_line
-    from floatgs.vehicle import VehicleState
+    """A recording CSV of about `size_bytes` (rows of a drone circling, every number in full as the
+    recorder writes it: ~480 bytes a row), its last line bad if asked."""
+    import math
 
-    lines = [csv_line(VehicleState(time_s=0.02 * i, position_m=(0.001 * i, 0.0, 1.0))) for i in range(1000)]
+    from floatgs.replay.csvlog import csv_line, header_line
+    from floatgs.vehicle import Actuators, VehicleState
+
+    def state(i: int) -> VehicleState:
+        a = 0.01 * i + 0.1
+        return VehicleState(time_s=0.02 * i + 0.013, position_m=(math.cos(a), math.sin(a), 1.0 + 0.1 * math.sin(3 * a)),
+                            velocity_m_s=(-math.sin(a), math.cos(a), 0.3 * math.cos(3 * a)),
+                            quaternion_wxyz=(math.cos(a / 7), 0.0, 0.0, math.sin(a / 7)),
+                            body_rate_rad_s=(0.01 * math.sin(a), 0.02 * math.cos(a), 1 / 7),
+                            reference_position_m=(math.cos(a) + 1e-3, math.sin(a) - 1e-3, 1.0 + 1 / 3),
+                            reference_quaternion_wxyz=(math.cos(a / 7), 1e-4, -1e-4, math.sin(a / 7)),
+                            body_force_n=(0.1 * math.sin(a), 0.1 * math.cos(a), 9.3 + math.sin(a)),
+                            actuators=Actuators(4.67 + 0.1 * math.sin(a), 4.67 - 0.1 * math.sin(a), 0.1 * math.cos(a),
+                                                0.05 * math.sin(a), -0.1 * math.cos(a), 1 / 30),
+                            actuator_commands=Actuators(4.7 + 0.1 * math.sin(a), 4.6, 0.11 * math.cos(a),
+                                                        0.051 * math.sin(a), -0.09 * math.cos(a), 1 / 29),
+                            mode_blend=1 / 3, armed=True, autopilot_mode="SETPOINT")
+    lines = [csv_line(state(i)) for i in range(1000)]
     block = "".join(lines)
     with open(path, "w") as fh:
         fh.write(header_line())
