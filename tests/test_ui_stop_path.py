@@ -18,7 +18,14 @@ from floatgs.replay.csvlog import header_line, read_csv
 from floatgs.replay.limits import MAX_LOG_BYTES, MAX_LOG_ROWS
 from floatgs.replay.source import check_log_file
 from floatgs.ui import replay as ui_replay
-from floatgs.ui.budget import MAX_WATCHERS, MESSAGE_BURST, MESSAGES_PER_S, MessageBudget, TokenBucket
+from floatgs.ui.budget import (
+    MAX_WATCHERS,
+    MESSAGE_BURST,
+    MESSAGES_PER_S,
+    WATCHER_JOINS_PER_S,
+    MessageBudget,
+    TokenBucket,
+)
 from floatgs.ui.message_filter import MAX_REASON_CHARS
 from floatgs.ui.viser_shim import widget_id
 from floatgs.ui.wsclient import ViserClient
@@ -152,12 +159,28 @@ def test_the_watcher_beyond_the_cap_is_refused_with_the_reason(station):
         assert "watch-only links are open already" in refusal(station.watch_url)
         watchers.pop().close()
         wait_until(lambda: station.gate.watchers == MAX_WATCHERS - 1, 10, "a watcher to leave")
+        time.sleep(1.5 / WATCHER_JOINS_PER_S)  # a join allowed again
         again = ViserClient(station.watch_url)
         watchers.append(again)
         again.wait_for("Arming")  # a free place is taken again
     finally:
         for w in watchers:
             w.close()
+
+
+def test_watchers_joining_faster_than_the_rate_are_refused_with_the_reason(station):
+    reasons = []
+    for _ in range(3 * MAX_WATCHERS):  # join and leave at once, as fast as it goes
+        try:
+            client = ViserClient(station.watch_url)
+        except Exception as exc:
+            reasons.append(str(exc))
+            continue
+        if client.closed.wait(0.3):
+            reasons.append(client.error)
+        client.close()
+    assert any("watch-only links join at most" in r for r in reasons), reasons
+    time.sleep(MAX_WATCHERS / WATCHER_JOINS_PER_S)  # the joins' burst back for the tests after this one
 
 
 def test_refusal_reasons_are_bounded_whatever_the_value(station, pilot):

@@ -9,8 +9,11 @@ every frame. So:
   camera poses at the page's frame rate; an upload of the largest log fits in the byte burst). A
   socket that overdraws either is closed with code 1008 and a reason saying which budget it exceeded
   (the reason is all its client needs);
-- at most `MAX_WATCHERS` watch-only sockets are open at once: the next one is closed at once with
-  code 1013 ("try again later") and a reason saying so, before viser sends it anything.
+- at most `MAX_WATCHERS` watch-only sockets are open at once, and they join at most
+  `WATCHER_JOINS_PER_S` a second after a first `MAX_WATCHERS` (viser sends each new socket the whole
+  UI: a flooder reconnecting as soon as its budget closes it made the server do that 2-3 times a
+  second): the next one is closed at once with code 1013 ("try again later") and a reason saying
+  so, before viser sends it anything.
 The pilot link is not capped: whoever holds its token can fly the drone anyway.
 """
 
@@ -30,12 +33,14 @@ MESSAGE_BURST = 400.0
 BYTES_PER_S = 4.0 * 2**20
 BYTE_BURST = float(MAX_LOG_BYTES + 4 * 2**20)  # an upload of the largest log that may be replayed
 MAX_WATCHERS = 8
+WATCHER_JOINS_PER_S = 1.0  # new watch-only links (each is sent the whole UI): a burst of MAX_WATCHERS
 DROP_CLOSE_TIMEOUT_S = 0.5
 CLOSE_POLICY = 1008  # websocket close codes: policy violation,
 CLOSE_TRY_LATER = 1013  # and try again later
 OVER_MESSAGES = f"floatgs: over the message budget ({MESSAGES_PER_S:.0f} messages/s); closed"
 OVER_BYTES = f"floatgs: over the byte budget ({BYTES_PER_S / 2**20:.0f} MiB/s); closed"
 TOO_MANY_WATCHERS = f"floatgs: {MAX_WATCHERS} watch-only links are open already (the most there may be)"
+WATCHERS_TOO_FAST = f"floatgs: watch-only links join at most {WATCHER_JOINS_PER_S:g} a second; try again"
 
 
 class TokenBucket:

@@ -8,8 +8,9 @@ So the work is split by what it may wait for:
   and nothing else. Their callbacks are coroutines, which viser awaits on its event loop as the
   message arrives: they only enqueue here, behind other stop commands only, never behind the pool
   or the command lock. The vehicle's own loop applies them (its methods enqueue too).
-- `Lane("ui-slow")` runs long work (parsing a log, writing an upload to disk) off the command lock;
-  what it produces is applied under the lock in a short step at its end.
+- `Lane("ui-slow")` runs long work (writing an upload to disk, waiting for a log parsed in a process
+  of its own: a parse on a thread here would hold the GIL) off the command lock; what it produces is
+  applied under the lock in a short step at its end.
 """
 
 from __future__ import annotations

@@ -40,7 +40,15 @@ from urllib.parse import parse_qs, urlsplit
 import viser
 
 from floatgs.ui import viser_shim
-from floatgs.ui.budget import CLOSE_TRY_LATER, MAX_WATCHERS, TOO_MANY_WATCHERS, BudgetedConnection
+from floatgs.ui.budget import (
+    CLOSE_TRY_LATER,
+    MAX_WATCHERS,
+    TOO_MANY_WATCHERS,
+    WATCHER_JOINS_PER_S,
+    WATCHERS_TOO_FAST,
+    BudgetedConnection,
+    TokenBucket,
+)
 
 log = logging.getLogger("floatgs.ui")
 
@@ -168,6 +176,7 @@ class HandshakeGate:
         self.installed = False
         self.watchers = 0  # watch-only websockets open now (`floatgs.ui.budget.MAX_WATCHERS` at most)
         self.watchers_refused = 0
+        self._watcher_joins = TokenBucket(WATCHER_JOINS_PER_S, float(MAX_WATCHERS))
 
     def verdict(self, request: Any) -> tuple[Role | None, str]:
         """(role, "") for an accepted request, (None, why) for a refused one (the token is the
@@ -228,14 +237,17 @@ class HandshakeGate:
         return self._roles.get(connection)
 
     def capped(self, ws_handler: Callable[[Any], Any]) -> Callable[[Any], Any]:
-        """`ws_handler` (viser's) for at most `MAX_WATCHERS` watch-only sockets at once; the one
-        beyond is closed, told why, before viser sends it anything (on the event loop: no race)."""
+        """`ws_handler` (viser's) for at most `MAX_WATCHERS` watch-only sockets at once, joining at
+        most `WATCHER_JOINS_PER_S`; the one beyond is closed, told why, before viser sends it anything
+        (on the event loop: no race)."""
         async def handler(connection: Any) -> None:
             watcher = self.role(connection) is Role.WATCH
-            if watcher and self.watchers >= MAX_WATCHERS:
+            why = "" if not watcher else TOO_MANY_WATCHERS if self.watchers >= MAX_WATCHERS else \
+                "" if self._watcher_joins.spend(1.0) else WATCHERS_TOO_FAST
+            if why:
                 self.watchers_refused += 1
-                log.warning("refused a watch-only link: %s", TOO_MANY_WATCHERS)
-                await connection.close(CLOSE_TRY_LATER, TOO_MANY_WATCHERS)
+                log.warning("refused a watch-only link: %s", why)
+                await connection.close(CLOSE_TRY_LATER, why)
                 return
             self.watchers += watcher
             try:

@@ -48,7 +48,8 @@ STOP_METHODS = ("set_setpoint", "kill", "land", "disarm")
 
 # -- the attackers, each in a process of its own (what they cost is theirs, not the server's) ---------
 def _flood(url: str, uuid: str, value: Any, msgs_per_s: float, seconds: float, counts: Any) -> None:
-    """Send a refused update to widget `uuid` at `msgs_per_s`, reconnecting whenever closed."""
+    """Send a refused update to widget `uuid` at `msgs_per_s`, reconnecting whenever closed (until
+    `seconds` have passed or the bench is gone)."""
     import msgspec
     import viser
     from websockets.sync.client import connect
@@ -58,13 +59,14 @@ def _flood(url: str, uuid: str, value: Any, msgs_per_s: float, seconds: float, c
     origin = "http://" + url.split("/")[2]
     t_end = time.monotonic() + seconds
     batch = max(1, int(msgs_per_s / 100))
-    while time.monotonic() < t_end:
+    parent = os.getppid()
+    while time.monotonic() < t_end and os.getppid() == parent:
         try:
             with connect(url.replace("http://", "ws://", 1), subprotocols=[Subprotocol(f"viser-v{viser.__version__}")],
                          additional_headers={"Origin": origin}, max_size=None, compression=None,
                          close_timeout=0.1) as ws:
                 t_next = time.monotonic()
-                while time.monotonic() < t_end:
+                while time.monotonic() < t_end and os.getppid() == parent:
                     if ws.protocol.close_rcvd is not None:  # told why and dropped: a new socket at once
                         raise ConnectionError(ws.protocol.close_rcvd.reason)
                     for _ in range(batch):
@@ -80,13 +82,14 @@ def _watch(url: str, n: int, seconds: float) -> None:
     """`n` watch-only clients decoding every frame, for `seconds` (those refused stay refused)."""
     from floatgs.ui.wsclient import ViserClient
 
-    clients = []
+    clients, parent, t_end = [], os.getppid(), time.monotonic() + seconds
     for _ in range(n):
         try:
             clients.append(ViserClient(url))
         except Exception:  # noqa: S112 - refused at the cap
             continue
-    time.sleep(seconds)
+    while time.monotonic() < t_end and os.getppid() == parent:
+        time.sleep(0.5)
     for c in clients:
         c.close()
 
@@ -253,12 +256,12 @@ def stop_bench() -> dict[str, Any]:
             out.update(_percentiles("", _presses(station, pilot, probe, SAMPLES)))
 
             counts = multiprocessing.get_context("spawn").Value("i", 0)
-            with _attacker(_flood, station.watch_url, arm_uuid, "Disarm", FLOOD_MSGS_PER_S, 600.0, counts):
+            with _attacker(_flood, station.watch_url, arm_uuid, "Disarm", FLOOD_MSGS_PER_S, 300.0, counts):
                 time.sleep(3.0)  # the child's interpreter up and flooding
                 out.update(_percentiles("_flood", _presses(station, pilot, probe, SAMPLES)))
             out["stop_flood_reconnects"] = counts.value
 
-            with _attacker(_watch, station.watch_url, WATCHERS, 600.0):
+            with _attacker(_watch, station.watch_url, WATCHERS, 300.0):
                 t_end = time.monotonic() + 60.0
                 while station.gate.watchers + station.gate.watchers_refused < WATCHERS and time.monotonic() < t_end:
                     time.sleep(0.1)
