@@ -92,6 +92,20 @@ def refusal(url: str) -> str:
     return client.error
 
 
+def watcher_in(station) -> ViserClient:
+    """A watch-only client the station let in (joins are rate-limited: it tries again until it may)."""
+    t_end = time.monotonic() + 60.0
+    while True:
+        try:
+            client = ViserClient(station.watch_url)
+            client.wait_for("Arming")
+            return client
+        except Exception as exc:
+            if "join at most" not in str(exc) or time.monotonic() > t_end:
+                raise
+        time.sleep(0.5 / WATCHER_JOINS_PER_S)
+
+
 def test_the_budget_refills_at_its_rate_up_to_its_burst():
     now = [0.0]
     bucket = TokenBucket(10.0, 5.0, clock=lambda: now[0])
@@ -115,8 +129,7 @@ def test_a_flooding_watch_socket_is_dropped_with_the_reason_and_land_is_applied_
         return refused_by_filter(client_id, message, why, told)
     monkeypatch.setattr(station.filter, "_refused", refusal_counted)
     t_start = time.monotonic()  # the budget refills from the socket's start
-    watcher = ViserClient(station.watch_url)
-    watcher.wait_for("Arming")
+    watcher = watcher_in(station)
     refused = {"type": "GuiUpdateMessage", "uuid": widget_id(station.panels.arm), "updates": {"value": "Disarm"}}
     dropped_before = station.filter.dropped_total
     sent = [0]
@@ -153,16 +166,12 @@ def test_the_watcher_beyond_the_cap_is_refused_with_the_reason(station):
     watchers = []
     try:
         for _ in range(MAX_WATCHERS):
-            watchers.append(ViserClient(station.watch_url))
-            watchers[-1].wait_for("Arming")
+            watchers.append(watcher_in(station))
         wait_until(lambda: station.gate.watchers == MAX_WATCHERS, 10, "the watchers counted")
         assert "watch-only links are open already" in refusal(station.watch_url)
         watchers.pop().close()
         wait_until(lambda: station.gate.watchers == MAX_WATCHERS - 1, 10, "a watcher to leave")
-        time.sleep(1.5 / WATCHER_JOINS_PER_S)  # a join allowed again
-        again = ViserClient(station.watch_url)
-        watchers.append(again)
-        again.wait_for("Arming")  # a free place is taken again
+        watchers.append(watcher_in(station))  # a free place is taken again
     finally:
         for w in watchers:
             w.close()
@@ -180,7 +189,6 @@ def test_watchers_joining_faster_than_the_rate_are_refused_with_the_reason(stati
             reasons.append(client.error)
         client.close()
     assert any("watch-only links join at most" in r for r in reasons), reasons
-    time.sleep(MAX_WATCHERS / WATCHER_JOINS_PER_S)  # the joins' burst back for the tests after this one
 
 
 def test_refusal_reasons_are_bounded_whatever_the_value(station, pilot):

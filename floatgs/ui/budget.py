@@ -29,11 +29,11 @@ from websockets.typing import Data
 from floatgs.replay.limits import MAX_LOG_BYTES
 
 MESSAGES_PER_S = 200.0
-MESSAGE_BURST = 400.0
+MESSAGE_BURST = 200.0  # more than the parts of the largest upload (128) with the camera's poses
 BYTES_PER_S = 4.0 * 2**20
 BYTE_BURST = float(MAX_LOG_BYTES + 4 * 2**20)  # an upload of the largest log that may be replayed
 MAX_WATCHERS = 8
-WATCHER_JOINS_PER_S = 1.0  # new watch-only links (each is sent the whole UI): a burst of MAX_WATCHERS
+WATCHER_JOINS_PER_S = 0.5  # new watch-only links (each is sent the whole UI): a burst of MAX_WATCHERS
 DROP_CLOSE_TIMEOUT_S = 0.5
 CLOSE_POLICY = 1008  # websocket close codes: policy violation,
 CLOSE_TRY_LATER = 1013  # and try again later

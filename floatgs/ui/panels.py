@@ -72,7 +72,7 @@ class Panels:
         # a leaving holder's mission is then stopped) or it is refused because the holder has left.
         self.command_lock = threading.RLock()
         self.stop_lane = Lane("ui-stop")  # Land, Hold, Emergency stop, Disarm: behind nothing else
-        self.slow_lane = Lane("ui-slow")  # long work (a log's parse) off the command lock
+        self.slow_lane = Lane("ui-slow")  # long work (an upload written, a log parsed elsewhere) off the command lock
         self.label_lock = threading.Lock()
         gui.main_panel.dock_left()
         gui.main_panel.set_width(MAIN_PANEL_PX)

@@ -8,8 +8,8 @@ the vehicle's loop takes it. `SAMPLES` presses per condition, `PRESS_GAP_S` apar
 - `stop_latency_ms_p50` / `_p99`: nothing else going on;
 - `..._flood`: a watch-only socket in another process sends `FLOOD_MSGS_PER_S` refused updates a
   second, reconnecting at once each time its budget closes it (`stop_flood_reconnects` times);
-- `..._watchers`: `WATCHERS` watch-only sockets from another process, decoding every frame
-  (`stop_watchers_admitted` of them let in: the cap);
+- `..._watchers`: `WATCHERS` watch-only sockets from another process, decoding every frame, the
+  refused ones trying again every second (`stop_watchers_admitted` of them in: the cap);
 - `..._log_open`: the pilot opens a `MAX_LOG_BYTES` CSV from the server's logs again and again (its
   last line is bad, so after the whole parse it is refused and the drone stays the vehicle);
   `stop_log_opens` parses ran meanwhile.
@@ -36,7 +36,7 @@ from pathlib import Path
 from typing import Any
 
 from floatgs.replay.limits import MAX_LOG_BYTES
-from floatgs.ui.budget import BYTES_PER_S
+from floatgs.ui.budget import BYTES_PER_S, MAX_WATCHERS
 
 SAMPLES = 100
 PRESS_GAP_S = 0.05
@@ -79,17 +79,20 @@ def _flood(url: str, uuid: str, value: Any, msgs_per_s: float, seconds: float, c
 
 
 def _watch(url: str, n: int, seconds: float) -> None:
-    """`n` watch-only clients decoding every frame, for `seconds` (those refused stay refused)."""
+    """`n` watch-only clients decoding every frame, for `seconds`; those refused (or dropped) try again."""
     from floatgs.ui.wsclient import ViserClient
 
-    clients, parent, t_end = [], os.getppid(), time.monotonic() + seconds
-    for _ in range(n):
-        try:
-            clients.append(ViserClient(url))
-        except Exception:  # noqa: S112 - refused at the cap
-            continue
-    while time.monotonic() < t_end and os.getppid() == parent:
-        time.sleep(0.5)
+    clients: list[ViserClient] = []
+    parent, t_end = os.getppid(), time.monotonic() + seconds
+    while time.monotonic() < t_end and os.getppid() == parent:  # the refused ones try again, each second
+        for c in [c for c in clients if c.closed.is_set()]:
+            clients.remove(c)
+        for _ in range(n - len(clients)):
+            try:
+                clients.append(ViserClient(url))
+            except Exception:  # noqa: S112 - refused: at the cap, or joining too fast
+                continue
+        time.sleep(1.0)
     for c in clients:
         c.close()
 
@@ -262,8 +265,8 @@ def stop_bench() -> dict[str, Any]:
             out["stop_flood_reconnects"] = counts.value
 
             with _attacker(_watch, station.watch_url, WATCHERS, 300.0):
-                t_end = time.monotonic() + 60.0
-                while station.gate.watchers + station.gate.watchers_refused < WATCHERS and time.monotonic() < t_end:
+                t_end = time.monotonic() + 60.0  # the cap reached (they join at the cap's rate)
+                while station.gate.watchers < MAX_WATCHERS and time.monotonic() < t_end:
                     time.sleep(0.1)
                 out["stop_watchers_admitted"] = station.gate.watchers
                 out.update(_percentiles("_watchers", _presses(station, pilot, probe, SAMPLES)))
