@@ -12,6 +12,7 @@ import threading
 import time
 
 import pytest
+import websockets.exceptions
 from ui_support import arm, joined_client, running_station, send_update, wait_until
 
 from floatgs.replay.csvlog import header_line, read_csv
@@ -85,11 +86,23 @@ def refusal(url: str) -> str:
     the server did not: the close can come before the client's first message is sent, or after)."""
     try:
         client = ViserClient(url)
+    except websockets.exceptions.InvalidStatus as exc:  # refused at the handshake: the body says why
+        assert exc.response.status_code == 503
+        return exc.response.body.decode()
     except Exception as exc:
         return str(exc)
     assert client.closed.wait(30), "not closed"
     assert client.find("Arming") is None  # refused before viser sent it anything
     return client.error
+
+
+def refusal_or_none(url: str) -> str:
+    """Why a new client on `url` was refused at its handshake ("" if it was let in; then closed)."""
+    try:
+        ViserClient(url).close()
+    except websockets.exceptions.InvalidStatus as exc:
+        return exc.response.body.decode()
+    return ""
 
 
 def watcher_in(station) -> ViserClient:
@@ -100,8 +113,8 @@ def watcher_in(station) -> ViserClient:
             client = ViserClient(station.watch_url)
             client.wait_for("Arming")
             return client
-        except Exception as exc:
-            if "join at most" not in str(exc) or time.monotonic() > t_end:
+        except websockets.exceptions.InvalidStatus as exc:
+            if b"join at most" not in exc.response.body or time.monotonic() > t_end:
                 raise
         time.sleep(0.5 / WATCHER_JOINS_PER_S)
 
@@ -180,14 +193,7 @@ def test_the_watcher_beyond_the_cap_is_refused_with_the_reason(station):
 def test_watchers_joining_faster_than_the_rate_are_refused_with_the_reason(station):
     reasons = []
     for _ in range(3 * MAX_WATCHERS):  # join and leave at once, as fast as it goes
-        try:
-            client = ViserClient(station.watch_url)
-        except Exception as exc:
-            reasons.append(str(exc))
-            continue
-        if client.closed.wait(0.3):
-            reasons.append(client.error)
-        client.close()
+        reasons.append(refusal_or_none(station.watch_url))
     assert any("watch-only links join at most" in r for r in reasons), reasons
 
 

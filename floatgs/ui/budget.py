@@ -12,8 +12,8 @@ every frame. So:
 - at most `MAX_WATCHERS` watch-only sockets are open at once, and they join at most
   `WATCHER_JOINS_PER_S` a second after a first `MAX_WATCHERS` (viser sends each new socket the whole
   UI: a flooder reconnecting as soon as its budget closes it made the server do that 2-3 times a
-  second): the next one is closed at once with code 1013 ("try again later") and a reason saying
-  so, before viser sends it anything.
+  second): the next one's handshake is answered 503 with the reason (its text the body), before
+  viser sees it.
 The pilot link is not capped: whoever holds its token can fly the drone anyway.
 """
 

@@ -217,6 +217,13 @@ class HandshakeGate:
                 return Response(http.HTTPStatus.FORBIDDEN, "Forbidden",
                                 Headers({"Content-Type": "text/html; charset=utf-8",
                                          "Content-Length": str(len(body))}), body)
+            busy = self.watcher_refusal() if role is Role.WATCH and not page else ""
+            if busy:  # refused before the upgrade: the cheapest answer to a storm of joins
+                log.warning("refused a watch-only link: %s", busy)
+                text = busy.encode()
+                return Response(http.HTTPStatus.SERVICE_UNAVAILABLE, "Service Unavailable",
+                                Headers({"Content-Type": "text/plain; charset=utf-8", "Content-Length": str(len(text)),
+                                         "Retry-After": str(round(1.0 / WATCHER_JOINS_PER_S))}), text)
             self._roles[connection] = role
             if not self.access.auth:
                 rest = urlsplit(request.path).path
@@ -236,18 +243,24 @@ class HandshakeGate:
     def role(self, connection: Any) -> Role | None:
         return self._roles.get(connection)
 
+    def watcher_refusal(self) -> str:
+        """Why a watch-only link may not join now ("" if it may: a join is counted)."""
+        why = TOO_MANY_WATCHERS if self.watchers >= MAX_WATCHERS else \
+            "" if self._watcher_joins.spend(1.0) else WATCHERS_TOO_FAST
+        self.watchers_refused += bool(why)
+        return why
+
     def capped(self, ws_handler: Callable[[Any], Any]) -> Callable[[Any], Any]:
         """`ws_handler` (viser's) for at most `MAX_WATCHERS` watch-only sockets at once, joining at
-        most `WATCHER_JOINS_PER_S`; the one beyond is closed, told why, before viser sends it anything
-        (on the event loop: no race)."""
+        most `WATCHER_JOINS_PER_S`: the handshake of one beyond is answered 503 with the reason
+        (`watcher_refusal`); one let in while another's handshake was under way is closed here, told
+        why, before viser sends it anything (on the event loop: no race)."""
         async def handler(connection: Any) -> None:
             watcher = self.role(connection) is Role.WATCH
-            why = "" if not watcher else TOO_MANY_WATCHERS if self.watchers >= MAX_WATCHERS else \
-                "" if self._watcher_joins.spend(1.0) else WATCHERS_TOO_FAST
-            if why:
+            if watcher and self.watchers >= MAX_WATCHERS:
                 self.watchers_refused += 1
-                log.warning("refused a watch-only link: %s", why)
-                await connection.close(CLOSE_TRY_LATER, why)
+                log.warning("refused a watch-only link: %s", TOO_MANY_WATCHERS)
+                await connection.close(CLOSE_TRY_LATER, TOO_MANY_WATCHERS)
                 return
             self.watchers += watcher
             try:
