@@ -16,7 +16,9 @@ hold with `--no-auth` too. What is logged of a request never holds its token (`r
 viser has no hook for any of this, and its files are never patched: `gated_server` hands viser a
 wrapped `websockets.asyncio.server.serve` for the moment it starts its server, so the checks are in
 place before the first byte is served, and `drop_share_handlers` removes viser's share-tunnel
-handlers (a `ShareUrlRequest` from any socket would publish the UI through a public tunnel).
+handlers (a `ShareUrlRequest` from any socket would publish the UI through a public tunnel). Each
+accepted websocket is a `floatgs.ui.budget.BudgetedConnection` (its message budget), and the
+watch-only ones are capped (`HandshakeGate.capped`).
 """
 
 from __future__ import annotations
@@ -43,6 +45,15 @@ from urllib.parse import parse_qs, urlsplit
 import viser
 
 from floatgs.ui import viser_shim
+from floatgs.ui.budget import (
+    CLOSE_TRY_LATER,
+    MAX_WATCHERS,
+    TOO_MANY_WATCHERS,
+    WATCHER_JOINS_PER_S,
+    WATCHERS_TOO_FAST,
+    BudgetedConnection,
+    TokenBucket,
+)
 
 log = logging.getLogger("floatgs.ui")
 
@@ -242,6 +253,9 @@ class HandshakeGate:
         self._roles: weakref.WeakKeyDictionary[Any, Role] = weakref.WeakKeyDictionary()
         self.refusals = 0
         self.installed = False
+        self.watchers = 0  # watch-only websockets open now (`floatgs.ui.budget.MAX_WATCHERS` at most)
+        self.watchers_refused = 0
+        self._watcher_joins = TokenBucket(WATCHER_JOINS_PER_S, float(MAX_WATCHERS))
 
     def verdict(self, request: Any) -> tuple[Role | None, str]:
         """(role, "") for an accepted request, (None, why) for a refused one (the token is the
@@ -283,6 +297,13 @@ class HandshakeGate:
                 return Response(http.HTTPStatus.FORBIDDEN, "Forbidden",
                                 Headers({"Content-Type": "text/html; charset=utf-8",
                                          "Content-Length": str(len(body))}), body)
+            busy = self.watcher_refusal() if role is Role.WATCH and not page else ""
+            if busy:  # refused before the upgrade: the cheapest answer to a storm of joins
+                log.warning("refused a watch-only link: %s", busy)
+                text = busy.encode()
+                return Response(http.HTTPStatus.SERVICE_UNAVAILABLE, "Service Unavailable",
+                                Headers({"Content-Type": "text/plain; charset=utf-8", "Content-Length": str(len(text)),
+                                         "Retry-After": str(round(1.0 / WATCHER_JOINS_PER_S))}), text)
             self._roles[connection] = role
             if not self.access.auth:
                 rest = urlsplit(request.path).path
@@ -302,6 +323,32 @@ class HandshakeGate:
     def role(self, connection: Any) -> Role | None:
         return self._roles.get(connection)
 
+    def watcher_refusal(self) -> str:
+        """Why a watch-only link may not join now ("" if it may: a join is counted)."""
+        why = TOO_MANY_WATCHERS if self.watchers >= MAX_WATCHERS else \
+            "" if self._watcher_joins.spend(1.0) else WATCHERS_TOO_FAST
+        self.watchers_refused += bool(why)
+        return why
+
+    def capped(self, ws_handler: Callable[[Any], Any]) -> Callable[[Any], Any]:
+        """`ws_handler` (viser's) for at most `MAX_WATCHERS` watch-only sockets at once, joining at
+        most `WATCHER_JOINS_PER_S`: the handshake of one beyond is answered 503 with the reason
+        (`watcher_refusal`); one let in while another's handshake was under way is closed here, told
+        why, before viser sends it anything (on the event loop: no race)."""
+        async def handler(connection: Any) -> None:
+            watcher = self.role(connection) is Role.WATCH
+            if watcher and self.watchers >= MAX_WATCHERS:
+                self.watchers_refused += 1
+                log.warning("refused a watch-only link: %s", TOO_MANY_WATCHERS)
+                await connection.close(CLOSE_TRY_LATER, TOO_MANY_WATCHERS)
+                return
+            self.watchers += watcher
+            try:
+                await ws_handler(connection)
+            finally:
+                self.watchers -= watcher
+        return handler
+
 
 _SERVE_LOCK = threading.Lock()
 
@@ -320,9 +367,10 @@ def gated_server(gate: HandshakeGate, handler: Callable[[Callable | None], Calla
         def serve(ws_handler: Any, *args: Any, process_request: Any = None, process_response: Any = None,
                   **kwargs: Any) -> Any:
             kwargs["max_size"] = MAX_MESSAGE_BYTES
+            kwargs["create_connection"] = BudgetedConnection  # each socket's message budget
             gate.installed = True
             inner = handler(process_request) if handler is not None else process_request
-            return original(ws_handler, *args, process_request=gate.process_request(inner),
+            return original(gate.capped(ws_handler), *args, process_request=gate.process_request(inner),
                             process_response=gate.process_response(process_response), **kwargs)
 
         setattr(ws_server, "serve", serve)  # noqa: B010 - patching the module viser calls, for this block only
