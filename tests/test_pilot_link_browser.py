@@ -105,17 +105,25 @@ def test_a_vehicle_dying_mid_mission_raises_the_banner_and_stops_the_mission(sta
         page.close()
 
 
-def test_emergency_stop_over_the_px4_persona_disarms_after_its_confirmation(station):
+@contextlib.contextmanager
+def _taken_off_over(station, autopilot: str, height_m: float):
+    """A persona SITL connected from the UI and taken off from its Take off button: (the simulated FLOAT, page)."""
     port = free_udp_port()
     with contextlib.ExitStack() as stack, chromium() as browser:
-        sim, _server = stack.enter_context(running_sitl(f"udpout:127.0.0.1:{port}", autopilot="px4"))
+        sim, _server = stack.enter_context(running_sitl(f"udpout:127.0.0.1:{port}", autopilot=autopilot))
         page = open_page(browser, station.url, width=1280, height=800)
         assert wait_until(lambda: station.ownership.holder is not None, 10)
         _connect(page, station, f"udpin:127.0.0.1:{port}")
         assert wait_until(lambda: station.source == "MAVLink" and station.vehicle.link_status()["connected"], 15)
         page.get_by_role("button", name="Take off", exact=True).click()
         page.get_by_role("button", name="Confirm take off").click()
-        assert wait_until(lambda: sim.state().armed and sim.state().position_m[2] > 0.5, 30)
+        assert wait_until(lambda: sim.state().armed and sim.state().position_m[2] > height_m, 30), sim.state()
+        yield sim, page
+        page.close()
+
+
+def test_emergency_stop_over_the_px4_persona_disarms_after_its_confirmation(station):
+    with _taken_off_over(station, "px4", 0.5) as (sim, page):
         page.get_by_role("button", name="Emergency stop").click()
         page.get_by_text("the drone falls").first.wait_for(timeout=10000)  # what it does, before it does it
         time.sleep(0.5)
@@ -123,25 +131,14 @@ def test_emergency_stop_over_the_px4_persona_disarms_after_its_confirmation(stat
         page.get_by_role("button", name="STOP THE MOTORS").click()
         assert wait_until(lambda: not sim.state().armed, 10)
         assert wait_until(lambda: not station.vehicle.state().armed, 10)
-        page.close()
 
 
 def test_take_off_and_land_from_the_ui_over_the_ardupilot_persona(station, tmp_path):
     """The persona keeps a landed ArduCopter on the ground under a position target (as ArduCopter does): the
     UI's take-off climbs only because its setpoints wait until the vehicle reports it has left the ground."""
-    port = free_udp_port()
-    with contextlib.ExitStack() as stack, chromium() as browser:
-        sim, _server = stack.enter_context(running_sitl(f"udpout:127.0.0.1:{port}", autopilot="ardupilot"))
-        page = open_page(browser, station.url, width=1280, height=800)
-        assert wait_until(lambda: station.ownership.holder is not None, 10)
-        _connect(page, station, f"udpin:127.0.0.1:{port}")
-        assert wait_until(lambda: station.source == "MAVLink" and station.vehicle.link_status()["connected"], 15)
-        page.get_by_role("button", name="Take off", exact=True).click()
-        page.get_by_role("button", name="Confirm take off").click()
-        assert wait_until(lambda: sim.state().armed and sim.state().position_m[2] > 0.8, 30), sim.state()
+    with _taken_off_over(station, "ardupilot", 0.8) as (sim, page):
         assert station.vehicle.state().autopilot_mode == "GUIDED"
         page.screenshot(path=str(tmp_path / "ardupilot_takeoff.png"))
         page.get_by_role("button", name="Land", exact=True).click()
         assert wait_until(lambda: not sim.state().armed, 60), sim.state()
         assert station.vehicle.state().autopilot_mode == "LAND"
-        page.close()
