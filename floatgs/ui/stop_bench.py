@@ -10,13 +10,13 @@ the vehicle's loop takes it. `SAMPLES` presses per condition, `PRESS_GAP_S` apar
   second, reconnecting at once each time its budget closes it (`stop_flood_reconnects` times);
 - `..._watchers`: `WATCHERS` watch-only sockets from another process, decoding every frame, the
   refused ones trying again every second (`stop_watchers_admitted` of them in: the cap);
+- `..._recording`: the station records the flight (its CSV written at the full rate) meanwhile;
 - `..._log_open`: the pilot opens a `MAX_LOG_BYTES` CSV from the server's logs again and again (its
   last line is bad, so after the whole parse it is refused and the drone stays the vehicle);
   `stop_log_opens` parses ran meanwhile.
 Memory, this process's resident set (VmRSS) against its level before:
 - `rss_growth_mb_refused_1mib`: a watch socket sends ~1 MiB refused updates at the byte budget's
-  rate (reconnecting when cut off) for `RSS_WINDOW_S` (20 s, not the issue's 60: the growth is
-  bounded well before), the peak over the window;
+  rate (reconnecting when cut off) for `RSS_WINDOW_S` (60 s), the peak over the window;
 - `rss_growth_mb_log_256mib`: opening a 256 MiB log (refused by its size, nothing read);
 - `rss_growth_mb_log_cap`: opening a valid `MAX_LOG_BYTES` log, the peak while it is read and shown.
 """
@@ -42,7 +42,7 @@ SAMPLES = 100
 PRESS_GAP_S = 0.05
 FLOOD_MSGS_PER_S = 6000
 WATCHERS = 50
-RSS_WINDOW_S = 20.0
+RSS_WINDOW_S = 60.0
 STOP_METHODS = ("set_setpoint", "kill", "land", "disarm")
 
 
@@ -270,6 +270,12 @@ def stop_bench() -> dict[str, Any]:
                     time.sleep(0.1)
                 out["stop_watchers_admitted"] = station.gate.watchers
                 out.update(_percentiles("_watchers", _presses(station, pilot, probe, SAMPLES)))
+
+            station.recorder.start("bench-recording")  # written at the full rate while the presses go on
+            try:
+                out.update(_percentiles("_recording", _presses(station, pilot, probe, SAMPLES)))
+            finally:
+                station.recorder.stop()
 
             big = recordings / "floatgs_empty_bench-cap.csv"
             write_csv_log(big, MAX_LOG_BYTES - 2**20, bad_last_line=True)
