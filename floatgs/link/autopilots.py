@@ -33,6 +33,7 @@ class Autopilot:
     stream_before_s: float  # setpoints must have streamed this long before `setpoint_mode` is asked for
     takeoff_command: bool  # take off with MAV_CMD_NAV_TAKEOFF (else: a setpoint above the vehicle)
     bytewise_params: bool
+    mission_home_item: bool = False  # item 0 of its mission is home, not flown (ArduPilot)
 
     @property
     def name(self) -> str:
@@ -42,7 +43,8 @@ class Autopilot:
 PX4 = Autopilot("px4", modes.MAV_AUTOPILOT_PX4, modes.PX4, "OFFBOARD", "AUTO.LAND", "AUTO.RTL", "AUTO.LOITER",
                 stream_before_s=1.2, takeoff_command=False, bytewise_params=True)
 ARDUPILOT = Autopilot("ardupilot", modes.MAV_AUTOPILOT_ARDUPILOTMEGA, modes.ARDUCOPTER, "GUIDED", "LAND", "RTL",
-                      "LOITER", stream_before_s=0.0, takeoff_command=True, bytewise_params=False)
+                      "LOITER", stream_before_s=0.0, takeoff_command=True, bytewise_params=False,
+                      mission_home_item=True)
 FLOAT = Autopilot("float", protocol.MAV_AUTOPILOT_GENERIC, modes.FLOAT, modes.FLOAT_SETPOINT, modes.FLOAT_LAND,
                   modes.FLOAT_RETURN, modes.FLOAT_HOLD, stream_before_s=0.0, takeoff_command=False,
                   bytewise_params=False)

@@ -44,9 +44,10 @@ def register(sub: argparse._SubParsersAction) -> None:
     c.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     c.set_defaults(func=run_connect)
 
-    from floatgs.link import fly_commands
+    from floatgs.link import fly_commands, mission_commands
 
     fly_commands.register(sub)
+    mission_commands.register(sub)
 
 
 def _personas() -> list[str]:

@@ -21,12 +21,14 @@ from typing import Any
 from floatgs.airframe.geometry import standing_height_m
 from floatgs.airframe.params import AirframeParams, load_airframe
 from floatgs.control.tilt import TiltLimiter
-from floatgs.link import protocol
+from floatgs.link import mission_items as mi
+from floatgs.link import mission_server, protocol
 from floatgs.link import sitl_telemetry as tm
 from floatgs.link.battery import battery_report
 from floatgs.link.codec import Endpoint, mavlink
 from floatgs.link.config import SitlConfig, load_sitl_config
 from floatgs.link.failsafe import Failsafe
+from floatgs.link.mission_runner import MissionRunner
 from floatgs.link.offboard import OffboardSetpoints
 from floatgs.link.param_server import ParamServer
 from floatgs.link.personas import persona_class
@@ -75,6 +77,9 @@ class SitlServer:
         self._fs_thread: threading.Thread | None = None
         self.link_error = ""
         self._pending_status: tuple[str, Callable[[VehicleState], bool]] | None = None
+        self.missions = mission_server.MissionServer(self.mav, self._sender(self.component_id),
+                                                     self.persona.mission_check, self._plan_changed)
+        self.runner = MissionRunner(self)
         self._build_parameters()
         self._build_streams()
 
@@ -124,6 +129,7 @@ class SitlServer:
                                       self.endpoint.bad_packets), fc, 1],
             [1.0 / r.extended_sys_state_hz, 0.0, lambda st: tm.extended_sys_state(mav, self.persona.landed_state(st)),
              fc, protocol.MSG_ID_EXTENDED_SYS_STATE],
+            [1.0, 0.0, lambda st: self.missions.current_message(), fc, 42],  # MISSION_CURRENT
         ]
         for stream in self._streams:
             if stream[4] in self.persona.streams_on_request:
@@ -177,6 +183,8 @@ class SitlServer:
             self._send_due(now, st)
             for server in self.params.values():
                 server.pump()
+            with self._lock:
+                self.missions.pump()
             next_due = min(s[1] for s in self._streams)
             if self._hb_soon is not None:
                 next_due = min(next_due, self._hb_soon)
@@ -250,8 +258,11 @@ class SitlServer:
             self.crashes += 1
             self._status("crash: flipped over, motors off", lambda s: not s.armed)
             return
+        self.runner.fence_step(st)
+        self.runner.tick(now, st)
         last = self.last_gcs_heartbeat_s if self.link_alive else -math.inf
-        event = self.failsafe.update(now, last, st.armed)
+        # A mission flies on without the ground station (PX4 NAV_DLL_ACT, ArduPilot FS_GCS_ENABLE: off by default).
+        event = self.failsafe.update(now, last, st.armed and not self.runner.active)
         if event == "hold":
             self.vehicle.set_autopilot_mode("HOLD")
             self._status("failsafe: link lost, holding position", lambda s: s.autopilot_mode == "HOLD")
@@ -295,10 +306,19 @@ class SitlServer:
                 self.setpoints.attitude_target(msg, now)
             elif mtype.startswith("PARAM") and comp in self.params:
                 self.params[comp].handle(msg)
+        elif mtype in mission_server.HANDLED:
+            if self._addressed(msg) == self.persona.fc_component:
+                self.missions.handle(msg)
         elif mtype == "SET_MODE" and msg.target_system == self.system_id:
             params = self.persona.set_mode_as_command(msg.base_mode, msg.custom_mode)
             result = self._run_command(protocol.MAV_CMD_DO_SET_MODE, *params)
             self._acknowledge(self.persona.set_mode_ack_command, result, msg, self.persona.fc_component)
+
+    def _plan_changed(self, mission_type: int) -> None:
+        """A mission replaced or cleared while flying it: the vehicle holds where it is headed."""
+        if mission_type == mi.MAV_MISSION_TYPE_MISSION and self.runner.active:
+            self.runner.stop()
+            self.say("Mission changed: holding")
 
     def _run_command(self, command: int, *params: float) -> int:
         p = list(params) + [0.0] * (7 - len(params))

@@ -23,6 +23,8 @@ from typing import Any
 from floatgs.link import protocol
 from floatgs.link.codec import Endpoint, mavlink, parse_url
 from floatgs.link.commander import CommandSender
+from floatgs.link.mission_client import HANDLED as MISSION_MESSAGES
+from floatgs.link.mission_client import MissionClient
 from floatgs.link.params_client import ParamClient
 from floatgs.link.setpoint_messages import attitude_target, position_target
 from floatgs.link.signing import key_from_passphrase
@@ -66,6 +68,7 @@ class MavlinkVehicle(FlightCommands):
                                   timeout_s=command_timeout_s, retries=command_retries)
         self.float_params = ParamClient(self._send, self._separate_float_component, lambda: False,
                                         timeout_s=command_timeout_s, retries=command_retries)
+        self.missions = MissionClient(self._send, lambda: self.decoder.target)  # plans on the vehicle
         self._endpoint: Endpoint | None = None
         self._lock = threading.Lock()  # guards the fields shared with callers below
         self.commands = CommandSender(command_timeout_s, command_retries)
@@ -379,6 +382,8 @@ class MavlinkVehicle(FlightCommands):
             self.params.on_param_value(msg)
         elif mtype == "PARAM_VALUE" and src == self._separate_float_component():
             self.float_params.on_param_value(msg)
+        elif mtype in MISSION_MESSAGES and from_fc:
+            self.missions.on_message(msg)
         return from_fc and mtype == "HEARTBEAT"
 
     def _request_streams(self, ep: Endpoint) -> None:

@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING, Any
 
 from floatgs.link import protocol
 from floatgs.link.autopilots import FORCE_DISARM_MAGIC
+from floatgs.link.mission_items import MAV_CMD_MISSION_START
 from floatgs.vehicle import CommandResult, FlightMode, ParamList, ParamResult, Setpoint, VehicleState
 
 if TYPE_CHECKING:
@@ -165,6 +166,15 @@ class FlightCommands(ABC):
             return CommandResult(False, f"{mode}: disarmed")
         previous = self._stop_stream()  # first: a setpoint arriving meanwhile would take it back
         r = self.set_autopilot_mode(mode)
+        if not r.accepted and previous is not None:
+            self._stream(previous)
+        return r
+
+    def start_onboard_mission(self) -> CommandResult:
+        """Fly the mission uploaded to the vehicle (MAV_CMD_MISSION_START, which PX4, ArduCopter and the
+        FLOAT take alike); the setpoint stream stops first, so the mission flies on its own."""
+        previous = self._stop_stream()
+        r = self._command(MAV_CMD_MISSION_START, (0.0, 0.0), "mission start", lambda: True)
         if not r.accepted and previous is not None:
             self._stream(previous)
         return r

@@ -13,6 +13,10 @@ mode, parameters) and what ArduCopter 4.5's own SITL does.
 - EXTENDED_SYS_STATE (the landed state) is sent only once a ground station asks for it
   (SET_MESSAGE_INTERVAL); taking off shows as MAV_LANDED_STATE_TAKEOFF.
 - A disarm in the air is denied unless forced (param2 = 21196).
+- Missions: item 0 is home (never flown). AUTO (DO_SET_MODE, or MAV_CMD_MISSION_START) flies from item 1,
+  armed; armed and landed it needs a NAV_TAKEOFF first ("Auto: Missing Takeoff Cmd"); arming in AUTO is
+  refused. Fence (FENCE_ENABLE 0 by default): FENCE_TYPE bits 1 ceiling FENCE_ALT_MAX, 4 the uploaded
+  inclusion polygons / circles; FENCE_ACTION 0 report only, 1 RTL (or land), 2 land, others RTL.
 - Integer parameters are cast to float on the wire.
 """
 
@@ -22,7 +26,7 @@ import math
 from typing import Any
 
 from floatgs.link import autopilots, protocol
-from floatgs.link.personas.base import Persona, airborne
+from floatgs.link.personas.base import FenceRules, Persona, airborne
 from floatgs.parameters import ParamSpec
 from floatgs.vehicle import Setpoint, VehicleState
 
@@ -35,7 +39,9 @@ class ArduPilotPersona(Persona):
     initial_mode = "STABILIZE"
     # Without sticks (no RC in the SITL) the pilot modes hold position.
     guidance = {"STABILIZE": HOLD, "ALT_HOLD": HOLD, "LOITER": HOLD, "POSHOLD": HOLD, "BRAKE": HOLD,
-                "GUIDED": SETPOINT, "LAND": LAND, "RTL": RETURN, "SMART_RTL": RETURN}
+                "GUIDED": SETPOINT, "LAND": LAND, "RTL": RETURN, "SMART_RTL": RETURN, "AUTO": SETPOINT}
+    mission_mode = "AUTO"
+    mission_first_seq = 1
     streams_on_request = frozenset({protocol.MSG_ID_EXTENDED_SYS_STATE})
     set_mode_ack_command = 11  # it acknowledges a SET_MODE message as "command" MAVLINK_MSG_ID_SET_MODE
 
@@ -45,13 +51,23 @@ class ArduPilotPersona(Persona):
         self._landed_armed_since: float | None = None
         self._taking_off = False  # a NAV_TAKEOFF is climbing (until it reaches its height or is replaced)
         self._takeoff_z: float | None = None
+        self.fence_enable, self.fence_type, self.fence_action_code, self.fence_alt_max_m = 0, 7, 1, 100.0
+
+    def fence_rules(self) -> FenceRules:
+        action = {0: "report", 2: "land"}.get(self.fence_action_code, "return")
+        ceiling = self.fence_alt_max_m if self.fence_type & 1 else None
+        return FenceRules(bool(self.fence_enable), bool(self.fence_type & 4), ceiling, action)
+
+    def mission_denied(self, st: VehicleState) -> str:
+        why = super().mission_denied(st)
+        return "Auto: Missing Takeoff Cmd" if why.endswith("take-off") else why
 
     def base_mode(self, st: VehicleState) -> int:
         base = super().base_mode(st) | 16  # MAV_MODE_FLAG_STABILIZE_ENABLED
         return base | protocol.MAV_MODE_FLAG_GUIDED_ENABLED if self.mode == "GUIDED" else base
 
     def arming_denied(self, st: VehicleState) -> str:
-        if self.mode in ("LAND", "RTL", "SMART_RTL"):
+        if self.mode in ("LAND", "RTL", "SMART_RTL", "AUTO"):
             return f"Arm: Mode not armable ({self.mode})"
         return ""
 
@@ -123,7 +139,19 @@ class ArduPilotPersona(Persona):
         def set_disarm_delay(v: float) -> None:
             self.disarm_delay_s = int(v)
 
+        def setter(attr: str, cast: type = int) -> Any:
+            return lambda v: setattr(self, attr, cast(v))
+
         return [ParamSpec("WPNAV_SPEED", lambda: speed[0], set_speed, 20.0, 500.0,
                           "horizontal speed in GUIDED and RTL (the setpoint filter's limit), cm/s"),
                 ParamSpec("DISARM_DELAY", lambda: self.disarm_delay_s, set_disarm_delay, 0, 127,
-                          "disarms itself after this long armed on the ground, s (0: never)", integer=True)]
+                          "disarms itself after this long armed on the ground, s (0: never)", integer=True),
+                ParamSpec("FENCE_ENABLE", lambda: self.fence_enable, setter("fence_enable"), 0, 1,
+                          "fence on (1) or off (0)", integer=True),
+                ParamSpec("FENCE_TYPE", lambda: self.fence_type, setter("fence_type"), 0, 15,
+                          "fence kinds, bits: 1 max altitude, 2 circle round home (not modelled), 4 polygons",
+                          integer=True),
+                ParamSpec("FENCE_ACTION", lambda: self.fence_action_code, setter("fence_action_code"), 0, 5,
+                          "breach: 0 report only, 1 RTL or land, 2 land, 3-5 RTL", integer=True),
+                ParamSpec("FENCE_ALT_MAX", lambda: self.fence_alt_max_m, setter("fence_alt_max_m", float), 1.0,
+                          1000.0, "fence ceiling above home, m")]

@@ -9,11 +9,13 @@ set_setpoint), the way firmware would drive its controller.
 from __future__ import annotations
 
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any, ClassVar
 
+from floatgs.link import mission_items as mi
 from floatgs.link import protocol
 from floatgs.link.autopilots import FORCE_DISARM_MAGIC, Autopilot
+from floatgs.link.mission_runner import FLOWN
 from floatgs.parameters import ParamSpec
 from floatgs.vehicle import FlightMode, VehicleState
 
@@ -23,6 +25,16 @@ if TYPE_CHECKING:
 AIRBORNE_HEIGHT_M = 0.05  # CoM this far above standing height, or
 AIRBORNE_SPEED_M_S = 0.3  # faster than this: in the air (a disarm must be forced)
 ARMING_SETTLES_S = 1.0  # an accepted arm / disarm not yet in the simulated vehicle's snapshot after this: dropped
+
+
+@dataclass(frozen=True)
+class FenceRules:
+    """What the persona's parameters make of an uploaded fence."""
+
+    enabled: bool
+    area: bool  # the inclusion polygons / circles count
+    alt_max_m: float | None  # above home (None: no ceiling)
+    action: str  # 'report', 'hold', 'return', 'land' or 'terminate'
 
 
 def airborne(st: VehicleState, standing_height_m: float) -> bool:
@@ -44,6 +56,9 @@ class Persona:
     streams_on_request: ClassVar[frozenset[int]] = frozenset()  # message ids sent only once a GCS asks for them
     # A SET_MODE message is answered by a COMMAND_ACK for this command (PX4 turns it into DO_SET_MODE).
     set_mode_ack_command: ClassVar[int] = protocol.MAV_CMD_DO_SET_MODE
+    mission_mode: ClassVar[str | None] = None  # the mode that flies the uploaded mission (None: no such mode)
+    mission_first_seq: ClassVar[int] = 0  # the first item flown (ArduPilot keeps home in item 0)
+    mission_commands: ClassVar[frozenset[int]] = FLOWN  # the mission items it takes
 
     def __init__(self, server: SitlServer) -> None:
         self.server = server
@@ -116,6 +131,8 @@ class Persona:
             return self.enter(name, st)
         if cmd == protocol.MAV_CMD_NAV_TAKEOFF:
             return self.takeoff(msg, st)
+        if cmd == mi.MAV_CMD_MISSION_START:
+            return self.start_mission(st)
         return self.mav.MAV_RESULT_UNSUPPORTED
 
     def arm_disarm(self, param1: float, param2: float, st: VehicleState) -> int:
@@ -179,6 +196,9 @@ class Persona:
 
     def enter(self, name: str, st: VehicleState) -> int:
         """Switch to mode `name` (already one of ours); MAV_RESULT."""
+        if name == self.mission_mode and name != self.mode:
+            return self.start_mission(st)
+        self.server.runner.stop()
         self.mode = name
         if self.server.failsafe.active and st.armed:
             self.server.failsafe.resume()
@@ -191,6 +211,58 @@ class Persona:
 
     def takeoff(self, msg: Any, st: VehicleState) -> int:
         return self.mav.MAV_RESULT_UNSUPPORTED
+
+    # -- missions and the geofence -----------------------------------------------------------------------
+    def mission_check(self, item: mi.PlanItem, mission_type: int) -> int:
+        """MAV_MISSION_RESULT for one uploaded item: ACCEPTED when this autopilot takes it."""
+        allowed = {mi.MAV_MISSION_TYPE_MISSION: self.mission_commands,
+                   mi.MAV_MISSION_TYPE_FENCE: {mi.MAV_CMD_NAV_FENCE_POLYGON_VERTEX_INCLUSION,
+                                               mi.MAV_CMD_NAV_FENCE_CIRCLE_INCLUSION},
+                   mi.MAV_MISSION_TYPE_RALLY: {mi.MAV_CMD_NAV_RALLY_POINT}}[mission_type]
+        if item.command not in allowed:
+            return mi.MAV_MISSION_UNSUPPORTED
+        if item.frame not in (*mi.POSITION_FRAMES, mi.MAV_FRAME_MISSION):
+            return mi.MAV_MISSION_UNSUPPORTED_FRAME
+        return mi.MAV_MISSION_ACCEPTED
+
+    def mission_denied(self, st: VehicleState) -> str:
+        """Why the mission cannot start now ('' when it can)."""
+        plan = self.server.missions.plans[mi.MAV_MISSION_TYPE_MISSION][self.mission_first_seq:]
+        if not plan:
+            return "Mission: no mission uploaded"
+        if not st.armed:
+            return "Mission: arm first"
+        if not airborne(st, self.server.standing_height_m) and plan[0].command != mi.MAV_CMD_NAV_TAKEOFF:
+            return "Mission: on the ground, the first item must be a take-off"
+        return ""
+
+    def start_mission(self, st: VehicleState) -> int:
+        """Fly the uploaded mission from its first item (MAV_CMD_MISSION_START, or the mission mode)."""
+        why = self.mission_denied(st)
+        if why:
+            self.server.say(why, self.mav.MAV_SEVERITY_CRITICAL)
+            return self.mav.MAV_RESULT_DENIED
+        if self.mission_mode is not None:
+            self.mode = self.mission_mode
+        self.server.failsafe.resume()
+        self.vehicle.set_autopilot_mode("SETPOINT")
+        self.server.runner.start(st, self.mission_first_seq)
+        return self.mav.MAV_RESULT_ACCEPTED
+
+    def mission_finished(self) -> None:
+        """The last item is done: hold there (ArduCopter stays in AUTO; PX4 goes to AUTO.LOITER)."""
+
+    def fence_rules(self) -> FenceRules:
+        """The FLOAT's own: an uploaded fence is on, a breach holds position."""
+        return FenceRules(True, True, None, "hold")
+
+    def fence_action(self, action: str, st: VehicleState) -> None:
+        a = self.autopilot
+        mode = {"hold": a.hold_mode, "return": a.return_mode, "land": a.land_mode}.get(action)
+        if mode is not None:
+            Persona.enter(self, mode, st)
+        elif action == "terminate":
+            self.disarm(forced=True)
 
     def accepts_setpoints(self, st: VehicleState) -> bool:
         """Whether a setpoint arriving now flies the vehicle (`st`: as the firmware knows it)."""

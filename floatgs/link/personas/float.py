@@ -8,6 +8,7 @@ from __future__ import annotations
 from typing import Any
 
 from floatgs.link import autopilots, modes, protocol
+from floatgs.link.mission_runner import FLOWN
 from floatgs.link.personas.base import Persona
 from floatgs.vehicle import VehicleState
 
@@ -21,6 +22,8 @@ class FloatPersona(Persona):
     float_component = protocol.MAV_COMP_ID_AUTOPILOT1  # one component plays both parts
     immediate_heartbeat = True
     guidance = {m: m for m in modes.FLOAT.selectable}
+    # MAV_CMD_MISSION_START flies the mission (no mode of its own); a setpoint from the ground ends it.
+    mission_commands = FLOWN | {protocol.MAV_CMD_FLOAT_SET_CONTROL_MODE}
 
     def reported_mode(self) -> str:
         fs = self.server.failsafe.state
@@ -70,4 +73,5 @@ class FloatPersona(Persona):
         return mav.MAV_RESULT_ACCEPTED
 
     def accepts_setpoints(self, st: VehicleState) -> bool:
-        return True  # a setpoint over a live link takes over from HOLD / LAND / RETURN (and ends a failsafe)
+        self.server.runner.stop()
+        return True  # a setpoint over a live link takes over from HOLD / LAND / RETURN / a mission, ends a failsafe

@@ -8,6 +8,9 @@
   setpoint for COM_OF_LOSS_T it falls back to the mode COM_OBL_RC_ACT names.
 - MAV_CMD_NAV_TAKEOFF: AUTO.TAKEOFF to MIS_TAKEOFF_ALT, then AUTO.LOITER.
 - A disarm in the air is denied unless forced (param2 = 21196).
+- Missions: MAV_CMD_MISSION_START or DO_SET_MODE AUTO.MISSION (armed) flies the uploaded mission, then
+  AUTO.LOITER. Geofence: GF_ACTION (0 none, 1 warning, 2 hold, 3 return, 4 terminate, 5 land; default 2)
+  on leaving the uploaded inclusion areas or climbing GF_MAX_VER_DIST above home (0: no ceiling).
 - Integer parameters travel bytewise.
 """
 
@@ -17,11 +20,12 @@ import math
 from typing import Any
 
 from floatgs.link import autopilots, protocol
-from floatgs.link.personas.base import Persona
+from floatgs.link.personas.base import FenceRules, Persona
 from floatgs.parameters import ParamSpec
 from floatgs.vehicle import VehicleState
 
 HOLD, SETPOINT, LAND, RETURN = "HOLD", "SETPOINT", "LAND", "RETURN"
+GF_ACTIONS = {0: "none", 1: "report", 2: "hold", 3: "return", 4: "terminate", 5: "land"}
 OBL_ACTIONS = {0: "POSCTL", 1: "ALTCTL", 2: "MANUAL", 3: "AUTO.RTL", 4: "AUTO.LAND", 5: "AUTO.LOITER"}
 STREAM_MIN_HZ = 2.0
 
@@ -31,7 +35,9 @@ class Px4Persona(Persona):
     initial_mode = "POSCTL"
     # Without sticks (no RC in the SITL) the manual modes hold position, as POSCTL does with centred sticks.
     guidance = {"MANUAL": HOLD, "STABILIZED": HOLD, "ALTCTL": HOLD, "POSCTL": HOLD, "AUTO.LOITER": HOLD,
-                "OFFBOARD": SETPOINT, "AUTO.TAKEOFF": SETPOINT, "AUTO.RTL": RETURN, "AUTO.LAND": LAND}
+                "OFFBOARD": SETPOINT, "AUTO.TAKEOFF": SETPOINT, "AUTO.RTL": RETURN, "AUTO.LAND": LAND,
+                "AUTO.MISSION": SETPOINT}
+    mission_mode = "AUTO.MISSION"
 
     def __init__(self, server: Any) -> None:
         super().__init__(server)
@@ -39,6 +45,15 @@ class Px4Persona(Persona):
         self.offboard_loss_action = 0  # COM_OBL_RC_ACT
         self.takeoff_alt_m = 1.0  # MIS_TAKEOFF_ALT
         self._takeoff_z: float | None = None
+        self.geofence_action = 2  # GF_ACTION
+        self.geofence_max_ver_m = 0.0  # GF_MAX_VER_DIST
+
+    def fence_rules(self) -> FenceRules:
+        action = GF_ACTIONS.get(self.geofence_action, "hold")
+        return FenceRules(action != "none", True, self.geofence_max_ver_m or None, action)
+
+    def mission_finished(self) -> None:
+        super().enter("AUTO.LOITER", self.server.vehicle_state())
 
     def arming_denied(self, st: VehicleState) -> str:
         if self.mode in ("AUTO.LAND", "AUTO.RTL"):
@@ -98,6 +113,12 @@ class Px4Persona(Persona):
         def set_alt(v: float) -> None:
             self.takeoff_alt_m = v
 
+        def set_gf_action(v: float) -> None:
+            self.geofence_action = int(v)
+
+        def set_gf_ver(v: float) -> None:
+            self.geofence_max_ver_m = v
+
         return [
             ParamSpec("COM_OF_LOSS_T", lambda: self.offboard_loss_s, set_loss, 0.0, 60.0,
                       "offboard lost after this long without a setpoint, s"),
@@ -105,4 +126,8 @@ class Px4Persona(Persona):
                       "mode after offboard loss: 0 POSCTL, 1 ALTCTL, 2 MANUAL, 3 RTL, 4 LAND, 5 LOITER", integer=True),
             ParamSpec("MIS_TAKEOFF_ALT", lambda: self.takeoff_alt_m, set_alt, 0.1, 10.0,
                       "AUTO.TAKEOFF climbs this high above the arming point, m"),
+            ParamSpec("GF_ACTION", lambda: self.geofence_action, set_gf_action, 0, 5,
+                      "geofence breach: 0 none, 1 warning, 2 hold, 3 return, 4 terminate, 5 land", integer=True),
+            ParamSpec("GF_MAX_VER_DIST", lambda: self.geofence_max_ver_m, set_gf_ver, 0.0, 1000.0,
+                      "geofence ceiling above home, m (0: none)"),
         ]
