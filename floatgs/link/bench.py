@@ -202,9 +202,28 @@ def mode_confirm_ms(samples: int = 10) -> float:
     return statistics.median(times)
 
 
+def mission_upload_s(count: int = 100) -> float:
+    """Seconds to upload a `count`-waypoint mission over loopback to the PX4 persona and have it
+    acknowledged (MISSION_COUNT … MISSION_ACK, one MISSION_REQUEST_INT per item)."""
+    from floatgs.link import mission_items as mi
+
+    vehicle, server, gcs = _connected_pair("px4")
+    items = [mi.at(mi.MAV_CMD_NAV_WAYPOINT, 0.01 * i, 0.0, 1.0) for i in range(count)]
+    try:
+        r = gcs.missions.upload(items)
+        if not r.ok:
+            raise RuntimeError(f"mission bench: {r.message}")
+        return r.duration_s
+    finally:
+        gcs.close()
+        server.close()
+        vehicle.close()
+
+
 def link_bench() -> dict[str, Any]:
     rates = [decode_rate() for _ in range(RUNS)]
     median_ms, p95_ms = setpoint_latency_ms()
     fetch = statistics.median(param_fetch_s() for _ in range(RUNS))
     return {"mavlink_decode_msgs_s": statistics.median(rates), "setpoint_latency_ms": median_ms,
-            "setpoint_latency_p95_ms": p95_ms, "param_fetch_s": fetch, "mode_confirm_ms": mode_confirm_ms()}
+            "setpoint_latency_p95_ms": p95_ms, "param_fetch_s": fetch, "mode_confirm_ms": mode_confirm_ms(),
+            "mission_upload_100_s": statistics.median(mission_upload_s() for _ in range(RUNS))}
