@@ -46,7 +46,8 @@ def _parse_goto(text: str) -> tuple[float, float, float]:
     return (x, y, z)
 
 
-def _connect(args: argparse.Namespace) -> Any:
+def connect_vehicle(args: argparse.Namespace) -> Any:
+    """A `MavlinkVehicle` on `args.url` (signing, `--vehicle`), given up to 10 s to find the vehicle."""
     from floatgs.link.codec import parse_url
     from floatgs.link.signing import check_passphrase
     from floatgs.link.vehicle import MavlinkVehicle
@@ -132,7 +133,7 @@ def run_fly(args: argparse.Namespace) -> int:
         value = getattr(args, name)
         if value is not None and not (math.isfinite(value) and value > 0):
             raise ValueError(f"--{name}: must be a positive number, got {value}")
-    with _connect(args) as v:
+    with connect_vehicle(args) as v:
         if not v.link_status()["connected"]:
             print_result({"url": args.url, "ok": False, "steps": [], "message": "no vehicle detected"}, args.json)
             return 1
@@ -160,7 +161,7 @@ def run_params(args: argparse.Namespace) -> int:
             sep = ""
         if not sep or not name.strip() or not math.isfinite(assignment[1] if assignment else math.nan):
             raise ValueError(f"--set: expected NAME=VALUE with a finite number, got {args.set!r}")
-    with _connect(args) as v:
+    with connect_vehicle(args) as v:
         if not v.link_status()["connected"]:
             print_result({"url": args.url, "ok": False, "message": "no vehicle detected"}, args.json)
             return 1

@@ -59,13 +59,13 @@ def download_plan(v: Any) -> tuple[dict[int, list[mi.PlanItem]], list[dict[str, 
 
 def run_mission(args: argparse.Namespace) -> int:
     from floatgs.cli import print_result
-    from floatgs.link.fly_commands import _connect
+    from floatgs.link.fly_commands import connect_vehicle
     from floatgs.link.plan_file import read_plan, write_plan
 
     if args.start and args.upload is None:
         raise ValueError("--start: only with --upload PLAN")
     plan = read_plan(args.upload) if args.upload is not None else None
-    with _connect(args) as v:
+    with connect_vehicle(args) as v:
         if not v.link_status()["connected"]:
             print_result({"url": args.url, "ok": False, "steps": [], "message": "no vehicle detected"}, args.json)
             return 1

@@ -83,7 +83,8 @@ def plan_document(plan: Plan, firmware_type: int = 0) -> dict[str, Any]:
     for n, it in enumerate(plan.get(mi.MAV_MISSION_TYPE_MISSION, [])):
         positional = it.frame in mi.POSITION_FRAMES
         x, y = (it.x * 1e-7, it.y * 1e-7) if positional else (float(it.x), float(it.y))
-        items.append({"type": "SimpleItem", "command": it.command, "frame": it.frame, "autoContinue": it.autocontinue,
+        frame = 3 if positional else it.frame  # QGC writes MAV_FRAME_GLOBAL_RELATIVE_ALT (its _INT twin on the wire)
+        items.append({"type": "SimpleItem", "command": it.command, "frame": frame, "autoContinue": it.autocontinue,
                       "doJumpId": n + 1, "params": [*(None if math.isnan(v) else v for v in it.params), x, y, it.z]})
     polygons, circles, vertices = [], [], []
     for it in plan.get(mi.MAV_MISSION_TYPE_FENCE, []):
