@@ -101,3 +101,36 @@ def test_a_bad_plan_file_is_named(tmp_path):
     bad.write_text("{")
     with pytest.raises(ValueError, match="bad.plan"):
         read_plan(bad)
+
+
+def test_the_cli_starts_a_float_mission_that_switches_fa_and_ua_per_leg(tmp_path, capsys):
+    from floatgs.vehicle import FlightMode
+
+    plan = {MISSION: [mi.at(mi.MAV_CMD_NAV_TAKEOFF, 0, 0, 0.8),
+                      mi.plain(mi.MAV_CMD_FLOAT_SET_CONTROL_MODE, (2,)),  # UA for the leg out
+                      mi.at(mi.MAV_CMD_NAV_WAYPOINT, 0.4, 0.0, 0.8),
+                      mi.plain(mi.MAV_CMD_FLOAT_SET_CONTROL_MODE, (1,)),  # FA back
+                      mi.at(mi.MAV_CMD_NAV_WAYPOINT, 0.0, 0.0, 0.8, (0.5,)),  # hold 0.5 s
+                      mi.plain(mi.MAV_CMD_NAV_LAND)]}
+    src = tmp_path / "fa_ua.plan"
+    write_plan(src, plan)
+    port = free_udp_port()
+    with running_sitl(f"udpout:127.0.0.1:{port}", autopilot="float") as (sim, server):
+        assert main(["mission", f"udpin:127.0.0.1:{port}", "--upload", str(src), "--start", "--json"]) == 0
+        out = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+        assert [s["step"] for s in out["steps"]][-2:] == ["arm", "start"], out
+        assert wait_until(lambda: sim.state().mode == FlightMode.UNDERACTUATED, 30)
+        assert wait_until(lambda: sim.state().mode == FlightMode.FULLY_ACTUATED and server.missions.current >= 4, 30)
+        assert wait_until(lambda: server.runner.completed == 1 and not sim.state().armed, 60)
+
+
+def test_ardupilot_refuses_a_mission_from_the_ground_without_a_takeoff():
+    port = free_udp_port()
+    with running_sitl(f"udpout:127.0.0.1:{port}", autopilot="ardupilot") as (sim, server), \
+            MavlinkVehicle(f"udpin:127.0.0.1:{port}") as gcs:
+        assert wait_until(lambda: gcs.link_status()["connected"], 10)
+        assert all(s["ok"] for s in upload_plan(gcs, {MISSION: [mi.at(mi.MAV_CMD_NAV_WAYPOINT, 0.4, 0, 1)]}))
+        assert gcs.arm().accepted
+        r = gcs.start_onboard_mission()
+        assert not r.accepted and "Auto: Missing Takeoff Cmd" in r.message, r.message
+        assert not server.runner.active and gcs.state().autopilot_mode != "AUTO"
