@@ -372,3 +372,30 @@ def test_no_auth_serves_without_a_token_but_still_checks_origin_and_framing():
             connect(st.url, origin="http://evil.example")
     finally:
         st.stop()
+
+
+def test_scene_clicks_only_from_the_holder_and_only_with_a_finite_ray(station, pilot):
+    plan = station.panels.plan_panel
+    pilot.update(plan.place, value=True)  # the plan editor listens for clicks on the floor
+    assert wait_until(lambda: plan.place.value is True, 5)
+    click = {"type": "ScenePointerMessage", "event_type": "click", "ray_origin": (0.0, 0.0, 3.0),
+             "ray_direction": (0.3, 0.0, -1.0), "screen_pos": ((0.5, 0.5),), "modifier": None}
+    watcher, other = Client(station, station.watch_url), Client(station, station.url)
+    try:
+        dropped = len(station.filter.dropped)
+        watcher.send(click)
+        other.send(click)  # a pilot link that does not hold control
+        pilot.send({**click, "ray_direction": (float("nan"), 0.0, -1.0)})
+        pilot.send({**click, "event_type": "rect-select"})
+        assert wait_until(lambda: len(station.filter.dropped) >= dropped + 4, 5)
+        assert plan.waypoints == []
+        pilot.send(click)
+        assert wait_until(lambda: len(plan.waypoints) == 1, 5)
+        x, y, z = plan.waypoints[0]
+        assert abs(x - 0.9) < 1e-6 and abs(y) < 1e-6 and z == plan.height.value  # 3 m down the ray: the floor
+    finally:
+        watcher.close()
+        other.close()
+        pilot.update(plan.edit, value="Clear")
+        pilot.update(plan.place, value=False)
+        wait_until(lambda: plan.waypoints == [] and plan.place.value is False, 5)

@@ -4,8 +4,9 @@ viser applies a client's GUI update to the shared widget and broadcasts it to ev
 before any of our callbacks run, and it sets whatever attribute the update names. So the filter sits
 in front of viser's handlers (on the server and on each client connection, through
 `floatgs.ui.viser_shim`; viser's files are untouched) and drops, before anything is applied:
-- every message type the UI does not use (share tunnel, scene clicks, renders…), and a command
-  (keyboard shortcut) that is not registered;
+- every message type the UI does not use (share tunnel, renders…), and a command (keyboard shortcut)
+  that is not registered; a click in the 3-D view (the plan editor's) only from the client in control,
+  with a finite ray;
 - every update that changes anything but `value`, or a value outside the widget's options or range,
   of the wrong type, or for a widget that is hidden or disabled;
 - every update of a shared widget from a client that does not hold control (a watch-only client
@@ -42,7 +43,7 @@ MAX_UPLOAD_BYTES = 256 * 1024 * 1024
 UPLOAD_PART_BYTES = 512 * 1024  # viser's client sends uploads in parts of this size
 NOTIFY_EVERY_S = 2.0
 SERVER_MESSAGES = (_messages.GuiUpdateMessage, _messages.FileTransferStartUpload, _messages.FileTransferPart,
-                   _messages.CommandTriggerMessage)
+                   _messages.CommandTriggerMessage, _messages.ScenePointerMessage)
 CLIENT_MESSAGES = (_messages.GuiUpdateMessage, _messages.ViewerCameraMessage)
 WATCH_ONLY = "This is a watch-only link: it cannot command the vehicle."
 # Widgets that send an event, not a value (viser keeps no value of theirs to send back).
@@ -54,6 +55,17 @@ def _number_problem(value: Any, lo: float | None, hi: float | None) -> str | Non
         return f"{value!r} is not a finite number"
     if (lo is not None and value < lo) or (hi is not None and value > hi):
         return f"{value!r} is outside {lo}…{hi}"
+    return None
+
+
+def pointer_problem(message: Any) -> str | None:
+    """A scene pointer message is a click with a finite ray, or it is dropped."""
+    if message.event_type != "click":
+        return f"scene pointer {message.event_type!r} is not accepted"
+    for name in ("ray_origin", "ray_direction"):
+        ray = getattr(message, name)
+        if not isinstance(ray, (tuple, list)) or len(ray) != 3 or any(_number_problem(v, None, None) for v in ray):
+            return f"{name} is not three finite numbers"
     return None
 
 
@@ -176,6 +188,8 @@ class MessageFilter:
             if command is None or command.disabled:
                 return "no such command"
             return None  # its callback checks control like any other command (a camera view needs none)
+        if isinstance(message, _messages.ScenePointerMessage):
+            return pointer_problem(message) or self._pilot_problem(client_id, role)
         if not isinstance(message, _messages.GuiUpdateMessage):
             return None
         handle = self._handle(client_id, message.uuid, conn)
@@ -188,10 +202,14 @@ class MessageFilter:
 
     def _control_problem(self, client_id: int, role: Role, handle: Widget[Any]) -> str | None:
         """Why `client_id` may not use the shared widget `handle` now, or None."""
+        if role is not Role.WATCH and any(h is handle for h in self._open):
+            return None
+        return self._pilot_problem(client_id, role)
+
+    def _pilot_problem(self, client_id: int, role: Role) -> str | None:
+        """Why `client_id` does not command now (watch-only, or another client holds control), or None."""
         if role is Role.WATCH:
             return WATCH_ONLY
-        if any(h is handle for h in self._open):
-            return None
         verdict = self.ownership.check(client_id)
         return None if verdict.accepted else verdict.message
 

@@ -29,6 +29,7 @@ from floatgs.ui.link_panel import LinkPanel
 from floatgs.ui.mission_panel import MissionPanel
 from floatgs.ui.notifier import notify
 from floatgs.ui.params_panel import ParamsPanel
+from floatgs.ui.plan_panel import PlanPanel
 from floatgs.ui.plots import LivePlots
 from floatgs.ui.replay import REPLAY, ReplayPanel
 from floatgs.ui.security import Role
@@ -99,6 +100,7 @@ class Panels:
         self.replay_panel = ReplayPanel(self)
         self.link_panel = LinkPanel(self, order=2.5)
         self.params_panel = ParamsPanel(self, order=7)
+        self.plan_panel = PlanPanel(self, order=7.5)
         self.plot_panel = gui.add_panel()
         with self.plot_panel.add_tab("Live plots", viser.Icon.CHART_LINE):
             self.plots = LivePlots(gui, station.params, station.history.window_s)
