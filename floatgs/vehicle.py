@@ -311,6 +311,19 @@ class Missions(Protocol):
 
 
 @runtime_checkable
+class OnboardMissions(Protocol):
+    """Keeps a mission of its own and flies it without the ground station (a MAVLink vehicle:
+    docs/mavlink.md, "Missions")."""
+
+    def upload_waypoints(self, waypoints_m: list[tuple[float, float, float]]) -> CommandResult:
+        """Replace the vehicle's mission with: take off to the first waypoint's height, fly the waypoints
+        (world ENU metres), land at the last."""
+
+    def start_onboard_mission(self) -> CommandResult:
+        """Fly the uploaded mission (arm first)."""
+
+
+@runtime_checkable
 class Pausable(Protocol):
     """Its world can be frozen and resumed (a simulation)."""
 
@@ -374,6 +387,7 @@ class Capabilities:
 
     vehicle: Vehicle
     missions: Missions | None = None
+    onboard: OnboardMissions | None = None
     pause: Pausable | None = None
     reset: Resettable | None = None
     snapshots: SceneSnapshots | None = None
@@ -386,6 +400,7 @@ class Capabilities:
     def of(cls, vehicle: Vehicle) -> Capabilities:
         return cls(vehicle,
                    missions=vehicle if isinstance(vehicle, Missions) else None,
+                   onboard=vehicle if isinstance(vehicle, OnboardMissions) else None,
                    pause=vehicle if isinstance(vehicle, Pausable) else None,
                    reset=vehicle if isinstance(vehicle, Resettable) else None,
                    snapshots=vehicle if isinstance(vehicle, SceneSnapshots) else None,

@@ -11,7 +11,7 @@ from link_support import UdpRelay, free_udp_port, running_sitl, wait_until
 
 from floatgs.cli import main
 from floatgs.link import mission_items as mi
-from floatgs.link.mission_commands import upload_plan
+from floatgs.link.mission_plans import upload_plan
 from floatgs.link.plan_file import plan_document, read_plan, write_plan
 from floatgs.link.vehicle import MavlinkVehicle
 

@@ -16,19 +16,20 @@ from link_support import free_udp_port, running_sitl, wait_until  # noqa: E402
 from test_pilot_link_browser import _connect  # noqa: E402
 
 from floatgs.link import mission_items as mi  # noqa: E402
+from floatgs.link.mission_plans import waypoint_mission  # noqa: E402
 from floatgs.ui.app import GroundStation  # noqa: E402
 from floatgs.ui.browser import chromium, free_port, open_page  # noqa: E402
 from floatgs.ui.commands import vehicle_sources  # noqa: E402
-from floatgs.ui.plan_panel import floor_point, mission_of  # noqa: E402
+from floatgs.ui.plan_panel import floor_point  # noqa: E402
 
 
 def test_a_click_ray_meets_the_floor_and_the_plan_takes_off_first():
     assert floor_point((0.0, 0.0, 2.0), (0.5, 0.0, -1.0)) == (1.0, 0.0)
     assert floor_point((0.0, 0.0, 2.0), (0.0, 0.0, 1.0)) is None  # looking up
-    items = mission_of([(1.0, 0.0, 1.146), (1.0, 1.0, 1.146)], 0.146)
+    items = waypoint_mission([(1.0, 0.0, 1.146), (1.0, 1.0, 1.146)], 0.146)
     assert [i.command for i in items] == [mi.MAV_CMD_NAV_TAKEOFF, mi.MAV_CMD_NAV_WAYPOINT, mi.MAV_CMD_NAV_WAYPOINT,
                                           mi.MAV_CMD_NAV_LAND]
-    assert abs(items[0].z - 1.0) < 1e-6 and mission_of([], 0.146) == []
+    assert abs(items[0].z - 1.0) < 1e-6 and waypoint_mission([], 0.146) == []
 
 
 @pytest.fixture

@@ -8,6 +8,7 @@ import time
 from typing import Any
 
 from floatgs.link import mission_items as mi
+from floatgs.link.mission_plans import download_plan, upload_plan
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -22,39 +23,6 @@ def register(sub: argparse._SubParsersAction) -> None:
     m.add_argument("--vehicle", type=int, default=None, help="system id of the vehicle when several speak")
     m.add_argument("--json", action="store_true", help="print one JSON object as the last line")
     m.set_defaults(func=run_mission)
-
-
-def upload_plan(v: Any, plan: dict[int, list[mi.PlanItem]]) -> list[dict[str, Any]]:
-    """Upload each type of `plan` (an empty one clears that type); one step per type."""
-    kind = v.decoder.autopilot_kind
-    steps = []
-    for name, mission_type in mi.MISSION_TYPES.items():
-        items = list(plan.get(mission_type, []))
-        if mission_type == mi.MAV_MISSION_TYPE_MISSION and kind is not None and kind.mission_home_item:
-            items.insert(0, mi.at(mi.MAV_CMD_NAV_WAYPOINT, 0.0, 0.0, 0.0))  # ArduPilot's item 0: home
-        r = v.missions.upload(items, mission_type)
-        steps.append({"step": f"upload {name}", "ok": r.ok, "message": r.message, "items": len(items),
-                      "seconds": round(r.duration_s, 4), "resent": r.resent})
-        if not r.ok:
-            break
-    return steps
-
-
-def download_plan(v: Any) -> tuple[dict[int, list[mi.PlanItem]], list[dict[str, Any]]]:
-    kind = v.decoder.autopilot_kind
-    plan: dict[int, list[mi.PlanItem]] = {}
-    steps = []
-    for name, mission_type in mi.MISSION_TYPES.items():
-        r = v.missions.download(mission_type)
-        items = r.items
-        if mission_type == mi.MAV_MISSION_TYPE_MISSION and kind is not None and kind.mission_home_item:
-            items = items[1:]
-        plan[mission_type] = items
-        steps.append({"step": f"download {name}", "ok": r.ok, "message": r.message, "items": len(items),
-                      "seconds": round(r.duration_s, 4)})
-        if not r.ok:
-            break
-    return plan, steps
 
 
 def run_mission(args: argparse.Namespace) -> int:

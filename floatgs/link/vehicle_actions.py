@@ -12,7 +12,8 @@ from typing import TYPE_CHECKING, Any
 
 from floatgs.link import protocol
 from floatgs.link.autopilots import FORCE_DISARM_MAGIC
-from floatgs.link.mission_items import MAV_CMD_MISSION_START
+from floatgs.link.mission_items import MAV_CMD_MISSION_START, MAV_MISSION_TYPE_MISSION
+from floatgs.link.mission_plans import upload_plan, waypoint_mission
 from floatgs.vehicle import CommandResult, FlightMode, ParamList, ParamResult, Setpoint, VehicleState
 
 if TYPE_CHECKING:
@@ -169,6 +170,13 @@ class FlightCommands(ABC):
         if not r.accepted and previous is not None:
             self._stream(previous)
         return r
+
+    def upload_waypoints(self, waypoints_m: list[tuple[float, float, float]]) -> CommandResult:
+        """The waypoints as the vehicle's mission (take-off, waypoints, land; heights above where it stands
+        or, armed, where it armed); fence and rally points are cleared."""
+        home = self.home_m if self.home_m is not None and self.state().armed else self.state().position_m
+        steps = upload_plan(self, {MAV_MISSION_TYPE_MISSION: waypoint_mission(waypoints_m, home[2])})
+        return CommandResult(all(s["ok"] for s in steps), "; ".join(s["message"] for s in steps))
 
     def start_onboard_mission(self) -> CommandResult:
         """Fly the mission uploaded to the vehicle (MAV_CMD_MISSION_START, which PX4, ArduCopter and the

@@ -1,14 +1,11 @@
-"""The plan editor: click the floor in the 3-D view to place waypoints, then Upload the mission to a MAVLink
-vehicle (take-off, the waypoints, land) and Start it there; the vehicle flies it by itself
-(`floatgs.link.mission_commands`, docs/mavlink.md "Missions"), a dropped link does not end it."""
+"""The plan editor: click the floor in the 3-D view to place waypoints, then Upload the mission to a vehicle
+that keeps one (`OnboardMissions`: a MAVLink vehicle; take-off, the waypoints, land) and Start it there;
+the vehicle flies it by itself (docs/mavlink.md "Missions"), a dropped link does not end it."""
 
 from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from floatgs.link import mission_items as mi
-from floatgs.link.mission_commands import upload_plan
-from floatgs.link.vehicle import MavlinkVehicle
 from floatgs.ui.notifier import notify
 from floatgs.ui.text import html_text, text_block
 
@@ -26,16 +23,6 @@ def floor_point(ray_origin: tuple[float, float, float], ray_direction: tuple[flo
         return None
     t = (floor_z_m - oz) / dz
     return ray_origin[0] + t * ray_direction[0], ray_origin[1] + t * ray_direction[1]
-
-
-def mission_of(waypoints: list[tuple[float, float, float]], home_z_m: float) -> list[mi.PlanItem]:
-    """Take off to the first waypoint's height, fly the waypoints (heights above home), land at the last."""
-    if not waypoints:
-        return []
-    up = [z - home_z_m for _, _, z in waypoints]
-    return [mi.at(mi.MAV_CMD_NAV_TAKEOFF, 0.0, 0.0, up[0]),
-            *(mi.at(mi.MAV_CMD_NAV_WAYPOINT, x, y, h) for (x, y, _), h in zip(waypoints, up, strict=True)),
-            mi.plain(mi.MAV_CMD_NAV_LAND)]
 
 
 class PlanPanel:
@@ -91,19 +78,21 @@ class PlanPanel:
         self.summary.content = text_block(f"{len(self.waypoints)} waypoints<br>{rows}")
 
     def _on_vehicle(self, event: Any) -> None:
-        vehicle = self.panels.station.vehicle
-        if not isinstance(vehicle, MavlinkVehicle):
-            notify(event.client, "Plan", "Only a MAVLink vehicle keeps a plan of its own; connect one first.", "yellow")
+        vehicle = self.panels.station.caps.onboard
+        if vehicle is None:
+            notify(event.client, "Plan", "This vehicle keeps no mission of its own; connect a MAVLink one.", "yellow")
             return
         if event.target.value == "Upload":
-            home_z = self.panels.station.standing_height_m
-            steps = upload_plan(vehicle, {mi.MAV_MISSION_TYPE_MISSION: mission_of(self.waypoints, home_z)})
-            ok = all(s["ok"] for s in steps)
-            notify(event.client, "Plan uploaded" if ok else "Upload failed",
-                   "; ".join(s["message"] for s in steps), "green" if ok else "red")
+            if not self.waypoints:
+                notify(event.client, "Plan", "No waypoints: click the floor to add some first.", "yellow")
+                return
+            r = vehicle.upload_waypoints(list(self.waypoints))
+            notify(event.client, "Plan uploaded" if r.accepted else "Upload failed", r.message,
+                   "green" if r.accepted else "red")
             return
-        if not vehicle.state().armed:
-            r = vehicle.arm()
+        state = self.panels.station.vehicle.state()
+        if not state.armed:
+            r = self.panels.station.vehicle.arm()
             if not r.accepted:
                 notify(event.client, "Start refused", r.message, "red")
                 return
