@@ -14,9 +14,10 @@ mode, parameters) and what ArduCopter 4.5's own SITL does.
   (SET_MESSAGE_INTERVAL); taking off shows as MAV_LANDED_STATE_TAKEOFF.
 - A disarm in the air is denied unless forced (param2 = 21196).
 - Missions: item 0 is home (never flown). AUTO (DO_SET_MODE, or MAV_CMD_MISSION_START) flies from item 1,
-  armed; armed and landed it needs a NAV_TAKEOFF first ("Auto: Missing Takeoff Cmd"); arming in AUTO is
-  refused. Fence (FENCE_ENABLE 0 by default): FENCE_TYPE bits 1 ceiling FENCE_ALT_MAX, 4 the uploaded
-  inclusion polygons / circles; FENCE_ACTION 0 report only, 1 RTL (or land), 2 land, others RTL.
+  armed; armed and landed it needs a NAV_TAKEOFF first ("Auto: Missing Takeoff Cmd"); disarmed it enters
+  AUTO and flies nothing, and arming in AUTO is refused. Fence (FENCE_ENABLE 0 by default): FENCE_TYPE
+  bits 1 ceiling FENCE_ALT_MAX, 4 the uploaded inclusion polygons / circles; FENCE_ACTION 0 report only,
+  1 RTL (or land), 2 land, others RTL.
 - Integer parameters are cast to float on the wire.
 """
 
@@ -26,6 +27,7 @@ import math
 from typing import Any
 
 from floatgs.link import autopilots, protocol
+from floatgs.link import mission_items as mi
 from floatgs.link.personas.base import FenceRules, Persona, airborne
 from floatgs.parameters import ParamSpec
 from floatgs.vehicle import Setpoint, VehicleState
@@ -61,6 +63,15 @@ class ArduPilotPersona(Persona):
     def mission_denied(self, st: VehicleState) -> str:
         why = super().mission_denied(st)
         return "Auto: Missing Takeoff Cmd" if why.endswith("take-off") else why
+
+    def start_mission(self, st: VehicleState) -> int:
+        """Disarmed, ArduCopter still enters AUTO (a mission present) but flies nothing: arming in AUTO
+        is refused by default."""
+        if not st.armed and self.server.missions.plans[mi.MAV_MISSION_TYPE_MISSION][self.mission_first_seq:]:
+            self.server.runner.stop()
+            self.mode = "AUTO"
+            return self.mav.MAV_RESULT_ACCEPTED
+        return super().start_mission(st)
 
     def base_mode(self, st: VehicleState) -> int:
         base = super().base_mode(st) | 16  # MAV_MODE_FLAG_STABILIZE_ENABLED
