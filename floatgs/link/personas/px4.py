@@ -14,6 +14,9 @@
   action: 0 warning only, 2 AUTO.LAND at critical, 3 AUTO.RTL at critical and AUTO.LAND at emergency;
   the action waits COM_FAIL_ACT_T (5 s) in AUTO.LOITER first, and a mode the user picks meanwhile
   cancels it.
+- Missions: MAV_CMD_MISSION_START or DO_SET_MODE AUTO.MISSION (armed) flies the uploaded mission, then
+  AUTO.LOITER. Geofence: GF_ACTION (0 none, 1 warning, 2 hold, 3 return, 4 terminate, 5 land; default 2)
+  on leaving the uploaded inclusion areas or climbing GF_MAX_VER_DIST above home (0: no ceiling).
 - Integer parameters travel bytewise.
 """
 
@@ -23,11 +26,12 @@ import math
 from typing import Any
 
 from floatgs.link import autopilots, protocol
-from floatgs.link.personas.base import Persona
+from floatgs.link.personas.base import FenceRules, Persona
 from floatgs.parameters import ParamSpec
 from floatgs.vehicle import BATTERY_CRITICAL, BATTERY_EMERGENCY, BATTERY_LOW, BATTERY_OK, VehicleState, battery_severity
 
 HOLD, SETPOINT, LAND, RETURN = "HOLD", "SETPOINT", "LAND", "RETURN"
+GF_ACTIONS = {0: "none", 1: "report", 2: "hold", 3: "return", 4: "terminate", 5: "land"}
 OBL_ACTIONS = {0: "POSCTL", 1: "ALTCTL", 2: "MANUAL", 3: "AUTO.RTL", 4: "AUTO.LAND", 5: "AUTO.LOITER"}
 STREAM_MIN_HZ = 2.0
 LOW_BAT_ACTIONS = {0: "warning", 2: "land", 3: "return at critical, land at emergency"}  # COM_LOW_BAT_ACT
@@ -49,7 +53,9 @@ class Px4Persona(Persona):
     float_battery_failsafe = False  # its own battery failsafe, by its parameters
     # Without sticks (no RC in the SITL) the manual modes hold position, as POSCTL does with centred sticks.
     guidance = {"MANUAL": HOLD, "STABILIZED": HOLD, "ALTCTL": HOLD, "POSCTL": HOLD, "AUTO.LOITER": HOLD,
-                "OFFBOARD": SETPOINT, "AUTO.TAKEOFF": SETPOINT, "AUTO.RTL": RETURN, "AUTO.LAND": LAND}
+                "OFFBOARD": SETPOINT, "AUTO.TAKEOFF": SETPOINT, "AUTO.RTL": RETURN, "AUTO.LAND": LAND,
+                "AUTO.MISSION": SETPOINT}
+    mission_mode = "AUTO.MISSION"
 
     def __init__(self, server: Any) -> None:
         super().__init__(server)
@@ -96,6 +102,16 @@ class Px4Persona(Persona):
         if due is not None and now >= due[1]:
             self._failsafe_due = None
             self.battery_failsafe(due[0], st)
+
+        self.geofence_action = 2  # GF_ACTION
+        self.geofence_max_ver_m = 0.0  # GF_MAX_VER_DIST
+
+    def fence_rules(self) -> FenceRules:
+        action = GF_ACTIONS.get(self.geofence_action, "hold")
+        return FenceRules(action != "none", True, self.geofence_max_ver_m or None, action)
+
+    def mission_finished(self) -> None:
+        super().enter("AUTO.LOITER", self.server.vehicle_state())
 
     def arming_denied(self, st: VehicleState) -> str:
         if self.mode in ("AUTO.LAND", "AUTO.RTL"):
@@ -169,6 +185,12 @@ class Px4Persona(Persona):
                 raise ValueError(f"COM_LOW_BAT_ACT: one of {', '.join(map(str, LOW_BAT_ACTIONS))}, got {v:g}")
             self.low_bat_action = int(v)
 
+        def set_gf_action(v: float) -> None:
+            self.geofence_action = int(v)
+
+        def set_gf_ver(v: float) -> None:
+            self.geofence_max_ver_m = v
+
         return [
             ParamSpec("BAT_LOW_THR", lambda: self.bat_low, setter("bat_low"), 0.12, 0.5,
                       "remaining charge below this is low: a warning (fraction)"),
@@ -187,4 +209,8 @@ class Px4Persona(Persona):
                       "mode after offboard loss: 0 POSCTL, 1 ALTCTL, 2 MANUAL, 3 RTL, 4 LAND, 5 LOITER", integer=True),
             ParamSpec("MIS_TAKEOFF_ALT", lambda: self.takeoff_alt_m, set_alt, 0.1, 10.0,
                       "AUTO.TAKEOFF climbs this high above the arming point, m"),
+            ParamSpec("GF_ACTION", lambda: self.geofence_action, set_gf_action, 0, 5,
+                      "geofence breach: 0 none, 1 warning, 2 hold, 3 return, 4 terminate, 5 land", integer=True),
+            ParamSpec("GF_MAX_VER_DIST", lambda: self.geofence_max_ver_m, set_gf_ver, 0.0, 1000.0,
+                      "geofence ceiling above home, m (0: none)"),
         ]
