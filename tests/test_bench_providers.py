@@ -22,7 +22,7 @@ def _parse(*argv: str) -> argparse.Namespace:
 def test_each_provider_takes_the_options_the_command_line_gives_it(provider):
     module, _, func = provider.target.partition(":")
     fn = getattr(importlib.import_module(module), func)
-    args = _parse("--ui", "--link", "--sweep", "--soak")
+    args = _parse(*sorted({f"--{p.flag}" for p in PROVIDERS if p.flag is not None}))
     bound = inspect.signature(fn).bind(**{o: getattr(args, o) for o in provider.options})  # TypeError if not
     bound.apply_defaults()
     assert set(provider.options) <= set(bound.arguments)

@@ -71,6 +71,7 @@ class ArduPilotPersona(Persona):
                      "FS_LOW_ACT": 0.0, "FS_CRT_ACT": 0.0}
         self._below_since: dict[str, float] = {}  # "LOW" / "CRT": since when the voltage is below it
         self._battery = BATTERY_OK  # the stage reached (it falls only with a charged pack)
+        self.fence_enable, self.fence_type, self.fence_action_code, self.fence_alt_max_m = 0, 7, 1, 100.0
 
     def battery_level(self, st: VehicleState) -> str:
         return self._battery
@@ -107,8 +108,6 @@ class ArduPilotPersona(Persona):
             self.disarm(forced=False)  # landed: a failsafe disarms rather than flies
         else:
             self.battery_failsafe(mode, st)
-
-        self.fence_enable, self.fence_type, self.fence_action_code, self.fence_alt_max_m = 0, 7, 1, 100.0
 
     def fence_rules(self) -> FenceRules:
         # FENCE_ACTION (Copter): 0 report only, 1 RTL or land, 2 always land, 3 SmartRTL or RTL or land,

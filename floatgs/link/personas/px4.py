@@ -68,6 +68,8 @@ class Px4Persona(Persona):
         self.fail_action_delay_s = 5.0  # COM_FAIL_ACT_T
         self._failsafe_due: tuple[str, float] | None = None  # (mode, when) the battery failsafe enters
         self._battery = BATTERY_OK  # the level reached (it falls only with a charged pack)
+        self.geofence_action = 2  # GF_ACTION
+        self.geofence_max_ver_m = 0.0  # GF_MAX_VER_DIST
 
     def battery_level(self, st: VehicleState) -> str:
         return self._battery
@@ -102,9 +104,6 @@ class Px4Persona(Persona):
         if due is not None and now >= due[1]:
             self._failsafe_due = None
             self.battery_failsafe(due[0], st)
-
-        self.geofence_action = 2  # GF_ACTION
-        self.geofence_max_ver_m = 0.0  # GF_MAX_VER_DIST
 
     def fence_rules(self) -> FenceRules:
         action = GF_ACTIONS.get(self.geofence_action, "hold")
