@@ -13,13 +13,11 @@ if shutil.which("chromium") is None and not os.path.exists("/usr/bin/chromium"):
     pytest.skip("the browser tests need Debian's chromium (.ci/run installs it)", allow_module_level=True)
 
 from link_support import free_udp_port, running_sitl, wait_until  # noqa: E402
-from test_pilot_link_browser import _connect  # noqa: E402
+from test_pilot_link_browser import _connect, station  # noqa: E402, F401 - the fixture: a station on the empty scene
 
 from floatgs.link import mission_items as mi  # noqa: E402
 from floatgs.link.mission_plans import waypoint_mission  # noqa: E402
-from floatgs.ui.app import GroundStation  # noqa: E402
-from floatgs.ui.browser import chromium, free_port, open_page  # noqa: E402
-from floatgs.ui.commands import vehicle_sources  # noqa: E402
+from floatgs.ui.browser import chromium, open_page  # noqa: E402
 from floatgs.ui.plan_panel import floor_point  # noqa: E402
 
 
@@ -32,16 +30,7 @@ def test_a_click_ray_meets_the_floor_and_the_plan_takes_off_first():
     assert abs(items[0].z - 1.0) < 1e-6 and waypoint_mission([], 0.146) == []
 
 
-@pytest.fixture
-def station(tmp_path, monkeypatch):
-    monkeypatch.chdir(tmp_path)  # MAVLink sessions are recorded to ./tlogs
-    st = GroundStation(vehicle_sources(), port=free_port(), scene="empty")
-    st.start()
-    yield st
-    st.stop()
-
-
-def test_click_to_place_upload_and_start(station):
+def test_click_to_place_upload_and_start(station):  # noqa: F811 - the imported fixture
     port = free_udp_port()
     with running_sitl(f"udpout:127.0.0.1:{port}", autopilot="float") as (sim, server), chromium() as browser:
         page = open_page(browser, station.url, width=1280, height=800)
