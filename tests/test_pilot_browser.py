@@ -58,18 +58,24 @@ def test_take_off_asks_arms_and_climbs_then_land_disarms(page, station):
     assert station.vehicle.state().position_m[2] < 0.2
 
 
-def test_a_normal_flight_raises_no_alarm(page, station, monkeypatch):
-    """Take off, Land, the vehicle's own disarm once down: every notification green or blue (information)."""
+@pytest.fixture
+def shown(monkeypatch) -> list[tuple[str, str]]:
+    """(title, colour) of every notification the station shows from now on."""
     from floatgs.ui.notifier import Notifier
 
-    shown: list[tuple[str, str]] = []
+    seen: list[tuple[str, str]] = []
     notify = Notifier.notify
 
     def recording(self, client, title, body, color="blue", seconds=5.0):
-        shown.append((title, color))
+        seen.append((title, color))
         return notify(self, client, title, body, color, seconds)
 
     monkeypatch.setattr(Notifier, "notify", recording)
+    return seen
+
+
+def test_a_normal_flight_raises_no_alarm(page, station, shown):
+    """Take off, Land, the vehicle's own disarm once down: every notification green or blue (information)."""
     airborne(page, station)
     page.get_by_role("button", name="Land", exact=True).click()
     wait_until(lambda: not station.vehicle.state().armed, 30.0, "landed and disarmed")
@@ -77,7 +83,7 @@ def test_a_normal_flight_raises_no_alarm(page, station, monkeypatch):
     assert all(color in ("green", "blue") for _, color in shown), shown
 
 
-def test_emergency_stop_says_what_it_does_and_disarms_after_confirmation(page, station):
+def test_emergency_stop_says_what_it_does_and_disarms_after_confirmation(page, station, shown):
     airborne(page, station)
     page.get_by_role("button", name="Emergency stop").click()
     page.get_by_text("the drone falls").first.wait_for(timeout=5000)  # a clear statement of what it does
@@ -86,6 +92,8 @@ def test_emergency_stop_says_what_it_does_and_disarms_after_confirmation(page, s
     page.get_by_role("button", name="STOP THE MOTORS").click()
     wait_until(lambda: not station.vehicle.state().armed, 5.0, "disarmed")
     wait_until(lambda: station.vehicle.state().position_m[2] < 0.25, 10.0, "on the floor")
+    assert ("Emergency stop", "blue") in shown  # done as asked: news, not an alarm
+    assert not any(color == "red" for _, color in shown), shown
 
 
 def test_one_toast_per_cause(page, station):

@@ -145,5 +145,5 @@ class ActionsPanel:
             st.missions.stop(st.caps)
         st.pilot.watch.expect_armed(False, time.monotonic())
         result = self._actions().kill()
-        notify(client, "Emergency stop", result.message,
-                                  "red" if result.accepted else "yellow")
+        # Done as the pilot asked: news. Refused, the motors still run: the alarm.
+        notify(client, "Emergency stop", result.message, "blue" if result.accepted else "red")
