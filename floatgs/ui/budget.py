@@ -86,13 +86,15 @@ class BudgetedConnection(ServerConnection):
         self.budget = MessageBudget()
 
     async def recv(self, decode: bool | None = None) -> Data:  # type: ignore[override]  # one for both overloads
-        data = await super().recv(decode)
-        why = self.budget.charge(len(data))
-        if not why:
-            return data
-        self.dropped_for = why
-        # Its data still queued ahead of its reply to the close would hold the closing handshake for
-        # websockets' 10 s: a dropped client gets a short one, then its TCP connection is cut.
-        self.close_timeout = DROP_CLOSE_TIMEOUT_S
-        await self.close(CLOSE_POLICY, why)
-        return await super().recv(decode)  # raises ConnectionClosed: viser's reader ends
+        while True:
+            data = await super().recv(decode)  # raises ConnectionClosed once closed: viser's reader ends
+            if self.dropped_for:
+                continue  # closing: what it had queued is dropped unread, never handed on
+            why = self.budget.charge(len(data))
+            if not why:
+                return data
+            self.dropped_for = why
+            # Its data still queued ahead of its reply to the close would hold the closing handshake for
+            # websockets' 10 s: a dropped client gets a short one, then its TCP connection is cut.
+            self.close_timeout = DROP_CLOSE_TIMEOUT_S
+            await self.close(CLOSE_POLICY, why)
